@@ -1,0 +1,281 @@
+//! Options, the error norm's tolerances, step-size controllers and Hairer's initial step.
+
+use crate::{Real, SolveError};
+
+/// Absolute tolerance: one value for every component, or one per component.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Atol<T> {
+    /// The same for every component.
+    Scalar(T),
+    /// One per component (length must equal the state dimension).
+    PerComponent(Vec<T>),
+}
+
+/// Step-size controller. The new step is `h·clamp(safety·Π e_j^{-β_j}, fac_min, fac_max)`
+/// where `e_j` are the last error norms and `k` the order of the error estimate + 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Controller {
+    /// Elementary (integral) control: `fac = safety·e_n^{-1/k}`.
+    I,
+    /// Hairer's PI control (DOPRI5): `fac = safety·e_n^{-(1/k − 0.75β)}·e_{n−1}^{β}`.
+    PI {
+        /// β (Hairer recommends 0.04).
+        beta: f64,
+    },
+    /// Söderlind's digital filters: `fac = safety·e_n^{-β1/k}·e_{n−1}^{-β2/k}·e_{n−2}^{-β3/k}`.
+    /// `(0.25, 0.5, 0.25)` is his H312 (third-order smoothing).
+    PID {
+        /// Exponent of the newest error.
+        beta1: f64,
+        /// Exponent of the previous error.
+        beta2: f64,
+        /// Exponent of the one before.
+        beta3: f64,
+    },
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Controller::PI { beta: 0.04 }
+    }
+}
+
+impl Controller {
+    /// Söderlind's H312 filter.
+    pub const H312: Controller = Controller::PID {
+        beta1: 0.25,
+        beta2: 0.5,
+        beta3: 0.25,
+    };
+}
+
+/// Tunables of a solve, with the literature's defaults (Hairer's DOPRI5 and DOP853).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Options<T> {
+    /// Relative tolerance (scalar). Default 1e-6.
+    pub rtol: T,
+    /// Absolute tolerance. Default 1e-9.
+    pub atol: Atol<T>,
+    /// Fixed step size: when set, the method takes steps of exactly this size (the last
+    /// one shortened to land on the end point), without error control.
+    pub h: Option<T>,
+    /// First step of an adaptive integration (default: Hairer's estimate).
+    pub h0: Option<T>,
+    /// Smallest step allowed before the solve fails (default 0: only floating point limits).
+    pub h_min: T,
+    /// Largest step allowed (default: the whole span).
+    pub h_max: Option<T>,
+    /// Fixed-step mode with this many equal steps per output interval (the lecture's
+    /// "many small steps per frame"); output then lands exactly on the grid.
+    pub substeps: Option<usize>,
+    /// Attempted steps before the solve fails. Default 1,000,000.
+    pub max_steps: usize,
+    /// Step-size controller. Default: PI with β = 0.04.
+    pub controller: Controller,
+    /// Safety factor. Default 0.9.
+    pub safety: T,
+    /// Smallest step ratio. Default 0.2.
+    pub fac_min: T,
+    /// Largest step ratio. Default 10.
+    pub fac_max: T,
+    /// Sub-intervals each accepted step is sampled at when looking for event sign
+    /// changes (roots closer together than h/samples may be missed). Default 8.
+    pub event_samples: usize,
+    /// Absolute tolerance in t of located events. Default 1e-12·max(1, |t|).
+    pub event_tol: T,
+}
+
+impl<T: Real> Default for Options<T> {
+    fn default() -> Self {
+        Self {
+            rtol: T::lit(1e-6),
+            atol: Atol::Scalar(T::lit(1e-9)),
+            h: None,
+            h0: None,
+            h_min: T::zero(),
+            h_max: None,
+            substeps: None,
+            max_steps: 1_000_000,
+            controller: Controller::default(),
+            safety: T::lit(0.9),
+            fac_min: T::lit(0.2),
+            fac_max: T::lit(10.0),
+            event_samples: 8,
+            event_tol: T::lit(1e-12),
+        }
+    }
+}
+
+impl<T: Real> Options<T> {
+    /// Adaptive stepping with scalar tolerances.
+    ///
+    /// ```
+    /// let o = ode::Options::<f64>::tol(1e-8, 1e-10);
+    /// assert_eq!(o.rtol, 1e-8);
+    /// ```
+    pub fn tol(rtol: T, atol: T) -> Self {
+        Self {
+            rtol,
+            atol: Atol::Scalar(atol),
+            ..Self::default()
+        }
+    }
+
+    /// Fixed steps of size `h`.
+    pub fn fixed(h: T) -> Self {
+        Self {
+            h: Some(h),
+            ..Self::default()
+        }
+    }
+
+    /// Fixed steps, `n` per output interval.
+    pub fn substeps(n: usize) -> Self {
+        Self {
+            substeps: Some(n),
+            ..Self::default()
+        }
+    }
+
+    /// Sets per-component absolute tolerances.
+    pub fn with_atol_vec(mut self, atol: Vec<T>) -> Self {
+        self.atol = Atol::PerComponent(atol);
+        self
+    }
+
+    /// Checks every value, naming the first that makes no sense.
+    pub(crate) fn validate(&self, n: usize) -> Result<Vec<T>, SolveError> {
+        let bad = |name, v: T, reason| SolveError::InvalidOption {
+            name,
+            value: v.as_f64(),
+            reason,
+        };
+        if self.substeps == Some(0) {
+            return Err(SolveError::InvalidOption {
+                name: "substeps",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        if let Some(h) = self.h {
+            if !(h.is_finite() && h > T::zero()) {
+                return Err(bad("h", h, "the step must be finite and > 0"));
+            }
+        } else if self.substeps.is_none() {
+            if !(self.rtol.is_finite() && self.rtol > T::zero()) {
+                return Err(bad("rtol", self.rtol, "must be finite and > 0"));
+            }
+            if self.rtol < T::epsilon() {
+                return Err(bad("rtol", self.rtol, "must be at least the machine epsilon"));
+            }
+        }
+        if let Some(h0) = self.h0 {
+            if !(h0.is_finite() && h0 > T::zero()) {
+                return Err(bad("h0", h0, "the first step must be finite and > 0"));
+            }
+        }
+        if !(self.h_min.is_finite() && self.h_min >= T::zero()) {
+            return Err(bad("h_min", self.h_min, "must be finite and >= 0"));
+        }
+        if let Some(hm) = self.h_max {
+            if !(hm > T::zero()) || hm.is_nan() {
+                return Err(bad("h_max", hm, "must be > 0"));
+            }
+        }
+        if self.max_steps == 0 {
+            return Err(SolveError::InvalidOption {
+                name: "max_steps",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        let unit = |name, v: T| {
+            if v.is_finite() && v > T::zero() && v < T::one() {
+                Ok(())
+            } else {
+                Err(bad(name, v, "must lie in (0, 1)"))
+            }
+        };
+        unit("safety", self.safety)?;
+        unit("fac_min", self.fac_min)?;
+        if !(self.fac_max.is_finite() && self.fac_max > T::one()) {
+            return Err(bad("fac_max", self.fac_max, "must be finite and > 1"));
+        }
+        if !(self.event_tol.is_finite() && self.event_tol > T::zero()) {
+            return Err(bad("event_tol", self.event_tol, "must be finite and > 0"));
+        }
+        let atol = match &self.atol {
+            Atol::Scalar(a) => vec![*a; n],
+            Atol::PerComponent(v) => {
+                if v.len() != n {
+                    return Err(SolveError::DimensionMismatch {
+                        what: "atol",
+                        expected: n,
+                        found: v.len(),
+                    });
+                }
+                v.clone()
+            }
+        };
+        if self.h.is_none() && self.substeps.is_none() {
+            for &a in &atol {
+                if !(a.is_finite() && a >= T::zero()) {
+                    return Err(bad("atol", a, "must be finite and >= 0"));
+                }
+            }
+            if self.rtol <= T::zero() && atol.iter().any(|&a| a == T::zero()) {
+                return Err(bad("atol", T::zero(), "rtol and atol cannot both be 0"));
+            }
+        }
+        Ok(atol)
+    }
+}
+
+/// Controller state: the last accepted error norms.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ControlState<T> {
+    pub(crate) e1: T,
+    pub(crate) e2: T,
+}
+
+impl<T: Real> ControlState<T> {
+    pub(crate) fn new() -> Self {
+        // Hairer starts with facold = 1e-4.
+        Self {
+            e1: T::lit(1e-4),
+            e2: T::lit(1e-4),
+        }
+    }
+
+    /// Step ratio after an accepted step with error norm `err`.
+    pub(crate) fn accept(&mut self, ctl: Controller, k: T, err: T, o: &Options<T>) -> T {
+        let e = err.max(T::lit(1e-10));
+        let fac = match ctl {
+            Controller::I => o.safety * e.powf(-k.recip()),
+            Controller::PI { beta } => {
+                let beta = T::lit(beta);
+                o.safety * e.powf(-(k.recip() - T::lit(0.75) * beta)) * self.e1.powf(beta)
+            }
+            Controller::PID { beta1, beta2, beta3 } => {
+                o.safety
+                    * e.powf(-T::lit(beta1) / k)
+                    * self.e1.powf(-T::lit(beta2) / k)
+                    * self.e2.powf(-T::lit(beta3) / k)
+            }
+        };
+        self.e2 = self.e1;
+        self.e1 = e;
+        fac.max(o.fac_min).min(o.fac_max)
+    }
+
+    /// Step ratio after a rejected step (never an increase).
+    pub(crate) fn reject(k: T, err: T, o: &Options<T>) -> T {
+        if err.is_finite() {
+            (o.safety * err.powf(-k.recip())).max(o.fac_min).min(T::one())
+        } else {
+            // Non-finite stages: retreat hard, the solution is leaving floating point.
+            o.fac_min * o.fac_min
+        }
+    }
+}

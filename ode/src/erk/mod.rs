@@ -1,0 +1,467 @@
+//! Explicit Runge–Kutta methods: tableaux (data), the cache of stage vectors, the step
+//! arithmetic and the continuous extensions.
+//!
+//! Every kernel here is a fused, blocked loop over slices of the state: each block of
+//! [`BLOCK`] components is combined from all stage vectors while it sits in L1, so a
+//! stage update reads every input once and writes its output once, and the inner loops
+//! vectorise.
+
+mod classic;
+mod dormand_prince;
+mod tsitouras;
+mod verner;
+
+pub use classic::{BS3, CASH_KARP, EULER, HEUN, HEUN_EULER, MIDPOINT, RALSTON, RK3, RK38, RK4, RKF45};
+pub use dormand_prince::{DOP853, DOPRI5};
+pub use tsitouras::TSIT5;
+pub use verner::{VERN7, VERN9};
+
+use crate::tableau::{ButcherTableau, DenseKind};
+use crate::{Real, State, System};
+
+/// Every explicit Runge–Kutta tableau, in the order `tangent methods` lists them.
+pub const ALL: &[&ButcherTableau] = &[
+    &EULER, &MIDPOINT, &HEUN, &RALSTON, &RK3, &RK4, &RK38, &HEUN_EULER, &BS3, &RKF45,
+    &CASH_KARP, &DOPRI5, &TSIT5, &VERN7, &VERN9, &DOP853,
+];
+
+/// Components combined per block in the fused kernels.
+const BLOCK: usize = 64;
+/// Largest extended stage count of any tableau (Vern9: 16 + 1 + 9).
+pub(crate) const MAX_EXT: usize = 26;
+
+type Terms<T> = Vec<(usize, T)>;
+
+fn sparse<T: Real>(row: &[f64]) -> Terms<T> {
+    row.iter()
+        .enumerate()
+        .filter(|(_, &v)| v != 0.0)
+        .map(|(j, &v)| (j, T::lit(v)))
+        .collect()
+}
+
+/// A tableau converted to the working scalar, with zero coefficients dropped.
+#[derive(Debug, Clone)]
+pub(crate) struct Coeffs<T> {
+    pub(crate) stages: usize,
+    pub(crate) fsal: bool,
+    /// Index of f(t+h, y_new) in the extended stage list.
+    pub(crate) fnew: usize,
+    pub(crate) c: Vec<T>,
+    pub(crate) a: Vec<Terms<T>>,
+    pub(crate) b: Terms<T>,
+    pub(crate) btilde: Option<Terms<T>>,
+    pub(crate) btilde_low: Option<Terms<T>>,
+    pub(crate) extra: Vec<(T, Terms<T>)>,
+    pub(crate) hairer: Vec<Terms<T>>,
+    pub(crate) poly: Vec<Vec<T>>,
+    pub(crate) dense: DenseKind,
+    /// Total length of the extended stage list.
+    pub(crate) ext_len: usize,
+}
+
+impl<T: Real> Coeffs<T> {
+    pub(crate) fn new(tab: &ButcherTableau) -> Self {
+        let stages = tab.stages();
+        let fnew = if tab.fsal { stages - 1 } else { stages };
+        let ext_len = fnew + 1 + tab.extra.len();
+        let (hairer, poly) = match tab.dense {
+            DenseKind::Hermite => (Vec::new(), Vec::new()),
+            DenseKind::Hairer { rows } => (rows.iter().map(|r| sparse(r)).collect(), Vec::new()),
+            DenseKind::Polynomial { r } => (
+                Vec::new(),
+                r.iter().map(|row| row.iter().map(|&v| T::lit(v)).collect()).collect(),
+            ),
+        };
+        Self {
+            stages,
+            fsal: tab.fsal,
+            fnew,
+            c: tab.c.iter().map(|&v| T::lit(v)).collect(),
+            a: tab.a.iter().map(|r| sparse(r)).collect(),
+            b: sparse(tab.b),
+            btilde: tab.btilde.map(sparse),
+            btilde_low: tab.btilde_low.map(sparse),
+            extra: tab.extra.iter().map(|(c, r)| (T::lit(*c), sparse(r))).collect(),
+            hairer,
+            poly,
+            dense: tab.dense,
+            ext_len,
+        }
+    }
+}
+
+/// Slices of the first `len` stage vectors, gathered without allocating.
+#[inline]
+fn gather<T: Real, S: State<T>>(k: &[S], len: usize) -> [&[T]; MAX_EXT] {
+    std::array::from_fn(|j| if j < len { k[j].as_slice() } else { &[] })
+}
+
+/// `out ← base + h Σ_j a_j K_j`, blocked and fused.
+#[inline]
+pub(crate) fn combine<T: Real>(out: &mut [T], base: &[T], h: T, terms: &[(usize, T)], ks: &[&[T]]) {
+    let n = out.len();
+    let mut start = 0;
+    while start < n {
+        let end = (start + BLOCK).min(n);
+        let o = &mut out[start..end];
+        o.copy_from_slice(&base[start..end]);
+        for &(j, a) in terms {
+            let ha = h * a;
+            for (oi, &ki) in o.iter_mut().zip(&ks[j][start..end]) {
+                *oi = *oi + ha * ki;
+            }
+        }
+        start = end;
+    }
+}
+
+/// Sum of squares of `(h Σ_j e_j K_j)_i / sc_i`, with `sc_i = atol_i + rtol·max(|y_i|, |ỹ_i|)`.
+#[inline]
+fn weighted_sq<T: Real>(
+    h: T,
+    terms: &[(usize, T)],
+    ks: &[&[T]],
+    y: &[T],
+    ynew: &[T],
+    atol: &[T],
+    rtol: T,
+) -> T {
+    let n = y.len();
+    let mut acc = T::zero();
+    let mut e = [T::zero(); BLOCK];
+    let mut start = 0;
+    while start < n {
+        let end = (start + BLOCK).min(n);
+        let m = end - start;
+        let e = &mut e[..m];
+        e.iter_mut().for_each(|v| *v = T::zero());
+        for &(j, w) in terms {
+            for (ei, &ki) in e.iter_mut().zip(&ks[j][start..end]) {
+                *ei = *ei + w * ki;
+            }
+        }
+        for i in 0..m {
+            let g = start + i;
+            let sc = atol[g] + rtol * y[g].abs().max(ynew[g].abs());
+            let r = h * e[i] / sc;
+            acc = acc + r * r;
+        }
+        start = end;
+    }
+    acc
+}
+
+/// Computes stages 1..s of one step from `y` at `t` (stage 0, f(t, y), must already be
+/// in `k[0]`), writes the propagated solution into `ynew` and returns the error norm
+/// (weighted RMS; NaN if any stage was not finite; 0 for methods without an estimate).
+pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
+    co: &Coeffs<T>,
+    sys: &mut F,
+    t: T,
+    h: T,
+    y: &S,
+    ynew: &mut S,
+    k: &mut [S],
+    ytmp: &mut S,
+    atol: &[T],
+    rtol: T,
+    evals: &mut usize,
+) -> T {
+    let s = co.stages;
+    for i in 1..s {
+        {
+            let ks = gather(k, i);
+            combine(ytmp.as_mut_slice(), y.as_slice(), h, &co.a[i], &ks);
+        }
+        if co.fsal && i == s - 1 {
+            // The last FSAL stage is evaluated at y_new itself.
+            ynew.copy_from(ytmp);
+        }
+        sys.rhs(t + co.c[i] * h, ytmp, &mut k[i]);
+        *evals += 1;
+    }
+    if !co.fsal {
+        let ks = gather(k, s);
+        combine(ynew.as_mut_slice(), y.as_slice(), h, &co.b, &ks);
+    }
+    if ynew.first_non_finite().is_some() {
+        return T::nan();
+    }
+    let Some(bt) = &co.btilde else {
+        return T::zero();
+    };
+    let ks = gather(k, s);
+    let n = T::lit(y.dim() as f64);
+    let e5 = weighted_sq(h, bt, &ks, y.as_slice(), ynew.as_slice(), atol, rtol);
+    let err = match &co.btilde_low {
+        None => (e5 / n).sqrt(),
+        Some(low) => {
+            // DOP853: err = |h|·E5 / sqrt(n·(E5 + 0.01·E3)) with E computed without h.
+            let e3 = weighted_sq(h, low, &ks, y.as_slice(), ynew.as_slice(), atol, rtol);
+            let deno = e5 + T::lit(0.01) * e3;
+            if deno > T::zero() {
+                e5 / (n * deno).sqrt()
+            } else {
+                T::zero()
+            }
+        }
+    };
+    if err.is_finite() {
+        err
+    } else {
+        T::nan()
+    }
+}
+
+/// Evaluates the extra dense-output stages of the last step (`y0` at `t0`, size `h`).
+pub(crate) fn extra_stages<T: Real, S: State<T>, F: System<T, S>>(
+    co: &Coeffs<T>,
+    sys: &mut F,
+    t0: T,
+    h: T,
+    y0: &S,
+    k: &mut [S],
+    ytmp: &mut S,
+    evals: &mut usize,
+) {
+    let first = co.fnew + 1;
+    for (e, (c, row)) in co.extra.iter().enumerate() {
+        let idx = first + e;
+        {
+            let ks = gather(k, idx);
+            combine(ytmp.as_mut_slice(), y0.as_slice(), h, row, &ks);
+        }
+        sys.rhs(t0 + *c * h, ytmp, &mut k[idx]);
+        *evals += 1;
+    }
+}
+
+/// The continuous extension at `θ ∈ [0, 1]` of the last step into `out`.
+pub(crate) fn dense<T: Real, S: State<T>>(
+    co: &Coeffs<T>,
+    theta: T,
+    h: T,
+    y0: &S,
+    y1: &S,
+    k: &[S],
+    out: &mut S,
+) {
+    let ks = gather(k, co.ext_len);
+    let (y0, y1, o) = (y0.as_slice(), y1.as_slice(), out.as_mut_slice());
+    let one = T::one();
+    match co.dense {
+        DenseKind::Polynomial { .. } => {
+            // b_i(θ) for every extended stage, then one fused pass.
+            let mut w: [(usize, T); MAX_EXT] = [(0, T::zero()); MAX_EXT];
+            let mut m = 0;
+            for (i, r) in co.poly.iter().enumerate() {
+                if r.is_empty() {
+                    continue;
+                }
+                let mut acc = T::zero();
+                for &c in r.iter().rev() {
+                    acc = (acc + c) * theta;
+                }
+                w[m] = (i, acc);
+                m += 1;
+            }
+            combine(o, y0, h, &w[..m], &ks);
+        }
+        DenseKind::Hermite | DenseKind::Hairer { .. } => {
+            let (f0, f1) = (ks[0], ks[co.fnew]);
+            let two = one + one;
+            let om = one - theta;
+            for i in 0..o.len() {
+                let d = y1[i] - y0[i];
+                let mut fs = [T::zero(); 8];
+                fs[0] = d;
+                fs[1] = h * f0[i] - d;
+                fs[2] = two * d - h * (f0[i] + f1[i]);
+                let nf = 3 + co.hairer.len();
+                for (m, row) in co.hairer.iter().enumerate() {
+                    let mut acc = T::zero();
+                    for &(j, c) in row {
+                        acc = acc + c * ks[j][i];
+                    }
+                    fs[3 + m] = h * acc;
+                }
+                let mut acc = T::zero();
+                for m in (0..nf).rev() {
+                    let w = if m % 2 == 0 { theta } else { om };
+                    acc = w * (fs[m] + acc);
+                }
+                o[i] = y0[i] + acc;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tableau::{achieved_order, order_defect, trees_of_order, Tree};
+
+    /// The extended A matrix (stages, f(y_new), extras) as dense rows.
+    fn extended_a(tab: &ButcherTableau) -> Vec<Vec<f64>> {
+        let s = tab.stages();
+        let fnew = if tab.fsal { s - 1 } else { s };
+        let len = fnew + 1 + tab.extra.len();
+        let mut a = vec![vec![0.0; len]; len];
+        for i in 0..s {
+            for (j, &v) in tab.a[i].iter().enumerate() {
+                a[i][j] = v;
+            }
+        }
+        if !tab.fsal {
+            for (j, &v) in tab.b.iter().enumerate() {
+                a[s][j] = v;
+            }
+        }
+        for (e, (_, row)) in tab.extra.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                a[fnew + 1 + e][j] = v;
+            }
+        }
+        a
+    }
+
+    /// Dense weights b_i(θ) over the extended stages, straight from the tableau data.
+    fn dense_weights(tab: &ButcherTableau, theta: f64, len: usize) -> Vec<f64> {
+        let s = tab.stages();
+        let fnew = if tab.fsal { s - 1 } else { s };
+        let mut w = vec![0.0; len];
+        match tab.dense {
+            DenseKind::Polynomial { r } => {
+                for (i, row) in r.iter().enumerate() {
+                    w[i] = row.iter().enumerate().map(|(p, c)| c * theta.powi(p as i32 + 1)).sum();
+                }
+            }
+            DenseKind::Hermite | DenseKind::Hairer { .. } => {
+                // y(θ) − y0 = h Σ w_i K_i: expand the nested form with Δy = h Σ b_i K_i.
+                let rows: &[&[f64]] = match tab.dense {
+                    DenseKind::Hairer { rows } => rows,
+                    _ => &[],
+                };
+                let nf = 3 + rows.len();
+                let mut fs = vec![vec![0.0; len]; nf];
+                for (j, &bj) in tab.b.iter().enumerate() {
+                    fs[0][j] += bj;
+                    fs[1][j] -= bj;
+                    fs[2][j] += 2.0 * bj;
+                }
+                fs[1][0] += 1.0;
+                fs[2][0] -= 1.0;
+                fs[2][fnew] -= 1.0;
+                for (m, row) in rows.iter().enumerate() {
+                    for (j, &v) in row.iter().enumerate() {
+                        fs[3 + m][j] += v;
+                    }
+                }
+                let mut acc = vec![0.0; len];
+                for m in (0..nf).rev() {
+                    let wt = if m % 2 == 0 { theta } else { 1.0 - theta };
+                    for j in 0..len {
+                        acc[j] = wt * (fs[m][j] + acc[j]);
+                    }
+                }
+                w = acc;
+            }
+        }
+        w
+    }
+
+    #[test]
+    fn row_sums_equal_c() {
+        for tab in ALL {
+            for (i, row) in tab.a.iter().enumerate() {
+                let sum: f64 = row.iter().sum();
+                assert!((sum - tab.c[i]).abs() < 1e-13, "{} stage {i}: Σa = {sum}, c = {}", tab.name, tab.c[i]);
+            }
+            for (c, row) in tab.extra {
+                let sum: f64 = row.iter().sum();
+                assert!((sum - c).abs() < 1e-13, "{} extra stage c = {c}: Σa = {sum}", tab.name);
+            }
+            assert_eq!(tab.a.len(), tab.stages());
+            for (i, row) in tab.a.iter().enumerate() {
+                assert_eq!(row.len(), i, "{}: row {i} of A", tab.name);
+            }
+            assert_eq!(tab.c.len(), tab.stages());
+            if tab.fsal {
+                let last = tab.a[tab.stages() - 1];
+                for (j, &v) in last.iter().enumerate() {
+                    assert_eq!(v, tab.b[j], "{} is FSAL: last row must equal b", tab.name);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn claimed_orders_hold_and_are_sharp() {
+        for tab in ALL {
+            let a = tab.a_matrix();
+            let p = tab.order as usize;
+            for n in 1..=p {
+                let d = order_defect(&a, tab.b, n);
+                assert!(d < 1e-12, "{}: order condition defect {d:e} at order {n}", tab.name);
+            }
+            // The method is not of higher order than it claims (p+1 fails clearly).
+            assert!(order_defect(&a, tab.b, p + 1) > 1e-6, "{} satisfies order {} too", tab.name, p + 1);
+            assert_eq!(achieved_order(&a, tab.b, p + 1, 1e-12), p);
+        }
+    }
+
+    #[test]
+    fn embedded_weights_have_their_order() {
+        for tab in ALL.iter().filter(|t| t.is_embedded()) {
+            let a = tab.a_matrix();
+            let bhat = tab.bhat().unwrap();
+            let q = tab.embedded_order.unwrap() as usize;
+            assert_eq!(achieved_order(&a, &bhat, q + 1, 1e-11), q, "{}: embedded order", tab.name);
+            // b − b̂ annihilates the constant (consistency of both weights).
+            let s: f64 = tab.btilde.unwrap().iter().sum();
+            assert!(s.abs() < 1e-13, "{}: Σ(b − b̂) = {s:e}", tab.name);
+            if let Some(low) = tab.btilde_low {
+                let b3: Vec<f64> = tab.b.iter().zip(low).map(|(b, e)| b - e).collect();
+                assert_eq!(achieved_order(&a, &b3, 4, 1e-11), 3, "{}: third-order estimator", tab.name);
+            }
+        }
+    }
+
+    #[test]
+    fn dense_output_orders() {
+        // Σ_i b_i(θ) Φ_i(t) = θ^|t| / γ(t) for every tree through the dense order.
+        for tab in ALL {
+            let a = extended_a(tab);
+            let len = a.len();
+            for &theta in &[0.0, 0.3, 0.5, 0.77, 1.0] {
+                let w = dense_weights(tab, theta, len);
+                for n in 1..=tab.dense_order as usize {
+                    for t in trees_of_order(n) {
+                        let phi = stage_phi(&t, &a);
+                        let lhs: f64 = w.iter().zip(&phi).map(|(w, p)| w * p).sum();
+                        let rhs = theta.powi(n as i32) / t.gamma();
+                        assert!((lhs - rhs).abs() < 2e-11, "{} dense θ = {theta}, order {n}: {lhs} vs {rhs} for {t:?}", tab.name);
+                    }
+                }
+            }
+            // At θ = 1 the continuous extension reproduces the step (weights = b).
+            let w = dense_weights(tab, 1.0, len);
+            for (j, &bj) in tab.b.iter().enumerate() {
+                assert!((w[j] - bj).abs() < 1e-11, "{}: b_{j}(1) = {} ≠ b_{j} = {bj}", tab.name, w[j]);
+            }
+        }
+    }
+
+    fn stage_phi(t: &Tree, a: &[Vec<f64>]) -> Vec<f64> {
+        let s = a.len();
+        let mut phi = vec![1.0; s];
+        for child in &t.0 {
+            let g = stage_phi(child, a);
+            for i in 0..s {
+                phi[i] *= (0..s).map(|j| a[i][j] * g[j]).sum::<f64>();
+            }
+        }
+        phi
+    }
+}

@@ -1,0 +1,108 @@
+//! Typed failures. Every variant carries what went wrong and where (the time t).
+
+/// Why a solve could not start or could not finish.
+///
+/// Times and values are reported as `f64` whatever the scalar type, so the error type is
+/// the same for every solver.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolveError {
+    /// The initial state has no components.
+    #[error("the initial state is empty: there is nothing to integrate")]
+    EmptyState,
+    /// A vector handed in has the wrong length.
+    #[error("dimension mismatch: {what} has {found} components, the state has {expected}")]
+    DimensionMismatch {
+        /// Which input.
+        what: &'static str,
+        /// The state dimension.
+        expected: usize,
+        /// What was given.
+        found: usize,
+    },
+    /// A component of the initial state is NaN or infinite.
+    #[error("initial state component {index} is not finite ({value})")]
+    NonFiniteInitial {
+        /// Component index.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The time span is not finite.
+    #[error("the time span [{t0}, {t1}] is not finite")]
+    NonFiniteSpan {
+        /// Start.
+        t0: f64,
+        /// End.
+        t1: f64,
+    },
+    /// The right-hand side returned NaN or infinity.
+    #[error("the derivative is not finite at t = {t} (component {index})")]
+    NonFiniteDerivative {
+        /// Where.
+        t: f64,
+        /// Component index.
+        index: usize,
+    },
+    /// A fixed-step integration produced a non-finite state.
+    #[error("the state became non-finite at t = {t} (component {index}); the step h = {h} may be beyond the method's stability limit")]
+    NonFiniteState {
+        /// Where.
+        t: f64,
+        /// Component index.
+        index: usize,
+        /// The step in use.
+        h: f64,
+    },
+    /// An option has a value that makes no sense.
+    #[error("invalid option {name} = {value}: {reason}")]
+    InvalidOption {
+        /// Option name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is required.
+        reason: &'static str,
+    },
+    /// The step size fell below what floating point can resolve at t.
+    #[error("step size underflow at t = {t}: h = {h:e} cannot advance t (largest |x| = {max_abs:e}; the solution may blow up in finite time near t = {t})")]
+    StepSizeUnderflow {
+        /// Where.
+        t: f64,
+        /// The step that was too small.
+        h: f64,
+        /// Largest state component at the failure, a hint for finite-time blow-up.
+        max_abs: f64,
+    },
+    /// The maximum number of steps was reached before the end of the span.
+    #[error("maximum number of steps ({steps}) reached at t = {t} before the end of the span")]
+    MaxSteps {
+        /// Where.
+        t: f64,
+        /// The limit.
+        steps: usize,
+    },
+    /// A method name that the registry does not know.
+    #[error("unknown method '{name}' (see `tangent methods` for the list)")]
+    UnknownMethod {
+        /// The name given.
+        name: String,
+    },
+    /// The method cannot do what was asked (for example adaptive stepping without an
+    /// error estimate).
+    #[error("method '{method}' {reason}")]
+    Unsupported {
+        /// Method name.
+        method: &'static str,
+        /// What it cannot do.
+        reason: &'static str,
+    },
+    /// An event function returned NaN or infinity.
+    #[error("event function {index} is not finite at t = {t}")]
+    NonFiniteEvent {
+        /// Which event.
+        index: usize,
+        /// Where.
+        t: f64,
+    },
+}

@@ -1,0 +1,114 @@
+//! The method registry: every method is a value looked up by its literature name, so
+//! the command line, scenes and studies never match on strings themselves.
+
+use crate::erk;
+use crate::tableau::{ButcherTableau, DenseKind};
+use crate::SolveError;
+
+/// A method the solvers can run.
+#[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
+pub enum Method {
+    /// An explicit Runge–Kutta method given by its tableau.
+    Explicit(&'static ButcherTableau),
+}
+
+/// What `tangent methods` prints about a method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodInfo {
+    /// Registry name.
+    pub name: &'static str,
+    /// Method family.
+    pub family: &'static str,
+    /// Order of the propagated solution.
+    pub order: u32,
+    /// Order of the embedded error estimator.
+    pub embedded_order: Option<u32>,
+    /// Stages per step (function evaluations per step, FSAL aside).
+    pub stages: usize,
+    /// Whether the stages are implicit.
+    pub implicit: bool,
+    /// Whether the method adapts its step (has an error estimate).
+    pub adaptive: bool,
+    /// `"first-order"` or `"second-order"` systems.
+    pub system: &'static str,
+    /// First same as last.
+    pub fsal: bool,
+    /// Order of the dense output, and how it is built.
+    pub dense_order: u32,
+    /// `"hermite"`, or `"own"` for a method-specific continuous extension.
+    pub dense: &'static str,
+    /// Extra evaluations per step for the dense output.
+    pub dense_extra_stages: usize,
+    /// Where the coefficients come from.
+    pub source: &'static str,
+}
+
+impl Method {
+    /// Every method, in listing order.
+    pub fn all() -> Vec<Method> {
+        erk::ALL.iter().map(|t| Method::Explicit(t)).collect()
+    }
+
+    /// Looks a method up by name.
+    ///
+    /// ```
+    /// assert_eq!(ode::Method::by_name("tsit5").unwrap().name(), "tsit5");
+    /// assert!(ode::Method::by_name("tsit6").is_err());
+    /// ```
+    pub fn by_name(name: &str) -> Result<Method, SolveError> {
+        Self::all()
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| SolveError::UnknownMethod {
+                name: name.to_string(),
+            })
+    }
+
+    /// Registry name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Explicit(t) => t.name,
+        }
+    }
+
+    /// The Butcher tableau, for Runge–Kutta methods.
+    pub fn tableau(&self) -> Option<&'static ButcherTableau> {
+        match self {
+            Method::Explicit(t) => Some(t),
+        }
+    }
+
+    /// Whether the method adapts its step.
+    pub fn is_adaptive(&self) -> bool {
+        self.info().adaptive
+    }
+
+    /// Metadata.
+    pub fn info(&self) -> MethodInfo {
+        match self {
+            Method::Explicit(t) => MethodInfo {
+                name: t.name,
+                family: if t.is_embedded() {
+                    "explicit Runge-Kutta (embedded pair)"
+                } else {
+                    "explicit Runge-Kutta"
+                },
+                order: t.order,
+                embedded_order: t.embedded_order,
+                stages: t.stages(),
+                implicit: false,
+                adaptive: t.is_embedded(),
+                system: "first-order",
+                fsal: t.fsal,
+                dense_order: t.dense_order,
+                dense: match t.dense {
+                    DenseKind::Hermite => "hermite",
+                    _ => "own",
+                },
+                dense_extra_stages: t.extra.len(),
+                source: t.source,
+            },
+        }
+    }
+}

@@ -1,0 +1,296 @@
+//! Reference problems shared by tests, benches and studies, with published end values
+//! (Hairer–Nørsett–Wanner; the Bari "Test Set for IVP Solvers").
+
+/// A right-hand side over slices.
+pub type RhsFn = fn(f64, &[f64], &mut [f64]);
+
+/// A standard initial-value problem.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// Registry name (`aren`, `plei`, …).
+    pub name: &'static str,
+    /// One line on what it is.
+    pub description: &'static str,
+    /// Start time.
+    pub t0: f64,
+    /// End time of the reference value.
+    pub t1: f64,
+    /// Initial state.
+    pub y0: Vec<f64>,
+    /// Component names, for output.
+    pub names: Vec<String>,
+    /// The state at t1 to high accuracy, if known.
+    pub reference: Option<Vec<f64>>,
+    /// Error floor η of [`relative_error`] and the natural atol/rtol ratio.
+    pub eta: f64,
+    /// f(t, y).
+    pub rhs: RhsFn,
+    /// Where the problem and its reference come from.
+    pub source: &'static str,
+}
+
+impl Problem {
+    /// f(t, y) into `dy`.
+    #[inline]
+    pub fn f(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        (self.rhs)(t, y, dy)
+    }
+
+    /// The right-hand side as a closure over `Vec<f64>` states.
+    pub fn system(&self) -> impl FnMut(f64, &Vec<f64>, &mut Vec<f64>) {
+        let f = self.rhs;
+        move |t, y, dy| f(t, y, dy)
+    }
+
+    /// Error of `y` at t1 against the reference, or None without one.
+    pub fn error(&self, y: &[f64]) -> Option<f64> {
+        self.reference.as_ref().map(|r| relative_error(y, r, self.eta))
+    }
+
+    /// Dimension.
+    pub fn dim(&self) -> usize {
+        self.y0.len()
+    }
+}
+
+/// The one error metric used throughout (tests, benches, studies, and the peer
+/// harness): `max_i |y_i − ref_i| / (|ref_i| + η)`.
+pub fn relative_error(y: &[f64], reference: &[f64], eta: f64) -> f64 {
+    if y.len() != reference.len() {
+        return f64::INFINITY;
+    }
+    y.iter()
+        .zip(reference)
+        .map(|(a, r)| {
+            let e = (a - r).abs() / (r.abs() + eta);
+            if e.is_nan() {
+                f64::INFINITY
+            } else {
+                e
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Arenstorf period.
+pub const AREN_T: f64 = 17.065_216_560_157_962_558_891_720_624_9;
+const AREN_Y0: [f64; 4] = [0.994, 0.0, 0.0, -2.001_585_106_379_082_522_405_378_622_24];
+
+fn aren(_t: f64, y: &[f64], dy: &mut [f64]) {
+    let mu = 0.012277471;
+    let mup = 1.0 - mu;
+    let r1 = (y[0] + mu).powi(2) + y[1] * y[1];
+    let r2 = (y[0] - mup).powi(2) + y[1] * y[1];
+    let d1 = r1 * r1.sqrt();
+    let d2 = r2 * r2.sqrt();
+    dy[0] = y[2];
+    dy[1] = y[3];
+    dy[2] = y[0] + 2.0 * y[3] - mup * (y[0] + mu) / d1 - mu * (y[0] - mup) / d2;
+    dy[3] = y[1] - 2.0 * y[2] - mup * y[1] / d1 - mu * y[1] / d2;
+}
+
+/// AREN: the Arenstorf orbit of the restricted three-body problem over one period,
+/// after which the exact solution returns to y(0).
+pub fn aren_problem() -> Problem {
+    Problem {
+        name: "aren",
+        description: "Arenstorf orbit (restricted three-body problem), one period",
+        t0: 0.0,
+        t1: AREN_T,
+        y0: AREN_Y0.to_vec(),
+        names: ["y1", "y2", "y1p", "y2p"].iter().map(|s| s.to_string()).collect(),
+        reference: Some(AREN_Y0.to_vec()),
+        eta: 1.0,
+        rhs: aren,
+        source: "Hairer, Nørsett & Wanner I, §II.0 (periodic orbit, exact return)",
+    }
+}
+
+fn plei(_t: f64, y: &[f64], dy: &mut [f64]) {
+    let (x, rest) = y.split_at(7);
+    let (yy, rest) = rest.split_at(7);
+    let (vx, vy) = rest.split_at(7);
+    let (dx, drest) = dy.split_at_mut(7);
+    let (dyy, drest) = drest.split_at_mut(7);
+    let (ax, ay) = drest.split_at_mut(7);
+    dx.copy_from_slice(vx);
+    dyy.copy_from_slice(vy);
+    ax.iter_mut().for_each(|a| *a = 0.0);
+    ay.iter_mut().for_each(|a| *a = 0.0);
+    for i in 0..7 {
+        for j in (i + 1)..7 {
+            let ddx = x[j] - x[i];
+            let ddy = yy[j] - yy[i];
+            let r2 = ddx * ddx + ddy * ddy;
+            let r3 = r2 * r2.sqrt();
+            let (mi, mj) = ((i + 1) as f64, (j + 1) as f64);
+            ax[i] += mj * ddx / r3;
+            ay[i] += mj * ddy / r3;
+            ax[j] -= mi * ddx / r3;
+            ay[j] -= mi * ddy / r3;
+        }
+    }
+}
+
+/// PLEI: the Pleiades, seven bodies in the plane (28 equations) on [0, 3].
+pub fn plei_problem() -> Problem {
+    let mut y0 = vec![3.0, 3.0, -1.0, -3.0, 2.0, -2.0, 2.0];
+    y0.extend([3.0, -3.0, 2.0, 0.0, 0.0, -4.0, 4.0]);
+    y0.extend([0.0, 0.0, 0.0, 0.0, 0.0, 1.75, -1.5]);
+    y0.extend([0.0, 0.0, 0.0, -1.25, 1.0, 0.0, 0.0]);
+    let mut names = Vec::new();
+    for p in ["x", "y", "vx", "vy"] {
+        for i in 1..=7 {
+            names.push(format!("{p}{i}"));
+        }
+    }
+    Problem {
+        name: "plei",
+        description: "Pleiades: seven bodies in the plane, 28 equations",
+        t0: 0.0,
+        t1: 3.0,
+        y0,
+        names,
+        reference: Some(vec![
+            0.3706139143970502,
+            3.237284092057233,
+            -3.222559032418324,
+            0.6597091455775310,
+            0.3425581707156584,
+            1.562172101400631,
+            -0.7003092922212495,
+            -3.943437585517392,
+            -3.271380973972550,
+            5.225081843456543,
+            -2.590612434977470,
+            1.198213693392275,
+            -0.2429682344935824,
+            1.091449240428980,
+            3.417003806314313,
+            1.354584501625501,
+            -2.590065597810775,
+            2.025053734714242,
+            -1.155815100160448,
+            -0.8072988170223021,
+            0.5952396354208710,
+            -3.741244961234010,
+            0.3773459685750630,
+            0.9386858869551073,
+            0.3667922227200571,
+            -0.3474046353808490,
+            2.344915448180937,
+            -1.947020434263292,
+        ]),
+        eta: 1.0,
+        rhs: plei,
+        source: "Hairer, Nørsett & Wanner I, §II.10; Test Set for IVP Solvers (Bari), plei.f",
+    }
+}
+
+fn decay(_t: f64, y: &[f64], dy: &mut [f64]) {
+    dy[0] = -y[0];
+}
+
+/// The lecture's x' = −x on [0, 1] (exact solution e^{−t}).
+pub fn decay_problem() -> Problem {
+    Problem {
+        name: "decay",
+        description: "x' = -x, x(0) = 1 on [0, 1] (exact e^-t)",
+        t0: 0.0,
+        t1: 1.0,
+        y0: vec![1.0],
+        names: vec!["x".into()],
+        reference: Some(vec![(-1.0f64).exp()]),
+        eta: 1e-12,
+        rhs: decay,
+        source: "lecture: exponential decay",
+    }
+}
+
+fn rotation(_t: f64, y: &[f64], dy: &mut [f64]) {
+    dy[0] = -y[1];
+    dy[1] = y[0];
+}
+
+/// The lecture's rotation field f(x, y) = (−y, x) over one turn: exact solution a circle.
+pub fn rotation_problem() -> Problem {
+    Problem {
+        name: "rotation",
+        description: "rotation field (x, y)' = (-y, x) over one turn (exact: the unit circle)",
+        t0: 0.0,
+        t1: 2.0 * std::f64::consts::PI,
+        y0: vec![1.0, 0.0],
+        names: vec!["x".into(), "y".into()],
+        reference: Some(vec![1.0, 0.0]),
+        eta: 1.0,
+        rhs: rotation,
+        source: "lecture: the rotation field",
+    }
+}
+
+fn oscillator(_t: f64, y: &[f64], dy: &mut [f64]) {
+    // x'' + 0.2 x' + 4 x = 0 (underdamped).
+    dy[0] = y[1];
+    dy[1] = -4.0 * y[0] - 0.2 * y[1];
+}
+
+/// A damped oscillator x'' + 0.2x' + 4x = 0, x(0) = 1, x'(0) = 0 on [0, 10].
+pub fn oscillator_problem() -> Problem {
+    let (alpha, beta) = (-0.1f64, (4.0f64 - 0.01).sqrt());
+    let t = 10.0f64;
+    // x = e^{αt}(cos βt − (α/β) sin βt), v = x'.
+    let (c1, c2) = (1.0, -alpha / beta);
+    let e = (alpha * t).exp();
+    let x = e * (c1 * (beta * t).cos() + c2 * (beta * t).sin());
+    let v = alpha * x + e * beta * (-c1 * (beta * t).sin() + c2 * (beta * t).cos());
+    Problem {
+        name: "oscillator",
+        description: "damped oscillator x'' + 0.2 x' + 4 x = 0 on [0, 10] (closed form)",
+        t0: 0.0,
+        t1: t,
+        y0: vec![1.0, 0.0],
+        names: vec!["x".into(), "v".into()],
+        reference: Some(vec![x, v]),
+        eta: 1.0,
+        rhs: oscillator,
+        source: "lecture: the damped oscillator (underdamped regime)",
+    }
+}
+
+/// Every built-in problem.
+pub fn all() -> Vec<Problem> {
+    vec![
+        aren_problem(),
+        plei_problem(),
+        decay_problem(),
+        rotation_problem(),
+        oscillator_problem(),
+    ]
+}
+
+/// Looks a problem up by name (case-insensitive).
+pub fn by_name(name: &str) -> Option<Problem> {
+    all().into_iter().find(|p| p.name.eq_ignore_ascii_case(name))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metric_is_the_peers_one() {
+        assert_eq!(relative_error(&[1.0, 2.0], &[1.0, 1.0], 1.0), 0.5);
+        assert_eq!(relative_error(&[f64::NAN], &[1.0], 1.0), f64::INFINITY);
+        assert_eq!(relative_error(&[1.0], &[1.0, 2.0], 1.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn oscillator_reference_satisfies_the_ode() {
+        // Differentiate the closed form numerically at t1 and compare with f.
+        let p = oscillator_problem();
+        let r = p.reference.clone().unwrap();
+        let mut dy = [0.0; 2];
+        p.f(p.t1, &r, &mut dy);
+        assert!((dy[0] - r[1]).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,485 @@
+//! The driver: integrate over a span, write output at requested times from dense output
+//! (never by shortening steps), locate events, and return the solution with its
+//! statistics — or, on failure, the error together with everything computed before it.
+
+use crate::control::Options;
+use crate::integrator::Integrator;
+use crate::methods::Method;
+use crate::{Real, SolveError, State, Stats, System};
+
+/// Which points a solve returns.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Output<T> {
+    /// Only the end point.
+    End,
+    /// The start and every accepted step.
+    Steps,
+    /// These times (sorted in the direction of integration, inside the span), from
+    /// dense output.
+    At(Vec<T>),
+}
+
+impl<T: Real> Output<T> {
+    /// Uniformly spaced times `t0, t0 + dt, …` up to and including `t1`.
+    pub fn every(t0: T, t1: T, dt: T) -> Result<Self, SolveError> {
+        if !(dt.is_finite() && dt > T::zero()) {
+            return Err(SolveError::InvalidOption {
+                name: "every",
+                value: dt.as_f64(),
+                reason: "the output interval must be finite and > 0",
+            });
+        }
+        let span = (t1 - t0).abs();
+        let n = (span / dt + T::lit(1e-9)).floor().to_usize().unwrap_or(0);
+        if n > 100_000_000 {
+            return Err(SolveError::InvalidOption {
+                name: "every",
+                value: dt.as_f64(),
+                reason: "more than 1e8 output points",
+            });
+        }
+        let dir = if t1 >= t0 { T::one() } else { -T::one() };
+        let mut ts: Vec<T> = (0..=n).map(|i| t0 + dir * dt * T::lit(i as f64)).collect();
+        if let Some(&last) = ts.last() {
+            if (t1 - last).abs() > T::lit(1e-9) * dt {
+                ts.push(t1);
+            } else if let Some(l) = ts.last_mut() {
+                *l = t1;
+            }
+        }
+        Ok(Output::At(ts))
+    }
+}
+
+/// Which sign changes of an event function count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Direction {
+    /// Both.
+    #[default]
+    Any,
+    /// From negative to non-negative.
+    Rising,
+    /// From positive to non-positive.
+    Falling,
+}
+
+/// What happens after an event's action ran.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventAction {
+    /// Continue from the (possibly modified) state.
+    Continue,
+    /// End the integration at the event.
+    Stop,
+}
+
+/// The event callback types, named for readability.
+pub type EventFn<'a, T, S> = Box<dyn FnMut(T, &S) -> T + 'a>;
+/// An event's state-changing action.
+pub type ActionFn<'a, T, S> = Box<dyn FnMut(T, &mut S) -> EventAction + 'a>;
+
+/// An event: a root of g(t, x), with a direction, an optional state change and a
+/// terminal flag.
+pub struct Event<'a, T, S> {
+    /// The event function.
+    pub g: EventFn<'a, T, S>,
+    /// Which crossings count.
+    pub direction: Direction,
+    /// End the integration at the first crossing.
+    pub terminal: bool,
+    /// Called at the crossing with the state there; may change it (a bounce) and
+    /// decide whether to go on.
+    pub action: Option<ActionFn<'a, T, S>>,
+}
+
+impl<'a, T, S> Event<'a, T, S> {
+    /// A non-terminal event that only records crossings of `g`.
+    pub fn new(g: impl FnMut(T, &S) -> T + 'a) -> Self {
+        Self {
+            g: Box::new(g),
+            direction: Direction::Any,
+            terminal: false,
+            action: None,
+        }
+    }
+    /// Only crossings in this direction.
+    pub fn direction(mut self, d: Direction) -> Self {
+        self.direction = d;
+        self
+    }
+    /// Stop at the first crossing.
+    pub fn terminal(mut self) -> Self {
+        self.terminal = true;
+        self
+    }
+    /// Run `f` at each crossing (it may change the state and continue or stop).
+    pub fn action(mut self, f: impl FnMut(T, &mut S) -> EventAction + 'a) -> Self {
+        self.action = Some(Box::new(f));
+        self
+    }
+}
+
+/// One located event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventHit<T, S> {
+    /// Index of the event in the list given.
+    pub index: usize,
+    /// Where it happened.
+    pub t: T,
+    /// The state there, before any action changed it.
+    pub y: S,
+}
+
+/// The result of a solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution<T, S> {
+    /// Output times.
+    pub t: Vec<T>,
+    /// States at those times.
+    pub y: Vec<S>,
+    /// Located events, in time order.
+    pub events: Vec<EventHit<T, S>>,
+    /// Work done.
+    pub stats: Stats,
+    /// Name of the method used.
+    pub method: &'static str,
+}
+
+/// A failed solve: the error and everything computed before it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{error}")]
+pub struct Failure<T, S> {
+    /// What went wrong.
+    pub error: SolveError,
+    /// Output and events produced before the failure.
+    pub partial: Solution<T, S>,
+}
+
+/// Integrates `sys` from (t0, y0) to t1 with `method`.
+///
+/// ```
+/// use ode::{solve, Method, Options, Output};
+/// let f = |_t: f64, x: &[f64; 2], dx: &mut [f64; 2]| { dx[0] = x[1]; dx[1] = -x[0]; };
+/// let m = Method::by_name("dopri5").unwrap();
+/// let sol = solve(m, f, 0.0, [1.0, 0.0], 1.0, &Options::tol(1e-10, 1e-12), Output::End).unwrap();
+/// assert!((sol.y[0][0] - 1f64.cos()).abs() < 1e-9);
+/// ```
+pub fn solve<T: Real, S: State<T>, F: System<T, S>>(
+    method: Method,
+    sys: F,
+    t0: T,
+    y0: S,
+    t1: T,
+    opts: &Options<T>,
+    output: Output<T>,
+) -> Result<Solution<T, S>, Failure<T, S>> {
+    solve_with_events(method, sys, t0, y0, t1, opts, output, &mut [])
+}
+
+/// [`solve`] with events.
+pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
+    method: Method,
+    sys: F,
+    t0: T,
+    y0: S,
+    t1: T,
+    opts: &Options<T>,
+    output: Output<T>,
+    events: &mut [Event<'_, T, S>],
+) -> Result<Solution<T, S>, Failure<T, S>> {
+    let name = method.name();
+    let mut sol = Solution {
+        t: Vec::new(),
+        y: Vec::new(),
+        events: Vec::new(),
+        stats: Stats::default(),
+        method: name,
+    };
+    let fail = |error, sol| Failure {
+        error,
+        partial: sol,
+    };
+    let Method::Explicit(tab) = method;
+    let dir = if t1 >= t0 { T::one() } else { -T::one() };
+    let times: &[T] = match &output {
+        Output::At(ts) => ts,
+        _ => &[],
+    };
+    if let Err(e) = check_times(times, t0, t1, dir) {
+        return Err(fail(e, sol));
+    }
+    let mut it = match Integrator::new(tab, sys, t0, y0, t1, opts) {
+        Ok(it) => it,
+        Err(e) => return Err(fail(e, sol)),
+    };
+    let mut buf = it.y().clone();
+    let mut next_out = 0;
+    let emit_steps = matches!(output, Output::Steps);
+    if emit_steps {
+        sol.t.push(t0);
+        sol.y.push(it.y().clone());
+    }
+    while next_out < times.len() && (times[next_out] - t0) * dir <= T::zero() {
+        sol.t.push(times[next_out]);
+        sol.y.push(it.y().clone());
+        next_out += 1;
+    }
+    let mut gvals: Vec<T> = Vec::with_capacity(events.len());
+    for (i, ev) in events.iter_mut().enumerate() {
+        let g = (ev.g)(t0, it.y());
+        if !g.is_finite() {
+            return Err(fail(SolveError::NonFiniteEvent { index: i, t: t0.as_f64() }, sol));
+        }
+        gvals.push(g);
+    }
+    let substeps = opts.substeps;
+    let mut fresh_interval = true;
+    loop {
+        if let Some(m) = substeps {
+            // Fixed substeps per output interval: march to the next output time (or
+            // t1) in m equal steps, so output lands exactly on the grid.
+            if fresh_interval || it.finished() {
+                if (t1 - it.t()) * dir <= T::zero() {
+                    break;
+                }
+                let now = it.t();
+                let target = times
+                    .iter()
+                    .copied()
+                    .find(|&tq| (tq - now) * dir > T::zero())
+                    .unwrap_or(t1);
+                it.set_end(target);
+                it.set_step((target - now) / T::lit(m as f64));
+                fresh_interval = false;
+            }
+        } else if it.finished() {
+            break;
+        }
+        if let Err(e) = it.step() {
+            sol.stats = it.stats();
+            return Err(fail(e, sol));
+        }
+        let (ta, tb) = (it.t_prev(), it.t());
+        // Events inside [ta, tb].
+        let mut restarted = false;
+        if !events.is_empty() {
+            match scan_events(&mut it, events, &mut gvals, ta, tb, opts, &mut buf, &mut sol, times, &mut next_out, dir) {
+                Ok(EventOutcome::None) => {}
+                Ok(EventOutcome::Restarted) => restarted = true,
+                Ok(EventOutcome::Stopped) => {
+                    if matches!(output, Output::End) {
+                        sol.t.push(it.t());
+                        sol.y.push(it.y().clone());
+                    }
+                    sol.stats = it.stats();
+                    return Ok(sol);
+                }
+                Err(e) => {
+                    sol.stats = it.stats();
+                    return Err(fail(e, sol));
+                }
+            }
+        }
+        if !restarted {
+            while next_out < times.len() && (times[next_out] - tb) * dir <= T::zero() {
+                let tq = times[next_out];
+                it.dense(tq, &mut buf);
+                sol.t.push(tq);
+                sol.y.push(buf.clone());
+                next_out += 1;
+            }
+            if emit_steps {
+                sol.t.push(tb);
+                sol.y.push(it.y().clone());
+            }
+        }
+    }
+    if matches!(output, Output::End) {
+        sol.t.push(it.t());
+        sol.y.push(it.y().clone());
+    }
+    sol.stats = it.stats();
+    Ok(sol)
+}
+
+fn check_times<T: Real>(times: &[T], t0: T, t1: T, dir: T) -> Result<(), SolveError> {
+    let mut prev = t0;
+    for &t in times {
+        if !t.is_finite() {
+            return Err(SolveError::InvalidOption {
+                name: "output time",
+                value: t.as_f64(),
+                reason: "must be finite",
+            });
+        }
+        if (t - prev) * dir < T::zero() {
+            return Err(SolveError::InvalidOption {
+                name: "output time",
+                value: t.as_f64(),
+                reason: "output times must be sorted in the direction of integration and not before t0",
+            });
+        }
+        if (t - t1) * dir > T::zero() {
+            return Err(SolveError::InvalidOption {
+                name: "output time",
+                value: t.as_f64(),
+                reason: "output times must not lie beyond t1",
+            });
+        }
+        prev = t;
+    }
+    Ok(())
+}
+
+enum EventOutcome {
+    None,
+    Restarted,
+    Stopped,
+}
+
+fn crosses<T: Real>(dir: Direction, ga: T, gb: T) -> bool {
+    let rising = ga < T::zero() && gb >= T::zero();
+    let falling = ga > T::zero() && gb <= T::zero();
+    match dir {
+        Direction::Any => rising || falling,
+        Direction::Rising => rising,
+        Direction::Falling => falling,
+    }
+}
+
+/// Samples every event function at `event_samples` points of the step's dense output,
+/// locates the earliest crossing, and acts on it.
+#[allow(clippy::too_many_arguments)]
+fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
+    it: &mut Integrator<T, S, F>,
+    events: &mut [Event<'_, T, S>],
+    gvals: &mut [T],
+    ta: T,
+    tb: T,
+    opts: &Options<T>,
+    buf: &mut S,
+    sol: &mut Solution<T, S>,
+    times: &[T],
+    next_out: &mut usize,
+    dir: T,
+) -> Result<EventOutcome, SolveError> {
+    let m = opts.event_samples.max(1);
+    let h = tb - ta;
+    let mut t_lo = ta;
+    let mut g_lo: Vec<T> = gvals.to_vec();
+    for j in 1..=m {
+        let t_hi = if j == m { tb } else { ta + h * T::lit(j as f64 / m as f64) };
+        it.dense(t_hi, buf);
+        // Earliest crossing in (t_lo, t_hi] over all events.
+        let mut best: Option<(usize, T)> = None;
+        let mut g_hi: Vec<T> = Vec::with_capacity(events.len());
+        for (e, ev) in events.iter_mut().enumerate() {
+            let g = (ev.g)(t_hi, buf);
+            if !g.is_finite() {
+                return Err(SolveError::NonFiniteEvent { index: e, t: t_hi.as_f64() });
+            }
+            g_hi.push(g);
+            if crosses(ev.direction, g_lo[e], g) {
+                let root = locate(it, ev, t_lo, g_lo[e], t_hi, g, opts, buf)?;
+                if best.is_none_or(|(_, tb)| (root - tb) * dir < T::zero()) {
+                    best = Some((e, root));
+                }
+            }
+        }
+        if let Some((e, te)) = best {
+            it.dense(te, buf);
+            // Output due before the event.
+            while *next_out < times.len() && (times[*next_out] - te) * dir < T::zero() {
+                let tq = times[*next_out];
+                let mut tmp = buf.clone();
+                it.dense(tq, &mut tmp);
+                sol.t.push(tq);
+                sol.y.push(tmp);
+                *next_out += 1;
+            }
+            it.dense(te, buf);
+            sol.events.push(EventHit { index: e, t: te, y: buf.clone() });
+            let ev = &mut events[e];
+            let mut action = EventAction::Continue;
+            let changes = ev.action.is_some();
+            if let Some(act) = ev.action.as_mut() {
+                action = act(te, buf);
+            }
+            if ev.terminal || action == EventAction::Stop {
+                while *next_out < times.len() && (times[*next_out] - te) * dir <= T::zero() {
+                    sol.t.push(times[*next_out]);
+                    sol.y.push(buf.clone());
+                    *next_out += 1;
+                }
+                it.restart(te, buf)?;
+                it.set_end(te);
+                return Ok(EventOutcome::Stopped);
+            }
+            if changes {
+                it.restart(te, buf)?;
+                for (k, ev) in events.iter_mut().enumerate() {
+                    gvals[k] = (ev.g)(te, buf);
+                }
+                return Ok(EventOutcome::Restarted);
+            }
+            // A recording-only event: keep scanning the rest of this sub-interval's
+            // later part by moving the lower end to the root.
+            g_lo = g_hi;
+            t_lo = t_hi;
+            continue;
+        }
+        g_lo = g_hi;
+        t_lo = t_hi;
+    }
+    gvals.copy_from_slice(&g_lo);
+    Ok(EventOutcome::None)
+}
+
+/// Illinois (modified regula falsi) on g(t, dense(t)) over a bracket, to `event_tol`.
+/// Returns the end of the final bracket on the far side of the crossing.
+#[allow(clippy::too_many_arguments)]
+fn locate<T: Real, S: State<T>, F: System<T, S>>(
+    it: &mut Integrator<T, S, F>,
+    ev: &mut Event<'_, T, S>,
+    mut a: T,
+    mut ga: T,
+    mut b: T,
+    mut gb: T,
+    opts: &Options<T>,
+    buf: &mut S,
+) -> Result<T, SolveError> {
+    let tol = opts.event_tol * T::one().max(a.abs().max(b.abs()));
+    let mut side = 0i8;
+    for _ in 0..200 {
+        if (b - a).abs() <= tol || gb == T::zero() {
+            break;
+        }
+        let mut c = (a * gb - b * ga) / (gb - ga);
+        // Keep the secant point strictly inside; fall back to bisection otherwise.
+        let lo = a.min(b);
+        let hi = a.max(b);
+        if !(c > lo && c < hi) {
+            c = (a + b) / (T::one() + T::one());
+        }
+        it.dense(c, buf);
+        let gc = (ev.g)(c, buf);
+        if !gc.is_finite() {
+            return Err(SolveError::NonFiniteEvent { index: 0, t: c.as_f64() });
+        }
+        if (gc < T::zero()) == (ga < T::zero()) && gc != T::zero() {
+            a = c;
+            ga = gc;
+            if side == -1 {
+                gb = gb / (T::one() + T::one());
+            }
+            side = -1;
+        } else {
+            b = c;
+            gb = gc;
+            if side == 1 {
+                ga = ga / (T::one() + T::one());
+            }
+            side = 1;
+        }
+    }
+    Ok(b)
+}

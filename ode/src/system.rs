@@ -1,0 +1,37 @@
+//! The right-hand side f(t, x) of dx/dt = f(t, x).
+
+use crate::{Real, State};
+
+/// A first-order system dx/dt = f(t, x), evaluated in place.
+///
+/// Plain closures `FnMut(t, &x, &mut dxdt)` implement it, so most users never name it:
+///
+/// ```
+/// use ode::System;
+/// let mut decay = |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -x[0];
+/// let mut out = vec![0.0];
+/// decay.rhs(0.0, &vec![2.0], &mut out);
+/// assert_eq!(out, vec![-2.0]);
+/// ```
+pub trait System<T: Real, S: State<T>> {
+    /// Writes f(t, x) into `dxdt`. Must not allocate if the integration is to stay
+    /// allocation-free.
+    fn rhs(&mut self, t: T, x: &S, dxdt: &mut S);
+
+    /// Whether [`System::jacobian`] is implemented (implicit methods fall back to finite
+    /// differences otherwise).
+    fn has_jacobian(&self) -> bool {
+        false
+    }
+
+    /// Writes ∂f/∂x at (t, x) into `jac`, an n×n column-major matrix. Only called when
+    /// [`System::has_jacobian`] returns true.
+    fn jacobian(&mut self, _t: T, _x: &S, _jac: &mut [T]) {}
+}
+
+impl<T: Real, S: State<T>, F: FnMut(T, &S, &mut S)> System<T, S> for F {
+    #[inline]
+    fn rhs(&mut self, t: T, x: &S, dxdt: &mut S) {
+        self(t, x, dxdt)
+    }
+}
