@@ -50,6 +50,10 @@ pub struct Integrator<T: Real, S: State<T>, F: System<T, S>> {
     extras_ready: bool,
     stats: Stats,
     finished: bool,
+    /// Error norm of the last attempted step.
+    last_err: T,
+    /// Component that was not finite in the last rejected attempt, if any.
+    nan_index: Option<usize>,
 }
 
 impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
@@ -129,6 +133,8 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             extras_ready: false,
             stats,
             finished: t0 == t1,
+            last_err: T::zero(),
+            nan_index: None,
         };
         std::mem::swap(&mut it.k, &mut k);
         it.h = match (opts.h, opts.h0) {
@@ -217,6 +223,11 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
     pub fn next_step(&self) -> T {
         self.h
     }
+    /// Error norm of the last attempted step (weighted RMS of the embedded estimate;
+    /// 0 for methods without one, NaN if a stage was not finite).
+    pub fn error_estimate(&self) -> T {
+        self.last_err
+    }
     /// Counters so far.
     pub fn stats(&self) -> Stats {
         self.stats
@@ -304,6 +315,12 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             }
             let tiny = T::lit(16.0) * eps * self.t.abs().max(T::min_positive_value().sqrt());
             if !last && (h.abs() <= tiny || h.abs() < self.opts.h_min) {
+                if let Some(index) = self.nan_index {
+                    return Err(SolveError::NonFiniteDerivative {
+                        t: self.t.as_f64(),
+                        index,
+                    });
+                }
                 return Err(SolveError::StepSizeUnderflow {
                     t: self.t.as_f64(),
                     h: h.as_f64(),
@@ -324,6 +341,12 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
                 &mut self.stats.rhs_evals,
             );
             self.stats.steps += 1;
+            self.last_err = err;
+            self.nan_index = if err.is_nan() {
+                self.ynew.first_non_finite().or(Some(0))
+            } else {
+                None
+            };
             if !self.adaptive {
                 if let Some(i) = self.ynew.first_non_finite() {
                     return Err(SolveError::NonFiniteState {

@@ -15,7 +15,9 @@ pub trait Real:
     /// the value the result is NaN, which every caller's finiteness check then reports.
     #[inline(always)]
     fn lit(x: f64) -> Self {
-        Self::from_f64(x).unwrap_or_else(Self::nan)
+        // NumCast rather than FromPrimitive::from_f64: the latter's default truncates
+        // to an integer for types that do not override it (double-double types do not).
+        <Self as num_traits::NumCast>::from(x).unwrap_or_else(Self::nan)
     }
 
     /// The value as `f64`, for error messages and statistics (NaN when unrepresentable).

@@ -346,8 +346,92 @@ fn crosses<T: Real>(dir: Direction, ga: T, gb: T) -> bool {
     }
 }
 
-/// Samples every event function at `event_samples` points of the step's dense output,
-/// locates the earliest crossing, and acts on it.
+/// Evaluates event `ev` at time `t` on the last step's dense output.
+fn g_at<T: Real, S: State<T>, F: System<T, S>>(
+    it: &mut Integrator<T, S, F>,
+    ev: &mut Event<'_, T, S>,
+    index: usize,
+    t: T,
+    buf: &mut S,
+) -> Result<T, SolveError> {
+    it.dense(t, buf);
+    let g = (ev.g)(t, buf);
+    if g.is_finite() {
+        Ok(g)
+    } else {
+        Err(SolveError::NonFiniteEvent { index, t: t.as_f64() })
+    }
+}
+
+/// Roots of one event inside `[a, b]` where g keeps its sign at both ends: if |g|
+/// heads towards zero at `a` and away from it at `b`, a golden-section search for the
+/// extremum between decides whether g dips through zero (two roots) or not. This is
+/// what catches pairs of roots closer together than the sampling (SciPy misses them).
+#[allow(clippy::too_many_arguments)]
+fn dip_brackets<T: Real, S: State<T>, F: System<T, S>>(
+    it: &mut Integrator<T, S, F>,
+    ev: &mut Event<'_, T, S>,
+    index: usize,
+    a: T,
+    ga: T,
+    b: T,
+    gb: T,
+    tol: T,
+    buf: &mut S,
+) -> Result<Option<(T, T, T)>, SolveError> {
+    if ga == T::zero() || gb == T::zero() || (ga > T::zero()) != (gb > T::zero()) {
+        return Ok(None);
+    }
+    let s = if ga > T::zero() { T::one() } else { -T::one() };
+    let d = (b - a) * T::lit(1e-4);
+    let ga2 = g_at(it, ev, index, a + d, buf)?;
+    let gb2 = g_at(it, ev, index, b - d, buf)?;
+    if s * ga2 <= T::zero() {
+        return Ok(Some((a, a + d, ga2)));
+    }
+    if s * gb2 <= T::zero() {
+        return Ok(Some((a, b - d, gb2)));
+    }
+    // Towards zero at a (s·g falls) and away at b (s·g rises): a minimum of s·g between.
+    if !(s * (ga2 - ga) < T::zero() && s * (gb - gb2) > T::zero()) {
+        return Ok(None);
+    }
+    let r = T::lit(0.618_033_988_749_894_9);
+    let (mut lo, mut hi) = (a + d, b - d);
+    let mut x1 = hi - r * (hi - lo);
+    let mut x2 = lo + r * (hi - lo);
+    let mut f1 = s * g_at(it, ev, index, x1, buf)?;
+    let mut f2 = s * g_at(it, ev, index, x2, buf)?;
+    for _ in 0..200 {
+        if f1 <= T::zero() {
+            return Ok(Some((a, x1, s * f1)));
+        }
+        if f2 <= T::zero() {
+            return Ok(Some((a, x2, s * f2)));
+        }
+        if (hi - lo).abs() <= tol {
+            break;
+        }
+        if f1 < f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - r * (hi - lo);
+            f1 = s * g_at(it, ev, index, x1, buf)?;
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + r * (hi - lo);
+            f2 = s * g_at(it, ev, index, x2, buf)?;
+        }
+    }
+    Ok(None)
+}
+
+/// Finds every crossing of every event inside the last step `[ta, tb]`, then handles
+/// them in time order: recording-only events are logged; the first event with an
+/// action or a terminal flag ends the scan (restarting or stopping the integration).
 #[allow(clippy::too_many_arguments)]
 fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
     it: &mut Integrator<T, S, F>,
@@ -364,73 +448,74 @@ fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
 ) -> Result<EventOutcome, SolveError> {
     let m = opts.event_samples.max(1);
     let h = tb - ta;
-    let mut t_lo = ta;
-    let mut g_lo: Vec<T> = gvals.to_vec();
-    for j in 1..=m {
-        let t_hi = if j == m { tb } else { ta + h * T::lit(j as f64 / m as f64) };
-        it.dense(t_hi, buf);
-        // Earliest crossing in (t_lo, t_hi] over all events.
-        let mut best: Option<(usize, T)> = None;
-        let mut g_hi: Vec<T> = Vec::with_capacity(events.len());
-        for (e, ev) in events.iter_mut().enumerate() {
-            let g = (ev.g)(t_hi, buf);
-            if !g.is_finite() {
-                return Err(SolveError::NonFiniteEvent { index: e, t: t_hi.as_f64() });
-            }
-            g_hi.push(g);
-            if crosses(ev.direction, g_lo[e], g) {
-                let root = locate(it, ev, t_lo, g_lo[e], t_hi, g, opts, buf)?;
-                if best.is_none_or(|(_, tb)| (root - tb) * dir < T::zero()) {
-                    best = Some((e, root));
+    let tol = opts.event_tol * T::one().max(ta.abs().max(tb.abs()));
+    let mut roots: Vec<(T, usize)> = Vec::new();
+    for (e, ev) in events.iter_mut().enumerate() {
+        let mut t_lo = ta;
+        let mut g_lo = gvals[e];
+        for j in 1..=m {
+            let t_hi = if j == m { tb } else { ta + h * T::lit(j as f64 / m as f64) };
+            let g_hi = g_at(it, ev, e, t_hi, buf)?;
+            if crosses(ev.direction, g_lo, g_hi) {
+                roots.push((locate(it, ev, e, t_lo, g_lo, t_hi, g_hi, opts, buf)?, e));
+            } else if let Some((a, mid, gm)) = dip_brackets(it, ev, e, t_lo, g_lo, t_hi, g_hi, tol, buf)? {
+                // g dips through zero at `mid`: one crossing on each side.
+                if crosses(ev.direction, g_lo, gm) {
+                    roots.push((locate(it, ev, e, a, g_lo, mid, gm, opts, buf)?, e));
+                }
+                if crosses(ev.direction, gm, g_hi) {
+                    roots.push((locate(it, ev, e, mid, gm, t_hi, g_hi, opts, buf)?, e));
                 }
             }
-        }
-        if let Some((e, te)) = best {
-            it.dense(te, buf);
-            // Output due before the event.
-            while *next_out < times.len() && (times[*next_out] - te) * dir < T::zero() {
-                let tq = times[*next_out];
-                let mut tmp = buf.clone();
-                it.dense(tq, &mut tmp);
-                sol.t.push(tq);
-                sol.y.push(tmp);
-                *next_out += 1;
-            }
-            it.dense(te, buf);
-            sol.events.push(EventHit { index: e, t: te, y: buf.clone() });
-            let ev = &mut events[e];
-            let mut action = EventAction::Continue;
-            let changes = ev.action.is_some();
-            if let Some(act) = ev.action.as_mut() {
-                action = act(te, buf);
-            }
-            if ev.terminal || action == EventAction::Stop {
-                while *next_out < times.len() && (times[*next_out] - te) * dir <= T::zero() {
-                    sol.t.push(times[*next_out]);
-                    sol.y.push(buf.clone());
-                    *next_out += 1;
-                }
-                it.restart(te, buf)?;
-                it.set_end(te);
-                return Ok(EventOutcome::Stopped);
-            }
-            if changes {
-                it.restart(te, buf)?;
-                for (k, ev) in events.iter_mut().enumerate() {
-                    gvals[k] = (ev.g)(te, buf);
-                }
-                return Ok(EventOutcome::Restarted);
-            }
-            // A recording-only event: keep scanning the rest of this sub-interval's
-            // later part by moving the lower end to the root.
-            g_lo = g_hi;
             t_lo = t_hi;
+            g_lo = g_hi;
+        }
+        gvals[e] = g_lo;
+    }
+    roots.sort_by(|x, y| {
+        (x.0 * dir)
+            .partial_cmp(&(y.0 * dir))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    for (te, e) in roots {
+        // Output due before the event.
+        while *next_out < times.len() && (times[*next_out] - te) * dir < T::zero() {
+            let tq = times[*next_out];
+            it.dense(tq, buf);
+            sol.t.push(tq);
+            sol.y.push(buf.clone());
+            *next_out += 1;
+        }
+        it.dense(te, buf);
+        sol.events.push(EventHit { index: e, t: te, y: buf.clone() });
+        let ev = &mut events[e];
+        if !ev.terminal && ev.action.is_none() {
             continue;
         }
-        g_lo = g_hi;
-        t_lo = t_hi;
+        let mut action = EventAction::Continue;
+        if let Some(act) = ev.action.as_mut() {
+            action = act(te, buf);
+        }
+        if ev.terminal || action == EventAction::Stop {
+            while *next_out < times.len() && (times[*next_out] - te) * dir <= T::zero() {
+                sol.t.push(times[*next_out]);
+                sol.y.push(buf.clone());
+                *next_out += 1;
+            }
+            it.restart(te, buf)?;
+            it.set_end(te);
+            return Ok(EventOutcome::Stopped);
+        }
+        it.restart(te, buf)?;
+        for (k, ev) in events.iter_mut().enumerate() {
+            let g = (ev.g)(te, buf);
+            if !g.is_finite() {
+                return Err(SolveError::NonFiniteEvent { index: k, t: te.as_f64() });
+            }
+            gvals[k] = g;
+        }
+        return Ok(EventOutcome::Restarted);
     }
-    gvals.copy_from_slice(&g_lo);
     Ok(EventOutcome::None)
 }
 
@@ -440,6 +525,7 @@ fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
 fn locate<T: Real, S: State<T>, F: System<T, S>>(
     it: &mut Integrator<T, S, F>,
     ev: &mut Event<'_, T, S>,
+    index: usize,
     mut a: T,
     mut ga: T,
     mut b: T,
@@ -460,11 +546,7 @@ fn locate<T: Real, S: State<T>, F: System<T, S>>(
         if !(c > lo && c < hi) {
             c = (a + b) / (T::one() + T::one());
         }
-        it.dense(c, buf);
-        let gc = (ev.g)(c, buf);
-        if !gc.is_finite() {
-            return Err(SolveError::NonFiniteEvent { index: 0, t: c.as_f64() });
-        }
+        let gc = g_at(it, ev, index, c, buf)?;
         if (gc < T::zero()) == (ga < T::zero()) && gc != T::zero() {
             a = c;
             ga = gc;
