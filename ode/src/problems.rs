@@ -76,6 +76,16 @@ pub fn relative_error(y: &[f64], reference: &[f64], eta: f64) -> f64 {
 pub const AREN_T: f64 = 17.065_216_560_157_962_558_891_720_624_9;
 const AREN_Y0: [f64; 4] = [0.994, 0.0, 0.0, -2.001_585_106_379_082_522_405_378_622_24];
 
+/// The AREN right-hand side over slices (for callers that use their own state type).
+pub fn aren_problem_rhs(t: f64, y: &[f64], dy: &mut [f64]) {
+    aren(t, y, dy)
+}
+
+/// The PLEI right-hand side over slices.
+pub fn plei_problem_rhs(t: f64, y: &[f64], dy: &mut [f64]) {
+    plei(t, y, dy)
+}
+
 fn aren(_t: f64, y: &[f64], dy: &mut [f64]) {
     let mu = 0.012277471;
     let mup = 1.0 - mu;

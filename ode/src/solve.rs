@@ -453,6 +453,12 @@ fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
     for (e, ev) in events.iter_mut().enumerate() {
         let mut t_lo = ta;
         let mut g_lo = gvals[e];
+        if g_lo == T::zero() {
+            // Just after an event g sits on zero; take its sign from a point slightly
+            // later, so a crossing back within the first sub-interval is not lost.
+            t_lo = ta + h * T::lit(1e-6 / m as f64);
+            g_lo = g_at(it, ev, e, t_lo, buf)?;
+        }
         for j in 1..=m {
             let t_hi = if j == m { tb } else { ta + h * T::lit(j as f64 / m as f64) };
             let g_hi = g_at(it, ev, e, t_hi, buf)?;
