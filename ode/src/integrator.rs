@@ -355,7 +355,16 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
                         h: h.abs().as_f64(),
                     });
                 }
-                self.accept(h, last)?;
+                // In fixed-step mode an overflowing derivative means the step is beyond
+                // the method's stability limit: say so.
+                self.accept(h, last).map_err(|e| match e {
+                    SolveError::NonFiniteDerivative { t, index } => SolveError::NonFiniteState {
+                        t,
+                        index,
+                        h: h.abs().as_f64(),
+                    },
+                    e => e,
+                })?;
                 return Ok(self.t);
             }
             if err <= T::one() {
