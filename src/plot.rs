@@ -12,25 +12,51 @@ pub fn plot(
     series: &[(String, Vec<f64>)],
     phase: Option<(usize, usize)>,
 ) -> Result<(), String> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         }
     }
     // Draw to a temporary name, then rename: a plot is either complete or absent.
     let tmp = path.with_extension(format!("partial.{ext}"));
     let res = match ext.as_str() {
-        "png" => draw(BitMapBackend::new(&tmp, (1000, 700)).into_drawing_area(), title, t, series, phase),
-        "svg" => draw(SVGBackend::new(&tmp, (1000, 700)).into_drawing_area(), title, t, series, phase),
-        _ => return Err(format!("--plot {}: the file must end in .png or .svg", path.display())),
+        "png" => draw(
+            BitMapBackend::new(&tmp, (1000, 700)).into_drawing_area(),
+            title,
+            t,
+            series,
+            phase,
+        ),
+        "svg" => draw(
+            SVGBackend::new(&tmp, (1000, 700)).into_drawing_area(),
+            title,
+            t,
+            series,
+            phase,
+        ),
+        _ => {
+            return Err(format!(
+                "--plot {}: the file must end in .png or .svg",
+                path.display()
+            ))
+        }
     };
     res.map_err(|e| format!("plotting {}: {e}", path.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
 }
 
 fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = v.filter(|x| x.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let (lo, hi) = v
+        .filter(|x| x.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
     if !lo.is_finite() {
         return (-1.0, 1.0);
     }
@@ -80,11 +106,21 @@ where
     let plotted: Vec<(String, Vec<(f64, f64)>)> = match phase {
         Some((i, j)) => vec![(
             format!("{} vs {}", series[j].0, series[i].0),
-            series[i].1.iter().copied().zip(series[j].1.iter().copied()).collect(),
+            series[i]
+                .1
+                .iter()
+                .copied()
+                .zip(series[j].1.iter().copied())
+                .collect(),
         )],
         None => series
             .iter()
-            .map(|(n, v)| (n.clone(), t.iter().copied().zip(v.iter().copied()).collect()))
+            .map(|(n, v)| {
+                (
+                    n.clone(),
+                    t.iter().copied().zip(v.iter().copied()).collect(),
+                )
+            })
             .collect(),
     };
     for (k, (name, pts)) in plotted.into_iter().enumerate() {
@@ -93,7 +129,9 @@ where
             .draw_series(LineSeries::new(pts, color.stroke_width(2)))
             .map_err(|x| e(&x))?
             .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()

@@ -95,10 +95,12 @@ fn assignments(items: &[String], what: &str, into: &mut Vec<(String, f64)>) -> R
                 .split_once('=')
                 .ok_or_else(|| bad(format!("--{what} '{part}': expected NAME=VALUE")))?;
             let name = name.trim().to_string();
-            let v: f64 = value
-                .trim()
-                .parse()
-                .map_err(|_| bad(format!("--{what} {name}: '{}' is not a number", value.trim())))?;
+            let v: f64 = value.trim().parse().map_err(|_| {
+                bad(format!(
+                    "--{what} {name}: '{}' is not a number",
+                    value.trim()
+                ))
+            })?;
             if !v.is_finite() {
                 return Err(bad(format!("--{what} {name} = {v} is not finite")));
             }
@@ -123,19 +125,34 @@ impl Typed {
         let mut names = Vec::new();
         let mut rhs = Vec::new();
         for (k, eq) in eqs.iter().enumerate() {
-            let (lhs, r) = eq
-                .split_once('=')
-                .ok_or_else(|| bad(format!("equation {} \"{eq}\": expected NAME' = EXPR", k + 1)))?;
+            let (lhs, r) = eq.split_once('=').ok_or_else(|| {
+                bad(format!(
+                    "equation {} \"{eq}\": expected NAME' = EXPR",
+                    k + 1
+                ))
+            })?;
             let lhs = lhs.trim();
             let name = lhs.strip_suffix('\'').map(str::trim).unwrap_or("");
-            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') || name.starts_with(|c: char| c.is_ascii_digit()) {
-                return Err(bad(format!("equation {} \"{eq}\": the left side must be NAME' (got '{lhs}')", k + 1)));
+            if name.is_empty()
+                || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                || name.starts_with(|c: char| c.is_ascii_digit())
+            {
+                return Err(bad(format!(
+                    "equation {} \"{eq}\": the left side must be NAME' (got '{lhs}')",
+                    k + 1
+                )));
             }
             if names.iter().any(|n| n == name) {
-                return Err(bad(format!("equation {} \"{eq}\": {name}' is defined twice", k + 1)));
+                return Err(bad(format!(
+                    "equation {} \"{eq}\": {name}' is defined twice",
+                    k + 1
+                )));
             }
             if name == "t" || name == "pi" {
-                return Err(bad(format!("equation {} \"{eq}\": '{name}' is reserved", k + 1)));
+                return Err(bad(format!(
+                    "equation {} \"{eq}\": '{name}' is reserved",
+                    k + 1
+                )));
             }
             names.push(name.to_string());
             rhs.push((eq.clone(), r.to_string(), lhs.len() + 1));
@@ -161,7 +178,11 @@ impl Typed {
             })?;
             exprs.push(e);
         }
-        Ok(Self { names, exprs, params: params.iter().map(|p| p.1).collect() })
+        Ok(Self {
+            names,
+            exprs,
+            params: params.iter().map(|p| p.1).collect(),
+        })
     }
 
     /// The right-hand side: writes the state, params and t into one slot vector that
@@ -185,13 +206,16 @@ impl Typed {
 pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
     let mut file = ProblemFile::default();
     if let Some(path) = &a.file {
-        let text = std::fs::read_to_string(path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
         file = toml::from_str(&text).map_err(|e| bad(format!("{}: {e}", path.display())))?;
     }
     let mut eqs = a.eq.clone();
     if let Some(fe) = file.equations.take() {
         if !eqs.is_empty() {
-            return Err(bad("equations given both in the problem file and with --eq"));
+            return Err(bad(
+                "equations given both in the problem file and with --eq",
+            ));
         }
         eqs = fe;
     }
@@ -235,16 +259,24 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
             opts.h = Some(h);
         }
     } else if !method.is_adaptive() {
-        return Err(bad(format!("method '{}' has fixed steps: give --h", method.name())));
+        return Err(bad(format!(
+            "method '{}' has fixed steps: give --h",
+            method.name()
+        )));
     }
 
     match (problem_name, eqs.is_empty()) {
         (Some(_), false) => Err(bad("give either --problem or equations, not both")),
-        (None, true) => Err(bad("nothing to solve: give --eq \"x' = ...\", --problem NAME or a problem file")),
+        (None, true) => Err(bad(
+            "nothing to solve: give --eq \"x' = ...\", --problem NAME or a problem file",
+        )),
         (Some(name), true) => {
             let p = ode::problems::by_name(&name).ok_or_else(|| {
                 let known: Vec<&str> = ode::problems::all().iter().map(|p| p.name).collect();
-                bad(format!("unknown problem '{name}' (known: {})", known.join(", ")))
+                bad(format!(
+                    "unknown problem '{name}' (known: {})",
+                    known.join(", ")
+                ))
             })?;
             if !init.is_empty() || !params.is_empty() {
                 return Err(bad("--init and --param do not apply to a built-in problem"));
@@ -260,7 +292,10 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
             let typed = Typed::new(&eqs, &params)?;
             for (n, _) in &init {
                 if !typed.names.contains(n) {
-                    return Err(bad(format!("--init {n}: '{n}' is not a state variable (have: {})", typed.names.join(", "))));
+                    return Err(bad(format!(
+                        "--init {n}: '{n}' is not a state variable (have: {})",
+                        typed.names.join(", ")
+                    )));
                 }
             }
             let y0: Vec<f64> = typed
@@ -270,7 +305,11 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
                     init.iter()
                         .find(|(k, _)| k == n)
                         .map(|(_, v)| *v)
-                        .ok_or_else(|| bad(format!("missing initial value for '{n}' (add --init {n}=VALUE)")))
+                        .ok_or_else(|| {
+                            bad(format!(
+                                "missing initial value for '{n}' (add --init {n}=VALUE)"
+                            ))
+                        })
                 })
                 .collect::<Result<_, _>>()?;
             let t0 = t0_in.unwrap_or(0.0);
@@ -318,7 +357,15 @@ fn finish(
     let (sol, err) = match res {
         Ok(s) => (s, None),
         Err(f) => {
-            if matches!(f.error, ode::SolveError::InvalidOption { .. } | ode::SolveError::DimensionMismatch { .. } | ode::SolveError::NonFiniteInitial { .. } | ode::SolveError::NonFiniteSpan { .. } | ode::SolveError::EmptyState | ode::SolveError::Unsupported { .. }) {
+            if matches!(
+                f.error,
+                ode::SolveError::InvalidOption { .. }
+                    | ode::SolveError::DimensionMismatch { .. }
+                    | ode::SolveError::NonFiniteInitial { .. }
+                    | ode::SolveError::NonFiniteSpan { .. }
+                    | ode::SolveError::EmptyState
+                    | ode::SolveError::Unsupported { .. }
+            ) {
                 return Err(bad(f.error.to_string()));
             }
             (f.partial, Some(f.error))
@@ -327,7 +374,10 @@ fn finish(
     let text = if a.format == "json" {
         let mut y = serde_json::Map::new();
         for (k, n) in names.iter().enumerate() {
-            y.insert(n.clone(), sol.y.iter().map(|v| v[k]).collect::<Vec<f64>>().into());
+            y.insert(
+                n.clone(),
+                sol.y.iter().map(|v| v[k]).collect::<Vec<f64>>().into(),
+            );
         }
         let s = sol.stats;
         let mut doc = serde_json::json!({
@@ -365,12 +415,13 @@ fn finish(
     if let Some(p) = &a.plot {
         let phase = match &a.phase {
             Some(s) => {
-                let (x, y) = s.split_once(',').ok_or_else(|| bad(format!("--phase '{s}': expected X,Y")))?;
+                let (x, y) = s
+                    .split_once(',')
+                    .ok_or_else(|| bad(format!("--phase '{s}': expected X,Y")))?;
                 let idx = |v: &str| {
-                    names
-                        .iter()
-                        .position(|n| n == v.trim())
-                        .ok_or_else(|| bad(format!("--phase: '{}' is not a state variable", v.trim())))
+                    names.iter().position(|n| n == v.trim()).ok_or_else(|| {
+                        bad(format!("--phase: '{}' is not a state variable", v.trim()))
+                    })
                 };
                 Some((idx(x)?, idx(y)?))
             }
@@ -394,7 +445,8 @@ fn finish(
 fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), Outcome> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(|e| bad(format!("cannot create {}: {e}", dir.display())))?;
+            std::fs::create_dir_all(dir)
+                .map_err(|e| bad(format!("cannot create {}: {e}", dir.display())))?;
         }
     }
     let tmp = path.with_extension("partial");

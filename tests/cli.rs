@@ -3,13 +3,40 @@
 use std::process::Command;
 
 fn tangent(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tangent")).args(args).output().unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+    let out = Command::new(env!("CARGO_BIN_EXE_tangent"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 #[test]
 fn solve_json_matches_the_closed_form() {
-    let (code, out, _) = tangent(&["solve", "--eq", "x' = v", "--eq", "v' = -k*x", "--init", "x=1,v=0", "--param", "k=4", "--t1", "1", "--method", "dopri5", "--rtol", "1e-10", "--atol", "1e-12", "--format", "json"]);
+    let (code, out, _) = tangent(&[
+        "solve",
+        "--eq",
+        "x' = v",
+        "--eq",
+        "v' = -k*x",
+        "--init",
+        "x=1,v=0",
+        "--param",
+        "k=4",
+        "--t1",
+        "1",
+        "--method",
+        "dopri5",
+        "--rtol",
+        "1e-10",
+        "--atol",
+        "1e-12",
+        "--format",
+        "json",
+    ]);
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "ok");
@@ -20,7 +47,10 @@ fn solve_json_matches_the_closed_form() {
 
 #[test]
 fn solve_csv_at_requested_times() {
-    let (code, out, _) = tangent(&["solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--at", "0,0.5,1", "--rtol", "1e-10", "--atol", "1e-12"]);
+    let (code, out, _) = tangent(&[
+        "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--at", "0,0.5,1", "--rtol",
+        "1e-10", "--atol", "1e-12",
+    ]);
     assert_eq!(code, 0);
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines[0], "t,x");
@@ -31,13 +61,34 @@ fn solve_csv_at_requested_times() {
 
 #[test]
 fn built_in_problem_and_backward_integration() {
-    let (code, out, _) = tangent(&["solve", "--problem", "aren", "--method", "dop853", "--rtol", "1e-12", "--atol", "1e-12", "--format", "json"]);
+    let (code, out, _) = tangent(&[
+        "solve",
+        "--problem",
+        "aren",
+        "--method",
+        "dop853",
+        "--rtol",
+        "1e-12",
+        "--atol",
+        "1e-12",
+        "--format",
+        "json",
+    ]);
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!((v["y"]["y1"][0].as_f64().unwrap() - 0.994).abs() < 1e-7);
-    let (code, out, _) = tangent(&["solve", "--eq", "x' = x", "--init", "x=1", "--t0", "1", "--t1", "0", "--rtol", "1e-10", "--atol", "1e-12"]);
+    let (code, out, _) = tangent(&[
+        "solve", "--eq", "x' = x", "--init", "x=1", "--t0", "1", "--t1", "0", "--rtol", "1e-10",
+        "--atol", "1e-12",
+    ]);
     assert_eq!(code, 0);
-    let last: Vec<f64> = out.lines().nth(1).unwrap().split(',').map(|s| s.parse().unwrap()).collect();
+    let last: Vec<f64> = out
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
     assert_eq!(last[0], 0.0);
     assert!((last[1] - (-1f64).exp()).abs() < 1e-9);
 }
@@ -45,13 +96,48 @@ fn built_in_problem_and_backward_integration() {
 #[test]
 fn bad_input_exits_2_with_a_message_naming_the_problem() {
     let cases: [(&[&str], &str); 7] = [
-        (&["solve", "--eq", "x' = x + * 2", "--init", "x=1", "--t1", "1"], "token '*'"),
-        (&["solve", "--eq", "x' = y", "--init", "x=1", "--t1", "1"], "unknown variable 'y'"),
-        (&["solve", "--eq", "x' = -x", "--eq", "y' = x", "--init", "x=1", "--t1", "1"], "missing initial value for 'y'"),
-        (&["solve", "--eq", "x' = -x", "--init", "x=1,x=2", "--t1", "1"], "x is given twice"),
-        (&["solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--rtol", "-1"], "rtol"),
-        (&["solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--method", "nope"], "unknown method 'nope'"),
-        (&["solve", "--eq", "x' = -x", "--init", "z=1", "--t1", "1"], "'z' is not a state variable"),
+        (
+            &[
+                "solve",
+                "--eq",
+                "x' = x + * 2",
+                "--init",
+                "x=1",
+                "--t1",
+                "1",
+            ],
+            "token '*'",
+        ),
+        (
+            &["solve", "--eq", "x' = y", "--init", "x=1", "--t1", "1"],
+            "unknown variable 'y'",
+        ),
+        (
+            &[
+                "solve", "--eq", "x' = -x", "--eq", "y' = x", "--init", "x=1", "--t1", "1",
+            ],
+            "missing initial value for 'y'",
+        ),
+        (
+            &["solve", "--eq", "x' = -x", "--init", "x=1,x=2", "--t1", "1"],
+            "x is given twice",
+        ),
+        (
+            &[
+                "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--rtol", "-1",
+            ],
+            "rtol",
+        ),
+        (
+            &[
+                "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--method", "nope",
+            ],
+            "unknown method 'nope'",
+        ),
+        (
+            &["solve", "--eq", "x' = -x", "--init", "z=1", "--t1", "1"],
+            "'z' is not a state variable",
+        ),
     ];
     for (args, needle) in cases {
         let (code, _, err) = tangent(args);
@@ -63,7 +149,9 @@ fn bad_input_exits_2_with_a_message_naming_the_problem() {
 
 #[test]
 fn solver_failure_exits_3_and_keeps_the_output() {
-    let (code, out, err) = tangent(&["solve", "--eq", "x' = x^2", "--init", "x=1", "--t1", "2", "--steps", "--format", "json"]);
+    let (code, out, err) = tangent(&[
+        "solve", "--eq", "x' = x^2", "--init", "x=1", "--t1", "2", "--steps", "--format", "json",
+    ]);
     assert_eq!(code, 3, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "error");
@@ -77,12 +165,39 @@ fn methods_json_lists_every_method() {
     let (code, out, _) = tangent(&["methods", "--format", "json"]);
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    let names: Vec<&str> = v.as_array().unwrap().iter().map(|m| m["name"].as_str().unwrap()).collect();
-    for n in ["euler", "midpoint", "heun", "ralston", "rk3", "rk4", "rk38", "heun-euler", "bs3", "rkf45", "cash-karp", "dopri5", "tsit5", "vern7", "vern9", "dop853"] {
+    let names: Vec<&str> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    for n in [
+        "euler",
+        "midpoint",
+        "heun",
+        "ralston",
+        "rk3",
+        "rk4",
+        "rk38",
+        "heun-euler",
+        "bs3",
+        "rkf45",
+        "cash-karp",
+        "dopri5",
+        "tsit5",
+        "vern7",
+        "vern9",
+        "dop853",
+    ] {
         assert!(names.contains(&n), "{n} missing");
     }
     for m in v.as_array().unwrap() {
-        assert!(m["family"].is_string() && m["order"].is_u64() && m["stages"].is_u64() && m["source"].as_str().unwrap().len() > 10);
+        assert!(
+            m["family"].is_string()
+                && m["order"].is_u64()
+                && m["stages"].is_u64()
+                && m["source"].as_str().unwrap().len() > 10
+        );
     }
 }
 
@@ -90,7 +205,15 @@ fn methods_json_lists_every_method() {
 fn plot_is_written() {
     let dir = std::env::temp_dir().join(format!("tangent-plot-{}", std::process::id()));
     let png = dir.join("x.png");
-    let (code, _, err) = tangent(&["solve", "--problem", "oscillator", "--plot", png.to_str().unwrap(), "--out", dir.join("x.csv").to_str().unwrap()]);
+    let (code, _, err) = tangent(&[
+        "solve",
+        "--problem",
+        "oscillator",
+        "--plot",
+        png.to_str().unwrap(),
+        "--out",
+        dir.join("x.csv").to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");

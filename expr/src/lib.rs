@@ -18,6 +18,8 @@
 //! assert_eq!(de.eval(&[3.0, 2.0, 0.0]), -12.0);
 //! ```
 #![deny(missing_docs)]
+// Guards like `if z == 0.0` read clearer than float literal patterns and treat -0.0 alike.
+#![allow(clippy::redundant_guards)]
 
 use std::fmt;
 
@@ -145,7 +147,9 @@ fn lex(src: &str) -> Result<Vec<(Tok, usize, String)>, ParseError> {
         let c = b[i] as char;
         if c.is_ascii_whitespace() {
             i += 1;
-        } else if c.is_ascii_digit() || (c == '.' && i + 1 < b.len() && (b[i + 1] as char).is_ascii_digit()) {
+        } else if c.is_ascii_digit()
+            || (c == '.' && i + 1 < b.len() && (b[i + 1] as char).is_ascii_digit())
+        {
             let start = i;
             while i < b.len() && ((b[i] as char).is_ascii_digit() || b[i] == b'.') {
                 i += 1;
@@ -176,7 +180,11 @@ fn lex(src: &str) -> Result<Vec<(Tok, usize, String)>, ParseError> {
             while i < b.len() && ((b[i] as char).is_ascii_alphanumeric() || b[i] == b'_') {
                 i += 1;
             }
-            out.push((Tok::Ident(src[start..i].to_string()), start, src[start..i].to_string()));
+            out.push((
+                Tok::Ident(src[start..i].to_string()),
+                start,
+                src[start..i].to_string(),
+            ));
         } else if "+-*/^(),".contains(c) {
             out.push((Tok::Op(c), i, c.to_string()));
             i += 1;
@@ -230,7 +238,11 @@ impl Parser<'_> {
         while let Some(Tok::Op(c @ ('+' | '-'))) = self.peek().cloned() {
             self.pos += 1;
             let b = self.term()?;
-            a = if c == '+' { Expr::Add(a.into(), b.into()) } else { Expr::Sub(a.into(), b.into()) };
+            a = if c == '+' {
+                Expr::Add(a.into(), b.into())
+            } else {
+                Expr::Sub(a.into(), b.into())
+            };
         }
         Ok(a)
     }
@@ -239,7 +251,11 @@ impl Parser<'_> {
         while let Some(Tok::Op(c @ ('*' | '/'))) = self.peek().cloned() {
             self.pos += 1;
             let b = self.unary()?;
-            a = if c == '*' { Expr::Mul(a.into(), b.into()) } else { Expr::Div(a.into(), b.into()) };
+            a = if c == '*' {
+                Expr::Mul(a.into(), b.into())
+            } else {
+                Expr::Div(a.into(), b.into())
+            };
         }
         Ok(a)
     }
@@ -294,7 +310,10 @@ impl Parser<'_> {
                         args.push(self.expr()?);
                     }
                     if args.len() != arity {
-                        return Err(self.err(format!("{name} takes {arity} argument(s), got {}", args.len())));
+                        return Err(self.err(format!(
+                            "{name} takes {arity} argument(s), got {}",
+                            args.len()
+                        )));
                     }
                     self.expect(')')?;
                     return Ok(Expr::Call(f, args));
@@ -323,7 +342,12 @@ impl Expr {
     /// the slice handed to [`Expr::eval`]).
     pub fn parse(src: &str, vars: &[&str]) -> Result<Expr, ParseError> {
         let toks = lex(src)?;
-        let mut p = Parser { toks, pos: 0, vars, end: src.len() };
+        let mut p = Parser {
+            toks,
+            pos: 0,
+            vars,
+            end: src.len(),
+        };
         if p.toks.is_empty() {
             return Err(p.err("empty expression"));
         }
@@ -408,14 +432,26 @@ impl Expr {
             Neg(a) => Neg(bx(a.d(i))),
             Add(a, b) => Add(bx(a.d(i)), bx(b.d(i))),
             Sub(a, b) => Sub(bx(a.d(i)), bx(b.d(i))),
-            Mul(a, b) => Add(bx(Mul(bx(a.d(i)), b.clone())), bx(Mul(a.clone(), bx(b.d(i))))),
+            Mul(a, b) => Add(
+                bx(Mul(bx(a.d(i)), b.clone())),
+                bx(Mul(a.clone(), bx(b.d(i)))),
+            ),
             Div(a, b) => Div(
-                bx(Sub(bx(Mul(bx(a.d(i)), b.clone())), bx(Mul(a.clone(), bx(b.d(i)))))),
+                bx(Sub(
+                    bx(Mul(bx(a.d(i)), b.clone())),
+                    bx(Mul(a.clone(), bx(b.d(i)))),
+                )),
                 bx(Pow(b.clone(), bx(Num(2.0)))),
             ),
             Pow(a, b) if !b.uses(i) => {
                 // d(a^c) = c·a^(c−1)·a'
-                Mul(bx(Mul(b.clone(), bx(Pow(a.clone(), bx(Sub(b.clone(), bx(Num(1.0)))))))), bx(a.d(i)))
+                Mul(
+                    bx(Mul(
+                        b.clone(),
+                        bx(Pow(a.clone(), bx(Sub(b.clone(), bx(Num(1.0)))))),
+                    )),
+                    bx(a.d(i)),
+                )
             }
             Pow(a, b) => {
                 // d(a^b) = a^b·(b'·ln a + b·a'/a)
@@ -438,23 +474,47 @@ impl Expr {
                     Func::Tan => Div(bx(one()), bx(Pow(bx(call(Func::Cos, x)), bx(Num(2.0))))),
                     Func::Exp => call(Func::Exp, x),
                     Func::Ln => Div(bx(one()), bx(x.clone())),
-                    Func::Log10 => Div(bx(one()), bx(Mul(bx(x.clone()), bx(Num(std::f64::consts::LN_10))))),
+                    Func::Log10 => Div(
+                        bx(one()),
+                        bx(Mul(bx(x.clone()), bx(Num(std::f64::consts::LN_10)))),
+                    ),
                     Func::Sqrt => Div(bx(Num(0.5)), bx(call(Func::Sqrt, x))),
                     Func::Abs => Div(bx(x.clone()), bx(call(Func::Abs, x))),
                     Func::Tanh => Sub(bx(one()), bx(Pow(bx(call(Func::Tanh, x)), bx(Num(2.0))))),
                     Func::Sinh => call(Func::Cosh, x),
                     Func::Cosh => call(Func::Sinh, x),
-                    Func::Asin => Div(bx(one()), bx(call(Func::Sqrt, &Sub(bx(one()), bx(Pow(bx(x.clone()), bx(Num(2.0)))))))),
-                    Func::Acos => Neg(bx(Div(bx(one()), bx(call(Func::Sqrt, &Sub(bx(one()), bx(Pow(bx(x.clone()), bx(Num(2.0)))))))))),
-                    Func::Atan => Div(bx(one()), bx(Add(bx(one()), bx(Pow(bx(x.clone()), bx(Num(2.0))))))),
+                    Func::Asin => Div(
+                        bx(one()),
+                        bx(call(
+                            Func::Sqrt,
+                            &Sub(bx(one()), bx(Pow(bx(x.clone()), bx(Num(2.0))))),
+                        )),
+                    ),
+                    Func::Acos => Neg(bx(Div(
+                        bx(one()),
+                        bx(call(
+                            Func::Sqrt,
+                            &Sub(bx(one()), bx(Pow(bx(x.clone()), bx(Num(2.0))))),
+                        )),
+                    ))),
+                    Func::Atan => Div(
+                        bx(one()),
+                        bx(Add(bx(one()), bx(Pow(bx(x.clone()), bx(Num(2.0)))))),
+                    ),
                     Func::Atan2 | Func::Min | Func::Max | Func::Pow => {
                         let y = &args[1];
                         let dy = y.d(i);
                         return match f {
                             // atan2(y, x) with arguments (a, b): (b·a' − a·b')/(a² + b²)
                             Func::Atan2 => Div(
-                                bx(Sub(bx(Mul(bx(y.clone()), bx(dx))), bx(Mul(bx(x.clone()), bx(dy))))),
-                                bx(Add(bx(Pow(bx(x.clone()), bx(Num(2.0)))), bx(Pow(bx(y.clone()), bx(Num(2.0)))))),
+                                bx(Sub(
+                                    bx(Mul(bx(y.clone()), bx(dx))),
+                                    bx(Mul(bx(x.clone()), bx(dy))),
+                                )),
+                                bx(Add(
+                                    bx(Pow(bx(x.clone()), bx(Num(2.0)))),
+                                    bx(Pow(bx(y.clone()), bx(Num(2.0)))),
+                                )),
                             ),
                             Func::Pow => Pow(bx(x.clone()), bx(y.clone())).d(i),
                             // min/max: the derivative of the active branch (a subgradient at ties).
@@ -537,7 +597,13 @@ fn step_le(a: &Expr, b: &Expr) -> Expr {
             Num(1.0),
             Call(
                 Func::Max,
-                vec![Num(0.0), Mul(Box::new(Sub(Box::new(b.clone()), Box::new(a.clone()))), Box::new(Num(1e300)))],
+                vec![
+                    Num(0.0),
+                    Mul(
+                        Box::new(Sub(Box::new(b.clone()), Box::new(a.clone()))),
+                        Box::new(Num(1e300)),
+                    ),
+                ],
             ),
         ],
     )
@@ -586,8 +652,13 @@ mod tests {
         assert_eq!(ev(".5 + 1e-1 + 2E+1"), 20.6);
         assert_eq!(ev("min(x, y) + max(x, y) + pow(x, y)"), 13.0);
         assert!((ev("atan2(y, x)") - 3f64.atan2(2.0)).abs() < 1e-15);
-        assert!((ev("sin(pi/2) + cos(0) + ln(exp(1)) + log(1) + sqrt(abs(-4))") - 5.0).abs() < 1e-15);
-        assert!((ev("tanh(0) + sinh(0) + cosh(0) + asin(0) + acos(1) + atan(0) + tan(0)") - 1.0).abs() < 1e-15);
+        assert!(
+            (ev("sin(pi/2) + cos(0) + ln(exp(1)) + log(1) + sqrt(abs(-4))") - 5.0).abs() < 1e-15
+        );
+        assert!(
+            (ev("tanh(0) + sinh(0) + cosh(0) + asin(0) + acos(1) + atan(0) + tan(0)") - 1.0).abs()
+                < 1e-15
+        );
     }
 
     #[test]
@@ -630,7 +701,10 @@ mod tests {
                 a[i] += hh;
                 b[i] -= hh;
                 let fd = (e.eval(&a) - e.eval(&b)) / (2.0 * hh);
-                assert!((d - fd).abs() < 1e-6 * (1.0 + fd.abs()), "{s} ∂{i}: {d} vs {fd}");
+                assert!(
+                    (d - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "{s} ∂{i}: {d} vs {fd}"
+                );
             }
         }
     }

@@ -167,7 +167,11 @@ impl<T: Real> Options<T> {
                 return Err(bad("rtol", self.rtol, "must be finite and > 0"));
             }
             if self.rtol < T::epsilon() {
-                return Err(bad("rtol", self.rtol, "must be at least the machine epsilon"));
+                return Err(bad(
+                    "rtol",
+                    self.rtol,
+                    "must be at least the machine epsilon",
+                ));
             }
         }
         if let Some(h0) = self.h0 {
@@ -179,7 +183,7 @@ impl<T: Real> Options<T> {
             return Err(bad("h_min", self.h_min, "must be finite and >= 0"));
         }
         if let Some(hm) = self.h_max {
-            if !(hm > T::zero()) || hm.is_nan() {
+            if hm.is_nan() || hm <= T::zero() {
                 return Err(bad("h_max", hm, "must be > 0"));
             }
         }
@@ -257,7 +261,11 @@ impl<T: Real> ControlState<T> {
                 let beta = T::lit(beta);
                 o.safety * e.powf(-(k.recip() - T::lit(0.75) * beta)) * self.e1.powf(beta)
             }
-            Controller::PID { beta1, beta2, beta3 } => {
+            Controller::PID {
+                beta1,
+                beta2,
+                beta3,
+            } => {
                 o.safety
                     * e.powf(-T::lit(beta1) / k)
                     * self.e1.powf(-T::lit(beta2) / k)
@@ -272,7 +280,9 @@ impl<T: Real> ControlState<T> {
     /// Step ratio after a rejected step (never an increase).
     pub(crate) fn reject(k: T, err: T, o: &Options<T>) -> T {
         if err.is_finite() {
-            (o.safety * err.powf(-k.recip())).max(o.fac_min).min(T::one())
+            (o.safety * err.powf(-k.recip()))
+                .max(o.fac_min)
+                .min(T::one())
         } else {
             // Non-finite stages: retreat hard, the solution is leaving floating point.
             o.fac_min * o.fac_min

@@ -182,7 +182,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
         let d2 = (d2 / n).sqrt() / h0;
         let p1 = T::lit(self.tableau.order as f64 + 1.0);
         let dm = d1.max(d2);
-        let h1 = if !(dm > T::lit(1e-15)) {
+        let h1 = if dm.is_nan() || dm <= T::lit(1e-15) {
             (h0 * T::lit(1e-3)).max(T::lit(1e-6))
         } else {
             (T::lit(0.01) / dm).powf(p1.recip())
@@ -368,7 +368,9 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
                 return Ok(self.t);
             }
             if err <= T::one() {
-                let fac = self.ctl.accept(self.opts.controller, self.k_exp, err, &self.opts);
+                let fac = self
+                    .ctl
+                    .accept(self.opts.controller, self.k_exp, err, &self.opts);
                 let mut hnew = h * fac;
                 if self.last_rejected && hnew.abs() > h.abs() {
                     hnew = h;
@@ -440,7 +442,15 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
         }
         self.extras_ready = true;
         let theta = (t - self.tprev) / self.hlast;
-        erk::dense(&self.co, theta, self.hlast, &self.yprev, &self.y, &self.k, out);
+        erk::dense(
+            &self.co,
+            theta,
+            self.hlast,
+            &self.yprev,
+            &self.y,
+            &self.k,
+            out,
+        );
     }
 }
 

@@ -25,8 +25,8 @@
 #![deny(missing_docs)]
 
 mod control;
-mod error;
 pub mod erk;
+mod error;
 mod integrator;
 mod methods;
 pub mod problems;

@@ -44,7 +44,9 @@ impl Problem {
 
     /// Error of `y` at t1 against the reference, or None without one.
     pub fn error(&self, y: &[f64]) -> Option<f64> {
-        self.reference.as_ref().map(|r| relative_error(y, r, self.eta))
+        self.reference
+            .as_ref()
+            .map(|r| relative_error(y, r, self.eta))
     }
 
     /// Dimension.
@@ -108,7 +110,10 @@ pub fn aren_problem() -> Problem {
         t0: 0.0,
         t1: AREN_T,
         y0: AREN_Y0.to_vec(),
-        names: ["y1", "y2", "y1p", "y2p"].iter().map(|s| s.to_string()).collect(),
+        names: ["y1", "y2", "y1p", "y2p"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
         reference: Some(AREN_Y0.to_vec()),
         eta: 1.0,
         rhs: aren,
@@ -280,7 +285,9 @@ pub fn all() -> Vec<Problem> {
 
 /// Looks a problem up by name (case-insensitive).
 pub fn by_name(name: &str) -> Option<Problem> {
-    all().into_iter().find(|p| p.name.eq_ignore_ascii_case(name))
+    all()
+        .into_iter()
+        .find(|p| p.name.eq_ignore_ascii_case(name))
 }
 
 #[cfg(test)]

@@ -163,6 +163,8 @@ pub struct Failure<T, S> {
 /// let sol = solve(m, f, 0.0, [1.0, 0.0], 1.0, &Options::tol(1e-10, 1e-12), Output::End).unwrap();
 /// assert!((sol.y[0][0] - 1f64.cos()).abs() < 1e-9);
 /// ```
+// The failure carries the partial solution by design; it is returned once per solve.
+#[allow(clippy::result_large_err)]
 pub fn solve<T: Real, S: State<T>, F: System<T, S>>(
     method: Method,
     sys: F,
@@ -176,6 +178,7 @@ pub fn solve<T: Real, S: State<T>, F: System<T, S>>(
 }
 
 /// [`solve`] with events.
+#[allow(clippy::result_large_err)]
 pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
     method: Method,
     sys: F,
@@ -227,7 +230,13 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
     for (i, ev) in events.iter_mut().enumerate() {
         let g = (ev.g)(t0, it.y());
         if !g.is_finite() {
-            return Err(fail(SolveError::NonFiniteEvent { index: i, t: t0.as_f64() }, sol));
+            return Err(fail(
+                SolveError::NonFiniteEvent {
+                    index: i,
+                    t: t0.as_f64(),
+                },
+                sol,
+            ));
         }
         gvals.push(g);
     }
@@ -262,7 +271,19 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
         // Events inside [ta, tb].
         let mut restarted = false;
         if !events.is_empty() {
-            match scan_events(&mut it, events, &mut gvals, ta, tb, opts, &mut buf, &mut sol, times, &mut next_out, dir) {
+            match scan_events(
+                &mut it,
+                events,
+                &mut gvals,
+                ta,
+                tb,
+                opts,
+                &mut buf,
+                &mut sol,
+                times,
+                &mut next_out,
+                dir,
+            ) {
                 Ok(EventOutcome::None) => {}
                 Ok(EventOutcome::Restarted) => restarted = true,
                 Ok(EventOutcome::Stopped) => {
@@ -315,7 +336,8 @@ fn check_times<T: Real>(times: &[T], t0: T, t1: T, dir: T) -> Result<(), SolveEr
             return Err(SolveError::InvalidOption {
                 name: "output time",
                 value: t.as_f64(),
-                reason: "output times must be sorted in the direction of integration and not before t0",
+                reason:
+                    "output times must be sorted in the direction of integration and not before t0",
             });
         }
         if (t - t1) * dir > T::zero() {
@@ -359,7 +381,10 @@ fn g_at<T: Real, S: State<T>, F: System<T, S>>(
     if g.is_finite() {
         Ok(g)
     } else {
-        Err(SolveError::NonFiniteEvent { index, t: t.as_f64() })
+        Err(SolveError::NonFiniteEvent {
+            index,
+            t: t.as_f64(),
+        })
     }
 }
 
@@ -460,11 +485,17 @@ fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
             g_lo = g_at(it, ev, e, t_lo, buf)?;
         }
         for j in 1..=m {
-            let t_hi = if j == m { tb } else { ta + h * T::lit(j as f64 / m as f64) };
+            let t_hi = if j == m {
+                tb
+            } else {
+                ta + h * T::lit(j as f64 / m as f64)
+            };
             let g_hi = g_at(it, ev, e, t_hi, buf)?;
             if crosses(ev.direction, g_lo, g_hi) {
                 roots.push((locate(it, ev, e, t_lo, g_lo, t_hi, g_hi, opts, buf)?, e));
-            } else if let Some((a, mid, gm)) = dip_brackets(it, ev, e, t_lo, g_lo, t_hi, g_hi, tol, buf)? {
+            } else if let Some((a, mid, gm)) =
+                dip_brackets(it, ev, e, t_lo, g_lo, t_hi, g_hi, tol, buf)?
+            {
                 // g dips through zero at `mid`: one crossing on each side.
                 if crosses(ev.direction, g_lo, gm) {
                     roots.push((locate(it, ev, e, a, g_lo, mid, gm, opts, buf)?, e));
@@ -493,7 +524,11 @@ fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
             *next_out += 1;
         }
         it.dense(te, buf);
-        sol.events.push(EventHit { index: e, t: te, y: buf.clone() });
+        sol.events.push(EventHit {
+            index: e,
+            t: te,
+            y: buf.clone(),
+        });
         let ev = &mut events[e];
         if !ev.terminal && ev.action.is_none() {
             continue;
@@ -516,7 +551,10 @@ fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
         for (k, ev) in events.iter_mut().enumerate() {
             let g = (ev.g)(te, buf);
             if !g.is_finite() {
-                return Err(SolveError::NonFiniteEvent { index: k, t: te.as_f64() });
+                return Err(SolveError::NonFiniteEvent {
+                    index: k,
+                    t: te.as_f64(),
+                });
             }
             gvals[k] = g;
         }

@@ -192,9 +192,18 @@ mod tests {
         let b = [0.5, 0.25, -1.0];
         exercise(a.to_vec(), b.to_vec());
         exercise(a, b);
-        exercise(nalgebra::DVector::from_row_slice(&a), nalgebra::DVector::from_row_slice(&b));
-        exercise(nalgebra::SVector::<f64, 3>::from_row_slice(&a), nalgebra::SVector::<f64, 3>::from_row_slice(&b));
-        exercise(faer::Col::from_fn(3, |i| a[i]), faer::Col::from_fn(3, |i| b[i]));
+        exercise(
+            nalgebra::DVector::from_row_slice(&a),
+            nalgebra::DVector::from_row_slice(&b),
+        );
+        exercise(
+            nalgebra::SVector::<f64, 3>::from_row_slice(&a),
+            nalgebra::SVector::<f64, 3>::from_row_slice(&b),
+        );
+        exercise(
+            faer::Col::from_fn(3, |i| a[i]),
+            faer::Col::from_fn(3, |i| b[i]),
+        );
         let mut v = vec![1.0, 2.0];
         v.axpy(1.0, &vec![1.0, 1.0]);
         assert_eq!(v, vec![2.0, 3.0]);

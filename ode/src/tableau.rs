@@ -86,9 +86,17 @@ impl ButcherTableau {
     pub fn a_matrix(&self) -> Vec<Vec<f64>> {
         let s = self.stages();
         (0..s)
-            .map(|i| (0..s)
-                    .map(|j| if j < i { self.a[i].get(j).copied().unwrap_or(0.0) } else { 0.0 })
-                    .collect())
+            .map(|i| {
+                (0..s)
+                    .map(|j| {
+                        if j < i {
+                            self.a[i].get(j).copied().unwrap_or(0.0)
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
             .collect()
     }
 }

@@ -27,13 +27,15 @@ static GLOBAL: Counting = Counting;
 
 use ode::{erk, problems, Integrator, Options, State};
 
-fn count_steps<S: State<f64>>(y0: S, make: impl Fn(&[f64]) -> S) -> usize {
+fn count_steps<S: State<f64>>(y0: S) -> usize {
     let p = problems::aren_problem();
-    let f = move |t: f64, y: &S, dy: &mut S| problems::aren_problem_rhs(t, y.as_slice(), dy.as_mut_slice());
-    let _ = make;
+    let f = move |t: f64, y: &S, dy: &mut S| {
+        problems::aren_problem_rhs(t, y.as_slice(), dy.as_mut_slice())
+    };
     let mut total = 0;
     for tab in erk::ALL.iter().filter(|t| t.is_embedded()) {
-        let mut it = Integrator::new(tab, f, 0.0, y0.clone(), p.t1, &Options::tol(1e-8, 1e-8)).unwrap();
+        let mut it =
+            Integrator::new(tab, f, 0.0, y0.clone(), p.t1, &Options::tol(1e-8, 1e-8)).unwrap();
         let mut out = y0.clone();
         let before = ALLOCS.load(Ordering::SeqCst);
         while !it.finished() {
@@ -49,11 +51,11 @@ fn count_steps<S: State<f64>>(y0: S, make: impl Fn(&[f64]) -> S) -> usize {
 #[test]
 fn no_allocation_while_stepping() {
     let y0 = problems::aren_problem().y0;
-    assert_eq!(count_steps(y0.clone(), |s| s.to_vec()), 0, "Vec<f64> state");
+    assert_eq!(count_steps(y0.clone()), 0, "Vec<f64> state");
     let dv = nalgebra::DVector::from_vec(y0.clone());
-    assert_eq!(count_steps(dv, |s| nalgebra::DVector::from_row_slice(s)), 0, "nalgebra DVector state");
+    assert_eq!(count_steps(dv), 0, "nalgebra DVector state");
     let sv = nalgebra::SVector::<f64, 4>::from_row_slice(&y0);
-    assert_eq!(count_steps(sv, |s| nalgebra::SVector::<f64, 4>::from_row_slice(s)), 0, "nalgebra SVector state");
+    assert_eq!(count_steps(sv), 0, "nalgebra SVector state");
     let fc = faer::Col::<f64>::from_fn(4, |i| y0[i]);
-    assert_eq!(count_steps(fc, |s| faer::Col::from_fn(4, |i| s[i])), 0, "faer Col state");
+    assert_eq!(count_steps(fc), 0, "faer Col state");
 }

@@ -89,7 +89,8 @@ fn every_method_converges_at_its_order() {
         for k in 0..=14 {
             let h = 0.5f64.powi(k);
             let (a, b) = exact(d(0.0));
-            let mut it = Integrator::new(tab, f, d(0.0), vec![a, b], d(2.0), &Options::fixed(d(h))).unwrap();
+            let mut it =
+                Integrator::new(tab, f, d(0.0), vec![a, b], d(2.0), &Options::fixed(d(h))).unwrap();
             // The largest error over the trajectory: an end-point error can cancel by
             // accident and mimic a higher order.
             let mut err = 0.0f64;
@@ -126,7 +127,11 @@ fn embedded_estimates_have_their_order() {
         }
         // DOP853 combines its 5th- and 3rd-order estimators as e5²/sqrt(e5² + 0.01·e3²),
         // which is O(h^8) by design (Hairer); the others are O(h^{q+1}).
-        let expected = if tab.btilde_low.is_some() { tab.order as f64 } else { q + 1.0 };
+        let expected = if tab.btilde_low.is_some() {
+            tab.order as f64
+        } else {
+            q + 1.0
+        };
         let (p, used) = slope(&pts, 1e-13);
         check(tab.name, "embedded estimate", p, used, expected);
     }
@@ -142,7 +147,8 @@ fn dense_output_converges_at_its_order() {
         for k in 0..=16 {
             let h = 0.5f64.powi(k);
             let (a, b) = exact(d(0.0));
-            let mut it = Integrator::new(tab, f, d(0.0), vec![a, b], d(1.0), &Options::fixed(d(h))).unwrap();
+            let mut it =
+                Integrator::new(tab, f, d(0.0), vec![a, b], d(1.0), &Options::fixed(d(h))).unwrap();
             it.step().unwrap();
             let mut out = vec![d(0.0); 2];
             let tq = d(0.37 * h);
@@ -153,7 +159,12 @@ fn dense_output_converges_at_its_order() {
         // A continuous extension may do better on a given problem than its guaranteed
         // order (Vern7's does here), so only the lower bound is asserted.
         assert!(used >= 3, "{}: only {used} usable step sizes", tab.name);
-        assert!(p >= dord + 1.0 - 0.2, "{} dense output: local order {p:.3}, expected ≥ {}", tab.name, dord + 1.0);
+        assert!(
+            p >= dord + 1.0 - 0.2,
+            "{} dense output: local order {p:.3}, expected ≥ {}",
+            tab.name,
+            dord + 1.0
+        );
     }
 }
 

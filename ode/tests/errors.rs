@@ -2,8 +2,23 @@
 
 use ode::{solve, Atol, Method, Options, Output, SolveError};
 
-fn run(f: impl FnMut(f64, &Vec<f64>, &mut Vec<f64>), y0: Vec<f64>, t1: f64, o: Options<f64>) -> SolveError {
-    solve(Method::by_name("dopri5").unwrap(), f, 0.0, y0, t1, &o, Output::End).unwrap_err().error
+fn run(
+    f: impl FnMut(f64, &Vec<f64>, &mut Vec<f64>),
+    y0: Vec<f64>,
+    t1: f64,
+    o: Options<f64>,
+) -> SolveError {
+    solve(
+        Method::by_name("dopri5").unwrap(),
+        f,
+        0.0,
+        y0,
+        t1,
+        &o,
+        Output::End,
+    )
+    .unwrap_err()
+    .error
 }
 
 fn decay(_t: f64, x: &Vec<f64>, d: &mut Vec<f64>) {
@@ -14,38 +29,108 @@ fn decay(_t: f64, x: &Vec<f64>, d: &mut Vec<f64>) {
 
 #[test]
 fn bad_inputs_have_typed_errors() {
-    assert_eq!(run(decay, vec![], 1.0, Options::default()), SolveError::EmptyState);
+    assert_eq!(
+        run(decay, vec![], 1.0, Options::default()),
+        SolveError::EmptyState
+    );
     let e = run(decay, vec![1.0, f64::NAN], 1.0, Options::default());
     assert!(matches!(e, SolveError::NonFiniteInitial { index: 1, .. }));
     assert!(e.to_string().contains("component 1"));
     let e = run(decay, vec![1.0], f64::INFINITY, Options::default());
     assert!(matches!(e, SolveError::NonFiniteSpan { .. }));
-    let e = run(decay, vec![1.0, 2.0], 1.0, Options::default().with_atol_vec(vec![1e-9]));
-    assert_eq!(e, SolveError::DimensionMismatch { what: "atol", expected: 2, found: 1 });
-    assert!(e.to_string().contains("atol has 1 components, the state has 2"));
+    let e = run(
+        decay,
+        vec![1.0, 2.0],
+        1.0,
+        Options::default().with_atol_vec(vec![1e-9]),
+    );
+    assert_eq!(
+        e,
+        SolveError::DimensionMismatch {
+            what: "atol",
+            expected: 2,
+            found: 1
+        }
+    );
+    assert!(e
+        .to_string()
+        .contains("atol has 1 components, the state has 2"));
     for rtol in [0.0, -1e-3, f64::NAN] {
         let e = run(decay, vec![1.0], 1.0, Options::tol(rtol, 1e-9));
-        assert!(matches!(e, SolveError::InvalidOption { name: "rtol", .. }), "{e}");
+        assert!(
+            matches!(e, SolveError::InvalidOption { name: "rtol", .. }),
+            "{e}"
+        );
     }
     let e = run(decay, vec![1.0], 1.0, Options::tol(1e-6, -1.0));
     assert!(matches!(e, SolveError::InvalidOption { name: "atol", .. }));
     let mut o = Options::default();
     o.atol = Atol::PerComponent(vec![f64::NAN]);
-    assert!(matches!(run(decay, vec![1.0], 1.0, o), SolveError::InvalidOption { name: "atol", .. }));
+    assert!(matches!(
+        run(decay, vec![1.0], 1.0, o),
+        SolveError::InvalidOption { name: "atol", .. }
+    ));
     for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
-        let e = solve(Method::by_name("rk4").unwrap(), decay, 0.0, vec![1.0], 1.0, &Options::fixed(h), Output::End).unwrap_err().error;
-        assert!(matches!(e, SolveError::InvalidOption { name: "h", .. }), "h = {h}: {e}");
+        let e = solve(
+            Method::by_name("rk4").unwrap(),
+            decay,
+            0.0,
+            vec![1.0],
+            1.0,
+            &Options::fixed(h),
+            Output::End,
+        )
+        .unwrap_err()
+        .error;
+        assert!(
+            matches!(e, SolveError::InvalidOption { name: "h", .. }),
+            "h = {h}: {e}"
+        );
     }
-    let e = solve(Method::by_name("rk4").unwrap(), decay, 0.0, vec![1.0], 1.0, &Options::default(), Output::End).unwrap_err().error;
+    let e = solve(
+        Method::by_name("rk4").unwrap(),
+        decay,
+        0.0,
+        vec![1.0],
+        1.0,
+        &Options::default(),
+        Output::End,
+    )
+    .unwrap_err()
+    .error;
     assert!(matches!(e, SolveError::Unsupported { method: "rk4", .. }));
-    assert!(matches!(Method::by_name("dopri6"), Err(SolveError::UnknownMethod { .. })));
-    let e = solve(Method::by_name("dopri5").unwrap(), decay, 0.0, vec![1.0], 1.0, &Options::default(), Output::At(vec![0.5, 0.2])).unwrap_err().error;
-    assert!(matches!(e, SolveError::InvalidOption { name: "output time", .. }));
+    assert!(matches!(
+        Method::by_name("dopri6"),
+        Err(SolveError::UnknownMethod { .. })
+    ));
+    let e = solve(
+        Method::by_name("dopri5").unwrap(),
+        decay,
+        0.0,
+        vec![1.0],
+        1.0,
+        &Options::default(),
+        Output::At(vec![0.5, 0.2]),
+    )
+    .unwrap_err()
+    .error;
+    assert!(matches!(
+        e,
+        SolveError::InvalidOption {
+            name: "output time",
+            ..
+        }
+    ));
 }
 
 #[test]
 fn non_finite_derivative_names_t() {
-    let e = run(|_t, _x, d| d[0] = f64::NAN, vec![1.0], 1.0, Options::default());
+    let e = run(
+        |_t, _x, d| d[0] = f64::NAN,
+        vec![1.0],
+        1.0,
+        Options::default(),
+    );
     assert_eq!(e, SolveError::NonFiniteDerivative { t: 0.0, index: 0 });
     // A derivative that turns NaN mid-run: the step shrinks onto the boundary, then fails there.
     let f = |t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = if t > 0.5 { f64::NAN } else { -x[0] };
@@ -59,7 +144,16 @@ fn non_finite_derivative_names_t() {
 fn finite_time_blow_up_ends_near_the_singularity() {
     // x' = x², x(0) = 1 blows up at t = 1.
     let t0 = std::time::Instant::now();
-    let fail = solve(Method::by_name("dopri5").unwrap(), |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = x[0] * x[0], 0.0, vec![1.0], 2.0, &Options::default(), Output::Steps).unwrap_err();
+    let fail = solve(
+        Method::by_name("dopri5").unwrap(),
+        |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = x[0] * x[0],
+        0.0,
+        vec![1.0],
+        2.0,
+        &Options::default(),
+        Output::Steps,
+    )
+    .unwrap_err();
     match fail.error {
         SolveError::StepSizeUnderflow { t, max_abs, .. } => {
             assert!((t - 1.0).abs() < 1e-6, "t = {t}");
@@ -68,7 +162,10 @@ fn finite_time_blow_up_ends_near_the_singularity() {
         e => panic!("unexpected {e}"),
     }
     assert!(fail.error.to_string().contains("blow up"));
-    assert!(fail.partial.t.len() > 10, "the steps before the failure are kept");
+    assert!(
+        fail.partial.t.len() > 10,
+        "the steps before the failure are kept"
+    );
     assert!(t0.elapsed().as_secs_f64() < 5.0);
 }
 
@@ -77,7 +174,17 @@ fn max_steps_is_reported() {
     let mut o = Options::tol(1e-10, 1e-10);
     o.max_steps = 10;
     let p = ode::problems::aren_problem();
-    let e = solve(Method::by_name("dopri5").unwrap(), p.system(), 0.0, p.y0.clone(), p.t1, &o, Output::End).unwrap_err().error;
+    let e = solve(
+        Method::by_name("dopri5").unwrap(),
+        p.system(),
+        0.0,
+        p.y0.clone(),
+        p.t1,
+        &o,
+        Output::End,
+    )
+    .unwrap_err()
+    .error;
     assert!(matches!(e, SolveError::MaxSteps { steps: 10, .. }));
     assert!(e.to_string().contains("maximum number of steps (10)"));
 }
@@ -85,7 +192,17 @@ fn max_steps_is_reported() {
 #[test]
 fn fixed_step_instability_is_a_typed_error() {
     let f = |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = -1e3 * x[0];
-    let e = solve(Method::by_name("euler").unwrap(), f, 0.0, vec![1.0], 1000.0, &Options::fixed(1.0), Output::End).unwrap_err().error;
+    let e = solve(
+        Method::by_name("euler").unwrap(),
+        f,
+        0.0,
+        vec![1.0],
+        1000.0,
+        &Options::fixed(1.0),
+        Output::End,
+    )
+    .unwrap_err()
+    .error;
     assert!(matches!(e, SolveError::NonFiniteState { .. }), "{e}");
     assert!(e.to_string().contains("stability"));
 }

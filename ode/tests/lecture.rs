@@ -4,7 +4,15 @@ use ode::{erk, solve, Integrator, Method, Options, Output};
 
 fn euler_run(k: f64, h: f64, steps: usize) -> Vec<f64> {
     let f = move |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -k * x[0];
-    let mut it = Integrator::new(&erk::EULER, f, 0.0, vec![1.0], h * steps as f64, &Options::fixed(h)).unwrap();
+    let mut it = Integrator::new(
+        &erk::EULER,
+        f,
+        0.0,
+        vec![1.0],
+        h * steps as f64,
+        &Options::fixed(h),
+    )
+    .unwrap();
     let mut xs = vec![1.0];
     while !it.finished() {
         it.step().unwrap();
@@ -19,7 +27,16 @@ fn decay_matches_its_exponential() {
     let f = move |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -k * x[0];
     let ts: Vec<f64> = (0..=20).map(|i| i as f64 * 0.1).collect();
     for name in ["dopri5", "tsit5", "vern7", "dop853", "bs3"] {
-        let sol = solve(Method::by_name(name).unwrap(), f, 0.0, vec![1.0], 2.0, &Options::tol(1e-10, 1e-12), Output::At(ts.clone())).unwrap();
+        let sol = solve(
+            Method::by_name(name).unwrap(),
+            f,
+            0.0,
+            vec![1.0],
+            2.0,
+            &Options::tol(1e-10, 1e-12),
+            Output::At(ts.clone()),
+        )
+        .unwrap();
         for (t, y) in sol.t.iter().zip(&sol.y) {
             assert!((y[0] - (-k * t).exp()).abs() < 1e-8, "{name} at t = {t}");
         }
@@ -34,7 +51,9 @@ fn euler_on_decay_behaves_as_the_lecture_says() {
     assert!(xs.windows(2).all(|w| w[1] > 0.0 && w[1] < w[0]));
     // 1/k < h < 2/k: oscillates in sign while decaying.
     let xs = euler_run(k, 1.5 / k, 40);
-    assert!(xs.windows(2).all(|w| w[0] * w[1] < 0.0 && w[1].abs() < w[0].abs()));
+    assert!(xs
+        .windows(2)
+        .all(|w| w[0] * w[1] < 0.0 && w[1].abs() < w[0].abs()));
     assert!(xs.last().unwrap().abs() < 1e-10);
     // h > 2/k: grows without bound (|1 − hk| = 1.5 per step).
     let xs = euler_run(k, 2.5 / k, 40);
@@ -49,7 +68,15 @@ fn euler_spirals_out_on_the_rotation_field() {
         dx[1] = x[0];
     };
     for h in [0.01, 0.1, 0.5, 1.0] {
-        let mut it = Integrator::new(&erk::EULER, f, 0.0, vec![1.0, 0.0], 50.0 * h, &Options::fixed(h)).unwrap();
+        let mut it = Integrator::new(
+            &erk::EULER,
+            f,
+            0.0,
+            vec![1.0, 0.0],
+            50.0 * h,
+            &Options::fixed(h),
+        )
+        .unwrap();
         let mut r = 1.0f64;
         while !it.finished() {
             it.step().unwrap();
@@ -68,7 +95,10 @@ fn damped_oscillator_regimes_match_closed_forms() {
         let exact = move |t: f64| -> f64 {
             let disc = b * b - 4.0 * a * c;
             if disc > 0.0 {
-                let (r1, r2) = ((-b + disc.sqrt()) / (2.0 * a), (-b - disc.sqrt()) / (2.0 * a));
+                let (r1, r2) = (
+                    (-b + disc.sqrt()) / (2.0 * a),
+                    (-b - disc.sqrt()) / (2.0 * a),
+                );
                 // c1 + c2 = 1, r1 c1 + r2 c2 = 0.
                 let c1 = -r2 / (r1 - r2);
                 let c2 = r1 / (r1 - r2);
@@ -87,9 +117,24 @@ fn damped_oscillator_regimes_match_closed_forms() {
             dx[1] = -(b * x[1] + c * x[0]) / a;
         };
         let ts: Vec<f64> = (0..=50).map(|i| i as f64 * 0.2).collect();
-        let sol = solve(Method::by_name("dop853").unwrap(), f, 0.0, [1.0, 0.0], 10.0, &Options::tol(1e-12, 1e-14), Output::At(ts)).unwrap();
+        let sol = solve(
+            Method::by_name("dop853").unwrap(),
+            f,
+            0.0,
+            [1.0, 0.0],
+            10.0,
+            &Options::tol(1e-12, 1e-14),
+            Output::At(ts),
+        )
+        .unwrap();
         for (t, y) in sol.t.iter().zip(&sol.y) {
-            assert!((y[0] - exact(*t)).abs() < 1e-9, "b² − 4ac = {} at t = {t}: {} vs {}", b * b - 4.0 * a * c, y[0], exact(*t));
+            assert!(
+                (y[0] - exact(*t)).abs() < 1e-9,
+                "b² − 4ac = {} at t = {t}: {} vs {}",
+                b * b - 4.0 * a * c,
+                y[0],
+                exact(*t)
+            );
         }
     }
 }
@@ -98,8 +143,26 @@ fn damped_oscillator_regimes_match_closed_forms() {
 fn backward_integration_retraces_forward() {
     let p = ode::problems::oscillator_problem();
     let m = Method::by_name("vern9").unwrap();
-    let fwd = solve(m, p.system(), 0.0, p.y0.clone(), 10.0, &Options::tol(1e-12, 1e-14), Output::End).unwrap();
-    let back = solve(m, p.system(), 10.0, fwd.y[0].clone(), 0.0, &Options::tol(1e-12, 1e-14), Output::End).unwrap();
+    let fwd = solve(
+        m,
+        p.system(),
+        0.0,
+        p.y0.clone(),
+        10.0,
+        &Options::tol(1e-12, 1e-14),
+        Output::End,
+    )
+    .unwrap();
+    let back = solve(
+        m,
+        p.system(),
+        10.0,
+        fwd.y[0].clone(),
+        0.0,
+        &Options::tol(1e-12, 1e-14),
+        Output::End,
+    )
+    .unwrap();
     assert_eq!(back.t[0], 0.0);
     assert!((back.y[0][0] - 1.0).abs() < 1e-9 && back.y[0][1].abs() < 1e-9);
 }
@@ -109,7 +172,16 @@ fn substeps_land_on_the_output_grid() {
     // The lecture's many small steps per frame: 10 frames, 4 rk4 steps each.
     let f = |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -x[0];
     let frames: Vec<f64> = (0..=10).map(|i| i as f64 * 0.1).collect();
-    let sol = solve(Method::by_name("rk4").unwrap(), f, 0.0, vec![1.0], 1.0, &Options::substeps(4), Output::At(frames.clone())).unwrap();
+    let sol = solve(
+        Method::by_name("rk4").unwrap(),
+        f,
+        0.0,
+        vec![1.0],
+        1.0,
+        &Options::substeps(4),
+        Output::At(frames.clone()),
+    )
+    .unwrap();
     assert_eq!(sol.t, frames);
     assert_eq!(sol.stats.accepted, 40);
     // rk4 with h = 0.025: error ~1e-9.

@@ -6,7 +6,16 @@ use ode::{problems, solve, Method, Options, Output};
 fn aren_and_plei_reach_their_reference_values() {
     for p in [problems::aren_problem(), problems::plei_problem()] {
         for name in ["dopri5", "tsit5", "vern7", "vern9", "dop853"] {
-            let sol = solve(Method::by_name(name).unwrap(), p.system(), p.t0, p.y0.clone(), p.t1, &Options::tol(1e-12, 1e-12), Output::End).unwrap();
+            let sol = solve(
+                Method::by_name(name).unwrap(),
+                p.system(),
+                p.t0,
+                p.y0.clone(),
+                p.t1,
+                &Options::tol(1e-12, 1e-12),
+                Output::End,
+            )
+            .unwrap();
             let err = p.error(&sol.y[0]).unwrap();
             assert!(err < 1e-7, "{} with {name}: error {err:e}", p.name);
             assert_eq!(*sol.t.last().unwrap(), p.t1);
@@ -19,7 +28,16 @@ fn every_adaptive_method_solves_aren_loosely() {
     for m in Method::all().into_iter().filter(|m| m.is_adaptive()) {
         let p = problems::aren_problem();
         let tol = if m.info().order <= 3 { 1e-8 } else { 1e-10 };
-        let sol = solve(m, p.system(), p.t0, p.y0.clone(), p.t1, &Options::tol(tol, tol), Output::End).unwrap();
+        let sol = solve(
+            m,
+            p.system(),
+            p.t0,
+            p.y0.clone(),
+            p.t1,
+            &Options::tol(tol, tol),
+            Output::End,
+        )
+        .unwrap();
         let err = p.error(&sol.y[0]).unwrap();
         assert!(err < 5e-2, "{}: error {err:e}", m.name());
     }

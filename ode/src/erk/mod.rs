@@ -11,7 +11,9 @@ mod dormand_prince;
 mod tsitouras;
 mod verner;
 
-pub use classic::{BS3, CASH_KARP, EULER, HEUN, HEUN_EULER, MIDPOINT, RALSTON, RK3, RK38, RK4, RKF45};
+pub use classic::{
+    BS3, CASH_KARP, EULER, HEUN, HEUN_EULER, MIDPOINT, RALSTON, RK3, RK38, RK4, RKF45,
+};
 pub use dormand_prince::{DOP853, DOPRI5};
 pub use tsitouras::TSIT5;
 pub use verner::{VERN7, VERN9};
@@ -21,8 +23,22 @@ use crate::{Real, State, System};
 
 /// Every explicit Runge–Kutta tableau, in the order `tangent methods` lists them.
 pub const ALL: &[&ButcherTableau] = &[
-    &EULER, &MIDPOINT, &HEUN, &RALSTON, &RK3, &RK4, &RK38, &HEUN_EULER, &BS3, &RKF45,
-    &CASH_KARP, &DOPRI5, &TSIT5, &VERN7, &VERN9, &DOP853,
+    &EULER,
+    &MIDPOINT,
+    &HEUN,
+    &RALSTON,
+    &RK3,
+    &RK4,
+    &RK38,
+    &HEUN_EULER,
+    &BS3,
+    &RKF45,
+    &CASH_KARP,
+    &DOPRI5,
+    &TSIT5,
+    &VERN7,
+    &VERN9,
+    &DOP853,
 ];
 
 /// Components combined per block in the fused kernels.
@@ -70,7 +86,9 @@ impl<T: Real> Coeffs<T> {
             DenseKind::Hairer { rows } => (rows.iter().map(|r| sparse(r)).collect(), Vec::new()),
             DenseKind::Polynomial { r } => (
                 Vec::new(),
-                r.iter().map(|row| row.iter().map(|&v| T::lit(v)).collect()).collect(),
+                r.iter()
+                    .map(|row| row.iter().map(|&v| T::lit(v)).collect())
+                    .collect(),
             ),
         };
         Self {
@@ -82,7 +100,11 @@ impl<T: Real> Coeffs<T> {
             b: sparse(tab.b),
             btilde: tab.btilde.map(sparse),
             btilde_low: tab.btilde_low.map(sparse),
-            extra: tab.extra.iter().map(|(c, r)| (T::lit(*c), sparse(r))).collect(),
+            extra: tab
+                .extra
+                .iter()
+                .map(|(c, r)| (T::lit(*c), sparse(r)))
+                .collect(),
             hairer,
             poly,
             dense: tab.dense,
@@ -334,7 +356,11 @@ mod tests {
         match tab.dense {
             DenseKind::Polynomial { r } => {
                 for (i, row) in r.iter().enumerate() {
-                    w[i] = row.iter().enumerate().map(|(p, c)| c * theta.powi(p as i32 + 1)).sum();
+                    w[i] = row
+                        .iter()
+                        .enumerate()
+                        .map(|(p, c)| c * theta.powi(p as i32 + 1))
+                        .sum();
                 }
             }
             DenseKind::Hermite | DenseKind::Hairer { .. } => {
@@ -376,11 +402,20 @@ mod tests {
         for tab in ALL {
             for (i, row) in tab.a.iter().enumerate() {
                 let sum: f64 = row.iter().sum();
-                assert!((sum - tab.c[i]).abs() < 1e-13, "{} stage {i}: Σa = {sum}, c = {}", tab.name, tab.c[i]);
+                assert!(
+                    (sum - tab.c[i]).abs() < 1e-13,
+                    "{} stage {i}: Σa = {sum}, c = {}",
+                    tab.name,
+                    tab.c[i]
+                );
             }
             for (c, row) in tab.extra {
                 let sum: f64 = row.iter().sum();
-                assert!((sum - c).abs() < 1e-13, "{} extra stage c = {c}: Σa = {sum}", tab.name);
+                assert!(
+                    (sum - c).abs() < 1e-13,
+                    "{} extra stage c = {c}: Σa = {sum}",
+                    tab.name
+                );
             }
             assert_eq!(tab.a.len(), tab.stages());
             for (i, row) in tab.a.iter().enumerate() {
@@ -403,10 +438,19 @@ mod tests {
             let p = tab.order as usize;
             for n in 1..=p {
                 let d = order_defect(&a, tab.b, n);
-                assert!(d < 1e-12, "{}: order condition defect {d:e} at order {n}", tab.name);
+                assert!(
+                    d < 1e-12,
+                    "{}: order condition defect {d:e} at order {n}",
+                    tab.name
+                );
             }
             // The method is not of higher order than it claims (p+1 fails clearly).
-            assert!(order_defect(&a, tab.b, p + 1) > 1e-6, "{} satisfies order {} too", tab.name, p + 1);
+            assert!(
+                order_defect(&a, tab.b, p + 1) > 1e-6,
+                "{} satisfies order {} too",
+                tab.name,
+                p + 1
+            );
             assert_eq!(achieved_order(&a, tab.b, p + 1, 1e-12), p);
         }
     }
@@ -417,13 +461,23 @@ mod tests {
             let a = tab.a_matrix();
             let bhat = tab.bhat().unwrap();
             let q = tab.embedded_order.unwrap() as usize;
-            assert_eq!(achieved_order(&a, &bhat, q + 1, 1e-11), q, "{}: embedded order", tab.name);
+            assert_eq!(
+                achieved_order(&a, &bhat, q + 1, 1e-11),
+                q,
+                "{}: embedded order",
+                tab.name
+            );
             // b − b̂ annihilates the constant (consistency of both weights).
             let s: f64 = tab.btilde.unwrap().iter().sum();
             assert!(s.abs() < 1e-13, "{}: Σ(b − b̂) = {s:e}", tab.name);
             if let Some(low) = tab.btilde_low {
                 let b3: Vec<f64> = tab.b.iter().zip(low).map(|(b, e)| b - e).collect();
-                assert_eq!(achieved_order(&a, &b3, 4, 1e-11), 3, "{}: third-order estimator", tab.name);
+                assert_eq!(
+                    achieved_order(&a, &b3, 4, 1e-11),
+                    3,
+                    "{}: third-order estimator",
+                    tab.name
+                );
             }
         }
     }
@@ -441,14 +495,23 @@ mod tests {
                         let phi = stage_phi(&t, &a);
                         let lhs: f64 = w.iter().zip(&phi).map(|(w, p)| w * p).sum();
                         let rhs = theta.powi(n as i32) / t.gamma();
-                        assert!((lhs - rhs).abs() < 2e-11, "{} dense θ = {theta}, order {n}: {lhs} vs {rhs} for {t:?}", tab.name);
+                        assert!(
+                            (lhs - rhs).abs() < 2e-11,
+                            "{} dense θ = {theta}, order {n}: {lhs} vs {rhs} for {t:?}",
+                            tab.name
+                        );
                     }
                 }
             }
             // At θ = 1 the continuous extension reproduces the step (weights = b).
             let w = dense_weights(tab, 1.0, len);
             for (j, &bj) in tab.b.iter().enumerate() {
-                assert!((w[j] - bj).abs() < 1e-11, "{}: b_{j}(1) = {} ≠ b_{j} = {bj}", tab.name, w[j]);
+                assert!(
+                    (w[j] - bj).abs() < 1e-11,
+                    "{}: b_{j}(1) = {} ≠ b_{j} = {bj}",
+                    tab.name,
+                    w[j]
+                );
             }
         }
     }
