@@ -2,7 +2,7 @@
 //!
 //! This crate will stack particle positions and velocities into one 6N state vector,
 //! assemble the derivative from force objects and integrate it with any `ode` method
-//! (issue [particles]). Until then it only fixes the layout the lecture prescribes.
+//! (the particles issue in the tracker). Until then it only fixes the layout the lecture prescribes.
 #![deny(missing_docs)]
 
 /// Numbers per particle in the state handed to `ode`: x, y, z, vx, vy, vz.

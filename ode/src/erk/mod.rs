@@ -2,7 +2,7 @@
 //! arithmetic and the continuous extensions.
 //!
 //! Every kernel here is a fused, blocked loop over slices of the state: each block of
-//! [`BLOCK`] components is combined from all stage vectors while it sits in L1, so a
+//! 64 components is combined from all stage vectors while it sits in L1, so a
 //! stage update reads every input once and writes its output once, and the inner loops
 //! vectorise.
 
