@@ -2,6 +2,13 @@
 
 use std::process::Command;
 
+/// Runs a command that must succeed with JSON output, and parses it.
+fn json_ok(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = tangent(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
 fn tangent(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_tangent"))
         .args(args)
@@ -16,7 +23,7 @@ fn tangent(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn solve_json_matches_the_closed_form() {
-    let (code, out, _) = tangent(&[
+    let v = json_ok(&[
         "solve",
         "--eq",
         "x' = v",
@@ -37,8 +44,6 @@ fn solve_json_matches_the_closed_form() {
         "--format",
         "json",
     ]);
-    assert_eq!(code, 0);
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "ok");
     let x = v["y"]["x"][0].as_f64().unwrap();
     assert!((x - 2f64.cos()).abs() < 1e-8, "x = {x}");
@@ -61,7 +66,7 @@ fn solve_csv_at_requested_times() {
 
 #[test]
 fn built_in_problem_and_backward_integration() {
-    let (code, out, _) = tangent(&[
+    let v = json_ok(&[
         "solve",
         "--problem",
         "aren",
@@ -74,8 +79,6 @@ fn built_in_problem_and_backward_integration() {
         "--format",
         "json",
     ]);
-    assert_eq!(code, 0);
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!((v["y"]["y1"][0].as_f64().unwrap() - 0.994).abs() < 1e-7);
     let (code, out, _) = tangent(&[
         "solve", "--eq", "x' = x", "--init", "x=1", "--t0", "1", "--t1", "0", "--rtol", "1e-10",

@@ -59,53 +59,42 @@ pub enum Func {
     Pow,
 }
 
+/// Every function: its name, and its arity. `log` is an alias of `ln`.
+const FUNCS: &[(&str, Func, usize)] = &[
+    ("sin", Func::Sin, 1),
+    ("cos", Func::Cos, 1),
+    ("tan", Func::Tan, 1),
+    ("exp", Func::Exp, 1),
+    ("ln", Func::Ln, 1),
+    ("log", Func::Ln, 1),
+    ("log10", Func::Log10, 1),
+    ("sqrt", Func::Sqrt, 1),
+    ("abs", Func::Abs, 1),
+    ("tanh", Func::Tanh, 1),
+    ("sinh", Func::Sinh, 1),
+    ("cosh", Func::Cosh, 1),
+    ("asin", Func::Asin, 1),
+    ("acos", Func::Acos, 1),
+    ("atan", Func::Atan, 1),
+    ("atan2", Func::Atan2, 2),
+    ("min", Func::Min, 2),
+    ("max", Func::Max, 2),
+    ("pow", Func::Pow, 2),
+];
+
 impl Func {
     fn by_name(s: &str) -> Option<(Func, usize)> {
-        use Func::*;
-        Some(match s {
-            "sin" => (Sin, 1),
-            "cos" => (Cos, 1),
-            "tan" => (Tan, 1),
-            "exp" => (Exp, 1),
-            "ln" | "log" => (Ln, 1),
-            "log10" => (Log10, 1),
-            "sqrt" => (Sqrt, 1),
-            "abs" => (Abs, 1),
-            "tanh" => (Tanh, 1),
-            "sinh" => (Sinh, 1),
-            "cosh" => (Cosh, 1),
-            "asin" => (Asin, 1),
-            "acos" => (Acos, 1),
-            "atan" => (Atan, 1),
-            "atan2" => (Atan2, 2),
-            "min" => (Min, 2),
-            "max" => (Max, 2),
-            "pow" => (Pow, 2),
-            _ => return None,
-        })
+        FUNCS
+            .iter()
+            .find(|(n, _, _)| *n == s)
+            .map(|&(_, f, a)| (f, a))
     }
     fn name(self) -> &'static str {
-        use Func::*;
-        match self {
-            Sin => "sin",
-            Cos => "cos",
-            Tan => "tan",
-            Exp => "exp",
-            Ln => "ln",
-            Log10 => "log10",
-            Sqrt => "sqrt",
-            Abs => "abs",
-            Tanh => "tanh",
-            Sinh => "sinh",
-            Cosh => "cosh",
-            Asin => "asin",
-            Acos => "acos",
-            Atan => "atan",
-            Atan2 => "atan2",
-            Min => "min",
-            Max => "max",
-            Pow => "pow",
-        }
+        // The first entry for a function is its canonical name.
+        FUNCS
+            .iter()
+            .find(|(_, f, _)| *f == self)
+            .map_or("?", |(n, _, _)| n)
     }
 }
 

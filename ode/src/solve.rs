@@ -240,6 +240,8 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
         }
         gvals.push(g);
     }
+    // Reused by every event scan, so that scanning a step allocates nothing new.
+    let mut roots: Vec<(T, usize)> = Vec::with_capacity(4 * events.len());
     let substeps = opts.substeps;
     let mut fresh_interval = true;
     loop {
@@ -283,6 +285,7 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
                 times,
                 &mut next_out,
                 dir,
+                &mut roots,
             ) {
                 Ok(EventOutcome::None) => {}
                 Ok(EventOutcome::Restarted) => restarted = true,
@@ -470,11 +473,12 @@ fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
     times: &[T],
     next_out: &mut usize,
     dir: T,
+    roots: &mut Vec<(T, usize)>,
 ) -> Result<EventOutcome, SolveError> {
     let m = opts.event_samples.max(1);
     let h = tb - ta;
     let tol = opts.event_tol * T::one().max(ta.abs().max(tb.abs()));
-    let mut roots: Vec<(T, usize)> = Vec::new();
+    roots.clear();
     for (e, ev) in events.iter_mut().enumerate() {
         let mut t_lo = ta;
         let mut g_lo = gvals[e];
@@ -514,7 +518,7 @@ fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
             .partial_cmp(&(y.0 * dir))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    for (te, e) in roots {
+    for &(te, e) in roots.iter() {
         // Output due before the event.
         while *next_out < times.len() && (times[*next_out] - te) * dir < T::zero() {
             let tq = times[*next_out];

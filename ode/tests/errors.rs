@@ -21,6 +21,21 @@ fn run(
     .error
 }
 
+/// The error of solving x' = -x, x(0) = 1 on [0, 1] with `method`.
+fn decay_error(method: &str, o: Options<f64>, out: Output<f64>) -> SolveError {
+    solve(
+        Method::by_name(method).unwrap(),
+        decay,
+        0.0,
+        vec![1.0],
+        1.0,
+        &o,
+        out,
+    )
+    .unwrap_err()
+    .error
+}
+
 fn decay(_t: f64, x: &Vec<f64>, d: &mut Vec<f64>) {
     for (d, x) in d.iter_mut().zip(x) {
         *d = -x;
@@ -71,49 +86,19 @@ fn bad_inputs_have_typed_errors() {
         SolveError::InvalidOption { name: "atol", .. }
     ));
     for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
-        let e = solve(
-            Method::by_name("rk4").unwrap(),
-            decay,
-            0.0,
-            vec![1.0],
-            1.0,
-            &Options::fixed(h),
-            Output::End,
-        )
-        .unwrap_err()
-        .error;
+        let e = decay_error("rk4", Options::fixed(h), Output::End);
         assert!(
             matches!(e, SolveError::InvalidOption { name: "h", .. }),
             "h = {h}: {e}"
         );
     }
-    let e = solve(
-        Method::by_name("rk4").unwrap(),
-        decay,
-        0.0,
-        vec![1.0],
-        1.0,
-        &Options::default(),
-        Output::End,
-    )
-    .unwrap_err()
-    .error;
+    let e = decay_error("rk4", Options::default(), Output::End);
     assert!(matches!(e, SolveError::Unsupported { method: "rk4", .. }));
     assert!(matches!(
         Method::by_name("dopri6"),
         Err(SolveError::UnknownMethod { .. })
     ));
-    let e = solve(
-        Method::by_name("dopri5").unwrap(),
-        decay,
-        0.0,
-        vec![1.0],
-        1.0,
-        &Options::default(),
-        Output::At(vec![0.5, 0.2]),
-    )
-    .unwrap_err()
-    .error;
+    let e = decay_error("dopri5", Options::default(), Output::At(vec![0.5, 0.2]));
     assert!(matches!(
         e,
         SolveError::InvalidOption {
