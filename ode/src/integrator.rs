@@ -52,6 +52,8 @@ pub struct Integrator<T: Real, S: State<T>, F: System<T, S>> {
     finished: bool,
     /// Error norm of the last attempted step.
     last_err: T,
+    /// Smallest |t| scale of the step-underflow test (sqrt of the least positive value).
+    t_floor: T,
     /// Component that was not finite in the last rejected attempt, if any.
     nan_index: Option<usize>,
 }
@@ -134,6 +136,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             stats,
             finished: t0 == t1,
             last_err: T::zero(),
+            t_floor: T::min_positive_value().sqrt(),
             nan_index: None,
         };
         std::mem::swap(&mut it.k, &mut k);
@@ -313,7 +316,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             if last {
                 h = remaining;
             }
-            let tiny = T::lit(16.0) * eps * self.t.abs().max(T::min_positive_value().sqrt());
+            let tiny = T::lit(16.0) * eps * self.t.abs().max(self.t_floor);
             if !last && (h.abs() <= tiny || h.abs() < self.opts.h_min) {
                 if let Some(index) = self.nan_index {
                     return Err(SolveError::NonFiniteDerivative {

@@ -113,15 +113,16 @@ impl<T: Real> Coeffs<T> {
     }
 }
 
-/// Slices of the first `len` stage vectors, gathered without allocating.
+/// `out ← base + h Σ_j a_j K_j`, blocked and fused. Small states take one block, so
+/// the loop costs nothing beyond the arithmetic.
 #[inline]
-fn gather<T: Real, S: State<T>>(k: &[S], len: usize) -> [&[T]; MAX_EXT] {
-    std::array::from_fn(|j| if j < len { k[j].as_slice() } else { &[] })
-}
-
-/// `out ← base + h Σ_j a_j K_j`, blocked and fused.
-#[inline]
-pub(crate) fn combine<T: Real>(out: &mut [T], base: &[T], h: T, terms: &[(usize, T)], ks: &[&[T]]) {
+pub(crate) fn combine<T: Real, S: State<T>>(
+    out: &mut [T],
+    base: &[T],
+    h: T,
+    terms: &[(usize, T)],
+    k: &[S],
+) {
     let n = out.len();
     let mut start = 0;
     while start < n {
@@ -130,7 +131,7 @@ pub(crate) fn combine<T: Real>(out: &mut [T], base: &[T], h: T, terms: &[(usize,
         o.copy_from_slice(&base[start..end]);
         for &(j, a) in terms {
             let ha = h * a;
-            for (oi, &ki) in o.iter_mut().zip(&ks[j][start..end]) {
+            for (oi, &ki) in o.iter_mut().zip(&k[j].as_slice()[start..end]) {
                 *oi = *oi + ha * ki;
             }
         }
@@ -140,10 +141,10 @@ pub(crate) fn combine<T: Real>(out: &mut [T], base: &[T], h: T, terms: &[(usize,
 
 /// Sum of squares of `(h Σ_j e_j K_j)_i / sc_i`, with `sc_i = atol_i + rtol·max(|y_i|, |ỹ_i|)`.
 #[inline]
-fn weighted_sq<T: Real>(
+fn weighted_sq<T: Real, S: State<T>>(
     h: T,
     terms: &[(usize, T)],
-    ks: &[&[T]],
+    k: &[S],
     y: &[T],
     ynew: &[T],
     atol: &[T],
@@ -159,7 +160,7 @@ fn weighted_sq<T: Real>(
         let e = &mut e[..m];
         e.iter_mut().for_each(|v| *v = T::zero());
         for &(j, w) in terms {
-            for (ei, &ki) in e.iter_mut().zip(&ks[j][start..end]) {
+            for (ei, &ki) in e.iter_mut().zip(&k[j].as_slice()[start..end]) {
                 *ei = *ei + w * ki;
             }
         }
@@ -192,10 +193,7 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
 ) -> T {
     let s = co.stages;
     for i in 1..s {
-        {
-            let ks = gather(k, i);
-            combine(ytmp.as_mut_slice(), y.as_slice(), h, &co.a[i], &ks);
-        }
+        combine(ytmp.as_mut_slice(), y.as_slice(), h, &co.a[i], &k[..i]);
         if co.fsal && i == s - 1 {
             // The last FSAL stage is evaluated at y_new itself.
             ynew.copy_from(ytmp);
@@ -204,8 +202,7 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
         *evals += 1;
     }
     if !co.fsal {
-        let ks = gather(k, s);
-        combine(ynew.as_mut_slice(), y.as_slice(), h, &co.b, &ks);
+        combine(ynew.as_mut_slice(), y.as_slice(), h, &co.b, &k[..s]);
     }
     if ynew.first_non_finite().is_some() {
         return T::nan();
@@ -213,14 +210,14 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
     let Some(bt) = &co.btilde else {
         return T::zero();
     };
-    let ks = gather(k, s);
+    let ks = &k[..s];
     let n = T::lit(y.dim() as f64);
-    let e5 = weighted_sq(h, bt, &ks, y.as_slice(), ynew.as_slice(), atol, rtol);
+    let e5 = weighted_sq(h, bt, ks, y.as_slice(), ynew.as_slice(), atol, rtol);
     let err = match &co.btilde_low {
         None => (e5 / n).sqrt(),
         Some(low) => {
             // DOP853: err = |h|·E5 / sqrt(n·(E5 + 0.01·E3)) with E computed without h.
-            let e3 = weighted_sq(h, low, &ks, y.as_slice(), ynew.as_slice(), atol, rtol);
+            let e3 = weighted_sq(h, low, ks, y.as_slice(), ynew.as_slice(), atol, rtol);
             let deno = e5 + T::lit(0.01) * e3;
             if deno > T::zero() {
                 e5 / (n * deno).sqrt()
@@ -250,10 +247,7 @@ pub(crate) fn extra_stages<T: Real, S: State<T>, F: System<T, S>>(
     let first = co.fnew + 1;
     for (e, (c, row)) in co.extra.iter().enumerate() {
         let idx = first + e;
-        {
-            let ks = gather(k, idx);
-            combine(ytmp.as_mut_slice(), y0.as_slice(), h, row, &ks);
-        }
+        combine(ytmp.as_mut_slice(), y0.as_slice(), h, row, &k[..idx]);
         sys.rhs(t0 + *c * h, ytmp, &mut k[idx]);
         *evals += 1;
     }
@@ -269,8 +263,7 @@ pub(crate) fn dense<T: Real, S: State<T>>(
     k: &[S],
     out: &mut S,
 ) {
-    let ks = gather(k, co.ext_len);
-    let (y0, y1, o) = (y0.as_slice(), y1.as_slice(), out.as_mut_slice());
+    let (y0s, y1s, o) = (y0.as_slice(), y1.as_slice(), out.as_mut_slice());
     let one = T::one();
     match co.dense {
         DenseKind::Polynomial { .. } => {
@@ -288,10 +281,11 @@ pub(crate) fn dense<T: Real, S: State<T>>(
                 w[m] = (i, acc);
                 m += 1;
             }
-            combine(o, y0, h, &w[..m], &ks);
+            combine(o, y0s, h, &w[..m], k);
         }
         DenseKind::Hermite | DenseKind::Hairer { .. } => {
-            let (f0, f1) = (ks[0], ks[co.fnew]);
+            let (f0, f1) = (k[0].as_slice(), k[co.fnew].as_slice());
+            let (y0, y1) = (y0s, y1s);
             let two = one + one;
             let om = one - theta;
             for i in 0..o.len() {
@@ -304,7 +298,7 @@ pub(crate) fn dense<T: Real, S: State<T>>(
                 for (m, row) in co.hairer.iter().enumerate() {
                     let mut acc = T::zero();
                     for &(j, c) in row {
-                        acc = acc + c * ks[j][i];
+                        acc = acc + c * k[j].as_slice()[i];
                     }
                     fs[3 + m] = h * acc;
                 }
