@@ -339,9 +339,10 @@ fn output_spec(a: &SolveArgs, t0: f64, t1: f64) -> Result<Output<f64>, Outcome> 
     if a.steps {
         return Ok(Output::Steps);
     }
-    // A plot of the end point alone says nothing: plot from every step instead.
-    if a.plot.is_some() {
-        return Ok(Output::Steps);
+    // A plot of the end point alone says nothing: sample 1000 points of the dense
+    // output (smooth curves even where the method takes long steps).
+    if a.plot.is_some() && t1 != t0 {
+        return Output::every(t0, t1, (t1 - t0).abs() / 1000.0).map_err(|e| bad(e.to_string()));
     }
     Ok(Output::End)
 }
@@ -432,7 +433,13 @@ fn finish(
             .enumerate()
             .map(|(k, n)| (n.clone(), sol.y.iter().map(|v| v[k]).collect()))
             .collect();
-        let title = format!("{method}: {}", names.join(", "));
+        let title = match phase {
+            Some((i, j)) => format!(
+                "{method}: phase portrait, {} against {}",
+                names[j], names[i]
+            ),
+            None => format!("{method}: {}", names.join(", ")),
+        };
         crate::plot::plot(p, &title, &sol.t, &series, phase).map_err(Outcome::BadInput)?;
     }
     match err {

@@ -42,3 +42,35 @@ fn every_adaptive_method_solves_aren_loosely() {
         assert!(err < 5e-2, "{}: error {err:e}", m.name());
     }
 }
+
+#[test]
+fn every_controller_reaches_the_reference() {
+    let p = problems::aren_problem();
+    let mut steps = Vec::new();
+    for ctl in [
+        ode::Controller::I,
+        ode::Controller::PI { beta: 0.04 },
+        ode::Controller::H312,
+    ] {
+        let mut o = Options::tol(1e-10, 1e-10);
+        o.controller = ctl;
+        let sol = solve(
+            Method::by_name("dopri5").unwrap(),
+            p.system(),
+            p.t0,
+            p.y0.clone(),
+            p.t1,
+            &o,
+            Output::End,
+        )
+        .unwrap();
+        let err = p.error(&sol.y[0]).unwrap();
+        assert!(err < 1e-4, "{ctl:?}: error {err:e}");
+        steps.push(sol.stats.steps);
+    }
+    // The choice takes effect: the three controllers do not walk the same steps.
+    assert!(
+        steps[0] != steps[1] && steps[1] != steps[2],
+        "steps {steps:?}"
+    );
+}
