@@ -4,10 +4,12 @@
 //!
 //! The runs use double-double arithmetic (`twofloat`, through the generic scalar
 //! trait): in f64 the asymptotic range of the high-order pairs lies below round-off.
-//! Even so, Tsit5's and Vern9's tiny principal error coefficients keep their observed
-//! slopes above the claimed order down to the floor set by their 16-digit
-//! coefficients; for those two the test asserts "at least the claimed order" and the
-//! exact tree-condition checks in `erk` pin the order algebraically.
+//! Even so, on the nonlinear problem Tsit5's and Vern9's tiny principal error
+//! coefficients keep their observed slopes above the claimed order down to the floor
+//! set by their 16-digit coefficients; there the test asserts "at least the claimed
+//! order". Tsit5 is then checked to ±0.2 on a linear damped rotation, where it does
+//! reach its asymptotic range; Vern9 reaches it on no problem tried (0.7 above on the
+//! linear one), and the exact tree-condition checks in `erk` pin its order.
 
 use ode::{erk, Atol, Integrator, Options};
 use twofloat::TwoFloat as D;
@@ -182,4 +184,42 @@ fn f32_states_work() {
     )
     .unwrap();
     assert!((sol.y[0][0] - (-1.0f32).exp()).abs() < 1e-5);
+}
+
+#[test]
+fn tsit5_converges_at_order_5_on_a_linear_problem() {
+    // x' = −x/4 − y, y' = x − y/4: exact e^{−t/4}(cos t, sin t), global error on [0, 2].
+    let f = |_t: D, y: &Vec<D>, dy: &mut Vec<D>| {
+        dy[0] = d(-0.25) * y[0] - y[1];
+        dy[1] = y[0] - d(0.25) * y[1];
+    };
+    let ex = |t: D| {
+        let e = (d(-0.25) * t).exp();
+        (e * t.cos(), e * t.sin())
+    };
+    let mut pts = Vec::new();
+    for k in 0..=12 {
+        let h = 0.5f64.powi(k);
+        let mut it = Integrator::new(
+            &erk::TSIT5,
+            f,
+            d(0.0),
+            vec![d(1.0), d(0.0)],
+            d(2.0),
+            &Options::fixed(d(h)),
+        )
+        .unwrap();
+        let mut err = 0.0f64;
+        while !it.finished() {
+            it.step().unwrap();
+            err = err.max(dist(it.y(), ex(it.t())));
+        }
+        pts.push((h.ln(), err.ln()));
+    }
+    let (p, used) = slope(&pts, 0.0);
+    assert!(used >= 3);
+    assert!(
+        (p - 5.0).abs() <= 0.2,
+        "tsit5 on the linear problem: observed {p:.3}"
+    );
 }
