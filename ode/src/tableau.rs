@@ -63,6 +63,23 @@ pub struct ButcherTableau {
     pub dense_order: u32,
     /// Where the coefficients come from.
     pub source: &'static str,
+    /// `exact − f64` remainders of `c`, `A`, `b`, `b̃`, where the exact values are known;
+    /// added for scalar types more precise than f64 (double-double), so that they run
+    /// the exact method rather than its f64 rounding.
+    pub lo: Option<&'static Refinement>,
+}
+
+/// Low-order parts of a tableau's coefficients (see [`ButcherTableau::lo`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Refinement {
+    /// Remainders of `c`.
+    pub c: &'static [f64],
+    /// Remainders of `A`, row by row like [`ButcherTableau::a`].
+    pub a: &'static [&'static [f64]],
+    /// Remainders of `b`.
+    pub b: &'static [f64],
+    /// Remainders of `b − b̂`.
+    pub btilde: &'static [f64],
 }
 
 impl ButcherTableau {

@@ -4,12 +4,12 @@
 //!
 //! The runs use double-double arithmetic (`twofloat`, through the generic scalar
 //! trait): in f64 the asymptotic range of the high-order pairs lies below round-off.
-//! Even so, on the nonlinear problem Tsit5's and Vern9's tiny principal error
-//! coefficients keep their observed slopes above the claimed order down to the floor
-//! set by their 16-digit coefficients; there the test asserts "at least the claimed
-//! order". Tsit5 is then checked to ±0.2 on a linear damped rotation, where it does
-//! reach its asymptotic range; Vern9 reaches it on no problem tried (0.7 above on the
-//! linear one), and the exact tree-condition checks in `erk` pin its order.
+//! On that nonlinear problem Tsit5's global error and Vern9's global error and
+//! estimate keep slopes above the claimed order down to the precision floor (their
+//! principal error coefficients are tiny); there the test asserts "at least the
+//! claimed order", and dedicated tests assert ±0.2: Tsit5 on a linear damped rotation,
+//! Vern9 on a rational problem evaluated to full double-double precision with its
+//! exact coefficients (`erk::VERN9`'s `Refinement`).
 
 use ode::{erk, Atol, Integrator, Options};
 use twofloat::TwoFloat as D;
@@ -66,12 +66,18 @@ fn slope(points: &[(f64, f64)], min_err: f64) -> (f64, usize) {
     (num / den, pts.len())
 }
 
-/// Methods whose observed slope stays above the claimed order in this arithmetic.
-const SLOW_TO_ASYMPTOTE: &[&str] = &["tsit5", "vern9"];
+/// (method, quantity) pairs whose observed slope on this problem stays above the
+/// claimed order down to the precision floor; each is checked to ±0.2 by a dedicated
+/// test below on a problem where its asymptotic range is reachable.
+const SLOW_TO_ASYMPTOTE: &[(&str, &str)] = &[
+    ("tsit5", "global error"),
+    ("vern9", "global error"),
+    ("vern9", "embedded estimate"),
+];
 
 fn check(name: &str, what: &str, observed: f64, used: usize, claimed: f64) {
     assert!(used >= 3, "{name} {what}: only {used} usable step sizes");
-    if SLOW_TO_ASYMPTOTE.contains(&name) {
+    if SLOW_TO_ASYMPTOTE.contains(&(name, what)) {
         assert!(
             observed >= claimed - 0.2 && observed <= claimed + 2.0,
             "{name} {what}: observed {observed:.3}, claimed {claimed}"
@@ -221,5 +227,71 @@ fn tsit5_converges_at_order_5_on_a_linear_problem() {
     assert!(
         (p - 5.0).abs() <= 0.2,
         "tsit5 on the linear problem: observed {p:.3}"
+    );
+}
+
+/// Division refined by one Newton step: twofloat's own is only f64-accurate.
+fn div(a: D, b: D) -> D {
+    let q = a / b;
+    q + (a - q * b) / b
+}
+
+/// A rational manufactured solution u(t) = (2 + 1/(1 + t), 2 + t/(1 + t²)) with the same
+/// g as above: only + − × ÷ (the latter refined), so double-double evaluates problem and
+/// exact solution to ~1e-30. With Vern9's exact coefficients (its `Refinement`) the
+/// error then falls far enough to show its asymptotic order.
+fn exact_rational(t: D) -> (D, D) {
+    let one = d(1.0);
+    (d(2.0) + div(one, one + t), d(2.0) + div(t, one + t * t))
+}
+
+fn f_rational(t: D, y: &Vec<D>, dy: &mut Vec<D>) {
+    let one = d(1.0);
+    let (u1, u2) = exact_rational(t);
+    let q = one + t * t;
+    let (du1, du2) = (-div(one, (one + t) * (one + t)), div(one - t * t, q * q));
+    dy[0] = -y[0] * y[1] + du1 + u1 * u2;
+    dy[1] = y[0] * y[1] - y[1] * y[1] + du2 - (u1 * u2 - u2 * u2);
+}
+
+#[test]
+fn vern9_converges_at_order_9_with_its_exact_coefficients() {
+    let tab = &erk::VERN9;
+    let mut global = Vec::new();
+    let mut estimate = Vec::new();
+    for k in 0..=12 {
+        let h = 0.5f64.powi(k);
+        let (a, b) = exact_rational(d(0.0));
+        let mut it = Integrator::new(
+            tab,
+            f_rational,
+            d(0.0),
+            vec![a, b],
+            d(2.0),
+            &Options::fixed(d(h)),
+        )
+        .unwrap();
+        let mut err = 0.0f64;
+        while !it.finished() {
+            it.step().unwrap();
+            err = err.max(dist(it.y(), exact_rational(it.t())));
+        }
+        global.push((h.ln(), err.ln()));
+        let mut o = Options::fixed(d(h));
+        o.rtol = d(1e-30);
+        o.atol = Atol::Scalar(d(1.0));
+        let mut one = Integrator::new(tab, f_rational, d(0.0), vec![a, b], d(1.0), &o).unwrap();
+        one.step().unwrap();
+        estimate.push((h.ln(), f64::from(one.error_estimate()).ln()));
+    }
+    let (p, used) = slope(&global, 0.0);
+    assert!(
+        used >= 3 && (p - 9.0).abs() <= 0.2,
+        "vern9 global error: observed {p:.3} over {used} points"
+    );
+    let (q, used) = slope(&estimate, 1e-28);
+    assert!(
+        used >= 3 && (q - 9.0).abs() <= 0.2,
+        "vern9 embedded estimate: observed {q:.3} over {used} points"
     );
 }

@@ -19,6 +19,7 @@ pub const EULER: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 1,
     source: "L. Euler, Institutionum calculi integralis (1768); Hairer, Nørsett & Wanner, Solving ODEs I, §I.7",
+    lo: None,
 };
 
 /// Explicit midpoint rule (Runge 1895).
@@ -36,6 +37,7 @@ pub const MIDPOINT: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 2,
     source: "C. Runge, Math. Ann. 46 (1895) 167-178; Hairer, Nørsett & Wanner I, Table II.1.1",
+    lo: None,
 };
 
 /// Heun's method: the lecture's "trapezoid / improved Euler".
@@ -53,6 +55,7 @@ pub const HEUN: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 2,
     source: "K. Heun, Z. Math. Phys. 45 (1900) 23-38",
+    lo: None,
 };
 
 /// Ralston's second-order method (minimum error bound).
@@ -70,6 +73,7 @@ pub const RALSTON: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 2,
     source: "A. Ralston, Math. Comp. 16 (1962) 431-437",
+    lo: None,
 };
 
 /// Kutta's third-order method.
@@ -87,6 +91,7 @@ pub const RK3: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "W. Kutta, Z. Math. Phys. 46 (1901) 435-453",
+    lo: None,
 };
 
 /// The classical fourth-order Runge–Kutta method.
@@ -104,6 +109,7 @@ pub const RK4: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "W. Kutta, Z. Math. Phys. 46 (1901) 435-453",
+    lo: None,
 };
 
 /// Kutta's 3/8 rule, fourth order.
@@ -121,6 +127,7 @@ pub const RK38: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "W. Kutta, Z. Math. Phys. 46 (1901) 435-453 (the 3/8 rule)",
+    lo: None,
 };
 
 /// Heun's method with forward Euler embedded: the simplest adaptive pair, 2(1).
@@ -138,6 +145,7 @@ pub const HEUN_EULER: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 2,
     source: "Heun (1900) with an embedded Euler step; Hairer, Nørsett & Wanner I, §II.4",
+    lo: None,
 };
 
 /// Bogacki–Shampine 3(2), FSAL; its free continuous extension is the cubic Hermite
@@ -166,6 +174,7 @@ pub const BS3: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "P. Bogacki & L. F. Shampine, Appl. Math. Lett. 2 (1989) 321-325",
+    lo: None,
 };
 
 /// Runge–Kutta–Fehlberg 4(5), propagating the fifth-order solution (local extrapolation).
@@ -210,6 +219,7 @@ pub const RKF45: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "E. Fehlberg, NASA Technical Report R-315 (1969)",
+    lo: None,
 };
 
 /// Cash–Karp 5(4), propagating the fifth-order solution.
@@ -254,4 +264,5 @@ pub const CASH_KARP: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "J. R. Cash & A. H. Karp, ACM Trans. Math. Software 16 (1990) 201-222",
+    lo: None,
 };

@@ -91,14 +91,39 @@ impl<T: Real> Coeffs<T> {
                     .collect(),
             ),
         };
+        // The remainders only matter (and are only added) for scalars more precise
+        // than f64: for f64 itself hi + lo rounds back to hi.
+        let lo = tab.lo.filter(|_| T::epsilon().as_f64() < f64::EPSILON);
+        let refine = |hi: &[f64], lo: Option<&[f64]>| -> Terms<T> {
+            hi.iter()
+                .enumerate()
+                .filter(|(_, &v)| v != 0.0)
+                .map(|(j, &v)| {
+                    let l = lo.and_then(|l| l.get(j)).copied().unwrap_or(0.0);
+                    (j, T::lit(v) + T::lit(l))
+                })
+                .collect()
+        };
         Self {
             stages,
             fsal: tab.fsal,
             fnew,
-            c: tab.c.iter().map(|&v| T::lit(v)).collect(),
-            a: tab.a.iter().map(|r| sparse(r)).collect(),
-            b: sparse(tab.b),
-            btilde: tab.btilde.map(sparse),
+            c: tab
+                .c
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| {
+                    T::lit(v) + T::lit(lo.and_then(|l| l.c.get(i)).copied().unwrap_or(0.0))
+                })
+                .collect(),
+            a: tab
+                .a
+                .iter()
+                .enumerate()
+                .map(|(i, r)| refine(r, lo.and_then(|l| l.a.get(i)).copied()))
+                .collect(),
+            b: refine(tab.b, lo.map(|l| l.b)),
+            btilde: tab.btilde.map(|bt| refine(bt, lo.map(|l| l.btilde))),
             btilde_low: tab.btilde_low.map(sparse),
             extra: tab
                 .extra
@@ -422,6 +447,44 @@ mod tests {
                     assert_eq!(v, tab.b[j], "{} is FSAL: last row must equal b", tab.name);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn refinements_are_remainders_of_correctly_rounded_values() {
+        // |lo| ≤ ulp(hi)/2 everywhere: hi is the correctly rounded exact value.
+        let half_ulp = |x: f64| {
+            if x == 0.0 {
+                0.0
+            } else {
+                (x.abs() * f64::EPSILON).max(f64::MIN_POSITIVE) * 0.5 + 1e-300
+            }
+        };
+        for tab in ALL {
+            let Some(lo) = tab.lo else { continue };
+            let pairs = tab
+                .c
+                .iter()
+                .zip(lo.c)
+                .chain(tab.b.iter().zip(lo.b))
+                .chain(tab.btilde.unwrap_or(&[]).iter().zip(lo.btilde))
+                .chain(
+                    tab.a
+                        .iter()
+                        .zip(lo.a)
+                        .flat_map(|(h, l)| h.iter().zip(l.iter())),
+                );
+            let mut n = 0;
+            for (&h, &l) in pairs {
+                assert!(
+                    l.abs() <= half_ulp(h),
+                    "{}: remainder {l:e} of {h} exceeds half an ulp",
+                    tab.name
+                );
+                n += 1;
+            }
+            assert_eq!(lo.a.len(), tab.stages(), "{}", tab.name);
+            assert!(n > tab.stages() * 3);
         }
     }
 

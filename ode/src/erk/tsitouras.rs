@@ -90,4 +90,5 @@ pub const TSIT5: ButcherTableau = ButcherTableau {
     },
     dense_order: 4,
     source: "Ch. Tsitouras, Comput. Math. Appl. 62 (2011) 770-775",
+    lo: None,
 };
