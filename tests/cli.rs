@@ -222,3 +222,79 @@ fn plot_is_written() {
     assert_eq!(&bytes[1..4], b"PNG");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn problem_file_and_more_bad_inputs() {
+    let dir = std::env::temp_dir().join(format!("tangent-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("osc.toml");
+    std::fs::write(
+        &file,
+        "equations = [\"x' = v\", \"v' = -k*x\"]\ninit = { x = 1, v = 0 }\nparams = { k = 4 }\nt0 = 0\nt1 = 1\nmethod = \"vern7\"\nrtol = 1e-10\natol = 1e-12\n",
+    )
+    .unwrap();
+    let v = json_ok(&[
+        "solve",
+        file.to_str().unwrap(),
+        "--format",
+        "json",
+        "--every",
+        "0.5",
+    ]);
+    assert_eq!(v["method"], "vern7");
+    assert_eq!(v["t"].as_array().unwrap().len(), 3);
+    let x = v["y"]["x"][2].as_f64().unwrap();
+    assert!((x - 2f64.cos()).abs() < 1e-9, "x(1) = {x}");
+    std::fs::write(
+        &file,
+        "equations = [\"x' = -x\"]\ninit = { x = 1 }\nt1 = 1\nbogus = 3\n",
+    )
+    .unwrap();
+    let (code, _, err) = tangent(&["solve", file.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("bogus"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &[
+                "solve",
+                "--eq",
+                "x' = -k*x",
+                "--init",
+                "x=1",
+                "--param",
+                "k=nan",
+                "--t1",
+                "1",
+            ],
+            "k = NaN is not finite",
+        ),
+        (
+            &[
+                "solve", "--eq", "x' = -x", "--eq", "x' = 1", "--init", "x=1", "--t1", "1",
+            ],
+            "x' is defined twice",
+        ),
+        (
+            &[
+                "solve",
+                "--eq",
+                "x' = -x",
+                "--init",
+                "x=1",
+                "--t1",
+                "1",
+                "--plot",
+                "/tmp/p.png",
+                "--phase",
+                "x,q",
+            ],
+            "'q' is not a state variable",
+        ),
+    ];
+    for (args, needle) in cases {
+        let (code, _, err) = tangent(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
