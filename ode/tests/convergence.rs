@@ -34,6 +34,11 @@ fn f(t: D, y: &Vec<D>, dy: &mut Vec<D>) {
     let w = d(W);
     let (u1, u2) = exact(t);
     let (du1, du2) = (w * (w * t).cos(), -w * (w * t).sin());
+    forced(y, dy, (u1, u2), (du1, du2));
+}
+
+/// f(y) = g(y) + u' − g(u) with g(y) = (−y1·y2, y1·y2 − y2²).
+fn forced(y: &[D], dy: &mut [D], (u1, u2): (D, D), (du1, du2): (D, D)) {
     dy[0] = -y[0] * y[1] + du1 + u1 * u2;
     dy[1] = y[0] * y[1] - y[1] * y[1] + du2 - (u1 * u2 - u2 * u2);
 }
@@ -249,9 +254,8 @@ fn f_rational(t: D, y: &Vec<D>, dy: &mut Vec<D>) {
     let one = d(1.0);
     let (u1, u2) = exact_rational(t);
     let q = one + t * t;
-    let (du1, du2) = (-div(one, (one + t) * (one + t)), div(one - t * t, q * q));
-    dy[0] = -y[0] * y[1] + du1 + u1 * u2;
-    dy[1] = y[0] * y[1] - y[1] * y[1] + du2 - (u1 * u2 - u2 * u2);
+    let du = (-div(one, (one + t) * (one + t)), div(one - t * t, q * q));
+    forced(y, dy, (u1, u2), du);
 }
 
 #[test]
