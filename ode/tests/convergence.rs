@@ -47,6 +47,25 @@ fn dist(y: &[D], e: (D, D)) -> f64 {
     f64::from(((y[0] - e.0).powi(2) + (y[1] - e.1).powi(2)).sqrt())
 }
 
+/// The largest error over a fixed-step run on [0, t1]: an end-point error can cancel by
+/// accident and mimic a higher order.
+fn max_error(
+    tab: &'static ode::tableau::ButcherTableau,
+    f: fn(D, &Vec<D>, &mut Vec<D>),
+    exact: impl Fn(D) -> (D, D),
+    t1: f64,
+    h: f64,
+) -> f64 {
+    let (a, b) = exact(d(0.0));
+    let mut it = Integrator::new(tab, f, d(0.0), vec![a, b], d(t1), &Options::fixed(d(h))).unwrap();
+    let mut err = 0.0f64;
+    while !it.finished() {
+        it.step().unwrap();
+        err = err.max(dist(it.y(), exact(it.t())));
+    }
+    err
+}
+
 /// Least-squares slope over the four smallest step sizes whose error is at least 100×
 /// the round-off floor of the sweep (and below 0.5).
 /// `min_err` also drops points below an absolute level, for quantities whose floor is
@@ -101,16 +120,7 @@ fn every_method_converges_at_its_order() {
         let mut pts = Vec::new();
         for k in 0..=14 {
             let h = 0.5f64.powi(k);
-            let (a, b) = exact(d(0.0));
-            let mut it =
-                Integrator::new(tab, f, d(0.0), vec![a, b], d(2.0), &Options::fixed(d(h))).unwrap();
-            // The largest error over the trajectory: an end-point error can cancel by
-            // accident and mimic a higher order.
-            let mut err = 0.0f64;
-            while !it.finished() {
-                it.step().unwrap();
-                err = err.max(dist(it.y(), exact(it.t())));
-            }
+            let err = max_error(tab, f, exact, 2.0, h);
             pts.push((h.ln(), err.ln()));
             if err < 1e-28 {
                 break;
@@ -211,20 +221,7 @@ fn tsit5_converges_at_order_5_on_a_linear_problem() {
     let mut pts = Vec::new();
     for k in 0..=12 {
         let h = 0.5f64.powi(k);
-        let mut it = Integrator::new(
-            &erk::TSIT5,
-            f,
-            d(0.0),
-            vec![d(1.0), d(0.0)],
-            d(2.0),
-            &Options::fixed(d(h)),
-        )
-        .unwrap();
-        let mut err = 0.0f64;
-        while !it.finished() {
-            it.step().unwrap();
-            err = err.max(dist(it.y(), ex(it.t())));
-        }
+        let err = max_error(&erk::TSIT5, f, ex, 2.0, h);
         pts.push((h.ln(), err.ln()));
     }
     let (p, used) = slope(&pts, 0.0);
@@ -266,20 +263,7 @@ fn vern9_converges_at_order_9_with_its_exact_coefficients() {
     for k in 0..=12 {
         let h = 0.5f64.powi(k);
         let (a, b) = exact_rational(d(0.0));
-        let mut it = Integrator::new(
-            tab,
-            f_rational,
-            d(0.0),
-            vec![a, b],
-            d(2.0),
-            &Options::fixed(d(h)),
-        )
-        .unwrap();
-        let mut err = 0.0f64;
-        while !it.finished() {
-            it.step().unwrap();
-            err = err.max(dist(it.y(), exact_rational(it.t())));
-        }
+        let err = max_error(tab, f_rational, exact_rational, 2.0, h);
         global.push((h.ln(), err.ln()));
         let mut o = Options::fixed(d(h));
         o.rtol = d(1e-30);
