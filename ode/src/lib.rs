@@ -9,7 +9,8 @@
 //! - [`solve`] / [`solve_with_events`]: output at requested times from dense output,
 //!   event location with state changes, statistics, typed errors;
 //! - [`problems`]: reference problems with published end values;
-//! - [`tableau`]: Butcher tableaux and the rooted-tree order conditions.
+//! - [`tableau`]: Butcher tableaux and the rooted-tree order conditions;
+//! - [`analysis`]: linear stability of the tableaux.
 //!
 //! ```
 //! use ode::{solve, Method, Options, Output};
@@ -24,6 +25,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod analysis;
 mod control;
 pub mod erk;
 mod error;
