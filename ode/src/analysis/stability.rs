@@ -29,8 +29,19 @@ pub fn stability_function(tab: &ButcherTableau, z: C) -> C {
 
 /// R(z) for arbitrary weights over the tableau's A (e.g. the embedded b̂).
 pub fn stability_function_with(tab: &ButcherTableau, b: &[f64], z: C) -> C {
-    let s = tab.stages();
-    let a = tab.a_matrix();
+    stability_function_ab(&tab.a_matrix(), b, z)
+}
+
+/// R(z) for any Runge–Kutta matrix `a` (full, so implicit methods too) and weights `b`.
+///
+/// ```
+/// use ode::analysis::{stability::stability_function_ab, Complex64};
+/// // Backward Euler: R(z) = 1/(1 − z).
+/// let r = stability_function_ab(&[vec![1.0]], &[1.0], Complex64::new(-3.0, 0.0));
+/// assert!((r.re - 0.25).abs() < 1e-15);
+/// ```
+pub fn stability_function_ab(a: &[Vec<f64>], b: &[f64], z: C) -> C {
+    let s = b.len();
     // Solve (I − zA) g = 1 by Gaussian elimination with partial pivoting.
     let mut m: Vec<Vec<C>> = (0..s)
         .map(|i| {
@@ -131,6 +142,100 @@ pub fn imag_interval(tab: &ButcherTableau) -> Option<f64> {
     }
 }
 
+/// Numerical A- and L-stability of a Runge–Kutta method given by `a` and `b`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stiffness {
+    /// |R(z)| ≤ 1 on the whole sampled closed left half-plane.
+    pub a_stable: bool,
+    /// A-stable and |R(z)| → 0 as z → −∞ (|R(−10^8)| < 1e-6).
+    pub l_stable: bool,
+    /// |R(−∞)|, estimated at z = −10^8.
+    pub r_at_infinity: f64,
+}
+
+/// Samples |R| on the imaginary axis (log-spaced to 10^8) and on a polar grid of the
+/// left half-plane (radii 10^-3 … 10^8, 181 angles): by the maximum principle this
+/// checks A-stability wherever R has no pole in the left half-plane, and a pole shows
+/// up as a large |R| on the grid.
+pub fn stiffness(a: &[Vec<f64>], b: &[f64]) -> Stiffness {
+    const TOL: f64 = 1e-10;
+    let mut a_stable = true;
+    'outer: for k in 0..=660 {
+        let r = 10f64.powf(-3.0 + k as f64 * 0.01); // 1e-3 … 10^3.6, then 1e8
+        let r = if k == 660 { 1e8 } else { r };
+        for j in 0..=180 {
+            let th = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * j as f64 / 180.0;
+            let z = C::from_polar(r, th);
+            if stability_function_ab(a, b, z).norm() > 1.0 + TOL {
+                a_stable = false;
+                break 'outer;
+            }
+        }
+    }
+    for k in 0..=1100 {
+        let y = 10f64.powf(-3.0 + k as f64 * 0.01);
+        if stability_function_ab(a, b, C::new(0.0, y)).norm() > 1.0 + TOL {
+            a_stable = false;
+        }
+    }
+    let r_inf = stability_function_ab(a, b, C::new(-1e8, 0.0)).norm();
+    Stiffness {
+        a_stable,
+        l_stable: a_stable && r_inf < 1e-6,
+        r_at_infinity: r_inf,
+    }
+}
+
+/// The boundary locus of the k-step BDF method: z(θ) = Σ_{j=1}^{k} (1 − e^{−iθ})^j / j,
+/// the image of the unit circle under ρ(ζ)/σ(ζ) (Hairer & Wanner II, §V.1).
+pub fn bdf_boundary(k: usize, theta: f64) -> C {
+    let w = C::new(1.0, 0.0) - C::from_polar(1.0, -theta);
+    (1..=k).map(|j| w.powu(j as u32) / j as f64).sum()
+}
+
+/// The A(α) angle of BDF-k in degrees: the largest α such that the sector
+/// |arg(−z)| < α lies in the stability region, i.e. the smallest |arg(−z)| over the
+/// boundary locus points in the left half-plane (90° when the locus stays in the
+/// right half-plane: BDF1 and BDF2 are A-stable). `None` for k outside 1..=6
+/// (BDF7 and beyond are not zero-stable).
+pub fn bdf_alpha_degrees(k: usize) -> Option<f64> {
+    if !(1..=6).contains(&k) {
+        return None;
+    }
+    let angle = |th: f64| {
+        let z = bdf_boundary(k, th);
+        if z.re < 0.0 {
+            (-z).arg().abs()
+        } else {
+            std::f64::consts::FRAC_PI_2
+        }
+    };
+    let n = 200_000;
+    let (mut best, mut at) = (std::f64::consts::FRAC_PI_2, 0.0);
+    for i in 1..n {
+        let th = std::f64::consts::PI * i as f64 / n as f64;
+        let v = angle(th);
+        if v < best {
+            best = v;
+            at = th;
+        }
+    }
+    // Golden-section refinement around the sampled minimum.
+    let h = std::f64::consts::PI / n as f64;
+    let (mut lo, mut hi) = (at - h, at + h);
+    let r = 0.618_033_988_749_894_9;
+    for _ in 0..100 {
+        let x1 = hi - r * (hi - lo);
+        let x2 = lo + r * (hi - lo);
+        if angle(x1) < angle(x2) {
+            hi = x2;
+        } else {
+            lo = x1;
+        }
+    }
+    Some(best.min(angle(0.5 * (lo + hi))).to_degrees())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -164,6 +269,59 @@ mod tests {
         for tab in [&erk::EULER, &erk::MIDPOINT, &erk::HEUN] {
             assert_eq!(imag_interval(tab), None, "{}", tab.name);
         }
+    }
+
+    #[test]
+    fn a_and_l_stability_of_implicit_methods() {
+        // Backward Euler, implicit midpoint / trapezoid, 3-stage Radau IIA
+        // (Hairer & Wanner II, Table IV.5.6).
+        let be = stiffness(&[vec![1.0]], &[1.0]);
+        assert!(be.a_stable && be.l_stable, "{be:?}");
+        let trap = stiffness(&[vec![0.0, 0.0], vec![0.5, 0.5]], &[0.5, 0.5]);
+        assert!(trap.a_stable && !trap.l_stable, "{trap:?}");
+        assert!((trap.r_at_infinity - 1.0).abs() < 1e-6);
+        let mid = stiffness(&[vec![0.5]], &[1.0]);
+        assert!(mid.a_stable && !mid.l_stable, "{mid:?}");
+        let r6 = 6f64.sqrt();
+        let radau = [
+            vec![
+                (88.0 - 7.0 * r6) / 360.0,
+                (296.0 - 169.0 * r6) / 1800.0,
+                (-2.0 + 3.0 * r6) / 225.0,
+            ],
+            vec![
+                (296.0 + 169.0 * r6) / 1800.0,
+                (88.0 + 7.0 * r6) / 360.0,
+                (-2.0 - 3.0 * r6) / 225.0,
+            ],
+            vec![(16.0 - r6) / 36.0, (16.0 + r6) / 36.0, 1.0 / 9.0],
+        ];
+        let b = [(16.0 - r6) / 36.0, (16.0 + r6) / 36.0, 1.0 / 9.0];
+        let st = stiffness(&radau, &b);
+        assert!(st.a_stable && st.l_stable, "{st:?}");
+        // Its R(z) is the (2,3) Padé approximant of e^z.
+        let z = C::new(-1.3, 0.8);
+        let pade = (C::new(1.0, 0.0) + z * 0.4 + z * z / 20.0)
+            / (C::new(1.0, 0.0) - z * 0.6 + z * z * 0.15 - z * z * z / 60.0);
+        assert!((stability_function_ab(&radau, &b, z) - pade).norm() < 1e-13);
+        // Explicit methods are never A-stable.
+        for tab in erk::ALL {
+            assert!(!stiffness(&tab.a_matrix(), tab.b).a_stable, "{}", tab.name);
+        }
+    }
+
+    #[test]
+    fn bdf_angles_match_the_literature() {
+        // BDF1 and BDF2 are A-stable: α = 90° (up to the rounding of Re z near θ = 0).
+        for k in [1, 2] {
+            let a = bdf_alpha_degrees(k).unwrap();
+            assert!((a - 90.0).abs() < 1e-6, "BDF{k}: {a}°");
+        }
+        for (k, alpha) in [(3, 86.03), (4, 73.35), (5, 51.84), (6, 17.84)] {
+            let a = bdf_alpha_degrees(k).unwrap();
+            assert!((a - alpha).abs() < 0.1, "BDF{k}: {a}° vs {alpha}°");
+        }
+        assert_eq!(bdf_alpha_degrees(7), None);
     }
 
     #[test]
