@@ -2,6 +2,7 @@
 
 mod plot;
 mod solve_cmd;
+mod study;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -18,6 +19,9 @@ struct Cli {
 enum Cmd {
     /// Integrate an ODE typed as text, a built-in problem, or a problem file.
     Solve(Box<solve_cmd::SolveArgs>),
+    /// Error, cost and stability studies.
+    #[command(subcommand)]
+    Study(study::Study),
     /// List every method with its family, order, stages and source.
     Methods {
         /// Output format.
@@ -46,6 +50,7 @@ fn main() -> ExitCode {
     let result = match cli.cmd {
         Cmd::Solve(a) => solve_cmd::run(*a),
         Cmd::Methods { format } => methods(&format),
+        Cmd::Study(s) => study::run(s),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

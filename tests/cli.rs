@@ -298,3 +298,44 @@ fn problem_file_and_more_bad_inputs() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn study_stability_reproduces_the_reference_table() {
+    let v = json_ok(&[
+        "study",
+        "stability",
+        "--method",
+        "euler,midpoint,heun,rk3,rk4,dopri5,tsit5,bdf1,bdf2,bdf3,bdf4,bdf5",
+        "--format",
+        "json",
+    ]);
+    let rows = v.as_array().unwrap();
+    let get = |name: &str| rows.iter().find(|r| r["name"] == name).unwrap().clone();
+    for (name, real) in [
+        ("euler", -2.0),
+        ("midpoint", -2.0),
+        ("heun", -2.0),
+        ("rk3", -2.512745),
+        ("rk4", -2.785294),
+        ("dopri5", -3.306568),
+        ("tsit5", -3.5068),
+    ] {
+        let x = get(name)["real_interval"].as_f64().unwrap();
+        assert!((x - real).abs() < 1e-4, "{name}: {x}");
+        assert_eq!(get(name)["a_stable"], false);
+    }
+    assert!((get("rk3")["imag_interval"].as_f64().unwrap() - 3f64.sqrt()).abs() < 1e-4);
+    assert!((get("rk4")["imag_interval"].as_f64().unwrap() - 8f64.sqrt()).abs() < 1e-4);
+    assert!(get("euler")["imag_interval"].is_null());
+    for k in ["bdf1", "bdf2"] {
+        assert_eq!(get(k)["a_stable"], true, "{k}");
+    }
+    for (k, alpha) in [("bdf3", 86.03), ("bdf4", 73.35), ("bdf5", 51.84)] {
+        let a = get(k)["alpha_degrees"].as_f64().unwrap();
+        assert!((a - alpha).abs() < 0.1, "{k}: {a}");
+        assert_eq!(get(k)["a_stable"], false);
+    }
+    let (code, _, err) = tangent(&["study", "stability", "--method", "bdf7"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("orders 1..6"), "{err}");
+}

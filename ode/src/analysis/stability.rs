@@ -117,8 +117,9 @@ fn extent(inside: impl Fn(f64) -> bool, t_max: f64) -> Option<f64> {
 /// |R(ξ)| ≤ 1 for all ξ in [x, 0]. `None` if the interval is empty; `Some(-inf)` for
 /// an interval reaching beyond −1e6 (A-stable along the axis as far as sampled).
 pub fn real_interval(tab: &ButcherTableau) -> Option<f64> {
-    const TOL: f64 = 1e-12;
-    let inside = |x: f64| stability_function(tab, C::new(-x, 0.0)).norm() <= 1.0 + TOL;
+    // On the real axis R is real and |R| < 1 just left of 0 for every consistent
+    // method, so no tolerance is needed (it would only shift the end outwards).
+    let inside = |x: f64| stability_function(tab, C::new(-x, 0.0)).norm() <= 1.0;
     let scan = extent(inside, 100.0)?;
     if scan >= 100.0 && inside(1e6) {
         return Some(f64::NEG_INFINITY);
