@@ -83,12 +83,16 @@ struct ProblemFile {
     h: Option<f64>,
 }
 
-fn bad(m: impl Into<String>) -> Outcome {
+pub(crate) fn bad(m: impl Into<String>) -> Outcome {
     Outcome::BadInput(m.into())
 }
 
 /// Parses `NAME=VALUE,NAME=VALUE` lists, refusing duplicates.
-fn assignments(items: &[String], what: &str, into: &mut Vec<(String, f64)>) -> Result<(), Outcome> {
+pub(crate) fn assignments(
+    items: &[String],
+    what: &str,
+    into: &mut Vec<(String, f64)>,
+) -> Result<(), Outcome> {
     for item in items {
         for part in item.split(',').map(str::trim).filter(|p| !p.is_empty()) {
             let (name, value) = part
@@ -114,14 +118,14 @@ fn assignments(items: &[String], what: &str, into: &mut Vec<(String, f64)>) -> R
 }
 
 /// Equations compiled against the symbol table [state..., params..., t].
-struct Typed {
-    names: Vec<String>,
+pub(crate) struct Typed {
+    pub(crate) names: Vec<String>,
     exprs: Vec<Expr>,
     params: Vec<f64>,
 }
 
 impl Typed {
-    fn new(eqs: &[String], params: &[(String, f64)]) -> Result<Self, Outcome> {
+    pub(crate) fn new(eqs: &[String], params: &[(String, f64)]) -> Result<Self, Outcome> {
         let mut names = Vec::new();
         let mut rhs = Vec::new();
         for (k, eq) in eqs.iter().enumerate() {
@@ -185,9 +189,35 @@ impl Typed {
         })
     }
 
+    /// The initial state from NAME=VALUE pairs: every state variable needs one, and
+    /// every name must be a state variable.
+    pub(crate) fn initial_state(&self, init: &[(String, f64)]) -> Result<Vec<f64>, Outcome> {
+        for (n, _) in init {
+            if !self.names.contains(n) {
+                return Err(bad(format!(
+                    "--init {n}: '{n}' is not a state variable (have: {})",
+                    self.names.join(", ")
+                )));
+            }
+        }
+        self.names
+            .iter()
+            .map(|n| {
+                init.iter()
+                    .find(|(k, _)| k == n)
+                    .map(|(_, v)| *v)
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "missing initial value for '{n}' (add --init {n}=VALUE)"
+                        ))
+                    })
+            })
+            .collect()
+    }
+
     /// The right-hand side: writes the state, params and t into one slot vector that
     /// lives in the closure (allocated once).
-    fn system(&self) -> impl FnMut(f64, &Vec<f64>, &mut Vec<f64>) + '_ {
+    pub(crate) fn system(&self) -> impl FnMut(f64, &Vec<f64>, &mut Vec<f64>) + '_ {
         let n = self.names.len();
         let mut slots = vec![0.0; n + self.params.len() + 1];
         slots[n..n + self.params.len()].copy_from_slice(&self.params);
@@ -290,28 +320,7 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
         }
         (None, false) => {
             let typed = Typed::new(&eqs, &params)?;
-            for (n, _) in &init {
-                if !typed.names.contains(n) {
-                    return Err(bad(format!(
-                        "--init {n}: '{n}' is not a state variable (have: {})",
-                        typed.names.join(", ")
-                    )));
-                }
-            }
-            let y0: Vec<f64> = typed
-                .names
-                .iter()
-                .map(|n| {
-                    init.iter()
-                        .find(|(k, _)| k == n)
-                        .map(|(_, v)| *v)
-                        .ok_or_else(|| {
-                            bad(format!(
-                                "missing initial value for '{n}' (add --init {n}=VALUE)"
-                            ))
-                        })
-                })
-                .collect::<Result<_, _>>()?;
+            let y0 = typed.initial_state(&init)?;
             let t0 = t0_in.unwrap_or(0.0);
             let t1 = t1_in.ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
             let output = output_spec(&a, t0, t1)?;

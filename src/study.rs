@@ -15,6 +15,43 @@ use std::path::PathBuf;
 pub enum Study {
     /// Linear stability: regions, axis intervals, A-/L-stability, BDF's A(α).
     Stability(StabilityArgs),
+    /// Error against step size with fixed steps h/2^k; the observed order per method.
+    Convergence(ConvergenceArgs),
+}
+
+/// Arguments of `tangent study convergence`.
+#[derive(Args, Debug)]
+pub struct ConvergenceArgs {
+    /// A built-in problem with a reference value (decay, rotation, oscillator, aren, plei).
+    #[arg(long)]
+    pub problem: Option<String>,
+    /// Equations "NAME' = EXPR" instead of --problem (errors then by Richardson extrapolation).
+    #[arg(long = "eq")]
+    pub eq: Vec<String>,
+    /// Initial values for --eq.
+    #[arg(long)]
+    pub init: Vec<String>,
+    /// Parameters for --eq.
+    #[arg(long)]
+    pub param: Vec<String>,
+    /// Start time (default 0 or the problem's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub t0: Option<f64>,
+    /// End time (required with --eq).
+    #[arg(long, allow_hyphen_values = true)]
+    pub t1: Option<f64>,
+    /// Methods, comma-separated (any method runs with fixed steps here).
+    #[arg(long, value_delimiter = ',', default_values_t = ["euler".to_string(), "heun".to_string(), "rk4".to_string()])]
+    pub method: Vec<String>,
+    /// Halvings of the step: runs with 8·2^k steps for k = 0..levels.
+    #[arg(long, default_value_t = 12)]
+    pub levels: usize,
+    /// Output format.
+    #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
+    pub format: String,
+    /// Plot error against h (log-log) into FILE.png or FILE.svg.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 /// Arguments of `tangent study stability`.
@@ -101,7 +138,130 @@ fn analyse(name: &str, s: &Subject) -> Row {
 
 /// Runs `tangent study ...`.
 pub fn run(study: Study) -> Result<(), Outcome> {
-    let Study::Stability(a) = study;
+    match study {
+        Study::Stability(a) => stability(a),
+        Study::Convergence(a) => convergence(a),
+    }
+}
+
+fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
+    use crate::solve_cmd::{assignments, bad, Typed};
+    use ode::analysis::convergence::{convergence, halving_steps};
+    if !(2..=20).contains(&a.levels) {
+        return Err(bad(format!("--levels {}: must lie in 2..=20", a.levels)));
+    }
+    let methods: Vec<ode::Method> = a
+        .method
+        .iter()
+        .map(|n| ode::Method::by_name(n.trim()).map_err(|e| bad(e.to_string())))
+        .collect::<Result<_, _>>()?;
+    let steps = halving_steps(a.levels);
+    let failed =
+        |m: &ode::Method, e: ode::SolveError| Outcome::SolverFailed(format!("{}: {e}", m.name()));
+    let mut results = Vec::new();
+    let (title, source) = match (&a.problem, a.eq.is_empty()) {
+        (Some(_), false) => return Err(bad("give either --problem or --eq, not both")),
+        (None, true) => {
+            return Err(bad(
+                "nothing to study: give --problem NAME or --eq \"x' = ...\"",
+            ))
+        }
+        (Some(name), true) => {
+            let p = ode::problems::by_name(name)
+                .ok_or_else(|| bad(format!("unknown problem '{name}'")))?;
+            let (t0, t1) = (a.t0.unwrap_or(p.t0), a.t1.unwrap_or(p.t1));
+            // The stored reference holds only for the problem's own span.
+            let reference = if t0 == p.t0 && t1 == p.t1 {
+                p.reference.as_deref().map(|r| (r, p.eta))
+            } else {
+                None
+            };
+            for m in &methods {
+                results.push(
+                    convergence(*m, || p.system(), t0, &p.y0, t1, reference, &steps)
+                        .map_err(|e| failed(m, e))?,
+                );
+            }
+            (
+                format!("convergence on {}", p.name),
+                if reference.is_some() {
+                    "reference"
+                } else {
+                    "richardson"
+                },
+            )
+        }
+        (None, false) => {
+            let mut init = Vec::new();
+            assignments(&a.init, "init", &mut init)?;
+            let mut params = Vec::new();
+            assignments(&a.param, "param", &mut params)?;
+            let typed = Typed::new(&a.eq, &params)?;
+            let y0 = typed.initial_state(&init)?;
+            let t1 =
+                a.t1.ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
+            let t0 = a.t0.unwrap_or(0.0);
+            for m in &methods {
+                results.push(
+                    convergence(*m, || typed.system(), t0, &y0, t1, None, &steps)
+                        .map_err(|e| failed(m, e))?,
+                );
+            }
+            ("convergence".to_string(), "richardson")
+        }
+    };
+    if a.format == "json" {
+        let v: Vec<serde_json::Value> = results
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "method": c.method, "claimed_order": c.claimed_order,
+                    "observed_order": if c.observed_order.is_finite() { Some(c.observed_order) } else { None },
+                    "fitted_points": c.fitted_points, "error_source": source,
+                    "h": c.points.iter().map(|p| p.h).collect::<Vec<_>>(),
+                    "error": c.points.iter().map(|p| p.error).collect::<Vec<_>>(),
+                    "rhs_evals": c.points.iter().map(|p| p.rhs_evals).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    } else {
+        println!("method,h,error,rhs_evals,observed_order");
+        for c in &results {
+            for p in &c.points {
+                println!(
+                    "{},{},{},{},{}",
+                    c.method, p.h, p.error, p.rhs_evals, c.observed_order
+                );
+            }
+        }
+    }
+    if let Some(path) = &a.plot {
+        let series: Vec<(String, Vec<(f64, f64)>)> = results
+            .iter()
+            .map(|c| {
+                (
+                    format!(
+                        "{} (observed {:.2}, claimed {})",
+                        c.method, c.observed_order, c.claimed_order
+                    ),
+                    c.points.iter().map(|p| (p.h, p.error)).collect(),
+                )
+            })
+            .collect();
+        crate::plot::loglog(
+            path,
+            &format!("{title}: error against step size ({source})"),
+            "step size h",
+            "error",
+            &series,
+        )
+        .map_err(Outcome::BadInput)?;
+    }
+    Ok(())
+}
+
+fn stability(a: StabilityArgs) -> Result<(), Outcome> {
     let subjects: Vec<(String, Subject)> = a
         .method
         .iter()

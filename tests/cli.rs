@@ -339,3 +339,47 @@ fn study_stability_reproduces_the_reference_table() {
     assert_eq!(code, 2);
     assert!(err.contains("orders 1..6"), "{err}");
 }
+
+#[test]
+fn study_convergence_reports_observed_orders() {
+    let v = json_ok(&[
+        "study",
+        "convergence",
+        "--problem",
+        "oscillator",
+        "--method",
+        "euler,midpoint,heun,ralston,rk3,rk4,rk38",
+        "--format",
+        "json",
+    ]);
+    for r in v.as_array().unwrap() {
+        let (p, q) = (
+            r["observed_order"].as_f64().unwrap(),
+            r["claimed_order"].as_f64().unwrap(),
+        );
+        assert!(
+            (p - q).abs() <= 0.2,
+            "{}: observed {p}, claimed {q}",
+            r["method"]
+        );
+        assert_eq!(r["error_source"], "reference");
+    }
+    let v = json_ok(&[
+        "study",
+        "convergence",
+        "--eq",
+        "x' = v",
+        "--eq",
+        "v' = -x",
+        "--init",
+        "x=1,v=0",
+        "--t1",
+        "3",
+        "--method",
+        "rk3",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v[0]["error_source"], "richardson");
+    assert!((v[0]["observed_order"].as_f64().unwrap() - 3.0).abs() <= 0.2);
+}
