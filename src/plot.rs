@@ -167,14 +167,14 @@ pub fn loglog(
     }
     let tmp = path.with_extension(format!("partial.{ext}"));
     let res = match ext.as_str() {
-        "png" => draw_loglog(
+        "png" => single(
             BitMapBackend::new(&tmp, (1000, 700)).into_drawing_area(),
             title,
             xlabel,
             ylabel,
             series,
         ),
-        "svg" => draw_loglog(
+        "svg" => single(
             SVGBackend::new(&tmp, (1000, 700)).into_drawing_area(),
             title,
             xlabel,
@@ -192,7 +192,8 @@ pub fn loglog(
     std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
 }
 
-fn draw_loglog<DB: DrawingBackend>(
+/// One log-log chart on a whole drawing area.
+fn single<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     xlabel: &str,
@@ -202,8 +203,22 @@ fn draw_loglog<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
+    root.fill(&WHITE).map_err(|x| x.to_string())?;
+    draw_loglog(&root, title, xlabel, ylabel, series)?;
+    root.present().map_err(|x| x.to_string())
+}
+
+fn draw_loglog<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
     let e = |x: &dyn std::fmt::Display| x.to_string();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
     let pos = |v: f64| v.is_finite() && v > 0.0;
     let all: Vec<(f64, f64)> = series
         .iter()
@@ -262,6 +277,71 @@ where
         .label_font(("sans-serif", 17))
         .draw()
         .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))?;
     Ok(())
+}
+
+/// Two log-log panels side by side sharing the y quantity (work-precision: error
+/// against run time, and against rhs evaluations).
+pub fn loglog_pair(
+    path: &Path,
+    title: &str,
+    left: (&str, &[(String, Vec<(f64, f64)>)]),
+    right: (&str, &[(String, Vec<(f64, f64)>)]),
+    ylabel: &str,
+) -> Result<(), String> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+    }
+    let tmp = path.with_extension(format!("partial.{ext}"));
+    fn both<DB: DrawingBackend>(
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        title: &str,
+        left: (&str, &[(String, Vec<(f64, f64)>)]),
+        right: (&str, &[(String, Vec<(f64, f64)>)]),
+        ylabel: &str,
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE).map_err(|x| x.to_string())?;
+        let root = root
+            .titled(title, ("sans-serif", 24))
+            .map_err(|x| x.to_string())?;
+        let (l, r) = root.split_horizontally(root.dim_in_pixel().0 / 2);
+        draw_loglog(&l, "", left.0, ylabel, left.1)?;
+        draw_loglog(&r, "", right.0, ylabel, right.1)?;
+        root.present().map_err(|x| x.to_string())
+    }
+    let res = match ext.as_str() {
+        "png" => both(
+            BitMapBackend::new(&tmp, (1600, 700)).into_drawing_area(),
+            title,
+            left,
+            right,
+            ylabel,
+        ),
+        "svg" => both(
+            SVGBackend::new(&tmp, (1600, 700)).into_drawing_area(),
+            title,
+            left,
+            right,
+            ylabel,
+        ),
+        _ => {
+            return Err(format!(
+                "--plot {}: the file must end in .png or .svg",
+                path.display()
+            ))
+        }
+    };
+    res.map_err(|e| format!("plotting {}: {e}", path.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
 }

@@ -17,6 +17,49 @@ pub enum Study {
     Stability(StabilityArgs),
     /// Error against step size with fixed steps h/2^k; the observed order per method.
     Convergence(ConvergenceArgs),
+    /// Achieved error against run time and rhs evaluations over a tolerance sweep.
+    WorkPrecision(WorkPrecisionArgs),
+}
+
+/// Arguments of `tangent study work-precision`.
+#[derive(Args, Debug)]
+pub struct WorkPrecisionArgs {
+    /// A built-in problem (its stored reference is used where it has one).
+    #[arg(long)]
+    pub problem: Option<String>,
+    /// Equations "NAME' = EXPR" instead of --problem.
+    #[arg(long = "eq")]
+    pub eq: Vec<String>,
+    /// Initial values for --eq.
+    #[arg(long)]
+    pub init: Vec<String>,
+    /// Parameters for --eq.
+    #[arg(long)]
+    pub param: Vec<String>,
+    /// Start time (default 0 or the problem's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub t0: Option<f64>,
+    /// End time (required with --eq).
+    #[arg(long, allow_hyphen_values = true)]
+    pub t1: Option<f64>,
+    /// Methods, comma-separated; fixed-step ones sweep their step instead of rtol.
+    #[arg(long, value_delimiter = ',', default_values_t = ["dopri5".to_string(), "tsit5".to_string(), "vern7".to_string(), "dop853".to_string()])]
+    pub methods: Vec<String>,
+    /// Relative tolerances (atol = eta·rtol, eta the problem's error floor; 1 for --eq).
+    #[arg(long, value_delimiter = ',', default_values_t = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12])]
+    pub rtols: Vec<f64>,
+    /// Step counts for fixed-step methods.
+    #[arg(long, value_delimiter = ',', default_values_t = [100usize, 300, 1000, 3000, 10000, 30000])]
+    pub steps: Vec<usize>,
+    /// Seconds of repeated solves per configuration (the median is reported).
+    #[arg(long, default_value_t = 0.05)]
+    pub budget: f64,
+    /// Output format.
+    #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
+    pub format: String,
+    /// Plot error against time and against rhs evaluations into FILE.png or FILE.svg.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 /// Arguments of `tangent study convergence`.
@@ -141,7 +184,176 @@ pub fn run(study: Study) -> Result<(), Outcome> {
     match study {
         Study::Stability(a) => stability(a),
         Study::Convergence(a) => convergence(a),
+        Study::WorkPrecision(a) => work_precision(a),
     }
+}
+
+fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
+    use crate::solve_cmd::{assignments, bad, Typed};
+    use ode::analysis::work_precision::{reference, study};
+    if a.rtols.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+        return Err(bad("--rtols: every tolerance must be finite and > 0"));
+    }
+    if a.steps.contains(&0) {
+        return Err(bad("--steps: step counts must be at least 1"));
+    }
+    if !(a.budget.is_finite() && a.budget >= 0.0) {
+        return Err(bad("--budget must be finite and >= 0"));
+    }
+    let methods: Vec<ode::Method> = a
+        .methods
+        .iter()
+        .map(|n| ode::Method::by_name(n.trim()).map_err(|e| bad(e.to_string())))
+        .collect::<Result<_, _>>()?;
+    let total: usize = methods
+        .iter()
+        .map(|m| {
+            if m.is_adaptive() {
+                a.rtols.len()
+            } else {
+                a.steps.len()
+            }
+        })
+        .sum();
+    let bar = indicatif::ProgressBar::new(total as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let tick = |d: usize, _t: usize| bar.set_position(d as u64);
+    let no_ref = |e: ode::SolveError| Outcome::SolverFailed(format!("reference solution: {e}"));
+    let (name, runs, source) = match (&a.problem, a.eq.is_empty()) {
+        (Some(_), false) => return Err(bad("give either --problem or --eq, not both")),
+        (None, true) => {
+            return Err(bad(
+                "nothing to study: give --problem NAME or --eq \"x' = ...\"",
+            ))
+        }
+        (Some(name), true) => {
+            let p = ode::problems::by_name(name)
+                .ok_or_else(|| bad(format!("unknown problem '{name}'")))?;
+            let (t0, t1) = (a.t0.unwrap_or(p.t0), a.t1.unwrap_or(p.t1));
+            let stored = if t0 == p.t0 && t1 == p.t1 {
+                p.reference.as_deref()
+            } else {
+                None
+            };
+            let r = reference(|| p.system(), t0, &p.y0, t1, stored).map_err(no_ref)?;
+            let runs = study(
+                &methods,
+                || p.system(),
+                t0,
+                &p.y0,
+                t1,
+                p.eta,
+                &a.rtols,
+                &a.steps,
+                &r,
+                a.budget,
+                tick,
+            );
+            (p.name.to_string(), runs, r.source)
+        }
+        (None, false) => {
+            let mut init = Vec::new();
+            assignments(&a.init, "init", &mut init)?;
+            let mut params = Vec::new();
+            assignments(&a.param, "param", &mut params)?;
+            let typed = Typed::new(&a.eq, &params)?;
+            let y0 = typed.initial_state(&init)?;
+            let t1 =
+                a.t1.ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
+            let t0 = a.t0.unwrap_or(0.0);
+            let r = reference(|| typed.system(), t0, &y0, t1, None).map_err(no_ref)?;
+            let runs = study(
+                &methods,
+                || typed.system(),
+                t0,
+                &y0,
+                t1,
+                1.0,
+                &a.rtols,
+                &a.steps,
+                &r,
+                a.budget,
+                tick,
+            );
+            ("equations".to_string(), runs, r.source)
+        }
+    };
+    bar.finish_and_clear();
+    if a.format == "json" {
+        let rows: Vec<serde_json::Value> = runs
+            .iter()
+            .map(|r| {
+                let num = |x: f64| if x.is_finite() { Some(x) } else { None };
+                serde_json::json!({
+                    "method": r.method, "rtol": r.rtol, "atol": r.atol, "h": r.h,
+                    "error": num(r.error), "error_l2": num(r.error_l2),
+                    "wall_seconds": num(r.wall_seconds), "rhs_evals": r.rhs_evals, "status": r.status,
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({"problem": name, "reference": source, "runs": rows});
+        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+    } else {
+        println!("method,rtol,atol,h,error,error_l2,wall_seconds,rhs_evals,status");
+        let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
+        for r in &runs {
+            println!(
+                "{},{},{},{},{},{},{},{},{}",
+                r.method,
+                f(r.rtol),
+                f(r.atol),
+                f(r.h),
+                r.error,
+                r.error_l2,
+                r.wall_seconds,
+                r.rhs_evals,
+                r.status
+            );
+        }
+    }
+    if let Some(path) = &a.plot {
+        let mut names: Vec<&str> = runs.iter().map(|r| r.method).collect();
+        names.dedup();
+        let ok = |r: &&ode::analysis::work_precision::Run| r.status == "ok";
+        let by_time: Vec<(String, Vec<(f64, f64)>)> = names
+            .iter()
+            .map(|n| {
+                (
+                    n.to_string(),
+                    runs.iter()
+                        .filter(|r| r.method == *n)
+                        .filter(ok)
+                        .map(|r| (r.wall_seconds, r.error))
+                        .collect(),
+                )
+            })
+            .collect();
+        let by_evals: Vec<(String, Vec<(f64, f64)>)> = names
+            .iter()
+            .map(|n| {
+                (
+                    n.to_string(),
+                    runs.iter()
+                        .filter(|r| r.method == *n)
+                        .filter(ok)
+                        .map(|r| (r.rhs_evals as f64, r.error))
+                        .collect(),
+                )
+            })
+            .collect();
+        crate::plot::loglog_pair(
+            path,
+            &format!("work-precision on {name} (reference: {source})"),
+            ("wall time per solve [s]", &by_time),
+            ("rhs evaluations", &by_evals),
+            "end-point error",
+        )
+        .map_err(Outcome::BadInput)?;
+    }
+    Ok(())
 }
 
 fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {

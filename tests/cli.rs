@@ -383,3 +383,48 @@ fn study_convergence_reports_observed_orders() {
     assert_eq!(v[0]["error_source"], "richardson");
     assert!((v[0]["observed_order"].as_f64().unwrap() - 3.0).abs() <= 0.2);
 }
+
+#[test]
+fn study_work_precision_on_aren() {
+    let v = json_ok(&[
+        "study",
+        "work-precision",
+        "--problem",
+        "aren",
+        "--methods",
+        "dopri5,dop853,rk4",
+        "--rtols",
+        "1e-6,1e-8,1e-10,1e-12",
+        "--steps",
+        "3000,10000,30000",
+        "--budget",
+        "0",
+        "--format",
+        "json",
+    ]);
+    assert!(v["reference"]
+        .as_str()
+        .unwrap()
+        .contains("stored reference"));
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 11);
+    for m in ["dopri5", "dop853", "rk4"] {
+        let errs: Vec<f64> = runs
+            .iter()
+            .filter(|r| r["method"] == m)
+            .map(|r| r["error"].as_f64().unwrap())
+            .collect();
+        assert!(
+            errs.windows(2).all(|w| w[1] < w[0]),
+            "{m}: errors do not fall: {errs:?}"
+        );
+        for r in runs.iter().filter(|r| r["method"] == m) {
+            assert_eq!(r["status"], "ok");
+            assert!(
+                r["wall_seconds"].as_f64().unwrap() > 0.0 && r["rhs_evals"].as_u64().unwrap() > 0
+            );
+        }
+    }
+    let rk4 = runs.iter().find(|r| r["method"] == "rk4").unwrap();
+    assert!(rk4["rtol"].is_null() && rk4["h"].as_f64().unwrap() > 0.0);
+}

@@ -3,6 +3,7 @@
 
 pub mod convergence;
 pub mod stability;
+pub mod work_precision;
 
 /// The complex type the analysis works in.
 pub use num_complex::Complex64;
