@@ -133,12 +133,13 @@ pub fn measure<F: System<f64, Vec<f64>>>(
             opts,
             Output::At(reference.times.clone()),
         )
+        .map_err(|f| f.error)
     };
     let start = Instant::now();
     let first = once();
     let t_warm = start.elapsed().as_secs_f64();
     match first {
-        Err(f) => run.status = format!("failed: {}", f.error),
+        Err(e) => run.status = format!("failed: {e}"),
         Ok(sol) => {
             run.error = relative_error(&sol.y[sol.y.len() - 1], &reference.end, eta);
             run.error_l2 = l2(&sol.y, &reference.trajectory, eta);
