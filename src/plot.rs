@@ -145,6 +145,11 @@ where
     Ok(())
 }
 
+/// Named (x, y) series.
+pub type Series = [(String, Vec<(f64, f64)>)];
+/// A panel of a paired chart: its x-axis label and its series.
+pub type Panel<'a> = (&'a str, &'a Series);
+
 /// A log-log chart of several (x, y) series with markers and lines, e.g. error against
 /// step size or against run time. Non-positive points are left out.
 pub fn loglog(
@@ -234,7 +239,7 @@ where
     let (y0, y1) = all.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
         (a.min(p.1), b.max(p.1))
     });
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 24))
         .margin(20)
         .x_label_area_size(50)
@@ -285,8 +290,8 @@ where
 pub fn loglog_pair(
     path: &Path,
     title: &str,
-    left: (&str, &[(String, Vec<(f64, f64)>)]),
-    right: (&str, &[(String, Vec<(f64, f64)>)]),
+    left: Panel<'_>,
+    right: Panel<'_>,
     ylabel: &str,
 ) -> Result<(), String> {
     let ext = path
@@ -304,8 +309,8 @@ pub fn loglog_pair(
     fn both<DB: DrawingBackend>(
         root: DrawingArea<DB, plotters::coord::Shift>,
         title: &str,
-        left: (&str, &[(String, Vec<(f64, f64)>)]),
-        right: (&str, &[(String, Vec<(f64, f64)>)]),
+        left: Panel<'_>,
+        right: Panel<'_>,
         ylabel: &str,
     ) -> Result<(), String>
     where

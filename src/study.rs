@@ -14,11 +14,11 @@ use std::path::PathBuf;
 #[derive(Subcommand, Debug)]
 pub enum Study {
     /// Linear stability: regions, axis intervals, A-/L-stability, BDF's A(α).
-    Stability(StabilityArgs),
+    Stability(Box<StabilityArgs>),
     /// Error against step size with fixed steps h/2^k; the observed order per method.
-    Convergence(ConvergenceArgs),
+    Convergence(Box<ConvergenceArgs>),
     /// Achieved error against run time and rhs evaluations over a tolerance sweep.
-    WorkPrecision(WorkPrecisionArgs),
+    WorkPrecision(Box<WorkPrecisionArgs>),
 }
 
 /// Arguments of `tangent study work-precision`.
@@ -182,9 +182,9 @@ fn analyse(name: &str, s: &Subject) -> Row {
 /// Runs `tangent study ...`.
 pub fn run(study: Study) -> Result<(), Outcome> {
     match study {
-        Study::Stability(a) => stability(a),
-        Study::Convergence(a) => convergence(a),
-        Study::WorkPrecision(a) => work_precision(a),
+        Study::Stability(a) => stability(*a),
+        Study::Convergence(a) => convergence(*a),
+        Study::WorkPrecision(a) => work_precision(*a),
     }
 }
 
