@@ -350,3 +350,126 @@ pub fn loglog_pair(
     res.map_err(|e| format!("plotting {}: {e}", path.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
 }
+
+/// One series on a linear-x, log-y chart with a horizontal reference level (the
+/// stiffness profile against the stability boundary).
+pub fn semilogy_with_level(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: (&str, &[(f64, f64)]),
+    level: (&str, f64),
+) -> Result<(), String> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+    }
+    let tmp = path.with_extension(format!("partial.{ext}"));
+    fn go<DB: DrawingBackend>(
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        title: &str,
+        xlabel: &str,
+        ylabel: &str,
+        series: (&str, &[(f64, f64)]),
+        level: (&str, f64),
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |x: &dyn std::fmt::Display| x.to_string();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let pts: Vec<(f64, f64)> = series
+            .1
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1 > 0.0)
+            .collect();
+        if pts.is_empty() {
+            return Err("nothing to plot".into());
+        }
+        let (x0, x1) = pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.0), b.max(p.0))
+            });
+        let (y0, y1) = pts
+            .iter()
+            .fold((level.1, level.1), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(20)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(
+                x0..x1.max(x0 + f64::EPSILON),
+                (y0 / 3.0..y1 * 3.0).log_scale(),
+            )
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc(xlabel)
+            .y_desc(ylabel)
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .label_style(("sans-serif", 18))
+            .draw()
+            .map_err(|x| e(&x))?;
+        let c0 = Palette99::pick(0).to_rgba();
+        let c1 = Palette99::pick(1).to_rgba();
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 2, c0.filled())))
+            .map_err(|x| e(&x))?
+            .label(series.0)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, c0.filled()));
+        chart
+            .draw_series(LineSeries::new(
+                [(x0, level.1), (x1, level.1)],
+                c1.stroke_width(3),
+            ))
+            .map_err(|x| e(&x))?
+            .label(level.0)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c1.stroke_width(3)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 17))
+            .draw()
+            .map_err(|x| e(&x))?;
+        root.present().map_err(|x| e(&x))
+    }
+    let res = match ext.as_str() {
+        "png" => go(
+            BitMapBackend::new(&tmp, (1000, 600)).into_drawing_area(),
+            title,
+            xlabel,
+            ylabel,
+            series,
+            level,
+        ),
+        "svg" => go(
+            SVGBackend::new(&tmp, (1000, 600)).into_drawing_area(),
+            title,
+            xlabel,
+            ylabel,
+            series,
+            level,
+        ),
+        _ => {
+            return Err(format!(
+                "--plot {}: the file must end in .png or .svg",
+                path.display()
+            ))
+        }
+    };
+    res.map_err(|e| format!("plotting {}: {e}", path.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
+}

@@ -19,6 +19,46 @@ pub enum Study {
     Convergence(Box<ConvergenceArgs>),
     /// Achieved error against run time and rhs evaluations over a tolerance sweep.
     WorkPrecision(Box<WorkPrecisionArgs>),
+    /// Where along the trajectory an explicit method is limited by stability (h·|λ|).
+    Stiffness(Box<StiffnessArgs>),
+}
+
+/// Arguments of `tangent study stiffness`.
+#[derive(Args, Debug)]
+pub struct StiffnessArgs {
+    /// A built-in problem.
+    #[arg(long)]
+    pub problem: Option<String>,
+    /// Equations "NAME' = EXPR" instead of --problem.
+    #[arg(long = "eq")]
+    pub eq: Vec<String>,
+    /// Initial values for --eq.
+    #[arg(long)]
+    pub init: Vec<String>,
+    /// Parameters for --eq.
+    #[arg(long)]
+    pub param: Vec<String>,
+    /// Start time (default 0 or the problem's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub t0: Option<f64>,
+    /// End time (required with --eq).
+    #[arg(long, allow_hyphen_values = true)]
+    pub t1: Option<f64>,
+    /// An explicit adaptive method.
+    #[arg(long, default_value = "dopri5")]
+    pub method: String,
+    /// Relative tolerance.
+    #[arg(long, default_value_t = 1e-6)]
+    pub rtol: f64,
+    /// Absolute tolerance.
+    #[arg(long, default_value_t = 1e-9)]
+    pub atol: f64,
+    /// Output format.
+    #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
+    pub format: String,
+    /// Plot h·|λ| against t with the stability boundary into FILE.png or FILE.svg.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 /// Arguments of `tangent study work-precision`.
@@ -185,7 +225,97 @@ pub fn run(study: Study) -> Result<(), Outcome> {
         Study::Stability(a) => stability(*a),
         Study::Convergence(a) => convergence(*a),
         Study::WorkPrecision(a) => work_precision(*a),
+        Study::Stiffness(a) => stiffness_study(*a),
     }
+}
+
+fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
+    use crate::solve_cmd::{assignments, bad, Typed};
+    use ode::analysis::stiffness::profile;
+    let m = ode::Method::by_name(&a.method).map_err(|e| bad(e.to_string()))?;
+    if !m.is_adaptive() {
+        return Err(bad(format!(
+            "--method {}: the profile needs an adaptive explicit method",
+            a.method
+        )));
+    }
+    let opts = ode::Options::tol(a.rtol, a.atol);
+    let failed = |e: ode::SolveError| match e {
+        ode::SolveError::InvalidOption { .. } => bad(e.to_string()),
+        e => Outcome::SolverFailed(e.to_string()),
+    };
+    let (name, prof) = match (&a.problem, a.eq.is_empty()) {
+        (Some(_), false) => return Err(bad("give either --problem or --eq, not both")),
+        (None, true) => {
+            return Err(bad(
+                "nothing to study: give --problem NAME or --eq \"x' = ...\"",
+            ))
+        }
+        (Some(name), true) => {
+            let p = ode::problems::by_name(name)
+                .ok_or_else(|| bad(format!("unknown problem '{name}'")))?;
+            let (t0, t1) = (a.t0.unwrap_or(p.t0), a.t1.unwrap_or(p.t1));
+            (
+                p.name.to_string(),
+                profile(m, p.system(), p.system(), t0, p.y0.clone(), t1, &opts).map_err(failed)?,
+            )
+        }
+        (None, false) => {
+            let mut init = Vec::new();
+            assignments(&a.init, "init", &mut init)?;
+            let mut params = Vec::new();
+            assignments(&a.param, "param", &mut params)?;
+            let typed = Typed::new(&a.eq, &params)?;
+            let y0 = typed.initial_state(&init)?;
+            let t1 =
+                a.t1.ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
+            let t0 = a.t0.unwrap_or(0.0);
+            (
+                "equations".to_string(),
+                profile(m, typed.system(), typed.system(), t0, y0, t1, &opts).map_err(failed)?,
+            )
+        }
+    };
+    if a.format == "json" {
+        let doc = serde_json::json!({
+            "problem": name, "method": prof.method, "stability_boundary": prof.boundary,
+            "stiff_fraction": prof.stiff_fraction(),
+            "t": prof.points.iter().map(|p| p.t).collect::<Vec<_>>(),
+            "h": prof.points.iter().map(|p| p.h).collect::<Vec<_>>(),
+            "lambda": prof.points.iter().map(|p| p.lambda).collect::<Vec<_>>(),
+            "h_lambda": prof.points.iter().map(|p| p.h_lambda).collect::<Vec<_>>(),
+            "stability_limited": prof.points.iter().map(|p| p.stability_limited).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+    } else {
+        println!("t,h,lambda,h_lambda,stability_limited");
+        for p in &prof.points {
+            println!(
+                "{},{},{},{},{}",
+                p.t, p.h, p.lambda, p.h_lambda, p.stability_limited
+            );
+        }
+    }
+    if let Some(path) = &a.plot {
+        let pts: Vec<(f64, f64)> = prof.points.iter().map(|p| (p.t, p.h_lambda)).collect();
+        crate::plot::semilogy_with_level(
+            path,
+            &format!(
+                "stiffness of {name} for {}: {:.0}% of steps stability-limited",
+                prof.method,
+                100.0 * prof.stiff_fraction()
+            ),
+            "t",
+            "h·|λ| (estimated)",
+            ("h·|λ| per accepted step", &pts),
+            (
+                &format!("stability boundary {:.3}", prof.boundary),
+                prof.boundary,
+            ),
+        )
+        .map_err(Outcome::BadInput)?;
+    }
+    Ok(())
 }
 
 fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {

@@ -428,3 +428,38 @@ fn study_work_precision_on_aren() {
     let rk4 = runs.iter().find(|r| r["method"] == "rk4").unwrap();
     assert!(rk4["rtol"].is_null() && rk4["h"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn study_stiffness_marks_stability_limited_steps() {
+    let v = json_ok(&[
+        "study",
+        "stiffness",
+        "--eq",
+        "y' = -1000*(y - cos(t))",
+        "--init",
+        "y=0",
+        "--t1",
+        "3",
+        "--format",
+        "json",
+    ]);
+    assert!((v["stability_boundary"].as_f64().unwrap() - 3.306568).abs() < 1e-5);
+    assert!(v["stiff_fraction"].as_f64().unwrap() > 0.8);
+    let lam = v["lambda"].as_array().unwrap();
+    assert!((lam[lam.len() / 2].as_f64().unwrap() - 1000.0).abs() < 1.0);
+    let v = json_ok(&[
+        "study",
+        "stiffness",
+        "--problem",
+        "aren",
+        "--rtol",
+        "1e-8",
+        "--atol",
+        "1e-8",
+        "--format",
+        "json",
+    ]);
+    assert!(v["stiff_fraction"].as_f64().unwrap() < 0.1);
+    let (code, _, err) = tangent(&["study", "stiffness", "--problem", "aren", "--method", "rk4"]);
+    assert_eq!(code, 2, "{err}");
+}

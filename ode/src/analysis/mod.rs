@@ -3,6 +3,7 @@
 
 pub mod convergence;
 pub mod stability;
+pub mod stiffness;
 pub mod work_precision;
 
 /// The complex type the analysis works in.
