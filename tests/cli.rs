@@ -463,3 +463,33 @@ fn study_stiffness_marks_stability_limited_steps() {
     let (code, _, err) = tangent(&["study", "stiffness", "--problem", "aren", "--method", "rk4"]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn study_drift_on_kepler() {
+    let v = json_ok(&[
+        "study",
+        "drift",
+        "--periods",
+        "200",
+        "--methods",
+        "euler,rk4",
+        "--format",
+        "json",
+    ]);
+    let runs = v["runs"].as_array().unwrap();
+    let final_energy = |m: &str| {
+        runs.iter().find(|r| r["method"] == m).unwrap()["energy_final"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        final_energy("euler") > 0.1,
+        "euler {}",
+        final_energy("euler")
+    );
+    assert!(final_energy("rk4") < 1e-5, "rk4 {}", final_energy("rk4"));
+    assert_eq!(runs[0]["t"].as_array().unwrap().len(), 200);
+    let (code, _, err) = tangent(&["study", "drift", "--problem", "aren"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no invariants"), "{err}");
+}

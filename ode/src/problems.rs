@@ -4,6 +4,9 @@
 /// A right-hand side over slices.
 pub type RhsFn = fn(f64, &[f64], &mut [f64]);
 
+/// Conserved quantities of a problem: (name, value) at a state.
+pub type InvariantFn = fn(&[f64]) -> Vec<(&'static str, f64)>;
+
 /// A standard initial-value problem.
 #[derive(Debug, Clone)]
 pub struct Problem {
@@ -27,6 +30,8 @@ pub struct Problem {
     pub rhs: RhsFn,
     /// Where the problem and its reference come from.
     pub source: &'static str,
+    /// Conserved quantities, for drift studies.
+    pub invariants: Option<InvariantFn>,
 }
 
 impl Problem {
@@ -118,6 +123,7 @@ pub fn aren_problem() -> Problem {
         eta: 1.0,
         rhs: aren,
         source: "Hairer, Nørsett & Wanner I, §II.0 (periodic orbit, exact return)",
+        invariants: None,
     }
 }
 
@@ -199,6 +205,7 @@ pub fn plei_problem() -> Problem {
         eta: 1.0,
         rhs: plei,
         source: "Hairer, Nørsett & Wanner I, §II.10; Test Set for IVP Solvers (Bari), plei.f",
+        invariants: None,
     }
 }
 
@@ -219,6 +226,7 @@ pub fn decay_problem() -> Problem {
         eta: 1e-12,
         rhs: decay,
         source: "lecture: exponential decay",
+        invariants: None,
     }
 }
 
@@ -240,6 +248,7 @@ pub fn rotation_problem() -> Problem {
         eta: 1.0,
         rhs: rotation,
         source: "lecture: the rotation field",
+        invariants: None,
     }
 }
 
@@ -269,12 +278,58 @@ pub fn oscillator_problem() -> Problem {
         eta: 1.0,
         rhs: oscillator,
         source: "lecture: the damped oscillator (underdamped regime)",
+        invariants: None,
+    }
+}
+
+/// Kepler eccentricity.
+pub const KEPLER_E: f64 = 0.5;
+
+fn kepler(_t: f64, y: &[f64], dy: &mut [f64]) {
+    let r2 = y[0] * y[0] + y[1] * y[1];
+    let r3 = r2 * r2.sqrt();
+    dy[0] = y[2];
+    dy[1] = y[3];
+    dy[2] = -y[0] / r3;
+    dy[3] = -y[1] / r3;
+}
+
+fn kepler_invariants(y: &[f64]) -> Vec<(&'static str, f64)> {
+    let r = y[0].hypot(y[1]);
+    vec![
+        ("energy", 0.5 * (y[2] * y[2] + y[3] * y[3]) - 1.0 / r),
+        ("angular_momentum", y[0] * y[3] - y[1] * y[2]),
+    ]
+}
+
+/// KEPLER: the two-body problem q'' = −q/|q|³ with eccentricity 0.5, one period (2π),
+/// after which the exact solution returns to y(0); energy and angular momentum are
+/// conserved.
+pub fn kepler_problem() -> Problem {
+    let e = KEPLER_E;
+    let y0 = vec![1.0 - e, 0.0, 0.0, ((1.0 + e) / (1.0 - e)).sqrt()];
+    Problem {
+        name: "kepler",
+        description: "Kepler two-body orbit, eccentricity 0.5, one period 2π (exact return)",
+        t0: 0.0,
+        t1: 2.0 * std::f64::consts::PI,
+        y0: y0.clone(),
+        names: ["qx", "qy", "px", "py"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        reference: Some(y0),
+        eta: 1.0,
+        rhs: kepler,
+        source: "Hairer, Lubich & Wanner, Geometric Numerical Integration, §I.2",
+        invariants: Some(kepler_invariants),
     }
 }
 
 /// Every built-in problem.
 pub fn all() -> Vec<Problem> {
     vec![
+        kepler_problem(),
         aren_problem(),
         plei_problem(),
         decay_problem(),

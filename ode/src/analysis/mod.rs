@@ -2,6 +2,7 @@
 //! Runge–Kutta tableaux, computed from the same coefficients that step.
 
 pub mod convergence;
+pub mod drift;
 pub mod stability;
 pub mod stiffness;
 pub mod work_precision;
