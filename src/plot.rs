@@ -473,3 +473,112 @@ pub fn semilogy_with_level(
     res.map_err(|e| format!("plotting {}: {e}", path.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
 }
+
+/// Several named (x, y) series on linear axes, lines with markers at the data points.
+pub fn lines(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &Series,
+    legend: SeriesLabelPosition,
+) -> Result<(), String> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+    }
+    let tmp = path.with_extension(format!("partial.{ext}"));
+    fn go<DB: DrawingBackend>(
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        title: &str,
+        xlabel: &str,
+        ylabel: &str,
+        series: &Series,
+        legend: SeriesLabelPosition,
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |x: &dyn std::fmt::Display| x.to_string();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let (x0, x1) = bounds(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)));
+        let (y0, y1) = bounds(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(20)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc(xlabel)
+            .y_desc(ylabel)
+            .label_style(("sans-serif", 18))
+            .draw()
+            .map_err(|x| e(&x))?;
+        for (k, (name, pts)) in series.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            let pts: Vec<(f64, f64)> = pts
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(|x| e(&x))?
+                .label(name.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+                });
+            // Markers only where they stay readable (the steps of a coarse method).
+            if k > 0 && pts.len() <= 300 {
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                    .map_err(|x| e(&x))?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(legend)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 17))
+            .draw()
+            .map_err(|x| e(&x))?;
+        root.present().map_err(|x| e(&x))
+    }
+    let res = match ext.as_str() {
+        "png" => go(
+            BitMapBackend::new(&tmp, (1000, 750)).into_drawing_area(),
+            title,
+            xlabel,
+            ylabel,
+            series,
+            legend,
+        ),
+        "svg" => go(
+            SVGBackend::new(&tmp, (1000, 750)).into_drawing_area(),
+            title,
+            xlabel,
+            ylabel,
+            series,
+            legend,
+        ),
+        _ => {
+            return Err(format!(
+                "--plot {}: the file must end in .png or .svg",
+                path.display()
+            ))
+        }
+    };
+    res.map_err(|e| format!("plotting {}: {e}", path.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
+}

@@ -493,3 +493,23 @@ fn study_drift_on_kepler() {
     assert_eq!(code, 2);
     assert!(err.contains("no invariants"), "{err}");
 }
+
+#[test]
+fn lecture_figures_are_written() {
+    let dir = std::env::temp_dir().join(format!("tangent-lecture-{}", std::process::id()));
+    for fig in ["spiral", "decay", "midpoint-heun"] {
+        let out = dir.join(format!("{fig}.svg"));
+        let (code, _, err) = tangent(&[
+            "study",
+            "lecture",
+            "--figure",
+            fig,
+            "--plot",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{fig}: {err}");
+        let svg = std::fs::read_to_string(&out).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("polyline"), "{fig}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
