@@ -296,6 +296,15 @@ fn trajectory(
         .map_err(|e| Outcome::SolverFailed(e.error.to_string()))
 }
 
+/// A lecture figure: title, axis labels, named series, legend position.
+type Figure = (
+    String,
+    &'static str,
+    &'static str,
+    Vec<(String, Vec<(f64, f64)>)>,
+    SeriesLabelPosition,
+);
+
 fn lecture(a: LectureArgs) -> Result<(), Outcome> {
     fn rotation(_t: f64, y: &Vec<f64>, d: &mut Vec<f64>) {
         d[0] = -y[1];
@@ -315,13 +324,7 @@ fn lecture(a: LectureArgs) -> Result<(), Outcome> {
         s.t.iter().zip(&s.y).map(|(t, y)| (*t, y[i])).collect()
     };
     // Each figure puts its legend over a region its curves leave empty.
-    let (title, xl, yl, series, legend): (
-        String,
-        &str,
-        &str,
-        Vec<(String, Vec<(f64, f64)>)>,
-        SeriesLabelPosition,
-    ) = match a.figure.as_str() {
+    let (title, xl, yl, series, legend): Figure = match a.figure.as_str() {
         "spiral" => {
             let h = 0.1;
             let t1 = 4.0 * std::f64::consts::PI;
