@@ -68,24 +68,9 @@ pub struct DriftArgs {
 /// Arguments of `tangent study stiffness`.
 #[derive(Args, Debug)]
 pub struct StiffnessArgs {
-    /// A built-in problem.
-    #[arg(long)]
-    pub problem: Option<String>,
-    /// Equations "NAME' = EXPR" instead of --problem.
-    #[arg(long = "eq")]
-    pub eq: Vec<String>,
-    /// Initial values for --eq.
-    #[arg(long)]
-    pub init: Vec<String>,
-    /// Parameters for --eq.
-    #[arg(long)]
-    pub param: Vec<String>,
-    /// Start time (default 0 or the problem's).
-    #[arg(long, allow_hyphen_values = true)]
-    pub t0: Option<f64>,
-    /// End time (required with --eq).
-    #[arg(long, allow_hyphen_values = true)]
-    pub t1: Option<f64>,
+    /// The problem: built-in or typed equations.
+    #[command(flatten)]
+    pub input: ProblemArgs,
     /// An explicit adaptive method.
     #[arg(long, default_value = "dopri5")]
     pub method: String,
@@ -106,24 +91,9 @@ pub struct StiffnessArgs {
 /// Arguments of `tangent study work-precision`.
 #[derive(Args, Debug)]
 pub struct WorkPrecisionArgs {
-    /// A built-in problem (its stored reference is used where it has one).
-    #[arg(long)]
-    pub problem: Option<String>,
-    /// Equations "NAME' = EXPR" instead of --problem.
-    #[arg(long = "eq")]
-    pub eq: Vec<String>,
-    /// Initial values for --eq.
-    #[arg(long)]
-    pub init: Vec<String>,
-    /// Parameters for --eq.
-    #[arg(long)]
-    pub param: Vec<String>,
-    /// Start time (default 0 or the problem's).
-    #[arg(long, allow_hyphen_values = true)]
-    pub t0: Option<f64>,
-    /// End time (required with --eq).
-    #[arg(long, allow_hyphen_values = true)]
-    pub t1: Option<f64>,
+    /// The problem: built-in or typed equations.
+    #[command(flatten)]
+    pub input: ProblemArgs,
     /// Methods, comma-separated; fixed-step ones sweep their step instead of rtol.
     #[arg(long, value_delimiter = ',', default_values_t = ["dopri5".to_string(), "tsit5".to_string(), "vern7".to_string(), "dop853".to_string()])]
     pub methods: Vec<String>,
@@ -147,10 +117,30 @@ pub struct WorkPrecisionArgs {
 /// Arguments of `tangent study convergence`.
 #[derive(Args, Debug)]
 pub struct ConvergenceArgs {
-    /// A built-in problem with a reference value (decay, rotation, oscillator, aren, plei).
+    /// The problem: built-in or typed equations.
+    #[command(flatten)]
+    pub input: ProblemArgs,
+    /// Methods, comma-separated (any method runs with fixed steps here).
+    #[arg(long, value_delimiter = ',', default_values_t = ["euler".to_string(), "heun".to_string(), "rk4".to_string()])]
+    pub method: Vec<String>,
+    /// Halvings of the step: runs with 8·2^k steps for k = 0..levels.
+    #[arg(long, default_value_t = 12)]
+    pub levels: usize,
+    /// Output format.
+    #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
+    pub format: String,
+    /// Plot error against h (log-log) into FILE.png or FILE.svg.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// The problem of a study: `--problem NAME`, or `--eq` with `--init`/`--param`.
+#[derive(Args, Debug)]
+pub struct ProblemArgs {
+    /// A built-in problem (its stored reference is used where it has one).
     #[arg(long)]
     pub problem: Option<String>,
-    /// Equations "NAME' = EXPR" instead of --problem (errors then by Richardson extrapolation).
+    /// Equations "NAME' = EXPR" instead of --problem.
     #[arg(long = "eq")]
     pub eq: Vec<String>,
     /// Initial values for --eq.
@@ -165,18 +155,91 @@ pub struct ConvergenceArgs {
     /// End time (required with --eq).
     #[arg(long, allow_hyphen_values = true)]
     pub t1: Option<f64>,
-    /// Methods, comma-separated (any method runs with fixed steps here).
-    #[arg(long, value_delimiter = ',', default_values_t = ["euler".to_string(), "heun".to_string(), "rk4".to_string()])]
-    pub method: Vec<String>,
-    /// Halvings of the step: runs with 8·2^k steps for k = 0..levels.
-    #[arg(long, default_value_t = 12)]
-    pub levels: usize,
-    /// Output format.
-    #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
-    pub format: String,
-    /// Plot error against h (log-log) into FILE.png or FILE.svg.
-    #[arg(long)]
-    pub plot: Option<PathBuf>,
+}
+
+/// A resolved study problem.
+struct Resolved {
+    name: String,
+    t0: f64,
+    t1: f64,
+    y0: Vec<f64>,
+    /// The stored end value and error floor, when the span is the problem's own.
+    reference: Option<(Vec<f64>, f64)>,
+    eta: f64,
+    kind: Kind,
+}
+
+enum Kind {
+    Builtin(ode::problems::Problem),
+    Typed(crate::solve_cmd::Typed),
+}
+
+impl ProblemArgs {
+    fn resolve(&self) -> Result<Resolved, Outcome> {
+        use crate::solve_cmd::{assignments, bad, Typed};
+        match (&self.problem, self.eq.is_empty()) {
+            (Some(_), false) => Err(bad("give either --problem or --eq, not both")),
+            (None, true) => Err(bad(
+                "nothing to study: give --problem NAME or --eq \"x' = ...\"",
+            )),
+            (Some(name), true) => {
+                let p = ode::problems::by_name(name).ok_or_else(|| {
+                    let known: Vec<&str> = ode::problems::all().iter().map(|p| p.name).collect();
+                    bad(format!(
+                        "unknown problem '{name}' (known: {})",
+                        known.join(", ")
+                    ))
+                })?;
+                let (t0, t1) = (self.t0.unwrap_or(p.t0), self.t1.unwrap_or(p.t1));
+                // The stored reference holds only for the problem's own span.
+                let reference = (t0 == p.t0 && t1 == p.t1)
+                    .then(|| p.reference.clone().map(|r| (r, p.eta)))
+                    .flatten();
+                Ok(Resolved {
+                    name: p.name.to_string(),
+                    t0,
+                    t1,
+                    y0: p.y0.clone(),
+                    reference,
+                    eta: p.eta,
+                    kind: Kind::Builtin(p),
+                })
+            }
+            (None, false) => {
+                let mut init = Vec::new();
+                assignments(&self.init, "init", &mut init)?;
+                let mut params = Vec::new();
+                assignments(&self.param, "param", &mut params)?;
+                let typed = Typed::new(&self.eq, &params)?;
+                let y0 = typed.initial_state(&init)?;
+                let t1 = self
+                    .t1
+                    .ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
+                let t0 = self.t0.unwrap_or(0.0);
+                Ok(Resolved {
+                    name: "equations".into(),
+                    t0,
+                    t1,
+                    y0,
+                    reference: None,
+                    eta: 1.0,
+                    kind: Kind::Typed(typed),
+                })
+            }
+        }
+    }
+}
+
+/// A right-hand side of either kind, boxed so that one study code path serves both.
+type BoxedRhs<'a> = Box<dyn FnMut(f64, &Vec<f64>, &mut Vec<f64>) + 'a>;
+
+impl Resolved {
+    fn system(&self) -> BoxedRhs<'_> {
+        match &self.kind {
+            Kind::Builtin(p) => Box::new(p.system()),
+            Kind::Typed(t) => Box::new(t.system()),
+        }
+    }
 }
 
 /// Arguments of `tangent study stability`.
@@ -486,7 +549,7 @@ fn drift_study(a: DriftArgs) -> Result<(), Outcome> {
 }
 
 fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
-    use crate::solve_cmd::{assignments, bad, Typed};
+    use crate::solve_cmd::bad;
     use ode::analysis::stiffness::profile;
     let m = ode::Method::by_name(&a.method).map_err(|e| bad(e.to_string()))?;
     if !m.is_adaptive() {
@@ -500,38 +563,10 @@ fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
         ode::SolveError::InvalidOption { .. } => bad(e.to_string()),
         e => Outcome::SolverFailed(e.to_string()),
     };
-    let (name, prof) = match (&a.problem, a.eq.is_empty()) {
-        (Some(_), false) => return Err(bad("give either --problem or --eq, not both")),
-        (None, true) => {
-            return Err(bad(
-                "nothing to study: give --problem NAME or --eq \"x' = ...\"",
-            ))
-        }
-        (Some(name), true) => {
-            let p = ode::problems::by_name(name)
-                .ok_or_else(|| bad(format!("unknown problem '{name}'")))?;
-            let (t0, t1) = (a.t0.unwrap_or(p.t0), a.t1.unwrap_or(p.t1));
-            (
-                p.name.to_string(),
-                profile(m, p.system(), p.system(), t0, p.y0.clone(), t1, &opts).map_err(failed)?,
-            )
-        }
-        (None, false) => {
-            let mut init = Vec::new();
-            assignments(&a.init, "init", &mut init)?;
-            let mut params = Vec::new();
-            assignments(&a.param, "param", &mut params)?;
-            let typed = Typed::new(&a.eq, &params)?;
-            let y0 = typed.initial_state(&init)?;
-            let t1 =
-                a.t1.ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
-            let t0 = a.t0.unwrap_or(0.0);
-            (
-                "equations".to_string(),
-                profile(m, typed.system(), typed.system(), t0, y0, t1, &opts).map_err(failed)?,
-            )
-        }
-    };
+    let r = a.input.resolve()?;
+    let name = r.name.clone();
+    let prof =
+        profile(m, r.system(), r.system(), r.t0, r.y0.clone(), r.t1, &opts).map_err(failed)?;
     if a.format == "json" {
         let doc = serde_json::json!({
             "problem": name, "method": prof.method, "stability_boundary": prof.boundary,
@@ -575,7 +610,7 @@ fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
 }
 
 fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
-    use crate::solve_cmd::{assignments, bad, Typed};
+    use crate::solve_cmd::bad;
     use ode::analysis::work_precision::{reference, study};
     if a.rtols.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
         return Err(bad("--rtols: every tolerance must be finite and > 0"));
@@ -608,65 +643,29 @@ fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     );
     let tick = |d: usize, _t: usize| bar.set_position(d as u64);
     let no_ref = |e: ode::SolveError| Outcome::SolverFailed(format!("reference solution: {e}"));
-    let (name, runs, source) = match (&a.problem, a.eq.is_empty()) {
-        (Some(_), false) => return Err(bad("give either --problem or --eq, not both")),
-        (None, true) => {
-            return Err(bad(
-                "nothing to study: give --problem NAME or --eq \"x' = ...\"",
-            ))
-        }
-        (Some(name), true) => {
-            let p = ode::problems::by_name(name)
-                .ok_or_else(|| bad(format!("unknown problem '{name}'")))?;
-            let (t0, t1) = (a.t0.unwrap_or(p.t0), a.t1.unwrap_or(p.t1));
-            let stored = if t0 == p.t0 && t1 == p.t1 {
-                p.reference.as_deref()
-            } else {
-                None
-            };
-            let r = reference(|| p.system(), t0, &p.y0, t1, stored).map_err(no_ref)?;
-            let runs = study(
-                &methods,
-                || p.system(),
-                t0,
-                &p.y0,
-                t1,
-                p.eta,
-                &a.rtols,
-                &a.steps,
-                &r,
-                a.budget,
-                tick,
-            );
-            (p.name.to_string(), runs, r.source)
-        }
-        (None, false) => {
-            let mut init = Vec::new();
-            assignments(&a.init, "init", &mut init)?;
-            let mut params = Vec::new();
-            assignments(&a.param, "param", &mut params)?;
-            let typed = Typed::new(&a.eq, &params)?;
-            let y0 = typed.initial_state(&init)?;
-            let t1 =
-                a.t1.ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
-            let t0 = a.t0.unwrap_or(0.0);
-            let r = reference(|| typed.system(), t0, &y0, t1, None).map_err(no_ref)?;
-            let runs = study(
-                &methods,
-                || typed.system(),
-                t0,
-                &y0,
-                t1,
-                1.0,
-                &a.rtols,
-                &a.steps,
-                &r,
-                a.budget,
-                tick,
-            );
-            ("equations".to_string(), runs, r.source)
-        }
-    };
+    let r = a.input.resolve()?;
+    let refr = reference(
+        || r.system(),
+        r.t0,
+        &r.y0,
+        r.t1,
+        r.reference.as_ref().map(|x| x.0.as_slice()),
+    )
+    .map_err(no_ref)?;
+    let runs = study(
+        &methods,
+        || r.system(),
+        r.t0,
+        &r.y0,
+        r.t1,
+        r.eta,
+        &a.rtols,
+        &a.steps,
+        &refr,
+        a.budget,
+        tick,
+    );
+    let (name, source) = (r.name.clone(), refr.source);
     bar.finish_and_clear();
     if a.format == "json" {
         let rows: Vec<serde_json::Value> = runs
@@ -743,7 +742,7 @@ fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
 }
 
 fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
-    use crate::solve_cmd::{assignments, bad, Typed};
+    use crate::solve_cmd::bad;
     use ode::analysis::convergence::{convergence, halving_steps};
     if !(2..=20).contains(&a.levels) {
         return Err(bad(format!("--levels {}: must lie in 2..=20", a.levels)));
@@ -756,57 +755,20 @@ fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
     let steps = halving_steps(a.levels);
     let failed =
         |m: &ode::Method, e: ode::SolveError| Outcome::SolverFailed(format!("{}: {e}", m.name()));
+    let r = a.input.resolve()?;
+    let reference = r.reference.as_ref().map(|(v, eta)| (v.as_slice(), *eta));
     let mut results = Vec::new();
-    let (title, source) = match (&a.problem, a.eq.is_empty()) {
-        (Some(_), false) => return Err(bad("give either --problem or --eq, not both")),
-        (None, true) => {
-            return Err(bad(
-                "nothing to study: give --problem NAME or --eq \"x' = ...\"",
-            ))
-        }
-        (Some(name), true) => {
-            let p = ode::problems::by_name(name)
-                .ok_or_else(|| bad(format!("unknown problem '{name}'")))?;
-            let (t0, t1) = (a.t0.unwrap_or(p.t0), a.t1.unwrap_or(p.t1));
-            // The stored reference holds only for the problem's own span.
-            let reference = if t0 == p.t0 && t1 == p.t1 {
-                p.reference.as_deref().map(|r| (r, p.eta))
-            } else {
-                None
-            };
-            for m in &methods {
-                results.push(
-                    convergence(*m, || p.system(), t0, &p.y0, t1, reference, &steps)
-                        .map_err(|e| failed(m, e))?,
-                );
-            }
-            (
-                format!("convergence on {}", p.name),
-                if reference.is_some() {
-                    "reference"
-                } else {
-                    "richardson"
-                },
-            )
-        }
-        (None, false) => {
-            let mut init = Vec::new();
-            assignments(&a.init, "init", &mut init)?;
-            let mut params = Vec::new();
-            assignments(&a.param, "param", &mut params)?;
-            let typed = Typed::new(&a.eq, &params)?;
-            let y0 = typed.initial_state(&init)?;
-            let t1 =
-                a.t1.ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
-            let t0 = a.t0.unwrap_or(0.0);
-            for m in &methods {
-                results.push(
-                    convergence(*m, || typed.system(), t0, &y0, t1, None, &steps)
-                        .map_err(|e| failed(m, e))?,
-                );
-            }
-            ("convergence".to_string(), "richardson")
-        }
+    for m in &methods {
+        results.push(
+            convergence(*m, || r.system(), r.t0, &r.y0, r.t1, reference, &steps)
+                .map_err(|e| failed(m, e))?,
+        );
+    }
+    let title = format!("convergence on {}", r.name);
+    let source = if reference.is_some() {
+        "reference"
+    } else {
+        "richardson"
     };
     if a.format == "json" {
         let v: Vec<serde_json::Value> = results
