@@ -872,38 +872,7 @@ fn plot_regions(
     subjects: &[(String, Subject)],
     rows: &[Row],
 ) -> Result<(), String> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        }
-    }
-    let tmp = path.with_extension(format!("partial.{ext}"));
-    let res = match ext.as_str() {
-        "png" => draw(
-            BitMapBackend::new(&tmp, (1000, 800)).into_drawing_area(),
-            subjects,
-            rows,
-        ),
-        "svg" => draw(
-            SVGBackend::new(&tmp, (1000, 800)).into_drawing_area(),
-            subjects,
-            rows,
-        ),
-        _ => {
-            return Err(format!(
-                "--plot {}: the file must end in .png or .svg",
-                path.display()
-            ))
-        }
-    };
-    res.map_err(|e| format!("plotting {}: {e}", path.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
+    crate::plot::render!(path, (1000, 800), |root| draw(root, subjects, rows))
 }
 
 fn draw<DB: DrawingBackend>(
