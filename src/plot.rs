@@ -56,7 +56,7 @@ pub fn plot(
     series: &[(String, Vec<f64>)],
     phase: Option<(usize, usize)>,
 ) -> Result<(), String> {
-    let (xlabel, ylabel, pts): (String, String, Vec<(String, Vec<(f64, f64)>)>) = match phase {
+    let (xlabel, ylabel, pts): (String, String, Vec<Named>) = match phase {
         Some((i, j)) => (
             series[i].0.clone(),
             series[j].0.clone(),
@@ -107,8 +107,10 @@ fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// One named (x, y) series.
+pub type Named = (String, Vec<(f64, f64)>);
 /// Named (x, y) series.
-pub type Series = [(String, Vec<(f64, f64)>)];
+pub type Series = [Named];
 /// A panel of a paired chart: its x-axis label and its series.
 pub type Panel<'a> = (&'a str, &'a Series);
 
