@@ -122,9 +122,10 @@ pub fn loglog(
     xlabel: &str,
     ylabel: &str,
     series: &[(String, Vec<(f64, f64)>)],
+    legend: SeriesLabelPosition,
 ) -> Result<(), String> {
     render!(path, (1000, 700), |root| single(
-        root, title, xlabel, ylabel, series
+        root, title, xlabel, ylabel, series, legend
     ))
 }
 
@@ -135,12 +136,13 @@ fn single<DB: DrawingBackend>(
     xlabel: &str,
     ylabel: &str,
     series: &[(String, Vec<(f64, f64)>)],
+    legend: SeriesLabelPosition,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(|x| x.to_string())?;
-    draw_loglog(&root, title, xlabel, ylabel, series)?;
+    draw_loglog(&root, title, xlabel, ylabel, series, legend)?;
     root.present().map_err(|x| x.to_string())
 }
 
@@ -150,6 +152,7 @@ fn draw_loglog<DB: DrawingBackend>(
     xlabel: &str,
     ylabel: &str,
     series: &[(String, Vec<(f64, f64)>)],
+    legend: SeriesLabelPosition,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -207,7 +210,7 @@ where
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
+        .position(legend)
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .label_font(("sans-serif", 17))
@@ -246,8 +249,22 @@ where
         .titled(title, ("sans-serif", 24))
         .map_err(|x| x.to_string())?;
     let (l, r) = root.split_horizontally(root.dim_in_pixel().0 / 2);
-    draw_loglog(&l, "", left.0, ylabel, left.1)?;
-    draw_loglog(&r, "", right.0, ylabel, right.1)?;
+    draw_loglog(
+        &l,
+        "",
+        left.0,
+        ylabel,
+        left.1,
+        SeriesLabelPosition::LowerRight,
+    )?;
+    draw_loglog(
+        &r,
+        "",
+        right.0,
+        ylabel,
+        right.1,
+        SeriesLabelPosition::LowerRight,
+    )?;
     root.present().map_err(|x| x.to_string())
 }
 

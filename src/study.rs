@@ -51,7 +51,8 @@ pub struct DriftArgs {
     /// Number of periods (the problem's span) to integrate; one sample per period.
     #[arg(long, default_value_t = 1000)]
     pub periods: usize,
-    /// Fixed step for every method (default); with --rtol, adaptive methods adapt instead.
+    /// Fixed step for every method (rounded so that a whole number of steps fits a
+    /// period); with --rtol, adaptive methods adapt instead.
     #[arg(long, default_value_t = 0.01)]
     pub h: f64,
     /// Relative (= absolute) tolerance for adaptive methods instead of the fixed step.
@@ -488,7 +489,9 @@ fn drift_study(a: DriftArgs) -> Result<(), Outcome> {
         let m = ode::Method::by_name(n.trim()).map_err(|e| bad(e.to_string()))?;
         let opts = match a.rtol {
             Some(r) if m.is_adaptive() => ode::Options::tol(r, r),
-            _ => ode::Options::fixed(a.h),
+            // A whole number of steps per period, so that every sample is a step end
+            // (not a dense-output interpolation, whose error would mask the drift).
+            _ => ode::Options::fixed(period / (period / a.h).round().max(1.0)),
         };
         let d = drift(m, p.system(), p.t0, &p.y0, &times, inv, &opts)
             .map_err(|e| bad(e.to_string()))?;
@@ -542,6 +545,8 @@ fn drift_study(a: DriftArgs) -> Result<(), Outcome> {
             "t",
             "relative drift |ΔI/I0|",
             &series,
+            // The band between the drifting and the conserving methods is empty.
+            SeriesLabelPosition::MiddleRight,
         )
         .map_err(Outcome::BadInput)?;
     }
@@ -815,6 +820,7 @@ fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
             "step size h",
             "error",
             &series,
+            SeriesLabelPosition::LowerRight,
         )
         .map_err(Outcome::BadInput)?;
     }

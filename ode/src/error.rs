@@ -97,6 +97,15 @@ pub enum SolveError {
         /// What it cannot do.
         reason: &'static str,
     },
+    /// A second-order (symplectic) method was given a state that is not positions then
+    /// velocities.
+    #[error("method '{method}' integrates x'' = a: the state must be positions then velocities (even length), got {n} components")]
+    NotSecondOrder {
+        /// Method name.
+        method: &'static str,
+        /// State length.
+        n: usize,
+    },
     /// An event function returned NaN or infinity.
     #[error("event function {index} is not finite at t = {t}")]
     NonFiniteEvent {

@@ -4,6 +4,8 @@
 
 use crate::control::{ControlState, Options};
 use crate::erk::{self, Coeffs};
+use crate::methods::Method;
+use crate::symplectic::{self, Kind};
 use crate::tableau::ButcherTableau;
 use crate::{Real, SolveError, State, Stats, System};
 
@@ -52,6 +54,9 @@ pub struct Integrator<T: Real, S: State<T>, F: System<T, S>> {
     finished: bool,
     /// Error norm of the last attempted step.
     last_err: T,
+    /// The symplectic scheme, when the method is one (its dense output and end-of-step
+    /// evaluation come from the Hermite continuation of `tableau` = Euler's).
+    symplectic: Option<Kind>,
     /// Smallest |t| scale of the step-underflow test (sqrt of the least positive value).
     t_floor: T,
     /// Component that was not finite in the last rejected attempt, if any.
@@ -137,6 +142,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             finished: t0 == t1,
             last_err: T::zero(),
             t_floor: T::min_positive_value().sqrt(),
+            symplectic: None,
             nan_index: None,
         };
         std::mem::swap(&mut it.k, &mut k);
@@ -147,6 +153,39 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             (None, None) => dir * it.initial_step(),
         };
         Ok(it)
+    }
+
+    /// [`Integrator::new`] for any registry method.
+    pub fn with_method(
+        method: Method,
+        sys: F,
+        t0: T,
+        y0: S,
+        t1: T,
+        opts: &Options<T>,
+    ) -> Result<Self, SolveError> {
+        match method {
+            Method::Explicit(tab) => Self::new(tab, sys, t0, y0, t1, opts),
+            Method::Symplectic(s) => {
+                let n = y0.dim();
+                if n == 0 || n % 2 != 0 {
+                    return Err(if n == 0 {
+                        SolveError::EmptyState
+                    } else {
+                        SolveError::NotSecondOrder { method: s.name, n }
+                    });
+                }
+                if opts.h.is_none() && opts.substeps.is_none() {
+                    return Err(SolveError::Unsupported {
+                        method: s.name,
+                        reason: "has fixed steps: set h (or substeps)",
+                    });
+                }
+                let mut it = Self::new(&erk::EULER, sys, t0, y0, t1, opts)?;
+                it.symplectic = Some(s.kind);
+                Ok(it)
+            }
+        }
     }
 
     /// Hairer's starting step (HNW I, §II.4): balance ‖y0‖ against ‖f0‖ and a
@@ -330,19 +369,39 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
                     max_abs: self.y.max_abs().as_f64(),
                 });
             }
-            let err = erk::step(
-                &self.co,
-                &mut self.sys,
-                self.t,
-                h,
-                &self.y,
-                &mut self.ynew,
-                &mut self.k,
-                &mut self.ytmp,
-                &self.atol,
-                self.opts.rtol,
-                &mut self.stats.rhs_evals,
-            );
+            let err = match self.symplectic {
+                Some(kind) => {
+                    // k = [f(t, y), scratch]: the scratch slot is where accept() writes
+                    // f(t + h, y_new) afterwards.
+                    let (k0, rest) = self.k.split_at_mut(1);
+                    symplectic::step(
+                        kind,
+                        &mut self.sys,
+                        self.t,
+                        h,
+                        &self.y,
+                        &k0[0],
+                        &mut self.ynew,
+                        &mut rest[0],
+                        &mut self.ytmp,
+                        &mut self.stats.rhs_evals,
+                    );
+                    T::zero()
+                }
+                None => erk::step(
+                    &self.co,
+                    &mut self.sys,
+                    self.t,
+                    h,
+                    &self.y,
+                    &mut self.ynew,
+                    &mut self.k,
+                    &mut self.ytmp,
+                    &self.atol,
+                    self.opts.rtol,
+                    &mut self.stats.rhs_evals,
+                ),
+            };
             self.stats.steps += 1;
             self.last_err = err;
             self.nan_index = if err.is_nan() {

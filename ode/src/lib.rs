@@ -10,7 +10,8 @@
 //!   event location with state changes, statistics, typed errors;
 //! - [`problems`]: reference problems with published end values;
 //! - [`tableau`]: Butcher tableaux and the rooted-tree order conditions;
-//! - [`analysis`]: linear stability of the tableaux.
+//! - [`analysis`]: stability, convergence, work-precision, stiffness and drift studies;
+//! - [`symplectic`]: symplectic Euler, velocity Verlet and Yoshida 4 for x'' = a.
 //!
 //! ```
 //! use ode::{solve, Method, Options, Output};
@@ -36,6 +37,7 @@ mod scalar;
 mod solve;
 mod state;
 mod stats;
+pub mod symplectic;
 mod system;
 pub mod tableau;
 

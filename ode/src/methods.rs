@@ -2,6 +2,7 @@
 //! the command line, scenes and studies never match on strings themselves.
 
 use crate::erk;
+use crate::symplectic::{self, SymplecticScheme};
 use crate::tableau::{ButcherTableau, DenseKind};
 use crate::SolveError;
 
@@ -11,6 +12,8 @@ use crate::SolveError;
 pub enum Method {
     /// An explicit Runge–Kutta method given by its tableau.
     Explicit(&'static ButcherTableau),
+    /// A symplectic method for second-order systems (state = positions, velocities).
+    Symplectic(&'static SymplecticScheme),
 }
 
 /// What `tangent methods` prints about a method.
@@ -47,7 +50,11 @@ pub struct MethodInfo {
 impl Method {
     /// Every method, in listing order.
     pub fn all() -> Vec<Method> {
-        erk::ALL.iter().map(|t| Method::Explicit(t)).collect()
+        erk::ALL
+            .iter()
+            .map(|t| Method::Explicit(t))
+            .chain(symplectic::ALL.iter().map(|s| Method::Symplectic(s)))
+            .collect()
     }
 
     /// Looks a method up by name.
@@ -69,6 +76,7 @@ impl Method {
     pub fn name(&self) -> &'static str {
         match self {
             Method::Explicit(t) => t.name,
+            Method::Symplectic(s) => s.name,
         }
     }
 
@@ -76,6 +84,7 @@ impl Method {
     pub fn tableau(&self) -> Option<&'static ButcherTableau> {
         match self {
             Method::Explicit(t) => Some(t),
+            Method::Symplectic(_) => None,
         }
     }
 
@@ -108,6 +117,21 @@ impl Method {
                 },
                 dense_extra_stages: t.extra.len(),
                 source: t.source,
+            },
+            Method::Symplectic(s) => MethodInfo {
+                name: s.name,
+                family: "symplectic (second-order systems)",
+                order: s.order,
+                embedded_order: None,
+                stages: s.evals_per_step,
+                implicit: false,
+                adaptive: false,
+                system: "second-order",
+                fsal: false,
+                dense_order: 3,
+                dense: "hermite",
+                dense_extra_stages: 0,
+                source: s.source,
             },
         }
     }

@@ -201,7 +201,6 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
         error,
         partial: sol,
     };
-    let Method::Explicit(tab) = method;
     let dir = if t1 >= t0 { T::one() } else { -T::one() };
     let times: &[T] = match &output {
         Output::At(ts) => ts,
@@ -210,7 +209,7 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
     if let Err(e) = check_times(times, t0, t1, dir) {
         return Err(fail(e, sol));
     }
-    let mut it = match Integrator::new(tab, sys, t0, y0, t1, opts) {
+    let mut it = match Integrator::with_method(method, sys, t0, y0, t1, opts) {
         Ok(it) => it,
         Err(e) => return Err(fail(e, sol)),
     };

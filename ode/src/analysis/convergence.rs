@@ -134,7 +134,12 @@ mod tests {
     fn fixed_step_methods_show_their_order_on_the_oscillator() {
         let p = problems::oscillator_problem();
         let r = p.reference.clone().unwrap();
-        for m in Method::all().into_iter().filter(|m| !m.is_adaptive()) {
+        // The oscillator has drag, so it is a test of the Runge–Kutta methods; the
+        // symplectic ones are checked on Kepler (tests/symplectic.rs).
+        for m in Method::all()
+            .into_iter()
+            .filter(|m| !m.is_adaptive() && m.tableau().is_some())
+        {
             let c = convergence(
                 m,
                 || p.system(),
