@@ -1,6 +1,6 @@
 //! Options, the error norm's tolerances, step-size controllers and Hairer's initial step.
 
-use crate::{Real, SolveError};
+use crate::{LinearSolver, Real, SolveError, State, System};
 
 /// Absolute tolerance: one value for every component, or one per component.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,6 +84,9 @@ pub struct Options<T> {
     pub event_samples: usize,
     /// Absolute tolerance in t of located events. Default 1e-12·max(1, |t|).
     pub event_tol: T,
+    /// Linear algebra of the implicit methods (dense or sparse LU). Default: dense
+    /// unless the system declares a sparsity pattern and has 200 or more unknowns.
+    pub linear: LinearSolver,
 }
 
 impl<T: Real> Default for Options<T> {
@@ -103,6 +106,7 @@ impl<T: Real> Default for Options<T> {
             fac_max: T::lit(10.0),
             event_samples: 8,
             event_tol: T::lit(1e-12),
+            linear: LinearSolver::Auto,
         }
     }
 }
@@ -287,5 +291,67 @@ impl<T: Real> ControlState<T> {
             // Non-finite stages: retreat hard, the solution is leaving floating point.
             o.fac_min * o.fac_min
         }
+    }
+}
+
+/// Hairer's starting step (HNW I, §II.4): balance ‖y0‖ against ‖f0‖ and a difference
+/// estimate of the second derivative; one extra f evaluation. `order` is the method's.
+pub(crate) fn initial_step<T: Real, S: State<T>, F: System<T, S>>(
+    sys: &mut F,
+    t: T,
+    y0: &S,
+    f0: &S,
+    tend: T,
+    atol: &[T],
+    opts: &Options<T>,
+    order: u32,
+    ytmp: &mut S,
+    fnew: &mut S,
+    rhs_evals: &mut usize,
+) -> T {
+    let dir = if tend >= t { T::one() } else { -T::one() };
+    let n = T::lit(y0.dim() as f64);
+    let (y, f) = (y0.as_slice(), f0.as_slice());
+    let sk = |i: usize| atol[i] + opts.rtol * y[i].abs();
+    let mut d0 = T::zero();
+    let mut d1 = T::zero();
+    for i in 0..y.len() {
+        d0 = d0 + (y[i] / sk(i)).powi(2);
+        d1 = d1 + (f[i] / sk(i)).powi(2);
+    }
+    let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
+    let span = (tend - t).abs();
+    let hmax = opts.h_max.unwrap_or(span).min(span);
+    let small = T::lit(1e-5);
+    let mut h0 = if d0 < small || d1 < small {
+        T::lit(1e-6)
+    } else {
+        T::lit(0.01) * d0 / d1
+    };
+    h0 = h0.min(hmax);
+    // Explicit Euler step to estimate y''.
+    let h0s = dir * h0;
+    for ((o, &yi), &fi) in ytmp.as_mut_slice().iter_mut().zip(y).zip(f) {
+        *o = yi + h0s * fi;
+    }
+    sys.rhs(t + h0s, ytmp, fnew);
+    *rhs_evals += 1;
+    let mut d2 = T::zero();
+    for i in 0..y.len() {
+        d2 = d2 + ((fnew.as_slice()[i] - f[i]) / sk(i)).powi(2);
+    }
+    let d2 = (d2 / n).sqrt() / h0;
+    let p1 = T::lit(order as f64 + 1.0);
+    let dm = d1.max(d2);
+    let h1 = if dm.is_nan() || dm <= T::lit(1e-15) {
+        (h0 * T::lit(1e-3)).max(T::lit(1e-6))
+    } else {
+        (T::lit(0.01) / dm).powf(p1.recip())
+    };
+    let h = (T::lit(100.0) * h0).min(h1).min(hmax);
+    if h.is_finite() && h > T::zero() {
+        h
+    } else {
+        h0
     }
 }

@@ -106,6 +106,32 @@ pub enum SolveError {
         /// State length.
         n: usize,
     },
+    /// A Jacobian sparsity pattern is malformed.
+    #[error("bad Jacobian sparsity pattern: {reason}")]
+    BadSparsity {
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The Jacobian holds NaN or infinity and shrinking the step did not help.
+    #[error("the Jacobian is not finite at t = {t} (entry row {row}, column {col})")]
+    NonFiniteJacobian {
+        /// Where.
+        t: f64,
+        /// Row of the first bad entry.
+        row: usize,
+        /// Its column.
+        col: usize,
+    },
+    /// The implicit stage equations could not be solved even with ever smaller steps.
+    #[error("the implicit solve failed at t = {t} with h = {h:e}: {cause}")]
+    ImplicitSolveFailed {
+        /// Where.
+        t: f64,
+        /// The last step tried.
+        h: f64,
+        /// `"singular iteration matrix"`, `"Newton iteration diverged"`, …
+        cause: &'static str,
+    },
     /// An event function returned NaN or infinity.
     #[error("event function {index} is not finite at t = {t}")]
     NonFiniteEvent {

@@ -4,41 +4,28 @@
 
 use crate::control::{ControlState, Options};
 use crate::erk::{self, Coeffs};
+use crate::implicit::Implicit;
 use crate::methods::Method;
 use crate::symplectic::{self, Kind};
 use crate::tableau::ButcherTableau;
 use crate::{Real, SolveError, State, Stats, System};
 
-/// Integrates one system with one explicit Runge–Kutta method, a step at a time.
-///
-/// All buffers are allocated in [`Integrator::new`]; [`Integrator::step`] and
-/// [`Integrator::dense`] never allocate.
-///
-/// ```
-/// use ode::{Integrator, Options, erk::DOPRI5};
-/// let f = |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -x[0];
-/// let mut it = Integrator::new(&DOPRI5, f, 0.0, vec![1.0], 1.0, &Options::tol(1e-10, 1e-12)).unwrap();
-/// while !it.finished() {
-///     it.step().unwrap();
-/// }
-/// assert!((it.y()[0] - (-1.0f64).exp()).abs() < 1e-9);
-/// ```
-pub struct Integrator<T: Real, S: State<T>, F: System<T, S>> {
-    sys: F,
+/// The explicit Runge–Kutta and symplectic engine behind [`Integrator`].
+pub(crate) struct Explicit<T: Real, S: State<T>> {
     tableau: &'static ButcherTableau,
     co: Coeffs<T>,
     k: Vec<S>,
     ytmp: S,
     ynew: S,
-    y: S,
+    pub(crate) y: S,
     yprev: S,
-    t: T,
-    tprev: T,
+    pub(crate) t: T,
+    pub(crate) tprev: T,
     /// Step to try next (signed).
-    h: T,
+    pub(crate) h: T,
     /// Size of the last accepted step (signed).
     hlast: T,
-    tend: T,
+    pub(crate) tend: T,
     dir: T,
     opts: Options<T>,
     atol: Vec<T>,
@@ -50,25 +37,25 @@ pub struct Integrator<T: Real, S: State<T>, F: System<T, S>> {
     /// f(t, y) sits in the extended slot `fnew`, not yet moved to `k[0]`.
     k0_pending: bool,
     extras_ready: bool,
-    stats: Stats,
-    finished: bool,
+    pub(crate) stats: Stats,
+    pub(crate) finished: bool,
     /// Error norm of the last attempted step.
     last_err: T,
     /// The symplectic scheme, when the method is one (its dense output and end-of-step
     /// evaluation come from the Hermite continuation of `tableau` = Euler's).
-    symplectic: Option<Kind>,
+    pub(crate) symplectic: Option<Kind>,
     /// Smallest |t| scale of the step-underflow test (sqrt of the least positive value).
     t_floor: T,
     /// Component that was not finite in the last rejected attempt, if any.
     nan_index: Option<usize>,
 }
 
-impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
+impl<T: Real, S: State<T>> Explicit<T, S> {
     /// Validates the inputs, allocates every buffer, evaluates f(t0, y0) and picks the
     /// first step.
-    pub fn new(
+    pub(crate) fn new<F: System<T, S>>(
         tableau: &'static ButcherTableau,
-        mut sys: F,
+        sys: &mut F,
         t0: T,
         y0: S,
         t1: T,
@@ -116,7 +103,6 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             (None, None) => tableau.order as f64 + 1.0,
         });
         let mut it = Self {
-            sys,
             tableau,
             co,
             ytmp: y0.zeros_like(),
@@ -150,15 +136,15 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             (Some(h), _) => dir * h,
             (None, Some(h0)) => dir * h0,
             (None, None) if !adaptive => t1 - t0,
-            (None, None) => dir * it.initial_step(),
+            (None, None) => dir * it.initial_step(sys),
         };
         Ok(it)
     }
 
     /// [`Integrator::new`] for any registry method.
-    pub fn with_method(
+    pub(crate) fn with_method<F: System<T, S>>(
         method: Method,
-        sys: F,
+        sys: &mut F,
         t0: T,
         y0: S,
         t1: T,
@@ -166,6 +152,10 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
     ) -> Result<Self, SolveError> {
         match method {
             Method::Explicit(tab) => Self::new(tab, sys, t0, y0, t1, opts),
+            Method::Implicit(_) | Method::Auto => Err(SolveError::Unsupported {
+                method: method.name(),
+                reason: "is not an explicit method",
+            }),
             Method::Symplectic(s) => {
                 let n = y0.dim();
                 if n == 0 || n % 2 != 0 {
@@ -188,71 +178,22 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
         }
     }
 
-    /// Hairer's starting step (HNW I, §II.4): balance ‖y0‖ against ‖f0‖ and a
-    /// difference estimate of the second derivative; one extra f evaluation.
-    fn initial_step(&mut self) -> T {
-        let n = T::lit(self.y.dim() as f64);
-        let (y, f0) = (self.y.as_slice(), self.k[0].as_slice());
-        let mut d0 = T::zero();
-        let mut d1 = T::zero();
-        for i in 0..y.len() {
-            let sk = self.atol[i] + self.opts.rtol * y[i].abs();
-            d0 = d0 + (y[i] / sk).powi(2);
-            d1 = d1 + (f0[i] / sk).powi(2);
-        }
-        let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
-        let span = (self.tend - self.t).abs();
-        let hmax = self.opts.h_max.unwrap_or(span).min(span);
-        let small = T::lit(1e-5);
-        let mut h0 = if d0 < small || d1 < small {
-            T::lit(1e-6)
-        } else {
-            T::lit(0.01) * d0 / d1
-        };
-        h0 = h0.min(hmax);
-        // Explicit Euler step to estimate y''.
-        let h0s = self.dir * h0;
-        combine_axpy(self.ytmp.as_mut_slice(), y, h0s, f0);
-        let (ytmp, fnew) = (&self.ytmp, &mut self.ynew);
-        self.sys.rhs(self.t + h0s, ytmp, fnew);
-        self.stats.rhs_evals += 1;
-        let mut d2 = T::zero();
-        for i in 0..y.len() {
-            let sk = self.atol[i] + self.opts.rtol * y[i].abs();
-            d2 = d2 + ((self.ynew.as_slice()[i] - f0[i]) / sk).powi(2);
-        }
-        let d2 = (d2 / n).sqrt() / h0;
-        let p1 = T::lit(self.tableau.order as f64 + 1.0);
-        let dm = d1.max(d2);
-        let h1 = if dm.is_nan() || dm <= T::lit(1e-15) {
-            (h0 * T::lit(1e-3)).max(T::lit(1e-6))
-        } else {
-            (T::lit(0.01) / dm).powf(p1.recip())
-        };
-        let h = (T::lit(100.0) * h0).min(h1).min(hmax);
-        if h.is_finite() && h > T::zero() {
-            h
-        } else {
-            h0
-        }
+    fn initial_step<F: System<T, S>>(&mut self, sys: &mut F) -> T {
+        crate::control::initial_step(
+            sys,
+            self.t,
+            &self.y,
+            &self.k[0],
+            self.tend,
+            &self.atol,
+            &self.opts,
+            self.tableau.order,
+            &mut self.ytmp,
+            &mut self.ynew,
+            &mut self.stats.rhs_evals,
+        )
     }
 
-    /// Whether the end of the span has been reached.
-    pub fn finished(&self) -> bool {
-        self.finished
-    }
-    /// Current time.
-    pub fn t(&self) -> T {
-        self.t
-    }
-    /// Start of the last accepted step.
-    pub fn t_prev(&self) -> T {
-        self.tprev
-    }
-    /// Current state.
-    pub fn y(&self) -> &S {
-        &self.y
-    }
     /// f(t, y) at the current point.
     pub fn dydt(&self) -> &S {
         if self.k0_pending {
@@ -261,30 +202,51 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             &self.k[0]
         }
     }
-    /// The step the integrator will try next (signed).
-    pub fn next_step(&self) -> T {
-        self.h
-    }
     /// Error norm of the last attempted step (weighted RMS of the embedded estimate;
     /// 0 for methods without one, NaN if a stage was not finite).
     pub fn error_estimate(&self) -> T {
         self.last_err
     }
-    /// Counters so far.
-    pub fn stats(&self) -> Stats {
-        self.stats
-    }
     /// The method.
     pub fn tableau(&self) -> &'static ButcherTableau {
         self.tableau
     }
-    /// The system (for example to read counters kept inside it).
-    pub fn system(&self) -> &F {
-        &self.sys
-    }
-    /// The end of the span.
-    pub fn t_end(&self) -> T {
-        self.tend
+
+    /// h·ρ of the last accepted step, where ρ = ‖k_s − k_{s−1}‖ / ‖y_s − y_{s−1}‖
+    /// estimates the dominant eigenvalue's modulus from the last two stages, which
+    /// both sit at t + h (Hairer's stiffness test in DOPRI5). None for tableaux without
+    /// two stages at c = 1, or before the first step.
+    pub(crate) fn stiffness_hrho(&self) -> Option<T> {
+        let tab = self.tableau;
+        let s = tab.stages();
+        if !tab.fsal
+            || s < 3
+            || tab.c[s - 2] != 1.0
+            || self.hlast == T::zero()
+            || self.symplectic.is_some()
+        {
+            return None;
+        }
+        let (mut num, mut den) = (T::zero(), T::zero());
+        let h = self.hlast;
+        for i in 0..self.y.dim() {
+            let dk = self.k[s - 1].as_slice()[i] - self.k[s - 2].as_slice()[i];
+            let mut dy = T::zero();
+            for j in 0..s - 1 {
+                let aj = tab.a[s - 1].get(j).copied().unwrap_or(0.0)
+                    - tab.a[s - 2].get(j).copied().unwrap_or(0.0);
+                if aj != 0.0 {
+                    dy = dy + T::lit(aj) * self.k[j].as_slice()[i];
+                }
+            }
+            num = num + dk * dk;
+            den = den + (h * dy) * (h * dy);
+        }
+        if den > T::zero() {
+            Some(h.abs() * (num / den).sqrt())
+        } else {
+            None
+        }
     }
 
     /// Sets the size of the next step (in fixed-step mode: of every step).
@@ -300,7 +262,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
 
     /// Restarts at (t, y), e.g. after an event changed the state: f is re-evaluated, the
     /// step size and controller history are kept.
-    pub fn restart(&mut self, t: T, y: &S) -> Result<(), SolveError> {
+    pub fn restart<F: System<T, S>>(&mut self, sys: &mut F, t: T, y: &S) -> Result<(), SolveError> {
         if let Some(i) = y.first_non_finite() {
             return Err(SolveError::NonFiniteState {
                 t: t.as_f64(),
@@ -314,7 +276,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
         self.hlast = T::zero();
         self.k0_pending = false;
         self.extras_ready = false;
-        self.sys.rhs(t, &self.y, &mut self.k[0]);
+        sys.rhs(t, &self.y, &mut self.k[0]);
         self.stats.rhs_evals += 1;
         if let Some(i) = self.k[0].first_non_finite() {
             return Err(SolveError::NonFiniteDerivative {
@@ -328,7 +290,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
 
     /// Takes one accepted step (retrying rejected attempts) towards the end point, never
     /// past it. Returns the new time.
-    pub fn step(&mut self) -> Result<T, SolveError> {
+    pub fn step<F: System<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
         if self.finished {
             return Ok(self.t);
         }
@@ -376,7 +338,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
                     let (k0, rest) = self.k.split_at_mut(1);
                     symplectic::step(
                         kind,
-                        &mut self.sys,
+                        sys,
                         self.t,
                         h,
                         &self.y,
@@ -390,7 +352,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
                 }
                 None => erk::step(
                     &self.co,
-                    &mut self.sys,
+                    sys,
                     self.t,
                     h,
                     &self.y,
@@ -419,7 +381,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
                 }
                 // In fixed-step mode an overflowing derivative means the step is beyond
                 // the method's stability limit: say so.
-                self.accept(h, last).map_err(|e| match e {
+                self.accept(sys, h, last).map_err(|e| match e {
                     SolveError::NonFiniteDerivative { t, index } => SolveError::NonFiniteState {
                         t,
                         index,
@@ -438,7 +400,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
                     hnew = h;
                 }
                 self.last_rejected = false;
-                self.accept(h, last)?;
+                self.accept(sys, h, last)?;
                 // A step shortened to hit the end point says little about the next one.
                 if !last || hnew.abs() > self.h.abs() {
                     self.h = hnew;
@@ -451,7 +413,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
         }
     }
 
-    fn accept(&mut self, h: T, last: bool) -> Result<(), SolveError> {
+    fn accept<F: System<T, S>>(&mut self, sys: &mut F, h: T, last: bool) -> Result<(), SolveError> {
         self.stats.accepted += 1;
         std::mem::swap(&mut self.yprev, &mut self.y);
         std::mem::swap(&mut self.y, &mut self.ynew);
@@ -460,7 +422,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
         self.hlast = self.t - self.tprev;
         self.extras_ready = false;
         if !self.co.fsal {
-            self.sys.rhs(self.t, &self.y, &mut self.k[self.co.fnew]);
+            sys.rhs(self.t, &self.y, &mut self.k[self.co.fnew]);
             self.stats.rhs_evals += 1;
         }
         self.k0_pending = true;
@@ -481,7 +443,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
     ///
     /// Before any step, or for t outside the last step, the result is the
     /// extrapolation of the same polynomial.
-    pub fn dense(&mut self, t: T, out: &mut S) {
+    pub fn dense<F: System<T, S>>(&mut self, sys: &mut F, t: T, out: &mut S) {
         if self.hlast == T::zero() {
             out.copy_from(&self.y);
             return;
@@ -493,7 +455,7 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
         if !self.extras_ready && !self.co.extra.is_empty() {
             erk::extra_stages(
                 &self.co,
-                &mut self.sys,
+                sys,
                 self.tprev,
                 self.hlast,
                 &self.yprev,
@@ -516,8 +478,222 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
     }
 }
 
-fn combine_axpy<T: Real>(out: &mut [T], y: &[T], h: T, f: &[T]) {
-    for ((o, &yi), &fi) in out.iter_mut().zip(y).zip(f) {
-        *o = yi + h * fi;
+/// Integrates one system with one method of the registry, a step at a time.
+///
+/// All buffers are allocated in [`Integrator::new`] / [`Integrator::with_method`];
+/// [`Integrator::step`] and [`Integrator::dense`] never allocate (`auto` allocates
+/// once when it switches method).
+///
+/// ```
+/// use ode::{Integrator, Options, erk::DOPRI5};
+/// let f = |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -x[0];
+/// let mut it = Integrator::new(&DOPRI5, f, 0.0, vec![1.0], 1.0, &Options::tol(1e-10, 1e-12)).unwrap();
+/// while !it.finished() {
+///     it.step().unwrap();
+/// }
+/// assert!((it.y()[0] - (-1.0f64).exp()).abs() < 1e-9);
+/// ```
+pub struct Integrator<T: Real, S: State<T>, F: System<T, S>> {
+    sys: F,
+    core: Core<T, S>,
+}
+
+pub(crate) enum Core<T: Real, S: State<T>> {
+    Explicit(Box<Explicit<T, S>>),
+    Implicit(Box<Implicit<T, S>>),
+    Auto(Box<crate::auto::Auto<T, S>>),
+}
+
+/// Forwards a call to whichever engine is running.
+macro_rules! each {
+    ($self:expr, $e:ident => $body:expr) => {
+        match &$self.core {
+            Core::Explicit($e) => $body,
+            Core::Implicit(i) => {
+                let $e = &i.base;
+                $body
+            }
+            Core::Auto(a) => a.with_active(|$e| $body, |$e| $body),
+        }
+    };
+}
+
+impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
+    /// An integrator for an explicit tableau.
+    pub fn new(
+        tableau: &'static ButcherTableau,
+        mut sys: F,
+        t0: T,
+        y0: S,
+        t1: T,
+        opts: &Options<T>,
+    ) -> Result<Self, SolveError> {
+        let e = Explicit::new(tableau, &mut sys, t0, y0, t1, opts)?;
+        Ok(Self {
+            sys,
+            core: Core::Explicit(Box::new(e)),
+        })
+    }
+
+    /// An integrator for any registry method.
+    pub fn with_method(
+        method: Method,
+        mut sys: F,
+        t0: T,
+        y0: S,
+        t1: T,
+        opts: &Options<T>,
+    ) -> Result<Self, SolveError> {
+        let core = match method {
+            Method::Explicit(_) | Method::Symplectic(_) => Core::Explicit(Box::new(
+                Explicit::with_method(method, &mut sys, t0, y0, t1, opts)?,
+            )),
+            Method::Implicit(s) => {
+                Core::Implicit(Box::new(Implicit::new(s, &mut sys, t0, y0, t1, opts)?))
+            }
+            Method::Auto => Core::Auto(Box::new(crate::auto::Auto::new(
+                &mut sys, t0, y0, t1, opts,
+            )?)),
+        };
+        Ok(Self { sys, core })
+    }
+
+    /// Whether the end of the span has been reached.
+    pub fn finished(&self) -> bool {
+        each!(self, e => e.finished)
+    }
+    /// Current time.
+    pub fn t(&self) -> T {
+        each!(self, e => e.t)
+    }
+    /// Start of the last accepted step.
+    pub fn t_prev(&self) -> T {
+        each!(self, e => e.tprev)
+    }
+    /// Current state.
+    pub fn y(&self) -> &S {
+        match &self.core {
+            Core::Explicit(e) => &e.y,
+            Core::Implicit(i) => &i.base.y,
+            Core::Auto(a) => a.y(),
+        }
+    }
+    /// f(t, y) at the current point (for BDF: the last corrector evaluation, which
+    /// agrees with it to the Newton tolerance).
+    pub fn dydt(&self) -> &S {
+        match &self.core {
+            Core::Explicit(e) => e.dydt(),
+            Core::Implicit(i) => &i.base.fy,
+            Core::Auto(a) => a.dydt(),
+        }
+    }
+    /// The step the integrator will try next (signed).
+    pub fn next_step(&self) -> T {
+        each!(self, e => e.h)
+    }
+    /// Error norm of the last attempted step (weighted RMS of the method's estimate;
+    /// 0 for methods without one, NaN if a stage was not finite).
+    pub fn error_estimate(&self) -> T {
+        match &self.core {
+            Core::Explicit(e) => e.error_estimate(),
+            Core::Implicit(i) => i.error_estimate(),
+            Core::Auto(a) => a.error_estimate(),
+        }
+    }
+    /// Counters so far.
+    pub fn stats(&self) -> Stats {
+        match &self.core {
+            Core::Explicit(e) => e.stats,
+            Core::Implicit(i) => i.base.stats,
+            Core::Auto(a) => a.stats(),
+        }
+    }
+    /// The explicit tableau, when the running method is an explicit Runge–Kutta method.
+    pub fn tableau(&self) -> Option<&'static ButcherTableau> {
+        match &self.core {
+            Core::Explicit(e) if e.symplectic.is_none() => Some(e.tableau()),
+            _ => None,
+        }
+    }
+    /// Name of the running method (for `auto`, the one active now).
+    pub fn method_name(&self) -> &'static str {
+        match &self.core {
+            Core::Explicit(e) => match e.symplectic {
+                Some(k) => symplectic::name_of(k),
+                None => e.tableau().name,
+            },
+            Core::Implicit(i) => i.scheme.name,
+            Core::Auto(a) => a.active_name(),
+        }
+    }
+    /// Where `auto` switched method: (time, the method switched to).
+    pub fn switches(&self) -> &[(T, &'static str)] {
+        match &self.core {
+            Core::Auto(a) => a.switches(),
+            _ => &[],
+        }
+    }
+    /// The system (for example to read counters kept inside it).
+    pub fn system(&self) -> &F {
+        &self.sys
+    }
+    /// The end of the span.
+    pub fn t_end(&self) -> T {
+        each!(self, e => e.tend)
+    }
+
+    /// Sets the size of the next step (in fixed-step mode: of every step).
+    pub fn set_step(&mut self, h: T) {
+        match &mut self.core {
+            Core::Explicit(e) => e.set_step(h),
+            Core::Implicit(i) => i.base.h = i.base.dir * h.abs(),
+            Core::Auto(a) => a.set_step(h),
+        }
+    }
+
+    /// Moves the end of the span (same direction, not behind the current time).
+    pub fn set_end(&mut self, t1: T) {
+        match &mut self.core {
+            Core::Explicit(e) => e.set_end(t1),
+            Core::Implicit(i) => {
+                let b = &mut i.base;
+                b.tend = t1;
+                b.finished = (t1 - b.t) * b.dir <= T::zero();
+            }
+            Core::Auto(a) => a.set_end(t1),
+        }
+    }
+
+    /// Restarts at (t, y), e.g. after an event changed the state: f is re-evaluated, the
+    /// step size is kept.
+    pub fn restart(&mut self, t: T, y: &S) -> Result<(), SolveError> {
+        match &mut self.core {
+            Core::Explicit(e) => e.restart(&mut self.sys, t, y),
+            Core::Implicit(i) => i.restart(&mut self.sys, t, y),
+            Core::Auto(a) => a.restart(&mut self.sys, t, y),
+        }
+    }
+
+    /// Takes one accepted step (retrying rejected attempts) towards the end point, never
+    /// past it. Returns the new time.
+    pub fn step(&mut self) -> Result<T, SolveError> {
+        match &mut self.core {
+            Core::Explicit(e) => e.step(&mut self.sys),
+            Core::Implicit(i) => i.step(&mut self.sys),
+            Core::Auto(a) => a.step(&mut self.sys),
+        }
+    }
+
+    /// The state at time `t` inside the last accepted step, from the method's
+    /// continuous extension (evaluating its extra stages on first use).
+    ///
+    /// Before any step, or for t outside the last step, the result is the
+    /// extrapolation of the same polynomial.
+    pub fn dense(&mut self, t: T, out: &mut S) {
+        match &mut self.core {
+            Core::Explicit(e) => e.dense(&mut self.sys, t, out),
+            Core::Implicit(i) => i.dense(t, out),
+            Core::Auto(a) => a.dense(&mut self.sys, t, out),
+        }
     }
 }

@@ -27,10 +27,13 @@
 #![deny(missing_docs)]
 
 pub mod analysis;
+mod auto;
 mod control;
 pub mod erk;
 mod error;
+pub mod implicit;
 mod integrator;
+mod linalg;
 mod methods;
 pub mod problems;
 mod scalar;
@@ -44,6 +47,7 @@ pub mod tableau;
 pub use control::{Atol, Controller, Options};
 pub use error::SolveError;
 pub use integrator::Integrator;
+pub use linalg::{LinearSolver, Sparsity};
 pub use methods::{Method, MethodInfo};
 pub use scalar::Real;
 pub use solve::{

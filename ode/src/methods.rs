@@ -2,6 +2,7 @@
 //! the command line, scenes and studies never match on strings themselves.
 
 use crate::erk;
+use crate::implicit::{self, ImplicitScheme};
 use crate::symplectic::{self, SymplecticScheme};
 use crate::tableau::{ButcherTableau, DenseKind};
 use crate::SolveError;
@@ -14,6 +15,11 @@ pub enum Method {
     Explicit(&'static ButcherTableau),
     /// A symplectic method for second-order systems (state = positions, velocities).
     Symplectic(&'static SymplecticScheme),
+    /// An implicit or linearly implicit method for stiff problems.
+    Implicit(&'static ImplicitScheme),
+    /// DOPRI5 with automatic switching to a stiff method (and back) by stiffness
+    /// detection.
+    Auto,
 }
 
 /// What `tangent methods` prints about a method.
@@ -54,6 +60,8 @@ impl Method {
             .iter()
             .map(|t| Method::Explicit(t))
             .chain(symplectic::ALL.iter().map(|s| Method::Symplectic(s)))
+            .chain(implicit::ALL.iter().map(|s| Method::Implicit(s)))
+            .chain(std::iter::once(Method::Auto))
             .collect()
     }
 
@@ -77,6 +85,8 @@ impl Method {
         match self {
             Method::Explicit(t) => t.name,
             Method::Symplectic(s) => s.name,
+            Method::Implicit(s) => s.name,
+            Method::Auto => "auto",
         }
     }
 
@@ -84,7 +94,7 @@ impl Method {
     pub fn tableau(&self) -> Option<&'static ButcherTableau> {
         match self {
             Method::Explicit(t) => Some(t),
-            Method::Symplectic(_) => None,
+            _ => None,
         }
     }
 
@@ -132,6 +142,36 @@ impl Method {
                 dense: "hermite",
                 dense_extra_stages: 0,
                 source: s.source,
+            },
+            Method::Implicit(s) => MethodInfo {
+                name: s.name,
+                family: s.family,
+                order: s.order,
+                embedded_order: s.embedded_order,
+                stages: s.stages,
+                implicit: true,
+                adaptive: s.adaptive(),
+                system: "first-order",
+                fsal: false,
+                dense_order: s.dense_order,
+                dense: "own",
+                dense_extra_stages: 0,
+                source: s.source,
+            },
+            Method::Auto => MethodInfo {
+                name: "auto",
+                family: "automatic: dopri5, switching to a stiff method by stiffness detection",
+                order: 5,
+                embedded_order: Some(4),
+                stages: 7,
+                implicit: false,
+                adaptive: true,
+                system: "first-order",
+                fsal: true,
+                dense_order: 4,
+                dense: "own",
+                dense_extra_stages: 0,
+                source: "Hairer, Nørsett & Wanner I, §IV.2 (stiffness detection in DOPRI5); stiff side: rodas5p (n ≤ 50) or bdf",
             },
         }
     }

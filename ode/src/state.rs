@@ -142,7 +142,6 @@ mod nalgebra_impls {
     }
 }
 
-#[cfg(feature = "faer")]
 mod faer_impls {
     use super::State;
     use crate::Real;

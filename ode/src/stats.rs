@@ -14,6 +14,16 @@ pub struct Stats {
     pub steps: usize,
     /// Accepted steps.
     pub accepted: usize,
-    /// Rejected steps (error test or non-finite stages).
+    /// Rejected steps (error test, non-finite stages or failed Newton iterations).
     pub rejected: usize,
+    /// Newton iterations of the implicit methods (one linear solve each, or two for
+    /// Radau's real and complex systems).
+    pub newton_iters: usize,
+    /// Newton iterations that did not converge (each leads to a new Jacobian or a
+    /// smaller step).
+    pub newton_failures: usize,
+    /// Method switches made by `auto` (explicit → stiff and back).
+    pub switches: usize,
+    /// Accepted steps taken by `auto`'s stiff method.
+    pub stiff_steps: usize,
 }

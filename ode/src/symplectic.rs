@@ -17,6 +17,14 @@ pub(crate) enum Kind {
     Yoshida4,
 }
 
+/// Registry name of a scheme kind.
+pub(crate) fn name_of(k: Kind) -> &'static str {
+    ALL.iter()
+        .find(|s| s.kind == k)
+        .map(|s| s.name)
+        .unwrap_or("symplectic")
+}
+
 /// A symplectic scheme, as listed by `tangent methods`.
 #[derive(Debug)]
 pub struct SymplecticScheme {

@@ -27,6 +27,27 @@ pub trait System<T: Real, S: State<T>> {
     /// Writes ∂f/∂x at (t, x) into `jac`, an n×n column-major matrix. Only called when
     /// [`System::has_jacobian`] returns true.
     fn jacobian(&mut self, _t: T, _x: &S, _jac: &mut [T]) {}
+
+    /// Whether f does not depend on t. Rosenbrock methods then skip the finite-difference
+    /// ∂f/∂t (one f evaluation per step). Default: false, the safe answer.
+    fn is_autonomous(&self) -> bool {
+        false
+    }
+
+    /// The sparsity pattern of ∂f/∂x, if known. With it the implicit methods can use a
+    /// sparse LU and a coloured finite-difference Jacobian (one f evaluation per colour).
+    fn sparsity(&self) -> Option<crate::Sparsity> {
+        None
+    }
+
+    /// Whether [`System::sparse_jacobian`] is implemented.
+    fn has_sparse_jacobian(&self) -> bool {
+        false
+    }
+
+    /// Writes the entries of ∂f/∂x in the order of [`System::sparsity`]'s pattern
+    /// (column by column). Only called when [`System::has_sparse_jacobian`] is true.
+    fn sparse_jacobian(&mut self, _t: T, _x: &S, _values: &mut [T]) {}
 }
 
 impl<T: Real, S: State<T>, F: FnMut(T, &S, &mut S)> System<T, S> for F {

@@ -25,7 +25,12 @@ fn aren_and_plei_reach_their_reference_values() {
 
 #[test]
 fn every_adaptive_method_solves_aren_loosely() {
-    for m in Method::all().into_iter().filter(|m| m.is_adaptive()) {
+    // Explicit methods and auto; the implicit ones are tested on stiff problems
+    // (tests/stiff.rs), where their cost per step pays off.
+    for m in Method::all()
+        .into_iter()
+        .filter(|m| m.is_adaptive() && !m.info().implicit)
+    {
         let p = problems::aren_problem();
         let tol = if m.info().order <= 3 { 1e-8 } else { 1e-10 };
         let sol = solve(

@@ -1,0 +1,250 @@
+//! `auto`: an explicit pair that hands over to a stiff method when the problem turns
+//! stiff, and takes over again when it stops being so.
+//!
+//! Stiffness is detected as in Hairer's DOPRI5: after each accepted explicit step,
+//! h·ρ with ρ = ‖k₇ − k₆‖/‖y₇ − y₆‖ (two stages at t + h) estimates h·|λ_max|; when it
+//! exceeds the method's real stability boundary (3.3 for DOPRI5) on 15 steps without 6
+//! non-stiff steps in between, the step size is limited by stability, not accuracy,
+//! and the stiff method takes over. While stiff, h·ρ(J) is measured with the Jacobian
+//! the stiff method already holds (power iteration); after 20 consecutive steps with
+//! h·ρ below 1, an explicit step of the same size would be stable and cheaper, and
+//! DOPRI5 resumes. Every switch is recorded with its time.
+
+use crate::control::Options;
+use crate::implicit::{Implicit, ImplicitScheme, BDF, RODAS5P_SCHEME};
+use crate::integrator::Explicit;
+use crate::{Real, SolveError, State, Stats, System};
+
+/// DOPRI5's real-axis stability boundary, rounded down (it is 3.3066).
+const BOUNDARY: f64 = 3.25;
+const STIFF_STEPS_TO_SWITCH: usize = 15;
+const NONSTIFF_RESET: usize = 6;
+const NONSTIFF_STEPS_TO_SWITCH: usize = 20;
+
+pub(crate) struct Auto<T: Real, S: State<T>> {
+    explicit: Explicit<T, S>,
+    stiff: Option<Implicit<T, S>>,
+    scheme: &'static ImplicitScheme,
+    opts: Options<T>,
+    tend: T,
+    stiff_active: bool,
+    pending: bool,
+    iasti: usize,
+    nonsti: usize,
+    calm: usize,
+    switches: Vec<(T, &'static str)>,
+}
+
+impl<T: Real, S: State<T>> Auto<T, S> {
+    pub(crate) fn new<F: System<T, S>>(
+        sys: &mut F,
+        t0: T,
+        y0: S,
+        t1: T,
+        opts: &Options<T>,
+    ) -> Result<Self, SolveError> {
+        if opts.h.is_some() || opts.substeps.is_some() {
+            return Err(SolveError::Unsupported {
+                method: "auto",
+                reason: "switches between adaptive methods: it cannot take fixed steps (leave h and substeps unset)",
+            });
+        }
+        let n = y0.dim();
+        // Small systems: Rodas5P (one LU per step, no Newton). Large ones: BDF, whose
+        // Jacobian and factorisation live for many steps.
+        let scheme = if n > 50 { &BDF } else { &RODAS5P_SCHEME };
+        let explicit = Explicit::new(&crate::erk::DOPRI5, sys, t0, y0, t1, opts)?;
+        Ok(Self {
+            explicit,
+            stiff: None,
+            scheme,
+            opts: opts.clone(),
+            tend: t1,
+            stiff_active: false,
+            pending: false,
+            iasti: 0,
+            nonsti: 0,
+            calm: 0,
+            switches: Vec::new(),
+        })
+    }
+
+    /// Runs `e` on the explicit engine or `b` on the stiff one's core, whichever took
+    /// the last step.
+    pub(crate) fn with_active<R>(
+        &self,
+        e: impl FnOnce(&Explicit<T, S>) -> R,
+        b: impl FnOnce(&crate::implicit::Base<T, S>) -> R,
+    ) -> R {
+        match (&self.stiff, self.stiff_active) {
+            (Some(s), true) => b(&s.base),
+            _ => e(&self.explicit),
+        }
+    }
+
+    pub(crate) fn y(&self) -> &S {
+        match (&self.stiff, self.stiff_active) {
+            (Some(s), true) => &s.base.y,
+            _ => &self.explicit.y,
+        }
+    }
+
+    pub(crate) fn dydt(&self) -> &S {
+        match (&self.stiff, self.stiff_active) {
+            (Some(s), true) => &s.base.fy,
+            _ => self.explicit.dydt(),
+        }
+    }
+
+    pub(crate) fn error_estimate(&self) -> T {
+        match (&self.stiff, self.stiff_active) {
+            (Some(s), true) => s.error_estimate(),
+            _ => self.explicit.error_estimate(),
+        }
+    }
+
+    pub(crate) fn active_name(&self) -> &'static str {
+        if self.stiff_active {
+            self.scheme.name
+        } else {
+            "dopri5"
+        }
+    }
+
+    pub(crate) fn switches(&self) -> &[(T, &'static str)] {
+        &self.switches
+    }
+
+    pub(crate) fn stats(&self) -> Stats {
+        let mut s = self.explicit.stats;
+        if let Some(st) = &self.stiff {
+            let b = st.base.stats;
+            s.rhs_evals += b.rhs_evals;
+            s.jac_evals += b.jac_evals;
+            s.lu_decomps += b.lu_decomps;
+            s.steps += b.steps;
+            s.accepted += b.accepted;
+            s.rejected += b.rejected;
+            s.newton_iters += b.newton_iters;
+            s.newton_failures += b.newton_failures;
+            s.stiff_steps = b.accepted;
+        }
+        s.switches = self.switches.len();
+        s
+    }
+
+    pub(crate) fn set_step(&mut self, h: T) {
+        match (&mut self.stiff, self.stiff_active) {
+            (Some(s), true) => s.base.h = s.base.dir * h.abs(),
+            _ => self.explicit.set_step(h),
+        }
+    }
+
+    pub(crate) fn set_end(&mut self, t1: T) {
+        self.tend = t1;
+        self.explicit.set_end(t1);
+        if let Some(s) = &mut self.stiff {
+            s.base.tend = t1;
+            s.base.finished = (t1 - s.base.t) * s.base.dir <= T::zero();
+        }
+    }
+
+    pub(crate) fn restart<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        t: T,
+        y: &S,
+    ) -> Result<(), SolveError> {
+        match (&mut self.stiff, self.stiff_active) {
+            (Some(s), true) => s.restart(sys, t, y),
+            _ => self.explicit.restart(sys, t, y),
+        }
+    }
+
+    fn switch<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
+        if self.stiff_active {
+            let st = self
+                .stiff
+                .as_ref()
+                .expect("stiff engine exists while active");
+            let (t, h) = (st.base.t, st.base.h);
+            let y = st.base.y.clone();
+            self.explicit.set_end(self.tend);
+            self.explicit.restart(sys, t, &y)?;
+            self.explicit.set_step(h);
+            self.stiff_active = false;
+            self.switches.push((t, "dopri5"));
+        } else {
+            let (t, h) = (self.explicit.t, self.explicit.h);
+            let y = self.explicit.y.clone();
+            match &mut self.stiff {
+                Some(st) => {
+                    st.base.tend = self.tend;
+                    st.restart(sys, t, &y)?;
+                    st.base.h = h;
+                }
+                None => {
+                    let mut o = self.opts.clone();
+                    o.h0 = Some(h.abs());
+                    self.stiff = Some(Implicit::new(self.scheme, sys, t, y, self.tend, &o)?);
+                }
+            }
+            self.stiff_active = true;
+            self.calm = 0;
+            self.switches.push((t, self.scheme.name));
+        }
+        self.iasti = 0;
+        self.nonsti = 0;
+        Ok(())
+    }
+
+    pub(crate) fn step<F: System<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
+        if self.pending {
+            // Switch only now, so that dense output of the previous step still came
+            // from the method that took it.
+            self.pending = false;
+            self.switch(sys)?;
+        }
+        if self.stiff_active {
+            let st = self
+                .stiff
+                .as_mut()
+                .expect("stiff engine exists while active");
+            let t = st.step(sys)?;
+            let hrho = st.base.h.abs().as_f64() * st.base.spectral_radius();
+            if hrho < 1.0 {
+                self.calm += 1;
+                if self.calm >= NONSTIFF_STEPS_TO_SWITCH && !st.base.finished {
+                    self.pending = true;
+                }
+            } else {
+                self.calm = 0;
+            }
+            Ok(t)
+        } else {
+            let t = self.explicit.step(sys)?;
+            if let Some(hrho) = self.explicit.stiffness_hrho() {
+                if hrho.as_f64() > BOUNDARY {
+                    self.nonsti = 0;
+                    self.iasti += 1;
+                    if self.iasti >= STIFF_STEPS_TO_SWITCH && !self.explicit.finished {
+                        self.pending = true;
+                    }
+                } else {
+                    self.nonsti += 1;
+                    if self.nonsti >= NONSTIFF_RESET {
+                        self.iasti = 0;
+                    }
+                }
+            }
+            Ok(t)
+        }
+    }
+
+    pub(crate) fn dense<F: System<T, S>>(&mut self, sys: &mut F, t: T, out: &mut S) {
+        match (&mut self.stiff, self.stiff_active) {
+            (Some(s), true) => s.dense(t, out),
+            _ => self.explicit.dense(sys, t, out),
+        }
+    }
+}

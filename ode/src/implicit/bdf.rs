@@ -1,0 +1,390 @@
+//! Variable-order (1–5), quasi-constant-step BDF and NDF in backward-difference form
+//! (Shampine & Reichelt 1997, the scheme of MATLAB's ode15s and SciPy's BDF).
+//!
+//! The history is the array D of backward differences of the interpolating polynomial
+//! at spacing h. A step-size change by a factor r re-expresses the same polynomial at
+//! the new spacing (D ← (R(r)·U)ᵀ D); the predictor is Σ_{j≤k} D_j, the corrector
+//! solves `y − c·f(t, y) = y_pred − ψ` with c = h/α_k by simplified Newton on
+//! `I − cJ`, and the error estimate is `C_k·(y − y_pred)`. Order changes compare the
+//! estimates of orders k−1, k, k+1 after k+1 steps of equal size.
+
+use super::dirk::newton_tol;
+use super::{Base, Cause};
+use crate::{Real, SolveError, State, System};
+
+const MAX_ORDER: usize = 5;
+const NEWTON_MAXITER: usize = 4;
+
+pub(crate) struct Bdf<T: Real, S: State<T>> {
+    d: Vec<Vec<T>>,
+    dtmp: Vec<Vec<T>>,
+    order: usize,
+    n_equal: usize,
+    /// Spacing of D (signed).
+    hd: T,
+    alpha: [T; MAX_ORDER + 1],
+    gamma: [T; MAX_ORDER + 1],
+    err_const: [T; MAX_ORDER + 2],
+    ypred: S,
+    ynew: S,
+    fz: S,
+    psi: Vec<T>,
+    dcorr: Vec<T>,
+    dy: Vec<T>,
+    scratch: Vec<T>,
+    newton_tol: T,
+    started: bool,
+    pub(crate) last_err: T,
+}
+
+/// R(order, factor) of Shampine & Reichelt: R_ij = Π_{m=1..i} (m − 1 − factor·j)/m.
+fn compute_r(order: usize, factor: f64) -> [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] {
+    let mut r = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
+    for j in 0..=order {
+        r[0][j] = 1.0;
+    }
+    for i in 1..=order {
+        for j in 1..=order {
+            r[i][j] = r[i - 1][j] * ((i as f64 - 1.0 - factor * j as f64) / i as f64);
+        }
+    }
+    r
+}
+
+impl<T: Real, S: State<T>> Bdf<T, S> {
+    pub(crate) fn new(base: &Base<T, S>, ndf: bool) -> Self {
+        let n = base.n;
+        let kappa: [f64; MAX_ORDER + 1] = if ndf {
+            [0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0]
+        } else {
+            [0.0; MAX_ORDER + 1]
+        };
+        let mut gamma = [T::zero(); MAX_ORDER + 1];
+        let mut alpha = [T::zero(); MAX_ORDER + 1];
+        let mut err_const = [T::zero(); MAX_ORDER + 2];
+        let mut g = 0.0;
+        for k in 0..=MAX_ORDER {
+            if k > 0 {
+                g += 1.0 / k as f64;
+            }
+            gamma[k] = T::lit(g);
+            alpha[k] = T::lit((1.0 - kappa[k]) * g);
+        }
+        for k in 0..MAX_ORDER + 2 {
+            let kk = if k <= MAX_ORDER { kappa[k] } else { 0.0 };
+            let gk = if k <= MAX_ORDER {
+                gamma[k].as_f64()
+            } else {
+                0.0
+            };
+            err_const[k] = T::lit(kk * gk + 1.0 / (k as f64 + 1.0));
+        }
+        let mut me = Self {
+            d: vec![vec![T::zero(); n]; MAX_ORDER + 3],
+            dtmp: vec![vec![T::zero(); n]; MAX_ORDER + 1],
+            order: 1,
+            n_equal: 0,
+            hd: base.h,
+            alpha,
+            gamma,
+            err_const,
+            ypred: base.y.zeros_like(),
+            ynew: base.y.zeros_like(),
+            fz: base.y.zeros_like(),
+            psi: vec![T::zero(); n],
+            dcorr: vec![T::zero(); n],
+            dy: vec![T::zero(); n],
+            scratch: vec![T::zero(); n],
+            newton_tol: newton_tol(base.rtol),
+            started: false,
+            last_err: T::zero(),
+        };
+        me.restart(base);
+        me
+    }
+
+    pub(crate) fn restart(&mut self, base: &Base<T, S>) {
+        self.order = 1;
+        self.n_equal = 0;
+        self.hd = base.h;
+        self.d[0].copy_from_slice(base.y.as_slice());
+        for (d, &f) in self.d[1].iter_mut().zip(base.fy.as_slice()) {
+            *d = base.h * f;
+        }
+        self.started = true;
+    }
+
+    /// Re-expresses D[0..=order] for spacing factor·h.
+    fn change_d(&mut self, factor: T) {
+        let k = self.order;
+        let r = compute_r(k, factor.as_f64());
+        let u = compute_r(k, 1.0);
+        // RU = R·U; D ← RUᵀ D.
+        let mut ru = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
+        for i in 0..=k {
+            for j in 0..=k {
+                ru[i][j] = (0..=k).map(|m| r[i][m] * u[m][j]).sum();
+            }
+        }
+        for i in 0..=k {
+            let out = &mut self.dtmp[i];
+            out.iter_mut().for_each(|v| *v = T::zero());
+            for j in 0..=k {
+                let w = T::lit(ru[j][i]);
+                if w != T::zero() {
+                    for (o, &dj) in out.iter_mut().zip(&self.d[j]) {
+                        *o = *o + w * dj;
+                    }
+                }
+            }
+        }
+        for i in 0..=k {
+            std::mem::swap(&mut self.d[i], &mut self.dtmp[i]);
+        }
+    }
+
+    /// Newton on the corrector; Ok(iterations) when converged.
+    fn corrector<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+        tnew: T,
+        c: T,
+    ) -> Result<usize, Cause> {
+        self.dcorr.iter_mut().for_each(|v| *v = T::zero());
+        self.ynew.copy_from(&self.ypred);
+        let mut old: Option<T> = None;
+        for k in 0..NEWTON_MAXITER {
+            sys.rhs(tnew, &self.ynew, &mut self.fz);
+            base.stats.rhs_evals += 1;
+            base.stats.newton_iters += 1;
+            if self.fz.first_non_finite().is_some() {
+                return Err(Cause::NonFiniteStage);
+            }
+            // (I − cJ) Δ = c f − ψ − d  ⇔  M Δ = f − (ψ + d)/c with M = I/c − J; with M
+            // factored for c' = 1/shift, (I − c'J) Δ = c f − ψ − d scales by c/c'.
+            let f = self.fz.as_slice();
+            let q = c * T::lit(base.lu_shift);
+            for i in 0..self.dy.len() {
+                self.dy[i] = q * (f[i] - (self.psi[i] + self.dcorr[i]) / c);
+            }
+            base.solve(&mut self.dy);
+            // Scaled by the last accepted state, not the predictor: on stiff components
+            // the predictor can be off by h·|λ|·|y|, and would loosen the test with it.
+            let dn = base.norm(&self.dy, base.y.as_slice(), base.y.as_slice());
+            if !dn.is_finite() {
+                return Err(Cause::NonFiniteStage);
+            }
+            let rate = old.map(|o| dn / o);
+            if let Some(r) = rate {
+                if r >= T::one()
+                    || r.powi((NEWTON_MAXITER - k) as i32) / (T::one() - r) * dn > self.newton_tol
+                {
+                    return Err(Cause::Diverged);
+                }
+            }
+            for ((y, dc), &d) in self
+                .ynew
+                .as_mut_slice()
+                .iter_mut()
+                .zip(self.dcorr.iter_mut())
+                .zip(&self.dy)
+            {
+                *y = *y + d;
+                *dc = *dc + d;
+            }
+            if dn == T::zero() || rate.is_some_and(|r| r / (T::one() - r) * dn < self.newton_tol) {
+                return Ok(k + 1);
+            }
+            old = Some(dn);
+        }
+        Err(Cause::Diverged)
+    }
+
+    pub(crate) fn step<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+    ) -> Result<(), SolveError> {
+        let mut current_jac = false;
+        loop {
+            let (h, last) = base.next_h()?;
+            if h != self.hd {
+                self.change_d(h / self.hd);
+                self.hd = h;
+                self.n_equal = 0;
+            }
+            let k = self.order;
+            let tnew = if last { base.tend } else { base.t + h };
+            // Predictor and ψ.
+            {
+                let yp = self.ypred.as_mut_slice();
+                yp.copy_from_slice(&self.d[0]);
+                for j in 1..=k {
+                    for (y, &dj) in yp.iter_mut().zip(&self.d[j]) {
+                        *y = *y + dj;
+                    }
+                }
+                self.psi.iter_mut().for_each(|v| *v = T::zero());
+                for j in 1..=k {
+                    let g = self.gamma[j] / self.alpha[k];
+                    for (p, &dj) in self.psi.iter_mut().zip(&self.d[j]) {
+                        *p = *p + g * dj;
+                    }
+                }
+            }
+            let c = h / self.alpha[k];
+            // The Jacobian is taken at the last accepted point, where f is known and
+            // finite differences are well scaled (the predictor can be far off on stiff
+            // components).
+            if !base.jac_valid {
+                let ok = base.eval_jac_current(sys);
+                current_jac = true;
+                if !ok {
+                    base.stats.steps += 1;
+                    base.stats.rejected += 1;
+                    base.h = h * T::lit(0.5);
+                    continue;
+                }
+            }
+            base.stats.steps += 1;
+            // Reuse the factorisation while c has moved by less than 30% (CVODE's
+            // DGMAX rule); the corrector scales its right-hand side to the old c.
+            let reuse = {
+                let q = c.as_f64() * base.lu_shift;
+                q.is_finite() && (q - 1.0).abs() < 0.3
+            };
+            let res = if reuse || base.factor((T::one() / c).as_f64()) {
+                self.corrector(base, sys, tnew, c)
+            } else {
+                Err(Cause::Singular)
+            };
+            let iters = match res {
+                Ok(it) => it,
+                Err(cause) => {
+                    base.stats.newton_failures += 1;
+                    base.cause = Some(cause);
+                    if !current_jac {
+                        // Retry the same step with a fresh Jacobian.
+                        base.stats.steps -= 1;
+                        base.eval_jac_current(sys);
+                        current_jac = true;
+                        base.h = h;
+                        continue;
+                    }
+                    base.stats.rejected += 1;
+                    if !base.adaptive {
+                        return Err(SolveError::ImplicitSolveFailed {
+                            t: base.t.as_f64(),
+                            h: h.as_f64(),
+                            cause: cause.text(),
+                        });
+                    }
+                    base.h = h * T::lit(0.5);
+                    continue;
+                }
+            };
+            let safety = T::lit(
+                0.9 * (2.0 * NEWTON_MAXITER as f64 + 1.0)
+                    / (2.0 * NEWTON_MAXITER as f64 + iters as f64),
+            );
+            for (s, &dc) in self.scratch.iter_mut().zip(&self.dcorr) {
+                *s = self.err_const[k] * dc;
+            }
+            let err = if base.adaptive {
+                base.norm(&self.scratch, self.ynew.as_slice(), self.ynew.as_slice())
+            } else {
+                T::zero()
+            };
+            self.last_err = err;
+            if err > T::one() {
+                base.stats.rejected += 1;
+                let factor = base
+                    .opts
+                    .fac_min
+                    .max(safety * err.powf(-T::one() / T::lit(k as f64 + 1.0)));
+                base.h = h * factor;
+                continue;
+            }
+            // Accepted: update the differences (D^{j+1} y_n = D^j y_n − D^j y_{n−1}).
+            self.n_equal += 1;
+            {
+                let (lo, hi) = self.d.split_at_mut(k + 2);
+                let dk1 = &mut lo[k + 1];
+                let dk2 = &mut hi[0];
+                for i in 0..dk1.len() {
+                    dk2[i] = self.dcorr[i] - dk1[i];
+                    dk1[i] = self.dcorr[i];
+                }
+            }
+            for i in (0..=k).rev() {
+                let (lo, hi) = self.d.split_at_mut(i + 1);
+                for (a, &b) in lo[i].iter_mut().zip(&hi[0]) {
+                    *a = *a + b;
+                }
+            }
+            base.advance(h, last, &mut self.ynew);
+            // BDF itself never needs f(t_new, y_new); the last corrector evaluation
+            // (within the Newton tolerance of it) stands in for dydt().
+            base.fy.copy_from(&self.fz);
+            if !base.adaptive || self.n_equal < k + 1 {
+                base.h = h;
+                return Ok(());
+            }
+            let norm_of =
+                |me: &Self, base: &Base<T, S>, row: usize, order: usize, buf: &mut Vec<T>| {
+                    for (s, &v) in buf.iter_mut().zip(&me.d[row]) {
+                        *s = me.err_const[order] * v;
+                    }
+                    base.norm(buf, base.y.as_slice(), base.y.as_slice())
+                };
+            let mut buf = std::mem::take(&mut self.scratch);
+            let em = if k > 1 {
+                norm_of(self, base, k, k - 1, &mut buf)
+            } else {
+                T::infinity()
+            };
+            let ep = if k < MAX_ORDER {
+                norm_of(self, base, k + 2, k + 1, &mut buf)
+            } else {
+                T::infinity()
+            };
+            self.scratch = buf;
+            let f = |e: T, q: usize| {
+                if e == T::zero() {
+                    T::infinity()
+                } else {
+                    e.powf(-T::one() / T::lit(q as f64))
+                }
+            };
+            let facs = [f(em, k), f(err, k + 1), f(ep, k + 2)];
+            let mut best = 1;
+            for i in [0, 2] {
+                if facs[i] > facs[best] {
+                    best = i;
+                }
+            }
+            self.order = (k as isize + best as isize - 1) as usize;
+            let factor = base.opts.fac_max.min(safety * facs[best]);
+            base.h = h * factor;
+            self.change_d(factor);
+            self.hd = base.h;
+            self.n_equal = 0;
+            return Ok(());
+        }
+    }
+
+    pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
+        let h = self.hd;
+        let o = out.as_mut_slice();
+        o.copy_from_slice(&self.d[0]);
+        let mut p = T::one();
+        for j in 1..=self.order {
+            let shift = base.t - h * T::lit((j - 1) as f64);
+            p = p * (t - shift) / (h * T::lit(j as f64));
+            for (x, &dj) in o.iter_mut().zip(&self.d[j]) {
+                *x = *x + p * dj;
+            }
+        }
+    }
+}

@@ -1,0 +1,545 @@
+//! Diagonally implicit Runge–Kutta methods: each stage is one implicit equation
+//! `z_i = y + h Σ_{j<i} a_ij k_j + h γ_i f(t + c_i h, z_i)`, solved by simplified Newton
+//! with the shared iteration matrix `(1/(hγ))·I − J`.
+
+use super::{ratio, Base, Cause};
+use crate::{Real, SolveError, State, System};
+
+/// A diagonally implicit Runge–Kutta method as data.
+#[derive(Debug)]
+pub struct DirkTableau {
+    /// Registry name.
+    pub name: &'static str,
+    /// Order of the propagated solution.
+    pub order: u32,
+    /// Order of the error estimator (`None`: fixed step only).
+    pub embedded_order: Option<u32>,
+    /// Nodes.
+    pub c: &'static [f64],
+    /// Lower-triangular A *including* the diagonal: row i holds a_i0 .. a_ii.
+    pub a: &'static [&'static [f64]],
+    /// Weights.
+    pub b: &'static [f64],
+    /// `b − b̂` of the error estimator.
+    pub btilde: Option<&'static [f64]>,
+    /// Order of the (cubic Hermite) dense output.
+    pub dense_order: u32,
+    /// Whether the error estimate is filtered through (I − hγJ)⁻¹ (L-stable methods).
+    pub filter_estimate: bool,
+    /// Where the coefficients come from.
+    pub source: &'static str,
+}
+
+impl DirkTableau {
+    /// The full s × s matrix A, for analysis.
+    pub fn a_matrix(&self) -> Vec<Vec<f64>> {
+        let s = self.b.len();
+        (0..s)
+            .map(|i| {
+                (0..s)
+                    .map(|j| self.a[i].get(j).copied().unwrap_or(0.0))
+                    .collect()
+            })
+            .collect()
+    }
+    /// First stage explicit (a_00 = 0): the stage is f(t, y), shared with the last step.
+    fn explicit_first(&self) -> bool {
+        self.a[0][0] == 0.0
+    }
+    /// Last row of A equals b: y_new is the last stage (and f there comes for free).
+    fn stiffly_accurate(&self) -> bool {
+        self.a[self.b.len() - 1] == self.b
+    }
+}
+
+/// Backward (implicit) Euler, written as a 2-stage ESDIRK so that its first-order error
+/// estimate `h/2·(f(t+h, y1) − f(t, y0))` falls out of the stages.
+pub static BACKWARD_EULER: DirkTableau = DirkTableau {
+    name: "backward-euler",
+    order: 1,
+    embedded_order: Some(2),
+    c: &[0.0, 1.0],
+    a: &[&[0.0], &[0.0, 1.0]],
+    b: &[0.0, 1.0],
+    btilde: Some(&[-0.5, 0.5]),
+    dense_order: 1,
+    filter_estimate: true,
+    source: "Euler (1768); error estimate h/2·(f1 − f0) filtered by (I − hJ)⁻¹ as in Hairer & Wanner II, §IV.8",
+};
+
+/// The trapezoidal rule (Crank–Nicolson): A-stable, not L-stable.
+pub static TRAPEZOID: DirkTableau = DirkTableau {
+    name: "trapezoid",
+    order: 2,
+    embedded_order: Some(1),
+    c: &[0.0, 1.0],
+    a: &[&[0.0], &[0.5, 0.5]],
+    b: &[0.5, 0.5],
+    btilde: Some(&[-0.5, 0.5]),
+    dense_order: 2,
+    filter_estimate: false,
+    source: "Crank & Nicolson (1947); estimate against explicit Euler",
+};
+
+/// The implicit midpoint rule: symplectic, A-stable, not L-stable; fixed steps.
+pub static IMPLICIT_MIDPOINT: DirkTableau = DirkTableau {
+    name: "implicit-midpoint",
+    order: 2,
+    embedded_order: None,
+    c: &[0.5],
+    a: &[&[0.5]],
+    b: &[1.0],
+    btilde: None,
+    dense_order: 2,
+    filter_estimate: false,
+    source: "Hairer, Lubich & Wanner, Geometric Numerical Integration, §II.1",
+};
+
+/// TR-BDF2 as an ESDIRK (γ = 2 − √2): a trapezoid stage to t + γh, then BDF2.
+pub static TR_BDF2: DirkTableau = DirkTableau {
+    name: "tr-bdf2",
+    order: 2,
+    embedded_order: Some(3),
+    c: &[0.0, 0.585_786_437_626_904_9, 1.0],
+    a: &[
+        &[0.0],
+        &[0.292_893_218_813_452_5, 0.292_893_218_813_452_5],
+        &[0.353_553_390_593_273_8, 0.353_553_390_593_273_8, 0.292_893_218_813_452_5],
+    ],
+    b: &[0.353_553_390_593_273_8, 0.353_553_390_593_273_8, 0.292_893_218_813_452_5],
+    // b̂ = ((1−w)/3, (3w+1)/3, d/3), w = √2/4, d = γ/2.
+    btilde: Some(&[0.138_071_187_457_698_37, -1.0 / 3.0, 0.195_262_145_875_635]),
+    dense_order: 2,
+    filter_estimate: true,
+    source: "Bank et al. (1985); Hosea & Shampine, Analysis and implementation of TR-BDF2, Appl. Numer. Math. 20 (1996): γ = 2−√2 with the third-order embedded estimate",
+};
+
+/// Hairer & Wanner's L-stable SDIRK 4(3), 5 stages, stiffly accurate, γ = 1/4.
+pub static SDIRK4: DirkTableau = DirkTableau {
+    name: "sdirk4",
+    order: 4,
+    embedded_order: Some(3),
+    c: &[0.25, 0.75, 11.0 / 20.0, 0.5, 1.0],
+    a: &[
+        &[0.25],
+        &[0.5, 0.25],
+        &[17.0 / 50.0, -1.0 / 25.0, 0.25],
+        &[371.0 / 1360.0, -137.0 / 2720.0, 15.0 / 544.0, 0.25],
+        &[25.0 / 24.0, -49.0 / 48.0, 125.0 / 16.0, -85.0 / 12.0, 0.25],
+    ],
+    b: &[25.0 / 24.0, -49.0 / 48.0, 125.0 / 16.0, -85.0 / 12.0, 0.25],
+    // b̂ = (59/48, −17/96, 225/32, −85/12, 0).
+    btilde: Some(&[
+        25.0 / 24.0 - 59.0 / 48.0,
+        -49.0 / 48.0 + 17.0 / 96.0,
+        125.0 / 16.0 - 225.0 / 32.0,
+        0.0,
+        0.25,
+    ]),
+    dense_order: 3,
+    filter_estimate: true,
+    source: "Hairer & Wanner, Solving ODEs II, Table IV.6.5 (SDIRK4, rational coefficients)",
+};
+
+/// Kværnø's ESDIRK 4(3), 5 stages, stiffly accurate: A-stable, not L-stable
+/// (|R(−∞)| ≈ 0.72, as SUNDIALS' table of its KVAERNO_5_3_4 also states).
+pub static KVAERNO4: DirkTableau = DirkTableau {
+    name: "kvaerno4",
+    order: 4,
+    embedded_order: Some(3),
+    c: &[0.0, 0.871_733_043, 0.468_238_744_853_136, 1.0, 1.0],
+    a: &[
+        &[0.0],
+        &[0.435_866_521_5, 0.435_866_521_5],
+        &[0.140_737_774_731_968, -0.108_365_551_378_832, 0.435_866_521_5],
+        &[
+            0.102_399_400_616_089,
+            -0.376_878_452_267_324,
+            0.838_612_530_151_233,
+            0.435_866_521_5,
+        ],
+        &[
+            0.157_024_897_860_995,
+            0.117_330_441_357_768,
+            0.616_678_030_391_68,
+            -0.326_899_891_110_444,
+            0.435_866_521_5,
+        ],
+    ],
+    b: &[
+        0.157_024_897_860_995,
+        0.117_330_441_357_768,
+        0.616_678_030_391_68,
+        -0.326_899_891_110_444,
+        0.435_866_521_5,
+    ],
+    btilde: Some(&[
+        0.054_625_497_244_906,
+        0.494_208_893_625_092,
+        -0.221_934_499_759_553,
+        -0.762_766_412_610_444,
+        0.435_866_521_5,
+    ]),
+    dense_order: 3,
+    filter_estimate: true,
+    source: "Kværnø, Singly diagonally implicit Runge-Kutta methods with an explicit first stage, BIT 44 (2004), ESDIRK 4(3) (published to 10-15 digits)",
+};
+
+pub(crate) struct Dirk<T: Real, S: State<T>> {
+    tab: &'static DirkTableau,
+    a: Vec<Vec<T>>,
+    b: Vec<T>,
+    c: Vec<T>,
+    bt: Vec<T>,
+    k: Vec<S>,
+    z: S,
+    psi: S,
+    fz: S,
+    delta: Vec<T>,
+    ynew: S,
+    /// f at the end of the last step (for Hermite dense output).
+    f1: S,
+    f0: S,
+    err: Vec<T>,
+    fnewt: T,
+    eta: T,
+    k_exp: T,
+    last_rejected: bool,
+    pub(crate) last_err: T,
+}
+
+impl<T: Real, S: State<T>> Dirk<T, S> {
+    pub(crate) fn new(tab: &'static DirkTableau, base: &Base<T, S>) -> Self {
+        let s = tab.b.len();
+        let z = base.y.zeros_like();
+        let rtol = base.rtol;
+        let q = tab.embedded_order.unwrap_or(tab.order).min(tab.order);
+        Self {
+            tab,
+            a: tab
+                .a
+                .iter()
+                .map(|r| r.iter().map(|&v| T::lit(v)).collect())
+                .collect(),
+            b: tab.b.iter().map(|&v| T::lit(v)).collect(),
+            c: tab.c.iter().map(|&v| T::lit(v)).collect(),
+            bt: tab
+                .btilde
+                .map(|b| b.iter().map(|&v| T::lit(v)).collect())
+                .unwrap_or_default(),
+            k: (0..s).map(|_| z.clone()).collect(),
+            psi: z.clone(),
+            fz: z.clone(),
+            ynew: z.clone(),
+            f1: z.clone(),
+            f0: z.clone(),
+            delta: vec![T::zero(); base.n],
+            err: vec![T::zero(); base.n],
+            z,
+            fnewt: newton_tol(rtol),
+            eta: T::one(),
+            k_exp: T::lit(q as f64 + 1.0),
+            last_rejected: false,
+            last_err: T::zero(),
+        }
+    }
+
+    pub(crate) fn restart(&mut self, _base: &Base<T, S>) {
+        self.eta = T::one();
+    }
+
+    /// Solves every stage at step h. Err(cause) if Newton fails.
+    fn stages<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+        h: T,
+    ) -> Result<(), Cause> {
+        let s = self.b.len();
+        let first = if self.tab.explicit_first() {
+            self.k[0].copy_from(&base.fy);
+            1
+        } else {
+            0
+        };
+        for i in first..s {
+            let g = self.a[i][i];
+            let hg = h * g;
+            if !base.factor((T::one() / hg).as_f64()) {
+                return Err(Cause::Singular);
+            }
+            // ψ = y + h Σ_{j<i} a_ij k_j
+            {
+                let psi = self.psi.as_mut_slice();
+                psi.copy_from_slice(base.y.as_slice());
+                for j in 0..i {
+                    let w = h * self.a[i][j];
+                    if w != T::zero() {
+                        for (p, &kj) in psi.iter_mut().zip(self.k[j].as_slice()) {
+                            *p = *p + w * kj;
+                        }
+                    }
+                }
+            }
+            // Predictor: the previous stage value (y for the first implicit stage). An
+            // extrapolation along f would be off by h·|λ|·|y| on stiff components.
+            if i == first {
+                self.z.copy_from(&base.y);
+            }
+            let ti = base.t + self.c[i] * h;
+            let mut old = T::zero();
+            let mut converged = false;
+            let mut eta = self.eta.max(T::epsilon()).powf(T::lit(0.8));
+            for it in 0..10i32 {
+                sys.rhs(ti, &self.z, &mut self.fz);
+                base.stats.rhs_evals += 1;
+                base.stats.newton_iters += 1;
+                if self.fz.first_non_finite().is_some() {
+                    return Err(Cause::NonFiniteStage);
+                }
+                {
+                    let (z, psi, fz) = (self.z.as_slice(), self.psi.as_slice(), self.fz.as_slice());
+                    for m in 0..z.len() {
+                        self.delta[m] = (psi[m] - z[m]) / hg + fz[m];
+                    }
+                }
+                base.solve(&mut self.delta);
+                let dn = base.norm(&self.delta, base.y.as_slice(), base.y.as_slice());
+                if !dn.is_finite() {
+                    return Err(Cause::NonFiniteStage);
+                }
+                if it > 0 {
+                    let theta = dn / old;
+                    if theta >= T::lit(0.99) {
+                        return Err(Cause::Diverged);
+                    }
+                    eta = theta / (T::one() - theta);
+                    // Predicted not to converge within the iteration budget.
+                    if eta * dn * theta.powi(9 - it) > self.fnewt * T::lit(10.0) && it >= 3 {
+                        return Err(Cause::Diverged);
+                    }
+                }
+                for (zi, &d) in self.z.as_mut_slice().iter_mut().zip(&self.delta) {
+                    *zi = *zi + d;
+                }
+                old = dn;
+                if eta * dn <= self.fnewt || dn == T::zero() {
+                    converged = true;
+                    break;
+                }
+            }
+            if !converged {
+                return Err(Cause::Diverged);
+            }
+            self.eta = eta;
+            // k_i from the stage equation itself (no extra f evaluation; exact for the
+            // converged stage, and well behaved for stiff components).
+            {
+                let (k, z, psi) = (
+                    self.k[i].as_mut_slice(),
+                    self.z.as_slice(),
+                    self.psi.as_slice(),
+                );
+                for m in 0..k.len() {
+                    k[m] = (z[m] - psi[m]) / hg;
+                }
+            }
+        }
+        // y_new
+        if self.tab.stiffly_accurate() {
+            self.ynew.copy_from(&self.z);
+        } else {
+            let yn = self.ynew.as_mut_slice();
+            yn.copy_from_slice(base.y.as_slice());
+            for j in 0..s {
+                let w = h * self.b[j];
+                for (v, &kj) in yn.iter_mut().zip(self.k[j].as_slice()) {
+                    *v = *v + w * kj;
+                }
+            }
+        }
+        if self.ynew.first_non_finite().is_some() {
+            return Err(Cause::NonFiniteStage);
+        }
+        Ok(())
+    }
+
+    fn error(&mut self, base: &mut Base<T, S>, h: T) -> T {
+        if self.bt.is_empty() {
+            return T::zero();
+        }
+        let s = self.b.len();
+        self.err.iter_mut().for_each(|e| *e = T::zero());
+        for j in 0..s {
+            let w = h * self.bt[j];
+            if w != T::zero() {
+                for (e, &kj) in self.err.iter_mut().zip(self.k[j].as_slice()) {
+                    *e = *e + w * kj;
+                }
+            }
+        }
+        // Filter with (I − hγJ)⁻¹ = M⁻¹/(hγ) so that stiff components, which an L-stable
+        // method damps, do not inflate the estimate (Hairer & Wanner II, (IV.8.19)).
+        // Not for methods with |R(∞)| = 1 (trapezoid): there the stiff components ring
+        // instead of decaying, and the raw estimate is what catches it.
+        let g = self.a[s - 1][s - 1];
+        if self.tab.filter_estimate && base.factor((T::one() / (h * g)).as_f64()) {
+            let hg = h * g;
+            self.err.iter_mut().for_each(|e| *e = *e / hg);
+            base.solve(&mut self.err);
+        }
+        base.norm(&self.err, base.y.as_slice(), self.ynew.as_slice())
+    }
+
+    pub(crate) fn step<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+    ) -> Result<(), SolveError> {
+        let mut fresh_tried = false;
+        loop {
+            let (h, last) = base.next_h()?;
+            if !base.jac_valid && !base.eval_jac_current(sys) {
+                if !base.adaptive {
+                    return Err(base.underflow(h));
+                }
+                base.h = h * T::lit(0.25);
+                base.stats.steps += 1;
+                base.stats.rejected += 1;
+                continue;
+            }
+            base.stats.steps += 1;
+            if let Err(cause) = self.stages(base, sys, h) {
+                {
+                    base.stats.newton_failures += 1;
+                    base.stats.rejected += 1;
+                    base.cause = Some(cause);
+                    self.eta = T::one();
+                    if !base.jac_current && !fresh_tried {
+                        // A stale Jacobian is the usual culprit: refresh it at y_n.
+                        base.eval_jac_current(sys);
+                        fresh_tried = true;
+                        continue;
+                    }
+                    if !base.adaptive {
+                        return Err(SolveError::ImplicitSolveFailed {
+                            t: base.t.as_f64(),
+                            h: h.as_f64(),
+                            cause: cause.text(),
+                        });
+                    }
+                    base.h = h * T::lit(0.25);
+                    self.last_rejected = true;
+                    continue;
+                }
+            }
+            let err = if base.adaptive {
+                self.error(base, h)
+            } else {
+                T::zero()
+            };
+            self.last_err = err;
+            if !base.adaptive || err <= T::one() {
+                let mut hnew = h * ratio(&base.opts, err, self.k_exp);
+                if self.last_rejected && hnew.abs() > h.abs() {
+                    hnew = h;
+                }
+                self.last_rejected = false;
+                self.f0.copy_from(&base.fy);
+                base.advance(h, last, &mut self.ynew);
+                if self.tab.stiffly_accurate() && self.tab.explicit_first() {
+                    base.fy.copy_from(&self.k[self.b.len() - 1]);
+                    base.check_fy()?;
+                } else {
+                    base.eval_fy(sys)?;
+                }
+                self.f1.copy_from(&base.fy);
+                if base.adaptive {
+                    // Keep h (and the factorisation) when the change would be small.
+                    let q = hnew / h;
+                    if !(q >= T::one() && q <= T::lit(1.2)) && (!last || hnew.abs() > base.h.abs())
+                    {
+                        base.h = hnew;
+                    } else if !last {
+                        base.h = h;
+                    }
+                }
+                return Ok(());
+            }
+            base.stats.rejected += 1;
+            self.last_rejected = true;
+            base.h = h * ratio(&base.opts, err, self.k_exp).min(T::one());
+        }
+    }
+
+    pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
+        hermite(base, &self.f0, &self.f1, t, out);
+    }
+}
+
+/// Cubic Hermite interpolation over the last step from y, f at both ends.
+pub(crate) fn hermite<T: Real, S: State<T>>(base: &Base<T, S>, f0: &S, f1: &S, t: T, out: &mut S) {
+    let h = base.hlast;
+    let th = (t - base.tprev) / h;
+    let th1 = T::one() - th;
+    let (y0, y1) = (base.yprev.as_slice(), base.y.as_slice());
+    let (f0, f1) = (f0.as_slice(), f1.as_slice());
+    for (i, o) in out.as_mut_slice().iter_mut().enumerate() {
+        let dy = y1[i] - y0[i];
+        *o = th1 * y0[i]
+            + th * y1[i]
+            + th * th1
+                * ((T::one() - T::lit(2.0) * th) * dy
+                    + (th - T::one()) * h * f0[i]
+                    + th * h * f1[i]);
+    }
+}
+
+/// Hairer's Newton tolerance: max(10·u/rtol, min(0.03, sqrt(rtol))).
+pub(crate) fn newton_tol<T: Real>(rtol: T) -> T {
+    (T::lit(10.0) * T::epsilon() / rtol).max(T::lit(0.03).min(rtol.sqrt()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tableau::{achieved_order, order_defect};
+
+    fn check(t: &DirkTableau, p: usize, q: Option<usize>, tol: f64) {
+        let a = t.a_matrix();
+        for (i, row) in a.iter().enumerate() {
+            let sum: f64 = row.iter().sum();
+            assert!(
+                (sum - t.c[i]).abs() < 1e-9,
+                "{} row {i}: Σa = {sum} ≠ c",
+                t.name
+            );
+        }
+        assert_eq!(achieved_order(&a, t.b, 6, tol), p, "{} order", t.name);
+        assert!(
+            order_defect(&a, t.b, p + 1) > 1e-6,
+            "{} beats its order",
+            t.name
+        );
+        if let (Some(q), Some(bt)) = (q, t.btilde) {
+            let bhat: Vec<f64> = t.b.iter().zip(bt).map(|(b, e)| b - e).collect();
+            assert_eq!(
+                achieved_order(&a, &bhat, 6, tol),
+                q,
+                "{} embedded order",
+                t.name
+            );
+        }
+    }
+
+    #[test]
+    fn dirk_tableaux_have_their_orders() {
+        check(&BACKWARD_EULER, 1, Some(2), 1e-14);
+        check(&TRAPEZOID, 2, Some(1), 1e-14);
+        check(&IMPLICIT_MIDPOINT, 2, None, 1e-14);
+        check(&TR_BDF2, 2, Some(3), 1e-14);
+        // Kværnø's coefficients are published to 10-15 digits (γ to 10).
+        check(&KVAERNO4, 4, Some(3), 1e-9);
+        check(&SDIRK4, 4, Some(3), 1e-14);
+    }
+}

@@ -1,0 +1,520 @@
+//! Rosenbrock (linearly implicit) methods: no Newton iteration, one Jacobian and one LU
+//! per step, one linear solve per stage.
+//!
+//! In the transformed form (Hairer & Wanner II, (IV.7.25)) stage i solves
+//!
+//! ```text
+//! (1/(hγ) I − J) k_i = f(t + c_i h, y + Σ_{j<i} a_ij k_j) + Σ_{j<i} (C_ij/h) k_j + d_i h ∂f/∂t
+//! ```
+//! and `y_new = y + Σ b_i k_i`, `err = Σ b̃_i k_i`.
+
+use super::{Base, Cause, Predictive};
+use crate::{Real, SolveError, State, System};
+
+/// A Rosenbrock method in transformed form, as data.
+#[derive(Debug)]
+pub struct RosenbrockTableau {
+    /// Registry name.
+    pub name: &'static str,
+    /// Order.
+    pub order: u32,
+    /// Order of the embedded solution.
+    pub embedded_order: u32,
+    /// The diagonal γ.
+    pub gamma: f64,
+    /// Stage coefficients a_ij (row i has i entries).
+    pub a: &'static [&'static [f64]],
+    /// Coupling coefficients C_ij (row i has i entries).
+    pub cm: &'static [&'static [f64]],
+    /// Nodes.
+    pub c: &'static [f64],
+    /// Coefficients of h·∂f/∂t.
+    pub d: &'static [f64],
+    /// Weights of y_new.
+    pub b: &'static [f64],
+    /// Weights of the error estimate.
+    pub btilde: &'static [f64],
+    /// Dense output rows K_m = Σ_j H_mj k_j of
+    /// `y(θ) = (1−θ)y0 + θ(y1 + (1−θ)(K_1 + θ(K_2 + θK_3)))`.
+    pub dense: &'static [&'static [f64]],
+    /// Where the coefficients come from.
+    pub source: &'static str,
+}
+
+const R61: f64 = -7.502846399306121;
+const R62: f64 = 2.561846144803919;
+const R63: f64 = -11.627539656261098;
+const R64: f64 = -0.18268767659942256;
+const R65: f64 = 0.030198172008377946;
+
+/// Rodas5P: 8 stages, order 5 with an order-4 estimate, stiffly accurate, with a
+/// stiff-aware order-4 dense output.
+pub static RODAS5P: RosenbrockTableau = RosenbrockTableau {
+    name: "rodas5p",
+    order: 5,
+    embedded_order: 4,
+    gamma: 0.21193756319429014,
+    a: &[
+        &[],
+        &[3.0],
+        &[2.849394379747939, 0.45842242204463923],
+        &[-6.954028509809101, 2.489845061869568, -10.358996098473584],
+        &[2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641],
+        &[R61, R62, R63, R64, R65],
+        &[R61, R62, R63, R64, R65, 1.0],
+        &[R61, R62, R63, R64, R65, 1.0, 1.0],
+    ],
+    cm: &[
+        &[],
+        &[-14.155112264123755],
+        &[-17.97296035885952, -2.859693295451294],
+        &[147.12150275711716, -1.41221402718213, 71.68940251302358],
+        &[165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306],
+        &[24.854864614690072, -3.0009227002832186, 47.4931110020768, 5.5814197821558125, -0.6610691825249471],
+        &[
+            30.91273214028599,
+            -3.1208243349937974,
+            77.79954646070892,
+            34.28646028294783,
+            -19.097331116725623,
+            -28.087943162872662,
+        ],
+        &[
+            37.80277123390563,
+            -3.2571969029072276,
+            112.26918849496327,
+            66.9347231244047,
+            -40.06618937091002,
+            -54.66780262877968,
+            -9.48861652309627,
+        ],
+    ],
+    c: &[
+        0.0,
+        0.6358126895828704,
+        0.4095798393397535,
+        0.9769306725060716,
+        0.4288403609558664,
+        1.0,
+        1.0,
+        1.0,
+    ],
+    d: &[
+        0.21193756319429014,
+        -0.42387512638858027,
+        -0.3384627126235924,
+        1.8046452872882734,
+        2.325825639765069,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    b: &[R61, R62, R63, R64, R65, 1.0, 1.0, 1.0],
+    btilde: &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+    dense: &[
+        &[
+            25.948786856663858,
+            -2.5579724845846235,
+            10.433815404888879,
+            -2.3679251022685204,
+            0.524948541321073,
+            1.1241088310450404,
+            0.4272876194431874,
+            -0.17202221070155493,
+        ],
+        &[
+            -9.91568850695171,
+            -0.9689944594115154,
+            3.0438037242978453,
+            -24.495224566215796,
+            20.176138334709044,
+            15.98066361424651,
+            -6.789040303419874,
+            -6.710236069923372,
+        ],
+        &[
+            11.419903575922262,
+            2.8879645146136994,
+            72.92137995996029,
+            80.12511834622643,
+            -52.072871366152654,
+            -59.78993625266729,
+            -0.15582684282751913,
+            4.883087185713722,
+        ],
+    ],
+    source: "Steinebach, Construction of Rosenbrock-Wanner method Rodas5P and numerical benchmarks within the Julia Differential Equations package, BIT 63 (2023); coefficients in the transformed form as tabulated in OrdinaryDiffEq.jl",
+};
+
+pub(crate) struct Ros<T: Real, S: State<T>> {
+    tab: &'static RosenbrockTableau,
+    a: Vec<Vec<T>>,
+    cm: Vec<Vec<T>>,
+    c: Vec<T>,
+    d: Vec<T>,
+    b: Vec<T>,
+    bt: Vec<T>,
+    hd: Vec<Vec<T>>,
+    k: Vec<S>,
+    u: S,
+    fu: S,
+    ft: S,
+    rhs: Vec<T>,
+    ynew: S,
+    err: Vec<T>,
+    /// Dense-output coefficient vectors of the last step.
+    kd: Vec<Vec<T>>,
+    ctl: Predictive<T>,
+    last_rejected: bool,
+    pub(crate) last_err: T,
+}
+
+fn lits<T: Real>(v: &[f64]) -> Vec<T> {
+    v.iter().map(|&x| T::lit(x)).collect()
+}
+
+impl<T: Real, S: State<T>> Ros<T, S> {
+    pub(crate) fn new(tab: &'static RosenbrockTableau, base: &Base<T, S>) -> Self {
+        let z = base.y.zeros_like();
+        Self {
+            tab,
+            a: tab.a.iter().map(|r| lits(r)).collect(),
+            cm: tab.cm.iter().map(|r| lits(r)).collect(),
+            c: lits(tab.c),
+            d: lits(tab.d),
+            b: lits(tab.b),
+            bt: lits(tab.btilde),
+            hd: tab.dense.iter().map(|r| lits(r)).collect(),
+            k: (0..tab.b.len()).map(|_| z.clone()).collect(),
+            u: z.clone(),
+            fu: z.clone(),
+            ft: z.clone(),
+            ynew: z,
+            rhs: vec![T::zero(); base.n],
+            err: vec![T::zero(); base.n],
+            kd: vec![vec![T::zero(); base.n]; tab.dense.len()],
+            ctl: Predictive::new(),
+            last_rejected: false,
+            last_err: T::zero(),
+        }
+    }
+
+    fn stages<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+        h: T,
+    ) -> Result<(), Cause> {
+        let g = T::lit(self.tab.gamma);
+        if !base.factor((T::one() / (h * g)).as_f64()) {
+            return Err(Cause::Singular);
+        }
+        let s = self.b.len();
+        for i in 0..s {
+            // u = y + Σ a_ij k_j, then f(u) (stage 0 reuses f(t, y)).
+            let fu: &S = if i == 0 {
+                &base.fy
+            } else {
+                let u = self.u.as_mut_slice();
+                u.copy_from_slice(base.y.as_slice());
+                for j in 0..i {
+                    let w = self.a[i][j];
+                    if w != T::zero() {
+                        for (x, &kj) in u.iter_mut().zip(self.k[j].as_slice()) {
+                            *x = *x + w * kj;
+                        }
+                    }
+                }
+                sys.rhs(base.t + self.c[i] * h, &self.u, &mut self.fu);
+                base.stats.rhs_evals += 1;
+                &self.fu
+            };
+            let di = self.d[i] * h;
+            let (r, fu, ft) = (&mut self.rhs, fu.as_slice(), self.ft.as_slice());
+            for m in 0..r.len() {
+                r[m] = fu[m] + di * ft[m];
+            }
+            for j in 0..i {
+                let w = self.cm[i][j] / h;
+                if w != T::zero() {
+                    for (x, &kj) in r.iter_mut().zip(self.k[j].as_slice()) {
+                        *x = *x + w * kj;
+                    }
+                }
+            }
+            base.solve(&mut self.rhs);
+            if self.rhs.iter().any(|v| !v.is_finite()) {
+                return Err(Cause::NonFiniteStage);
+            }
+            self.k[i].as_mut_slice().copy_from_slice(&self.rhs);
+        }
+        let yn = self.ynew.as_mut_slice();
+        yn.copy_from_slice(base.y.as_slice());
+        self.err.iter_mut().for_each(|e| *e = T::zero());
+        for j in 0..s {
+            let (wb, we) = (self.b[j], self.bt[j]);
+            let kj = self.k[j].as_slice();
+            for m in 0..yn.len() {
+                yn[m] = yn[m] + wb * kj[m];
+                self.err[m] = self.err[m] + we * kj[m];
+            }
+        }
+        Ok(())
+    }
+
+    pub(crate) fn step<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+    ) -> Result<(), SolveError> {
+        let kexp = T::lit(self.tab.embedded_order as f64 + 1.0);
+        // J and ∂f/∂t at the current point, once per step (kept across rejections).
+        if !base.jac_current && !base.eval_jac_current(sys) {
+            return Err(base.underflow(base.h));
+        }
+        base.time_derivative(sys, &mut self.ft);
+        loop {
+            let (h, last) = base.next_h()?;
+            base.stats.steps += 1;
+            let res = self.stages(base, sys, h);
+            let err = match res {
+                Ok(()) if base.adaptive => {
+                    base.norm(&self.err, base.y.as_slice(), self.ynew.as_slice())
+                }
+                Ok(()) => T::zero(),
+                Err(c) => {
+                    base.cause = Some(c);
+                    T::infinity()
+                }
+            };
+            self.last_err = if err.is_finite() { err } else { T::nan() };
+            if err.is_finite() && err <= T::one() {
+                let mut hnew = if base.adaptive {
+                    self.ctl.accept(&base.opts, h, err, kexp)
+                } else {
+                    h
+                };
+                if self.last_rejected && hnew.abs() > h.abs() {
+                    hnew = h;
+                }
+                self.last_rejected = false;
+                for (m, row) in self.hd.iter().enumerate() {
+                    let kd = &mut self.kd[m];
+                    kd.iter_mut().for_each(|v| *v = T::zero());
+                    for (j, &w) in row.iter().enumerate() {
+                        for (x, &kj) in kd.iter_mut().zip(self.k[j].as_slice()) {
+                            *x = *x + w * kj;
+                        }
+                    }
+                }
+                base.advance(h, last, &mut self.ynew);
+                base.eval_fy(sys)?;
+                if base.adaptive && (!last || hnew.abs() > base.h.abs()) {
+                    base.h = hnew;
+                }
+                return Ok(());
+            }
+            if !base.adaptive {
+                return Err(SolveError::ImplicitSolveFailed {
+                    t: base.t.as_f64(),
+                    h: h.as_f64(),
+                    cause: base.cause.unwrap_or(Cause::NonFiniteStage).text(),
+                });
+            }
+            base.stats.rejected += 1;
+            self.last_rejected = true;
+            base.h = self.ctl.reject(&base.opts, h, err, kexp);
+        }
+    }
+
+    pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
+        let th = (t - base.tprev) / base.hlast;
+        let th1 = T::one() - th;
+        let (y0, y1) = (base.yprev.as_slice(), base.y.as_slice());
+        let o = out.as_mut_slice();
+        for i in 0..o.len() {
+            let inner = self.kd[0][i] + th * (self.kd[1][i] + th * self.kd[2][i]);
+            o[i] = th1 * y0[i] + th * (y1[i] + th1 * inner);
+        }
+    }
+}
+
+/// Shampine & Reichelt's Rosenbrock 2(3) (ode23s): W = I − h d J, FSAL.
+pub(crate) struct Ros23<T: Real, S: State<T>> {
+    k1: Vec<T>,
+    k2: Vec<T>,
+    k3: Vec<T>,
+    u: S,
+    f1: S,
+    ft: S,
+    ynew: S,
+    fnew: S,
+    err: Vec<T>,
+    ctl: Predictive<T>,
+    last_rejected: bool,
+    pub(crate) last_err: T,
+}
+
+impl<T: Real, S: State<T>> Ros23<T, S> {
+    pub(crate) fn new(base: &Base<T, S>) -> Self {
+        let z = base.y.zeros_like();
+        let v = vec![T::zero(); base.n];
+        Self {
+            k1: v.clone(),
+            k2: v.clone(),
+            k3: v.clone(),
+            err: v,
+            u: z.clone(),
+            f1: z.clone(),
+            ft: z.clone(),
+            ynew: z.clone(),
+            fnew: z,
+            ctl: Predictive::new(),
+            last_rejected: false,
+            last_err: T::zero(),
+        }
+    }
+
+    /// One attempt; Err if a stage is not finite or the matrix singular.
+    fn attempt<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+        h: T,
+    ) -> Result<(), Cause> {
+        let d = T::one() / (T::lit(2.0) + T::lit(2.0).sqrt());
+        let e32 = T::lit(6.0) + T::lit(2.0).sqrt();
+        let hd = h * d;
+        if !base.factor((T::one() / hd).as_f64()) {
+            return Err(Cause::Singular);
+        }
+        let n = base.n;
+        let (f0, ft) = (base.fy.as_slice(), self.ft.as_slice());
+        // W⁻¹ v = M⁻¹ v / (hd) with M = I/(hd) − J.
+        for m in 0..n {
+            self.k1[m] = (f0[m] + hd * ft[m]) / hd;
+        }
+        base.solve(&mut self.k1);
+        let half = T::lit(0.5) * h;
+        for (u, (&y, &k)) in self
+            .u
+            .as_mut_slice()
+            .iter_mut()
+            .zip(base.y.as_slice().iter().zip(&self.k1))
+        {
+            *u = y + half * k;
+        }
+        sys.rhs(base.t + half, &self.u, &mut self.f1);
+        base.stats.rhs_evals += 1;
+        let f1 = self.f1.as_slice();
+        for m in 0..n {
+            self.k2[m] = (f1[m] - self.k1[m]) / hd;
+        }
+        base.solve(&mut self.k2);
+        for m in 0..n {
+            self.k2[m] = self.k2[m] + self.k1[m];
+        }
+        for (u, (&y, &k)) in self
+            .ynew
+            .as_mut_slice()
+            .iter_mut()
+            .zip(base.y.as_slice().iter().zip(&self.k2))
+        {
+            *u = y + h * k;
+        }
+        if self.ynew.first_non_finite().is_some() {
+            return Err(Cause::NonFiniteStage);
+        }
+        sys.rhs(base.t + h, &self.ynew, &mut self.fnew);
+        base.stats.rhs_evals += 1;
+        let (f2, f1, f0, ft) = (
+            self.fnew.as_slice(),
+            self.f1.as_slice(),
+            base.fy.as_slice(),
+            self.ft.as_slice(),
+        );
+        let two = T::lit(2.0);
+        for m in 0..n {
+            self.k3[m] =
+                (f2[m] - e32 * (self.k2[m] - f1[m]) - two * (self.k1[m] - f0[m]) + hd * ft[m]) / hd;
+        }
+        base.solve(&mut self.k3);
+        let h6 = h / T::lit(6.0);
+        for m in 0..n {
+            self.err[m] = h6 * (self.k1[m] - two * self.k2[m] + self.k3[m]);
+        }
+        if self.err.iter().any(|v| !v.is_finite()) {
+            return Err(Cause::NonFiniteStage);
+        }
+        Ok(())
+    }
+
+    pub(crate) fn step<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+    ) -> Result<(), SolveError> {
+        let kexp = T::lit(3.0);
+        if !base.jac_current && !base.eval_jac_current(sys) {
+            return Err(base.underflow(base.h));
+        }
+        base.time_derivative(sys, &mut self.ft);
+        loop {
+            let (h, last) = base.next_h()?;
+            base.stats.steps += 1;
+            let err = match self.attempt(base, sys, h) {
+                Ok(()) if base.adaptive => {
+                    base.norm(&self.err, base.y.as_slice(), self.ynew.as_slice())
+                }
+                Ok(()) => T::zero(),
+                Err(c) => {
+                    base.cause = Some(c);
+                    T::infinity()
+                }
+            };
+            self.last_err = if err.is_finite() { err } else { T::nan() };
+            if err.is_finite() && err <= T::one() {
+                let mut hnew = if base.adaptive {
+                    self.ctl.accept(&base.opts, h, err, kexp)
+                } else {
+                    h
+                };
+                if self.last_rejected && hnew.abs() > h.abs() {
+                    hnew = h;
+                }
+                self.last_rejected = false;
+                base.advance(h, last, &mut self.ynew);
+                // FSAL: f(t+h, y_new) was the third stage's.
+                base.fy.copy_from(&self.fnew);
+                base.check_fy()?;
+                if base.adaptive && (!last || hnew.abs() > base.h.abs()) {
+                    base.h = hnew;
+                }
+                return Ok(());
+            }
+            if !base.adaptive {
+                return Err(SolveError::ImplicitSolveFailed {
+                    t: base.t.as_f64(),
+                    h: h.as_f64(),
+                    cause: base.cause.unwrap_or(Cause::NonFiniteStage).text(),
+                });
+            }
+            base.stats.rejected += 1;
+            self.last_rejected = true;
+            base.h = self.ctl.reject(&base.opts, h, err, kexp);
+        }
+    }
+
+    pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
+        let d = T::one() / (T::lit(2.0) + T::lit(2.0).sqrt());
+        let h = base.hlast;
+        let th = (t - base.tprev) / h;
+        let den = T::one() - T::lit(2.0) * d;
+        let w1 = th * (T::one() - th) / den;
+        let w2 = th * (th - T::lit(2.0) * d) / den;
+        let y0 = base.yprev.as_slice();
+        for (i, o) in out.as_mut_slice().iter_mut().enumerate() {
+            *o = y0[i] + h * (w1 * self.k1[i] + w2 * self.k2[i]);
+        }
+    }
+}

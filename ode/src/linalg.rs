@@ -1,0 +1,571 @@
+//! Jacobians and the linear solves of the implicit methods.
+//!
+//! Every implicit method here solves systems with a *shifted* iteration matrix
+//! `M = c·I − J`: `c = 1/(hγ)` for SDIRK, Rosenbrock and BDF, and for Radau IIA one real
+//! shift and one complex one (Hairer's transformation). One small trait,
+//! [`ShiftedSolver`], covers both scalar kinds and both storage kinds:
+//! faer's dense partial-pivoting LU and faer's sparse LU (COLAMD ordering, symbolic
+//! analysis once, numeric refactorisation per matrix).
+//!
+//! The Jacobian is kept in f64 whatever the state's scalar type: Newton's method only
+//! needs an approximate iteration matrix, while residuals and updates stay in the
+//! state's precision (so a double-double integration still converges to double-double).
+
+use crate::SolveError;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::sparse::linalg::lu as splu;
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{c64, MatMut, MatRef, Par};
+
+/// The sparsity pattern of a Jacobian, compressed by column (CSC): the rows of column
+/// `j` are `row_idx[col_ptr[j]..col_ptr[j+1]]`, strictly increasing.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Sparsity {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl Sparsity {
+    /// A pattern from its (row, column) entries; duplicates are merged.
+    ///
+    /// ```
+    /// let p = ode::Sparsity::from_entries(3, &[(0, 0), (1, 0), (2, 2), (1, 0)]).unwrap();
+    /// assert_eq!(p.nnz(), 3);
+    /// assert!(ode::Sparsity::from_entries(2, &[(0, 5)]).is_err());
+    /// ```
+    pub fn from_entries(n: usize, entries: &[(usize, usize)]) -> Result<Self, SolveError> {
+        if n == 0 {
+            return Err(SolveError::EmptyState);
+        }
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for &(r, c) in entries {
+            if r >= n || c >= n {
+                return Err(SolveError::BadSparsity {
+                    reason: format!("entry ({r}, {c}) lies outside the {n}×{n} matrix"),
+                });
+            }
+            cols[c].push(r);
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for mut c in cols {
+            c.sort_unstable();
+            c.dedup();
+            row_idx.extend_from_slice(&c);
+            col_ptr.push(row_idx.len());
+        }
+        Ok(Self {
+            n,
+            col_ptr,
+            row_idx,
+        })
+    }
+
+    /// The dense pattern (every entry).
+    pub fn dense(n: usize) -> Self {
+        Self {
+            n,
+            col_ptr: (0..=n).map(|j| j * n).collect(),
+            row_idx: (0..n * n).map(|k| k % n).collect(),
+        }
+    }
+
+    /// Matrix dimension.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+    /// Column pointers (length n + 1).
+    pub fn col_ptr(&self) -> &[usize] {
+        &self.col_ptr
+    }
+    /// Row indices, column by column.
+    pub fn row_idx(&self) -> &[usize] {
+        &self.row_idx
+    }
+
+    /// The same pattern with the diagonal added (the iteration matrix c·I − J needs it).
+    pub fn with_diagonal(&self) -> Self {
+        let mut e = Vec::with_capacity(self.nnz() + self.n);
+        for j in 0..self.n {
+            for &r in &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]] {
+                e.push((r, j));
+            }
+            e.push((j, j));
+        }
+        Self::from_entries(self.n, &e).expect("entries come from a valid pattern")
+    }
+
+    /// Greedy column colouring: columns of one colour share no row, so one perturbed
+    /// evaluation of f per colour gives all their Jacobian columns (Curtis, Powell &
+    /// Reid 1974). Returns the colour of each column and the number of colours.
+    pub fn colouring(&self) -> (Vec<usize>, usize) {
+        let n = self.n;
+        // Row-wise view: the columns that touch each row.
+        let mut row_cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for j in 0..n {
+            for &r in &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]] {
+                row_cols[r].push(j);
+            }
+        }
+        let mut colour = vec![usize::MAX; n];
+        let mut mark: Vec<usize> = Vec::new();
+        let mut ncol = 0;
+        for j in 0..n {
+            for &r in &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]] {
+                for &k in &row_cols[r] {
+                    if colour[k] != usize::MAX {
+                        if mark.len() <= colour[k] {
+                            mark.resize(colour[k] + 1, usize::MAX);
+                        }
+                        mark[colour[k]] = j;
+                    }
+                }
+            }
+            let c = (0..)
+                .find(|&c| mark.get(c).is_none_or(|&m| m != j))
+                .unwrap_or(0);
+            colour[j] = c;
+            ncol = ncol.max(c + 1);
+        }
+        (colour, ncol)
+    }
+
+    /// Position of entry (row, col) in the value array, if stored.
+    pub fn position(&self, row: usize, col: usize) -> Option<usize> {
+        let (a, b) = (self.col_ptr[col], self.col_ptr[col + 1]);
+        self.row_idx[a..b].binary_search(&row).ok().map(|k| a + k)
+    }
+}
+
+/// How the implicit methods store the Jacobian and solve with the iteration matrix.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum LinearSolver {
+    /// Dense unless the system declares a sparsity pattern and has at least 200
+    /// unknowns.
+    #[default]
+    Auto,
+    /// faer's dense LU with partial pivoting.
+    Dense,
+    /// faer's sparse LU over the system's declared pattern (or, if it declares none,
+    /// a pattern detected from finite differences at the initial point).
+    Sparse,
+}
+
+/// The Jacobian, in f64.
+#[derive(Debug, Clone)]
+pub(crate) enum JacStore {
+    /// Column-major n × n.
+    Dense { n: usize, a: Vec<f64> },
+    /// Values over a pattern.
+    Sparse { pattern: Sparsity, vals: Vec<f64> },
+}
+
+impl JacStore {
+    /// Index of the first non-finite entry (as row, col).
+    pub(crate) fn first_non_finite(&self) -> Option<(usize, usize)> {
+        match self {
+            JacStore::Dense { n, a } => a
+                .iter()
+                .position(|v| !v.is_finite())
+                .map(|k| (k % n, k / n)),
+            JacStore::Sparse { pattern, vals } => {
+                vals.iter().position(|v| !v.is_finite()).map(|k| {
+                    let col = pattern.col_ptr.partition_point(|&p| p <= k) - 1;
+                    (pattern.row_idx[k], col)
+                })
+            }
+        }
+    }
+
+    /// y = J x (used by the stiffness estimate).
+    pub(crate) fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        match self {
+            JacStore::Dense { n, a } => {
+                for j in 0..*n {
+                    let xj = x[j];
+                    if xj != 0.0 {
+                        for (yi, aij) in y.iter_mut().zip(&a[j * n..(j + 1) * n]) {
+                            *yi += aij * xj;
+                        }
+                    }
+                }
+            }
+            JacStore::Sparse { pattern, vals } => {
+                for j in 0..pattern.n {
+                    let xj = x[j];
+                    for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                        y[pattern.row_idx[k]] += vals[k] * xj;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Scalars of the iteration matrix: f64, and c64 for Radau's complex pair.
+pub(crate) trait Elem:
+    faer::traits::ComplexField
+    + Copy
+    + From<f64>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Neg<Output = Self>
+    + std::ops::Add<Output = Self>
+    + std::ops::AddAssign
+{
+    fn mag(self) -> f64;
+}
+impl Elem for f64 {
+    fn mag(self) -> f64 {
+        self.abs()
+    }
+}
+impl Elem for c64 {
+    fn mag(self) -> f64 {
+        self.norm()
+    }
+}
+
+/// Factors c·I − J and solves with it.
+pub(crate) trait ShiftedSolver<E: Elem> {
+    /// Factors `shift·I − J`; false if the matrix is singular (a zero or non-finite
+    /// pivot).
+    fn factor(&mut self, shift: E, jac: &JacStore) -> bool;
+    /// Overwrites `b` with M⁻¹ b.
+    fn solve(&mut self, b: &mut [E]);
+}
+
+/// Dense partial-pivoting LU (faer), all workspace allocated once.
+pub(crate) struct DenseLu<E: Elem> {
+    n: usize,
+    m: Vec<E>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    mem: MemBuffer,
+}
+
+impl<E: Elem> DenseLu<E> {
+    pub(crate) fn new(n: usize) -> Self {
+        let req = StackReq::any_of(&[
+            factor::lu_in_place_scratch::<usize, E>(n, n, Par::Seq, Default::default()),
+            solve::solve_in_place_scratch::<usize, E>(n, 1, Par::Seq),
+        ]);
+        Self {
+            n,
+            m: vec![E::from(0.0); n * n],
+            perm: vec![0; n],
+            perm_inv: vec![0; n],
+            mem: MemBuffer::new(req),
+        }
+    }
+}
+
+impl<E: Elem> ShiftedSolver<E> for DenseLu<E> {
+    fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
+        let n = self.n;
+        match jac {
+            JacStore::Dense { a, .. } => {
+                for (m, &j) in self.m.iter_mut().zip(a) {
+                    *m = -E::from(j);
+                }
+            }
+            JacStore::Sparse { pattern, vals } => {
+                self.m.iter_mut().for_each(|m| *m = E::from(0.0));
+                for j in 0..n {
+                    for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                        self.m[j * n + pattern.row_idx[k]] = -E::from(vals[k]);
+                    }
+                }
+            }
+        }
+        for i in 0..n {
+            self.m[i * n + i] += shift;
+        }
+        let mat = MatMut::from_column_major_slice_mut(&mut self.m, n, n);
+        factor::lu_in_place(
+            mat,
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        );
+        (0..n).all(|i| {
+            let d = self.m[i * n + i].mag();
+            d != 0.0 && d.is_finite()
+        })
+    }
+
+    fn solve(&mut self, b: &mut [E]) {
+        let n = self.n;
+        let lu = MatRef::from_column_major_slice(&self.m, n, n);
+        // The permutation arrays are the ones lu_in_place wrote.
+        let perm = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, n);
+        solve::solve_in_place(
+            lu,
+            lu,
+            perm,
+            MatMut::from_column_major_slice_mut(b, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+        );
+    }
+}
+
+/// Sparse LU (faer): COLAMD ordering and symbolic analysis once, at construction;
+/// numeric factorisation of each new matrix into preallocated storage.
+pub(crate) struct SparseLu<E: Elem> {
+    /// Pattern of M (the Jacobian's plus the diagonal).
+    pattern: Sparsity,
+    /// Where each Jacobian entry sits in M's values.
+    jac_pos: Vec<usize>,
+    diag_pos: Vec<usize>,
+    vals: Vec<E>,
+    symbolic: splu::SymbolicLu<usize>,
+    numeric: splu::NumericLu<usize, E>,
+    mem: MemBuffer,
+    factored: bool,
+}
+
+impl<E: Elem> SparseLu<E> {
+    pub(crate) fn new(jac_pattern: &Sparsity) -> Result<Self, SolveError> {
+        let pattern = jac_pattern.with_diagonal();
+        let n = pattern.n;
+        let jac_pos = (0..n)
+            .flat_map(|j| {
+                let p = &pattern;
+                jac_pattern.row_idx[jac_pattern.col_ptr[j]..jac_pattern.col_ptr[j + 1]]
+                    .iter()
+                    .map(move |&r| p.position(r, j).expect("pattern contains the Jacobian's"))
+            })
+            .collect();
+        let diag_pos = (0..n)
+            .map(|j| pattern.position(j, j).expect("diagonal was added"))
+            .collect();
+        let sym =
+            SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
+        let symbolic = splu::factorize_symbolic_lu(sym, Default::default()).map_err(|e| {
+            SolveError::BadSparsity {
+                reason: format!("symbolic LU failed: {e:?}"),
+            }
+        })?;
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_lu_scratch::<E>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<E>(1, Par::Seq),
+        ]);
+        let nnz = pattern.nnz();
+        Ok(Self {
+            pattern,
+            jac_pos,
+            diag_pos,
+            vals: vec![E::from(0.0); nnz],
+            symbolic,
+            numeric: splu::NumericLu::new(),
+            mem: MemBuffer::new(req),
+            factored: false,
+        })
+    }
+}
+
+impl<E: Elem> ShiftedSolver<E> for SparseLu<E> {
+    fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
+        self.vals.iter_mut().for_each(|v| *v = E::from(0.0));
+        match jac {
+            JacStore::Sparse { vals, .. } => {
+                for (&p, &v) in self.jac_pos.iter().zip(vals) {
+                    self.vals[p] = -E::from(v);
+                }
+            }
+            JacStore::Dense { n, a } => {
+                for j in 0..*n {
+                    for k in self.pattern.col_ptr[j]..self.pattern.col_ptr[j + 1] {
+                        self.vals[k] = -E::from(a[j * n + self.pattern.row_idx[k]]);
+                    }
+                }
+            }
+        }
+        for &d in &self.diag_pos {
+            self.vals[d] += shift;
+        }
+        let n = self.pattern.n;
+        let sym = SymbolicSparseColMatRef::new_checked(
+            n,
+            n,
+            &self.pattern.col_ptr,
+            None,
+            &self.pattern.row_idx,
+        );
+        let a = SparseColMatRef::new(sym, &self.vals);
+        self.factored = self
+            .symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                a,
+                Par::Seq,
+                MemStack::new(&mut self.mem),
+                Default::default(),
+            )
+            .is_ok();
+        self.factored
+    }
+
+    fn solve(&mut self, b: &mut [E]) {
+        if !self.factored {
+            b.iter_mut().for_each(|v| *v = E::from(f64::NAN));
+            return;
+        }
+        let n = self.pattern.n;
+        // `numeric` is the output of `symbolic.factorize_numeric_lu` on a matrix with
+        // `symbolic`'s pattern (checked by `factored`): the contract of `new_unchecked`.
+        let lu = splu::LuRef::new_unchecked(&self.symbolic, &self.numeric);
+        lu.solve_in_place_with_conj(
+            faer::Conj::No,
+            MatMut::from_column_major_slice_mut(b, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+        );
+    }
+}
+
+/// Either storage, behind one type (no dynamic dispatch in the hot loop).
+pub(crate) enum Lu<E: Elem> {
+    Dense(DenseLu<E>),
+    Sparse(Box<SparseLu<E>>),
+}
+
+impl<E: Elem> Lu<E> {
+    pub(crate) fn for_jacobian(jac: &JacStore) -> Result<Self, SolveError> {
+        Ok(match jac {
+            JacStore::Dense { n, .. } => Lu::Dense(DenseLu::new(*n)),
+            JacStore::Sparse { pattern, .. } => Lu::Sparse(Box::new(SparseLu::new(pattern)?)),
+        })
+    }
+    pub(crate) fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
+        match self {
+            Lu::Dense(d) => d.factor(shift, jac),
+            Lu::Sparse(s) => s.factor(shift, jac),
+        }
+    }
+    pub(crate) fn solve(&mut self, b: &mut [E]) {
+        match self {
+            Lu::Dense(d) => d.solve(b),
+            Lu::Sparse(s) => s.solve(b),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn jac3() -> JacStore {
+        // J = [[1, 2, 0], [0, 3, 4], [5, 0, 6]] column-major.
+        JacStore::Dense {
+            n: 3,
+            a: vec![1.0, 0.0, 5.0, 2.0, 3.0, 0.0, 0.0, 4.0, 6.0],
+        }
+    }
+
+    fn residual(shift: f64, x: &[f64], b: &[f64]) -> f64 {
+        let JacStore::Dense { a, .. } = jac3() else {
+            unreachable!()
+        };
+        (0..3)
+            .map(|i| {
+                let mx: f64 = (0..3)
+                    .map(|j| (if i == j { shift } else { 0.0 } - a[j * 3 + i]) * x[j])
+                    .sum();
+                (mx - b[i]).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn dense_and_sparse_solve_the_shifted_system() {
+        let b = [1.0, -2.0, 0.5];
+        let mut d = DenseLu::<f64>::new(3);
+        assert!(d.factor(10.0, &jac3()));
+        let mut x = b;
+        d.solve(&mut x);
+        assert!(residual(10.0, &x, &b) < 1e-14);
+
+        let pat =
+            Sparsity::from_entries(3, &[(0, 0), (2, 0), (0, 1), (1, 1), (1, 2), (2, 2)]).unwrap();
+        let JacStore::Dense { a, .. } = jac3() else {
+            unreachable!()
+        };
+        let mut vals = Vec::new();
+        for j in 0..3 {
+            for k in pat.col_ptr[j]..pat.col_ptr[j + 1] {
+                vals.push(a[j * 3 + pat.row_idx[k]]);
+            }
+        }
+        let js = JacStore::Sparse {
+            pattern: pat.clone(),
+            vals,
+        };
+        let mut s = SparseLu::<f64>::new(&pat).unwrap();
+        assert!(s.factor(10.0, &js));
+        let mut y = b;
+        s.solve(&mut y);
+        assert!(residual(10.0, &y, &b) < 1e-14);
+    }
+
+    #[test]
+    fn complex_shift_and_singular_detection() {
+        let mut d = DenseLu::<c64>::new(3);
+        assert!(d.factor(c64::new(2.0, 3.0), &jac3()));
+        let mut x = [c64::new(1.0, 0.0); 3];
+        d.solve(&mut x);
+        // (shift − J) x = 1 checked row by row.
+        let JacStore::Dense { a, .. } = jac3() else {
+            unreachable!()
+        };
+        for i in 0..3 {
+            let mut r = c64::new(0.0, 0.0);
+            for j in 0..3 {
+                let m = if i == j {
+                    c64::new(2.0, 3.0)
+                } else {
+                    c64::new(0.0, 0.0)
+                } - a[j * 3 + i];
+                r += m * x[j];
+            }
+            assert!((r - c64::new(1.0, 0.0)).norm() < 1e-14);
+        }
+        let zero = JacStore::Dense {
+            n: 2,
+            a: vec![0.0; 4],
+        };
+        assert!(!DenseLu::<f64>::new(2).factor(0.0, &zero));
+    }
+
+    #[test]
+    fn colouring_separates_columns_sharing_a_row() {
+        // Tridiagonal 10×10 needs exactly 3 colours.
+        let mut e = Vec::new();
+        for i in 0..10usize {
+            for j in i.saturating_sub(1)..(i + 2).min(10) {
+                e.push((i, j));
+            }
+        }
+        let p = Sparsity::from_entries(10, &e).unwrap();
+        let (col, k) = p.colouring();
+        assert_eq!(k, 3);
+        for i in 0..10 {
+            let cols: Vec<usize> = (0..10).filter(|&j| p.position(i, j).is_some()).collect();
+            for a in 0..cols.len() {
+                for b in a + 1..cols.len() {
+                    assert_ne!(col[cols[a]], col[cols[b]]);
+                }
+            }
+        }
+    }
+}
