@@ -4,7 +4,7 @@
 //!
 //! They share one core (`Base`): the Jacobian (analytic, finite differences, or
 //! coloured sparse finite differences), the factorised iteration matrix `c·I − J`
-//! (faer, dense or sparse, see [`LinearSolver`](crate::LinearSolver)), the error norm, and the step-size
+//! (faer, dense or sparse, see [`crate::LinearSolver`]), the error norm, and the step-size
 //! bookkeeping. Each family keeps its own stage equations, error estimate and dense
 //! output in its own file, as tableau data where the method is a Runge–Kutta method.
 
