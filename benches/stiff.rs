@@ -1,0 +1,629 @@
+//! Stiff benchmarks: Tangent's implicit methods on ROBER, HIRES, VDPOL, OREGO and
+//! BRUSS2D beside `diffsol` (BDF, ESDIRK34, TR-BDF2) in the same process run, and
+//! SUNDIALS CVODE (BDF with dense LU, or KLU for BRUSS2D) through the C harness of
+//! `shared/peers`, which this bench builds against Debian's SUNDIALS 6.4.1 static
+//! libraries (fetched with `apt-get download` into `target/cvode/` when absent).
+//!
+//! Protocol of `shared/peers`: atol = η·rtol, error `max |y − ref| / (|ref| + η)`,
+//! rtol 1e-4 … 1e-12 (BRUSS2D: 1e-4 … 1e-8), a warm-up then the median of complete
+//! solves; every solver gets the problem's analytic Jacobian (diffsol as J·v products,
+//! from which it assembles the matrix). Output: work-precision tables (error, time,
+//! rhs and Jacobian evaluations), the time of each solver at errors 1e-6 and 1e-10,
+//! Tangent's best against the fastest peer, `auto` against the best stiff method, and
+//! BRUSS2D's growth with N for dense and sparse LU. Written to `target/stiff.json`.
+//!
+//! `cargo bench --bench stiff` (`-- --quick` for rtol 1e-4, 1e-7, 1e-10 only;
+//! `-- --no-cvode` to skip the C harness; `-- --only rober,hires` to pick problems).
+
+mod common;
+
+use common::{measure, median, per_solver, summary, time_at, Out, Row, Run, Solver};
+use diffsol::{
+    FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations,
+    OdeSolverMethod, OdeSolverStopReason, Op, Vector,
+};
+use ode::problems::{self, Problem};
+use ode::{LinearSolver, Method, Options, Output};
+use std::cell::{Cell, RefCell};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+struct Tangent {
+    method: Method,
+    linear: LinearSolver,
+}
+
+impl Solver for Tangent {
+    fn name(&self) -> String {
+        match self.linear {
+            LinearSolver::Sparse => format!("tangent-{}-sparse", self.method.name()),
+            _ => format!("tangent-{}", self.method.name()),
+        }
+    }
+    fn run(&self, p: &Problem, rtol: f64, atol: f64) -> Run {
+        let mut o = Options::tol(rtol, atol);
+        o.linear = self.linear.clone();
+        o.max_steps = 100_000_000;
+        let s = ode::solve(
+            self.method,
+            p.full_system(),
+            p.t0,
+            p.y0.clone(),
+            p.t1,
+            &o,
+            Output::End,
+        )
+        .map_err(|f| f.error.to_string())?;
+        Ok(Out {
+            y: s.y[0].clone(),
+            rhs: s.stats.rhs_evals,
+            jac: s.stats.jac_evals,
+            lu: s.stats.lu_decomps,
+            steps: s.stats.accepted,
+        })
+    }
+}
+
+/// J·v from the problem's analytic Jacobian (dense, or sparse over its pattern).
+struct Jvp {
+    dense: RefCell<Vec<f64>>,
+    sparse: Option<(ode::Sparsity, RefCell<Vec<f64>>)>,
+}
+
+impl Jvp {
+    fn new(p: &Problem) -> Self {
+        let n = p.dim();
+        Jvp {
+            dense: RefCell::new(if p.jac.is_some() {
+                vec![0.0; n * n]
+            } else {
+                Vec::new()
+            }),
+            sparse: p.sparsity.map(|f| {
+                let s = f();
+                let nnz = s.nnz();
+                (s, RefCell::new(vec![0.0; nnz]))
+            }),
+        }
+    }
+    fn apply(&self, p: &Problem, t: f64, x: &[f64], v: &[f64], y: &mut [f64]) {
+        let n = x.len();
+        y.iter_mut().for_each(|e| *e = 0.0);
+        if let Some(j) = p.jac {
+            let mut a = self.dense.borrow_mut();
+            j(t, x, &mut a);
+            for c in 0..n {
+                for r in 0..n {
+                    y[r] += a[c * n + r] * v[c];
+                }
+            }
+        } else if let (Some(j), Some((pat, vals))) = (p.sparse_jac, &self.sparse) {
+            let mut vals = vals.borrow_mut();
+            j(t, x, &mut vals);
+            for c in 0..n {
+                for k in pat.col_ptr()[c]..pat.col_ptr()[c + 1] {
+                    y[pat.row_idx()[k]] += vals[k] * v[c];
+                }
+            }
+        }
+    }
+}
+
+fn step_to_end<'a, Eqn, S>(s: &mut S, t1: f64) -> Result<Vec<f64>, String>
+where
+    Eqn: OdeEquations<T = f64> + 'a,
+    S: OdeSolverMethod<'a, Eqn>,
+{
+    s.set_stop_time(t1).map_err(|e| e.to_string())?;
+    loop {
+        match s.step().map_err(|e| e.to_string())? {
+            OdeSolverStopReason::TstopReached => break,
+            OdeSolverStopReason::InternalTimestep => {}
+            OdeSolverStopReason::RootFound(..) => return Err("unexpected root".into()),
+        }
+    }
+    Ok(s.state().y.clone_as_vec())
+}
+
+struct Diffsol {
+    method: &'static str,
+    sparse: bool,
+}
+
+macro_rules! diffsol_run {
+    ($M:ty, $LS:ty, $p:expr, $method:expr, $rtol:expr, $atol:expr) => {{
+        let p: &Problem = $p;
+        let nf = Cell::new(0usize);
+        let jvp = Jvp::new(p);
+        let y0 = p.y0.clone();
+        let mut problem = OdeBuilder::<$M>::new()
+            .rtol($rtol)
+            .atol([$atol])
+            .rhs_implicit(
+                |x: &[f64], _q: &[f64], t: f64, y: &mut [f64]| {
+                    nf.set(nf.get() + 1);
+                    p.f(t, x, y)
+                },
+                |x: &[f64], _q: &[f64], t: f64, v: &[f64], y: &mut [f64]| jvp.apply(p, t, x, v, y),
+            )
+            .init(
+                |_q: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y0),
+                p.dim(),
+            )
+            .build()
+            .map_err(|e| e.to_string())?;
+        problem.ode_options.max_number_timesteps = 100_000_000;
+        let y = match $method {
+            "bdf" => step_to_end(&mut problem.bdf::<$LS>().map_err(|e| e.to_string())?, p.t1)?,
+            "esdirk34" => step_to_end(
+                &mut problem.esdirk34::<$LS>().map_err(|e| e.to_string())?,
+                p.t1,
+            )?,
+            "tr_bdf2" => step_to_end(
+                &mut problem.tr_bdf2::<$LS>().map_err(|e| e.to_string())?,
+                p.t1,
+            )?,
+            m => return Err(format!("unknown diffsol method {m}")),
+        };
+        let jac = problem.eqn.rhs().statistics().number_of_matrix_evals;
+        Ok(Out {
+            y,
+            rhs: nf.get(),
+            jac,
+            ..Out::default()
+        })
+    }};
+}
+
+impl Solver for Diffsol {
+    fn name(&self) -> String {
+        format!(
+            "diffsol-{}{}",
+            self.method,
+            if self.sparse { "-sparse" } else { "" }
+        )
+    }
+    fn run(&self, p: &Problem, rtol: f64, atol: f64) -> Run {
+        if self.sparse {
+            diffsol_run!(
+                FaerSparseMat<f64>,
+                FaerSparseLU<f64>,
+                p,
+                self.method,
+                rtol,
+                atol
+            )
+        } else {
+            diffsol_run!(
+                NalgebraMat<f64>,
+                NalgebraLU<f64>,
+                p,
+                self.method,
+                rtol,
+                atol
+            )
+        }
+    }
+}
+
+// ------------------------------------------------------------------ CVODE (C harness)
+
+/// Builds `shared/peers/cvode` against Debian's SUNDIALS static libraries; the path of
+/// the binary, or why it could not be built.
+fn build_cvode() -> Result<PathBuf, String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let src = root.join("../shared/peers/cvode");
+    if !src.join("bench_cvode.c").exists() {
+        return Err(format!("no harness source at {}", src.display()));
+    }
+    let dir = root.join("target/cvode");
+    let bin = dir.join("bench_cvode");
+    if bin.exists() {
+        return Ok(bin);
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let sysroot = dir.join("root");
+    let lib = sysroot.join("usr/lib/x86_64-linux-gnu");
+    let (inc, libdir) = if Path::new("/usr/include/cvode/cvode.h").exists() {
+        (
+            PathBuf::from("/usr/include"),
+            PathBuf::from("/usr/lib/x86_64-linux-gnu"),
+        )
+    } else {
+        if !lib.join("libsundials_cvode.a").exists() {
+            // Debian's libsundials-dev does not install here (its MPI/HDF5 dependencies
+            // clash with the machine's libcurl), but its static libraries are all the
+            // harness needs: fetch the packages and unpack them.
+            let pkgs = [
+                "libsundials-dev",
+                "libsundials-cvode6",
+                "libsundials-nvecserial6",
+                "libsundials-sunlinsol3",
+                "libsundials-sunmatrix4",
+            ];
+            let st = Command::new("apt-get")
+                .arg("download")
+                .args(pkgs)
+                .current_dir(&dir)
+                .status()
+                .map_err(|e| format!("apt-get: {e}"))?;
+            if !st.success() {
+                return Err("apt-get download of Debian's SUNDIALS packages failed".into());
+            }
+            for e in std::fs::read_dir(&dir)
+                .map_err(|e| e.to_string())?
+                .flatten()
+            {
+                if e.path().extension().is_some_and(|x| x == "deb") {
+                    Command::new("dpkg")
+                        .arg("-x")
+                        .arg(e.path())
+                        .arg(&sysroot)
+                        .status()
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+        }
+        (sysroot.join("usr/include"), lib.clone())
+    };
+    if !Path::new("/usr/include/suitesparse/klu.h").exists() {
+        return Err("KLU headers missing: apt-get install libsuitesparse-dev".into());
+    }
+    let a = |n: &str| libdir.join(format!("libsundials_{n}.a"));
+    let st = Command::new("gcc")
+        .args(["-O2", "-march=native", "-o"])
+        .arg(&bin)
+        .arg(src.join("bench_cvode.c"))
+        .arg(src.join("problems.c"))
+        .arg(format!("-I{}", inc.display()))
+        .arg("-I/usr/include/suitesparse")
+        .args(
+            [
+                "cvode",
+                "sunlinsolklu",
+                "sunlinsoldense",
+                "sunmatrixsparse",
+                "sunmatrixdense",
+                "sunnonlinsolnewton",
+                "sunnonlinsolfixedpoint",
+                "nvecserial",
+            ]
+            .map(a),
+        )
+        .args(["-lklu", "-lm"])
+        .status()
+        .map_err(|e| format!("gcc: {e}"))?;
+    if st.success() {
+        Ok(bin)
+    } else {
+        Err("gcc failed to build the CVODE harness".into())
+    }
+}
+
+/// Runs the harness (it applies the same protocol itself) and turns its JSON lines
+/// into rows, with the error computed here against our reference.
+fn cvode_rows(bin: &Path, solver: &str, p: &Problem, rtols: &[f64]) -> Vec<Row> {
+    let pname = p.name.to_uppercase();
+    let list: Vec<String> = rtols.iter().map(|r| format!("{r:e}")).collect();
+    let out = Command::new(bin)
+        .args([solver, &pname, &format!("{}", p.eta), &list.join(",")])
+        .output();
+    let mut rows = Vec::new();
+    let Ok(out) = out else {
+        return rows;
+    };
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else {
+            continue;
+        };
+        let y: Vec<f64> = v["y"]
+            .as_array()
+            .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+            .unwrap_or_default();
+        let ok = v["status"] == "ok";
+        let num = |k: &str| v[k].as_u64().unwrap_or(0) as usize;
+        rows.push(Row {
+            solver: format!("cvode-{solver}"),
+            problem: p.name.to_string(),
+            rtol: v["rtol"].as_f64().unwrap_or(f64::NAN),
+            error: if ok {
+                p.error(&y).unwrap_or(f64::NAN)
+            } else {
+                f64::NAN
+            },
+            seconds: v["t_median_s"].as_f64().unwrap_or(f64::NAN),
+            out: Out {
+                y,
+                rhs: num("nfev"),
+                jac: num("njev"),
+                lu: num("nlu"),
+                steps: num("steps"),
+            },
+            status: if ok {
+                "ok".into()
+            } else {
+                v["status"].as_str().unwrap_or("failed").to_string()
+            },
+        });
+    }
+    rows
+}
+
+fn print_table(rows: &[Row], problem: &str) {
+    println!("\n## {problem}\n\n| solver | rtol | error | ms | rhs | jac | lu | steps |\n|---|---|---|---|---|---|---|---|");
+    for r in rows.iter().filter(|r| r.problem == problem) {
+        if r.status == "ok" {
+            println!(
+                "| {} | {:.0e} | {:.2e} | {:.4} | {} | {} | {} | {} |",
+                r.solver,
+                r.rtol,
+                r.error,
+                r.seconds * 1e3,
+                r.out.rhs,
+                r.out.jac,
+                r.out.lu,
+                r.out.steps
+            );
+        } else {
+            println!("| {} | {:.0e} | {} | | | | | |", r.solver, r.rtol, r.status);
+        }
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let no_cvode = args.iter().any(|a| a == "--no-cvode");
+    let only: Option<Vec<String>> = args
+        .iter()
+        .position(|a| a == "--only")
+        .and_then(|i| args.get(i + 1))
+        .map(|s| s.split(',').map(|x| x.to_lowercase()).collect());
+    let dense_rtols: Vec<f64> = if quick {
+        vec![1e-4, 1e-7, 1e-10]
+    } else {
+        (4..=12).map(|k| 10f64.powi(-k)).collect()
+    };
+    let sparse_rtols: Vec<f64> = if quick {
+        vec![1e-4, 1e-6, 1e-8]
+    } else {
+        (4..=8).map(|k| 10f64.powi(-k)).collect()
+    };
+    let cvode = if no_cvode {
+        Err("--no-cvode".to_string())
+    } else {
+        build_cvode()
+    };
+    if let Err(e) = &cvode {
+        println!("CVODE not run: {e}");
+    }
+
+    let tangent_dense: Vec<Box<dyn Solver>> = [
+        "radau5",
+        "bdf",
+        "ndf",
+        "rodas5p",
+        "sdirk4",
+        "kvaerno4",
+        "tr-bdf2",
+        "rosenbrock23",
+        "auto",
+    ]
+    .iter()
+    .map(|m| {
+        Box::new(Tangent {
+            method: Method::by_name(m).unwrap(),
+            linear: LinearSolver::Dense,
+        }) as Box<dyn Solver>
+    })
+    .collect();
+    let diffsol_dense: Vec<Box<dyn Solver>> = ["bdf", "esdirk34", "tr_bdf2"]
+        .iter()
+        .map(|m| {
+            Box::new(Diffsol {
+                method: m,
+                sparse: false,
+            }) as Box<dyn Solver>
+        })
+        .collect();
+    let tangent_sparse: Vec<Box<dyn Solver>> = ["bdf", "radau5", "sdirk4"]
+        .iter()
+        .map(|m| {
+            Box::new(Tangent {
+                method: Method::by_name(m).unwrap(),
+                linear: LinearSolver::Sparse,
+            }) as Box<dyn Solver>
+        })
+        .collect();
+    let diffsol_sparse: Vec<Box<dyn Solver>> = ["bdf", "esdirk34"]
+        .iter()
+        .map(|m| {
+            Box::new(Diffsol {
+                method: m,
+                sparse: true,
+            }) as Box<dyn Solver>
+        })
+        .collect();
+
+    let want = |name: &str| only.as_ref().is_none_or(|o| o.iter().any(|x| x == name));
+    let mut rows: Vec<Row> = Vec::new();
+    let mut problems_run: Vec<&'static str> = Vec::new();
+    let mut ours: Vec<String> = Vec::new();
+    let mut peers: Vec<String> = Vec::new();
+    let small = [
+        problems::rober_problem(),
+        problems::hires_problem(),
+        problems::vdpol_problem(),
+        problems::orego_problem(),
+    ];
+    for p in small.iter().filter(|p| want(p.name)) {
+        problems_run.push(p.name);
+        for s in tangent_dense.iter().chain(&diffsol_dense) {
+            let mut too_slow = false;
+            for &rtol in &dense_rtols {
+                if too_slow {
+                    continue;
+                }
+                let r = measure(s.as_ref(), p, rtol);
+                too_slow = r.seconds > 8.0;
+                eprintln!(
+                    "{:<10} {:<24} rtol {rtol:.0e}: err {:.2e} {:.4} ms {}",
+                    p.name,
+                    r.solver,
+                    r.error,
+                    r.seconds * 1e3,
+                    r.status
+                );
+                rows.push(r);
+            }
+        }
+        if let Ok(bin) = &cvode {
+            rows.extend(cvode_rows(bin, "bdf-dense", p, &dense_rtols));
+        }
+    }
+    for n in [16usize, 32, 64] {
+        let p = problems::bruss2d_problem(n).expect("built-in size");
+        if !want(p.name) && !want("bruss2d") {
+            continue;
+        }
+        problems_run.push(p.name);
+        for s in tangent_sparse.iter().chain(&diffsol_sparse) {
+            let mut too_slow = false;
+            for &rtol in &sparse_rtols {
+                if too_slow {
+                    continue;
+                }
+                let r = measure(s.as_ref(), &p, rtol);
+                too_slow = r.seconds > 8.0;
+                eprintln!(
+                    "{:<10} {:<24} rtol {rtol:.0e}: err {:.2e} {:.4} ms {}",
+                    p.name,
+                    r.solver,
+                    r.error,
+                    r.seconds * 1e3,
+                    r.status
+                );
+                rows.push(r);
+            }
+        }
+        if let Ok(bin) = &cvode {
+            rows.extend(cvode_rows(bin, "bdf-klu-amd", &p, &sparse_rtols));
+        }
+    }
+    for s in tangent_dense.iter().chain(&tangent_sparse) {
+        ours.push(s.name());
+    }
+    for s in diffsol_dense.iter().chain(&diffsol_sparse) {
+        peers.push(s.name());
+    }
+    peers.push("cvode-bdf-dense".into());
+    peers.push("cvode-bdf-klu-amd".into());
+
+    for p in &problems_run {
+        print_table(&rows, p);
+    }
+    let summ = summary(&rows, &problems_run, &[1e-6, 1e-10], &ours, &peers);
+    let mut all = ours.clone();
+    all.extend(peers.iter().cloned());
+    per_solver(&rows, &problems_run, &all, 1e-6);
+
+    // auto against the best stiff method alone, at error 1e-6.
+    println!("\nauto against the best single stiff method (error 1e-6):");
+    let mut auto_json = Vec::new();
+    for p in problems_run.iter().filter(|p| !p.starts_with("bruss")) {
+        let at = |name: &str| {
+            let rs: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.problem == *p && r.solver == name)
+                .collect();
+            time_at(&rs, 1e-6)
+        };
+        let best = ours
+            .iter()
+            .filter(|n| !n.ends_with("auto") && !n.ends_with("-sparse"))
+            .filter_map(|n| at(n).map(|t| (n.clone(), t.0)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let (Some((auto_t, _)), Some((bn, bt))) = (at("tangent-auto"), best) {
+            println!(
+                "  {p:<8} auto {:.4} ms, {bn} {:.4} ms: {:.2}x",
+                auto_t * 1e3,
+                bt * 1e3,
+                auto_t / bt
+            );
+            auto_json.push(serde_json::json!({"problem": p, "auto_ms": auto_t * 1e3, "best": bn, "best_ms": bt * 1e3, "ratio": auto_t / bt}));
+        }
+    }
+
+    // BRUSS2D growth with N: dense vs sparse LU at rtol 1e-6 (BDF).
+    println!("\nBRUSS2D, tangent-bdf at rtol 1e-6: seconds by N (n = 2N²)");
+    let mut scale = Vec::new();
+    if want("bruss2d") || only.is_none() {
+        let ns: &[usize] = if quick {
+            &[16, 32, 64]
+        } else {
+            &[16, 32, 64, 128]
+        };
+        for &n in ns {
+            let p = problems::bruss2d_problem(n).expect("built-in size");
+            let mut line = serde_json::json!({"N": n, "n": 2 * n * n});
+            for (label, lin) in [
+                ("sparse", LinearSolver::Sparse),
+                ("dense", LinearSolver::Dense),
+            ] {
+                // A dense n×n LU costs 2n³/3 flops and 8n² bytes: run it up to n = 2048.
+                if lin == LinearSolver::Dense && n > 32 {
+                    let gb = 8.0 * (2 * n * n) as f64 * (2 * n * n) as f64 / 1e9;
+                    println!("  N={n:<4} {label:<6} not run: the iteration matrix alone is {gb:.1} GB and each LU ~{:.0e} flops", 2.0 / 3.0 * ((2 * n * n) as f64).powi(3));
+                    continue;
+                }
+                let s = Tangent {
+                    method: Method::by_name("bdf").unwrap(),
+                    linear: lin,
+                };
+                let mut times = Vec::new();
+                let mut err = f64::NAN;
+                for _ in 0..if n >= 64 { 1 } else { 3 } {
+                    let t = Instant::now();
+                    let r = s.run(&p, 1e-6, 1e-6);
+                    times.push(t.elapsed().as_secs_f64());
+                    if let (Ok(o), Some(_)) = (&r, &p.reference) {
+                        err = p.error(&o.y).unwrap_or(f64::NAN);
+                    }
+                }
+                let t = median(&mut times);
+                println!("  N={n:<4} {label:<6} {t:.3} s  (error {err:.1e})");
+                line[label] = serde_json::json!(t);
+            }
+            scale.push(line);
+        }
+        // Fitted exponent p in t ~ n^p over the sparse runs.
+        let pts: Vec<(f64, f64)> = scale
+            .iter()
+            .filter_map(|l| Some(((l["n"].as_f64()?).ln(), l["sparse"].as_f64()?.ln())))
+            .collect();
+        if pts.len() >= 2 {
+            let m = pts.len() as f64;
+            let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+            let (mx, my) = (sx / m, sy / m);
+            let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+                / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+            println!("  sparse: time grows as n^{slope:.2}");
+        }
+    }
+
+    let json = serde_json::json!({
+        "protocol": "atol = eta*rtol; err = max|y - ref|/(|ref| + eta); median of complete solves after a warm-up (shared/peers)",
+        "cvode": match &cvode { Ok(_) => "run".to_string(), Err(e) => format!("not run: {e}") },
+        "summary": summ,
+        "auto": auto_json,
+        "bruss2d_scaling": scale,
+        "runs": rows.iter().map(Row::json).collect::<Vec<_>>(),
+    });
+    let _ = std::fs::create_dir_all("target");
+    let _ = std::fs::write(
+        "target/stiff.json",
+        serde_json::to_string_pretty(&json).unwrap_or_default(),
+    );
+    println!("\nwrote target/stiff.json");
+}
