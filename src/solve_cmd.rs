@@ -33,7 +33,8 @@ pub struct SolveArgs {
     /// A built-in reference problem (aren, plei, decay, rotation, oscillator).
     #[arg(long)]
     pub problem: Option<String>,
-    /// Method name (see `tangent methods`). `auto` picks tsit5 until the stiff solvers land.
+    /// Method name (see `tangent methods`); `auto` starts with dopri5 and switches to a
+    /// stiff method (and back) when stiffness is detected.
     #[arg(long)]
     pub method: Option<String>,
     /// Fixed step (or the first step of an adaptive method).
@@ -215,6 +216,37 @@ impl Typed {
             .collect()
     }
 
+    /// The equations as an [`ode::System`] with their symbolic Jacobian (each ∂fᵢ/∂xⱼ
+    /// differentiated and simplified once; entries that vanish identically form the
+    /// sparsity pattern), and autonomy read off whether `t` occurs.
+    pub(crate) fn jacobian_system(&self) -> TypedSystem<'_> {
+        let n = self.names.len();
+        let tslot = n + self.params.len();
+        let mut entries = Vec::new();
+        let mut dexprs = Vec::new();
+        for j in 0..n {
+            for (i, e) in self.exprs.iter().enumerate() {
+                if e.uses(j) {
+                    let d = e.derivative(j);
+                    if !matches!(d, Expr::Num(v) if v == 0.0) {
+                        entries.push((i, j));
+                        dexprs.push(d);
+                    }
+                }
+            }
+        }
+        let mut slots = vec![0.0; tslot + 1];
+        slots[n..tslot].copy_from_slice(&self.params);
+        TypedSystem {
+            typed: self,
+            pattern: ode::Sparsity::from_entries(n, &entries).ok(),
+            entries,
+            dexprs,
+            slots,
+            autonomous: !self.exprs.iter().any(|e| e.uses(tslot)),
+        }
+    }
+
     /// The right-hand side: writes the state, params and t into one slot vector that
     /// lives in the closure (allocated once).
     pub(crate) fn system(&self) -> impl FnMut(f64, &Vec<f64>, &mut Vec<f64>) + '_ {
@@ -228,6 +260,63 @@ impl Typed {
             for (d, e) in dx.iter_mut().zip(&self.exprs) {
                 *d = e.eval(&slots);
             }
+        }
+    }
+}
+
+/// Typed equations with their symbolic Jacobian, for the implicit methods.
+pub(crate) struct TypedSystem<'a> {
+    typed: &'a Typed,
+    /// (row, col) of each non-zero entry, column by column (the pattern's order).
+    entries: Vec<(usize, usize)>,
+    dexprs: Vec<Expr>,
+    pattern: Option<ode::Sparsity>,
+    slots: Vec<f64>,
+    autonomous: bool,
+}
+
+impl TypedSystem<'_> {
+    fn load(&mut self, t: f64, x: &[f64]) {
+        let n = x.len();
+        self.slots[..n].copy_from_slice(x);
+        let last = self.slots.len() - 1;
+        self.slots[last] = t;
+    }
+}
+
+impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
+    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+        self.load(t, x);
+        for (d, e) in dx.iter_mut().zip(&self.typed.exprs) {
+            *d = e.eval(&self.slots);
+        }
+    }
+    fn has_jacobian(&self) -> bool {
+        true
+    }
+    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) {
+        self.load(t, x);
+        let n = x.len();
+        jac.iter_mut().for_each(|v| *v = 0.0);
+        for (&(i, j), d) in self.entries.iter().zip(&self.dexprs) {
+            jac[j * n + i] = d.eval(&self.slots);
+        }
+    }
+    fn is_autonomous(&self) -> bool {
+        self.autonomous
+    }
+    fn sparsity(&self) -> Option<ode::Sparsity> {
+        self.pattern.clone()
+    }
+    fn has_sparse_jacobian(&self) -> bool {
+        self.pattern.is_some()
+    }
+    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) {
+        // `entries` is column by column with rows increasing within a column (the loop
+        // order above), which is the pattern's own order.
+        self.load(t, x);
+        for (v, d) in values.iter_mut().zip(&self.dexprs) {
+            *v = d.eval(&self.slots);
         }
     }
 }
@@ -268,12 +357,7 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
     let t1_in = a.t1.or(file.t1);
 
     let method_name = a.method.clone().unwrap_or_else(|| "auto".into());
-    let method = if method_name == "auto" {
-        Method::by_name("tsit5")
-    } else {
-        Method::by_name(&method_name)
-    }
-    .map_err(|e| bad(e.to_string()))?;
+    let method = Method::by_name(&method_name).map_err(|e| bad(e.to_string()))?;
 
     let mut opts = Options::<f64>::default();
     if let Some(r) = a.rtol {
@@ -315,7 +399,7 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
             let t1 = t1_in.unwrap_or(p.t1);
             let output = output_spec(&a, t0, t1)?;
             let start = Instant::now();
-            let res = ode::solve(method, p.system(), t0, p.y0.clone(), t1, &opts, output);
+            let res = ode::solve(method, p.full_system(), t0, p.y0.clone(), t1, &opts, output);
             finish(&a, &p.names, method.name(), res, start)
         }
         (None, false) => {
@@ -325,7 +409,7 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
             let t1 = t1_in.ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
             let output = output_spec(&a, t0, t1)?;
             let start = Instant::now();
-            let res = ode::solve(method, typed.system(), t0, y0, t1, &opts, output);
+            let res = ode::solve(method, typed.jacobian_system(), t0, y0, t1, &opts, output);
             finish(&a, &typed.names, method.name(), res, start)
         }
     }
@@ -394,7 +478,10 @@ fn finish(
             "status": if err.is_some() { "error" } else { "ok" },
             "method": method, "t": sol.t, "y": y,
             "stats": {"rhs_evals": s.rhs_evals, "jac_evals": s.jac_evals, "lu_decomps": s.lu_decomps,
-                      "steps": s.steps, "accepted": s.accepted, "rejected": s.rejected, "wall_seconds": wall},
+                      "steps": s.steps, "accepted": s.accepted, "rejected": s.rejected,
+                      "newton_iters": s.newton_iters, "newton_failures": s.newton_failures,
+                      "switches": sol.switches.iter().map(|(t, m)| serde_json::json!({"t": t, "to": m})).collect::<Vec<_>>(),
+                      "stiff_steps": s.stiff_steps, "wall_seconds": wall},
         });
         if let Some(e) = &err {
             doc["error"] = e.to_string().into();

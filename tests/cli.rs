@@ -191,9 +191,32 @@ fn methods_json_lists_every_method() {
         "vern7",
         "vern9",
         "dop853",
+        "symplectic-euler",
+        "velocity-verlet",
+        "yoshida4",
+        "backward-euler",
+        "trapezoid",
+        "implicit-midpoint",
+        "tr-bdf2",
+        "sdirk4",
+        "kvaerno4",
+        "radau5",
+        "bdf",
+        "ndf",
+        "rosenbrock23",
+        "rodas5p",
+        "auto",
     ] {
         assert!(names.contains(&n), "{n} missing");
     }
+    let radau = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == "radau5")
+        .unwrap();
+    assert_eq!(radau["implicit"], true);
+    assert_eq!(radau["order"], 5);
     for m in v.as_array().unwrap() {
         assert!(
             m["family"].is_string()
@@ -512,4 +535,112 @@ fn lecture_figures_are_written() {
         assert!(svg.starts_with("<svg") && svg.contains("polyline"), "{fig}");
     }
     let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn solve_defaults_to_auto_which_switches_on_a_stiff_equation() {
+    // x' = −1000 (x − cos t): stiff after a short transient; the exact solution is
+    // x = (1e6 cos t + 1e3 sin t)/(1e6 + 1) − 1e6/(1e6 + 1)·e^{−1000t}.
+    let v = json_ok(&[
+        "solve",
+        "--eq",
+        "x' = -1000*(x - cos(t))",
+        "--init",
+        "x=0",
+        "--t1",
+        "10",
+        "--rtol",
+        "1e-8",
+        "--atol",
+        "1e-10",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["method"], "auto");
+    let x = v["y"]["x"][0].as_f64().unwrap();
+    let exact = (1e6 * 10f64.cos() + 1e3 * 10f64.sin()) / (1e6 + 1.0);
+    assert!((x - exact).abs() < 1e-7, "{x} vs {exact}");
+    let sw = v["stats"]["switches"].as_array().unwrap();
+    assert_eq!(sw[0]["to"], "rodas5p");
+    assert!(sw[0]["t"].as_f64().unwrap() < 0.1);
+    // A stability-limited dopri5 would need ~3e3 steps for t = 10.
+    assert!(
+        v["stats"]["accepted"].as_u64().unwrap() < 500,
+        "{}",
+        v["stats"]
+    );
+}
+
+#[test]
+fn typed_equations_get_their_symbolic_jacobian() {
+    // ROBER typed in: radau5 with the symbolic Jacobian needs no finite-difference
+    // columns, so rhs evaluations stay at (1 + 3·Newton iterations + error checks).
+    let v = json_ok(&[
+        "solve",
+        "--eq",
+        "y1' = -0.04*y1 + 1e4*y2*y3",
+        "--eq",
+        "y2' = 0.04*y1 - 1e4*y2*y3 - 3e7*y2^2",
+        "--eq",
+        "y3' = 3e7*y2^2",
+        "--init",
+        "y1=1,y2=0,y3=0",
+        "--t1",
+        "40",
+        "--method",
+        "radau5",
+        "--rtol",
+        "1e-8",
+        "--atol",
+        "1e-14",
+        "--format",
+        "json",
+    ]);
+    let st = &v["stats"];
+    let (rhs, newton, jac) = (
+        st["rhs_evals"].as_u64().unwrap(),
+        st["newton_iters"].as_u64().unwrap(),
+        st["jac_evals"].as_u64().unwrap(),
+    );
+    assert!(jac > 0);
+    assert!(
+        rhs < 3 * newton + 2 * st["steps"].as_u64().unwrap() + 10,
+        "{st}"
+    );
+    let y1 = v["y"]["y1"][0].as_f64().unwrap();
+    assert!(
+        (y1 - 0.7158270687194038).abs() < 1e-6 * 0.72,
+        "y1(40) = {y1}"
+    );
+}
+
+#[test]
+fn built_in_stiff_problem_with_radau5() {
+    let v = json_ok(&[
+        "solve",
+        "--problem",
+        "rober",
+        "--method",
+        "radau5",
+        "--rtol",
+        "1e-8",
+        "--atol",
+        "1e-14",
+        "--format",
+        "json",
+    ]);
+    let y = &v["y"];
+    let got = [
+        y["y1"][0].as_f64().unwrap(),
+        y["y2"][0].as_f64().unwrap(),
+        y["y3"][0].as_f64().unwrap(),
+    ];
+    let reference = [
+        0.2083340149701255e-7,
+        0.8333360770334713e-13,
+        0.9999999791665050,
+    ];
+    for (g, r) in got.iter().zip(reference) {
+        assert!((g - r).abs() / (r.abs() + 1e-6) < 1e-6, "{g} vs {r}");
+    }
 }

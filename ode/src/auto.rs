@@ -3,9 +3,9 @@
 //!
 //! Stiffness is detected as in Hairer's DOPRI5: after each accepted explicit step,
 //! h·ρ with ρ = ‖k₇ − k₆‖/‖y₇ − y₆‖ (two stages at t + h) estimates h·|λ_max|; when it
-//! exceeds the method's real stability boundary (3.3 for DOPRI5) on 15 steps without 6
-//! non-stiff steps in between, the step size is limited by stability, not accuracy,
-//! and the stiff method takes over. While stiff, h·ρ(J) is measured with the Jacobian
+//! exceeds 1.2 (DOPRI5's real stability boundary is 3.3; see `BOUNDARY` for why the
+//! threshold sits lower) on 15 steps without 6 non-stiff steps in between, the step size is limited by stability,
+//! not accuracy, and the stiff method takes over. While stiff, h·ρ(J) is measured with the Jacobian
 //! the stiff method already holds (power iteration); after 20 consecutive steps with
 //! h·ρ below 1, an explicit step of the same size would be stable and cheaper, and
 //! DOPRI5 resumes. Every switch is recorded with its time.
@@ -15,8 +15,13 @@ use crate::implicit::{Implicit, ImplicitScheme, BDF, RODAS5P_SCHEME};
 use crate::integrator::Explicit;
 use crate::{Real, SolveError, State, Stats, System};
 
-/// DOPRI5's real-axis stability boundary, rounded down (it is 3.3066).
-const BOUNDARY: f64 = 3.25;
+/// The h·ρ above which a DOPRI5 step counts as stiff. Hairer's DOPRI5 uses 3.25, just
+/// below the real stability boundary (3.31); but a PI-controlled step that stability
+/// limits settles below the boundary (h·ρ ≈ 2.7–3.0 at loose tolerances, ≈ 1.3 at rtol
+/// 1e-8 on x' = −1000(x − cos t), where the embedded estimate of the damped transients
+/// sets the step). Non-stiff problems stay lower (AREN at rtol 1e-6: median 0.22, 95%
+/// below 0.71); 15 such steps without 6 calm ones in between are needed to switch.
+const BOUNDARY: f64 = 1.2;
 const STIFF_STEPS_TO_SWITCH: usize = 15;
 const NONSTIFF_RESET: usize = 6;
 const NONSTIFF_STEPS_TO_SWITCH: usize = 20;

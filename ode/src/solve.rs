@@ -142,6 +142,8 @@ pub struct Solution<T, S> {
     pub stats: Stats,
     /// Name of the method used.
     pub method: &'static str,
+    /// Where `auto` switched method: (t, the method it switched to). Empty otherwise.
+    pub switches: Vec<(T, &'static str)>,
 }
 
 /// A failed solve: the error and everything computed before it.
@@ -196,6 +198,7 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
         events: Vec::new(),
         stats: Stats::default(),
         method: name,
+        switches: Vec::new(),
     };
     let fail = |error, sol| Failure {
         error,
@@ -266,6 +269,7 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
         }
         if let Err(e) = it.step() {
             sol.stats = it.stats();
+            sol.switches = it.switches().to_vec();
             return Err(fail(e, sol));
         }
         let (ta, tb) = (it.t_prev(), it.t());
@@ -294,10 +298,12 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
                         sol.y.push(it.y().clone());
                     }
                     sol.stats = it.stats();
+                    sol.switches = it.switches().to_vec();
                     return Ok(sol);
                 }
                 Err(e) => {
                     sol.stats = it.stats();
+                    sol.switches = it.switches().to_vec();
                     return Err(fail(e, sol));
                 }
             }
@@ -321,6 +327,7 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
         sol.y.push(it.y().clone());
     }
     sol.stats = it.stats();
+    sol.switches = it.switches().to_vec();
     Ok(sol)
 }
 
