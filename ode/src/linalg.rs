@@ -219,6 +219,8 @@ pub(crate) trait Elem:
     + std::ops::Neg<Output = Self>
     + std::ops::Add<Output = Self>
     + std::ops::AddAssign
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
 {
     fn mag(self) -> f64;
 }
@@ -228,8 +230,9 @@ impl Elem for f64 {
     }
 }
 impl Elem for c64 {
+    /// |re| + |im|: LAPACK's cabs1, enough to choose pivots and far cheaper than hypot.
     fn mag(self) -> f64 {
-        self.norm()
+        self.re.abs() + self.im.abs()
     }
 }
 
@@ -434,8 +437,112 @@ impl<E: Elem> ShiftedSolver<E> for SparseLu<E> {
     }
 }
 
+/// Partial-pivoting LU for small dense matrices, by hand: below n = 16 faer's
+/// blocked, SIMD-dispatched kernels spend more time in call overhead than in
+/// arithmetic (measured: 45% of a whole HIRES Radau5 solve, n = 8).
+pub(crate) struct SmallLu<E: Elem> {
+    n: usize,
+    m: Vec<E>,
+    piv: Vec<usize>,
+}
+
+/// Largest dimension factored by [`SmallLu`] rather than faer.
+pub(crate) const SMALL: usize = 16;
+
+impl<E: Elem> SmallLu<E> {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            n,
+            m: vec![E::from(0.0); n * n],
+            piv: vec![0; n],
+        }
+    }
+}
+
+impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
+    fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
+        let n = self.n;
+        match jac {
+            JacStore::Dense { a, .. } => {
+                for (m, &j) in self.m.iter_mut().zip(a) {
+                    *m = -E::from(j);
+                }
+            }
+            JacStore::Sparse { pattern, vals } => {
+                self.m.iter_mut().for_each(|m| *m = E::from(0.0));
+                for j in 0..n {
+                    for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                        self.m[j * n + pattern.row_idx[k]] = -E::from(vals[k]);
+                    }
+                }
+            }
+        }
+        for i in 0..n {
+            self.m[i * n + i] += shift;
+        }
+        let m = &mut self.m;
+        for k in 0..n {
+            // Pivot: the largest entry of column k at or below the diagonal.
+            let mut p = k;
+            let mut best = m[k * n + k].mag();
+            for i in k + 1..n {
+                let v = m[k * n + i].mag();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            if best == 0.0 || !best.is_finite() {
+                return false;
+            }
+            self.piv[k] = p;
+            if p != k {
+                for j in 0..n {
+                    m.swap(j * n + k, j * n + p);
+                }
+            }
+            let d = m[k * n + k];
+            for i in k + 1..n {
+                let l = m[k * n + i] / d;
+                m[k * n + i] = l;
+            }
+            for j in k + 1..n {
+                let u = m[j * n + k];
+                if u.mag() != 0.0 {
+                    for i in k + 1..n {
+                        let l = m[k * n + i];
+                        m[j * n + i] = m[j * n + i] - l * u;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    fn solve(&mut self, b: &mut [E]) {
+        let (n, m) = (self.n, &self.m);
+        for k in 0..n {
+            b.swap(k, self.piv[k]);
+        }
+        for j in 0..n {
+            let bj = b[j];
+            for i in j + 1..n {
+                b[i] = b[i] - m[j * n + i] * bj;
+            }
+        }
+        for j in (0..n).rev() {
+            b[j] = b[j] / m[j * n + j];
+            let bj = b[j];
+            for i in 0..j {
+                b[i] = b[i] - m[j * n + i] * bj;
+            }
+        }
+    }
+}
+
 /// Either storage, behind one type (no dynamic dispatch in the hot loop).
 pub(crate) enum Lu<E: Elem> {
+    Small(SmallLu<E>),
     Dense(DenseLu<E>),
     Sparse(Box<SparseLu<E>>),
 }
@@ -443,18 +550,21 @@ pub(crate) enum Lu<E: Elem> {
 impl<E: Elem> Lu<E> {
     pub(crate) fn for_jacobian(jac: &JacStore) -> Result<Self, SolveError> {
         Ok(match jac {
+            JacStore::Dense { n, .. } if *n <= SMALL => Lu::Small(SmallLu::new(*n)),
             JacStore::Dense { n, .. } => Lu::Dense(DenseLu::new(*n)),
             JacStore::Sparse { pattern, .. } => Lu::Sparse(Box::new(SparseLu::new(pattern)?)),
         })
     }
     pub(crate) fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
         match self {
+            Lu::Small(d) => d.factor(shift, jac),
             Lu::Dense(d) => d.factor(shift, jac),
             Lu::Sparse(s) => s.factor(shift, jac),
         }
     }
     pub(crate) fn solve(&mut self, b: &mut [E]) {
         match self {
+            Lu::Small(d) => d.solve(b),
             Lu::Dense(d) => d.solve(b),
             Lu::Sparse(s) => s.solve(b),
         }
@@ -516,6 +626,47 @@ mod tests {
         let mut y = b;
         s.solve(&mut y);
         assert!(residual(10.0, &y, &b) < 1e-14);
+    }
+
+    #[test]
+    fn small_lu_agrees_with_faer() {
+        // A 7×7 matrix needing row exchanges, real and complex shifts.
+        let n = 7;
+        let a: Vec<f64> = (0..n * n)
+            .map(|k| ((k * 37 % 11) as f64 - 5.0) * if k % 3 == 0 { 10.0 } else { 1.0 })
+            .collect();
+        let jac = JacStore::Dense { n, a };
+        let b: Vec<f64> = (0..n).map(|i| i as f64 - 2.5).collect();
+        let (mut s, mut d) = (SmallLu::<f64>::new(n), DenseLu::<f64>::new(n));
+        assert!(s.factor(0.5, &jac) && d.factor(0.5, &jac));
+        let (mut x, mut y) = (b.clone(), b.clone());
+        s.solve(&mut x);
+        d.solve(&mut y);
+        for i in 0..n {
+            assert!(
+                (x[i] - y[i]).abs() < 1e-12 * (1.0 + y[i].abs()),
+                "{i}: {} vs {}",
+                x[i],
+                y[i]
+            );
+        }
+        let (mut s, mut d) = (SmallLu::<c64>::new(n), DenseLu::<c64>::new(n));
+        let sh = c64::new(1.0, -2.0);
+        assert!(s.factor(sh, &jac) && d.factor(sh, &jac));
+        let (mut x, mut y): (Vec<c64>, Vec<c64>) = (
+            b.iter().map(|&v| c64::new(v, 1.0)).collect(),
+            b.iter().map(|&v| c64::new(v, 1.0)).collect(),
+        );
+        s.solve(&mut x);
+        d.solve(&mut y);
+        for i in 0..n {
+            assert!((x[i] - y[i]).norm() < 1e-12 * (1.0 + y[i].norm()));
+        }
+        let zero = JacStore::Dense {
+            n: 2,
+            a: vec![0.0; 4],
+        };
+        assert!(!SmallLu::<f64>::new(2).factor(0.0, &zero));
     }
 
     #[test]
