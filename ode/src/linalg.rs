@@ -221,6 +221,8 @@ pub(crate) trait Elem:
     + std::ops::AddAssign
     + std::ops::Mul<Output = Self>
     + std::ops::Div<Output = Self>
+    + std::ops::SubAssign
+    + std::ops::DivAssign
 {
     fn mag(self) -> f64;
 }
@@ -511,7 +513,7 @@ impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
                 if u.mag() != 0.0 {
                     for i in k + 1..n {
                         let l = m[k * n + i];
-                        m[j * n + i] = m[j * n + i] - l * u;
+                        m[j * n + i] -= l * u;
                     }
                 }
             }
@@ -527,14 +529,14 @@ impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
         for j in 0..n {
             let bj = b[j];
             for i in j + 1..n {
-                b[i] = b[i] - m[j * n + i] * bj;
+                b[i] -= m[j * n + i] * bj;
             }
         }
         for j in (0..n).rev() {
-            b[j] = b[j] / m[j * n + j];
+            b[j] /= m[j * n + j];
             let bj = b[j];
             for i in 0..j {
-                b[i] = b[i] - m[j * n + i] * bj;
+                b[i] -= m[j * n + i] * bj;
             }
         }
     }

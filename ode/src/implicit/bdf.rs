@@ -33,8 +33,6 @@ pub(crate) struct Bdf<T: Real, S: State<T>> {
     dy: Vec<T>,
     scratch: Vec<T>,
     newton_tol: T,
-    /// Estimated Newton contraction rate (1 until measured, and after a new Jacobian).
-    crate_: T,
     started: bool,
     pub(crate) last_err: T,
 }
@@ -98,7 +96,6 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             dy: vec![T::zero(); n],
             scratch: vec![T::zero(); n],
             newton_tol: newton_tol(base.rtol),
-            crate_: T::one(),
             started: false,
             last_err: T::zero(),
         };
@@ -196,15 +193,11 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
                 *y = *y + d;
                 *dc = *dc + d;
             }
-            if let Some(r) = rate {
-                // CVODE's running estimate of the contraction rate, carried to the next
-                // step so that a step can converge after one iteration.
-                self.crate_ = (T::lit(0.3) * self.crate_).max(r);
-            }
-            let converged = match rate {
-                None => dn * self.crate_.min(T::one()) < self.newton_tol,
-                Some(r) => r / (T::one() - r) * dn < self.newton_tol,
-            };
+            // SciPy's test: converged once the measured rate says the remaining error
+            // is below the tolerance (so at least two iterations). Accepting after one
+            // iteration on a rate carried over from the last step (CVODE's way) was
+            // tried: it costs accuracy here (OREGO at rtol 1e-4: 2.4e-3 instead of 1e-3).
+            let converged = rate.is_some_and(|r| r / (T::one() - r) * dn < self.newton_tol);
             if dn == T::zero() || converged {
                 return Ok(k + 1);
             }
@@ -251,7 +244,6 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             // components).
             if !base.jac_valid {
                 let ok = base.eval_jac_current(sys);
-                self.crate_ = T::one();
                 current_jac = true;
                 if !ok {
                     base.stats.steps += 1;
@@ -281,7 +273,6 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
                         // Retry the same step with a fresh Jacobian.
                         base.stats.steps -= 1;
                         base.eval_jac_current(sys);
-                        self.crate_ = T::one();
                         current_jac = true;
                         base.h = h;
                         continue;
