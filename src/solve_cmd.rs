@@ -246,22 +246,6 @@ impl Typed {
             autonomous: !self.exprs.iter().any(|e| e.uses(tslot)),
         }
     }
-
-    /// The right-hand side: writes the state, params and t into one slot vector that
-    /// lives in the closure (allocated once).
-    pub(crate) fn system(&self) -> impl FnMut(f64, &Vec<f64>, &mut Vec<f64>) + '_ {
-        let n = self.names.len();
-        let mut slots = vec![0.0; n + self.params.len() + 1];
-        slots[n..n + self.params.len()].copy_from_slice(&self.params);
-        move |t, x, dx| {
-            slots[..n].copy_from_slice(x);
-            let last = slots.len() - 1;
-            slots[last] = t;
-            for (d, e) in dx.iter_mut().zip(&self.exprs) {
-                *d = e.eval(&slots);
-            }
-        }
-    }
 }
 
 /// Typed equations with their symbolic Jacobian, for the implicit methods.

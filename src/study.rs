@@ -1,10 +1,11 @@
-//! `tangent study`: analysis of methods. For now `stability` (the remaining studies
-//! arrive with the studies issue).
+//! `tangent study`: stability regions, convergence orders, work-precision diagrams,
+//! stiffness profiles, invariant drift and the lecture's figures.
 
 use crate::Outcome;
 use clap::{Args, Subcommand};
 use ode::analysis::stability::{
-    bdf_alpha_degrees, bdf_boundary, imag_interval, real_interval, stability_function, stiffness,
+    bdf_alpha_degrees, bdf_boundary, imag_interval_ab, real_interval_ab, stability_function_ab,
+    stiffness,
 };
 use ode::analysis::Complex64 as C;
 use plotters::prelude::*;
@@ -231,14 +232,56 @@ impl ProblemArgs {
     }
 }
 
-/// A right-hand side of either kind, boxed so that one study code path serves both.
-type BoxedRhs<'a> = Box<dyn FnMut(f64, &Vec<f64>, &mut Vec<f64>) + 'a>;
+/// A system of either kind, boxed so that one study code path serves both; it forwards
+/// the Jacobian hooks, so implicit methods get the analytic (or symbolic) Jacobian.
+pub(crate) struct DynSys<'a>(Box<dyn ode::System<f64, Vec<f64>> + 'a>);
+
+impl ode::System<f64, Vec<f64>> for DynSys<'_> {
+    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+        self.0.rhs(t, x, dx)
+    }
+    fn has_jacobian(&self) -> bool {
+        self.0.has_jacobian()
+    }
+    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) {
+        self.0.jacobian(t, x, jac)
+    }
+    fn is_autonomous(&self) -> bool {
+        self.0.is_autonomous()
+    }
+    fn sparsity(&self) -> Option<ode::Sparsity> {
+        self.0.sparsity()
+    }
+    fn has_sparse_jacobian(&self) -> bool {
+        self.0.has_sparse_jacobian()
+    }
+    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) {
+        self.0.sparse_jacobian(t, x, values)
+    }
+}
 
 impl Resolved {
-    fn system(&self) -> BoxedRhs<'_> {
+    fn system(&self) -> DynSys<'_> {
         match &self.kind {
-            Kind::Builtin(p) => Box::new(p.system()),
-            Kind::Typed(t) => Box::new(t.system()),
+            Kind::Builtin(p) => DynSys(Box::new(p.full_system())),
+            Kind::Typed(t) => DynSys(Box::new(t.jacobian_system())),
+        }
+    }
+
+    /// How to compute the reference trajectory: radau5 for the stiff built-in problems,
+    /// vern9 otherwise (typed equations fall back to radau5 if vern9 fails).
+    fn reference(&self) -> Result<ode::analysis::work_precision::Reference, ode::SolveError> {
+        use ode::analysis::work_precision::{reference, ReferenceMethod};
+        let stiff = matches!(&self.kind, Kind::Builtin(p) if p.stiff);
+        let stored = self.reference.as_ref().map(|x| x.0.as_slice());
+        let run = |how| reference(|| self.system(), self.t0, &self.y0, self.t1, stored, how);
+        if stiff {
+            run(ReferenceMethod::stiff(self.eta))
+        } else {
+            run(ReferenceMethod::nonstiff()).or_else(|e| match self.kind {
+                Kind::Typed(_) => run(ReferenceMethod::stiff(self.eta)),
+                Kind::Builtin(_) => Err(e),
+            })
         }
     }
 }
@@ -258,7 +301,8 @@ pub struct StabilityArgs {
 }
 
 enum Subject {
-    Rk(&'static ode::tableau::ButcherTableau),
+    /// A Runge–Kutta method, explicit or implicit: (A, b, order).
+    Rk(Vec<Vec<f64>>, Vec<f64>, u32),
     Bdf(usize),
 }
 
@@ -287,21 +331,38 @@ fn subject(name: &str) -> Result<Subject, Outcome> {
         )));
     }
     let m = ode::Method::by_name(name).map_err(|e| Outcome::BadInput(e.to_string()))?;
-    m.tableau()
-        .map(Subject::Rk)
-        .ok_or_else(|| Outcome::BadInput(format!("--method {name}: not a Runge-Kutta method")))
+    match m {
+        ode::Method::Explicit(t) => Ok(Subject::Rk(t.a_matrix(), t.b.to_vec(), t.order)),
+        ode::Method::Implicit(s) => s
+            .runge_kutta()
+            .map(|(a, b)| Subject::Rk(a, b, s.order))
+            .ok_or_else(|| {
+                Outcome::BadInput(format!(
+                    "--method {name}: not a Runge-Kutta method (for the BDF family ask for bdf1..bdf6; `bdf` expands to bdf1..bdf5)"
+                ))
+            }),
+        _ => Err(Outcome::BadInput(format!("--method {name}: not a Runge-Kutta method"))),
+    }
 }
 
 fn analyse(name: &str, s: &Subject) -> Row {
     match s {
-        Subject::Rk(t) => {
-            let st = stiffness(&t.a_matrix(), t.b);
+        Subject::Rk(a, b, order) => {
+            let st = stiffness(a, b);
             Row {
                 name: name.to_string(),
-                order: t.order,
-                stages: t.stages(),
-                real: if st.a_stable { None } else { real_interval(t) },
-                imag: if st.a_stable { None } else { imag_interval(t) },
+                order: *order,
+                stages: b.len(),
+                real: if st.a_stable {
+                    None
+                } else {
+                    real_interval_ab(a, b)
+                },
+                imag: if st.a_stable {
+                    None
+                } else {
+                    imag_interval_ab(a, b)
+                },
                 a_stable: st.a_stable,
                 l_stable: st.l_stable,
                 alpha: None,
@@ -616,7 +677,7 @@ fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
 
 fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     use crate::solve_cmd::bad;
-    use ode::analysis::work_precision::{reference, study};
+    use ode::analysis::work_precision::study;
     if a.rtols.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
         return Err(bad("--rtols: every tolerance must be finite and > 0"));
     }
@@ -649,14 +710,7 @@ fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     let tick = |d: usize, _t: usize| bar.set_position(d as u64);
     let no_ref = |e: ode::SolveError| Outcome::SolverFailed(format!("reference solution: {e}"));
     let r = a.input.resolve()?;
-    let refr = reference(
-        || r.system(),
-        r.t0,
-        &r.y0,
-        r.t1,
-        r.reference.as_ref().map(|x| x.0.as_slice()),
-    )
-    .map_err(no_ref)?;
+    let refr = r.reference().map_err(no_ref)?;
     let runs = study(
         &methods,
         || r.system(),
@@ -828,10 +882,18 @@ fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
 }
 
 fn stability(a: StabilityArgs) -> Result<(), Outcome> {
-    let subjects: Vec<(String, Subject)> = a
+    // `bdf` (the variable-order method) stands for the formulas it uses, BDF1..BDF5.
+    let names: Vec<String> = a
         .method
         .iter()
-        .map(|n| subject(n.trim()).map(|s| (n.trim().to_string(), s)))
+        .flat_map(|n| match n.trim() {
+            "bdf" => (1..=5).map(|k| format!("bdf{k}")).collect::<Vec<_>>(),
+            other => vec![other.to_string()],
+        })
+        .collect();
+    let subjects: Vec<(String, Subject)> = names
+        .iter()
+        .map(|n| subject(n).map(|s| (n.clone(), s)))
         .collect::<Result<_, _>>()?;
     let rows: Vec<Row> = subjects.iter().map(|(n, s)| analyse(n, s)).collect();
     if a.format == "json" {
@@ -898,7 +960,14 @@ where
         .filter(|x| x.is_finite())
         .fold(-3.0f64, f64::min)
         - 1.0;
-    let (x0, x1, y0, y1) = (left.max(-12.0), 3.0, -4.5, 4.5);
+    // With only A-stable methods the interesting part (where they are unstable) lies to
+    // the right: widen the frame there.
+    let all_a = rows.iter().all(|r| r.a_stable && r.alpha.is_none());
+    let (x0, x1, y0, y1) = if all_a {
+        (-4.0, 12.0, -8.0, 8.0)
+    } else {
+        (left.max(-12.0), 3.0, -4.5, 4.5)
+    };
     let mut chart = ChartBuilder::on(&root)
         .caption(
             "Stability regions |R(z)| ≤ 1 (BDF: outside its boundary locus)",
@@ -921,9 +990,10 @@ where
     for (k, ((name, s), row)) in subjects.iter().zip(rows).enumerate() {
         let color = Palette99::pick(k).to_rgba();
         match s {
-            Subject::Rk(t) => {
+            Subject::Rk(a, b, _) => {
                 // Boundary |R| = 1: cells where |R| − 1 changes sign against a neighbour.
-                let inside = |x: f64, y: f64| stability_function(t, C::new(x, y)).norm() <= 1.0;
+                let inside =
+                    |x: f64, y: f64| stability_function_ab(a, b, C::new(x, y)).norm() <= 1.0;
                 let mut pts = Vec::new();
                 for i in 0..nx {
                     for j in 0..ny {
@@ -993,7 +1063,8 @@ fn label(name: &str, r: &Row) -> String {
         (Some(a), _, _) => format!("{name}: A({a:.2}°)"),
         (None, Some(x), Some(y)) => format!("{name}: real {x:.4}, imag ±{y:.4}"),
         (None, Some(x), None) => format!("{name}: real {x:.4}"),
-        _ if r.a_stable => format!("{name}: A-stable"),
+        _ if r.l_stable => format!("{name}: A- and L-stable"),
+        _ if r.a_stable => format!("{name}: A-stable, not L-stable"),
         _ => name.to_string(),
     }
 }

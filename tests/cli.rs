@@ -328,7 +328,7 @@ fn study_stability_reproduces_the_reference_table() {
         "study",
         "stability",
         "--method",
-        "euler,midpoint,heun,rk3,rk4,dopri5,tsit5,bdf1,bdf2,bdf3,bdf4,bdf5",
+        "euler,midpoint,heun,rk3,rk4,dopri5,tsit5,bdf1,bdf2,bdf3,bdf4,bdf5,backward-euler,radau5,trapezoid,implicit-midpoint,sdirk4,kvaerno4",
         "--format",
         "json",
     ]);
@@ -357,6 +357,20 @@ fn study_stability_reproduces_the_reference_table() {
         let a = get(k)["alpha_degrees"].as_f64().unwrap();
         assert!((a - alpha).abs() < 0.1, "{k}: {a}");
         assert_eq!(get(k)["a_stable"], false);
+    }
+    for (k, a, l) in [
+        ("backward-euler", true, true),
+        ("radau5", true, true),
+        ("sdirk4", true, true),
+        ("trapezoid", true, false),
+        ("implicit-midpoint", true, false),
+        ("kvaerno4", true, false),
+    ] {
+        assert_eq!(
+            (get(k)["a_stable"].as_bool(), get(k)["l_stable"].as_bool()),
+            (Some(a), Some(l)),
+            "{k}"
+        );
     }
     let (code, _, err) = tangent(&["study", "stability", "--method", "bdf7"]);
     assert_eq!(code, 2);
@@ -642,5 +656,45 @@ fn built_in_stiff_problem_with_radau5() {
     ];
     for (g, r) in got.iter().zip(reference) {
         assert!((g - r).abs() / (r.abs() + 1e-6) < 1e-6, "{g} vs {r}");
+    }
+}
+
+#[test]
+fn study_work_precision_on_rober_with_the_stiff_methods() {
+    let v = json_ok(&[
+        "study",
+        "work-precision",
+        "--problem",
+        "rober",
+        "--methods",
+        "radau5,bdf,rodas5p,tr-bdf2",
+        "--rtols",
+        "1e-4,1e-6,1e-8",
+        "--budget",
+        "0",
+        "--format",
+        "json",
+    ]);
+    let src = v["reference"].as_str().unwrap();
+    assert!(
+        src.contains("stored reference") && src.contains("radau5"),
+        "{src}"
+    );
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 12);
+    for m in ["radau5", "bdf", "rodas5p", "tr-bdf2"] {
+        let errs: Vec<f64> = runs
+            .iter()
+            .filter(|r| r["method"] == m)
+            .map(|r| r["error"].as_f64().unwrap())
+            .collect();
+        assert!(runs
+            .iter()
+            .filter(|r| r["method"] == m)
+            .all(|r| r["status"] == "ok"));
+        // Falls by at least a decade from rtol 1e-4 to 1e-8, and at each step but
+        // BDF's first (its error is not monotone in rtol at loose tolerances).
+        assert!(errs[2] < 0.1 * errs[0], "{m}: {errs:?}");
+        assert!(errs[2] < errs[1], "{m}: {errs:?}");
     }
 }

@@ -117,9 +117,14 @@ fn extent(inside: impl Fn(f64) -> bool, t_max: f64) -> Option<f64> {
 /// |R(ξ)| ≤ 1 for all ξ in [x, 0]. `None` if the interval is empty; `Some(-inf)` for
 /// an interval reaching beyond −1e6 (A-stable along the axis as far as sampled).
 pub fn real_interval(tab: &ButcherTableau) -> Option<f64> {
+    real_interval_ab(&tab.a_matrix(), tab.b)
+}
+
+/// [`real_interval`] for any Runge–Kutta matrix `a` and weights `b` (implicit too).
+pub fn real_interval_ab(a: &[Vec<f64>], b: &[f64]) -> Option<f64> {
     // On the real axis R is real and |R| < 1 just left of 0 for every consistent
     // method, so no tolerance is needed (it would only shift the end outwards).
-    let inside = |x: f64| stability_function(tab, C::new(-x, 0.0)).norm() <= 1.0;
+    let inside = |x: f64| stability_function_ab(a, b, C::new(-x, 0.0)).norm() <= 1.0;
     let scan = extent(inside, 100.0)?;
     if scan >= 100.0 && inside(1e6) {
         return Some(f64::NEG_INFINITY);
@@ -130,10 +135,15 @@ pub fn real_interval(tab: &ButcherTableau) -> Option<f64> {
 /// The imaginary-axis stability interval [−iy, iy]: the largest y with |R(iη)| ≤ 1 for
 /// all η in [0, y]. `None` where the only point on the axis is 0 (e.g. explicit Euler).
 pub fn imag_interval(tab: &ButcherTableau) -> Option<f64> {
+    imag_interval_ab(&tab.a_matrix(), tab.b)
+}
+
+/// [`imag_interval`] for any Runge–Kutta matrix `a` and weights `b`.
+pub fn imag_interval_ab(a: &[Vec<f64>], b: &[f64]) -> Option<f64> {
     // Methods with a nonzero imaginary interval have |R(iη)| = 1 − c η^{2k} + …; a
     // small tolerance keeps round-off at tiny η from deciding.
     const TOL: f64 = 1e-12;
-    let inside = |y: f64| stability_function(tab, C::new(0.0, y)).norm() <= 1.0 + TOL;
+    let inside = |y: f64| stability_function_ab(a, b, C::new(0.0, y)).norm() <= 1.0 + TOL;
     let y = extent(inside, 100.0)?;
     // Reject an "interval" that is only the round-off neighbourhood of 0.
     if y < 1e-3 {

@@ -48,36 +48,69 @@ pub struct Run {
     pub status: String,
 }
 
-/// Computes the reference: the stored end value if given, otherwise vern9 at
-/// rtol = atol = 1e-13; the trajectory always from vern9 at that tolerance.
+/// How the reference trajectory is computed: a method and its (tight) tolerances.
+#[derive(Debug, Clone, Copy)]
+pub struct ReferenceMethod {
+    /// The method.
+    pub method: Method,
+    /// Its rtol.
+    pub rtol: f64,
+    /// Its atol.
+    pub atol: f64,
+}
+
+impl ReferenceMethod {
+    /// vern9 at rtol = atol = 1e-13, for non-stiff problems.
+    pub fn nonstiff() -> Self {
+        Self {
+            method: Method::by_name("vern9").expect("registered"),
+            rtol: 1e-13,
+            atol: 1e-13,
+        }
+    }
+    /// radau5 at rtol 1e-12 and atol 1e-12·η, for stiff ones.
+    pub fn stiff(eta: f64) -> Self {
+        Self {
+            method: Method::by_name("radau5").expect("registered"),
+            rtol: 1e-12,
+            atol: 1e-12 * eta,
+        }
+    }
+}
+
+/// Computes the reference: the stored end value if given, otherwise the end of the
+/// reference trajectory, which `how` computes at 100 uniform times.
 pub fn reference<F: System<f64, Vec<f64>>>(
     make: impl Fn() -> F,
     t0: f64,
     y0: &[f64],
     t1: f64,
     stored: Option<&[f64]>,
+    how: ReferenceMethod,
 ) -> Result<Reference, crate::SolveError> {
     let times: Vec<f64> = (0..100).map(|i| t0 + (t1 - t0) * i as f64 / 99.0).collect();
-    let m = Method::by_name("vern9")?;
     let sol = solve(
-        m,
+        how.method,
         make(),
         t0,
         y0.to_vec(),
         t1,
-        &Options::tol(1e-13, 1e-13),
+        &Options::tol(how.rtol, how.atol),
         Output::At(times.clone()),
     )
     .map_err(|f| f.error)?;
+    let by = format!(
+        "{} at rtol = {:e}, atol = {:e}",
+        how.method.name(),
+        how.rtol,
+        how.atol
+    );
     let (end, source) = match stored {
         Some(r) => (
             r.to_vec(),
-            "stored reference value; trajectory by vern9 at rtol = atol = 1e-13".to_string(),
+            format!("stored reference value; trajectory by {by}"),
         ),
-        None => (
-            sol.y[99].clone(),
-            "vern9 at rtol = atol = 1e-13".to_string(),
-        ),
+        None => (sol.y[99].clone(), by),
     };
     Ok(Reference {
         end,
@@ -216,7 +249,15 @@ mod tests {
     #[test]
     fn errors_fall_as_tolerances_fall_and_failures_are_kept() {
         let p = problems::aren_problem();
-        let r = reference(|| p.system(), p.t0, &p.y0, p.t1, p.reference.as_deref()).unwrap();
+        let r = reference(
+            || p.system(),
+            p.t0,
+            &p.y0,
+            p.t1,
+            p.reference.as_deref(),
+            ReferenceMethod::nonstiff(),
+        )
+        .unwrap();
         // The trajectory reference agrees with the stored end value.
         assert!(relative_error(&r.trajectory[99], &r.end, 1.0) < 1e-8);
         let ms = [
@@ -251,5 +292,49 @@ mod tests {
             "{}",
             failed.status
         );
+    }
+}
+
+#[cfg(test)]
+mod stiff_tests {
+    use super::*;
+    use crate::problems;
+
+    #[test]
+    fn stiff_reference_and_sweep_on_rober() {
+        let p = problems::rober40_problem();
+        let r = reference(
+            || p.full_system(),
+            p.t0,
+            &p.y0,
+            p.t1,
+            p.reference.as_deref(),
+            ReferenceMethod::stiff(p.eta),
+        )
+        .unwrap();
+        // radau5's trajectory end agrees with the stored reference.
+        assert!(relative_error(&r.trajectory[99], &r.end, p.eta) < 1e-8);
+        assert!(r.source.contains("radau5"));
+        let ms = [
+            Method::by_name("radau5").unwrap(),
+            Method::by_name("bdf").unwrap(),
+        ];
+        let runs = study(
+            &ms,
+            || p.full_system(),
+            p.t0,
+            &p.y0,
+            p.t1,
+            p.eta,
+            &[1e-4, 1e-7, 1e-10],
+            &[],
+            &r,
+            0.0,
+            |_, _| {},
+        );
+        for w in [&runs[0..3], &runs[3..6]] {
+            assert!(w.iter().all(|r| r.status == "ok"), "{w:?}");
+            assert!(w[0].error > w[2].error, "{w:?}");
+        }
     }
 }
