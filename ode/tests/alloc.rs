@@ -58,4 +58,89 @@ fn no_allocation_while_stepping() {
     assert_eq!(count_steps(sv), 0, "nalgebra SVector state");
     let fc = faer::Col::<f64>::from_fn(4, |i| y0[i]);
     assert_eq!(count_steps(fc), 0, "faer Col state");
+    // One test function: the counter is global, and parallel tests would count each
+    // other's set-up.
+    no_allocation_in_implicit_steps();
+}
+
+/// The implicit engines on HIRES (analytic Jacobian) and on VDPOL through finite
+/// differences, and the faer dense LU on a 20-unknown chain (above the small-LU size).
+fn no_allocation_in_implicit_steps() {
+    use ode::Method;
+    let chain = |_t: f64, y: &Vec<f64>, dy: &mut Vec<f64>| {
+        let n = y.len();
+        for i in 0..n {
+            let left = if i > 0 { y[i - 1] } else { 1.0 };
+            dy[i] = -1e3 * (y[i] - left) - y[i] * y[i];
+        }
+    };
+    for name in [
+        "radau5",
+        "bdf",
+        "ndf",
+        "rodas5p",
+        "rosenbrock23",
+        "sdirk4",
+        "tr-bdf2",
+        "kvaerno4",
+        "backward-euler",
+    ] {
+        let m = Method::by_name(name).unwrap();
+        for (label, allocs) in [
+            ("hires", {
+                let p = problems::hires_problem();
+                let mut it = Integrator::with_method(
+                    m,
+                    p.full_system(),
+                    0.0,
+                    p.y0.clone(),
+                    p.t1,
+                    &Options::tol(1e-6, 1e-10),
+                )
+                .unwrap();
+                let mut out = p.y0.clone();
+                let before = ALLOCS.load(Ordering::SeqCst);
+                while !it.finished() {
+                    it.step().unwrap();
+                    it.dense(0.5 * (it.t() + it.t_prev()), &mut out);
+                }
+                ALLOCS.load(Ordering::SeqCst) - before
+            }),
+            ("vdpol (finite differences)", {
+                let p = problems::vdpol_problem();
+                let mut it = Integrator::with_method(
+                    m,
+                    p.system(),
+                    0.0,
+                    p.y0.clone(),
+                    0.5,
+                    &Options::tol(1e-5, 1e-5),
+                )
+                .unwrap();
+                let before = ALLOCS.load(Ordering::SeqCst);
+                while !it.finished() {
+                    it.step().unwrap();
+                }
+                ALLOCS.load(Ordering::SeqCst) - before
+            }),
+            ("chain n = 20 (faer LU)", {
+                let mut it = Integrator::with_method(
+                    m,
+                    chain,
+                    0.0,
+                    vec![0.0; 20],
+                    1.0,
+                    &Options::tol(1e-5, 1e-8),
+                )
+                .unwrap();
+                let before = ALLOCS.load(Ordering::SeqCst);
+                while !it.finished() {
+                    it.step().unwrap();
+                }
+                ALLOCS.load(Ordering::SeqCst) - before
+            }),
+        ] {
+            assert_eq!(allocs, 0, "{name} on {label}");
+        }
+    }
 }
