@@ -158,7 +158,8 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             }),
             Method::Symplectic(s) => {
                 let n = y0.dim();
-                if n == 0 || n % 2 != 0 {
+                let block = sys.second_order_block().unwrap_or(n);
+                if n == 0 || n % 2 != 0 || block == 0 || block % 2 != 0 || n % block != 0 {
                     return Err(if n == 0 {
                         SolveError::EmptyState
                     } else {

@@ -356,11 +356,19 @@ impl<E: Elem> SparseLu<E> {
             .collect();
         let sym =
             SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
-        let symbolic = splu::factorize_symbolic_lu(sym, Default::default()).map_err(|e| {
-            SolveError::BadSparsity {
+        // Supernodal always: faer's simplicial (left-looking) LU recomputes each
+        // column's reach at every numeric factorisation, which dominated BRUSS2D_16
+        // (85% of the solve); the supernodal one keeps its structure from the symbolic
+        // analysis.
+        let params = splu::LuSymbolicParams {
+            supernodal_flop_ratio_threshold:
+                faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic =
+            splu::factorize_symbolic_lu(sym, params).map_err(|e| SolveError::BadSparsity {
                 reason: format!("symbolic LU failed: {e:?}"),
-            }
-        })?;
+            })?;
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_lu_scratch::<E>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<E>(1, Par::Seq),

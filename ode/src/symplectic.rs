@@ -72,6 +72,34 @@ pub const ALL: &[&SymplecticScheme] = &[&SYMPLECTIC_EULER, &VELOCITY_VERLET, &YO
 
 use crate::{Real, State, System};
 
+/// Where positions and velocities sit: the state is a sequence of blocks of `block`
+/// numbers, positions in the first half of each block and velocities in the second
+/// ([`System::second_order_block`]; one block = the whole state by default).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Layout {
+    block: usize,
+    split: usize,
+    half: usize,
+}
+
+impl Layout {
+    pub(crate) fn of<T: Real, S: State<T>, F: System<T, S>>(sys: &F, n: usize) -> Self {
+        let block = sys.second_order_block().unwrap_or(n);
+        Self {
+            block,
+            split: block / 2,
+            half: n / 2,
+        }
+    }
+    /// State indices of the k-th position and its velocity.
+    #[inline(always)]
+    fn at(self, k: usize) -> (usize, usize) {
+        let (b, o) = (k / self.split, k % self.split);
+        let p = b * self.block + o;
+        (p, p + self.split)
+    }
+}
+
 /// One step from (t, y) with k0 = f(t, y); writes y(t + h) into `ynew`. `scratch`
 /// receives intermediate f values and `ytmp` intermediate states.
 #[allow(clippy::too_many_arguments)]
@@ -87,22 +115,22 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
     ytmp: &mut S,
     evals: &mut usize,
 ) {
-    let n = y.dim();
-    let half = n / 2;
     let two = T::one() + T::one();
+    let lay = Layout::of(sys, y.dim());
     match kind {
         Kind::Euler => {
             let (ys, a, out) = (y.as_slice(), k0.as_slice(), ynew.as_mut_slice());
-            for i in 0..half {
-                let v1 = ys[half + i] + h * a[half + i];
-                out[half + i] = v1;
-                out[i] = ys[i] + h * v1;
+            for k in 0..lay.half {
+                let (p, v) = lay.at(k);
+                let v1 = ys[v] + h * a[v];
+                out[v] = v1;
+                out[p] = ys[p] + h * v1;
             }
         }
         Kind::Verlet => {
             ynew.copy_from(y);
             scratch.copy_from(k0);
-            verlet(sys, t, h, ynew, scratch, ytmp, false, evals);
+            verlet(sys, t, h, ynew, scratch, ytmp, false, evals, lay);
         }
         Kind::Yoshida4 => {
             let cbrt2 = two.cbrt();
@@ -113,7 +141,7 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
             let mut ts = t;
             for (s, w) in [w1, w0, w1].into_iter().enumerate() {
                 let hs = w * h;
-                verlet(sys, ts, hs, ynew, scratch, ytmp, s < 2, evals);
+                verlet(sys, ts, hs, ynew, scratch, ytmp, s < 2, evals, lay);
                 ts = ts + hs;
             }
         }
@@ -132,27 +160,29 @@ fn verlet<T: Real, S: State<T>, F: System<T, S>>(
     ytmp: &mut S,
     refresh: bool,
     evals: &mut usize,
+    lay: Layout,
 ) {
-    let half = y.dim() / 2;
     let hh = h / (T::one() + T::one());
     {
         // ytmp = [x₁, v½ + (h/2)a₀]; y keeps v½ in its velocity half until the update.
         let (av, tmp) = (a.as_slice(), ytmp.as_mut_slice());
         let ys = y.as_mut_slice();
-        for i in 0..half {
-            let vh = ys[half + i] + hh * av[half + i];
-            ys[half + i] = vh;
-            tmp[i] = ys[i] + h * vh;
-            tmp[half + i] = vh + hh * av[half + i];
+        for k in 0..lay.half {
+            let (p, v) = lay.at(k);
+            let vh = ys[v] + hh * av[v];
+            ys[v] = vh;
+            tmp[p] = ys[p] + h * vh;
+            tmp[v] = vh + hh * av[v];
         }
     }
     sys.rhs(t + h, ytmp, a);
     *evals += 1;
     {
         let (tmp, av, ys) = (ytmp.as_slice(), a.as_slice(), y.as_mut_slice());
-        for i in 0..half {
-            ys[i] = tmp[i];
-            ys[half + i] = ys[half + i] + hh * av[half + i];
+        for k in 0..lay.half {
+            let (p, v) = lay.at(k);
+            ys[p] = tmp[p];
+            ys[v] = ys[v] + hh * av[v];
         }
     }
     if refresh {

@@ -48,6 +48,14 @@ pub trait System<T: Real, S: State<T>> {
     /// Writes the entries of ∂f/∂x in the order of [`System::sparsity`]'s pattern
     /// (column by column). Only called when [`System::has_sparse_jacobian`] is true.
     fn sparse_jacobian(&mut self, _t: T, _x: &S, _values: &mut [T]) {}
+
+    /// For second-order systems integrated by the symplectic methods: the state is a
+    /// sequence of blocks of this (even) length, each holding positions then velocities
+    /// (6 for particles stored as x, y, z, vx, vy, vz). `None` (the default): one block,
+    /// all positions then all velocities.
+    fn second_order_block(&self) -> Option<usize> {
+        None
+    }
 }
 
 impl<T: Real, S: State<T>, F: FnMut(T, &S, &mut S)> System<T, S> for F {

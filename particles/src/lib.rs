@@ -1,9 +1,33 @@
-//! # particles — particle systems on top of `ode` (skeleton)
+//! # particles — particle systems on top of `ode`
 //!
-//! This crate will stack particle positions and velocities into one 6N state vector,
-//! assemble the derivative from force objects and integrate it with any `ode` method
-//! (the particles issue in the tracker). Until then it only fixes the layout the lecture prescribes.
+//! The lecture's particle system (Witkin & Baraff): positions and velocities stacked into
+//! one state vector of 6 numbers a particle (x, y, z, vx, vy, vz), a derivative assembled
+//! from force objects (clear the accumulators, let each force add its part, divide by
+//! mass), and any `ode` method to integrate it, explicit, implicit or symplectic (the
+//! state tells the symplectic methods where positions and velocities sit through
+//! [`ode::System::second_order_block`]).
+//!
+//! A system carries only what it uses: the state and the forces; mass is one number
+//! unless a column of masses is given; colliders add a pass only when present.
+//!
+//! ```
+//! use particles::{forces::Gravity, ParticleSystem, Simulation};
+//! let mut sys = ParticleSystem::new(vec![0.0, 10.0, 0.0, 1.0, 0.0, 0.0]);
+//! sys.add_force(Gravity { g: [0.0, -9.81, 0.0] });
+//! let mut sim = Simulation::new(sys, ode::Method::by_name("velocity-verlet")?, 1e-3)?;
+//! sim.advance(1.0)?;
+//! let y = sim.system().state()[1];
+//! assert!((y - (10.0 - 0.5 * 9.81)).abs() < 1e-9);
+//! # Ok::<(), ode::SolveError>(())
+//! ```
 #![deny(missing_docs)]
+
+pub mod collide;
+pub mod forces;
+
+use collide::Collider;
+use forces::Force;
+use ode::{Method, Options, Output, SolveError, System};
 
 /// Numbers per particle in the state handed to `ode`: x, y, z, vx, vy, vz.
 pub const STATE_PER_PARTICLE: usize = 6;
@@ -15,4 +39,310 @@ pub const STATE_PER_PARTICLE: usize = 6;
 /// ```
 pub const fn state_len(n: usize) -> usize {
     n * STATE_PER_PARTICLE
+}
+
+/// Particle masses: one value for all, or a column.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Mass {
+    /// Every particle has this mass (no column is stored).
+    Uniform(f64),
+    /// One mass a particle.
+    PerParticle(Vec<f64>),
+}
+
+impl Mass {
+    /// Mass of particle i.
+    #[inline]
+    pub fn of(&self, i: usize) -> f64 {
+        match self {
+            Mass::Uniform(m) => *m,
+            Mass::PerParticle(v) => v[i],
+        }
+    }
+}
+
+/// The particles' state and the forces on them.
+pub struct ParticleSystem {
+    state: Vec<f64>,
+    mass: Mass,
+    forces: Vec<Box<dyn Force>>,
+    acc: Vec<f64>,
+}
+
+impl ParticleSystem {
+    /// Particles from their stacked state (6 numbers each), unit mass, no forces.
+    pub fn new(state: Vec<f64>) -> Self {
+        let n = state.len() / 6;
+        Self {
+            state,
+            mass: Mass::Uniform(1.0),
+            forces: Vec::new(),
+            acc: vec![0.0; 3 * n],
+        }
+    }
+    /// Sets the masses.
+    pub fn with_mass(mut self, mass: Mass) -> Self {
+        self.mass = mass;
+        self
+    }
+    /// Adds a force object.
+    pub fn add_force(&mut self, f: impl Force + 'static) {
+        self.forces.push(Box::new(f));
+    }
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.state.len() / 6
+    }
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.state.is_empty()
+    }
+    /// The stacked state.
+    pub fn state(&self) -> &[f64] {
+        &self.state
+    }
+    /// The stacked state, mutably (e.g. to set initial conditions).
+    pub fn state_mut(&mut self) -> &mut [f64] {
+        &mut self.state
+    }
+    /// The masses.
+    pub fn mass(&self) -> &Mass {
+        &self.mass
+    }
+    /// Names of the forces, in order.
+    pub fn force_names(&self) -> Vec<&'static str> {
+        self.forces.iter().map(|f| f.name()).collect()
+    }
+    /// Kinetic energy Σ ½ m |v|².
+    pub fn kinetic(&self) -> f64 {
+        (0..self.len())
+            .map(|i| {
+                let v = &self.state[6 * i + 3..6 * i + 6];
+                0.5 * self.mass.of(i) * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            })
+            .sum()
+    }
+    /// Potential energy of the conservative forces present.
+    pub fn potential(&self) -> f64 {
+        self.forces
+            .iter()
+            .filter_map(|f| f.potential(&self.state, &self.mass))
+            .sum()
+    }
+    /// Total momentum Σ m v.
+    pub fn momentum(&self) -> [f64; 3] {
+        let mut p = [0.0; 3];
+        for i in 0..self.len() {
+            for (k, pk) in p.iter_mut().enumerate() {
+                *pk += self.mass.of(i) * self.state[6 * i + 3 + k];
+            }
+        }
+        p
+    }
+}
+
+/// The derivative of a particle system, lent to `ode` for one integration interval.
+struct Deriv<'a> {
+    forces: &'a mut [Box<dyn Force>],
+    mass: &'a Mass,
+    acc: &'a mut Vec<f64>,
+}
+
+impl System<f64, Vec<f64>> for Deriv<'_> {
+    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+        let n = x.len() / 6;
+        if self.acc.len() != 3 * n {
+            // Only after births or deaths, between integration intervals.
+            self.acc.resize(3 * n, 0.0);
+        }
+        self.acc.iter_mut().for_each(|a| *a = 0.0);
+        for f in self.forces.iter_mut() {
+            f.add(t, x, self.mass, self.acc);
+        }
+        for i in 0..n {
+            let inv = 1.0 / self.mass.of(i);
+            for k in 0..3 {
+                dx[6 * i + k] = x[6 * i + 3 + k];
+                dx[6 * i + 3 + k] = self.acc[3 * i + k] * inv;
+            }
+        }
+    }
+    fn second_order_block(&self) -> Option<usize> {
+        Some(6)
+    }
+}
+
+/// How collisions are found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Contacts {
+    /// After each integration interval, particles found inside a collider are projected
+    /// back to its surface and their velocity responds (cheap, O(h) in the contact time).
+    Projection,
+    /// Contact times located exactly by `ode`'s event search (one event per particle and
+    /// collider), the state changed there and the integration restarted.
+    Exact,
+}
+
+/// A particle system, a method, colliders and the time: the lecture's frame loop.
+pub struct Simulation {
+    sys: ParticleSystem,
+    colliders: Vec<Collider>,
+    method: Method,
+    opts: Options<f64>,
+    h: f64,
+    t: f64,
+    contacts: Contacts,
+    hits: usize,
+}
+
+impl Simulation {
+    /// A simulation stepping with `method`, fixed step `h` for fixed-step methods (the
+    /// first step of adaptive ones).
+    pub fn new(sys: ParticleSystem, method: Method, h: f64) -> Result<Self, SolveError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(SolveError::InvalidOption {
+                name: "h",
+                value: h,
+                reason: "the step must be finite and > 0",
+            });
+        }
+        let mut opts = if method.is_adaptive() {
+            let mut o = Options::tol(1e-8, 1e-10);
+            o.h0 = Some(h);
+            o
+        } else {
+            Options::fixed(h)
+        };
+        opts.event_tol = 1e-14;
+        Ok(Self {
+            sys,
+            colliders: Vec::new(),
+            method,
+            opts,
+            h,
+            t: 0.0,
+            contacts: Contacts::Projection,
+            hits: 0,
+        })
+    }
+    /// Adaptive tolerances (for adaptive methods).
+    pub fn with_tolerances(mut self, rtol: f64, atol: f64) -> Self {
+        self.opts.rtol = rtol;
+        self.opts.atol = ode::Atol::Scalar(atol);
+        self
+    }
+    /// Adds a collider.
+    pub fn add_collider(&mut self, c: Collider) {
+        self.colliders.push(c);
+    }
+    /// Chooses how contacts are found.
+    pub fn contacts(mut self, c: Contacts) -> Self {
+        self.contacts = c;
+        self
+    }
+    /// The particles.
+    pub fn system(&self) -> &ParticleSystem {
+        &self.sys
+    }
+    /// The particles, mutably.
+    pub fn system_mut(&mut self) -> &mut ParticleSystem {
+        &mut self.sys
+    }
+    /// Simulated time.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    /// Collisions handled so far.
+    pub fn hits(&self) -> usize {
+        self.hits
+    }
+    /// The fixed step.
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+
+    /// Integrates over `dt` (one frame). A non-finite state ends with a typed error and
+    /// leaves the state as it was at the start of the frame.
+    pub fn advance(&mut self, dt: f64) -> Result<(), SolveError> {
+        if self.sys.is_empty() || dt == 0.0 {
+            self.t += dt;
+            return Ok(());
+        }
+        let t0 = self.t;
+        let t1 = t0 + dt;
+        let y0 = self.sys.state.clone();
+        let ParticleSystem {
+            forces, mass, acc, ..
+        } = &mut self.sys;
+        let deriv = Deriv { forces, mass, acc };
+        let y = if self.contacts == Contacts::Exact && !self.colliders.is_empty() {
+            let n = y0.len() / 6;
+            let cols = &self.colliders;
+            let hits = std::cell::Cell::new(0usize);
+            let mut events: Vec<ode::Event<'_, f64, Vec<f64>>> = Vec::new();
+            for (ci, c) in cols.iter().enumerate() {
+                for i in 0..n {
+                    let hits = &hits;
+                    events.push(
+                        ode::Event::new(move |_t, x: &Vec<f64>| {
+                            c.h([x[6 * i], x[6 * i + 1], x[6 * i + 2]])
+                        })
+                        .direction(ode::Direction::Falling)
+                        .action(move |_t, x: &mut Vec<f64>| {
+                            hits.set(hits.get() + 1);
+                            cols[ci].respond(&mut x[6 * i..6 * i + 6]);
+                            ode::EventAction::Continue
+                        }),
+                    );
+                }
+            }
+            let sol = ode::solve_with_events(
+                self.method,
+                deriv,
+                t0,
+                y0,
+                t1,
+                &self.opts,
+                Output::End,
+                &mut events,
+            )
+            .map_err(|f| f.error)?;
+            drop(events);
+            self.hits += hits.get();
+            sol.y.into_iter().next_back().unwrap_or_default()
+        } else {
+            let sol = ode::solve(self.method, deriv, t0, y0, t1, &self.opts, Output::End)
+                .map_err(|f| f.error)?;
+            sol.y.into_iter().next_back().unwrap_or_default()
+        };
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Err(SolveError::NonFiniteState {
+                t: t1,
+                index: i,
+                h: self.h,
+            });
+        }
+        self.sys.state = y;
+        if self.contacts == Contacts::Projection && !self.colliders.is_empty() {
+            // A particle resting on a surface gains about |g_n|·dt of normal speed per
+            // interval: a bounce slower than twice that is resting contact, not a bounce.
+            let mut a = [0.0; 3];
+            for f in &self.sys.forces {
+                if let Some(g) = f.uniform_acceleration() {
+                    (0..3).for_each(|k| a[k] += g[k]);
+                }
+            }
+            let amag = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            for c in &self.colliders {
+                let rest = c.rest_speed.max(2.0 * amag * dt.abs());
+                for i in 0..self.sys.len() {
+                    if c.resolve_with(&mut self.sys.state[6 * i..6 * i + 6], rest) {
+                        self.hits += 1;
+                    }
+                }
+            }
+        }
+        self.t = t1;
+        Ok(())
+    }
 }

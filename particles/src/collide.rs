@@ -1,0 +1,187 @@
+//! Collisions with implicit surfaces H(x) = 0, inside where H < 0 (plane, sphere, box and
+//! their unions and intersections), with the lecture's response v ← v_t − ε v_n and
+//! Coulomb friction on v_t.
+
+/// An implicit surface.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// H = (x − p)·n̂.
+    Plane {
+        /// A point on the plane.
+        point: [f64; 3],
+        /// Unit normal, pointing outside.
+        normal: [f64; 3],
+    },
+    /// H = |x − c| − r (solid ball: particles stay outside); with `inside` true,
+    /// H = r − |x − c| (a spherical container).
+    Sphere {
+        /// Centre.
+        center: [f64; 3],
+        /// Radius.
+        radius: f64,
+        /// Keep particles inside instead of outside.
+        inside: bool,
+    },
+    /// Union (min of H) and intersection (max of H) of shapes.
+    Union(Vec<Shape>),
+    /// Intersection.
+    Intersection(Vec<Shape>),
+}
+
+impl Shape {
+    /// H(x).
+    pub fn h(&self, x: [f64; 3]) -> f64 {
+        match self {
+            Shape::Plane { point, normal } => (0..3).map(|k| (x[k] - point[k]) * normal[k]).sum(),
+            Shape::Sphere {
+                center,
+                radius,
+                inside,
+            } => {
+                let d = ((0..3).map(|k| (x[k] - center[k]).powi(2)).sum::<f64>()).sqrt();
+                if *inside {
+                    radius - d
+                } else {
+                    d - radius
+                }
+            }
+            Shape::Union(v) => v.iter().map(|s| s.h(x)).fold(f64::INFINITY, f64::min),
+            Shape::Intersection(v) => v.iter().map(|s| s.h(x)).fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+    /// ∇H(x) (by central differences for compound shapes).
+    pub fn grad(&self, x: [f64; 3]) -> [f64; 3] {
+        match self {
+            Shape::Plane { normal, .. } => *normal,
+            Shape::Sphere { center, inside, .. } => {
+                let d = [x[0] - center[0], x[1] - center[1], x[2] - center[2]];
+                let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-300);
+                let s = if *inside { -1.0 } else { 1.0 };
+                [s * d[0] / r, s * d[1] / r, s * d[2] / r]
+            }
+            _ => {
+                let e = 1e-7;
+                let mut g = [0.0; 3];
+                for k in 0..3 {
+                    let (mut a, mut b) = (x, x);
+                    a[k] += e;
+                    b[k] -= e;
+                    g[k] = (self.h(a) - self.h(b)) / (2.0 * e);
+                }
+                g
+            }
+        }
+    }
+}
+
+/// What a hit does to the particle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnHit {
+    /// Reflect the normal velocity with the restitution.
+    Bounce,
+    /// Stop dead on the surface.
+    Stick,
+    /// Mark for removal (the frame loop removes it).
+    Kill,
+}
+
+/// A collider: a shape and its response.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collider {
+    /// The surface.
+    pub shape: Shape,
+    /// ε in v ← v_t − ε v_n.
+    pub restitution: f64,
+    /// Coulomb friction coefficient μ: |Δv_t| ≤ μ |Δv_n|.
+    pub friction: f64,
+    /// Response.
+    pub on_hit: OnHit,
+    /// Normal speeds below this after a bounce are zeroed (resting contact): the particle
+    /// then neither jitters nor sinks.
+    pub rest_speed: f64,
+}
+
+impl Collider {
+    /// A plane collider through `point` with outward `normal` (normalised here).
+    pub fn plane(point: [f64; 3], normal: [f64; 3], restitution: f64, friction: f64) -> Self {
+        let l = (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]).sqrt();
+        Self {
+            shape: Shape::Plane {
+                point,
+                normal: [normal[0] / l, normal[1] / l, normal[2] / l],
+            },
+            restitution,
+            friction,
+            on_hit: OnHit::Bounce,
+            rest_speed: 1e-3,
+        }
+    }
+
+    /// H at a position.
+    pub fn h(&self, x: [f64; 3]) -> f64 {
+        self.shape.h(x)
+    }
+
+    /// The velocity response at a contact, on one particle's 6 numbers.
+    pub fn respond(&self, p: &mut [f64]) {
+        self.respond_with(p, self.rest_speed)
+    }
+
+    /// [`Collider::respond`] with a given resting-contact speed threshold.
+    pub fn respond_with(&self, p: &mut [f64], rest_speed: f64) {
+        let x = [p[0], p[1], p[2]];
+        let g = self.shape.grad(x);
+        let gl = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt().max(1e-300);
+        let n = [g[0] / gl, g[1] / gl, g[2] / gl];
+        let v = [p[3], p[4], p[5]];
+        let vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+        if vn >= 0.0 {
+            return; // already leaving
+        }
+        let vt = [v[0] - vn * n[0], v[1] - vn * n[1], v[2] - vn * n[2]];
+        let new_vn = match self.on_hit {
+            OnHit::Bounce => {
+                let w = -self.restitution * vn;
+                if w < rest_speed {
+                    0.0
+                } else {
+                    w
+                }
+            }
+            _ => 0.0,
+        };
+        // Coulomb friction: the tangential speed drops by at most μ times the normal
+        // impulse per unit mass, never below zero.
+        let st = (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]).sqrt();
+        let scale = if self.on_hit == OnHit::Stick || st == 0.0 {
+            0.0
+        } else {
+            (1.0 - self.friction * (new_vn - vn) / st).max(0.0)
+        };
+        for k in 0..3 {
+            p[3 + k] = scale * vt[k] + new_vn * n[k];
+        }
+    }
+
+    /// Projection response: if the particle is inside, move it back to the surface along
+    /// ∇H and apply [`Collider::respond`]. Returns whether it was a hit.
+    pub fn resolve(&self, p: &mut [f64]) -> bool {
+        self.resolve_with(p, self.rest_speed)
+    }
+
+    /// [`Collider::resolve`] with a given resting-contact speed threshold.
+    pub fn resolve_with(&self, p: &mut [f64], rest_speed: f64) -> bool {
+        let x = [p[0], p[1], p[2]];
+        let h = self.shape.h(x);
+        if h >= 0.0 {
+            return false;
+        }
+        let g = self.shape.grad(x);
+        let g2 = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).max(1e-300);
+        for k in 0..3 {
+            p[k] -= h * g[k] / g2;
+        }
+        self.respond_with(p, rest_speed);
+        true
+    }
+}

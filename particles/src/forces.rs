@@ -1,0 +1,305 @@
+//! Force objects: each adds its part to the force accumulators (3 per particle), the
+//! lecture's "clear, let each force add, divide by mass".
+
+use crate::Mass;
+
+/// A force acting on the particles.
+pub trait Force: Send {
+    /// Name as in scene files (`"gravity"`, `"drag"`, …).
+    fn name(&self) -> &'static str;
+    /// Adds this force to `f` (fx, fy, fz per particle) for the state `x` (x, y, z, vx,
+    /// vy, vz per particle) at time t.
+    fn add(&mut self, t: f64, x: &[f64], mass: &Mass, f: &mut [f64]);
+    /// Potential energy at `x`, for conservative forces.
+    fn potential(&self, _x: &[f64], _mass: &Mass) -> Option<f64> {
+        None
+    }
+    /// The acceleration this force gives every particle, if it is the same constant for
+    /// all (gravity): resting contact uses it to tell a resting particle from a bounce.
+    fn uniform_acceleration(&self) -> Option<[f64; 3]> {
+        None
+    }
+}
+
+#[inline]
+fn pos(x: &[f64], i: usize) -> [f64; 3] {
+    [x[6 * i], x[6 * i + 1], x[6 * i + 2]]
+}
+#[inline]
+fn vel(x: &[f64], i: usize) -> [f64; 3] {
+    [x[6 * i + 3], x[6 * i + 4], x[6 * i + 5]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Constant acceleration g (down for sand, up for smoke): f = m g, V = −m g·x.
+#[derive(Debug, Clone)]
+pub struct Gravity {
+    /// The acceleration.
+    pub g: [f64; 3],
+}
+
+impl Force for Gravity {
+    fn name(&self) -> &'static str {
+        "gravity"
+    }
+    fn add(&mut self, _t: f64, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        for i in 0..x.len() / 6 {
+            let m = mass.of(i);
+            for k in 0..3 {
+                f[3 * i + k] += m * self.g[k];
+            }
+        }
+    }
+    fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
+        Some(
+            (0..x.len() / 6)
+                .map(|i| -mass.of(i) * dot(self.g, pos(x, i)))
+                .sum(),
+        )
+    }
+    fn uniform_acceleration(&self) -> Option<[f64; 3]> {
+        Some(self.g)
+    }
+}
+
+/// Linear drag f = −k v (the lecture's viscous drag).
+#[derive(Debug, Clone)]
+pub struct Drag {
+    /// Coefficient k.
+    pub k: f64,
+}
+
+impl Force for Drag {
+    fn name(&self) -> &'static str {
+        "drag"
+    }
+    fn add(&mut self, _t: f64, x: &[f64], _mass: &Mass, f: &mut [f64]) {
+        for i in 0..x.len() / 6 {
+            for k in 0..3 {
+                f[3 * i + k] -= self.k * x[6 * i + 3 + k];
+            }
+        }
+    }
+}
+
+/// Quadratic drag f = −k |v| v (turbulent air).
+#[derive(Debug, Clone)]
+pub struct QuadraticDrag {
+    /// Coefficient k.
+    pub k: f64,
+}
+
+impl Force for QuadraticDrag {
+    fn name(&self) -> &'static str {
+        "quadratic-drag"
+    }
+    fn add(&mut self, _t: f64, x: &[f64], _mass: &Mass, f: &mut [f64]) {
+        for i in 0..x.len() / 6 {
+            let v = vel(x, i);
+            let s = dot(v, v).sqrt();
+            for k in 0..3 {
+                f[3 * i + k] -= self.k * s * v[k];
+            }
+        }
+    }
+}
+
+/// Wind: drag towards the air's velocity, f = −k (v − w).
+#[derive(Debug, Clone)]
+pub struct Wind {
+    /// Air velocity w.
+    pub velocity: [f64; 3],
+    /// Coefficient k.
+    pub k: f64,
+}
+
+impl Force for Wind {
+    fn name(&self) -> &'static str {
+        "wind"
+    }
+    fn add(&mut self, _t: f64, x: &[f64], _mass: &Mass, f: &mut [f64]) {
+        for i in 0..x.len() / 6 {
+            for k in 0..3 {
+                f[3 * i + k] -= self.k * (x[6 * i + 3 + k] - self.velocity[k]);
+            }
+        }
+    }
+}
+
+/// Point attractor (strength > 0) or repeller (< 0) with inverse-square falloff and
+/// softening: f = s m (c − x) / (|c − x|² + ε²)^{3/2}, V = −s m / sqrt(|c − x|² + ε²).
+#[derive(Debug, Clone)]
+pub struct Attractor {
+    /// Centre.
+    pub center: [f64; 3],
+    /// Strength s.
+    pub strength: f64,
+    /// Softening length ε.
+    pub softening: f64,
+}
+
+impl Force for Attractor {
+    fn name(&self) -> &'static str {
+        "attractor"
+    }
+    fn add(&mut self, _t: f64, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        for i in 0..x.len() / 6 {
+            let p = pos(x, i);
+            let d = [
+                self.center[0] - p[0],
+                self.center[1] - p[1],
+                self.center[2] - p[2],
+            ];
+            let r2 = dot(d, d) + self.softening * self.softening;
+            let w = self.strength * mass.of(i) / (r2 * r2.sqrt());
+            for k in 0..3 {
+                f[3 * i + k] += w * d[k];
+            }
+        }
+    }
+    fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
+        Some(
+            (0..x.len() / 6)
+                .map(|i| {
+                    let p = pos(x, i);
+                    let d = [
+                        self.center[0] - p[0],
+                        self.center[1] - p[1],
+                        self.center[2] - p[2],
+                    ];
+                    -self.strength * mass.of(i)
+                        / (dot(d, d) + self.softening * self.softening).sqrt()
+                })
+                .sum(),
+        )
+    }
+}
+
+/// Vortex about an axis: f = m ω (â × v), a swirl that turns velocities about the axis
+/// without doing work (the force a magnetic field exerts on a charge), so particles
+/// circle the axis at angular speed ω.
+#[derive(Debug, Clone)]
+pub struct Vortex {
+    /// Unit axis â.
+    pub axis: [f64; 3],
+    /// Angular speed ω (the sense follows the right-hand rule about −â).
+    pub strength: f64,
+}
+
+impl Force for Vortex {
+    fn name(&self) -> &'static str {
+        "vortex"
+    }
+    fn add(&mut self, _t: f64, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        for i in 0..x.len() / 6 {
+            let c = cross(self.axis, vel(x, i));
+            let w = mass.of(i) * self.strength;
+            for k in 0..3 {
+                f[3 * i + k] += w * c[k];
+            }
+        }
+    }
+}
+
+/// A damped spring between particles a and b: f_a = −(k(|d| − rest) + c (v_a − v_b)·d̂) d̂
+/// with d = x_a − x_b, and f_b = −f_a; V = ½ k (|d| − rest)².
+#[derive(Debug, Clone)]
+pub struct Spring {
+    /// First particle (index in the state).
+    pub a: usize,
+    /// Second particle.
+    pub b: usize,
+    /// Stiffness k.
+    pub k: f64,
+    /// Rest length.
+    pub rest: f64,
+    /// Damping c.
+    pub damping: f64,
+}
+
+impl Force for Spring {
+    fn name(&self) -> &'static str {
+        "spring"
+    }
+    fn add(&mut self, _t: f64, x: &[f64], _mass: &Mass, f: &mut [f64]) {
+        let (pa, pb, va, vb) = (
+            pos(x, self.a),
+            pos(x, self.b),
+            vel(x, self.a),
+            vel(x, self.b),
+        );
+        let d = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
+        let len = dot(d, d).sqrt();
+        if len == 0.0 {
+            return;
+        }
+        let u = [d[0] / len, d[1] / len, d[2] / len];
+        let vrel = [va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]];
+        let mag = self.k * (len - self.rest) + self.damping * dot(vrel, u);
+        for k in 0..3 {
+            f[3 * self.a + k] -= mag * u[k];
+            f[3 * self.b + k] += mag * u[k];
+        }
+    }
+    fn potential(&self, x: &[f64], _mass: &Mass) -> Option<f64> {
+        let (pa, pb) = (pos(x, self.a), pos(x, self.b));
+        let d = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
+        let s = dot(d, d).sqrt() - self.rest;
+        Some(0.5 * self.k * s * s)
+    }
+}
+
+/// N-body gravity by direct summation with softening:
+/// F_ij = G m_i m_j r_ij / (|r_ij|² + ε²)^{3/2}, V = −Σ_{i<j} G m_i m_j / sqrt(r² + ε²).
+#[derive(Debug, Clone)]
+pub struct NBody {
+    /// Gravitational constant G.
+    pub g: f64,
+    /// Softening ε.
+    pub softening: f64,
+}
+
+impl Force for NBody {
+    fn name(&self) -> &'static str {
+        "nbody"
+    }
+    fn add(&mut self, _t: f64, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        let n = x.len() / 6;
+        let e2 = self.softening * self.softening;
+        for i in 0..n {
+            let pi = pos(x, i);
+            for j in i + 1..n {
+                let pj = pos(x, j);
+                let d = [pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]];
+                let r2 = dot(d, d) + e2;
+                let w = self.g * mass.of(i) * mass.of(j) / (r2 * r2.sqrt());
+                for k in 0..3 {
+                    f[3 * i + k] += w * d[k];
+                    f[3 * j + k] -= w * d[k];
+                }
+            }
+        }
+    }
+    fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
+        let n = x.len() / 6;
+        let e2 = self.softening * self.softening;
+        let mut v = 0.0;
+        for i in 0..n {
+            for j in i + 1..n {
+                let (pi, pj) = (pos(x, i), pos(x, j));
+                let d = [pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]];
+                v -= self.g * mass.of(i) * mass.of(j) / (dot(d, d) + e2).sqrt();
+            }
+        }
+        Some(v)
+    }
+}

@@ -1,0 +1,260 @@
+//! Particles against closed forms: projectile, drag and terminal velocity, a spring
+//! pair's period, a vortex circle, bounces with restitution, resting contact, and
+//! energy over 10^4 periods.
+
+use ode::Method;
+use particles::collide::Collider;
+use particles::forces::{Drag, Gravity, Spring, Vortex};
+use particles::{Contacts, Mass, ParticleSystem, Simulation};
+
+const G: f64 = 9.81;
+
+fn m(name: &str) -> Method {
+    Method::by_name(name).unwrap()
+}
+
+#[test]
+fn projectile_under_gravity_is_exact_for_second_order_methods() {
+    for (name, h) in [
+        ("velocity-verlet", 1e-2),
+        ("rk4", 1e-2),
+        ("yoshida4", 1e-2),
+        ("dopri5", 1e-3),
+    ] {
+        let mut sys = ParticleSystem::new(vec![0.0, 2.0, 0.5, 3.0, 4.0, -1.0]);
+        sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+        let mut sim = Simulation::new(sys, m(name), h).unwrap();
+        for _ in 0..30 {
+            sim.advance(1.0 / 30.0).unwrap();
+        }
+        let t = sim.t();
+        let s = sim.system().state();
+        let exact = [
+            3.0 * t,
+            2.0 + 4.0 * t - 0.5 * G * t * t,
+            0.5 - t,
+            3.0,
+            4.0 - G * t,
+            -1.0,
+        ];
+        for k in 0..6 {
+            assert!(
+                (s[k] - exact[k]).abs() < 1e-9,
+                "{name} component {k}: {} vs {}",
+                s[k],
+                exact[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn linear_drag_decays_to_the_terminal_velocity() {
+    // m v' = −k v + m g: v(t) = v_T + (v0 − v_T) e^{−kt/m}, v_T = m g / k.
+    let (mass, k) = (2.0, 0.5);
+    let mut sys =
+        ParticleSystem::new(vec![0.0, 0.0, 0.0, 4.0, 10.0, 0.0]).with_mass(Mass::Uniform(mass));
+    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+    sys.add_force(Drag { k });
+    let mut sim = Simulation::new(sys, m("dopri5"), 1e-3)
+        .unwrap()
+        .with_tolerances(1e-11, 1e-12);
+    let vt = -mass * G / k;
+    for frame in 1..=100 {
+        sim.advance(0.2).unwrap();
+        let t = 0.2 * frame as f64;
+        let s = sim.system().state();
+        let decay = (-k * t / mass).exp();
+        assert!((s[3] - 4.0 * decay).abs() < 1e-8, "vx at t = {t}");
+        assert!(
+            (s[4] - (vt + (10.0 - vt) * decay)).abs() < 1e-8,
+            "vy at t = {t}"
+        );
+    }
+    // 200 s later (50 time constants) the speed is terminal.
+    sim.advance(200.0).unwrap();
+    assert!((sim.system().state()[4] - vt).abs() < 1e-8);
+}
+
+#[test]
+fn spring_pair_oscillates_with_the_reduced_mass_period() {
+    // Two unit masses, k = 8, rest 1: the stretch oscillates at ω = sqrt(2k/m) = 4.
+    let (k, rest, s0) = (8.0, 1.0, 0.3);
+    let mut sys = ParticleSystem::new(vec![
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        rest + s0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ]);
+    sys.add_force(Spring {
+        a: 0,
+        b: 1,
+        k,
+        rest,
+        damping: 0.0,
+    });
+    let omega = (2.0 * k / 1.0f64).sqrt();
+    let period = std::f64::consts::TAU / omega;
+    let mut sim = Simulation::new(sys, m("dop853"), 1e-3)
+        .unwrap()
+        .with_tolerances(1e-12, 1e-13);
+    let stretch = |s: &[f64]| s[6] - s[0] - rest;
+    for q in 1..=8 {
+        sim.advance(period / 4.0).unwrap();
+        let t = q as f64 * period / 4.0;
+        let want = s0 * (omega * t).cos();
+        assert!(
+            (stretch(sim.system().state()) - want).abs() < 1e-9,
+            "quarter period {q}"
+        );
+    }
+    // The centre of mass stays put.
+    let s = sim.system().state();
+    assert!(((s[0] + s[6]) / 2.0 - (rest + s0) / 2.0).abs() < 1e-10);
+}
+
+#[test]
+fn vortex_moves_a_particle_on_a_circle() {
+    // a = ω (ẑ × v): from (R, 0, 0) with v = (0, ωR, 0) the particle circles the z axis.
+    let (r, w) = (2.0, 1.5);
+    let mut sys = ParticleSystem::new(vec![r, 0.0, 0.7, 0.0, w * r, 0.0]);
+    sys.add_force(Vortex {
+        axis: [0.0, 0.0, 1.0],
+        strength: w,
+    });
+    let mut sim = Simulation::new(sys, m("dop853"), 1e-3)
+        .unwrap()
+        .with_tolerances(1e-12, 1e-13);
+    for frame in 1..=40 {
+        sim.advance(0.25).unwrap();
+        let t = 0.25 * frame as f64;
+        let s = sim.system().state();
+        assert!(
+            (s[0] - r * (w * t).cos()).abs() < 1e-8 && (s[1] - r * (w * t).sin()).abs() < 1e-8,
+            "t = {t}"
+        );
+        assert!((s[2] - 0.7).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn bounces_lose_eps_squared_of_apex_height_with_exact_contacts() {
+    let eps = 0.9;
+    let mut sys = ParticleSystem::new(vec![0.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+    let mut sim = Simulation::new(sys, m("velocity-verlet"), 1e-3)
+        .unwrap()
+        .contacts(Contacts::Exact);
+    let mut plane = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], eps, 0.0);
+    plane.rest_speed = 0.0;
+    sim.add_collider(plane);
+    // The apex height y + vy²/(2g) is constant between bounces: record it per bounce.
+    let mut apex: Vec<f64> = vec![1.0];
+    let mut last_hits = 0;
+    while apex.len() < 6 {
+        sim.advance(1.0 / 240.0).unwrap();
+        if sim.hits() > last_hits {
+            last_hits = sim.hits();
+            sim.advance(1e-3).unwrap(); // clear of the contact
+            let s = sim.system().state();
+            apex.push(s[1] + s[4] * s[4] / (2.0 * G));
+        }
+    }
+    for k in 1..apex.len() {
+        let ratio = apex[k] / apex[k - 1];
+        assert!(
+            (ratio / (eps * eps) - 1.0).abs() < 1e-6,
+            "bounce {k}: ratio {ratio}"
+        );
+    }
+}
+
+#[test]
+fn resting_contact_neither_jitters_nor_sinks() {
+    let mut sys = ParticleSystem::new(vec![0.3, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+    let mut sim = Simulation::new(sys, m("symplectic-euler"), 1.0 / 120.0).unwrap();
+    sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.0));
+    for _ in 0..1200 {
+        sim.advance(1.0 / 120.0).unwrap();
+        let s = sim.system().state();
+        assert!(
+            s[1].abs() < 1e-9 && s[4].abs() < 1e-9,
+            "t = {}: y = {}, vy = {}",
+            sim.t(),
+            s[1],
+            s[4]
+        );
+        assert_eq!(s[0], 0.3);
+    }
+}
+
+/// Relative energy error of a spring pair: the largest over each period (sampled at
+/// every step, so that every phase of the bounded oscillation is seen).
+fn energy_errors(method: &str, periods: usize, steps_per_period: usize) -> Vec<f64> {
+    let mut sys = ParticleSystem::new(vec![
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.3, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ]);
+    sys.add_force(Spring {
+        a: 0,
+        b: 1,
+        k: 8.0,
+        rest: 1.0,
+        damping: 0.0,
+    });
+    let period = std::f64::consts::TAU / 4.0;
+    let h = period / steps_per_period as f64;
+    let mut sim = Simulation::new(sys, m(method), h).unwrap();
+    let e = |s: &ParticleSystem| s.kinetic() + s.potential();
+    let e0 = e(sim.system());
+    (0..periods)
+        .map(|_| {
+            let mut worst = 0.0f64;
+            for _ in 0..steps_per_period {
+                sim.advance(h).unwrap();
+                worst = worst.max(((e(sim.system()) - e0) / e0).abs());
+            }
+            worst
+        })
+        .collect()
+}
+
+#[test]
+fn symplectic_energy_stays_bounded_over_ten_thousand_periods_euler_grows() {
+    for (name, bound) in [("velocity-verlet", 1e-2), ("yoshida4", 1e-4)] {
+        let errs = energy_errors(name, 10_000, 40);
+        let first = errs[..1000].iter().cloned().fold(0.0, f64::max);
+        let last = errs[9000..].iter().cloned().fold(0.0, f64::max);
+        assert!(last < bound, "{name}: |ΔE/E| = {last:e}");
+        // No trend: the last thousand periods are no worse than the first (within 10%).
+        assert!(
+            last <= 1.1 * first,
+            "{name}: first {first:e}, last {last:e}"
+        );
+    }
+    let errs = energy_errors("euler", 200, 40);
+    assert!(
+        errs[199] > 10.0 * errs[19] && errs[19] > errs[0],
+        "explicit Euler: {:e} {:e} {:e}",
+        errs[0],
+        errs[19],
+        errs[199]
+    );
+}
+
+#[test]
+fn a_plain_system_holds_only_its_state() {
+    let sys = ParticleSystem::new(vec![0.0; 48]);
+    // 8 particles: 48 numbers, uniform mass (no column), no forces.
+    assert_eq!(sys.state().len(), particles::state_len(8));
+    assert_eq!(sys.mass(), &Mass::Uniform(1.0));
+    assert!(sys.force_names().is_empty());
+}
