@@ -23,9 +23,11 @@
 #![deny(missing_docs)]
 
 pub mod collide;
+pub mod emit;
 pub mod forces;
 
 use collide::Collider;
+use emit::{Birth, Emitter, Rng};
 use forces::Force;
 use ode::{Method, Options, Output, SolveError, System};
 
@@ -61,12 +63,18 @@ impl Mass {
     }
 }
 
-/// The particles' state and the forces on them.
+/// The particles' state, the forces on them, and the columns a scene asked for.
 pub struct ParticleSystem {
     state: Vec<f64>,
     mass: Mass,
     forces: Vec<Box<dyn Force>>,
     acc: Vec<f64>,
+    /// Stable ids, only once particles are born or die (else the index is the id).
+    ids: Option<Vec<u64>>,
+    next_id: u64,
+    /// Age and lifetime columns, only with emitters.
+    age: Option<Vec<f64>>,
+    lifetime: Option<Vec<f64>>,
 }
 
 impl ParticleSystem {
@@ -78,7 +86,113 @@ impl ParticleSystem {
             mass: Mass::Uniform(1.0),
             forces: Vec::new(),
             acc: vec![0.0; 3 * n],
+            ids: None,
+            next_id: n as u64,
+            age: None,
+            lifetime: None,
         }
+    }
+
+    /// Stable id of particle i (its index until births or deaths happen).
+    pub fn id(&self, i: usize) -> u64 {
+        self.ids.as_ref().map_or(i as u64, |v| v[i])
+    }
+    /// Ages, if the system has lifetimes.
+    pub fn ages(&self) -> Option<&[f64]> {
+        self.age.as_deref()
+    }
+    /// Lifetimes, if the system has them.
+    pub fn lifetimes(&self) -> Option<&[f64]> {
+        self.lifetime.as_deref()
+    }
+    /// Names of the per-particle columns beyond the 6N state (for output and for the
+    /// "only what it needs" check).
+    pub fn columns(&self) -> Vec<&'static str> {
+        let mut c = Vec::new();
+        if matches!(self.mass, Mass::PerParticle(_)) {
+            c.push("mass");
+        }
+        if self.ids.is_some() {
+            c.push("id");
+        }
+        if self.age.is_some() {
+            c.push("age");
+        }
+        if self.lifetime.is_some() {
+            c.push("lifetime");
+        }
+        c
+    }
+
+    fn ensure_life_columns(&mut self) {
+        let n = self.len();
+        if self.ids.is_none() {
+            self.ids = Some((0..n as u64).collect());
+        }
+        if self.age.is_none() {
+            self.age = Some(vec![0.0; n]);
+            self.lifetime = Some(vec![f64::INFINITY; n]);
+        }
+    }
+
+    /// Adds a newborn particle (creates the id, age and lifetime columns on first use).
+    pub fn spawn(&mut self, b: &Birth) {
+        self.ensure_life_columns();
+        self.state.extend_from_slice(&b.state);
+        if let Mass::PerParticle(v) = &mut self.mass {
+            v.push(v.last().copied().unwrap_or(1.0));
+        }
+        if let Some(ids) = &mut self.ids {
+            ids.push(self.next_id);
+        }
+        self.next_id += 1;
+        if let (Some(a), Some(l)) = (&mut self.age, &mut self.lifetime) {
+            a.push(0.0);
+            l.push(b.lifetime);
+        }
+    }
+
+    /// Keeps the particles for which `keep(i)` holds, compacting every column in order
+    /// (ids stay with their particles). Returns how many were removed.
+    pub fn retain(&mut self, keep: impl Fn(&Self, usize) -> bool) -> usize {
+        let n = self.len();
+        let flags: Vec<bool> = (0..n).map(|i| keep(self, i)).collect();
+        let removed = flags.iter().filter(|k| !**k).count();
+        if removed == 0 {
+            return 0;
+        }
+        if self.ids.is_none() {
+            self.ids = Some((0..n as u64).collect());
+        }
+        let mut w = 0;
+        for i in 0..n {
+            if flags[i] {
+                if w != i {
+                    self.state.copy_within(6 * i..6 * i + 6, 6 * w);
+                    if let Mass::PerParticle(v) = &mut self.mass {
+                        v[w] = v[i];
+                    }
+                    for col in [&mut self.age, &mut self.lifetime].into_iter().flatten() {
+                        col[w] = col[i];
+                    }
+                    if let Some(ids) = &mut self.ids {
+                        ids[w] = ids[i];
+                    }
+                }
+                w += 1;
+            }
+        }
+        self.state.truncate(6 * w);
+        if let Mass::PerParticle(v) = &mut self.mass {
+            v.truncate(w);
+        }
+        for col in [&mut self.age, &mut self.lifetime].into_iter().flatten() {
+            col.truncate(w);
+        }
+        if let Some(ids) = &mut self.ids {
+            ids.truncate(w);
+        }
+        removed
     }
     /// Sets the masses.
     pub fn with_mass(mut self, mass: Mass) -> Self {
@@ -193,6 +307,10 @@ pub struct Simulation {
     t: f64,
     contacts: Contacts,
     hits: usize,
+    emitters: Vec<Emitter>,
+    rng: Rng,
+    bounds: Option<([f64; 3], [f64; 3])>,
+    births: Vec<Birth>,
 }
 
 impl Simulation {
@@ -223,7 +341,58 @@ impl Simulation {
             t: 0.0,
             contacts: Contacts::Projection,
             hits: 0,
+            emitters: Vec::new(),
+            rng: Rng::new(1),
+            bounds: None,
+            births: Vec::new(),
         })
+    }
+    /// Adds an emitter (the system then has id, age and lifetime columns).
+    pub fn add_emitter(&mut self, e: Emitter) {
+        self.sys.ensure_life_columns();
+        self.emitters.push(e);
+    }
+    /// Seeds every random draw.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.rng = Rng::new(seed);
+        self
+    }
+    /// Particles leaving this box die.
+    pub fn bounds(mut self, lo: [f64; 3], hi: [f64; 3]) -> Self {
+        self.bounds = Some((lo, hi));
+        self
+    }
+
+    /// One frame of the lecture's loop: births, integration over dt (the solver is
+    /// restarted on the new state), ageing, deaths by age or by leaving the bounds.
+    pub fn frame(&mut self, dt: f64) -> Result<(), SolveError> {
+        if !self.emitters.is_empty() {
+            self.births.clear();
+            for e in &mut self.emitters {
+                e.emit(self.t, dt, &mut self.rng, &mut self.births);
+            }
+            for b in &self.births {
+                self.sys.spawn(b);
+            }
+        }
+        self.advance(dt)?;
+        if let Some(a) = &mut self.sys.age {
+            a.iter_mut().for_each(|x| *x += dt);
+        }
+        if self.sys.age.is_some() || self.bounds.is_some() {
+            let bounds = self.bounds;
+            self.sys.retain(|s, i| {
+                let alive = match (s.age.as_ref(), s.lifetime.as_ref()) {
+                    (Some(a), Some(l)) => a[i] < l[i],
+                    _ => true,
+                };
+                let inside = bounds.is_none_or(|(lo, hi)| {
+                    (0..3).all(|k| s.state[6 * i + k] >= lo[k] && s.state[6 * i + k] <= hi[k])
+                });
+                alive && inside
+            });
+        }
+        Ok(())
     }
     /// Adaptive tolerances (for adaptive methods).
     pub fn with_tolerances(mut self, rtol: f64, atol: f64) -> Self {

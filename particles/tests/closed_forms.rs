@@ -258,3 +258,77 @@ fn a_plain_system_holds_only_its_state() {
     assert_eq!(sys.mass(), &Mass::Uniform(1.0));
     assert!(sys.force_names().is_empty());
 }
+
+#[test]
+fn emitter_count_matches_rate_and_the_seed_fixes_every_byte() {
+    use particles::emit::{Emitter, Spread};
+    let run = |seed: u64| {
+        let sys = ParticleSystem::new(Vec::new());
+        let mut sim = Simulation::new(sys, m("symplectic-euler"), 1.0 / 30.0)
+            .unwrap()
+            .seed(seed);
+        let mut e = Emitter::point([0.0; 3], 200.0, 5.0, [0.0, 1.0, 0.0], 1e9);
+        e.rate = Spread {
+            mean: 200.0,
+            variance: 20.0,
+        };
+        e.speed = Spread {
+            mean: 5.0,
+            variance: 1.0,
+        };
+        e.spread_degrees = 15.0;
+        sim.add_emitter(e);
+        for _ in 0..3000 {
+            sim.frame(1.0 / 30.0).unwrap();
+        }
+        sim
+    };
+    let a = run(7);
+    // 100 s at 200 ± 20 per second, drawn per frame: σ = sqrt(3000)·(20/30)/sqrt(3) ≈ 21.
+    let n = a.system().len() as f64;
+    let sigma = (3000f64).sqrt() * (20.0 / 30.0) / 3f64.sqrt();
+    assert!((n - 20_000.0).abs() < 4.0 * sigma + 1.0, "{n} particles");
+    assert_eq!(a.system().columns(), vec!["id", "age", "lifetime"]);
+    let b = run(7);
+    assert_eq!(
+        a.system().state(),
+        b.system().state(),
+        "same seed, same particles"
+    );
+    assert_ne!(run(8).system().state(), a.system().state());
+}
+
+#[test]
+fn particles_die_by_age_and_by_leaving_the_bounds_with_stable_ids() {
+    use particles::emit::Emitter;
+    let sys = ParticleSystem::new(Vec::new());
+    let mut sim = Simulation::new(sys, m("symplectic-euler"), 0.1)
+        .unwrap()
+        .bounds([-1.0; 3], [1.0, 2.5, 1.0]);
+    // 10 per second upwards at 1 m/s, lifetime 2.05 s (off the 0.1 s frame grid, so
+    // rounding of the summed ages cannot decide): the bounds (y ≤ 2.5) are not reached.
+    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 2.05));
+    for _ in 0..50 {
+        sim.frame(0.1).unwrap();
+    }
+    let s = sim.system();
+    assert_eq!(s.len(), 20, "2 s of births alive");
+    let ids: Vec<u64> = (0..s.len()).map(|i| s.id(i)).collect();
+    assert_eq!(ids, (30..50).collect::<Vec<u64>>());
+    assert!(s.ages().unwrap().iter().all(|&a| a < 2.05));
+    // Faster particles reach y = 2.5 first and die there: 3 m/s, lifetime 10 s.
+    let mut sim = Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1)
+        .unwrap()
+        .bounds([-1.0; 3], [1.0, 2.5, 1.0]);
+    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 3.0, [0.0, 1.0, 0.0], 10.0));
+    for _ in 0..50 {
+        sim.frame(0.1).unwrap();
+    }
+    let s = sim.system();
+    assert!(s.state().chunks(6).all(|p| p[1] <= 2.5));
+    assert!(
+        s.len() >= 8 && s.len() <= 9,
+        "{} alive (2.5 m at 3 m/s is 0.83 s)",
+        s.len()
+    );
+}

@@ -1,0 +1,221 @@
+//! Emitters after Reeves (1983): particles are born at a shape, with rate, speed,
+//! direction cone and lifetime each drawn as mean ± variance, from a seeded generator
+//! so that the same seed gives the same particles.
+
+/// A value drawn as `mean + u·variance`, u uniform in [−1, 1] (Reeves' convention).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spread {
+    /// Mean.
+    pub mean: f64,
+    /// Half-width of the uniform spread.
+    pub variance: f64,
+}
+
+impl Spread {
+    /// A fixed value.
+    pub fn fixed(v: f64) -> Self {
+        Self {
+            mean: v,
+            variance: 0.0,
+        }
+    }
+    /// One draw.
+    pub fn draw(&self, rng: &mut Rng) -> f64 {
+        self.mean + self.variance * (2.0 * rng.uniform() - 1.0)
+    }
+}
+
+/// Where particles are born.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EmitShape {
+    /// At the centre.
+    Point,
+    /// Uniformly inside a ball.
+    Sphere {
+        /// Radius.
+        radius: f64,
+    },
+    /// Uniformly inside an axis-aligned box of these half-extents.
+    Box {
+        /// Half-extents.
+        half: [f64; 3],
+    },
+    /// Uniformly on a disc perpendicular to the emitter's direction.
+    Disc {
+        /// Radius.
+        radius: f64,
+    },
+}
+
+/// A particle emitter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Emitter {
+    /// Birth shape.
+    pub shape: EmitShape,
+    /// Its centre.
+    pub center: [f64; 3],
+    /// Particles per second, drawn once per frame.
+    pub rate: Spread,
+    /// Bursts: (time, count), emitted in the frame that contains the time.
+    pub bursts: Vec<(f64, usize)>,
+    /// Initial speed.
+    pub speed: Spread,
+    /// Mean direction (normalised when drawing).
+    pub direction: [f64; 3],
+    /// Half-angle of the direction cone, degrees.
+    pub spread_degrees: f64,
+    /// Lifetime, seconds.
+    pub lifetime: Spread,
+    /// Fractional particle carried to the next frame.
+    carry: f64,
+}
+
+/// A newborn particle: state (6 numbers) and lifetime.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Birth {
+    /// x, y, z, vx, vy, vz.
+    pub state: [f64; 6],
+    /// Lifetime.
+    pub lifetime: f64,
+}
+
+impl Emitter {
+    /// A point emitter with the given rate, speed, direction and lifetime (no spreads).
+    pub fn point(
+        center: [f64; 3],
+        rate: f64,
+        speed: f64,
+        direction: [f64; 3],
+        lifetime: f64,
+    ) -> Self {
+        Self {
+            shape: EmitShape::Point,
+            center,
+            rate: Spread::fixed(rate),
+            bursts: Vec::new(),
+            speed: Spread::fixed(speed),
+            direction,
+            spread_degrees: 0.0,
+            lifetime: Spread::fixed(lifetime),
+            carry: 0.0,
+        }
+    }
+
+    /// The births of the frame [t, t + dt).
+    pub fn emit(&mut self, t: f64, dt: f64, rng: &mut Rng, out: &mut Vec<Birth>) {
+        let expected = self.rate.draw(rng).max(0.0) * dt + self.carry;
+        let mut n = expected.floor() as usize;
+        self.carry = expected - n as f64;
+        n += self
+            .bursts
+            .iter()
+            .filter(|(tb, _)| *tb >= t && *tb < t + dt)
+            .map(|b| b.1)
+            .sum::<usize>();
+        let d = normalise(self.direction);
+        let (u, w) = basis(d);
+        for _ in 0..n {
+            // Position.
+            let off = match &self.shape {
+                EmitShape::Point => [0.0; 3],
+                EmitShape::Sphere { radius } => loop {
+                    let p = [
+                        2.0 * rng.uniform() - 1.0,
+                        2.0 * rng.uniform() - 1.0,
+                        2.0 * rng.uniform() - 1.0,
+                    ];
+                    if p[0] * p[0] + p[1] * p[1] + p[2] * p[2] <= 1.0 {
+                        break [p[0] * radius, p[1] * radius, p[2] * radius];
+                    }
+                },
+                EmitShape::Box { half } => [
+                    half[0] * (2.0 * rng.uniform() - 1.0),
+                    half[1] * (2.0 * rng.uniform() - 1.0),
+                    half[2] * (2.0 * rng.uniform() - 1.0),
+                ],
+                EmitShape::Disc { radius } => {
+                    let r = radius * rng.uniform().sqrt();
+                    let a = std::f64::consts::TAU * rng.uniform();
+                    let (c, s) = (r * a.cos(), r * a.sin());
+                    [
+                        c * u[0] + s * w[0],
+                        c * u[1] + s * w[1],
+                        c * u[2] + s * w[2],
+                    ]
+                }
+            };
+            // Direction uniformly within the cone (uniform in solid angle).
+            let cmax = self.spread_degrees.to_radians().cos();
+            let ct = 1.0 - rng.uniform() * (1.0 - cmax);
+            let st = (1.0 - ct * ct).max(0.0).sqrt();
+            let ph = std::f64::consts::TAU * rng.uniform();
+            let dir = [0, 1, 2].map(|k| ct * d[k] + st * (ph.cos() * u[k] + ph.sin() * w[k]));
+            let sp = self.speed.draw(rng);
+            let life = self.lifetime.draw(rng).max(0.0);
+            out.push(Birth {
+                state: [
+                    self.center[0] + off[0],
+                    self.center[1] + off[1],
+                    self.center[2] + off[2],
+                    sp * dir[0],
+                    sp * dir[1],
+                    sp * dir[2],
+                ],
+                lifetime: life,
+            });
+        }
+    }
+}
+
+fn normalise(v: [f64; 3]) -> [f64; 3] {
+    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if l == 0.0 {
+        [0.0, 1.0, 0.0]
+    } else {
+        [v[0] / l, v[1] / l, v[2] / l]
+    }
+}
+
+/// Two unit vectors completing d to an orthonormal basis.
+fn basis(d: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let a = if d[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let u = normalise([
+        d[1] * a[2] - d[2] * a[1],
+        d[2] * a[0] - d[0] * a[2],
+        d[0] * a[1] - d[1] * a[0],
+    ]);
+    let w = [
+        d[1] * u[2] - d[2] * u[1],
+        d[2] * u[0] - d[0] * u[2],
+        d[0] * u[1] - d[1] * u[0],
+    ];
+    (u, w)
+}
+
+/// A small seeded generator (SplitMix64): written here so that a seed gives the same
+/// particles whatever version of a random-number crate is in the build.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// From a seed.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
