@@ -1,6 +1,7 @@
 //! `tangent`: the command line over the `ode` library (see `shared/spec/cli.md`).
 
 mod plot;
+mod scene_cmd;
 mod solve_cmd;
 mod study;
 
@@ -22,6 +23,9 @@ enum Cmd {
     /// Error, cost and stability studies.
     #[command(subcommand)]
     Study(study::Study),
+    /// Particle scenes: run or check a scene file.
+    #[command(subcommand)]
+    Scene(scene_cmd::SceneCmd),
     /// List every method with its family, order, stages and source.
     Methods {
         /// Output format.
@@ -51,6 +55,7 @@ fn main() -> ExitCode {
         Cmd::Solve(a) => solve_cmd::run(*a),
         Cmd::Methods { format } => methods(&format),
         Cmd::Study(s) => study::run(s),
+        Cmd::Scene(s) => scene_cmd::run(s),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

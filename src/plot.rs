@@ -431,3 +431,111 @@ where
         .map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))
 }
+
+/// The view of particle frames: front orthographic (x right, y up), a fixed window
+/// over all frames so that the camera does not move, colour by speed.
+struct ParticleView {
+    x: (f64, f64),
+    y: (f64, f64),
+    vmax: f64,
+}
+
+impl ParticleView {
+    fn of(frames: &[Vec<[f64; 6]>]) -> Self {
+        let (mut x0, mut x1, mut y0, mut y1, mut vmax) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0f64,
+        );
+        for p in frames.iter().flatten() {
+            x0 = x0.min(p[0]);
+            x1 = x1.max(p[0]);
+            y0 = y0.min(p[1]);
+            y1 = y1.max(p[1]);
+            vmax = vmax.max((p[3] * p[3] + p[4] * p[4] + p[5] * p[5]).sqrt());
+        }
+        if !x0.is_finite() {
+            (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
+        }
+        // Square, with a margin, so that circles look round.
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        let half = 0.55 * (x1 - x0).max(y1 - y0).max(1e-9);
+        Self {
+            x: (cx - half, cx + half),
+            y: (cy - half, cy + half),
+            vmax: vmax.max(1e-12),
+        }
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+        pts: &[[f64; 6]],
+        t: f64,
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |x: &dyn std::fmt::Display| x.to_string();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                format!("t = {t:.2} s, {} particles (colour: speed)", pts.len()),
+                ("sans-serif", 22),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(self.x.0..self.x.1, self.y.0..self.y.1)
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc("x")
+            .y_desc("y")
+            .draw()
+            .map_err(|x| e(&x))?;
+        chart
+            .draw_series(pts.iter().map(|p| {
+                let s =
+                    ((p[3] * p[3] + p[4] * p[4] + p[5] * p[5]).sqrt() / self.vmax).clamp(0.0, 1.0);
+                let c = RGBColor(
+                    (40.0 + 215.0 * s) as u8,
+                    (90.0 * (1.0 - s)) as u8 + 40,
+                    (255.0 * (1.0 - s)) as u8,
+                );
+                Circle::new((p[0], p[1]), 3, c.filled())
+            }))
+            .map_err(|x| e(&x))?;
+        root.present().map_err(|x| e(&x))
+    }
+}
+
+/// One particle frame as a PNG.
+pub fn particles_png(path: &Path, pts: &[[f64; 6]], t: f64) -> Result<(), String> {
+    let view = ParticleView::of(&[pts.to_vec()]);
+    render!(path, (640, 640), |root| view.draw(&root, pts, t))
+}
+
+/// All frames as an animated GIF (fixed camera), written to a temporary file first.
+pub fn particles_gif(path: &Path, frames: &[Vec<[f64; 6]>], dt: f64) -> Result<(), String> {
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+    }
+    let view = ParticleView::of(frames);
+    let tmp = path.with_extension("partial.gif");
+    let delay = ((dt * 1000.0).round() as u32).max(20);
+    {
+        let root = BitMapBackend::gif(&tmp, (480, 480), delay)
+            .map_err(|e| e.to_string())?
+            .into_drawing_area();
+        for (k, f) in frames.iter().enumerate() {
+            view.draw(&root, f, k as f64 * dt)?;
+        }
+    }
+    std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
+}

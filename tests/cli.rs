@@ -698,3 +698,72 @@ fn study_work_precision_on_rober_with_the_stiff_methods() {
         assert!(errs[2] < errs[1], "{m}: {errs:?}");
     }
 }
+
+#[test]
+fn scene_run_writes_csv_and_the_same_seed_gives_the_same_bytes() {
+    let dir = std::env::temp_dir().join(format!("tangent-scene-{}", std::process::id()));
+    let scene = dir.join("s.toml");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        &scene,
+        "[simulation]\nduration = 1.0\nfps = 10\nsubsteps = 2\nintegrator = \"verlet\"\nseed = 3\n\n[[emitter]]\nshape = \"sphere\"\nradius = 0.5\nrate = 50\nrate_variance = 10\nspeed = 2\nlifetime = 0.5\n\n[[force]]\nkind = \"gravity\"\ng = [0, -9.81, 0]\n\n[[collider]]\nkind = \"plane\"\npoint = [0, -1, 0]\nnormal = [0, 1, 0]\nrestitution = 0.5\n",
+    )
+    .unwrap();
+    let run = |out: &str| {
+        let o = dir.join(out);
+        let (code, _, err) = tangent(&[
+            "scene",
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+            "--ply",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        (
+            std::fs::read(o.join("particles.csv")).unwrap(),
+            std::fs::read(o.join("diagnostics.csv")).unwrap(),
+            o,
+        )
+    };
+    let (a, da, o) = run("a");
+    let (b, db, _) = run("b");
+    assert_eq!(a, b);
+    assert_eq!(da, db);
+    let text = String::from_utf8(a).unwrap();
+    assert!(
+        text.starts_with("frame,t,id,x,y,z,vx,vy,vz,age,lifetime\n"),
+        "{}",
+        &text[..60]
+    );
+    let diag = String::from_utf8(da).unwrap();
+    assert!(diag.starts_with("frame,t,count,kinetic,potential,total,px,py,pz\n"));
+    assert_eq!(diag.lines().count(), 12);
+    assert!(o.join("frames/frame_00010.ply").exists());
+    // No particle falls through the plane y = −1.
+    for line in text.lines().skip(1) {
+        let y: f64 = line.split(',').nth(4).unwrap().parse().unwrap();
+        assert!(y >= -1.0 - 1e-12, "{line}");
+    }
+}
+
+#[test]
+fn scene_errors_name_the_key_and_line() {
+    let dir = std::env::temp_dir().join(format!("tangent-scene-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (text, needle) in [
+        ("[simulation]\nduration = 1\nfps = 0\n", "line 3, key 'simulation.fps'"),
+        ("[simulation]\nduration = 1\nfps = 10\nsubsteps = 0\n", "line 4, key 'simulation.substeps'"),
+        ("[simulation]\nduration = 1\nfps = 10\nintegrator = \"rk5\"\n", "line 4, key 'simulation.integrator'"),
+        ("[simulation]\nduration = 1\nfps = 10\n\n[[particle]]\nposition = [0, 0, 0]\nmass = -2\n", "line 7, key 'particle.mass'"),
+        ("[simulation]\nduration = 1\nfps = 10\ncolour = 3\n", "line 4"),
+        ("[simulation]\nduration = 1\nfps = 10\n\n[[force]]\nkind = \"magnetism\"\n", "magnetism"),
+        ("[simulation]\nduration = 1\nfps = \"fast\"\n", "line 3"),
+    ] {
+        let f = dir.join("bad.toml");
+        std::fs::write(&f, text).unwrap();
+        let (code, _, err) = tangent(&["scene", "check", f.to_str().unwrap()]);
+        assert_eq!(code, 2, "{text}");
+        assert!(err.contains(needle), "{text:?}: {err}");
+    }
+}

@@ -25,6 +25,8 @@
 pub mod collide;
 pub mod emit;
 pub mod forces;
+#[cfg(feature = "scene")]
+pub mod scene;
 
 use collide::Collider;
 use emit::{Birth, Emitter, Rng};

@@ -1,0 +1,525 @@
+//! Scene files (TOML, `shared/spec/scene.md`) mapped onto the particle API. Unknown keys,
+//! wrong types and bad values are errors that name the key and its line.
+
+use crate::collide::{Collider, OnHit, Shape};
+use crate::emit::{EmitShape, Emitter, Spread};
+use crate::forces::{Attractor, Drag, Gravity, NBody, QuadraticDrag, Spring, Vortex, Wind};
+use crate::{Contacts, Mass, ParticleSystem, Simulation};
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A scene error: what is wrong, and where (line in the file, when known).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct SceneError {
+    /// The message, naming the key and line.
+    pub message: String,
+}
+
+fn err(text: &str, span: std::ops::Range<usize>, key: &str, what: String) -> SceneError {
+    let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+    SceneError {
+        message: format!("line {line}, key '{key}': {what}"),
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    simulation: Sim,
+    #[serde(default)]
+    particle: Vec<ParticleSec>,
+    #[serde(default)]
+    emitter: Vec<EmitterSec>,
+    #[serde(default)]
+    force: Vec<Spanned<ForceSec>>,
+    #[serde(default)]
+    collider: Vec<ColliderSec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Sim {
+    duration: Spanned<f64>,
+    fps: Spanned<f64>,
+    #[serde(default)]
+    substeps: Option<Spanned<i64>>,
+    #[serde(default)]
+    integrator: Option<Spanned<String>>,
+    #[serde(default)]
+    rtol: Option<Spanned<f64>>,
+    #[serde(default)]
+    seed: Option<u64>,
+    #[serde(default)]
+    bounds: Option<[[f64; 3]; 2]>,
+    #[serde(default)]
+    exact_contacts: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParticleSec {
+    position: [f64; 3],
+    #[serde(default)]
+    velocity: [f64; 3],
+    #[serde(default)]
+    mass: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EmitterSec {
+    #[serde(default = "point")]
+    shape: Spanned<String>,
+    #[serde(default)]
+    center: [f64; 3],
+    #[serde(default)]
+    radius: Option<f64>,
+    #[serde(default)]
+    size: Option<[f64; 3]>,
+    rate: Spanned<f64>,
+    #[serde(default)]
+    rate_variance: f64,
+    #[serde(default)]
+    bursts: Vec<(f64, usize)>,
+    #[serde(default)]
+    speed: f64,
+    #[serde(default)]
+    speed_variance: f64,
+    #[serde(default = "up")]
+    direction: [f64; 3],
+    #[serde(default)]
+    spread_degrees: f64,
+    #[serde(default = "forever")]
+    lifetime: f64,
+    #[serde(default)]
+    lifetime_variance: f64,
+}
+
+fn point() -> Spanned<String> {
+    Spanned::new(0..0, "point".to_string())
+}
+fn up() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn forever() -> f64 {
+    f64::INFINITY
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+enum ForceSec {
+    Gravity {
+        g: [f64; 3],
+    },
+    Drag {
+        k: f64,
+    },
+    QuadraticDrag {
+        k: f64,
+    },
+    Wind {
+        velocity: [f64; 3],
+        k: f64,
+    },
+    Attractor {
+        center: [f64; 3],
+        strength: f64,
+        #[serde(default)]
+        softening: f64,
+    },
+    Vortex {
+        #[serde(default = "up")]
+        axis: [f64; 3],
+        strength: f64,
+    },
+    Spring {
+        a: usize,
+        b: usize,
+        k: f64,
+        rest: f64,
+        #[serde(default)]
+        damping: f64,
+    },
+    Nbody {
+        #[serde(rename = "G")]
+        g: f64,
+        #[serde(default)]
+        softening: f64,
+        #[serde(default)]
+        method: Option<String>,
+        #[serde(default)]
+        theta: Option<f64>,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ColliderSec {
+    kind: Spanned<String>,
+    #[serde(default)]
+    point: [f64; 3],
+    #[serde(default = "up")]
+    normal: [f64; 3],
+    #[serde(default)]
+    center: [f64; 3],
+    #[serde(default)]
+    radius: f64,
+    #[serde(default)]
+    inside: bool,
+    #[serde(default)]
+    restitution: f64,
+    #[serde(default)]
+    friction: f64,
+    #[serde(default)]
+    on_hit: Option<Spanned<String>>,
+}
+
+/// A parsed, validated scene.
+pub struct Scene {
+    /// Simulated seconds.
+    pub duration: f64,
+    /// Frames per second.
+    pub fps: f64,
+    /// The simulation, at t = 0.
+    pub sim: Simulation,
+    /// The integrator's name.
+    pub integrator: String,
+    /// What the scene contains, for `tangent scene check`.
+    pub summary: Vec<String>,
+}
+
+/// Parses and validates a scene; `integrator` and `seed` override the file's.
+pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<Scene, SceneError> {
+    let f: File = toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
+            .map_or(String::new(), |l| format!("line {l}: "));
+        SceneError {
+            message: format!("{line}{}", e.message()),
+        }
+    })?;
+    let s = &f.simulation;
+    if !(s.duration.get_ref().is_finite() && *s.duration.get_ref() > 0.0) {
+        return Err(err(
+            text,
+            s.duration.span(),
+            "simulation.duration",
+            "must be a positive number of seconds".into(),
+        ));
+    }
+    if !(s.fps.get_ref().is_finite() && *s.fps.get_ref() > 0.0) {
+        return Err(err(
+            text,
+            s.fps.span(),
+            "simulation.fps",
+            format!("must be > 0 (got {})", s.fps.get_ref()),
+        ));
+    }
+    let name = integrator
+        .map(str::to_string)
+        .or_else(|| s.integrator.as_ref().map(|i| i.get_ref().clone()))
+        .unwrap_or_else(|| "velocity-verlet".into());
+    // "verlet" is the scene format's short name for velocity Verlet.
+    let lookup = if name == "verlet" {
+        "velocity-verlet"
+    } else {
+        name.as_str()
+    };
+    let method = ode::Method::by_name(lookup).map_err(|e| match &s.integrator {
+        Some(i) if integrator.is_none() => {
+            err(text, i.span(), "simulation.integrator", e.to_string())
+        }
+        _ => SceneError {
+            message: format!("--integrator: {e}"),
+        },
+    })?;
+    let substeps = match &s.substeps {
+        Some(v) if *v.get_ref() < 1 => {
+            return Err(err(
+                text,
+                v.span(),
+                "simulation.substeps",
+                format!("must be at least 1 (got {})", v.get_ref()),
+            ))
+        }
+        Some(v) => *v.get_ref() as f64,
+        None => 1.0,
+    };
+    let dt = 1.0 / s.fps.get_ref();
+    let mut state = Vec::with_capacity(6 * f.particle.len());
+    let mut masses = Vec::new();
+    let mut any_mass = false;
+    for p in &f.particle {
+        state.extend_from_slice(&p.position);
+        state.extend_from_slice(&p.velocity);
+        let m = match &p.mass {
+            Some(m) => {
+                if !(m.get_ref().is_finite() && *m.get_ref() > 0.0) {
+                    return Err(err(
+                        text,
+                        m.span(),
+                        "particle.mass",
+                        format!("must be > 0 (got {})", m.get_ref()),
+                    ));
+                }
+                any_mass = true;
+                *m.get_ref()
+            }
+            None => 1.0,
+        };
+        masses.push(m);
+    }
+    let n = f.particle.len();
+    let mut sys = ParticleSystem::new(state);
+    // Only a column when masses differ: one value otherwise.
+    if any_mass {
+        if masses.iter().all(|&m| m == masses[0]) {
+            sys = sys.with_mass(Mass::Uniform(masses[0]));
+        } else {
+            sys = sys.with_mass(Mass::PerParticle(masses));
+        }
+    }
+    let mut summary = vec![format!("{n} particles")];
+    for fs in &f.force {
+        let what = fs.get_ref();
+        match what {
+            ForceSec::Gravity { g } => sys.add_force(Gravity { g: *g }),
+            ForceSec::Drag { k } => sys.add_force(Drag { k: *k }),
+            ForceSec::QuadraticDrag { k } => sys.add_force(QuadraticDrag { k: *k }),
+            ForceSec::Wind { velocity, k } => sys.add_force(Wind {
+                velocity: *velocity,
+                k: *k,
+            }),
+            ForceSec::Attractor {
+                center,
+                strength,
+                softening,
+            } => sys.add_force(Attractor {
+                center: *center,
+                strength: *strength,
+                softening: *softening,
+            }),
+            ForceSec::Vortex { axis, strength } => {
+                let l = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+                if l == 0.0 {
+                    return Err(err(
+                        text,
+                        fs.span(),
+                        "force.axis",
+                        "must not be zero".into(),
+                    ));
+                }
+                sys.add_force(Vortex {
+                    axis: [axis[0] / l, axis[1] / l, axis[2] / l],
+                    strength: *strength,
+                })
+            }
+            ForceSec::Spring {
+                a,
+                b,
+                k,
+                rest,
+                damping,
+            } => {
+                if *a >= n || *b >= n || a == b {
+                    return Err(err(
+                        text,
+                        fs.span(),
+                        "force.a / force.b",
+                        format!("spring ends must be two distinct particle ids below {n}"),
+                    ));
+                }
+                if !f.emitter.is_empty() {
+                    return Err(err(text, fs.span(), "force.kind", "springs join particles by id and cannot be combined with emitters (births and deaths renumber the state)".into()));
+                }
+                sys.add_force(Spring {
+                    a: *a,
+                    b: *b,
+                    k: *k,
+                    rest: *rest,
+                    damping: *damping,
+                })
+            }
+            ForceSec::Nbody {
+                g,
+                softening,
+                method,
+                theta,
+            } => {
+                if let Some(m) = method {
+                    if m != "direct" {
+                        return Err(err(
+                            text,
+                            fs.span(),
+                            "force.method",
+                            format!("'{m}' is not available yet (only \"direct\")"),
+                        ));
+                    }
+                }
+                let _ = theta;
+                sys.add_force(NBody {
+                    g: *g,
+                    softening: *softening,
+                })
+            }
+        }
+    }
+    summary.push(format!(
+        "forces: {}",
+        if sys.force_names().is_empty() {
+            "none".into()
+        } else {
+            sys.force_names().join(", ")
+        }
+    ));
+    let h = dt / substeps;
+    let mut sim = Simulation::new(sys, method, h).map_err(|e| SceneError {
+        message: e.to_string(),
+    })?;
+    if let Some(r) = &s.rtol {
+        if !(r.get_ref().is_finite() && *r.get_ref() > 0.0) {
+            return Err(err(text, r.span(), "simulation.rtol", "must be > 0".into()));
+        }
+        sim = sim.with_tolerances(*r.get_ref(), *r.get_ref() * 1e-3);
+    }
+    sim = sim.seed(seed.or(s.seed).unwrap_or(1));
+    if let Some([lo, hi]) = s.bounds {
+        sim = sim.bounds(lo, hi);
+        summary.push(format!("bounds {lo:?} .. {hi:?}"));
+    }
+    if s.exact_contacts == Some(true) {
+        sim = sim.contacts(Contacts::Exact);
+    }
+    for e in &f.emitter {
+        let shape = match e.shape.get_ref().as_str() {
+            "point" => EmitShape::Point,
+            "sphere" => EmitShape::Sphere {
+                radius: e.radius.unwrap_or(1.0),
+            },
+            "disc" => EmitShape::Disc {
+                radius: e.radius.unwrap_or(1.0),
+            },
+            "box" => {
+                let s = e.size.unwrap_or([1.0; 3]);
+                EmitShape::Box {
+                    half: [s[0] / 2.0, s[1] / 2.0, s[2] / 2.0],
+                }
+            }
+            other => {
+                return Err(err(
+                    text,
+                    e.shape.span(),
+                    "emitter.shape",
+                    format!("unknown shape '{other}' (point, sphere, box, disc)"),
+                ))
+            }
+        };
+        if !(e.rate.get_ref().is_finite() && *e.rate.get_ref() >= 0.0) {
+            return Err(err(
+                text,
+                e.rate.span(),
+                "emitter.rate",
+                "must be >= 0".into(),
+            ));
+        }
+        let mut em = Emitter::point(
+            e.center,
+            *e.rate.get_ref(),
+            e.speed,
+            e.direction,
+            e.lifetime,
+        );
+        em.shape = shape;
+        em.rate = Spread {
+            mean: *e.rate.get_ref(),
+            variance: e.rate_variance,
+        };
+        em.speed = Spread {
+            mean: e.speed,
+            variance: e.speed_variance,
+        };
+        em.lifetime = Spread {
+            mean: e.lifetime,
+            variance: e.lifetime_variance,
+        };
+        em.spread_degrees = e.spread_degrees;
+        em.bursts = e.bursts.clone();
+        summary.push(format!(
+            "emitter: {} at {:?}, {} ± {} per second",
+            e.shape.get_ref(),
+            e.center,
+            e.rate.get_ref(),
+            e.rate_variance
+        ));
+        sim.add_emitter(em);
+    }
+    for c in &f.collider {
+        let shape = match c.kind.get_ref().as_str() {
+            "plane" => {
+                let l = (c.normal[0].powi(2) + c.normal[1].powi(2) + c.normal[2].powi(2)).sqrt();
+                if l == 0.0 {
+                    return Err(err(
+                        text,
+                        c.kind.span(),
+                        "collider.normal",
+                        "must not be zero".into(),
+                    ));
+                }
+                Shape::Plane {
+                    point: c.point,
+                    normal: [c.normal[0] / l, c.normal[1] / l, c.normal[2] / l],
+                }
+            }
+            "sphere" => Shape::Sphere {
+                center: c.center,
+                radius: c.radius,
+                inside: c.inside,
+            },
+            other => {
+                return Err(err(
+                    text,
+                    c.kind.span(),
+                    "collider.kind",
+                    format!("unknown collider '{other}' (plane, sphere)"),
+                ))
+            }
+        };
+        let on_hit = match c.on_hit.as_ref().map(|o| o.get_ref().as_str()) {
+            None | Some("bounce") => OnHit::Bounce,
+            Some("stick") => OnHit::Stick,
+            Some("kill") => OnHit::Kill,
+            Some(o) => {
+                let sp = c.on_hit.as_ref().map(|x| x.span()).unwrap_or(0..0);
+                return Err(err(
+                    text,
+                    sp,
+                    "collider.on_hit",
+                    format!("'{o}' is not bounce, stick or kill"),
+                ));
+            }
+        };
+        summary.push(format!("collider: {}", c.kind.get_ref()));
+        sim.add_collider(Collider {
+            shape,
+            restitution: c.restitution,
+            friction: c.friction,
+            on_hit,
+            rest_speed: 1e-3,
+        });
+    }
+    summary.push(format!(
+        "integrator {name}, {} substeps per frame, {} fps, {} s",
+        substeps,
+        s.fps.get_ref(),
+        s.duration.get_ref()
+    ));
+    Ok(Scene {
+        duration: *s.duration.get_ref(),
+        fps: *s.fps.get_ref(),
+        sim,
+        integrator: name,
+        summary,
+    })
+}

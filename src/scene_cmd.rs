@@ -1,0 +1,226 @@
+//! `tangent scene run|check`: particle scenes to CSV, PLY, PNG and GIF.
+
+use crate::Outcome;
+use clap::{Args, Subcommand};
+use particles::scene::{self, Scene};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Particle scenes.
+#[derive(Subcommand)]
+pub enum SceneCmd {
+    /// Simulate a scene file and write its outputs.
+    Run(RunArgs),
+    /// Validate a scene and print what it contains, without simulating.
+    Check {
+        /// The scene file (TOML).
+        file: PathBuf,
+    },
+}
+
+/// Arguments of `tangent scene run`.
+#[derive(Args)]
+pub struct RunArgs {
+    /// The scene file (TOML).
+    pub file: PathBuf,
+    /// Output directory (particles.csv, diagnostics.csv, frames/).
+    #[arg(long, default_value = "out/scene")]
+    pub out: PathBuf,
+    /// Also write a PLY point cloud per frame into OUT/frames/.
+    #[arg(long)]
+    pub ply: bool,
+    /// Also write a PNG per frame into OUT/frames/.
+    #[arg(long)]
+    pub png: bool,
+    /// Write an animated GIF.
+    #[arg(long)]
+    pub gif: Option<PathBuf>,
+    /// Override the scene's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override the scene's integrator.
+    #[arg(long)]
+    pub integrator: Option<String>,
+}
+
+fn load(file: &Path, integrator: Option<&str>, seed: Option<u64>) -> Result<Scene, Outcome> {
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| Outcome::BadInput(format!("{}: {e}", file.display())))?;
+    scene::parse(&text, integrator, seed)
+        .map_err(|e| Outcome::BadInput(format!("{}: {e}", file.display())))
+}
+
+/// Runs `tangent scene ...`.
+pub fn run(cmd: SceneCmd) -> Result<(), Outcome> {
+    match cmd {
+        SceneCmd::Check { file } => {
+            let s = load(&file, None, None)?;
+            println!("{}: ok", file.display());
+            for line in &s.summary {
+                println!("  {line}");
+            }
+            Ok(())
+        }
+        SceneCmd::Run(a) => simulate(a),
+    }
+}
+
+/// A file written under a temporary name and renamed when finished (also after a
+/// failure, so that every frame already written is kept under its real name).
+struct Out {
+    tmp: PathBuf,
+    path: PathBuf,
+    w: std::io::BufWriter<std::fs::File>,
+}
+
+impl Out {
+    fn create(path: PathBuf) -> Result<Self, Outcome> {
+        let tmp = path.with_extension("part");
+        let f = std::fs::File::create(&tmp)
+            .map_err(|e| Outcome::BadInput(format!("{}: {e}", tmp.display())))?;
+        Ok(Self {
+            tmp,
+            path,
+            w: std::io::BufWriter::new(f),
+        })
+    }
+    fn finish(mut self) -> std::io::Result<()> {
+        self.w.flush()?;
+        std::fs::rename(&self.tmp, &self.path)
+    }
+}
+
+fn io(e: std::io::Error) -> Outcome {
+    Outcome::SolverFailed(format!("writing output: {e}"))
+}
+
+fn simulate(a: RunArgs) -> Result<(), Outcome> {
+    let mut sc = load(&a.file, a.integrator.as_deref(), a.seed)?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| Outcome::BadInput(format!("{}: {e}", a.out.display())))?;
+    let frames_dir = a.out.join("frames");
+    if a.ply || a.png {
+        std::fs::create_dir_all(&frames_dir)
+            .map_err(|e| Outcome::BadInput(format!("{}: {e}", frames_dir.display())))?;
+    }
+    let mut pc = Out::create(a.out.join("particles.csv"))?;
+    let mut dc = Out::create(a.out.join("diagnostics.csv"))?;
+    writeln!(dc.w, "frame,t,count,kinetic,potential,total,px,py,pz").map_err(io)?;
+    let nframes = (sc.duration * sc.fps).round() as usize;
+    let dt = 1.0 / sc.fps;
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(nframes as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut gif_frames: Vec<Vec<[f64; 6]>> = Vec::new();
+    let mut header_written = false;
+    let mut failure = None;
+    for frame in 0..=nframes {
+        if frame > 0 {
+            if let Err(e) = sc.sim.frame(dt) {
+                failure = Some(format!("frame {frame} (t = {:.6}): {e}", sc.sim.t()));
+                break;
+            }
+        }
+        let s = sc.sim.system();
+        let cols = s.columns();
+        let extra: Vec<&str> = cols.iter().copied().filter(|c| *c != "id").collect();
+        if !header_written {
+            write!(pc.w, "frame,t,id,x,y,z,vx,vy,vz").map_err(io)?;
+            for c in &extra {
+                write!(pc.w, ",{c}").map_err(io)?;
+            }
+            writeln!(pc.w).map_err(io)?;
+            header_written = true;
+        }
+        let t = sc.sim.t();
+        let st = s.state();
+        for i in 0..s.len() {
+            let p = &st[6 * i..6 * i + 6];
+            write!(
+                pc.w,
+                "{frame},{t},{},{},{},{},{},{},{}",
+                s.id(i),
+                p[0],
+                p[1],
+                p[2],
+                p[3],
+                p[4],
+                p[5]
+            )
+            .map_err(io)?;
+            for c in &extra {
+                let v = match *c {
+                    "mass" => s.mass().of(i),
+                    "age" => s.ages().map_or(0.0, |a| a[i]),
+                    "lifetime" => s.lifetimes().map_or(0.0, |a| a[i]),
+                    _ => 0.0,
+                };
+                write!(pc.w, ",{v}").map_err(io)?;
+            }
+            writeln!(pc.w).map_err(io)?;
+        }
+        // `+ 0.0`: an empty sum is −0, printed as "-0".
+        let (k, u) = (s.kinetic() + 0.0, s.potential() + 0.0);
+        let pm = s.momentum();
+        writeln!(
+            dc.w,
+            "{frame},{t},{},{k},{u},{},{},{},{}",
+            s.len(),
+            k + u,
+            pm[0],
+            pm[1],
+            pm[2]
+        )
+        .map_err(io)?;
+        if a.ply {
+            write_ply(&frames_dir.join(format!("frame_{frame:05}.ply")), st).map_err(io)?;
+        }
+        if a.gif.is_some() || a.png {
+            let pts: Vec<[f64; 6]> = st
+                .chunks(6)
+                .map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]])
+                .collect();
+            if a.png {
+                crate::plot::particles_png(
+                    &frames_dir.join(format!("frame_{frame:05}.png")),
+                    &pts,
+                    t,
+                )
+                .map_err(Outcome::SolverFailed)?;
+            }
+            if a.gif.is_some() {
+                gif_frames.push(pts);
+            }
+        }
+        bar.set_position(frame as u64);
+    }
+    bar.finish_and_clear();
+    pc.finish().map_err(io)?;
+    dc.finish().map_err(io)?;
+    if let Some(g) = &a.gif {
+        crate::plot::particles_gif(g, &gif_frames, dt).map_err(Outcome::SolverFailed)?;
+    }
+    match failure {
+        Some(f) => Err(Outcome::SolverFailed(f)),
+        None => {
+            eprintln!("wrote {} frames to {}", nframes + 1, a.out.display());
+            Ok(())
+        }
+    }
+}
+
+fn write_ply(path: &Path, st: &[f64]) -> std::io::Result<()> {
+    let n = st.len() / 6;
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(w, "ply\nformat ascii 1.0\nelement vertex {n}\nproperty float x\nproperty float y\nproperty float z\nproperty float vx\nproperty float vy\nproperty float vz\nend_header")?;
+    for p in st.chunks(6) {
+        writeln!(
+            w,
+            "{} {} {} {} {} {}",
+            p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32, p[4] as f32, p[5] as f32
+        )?;
+    }
+    w.flush()
+}
