@@ -23,6 +23,9 @@ enum Cmd {
     /// Error, cost and stability studies.
     #[command(subcommand)]
     Study(study::Study),
+    /// The main job on built-in defaults: the fountain scene to out/demo.gif, a
+    /// work-precision and a stability-region plot into out/, and a short report.
+    Demo,
     /// Particle scenes: run or check a scene file.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCmd),
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Cmd::Methods { format } => methods(&format),
         Cmd::Study(s) => study::run(s),
         Cmd::Scene(s) => scene_cmd::run(s),
+        Cmd::Demo => demo(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -68,6 +72,68 @@ fn main() -> ExitCode {
             ExitCode::from(3)
         }
     }
+}
+
+/// `tangent demo`: the built-in fountain scene and two studies, through the same code
+/// paths as the subcommands.
+fn demo() -> Result<(), Outcome> {
+    use std::time::Instant;
+    let out = std::path::PathBuf::from("out");
+    std::fs::create_dir_all(&out).map_err(|e| Outcome::BadInput(format!("out/: {e}")))?;
+    let scene = out.join("demo-fountain.toml");
+    std::fs::write(&scene, include_str!("../scenes/fountain.toml"))
+        .map_err(|e| Outcome::BadInput(format!("{}: {e}", scene.display())))?;
+    let run = |args: &[&str]| -> Result<f64, Outcome> {
+        let t = Instant::now();
+        let cli = Cli::try_parse_from(args).map_err(|e| Outcome::BadInput(e.to_string()))?;
+        match cli.cmd {
+            Cmd::Scene(s) => scene_cmd::run(s)?,
+            Cmd::Study(s) => study::run(s)?,
+            _ => {}
+        }
+        Ok(t.elapsed().as_secs_f64())
+    };
+    let s = scene.to_string_lossy().to_string();
+    let t1 = run(&[
+        "tangent",
+        "scene",
+        "run",
+        &s,
+        "--out",
+        "out/demo",
+        "--gif",
+        "out/demo.gif",
+    ])?;
+    let t2 = run(&[
+        "tangent",
+        "study",
+        "work-precision",
+        "--problem",
+        "aren",
+        "--methods",
+        "dopri5,tsit5,vern7,dop853,rk4",
+        "--format",
+        "none",
+        "--plot",
+        "out/demo-work-precision.png",
+    ])?;
+    let t3 = run(&[
+        "tangent",
+        "study",
+        "stability",
+        "--method",
+        "euler,heun,rk3,rk4,dopri5,bdf3",
+        "--format",
+        "none",
+        "--plot",
+        "out/demo-stability.png",
+    ])?;
+    println!("tangent demo:");
+    println!("  out/demo.gif                  the fountain scene (scenes/fountain.toml), 4 s at 30 fps ({t1:.1} s)");
+    println!("  out/demo/particles.csv        every particle of every frame; out/demo/diagnostics.csv: count, energies, momentum");
+    println!("  out/demo-work-precision.png   error against time on the Arenstorf orbit, five methods ({t2:.1} s)");
+    println!("  out/demo-stability.png        stability regions of euler, heun, rk3, rk4, dopri5 and BDF3 ({t3:.1} s)");
+    Ok(())
 }
 
 fn methods(format: &str) -> Result<(), Outcome> {

@@ -108,8 +108,8 @@ pub struct WorkPrecisionArgs {
     /// Seconds of repeated solves per configuration (the median is reported).
     #[arg(long, default_value_t = 0.05)]
     pub budget: f64,
-    /// Output format.
-    #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
+    /// Output format (`none`: only the plot).
+    #[arg(long, default_value = "json", value_parser = ["json", "csv", "none"])]
     pub format: String,
     /// Plot error against time and against rhs evaluations into FILE.png or FILE.svg.
     #[arg(long)]
@@ -292,8 +292,8 @@ pub struct StabilityArgs {
     /// Methods, comma-separated: any Runge–Kutta method of `tangent methods`, or bdf1..bdf6.
     #[arg(long, value_delimiter = ',', default_values_t = ["euler".to_string(), "heun".to_string(), "rk3".to_string(), "rk4".to_string(), "dopri5".to_string()])]
     pub method: Vec<String>,
-    /// Output format.
-    #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
+    /// Output format (`none`: only the plot).
+    #[arg(long, default_value = "json", value_parser = ["json", "csv", "none"])]
     pub format: String,
     /// Plot the stability regions into FILE.png or FILE.svg.
     #[arg(long)]
@@ -726,7 +726,9 @@ fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     );
     let (name, source) = (r.name.clone(), refr.source);
     bar.finish_and_clear();
-    if a.format == "json" {
+    if a.format == "none" {
+        // Plot only (tangent demo).
+    } else if a.format == "json" {
         let rows: Vec<serde_json::Value> = runs
             .iter()
             .map(|r| {
@@ -896,7 +898,9 @@ fn stability(a: StabilityArgs) -> Result<(), Outcome> {
         .map(|n| subject(n).map(|s| (n.clone(), s)))
         .collect::<Result<_, _>>()?;
     let rows: Vec<Row> = subjects.iter().map(|(n, s)| analyse(n, s)).collect();
-    if a.format == "json" {
+    if a.format == "none" {
+        // Plot only (tangent demo).
+    } else if a.format == "json" {
         let v: Vec<serde_json::Value> = rows
             .iter()
             .map(|r| {

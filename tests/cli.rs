@@ -767,3 +767,33 @@ fn scene_errors_name_the_key_and_line() {
         assert!(err.contains(needle), "{text:?}: {err}");
     }
 }
+
+#[test]
+fn demo_writes_the_gif_and_the_plots() {
+    let dir = std::env::temp_dir().join(format!("tangent-demo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_tangent"))
+        .arg("demo")
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "out/demo.gif",
+        "out/demo-work-precision.png",
+        "out/demo-stability.png",
+        "out/demo/particles.csv",
+        "out/demo/diagnostics.csv",
+    ] {
+        let m = std::fs::metadata(dir.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        assert!(m.len() > 1000, "{f} is {} bytes", m.len());
+    }
+    // The GIF really is one (and animated: more than one image descriptor).
+    let gif = std::fs::read(dir.join("out/demo.gif")).unwrap();
+    assert_eq!(&gif[..6], b"GIF89a");
+    assert!(gif.iter().filter(|&&b| b == 0x2C).count() > 10);
+}
