@@ -299,6 +299,19 @@ pub enum Contacts {
     Exact,
 }
 
+/// How many times each optional pass ran (the "only what it needs" check).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Passes {
+    /// Emission passes (frames with at least one emitter).
+    pub emission: usize,
+    /// Ageing passes (frames of a system with lifetimes).
+    pub ageing: usize,
+    /// Death passes (age or bounds).
+    pub death: usize,
+    /// Collision passes (projection passes, or intervals searched for contact events).
+    pub collision: usize,
+}
+
 /// A particle system, a method, colliders and the time: the lecture's frame loop.
 pub struct Simulation {
     sys: ParticleSystem,
@@ -313,6 +326,7 @@ pub struct Simulation {
     rng: Rng,
     bounds: Option<([f64; 3], [f64; 3])>,
     births: Vec<Birth>,
+    passes: Passes,
 }
 
 impl Simulation {
@@ -347,6 +361,7 @@ impl Simulation {
             rng: Rng::new(1),
             bounds: None,
             births: Vec::new(),
+            passes: Passes::default(),
         })
     }
     /// Adds an emitter (the system then has id, age and lifetime columns).
@@ -369,6 +384,7 @@ impl Simulation {
     /// restarted on the new state), ageing, deaths by age or by leaving the bounds.
     pub fn frame(&mut self, dt: f64) -> Result<(), SolveError> {
         if !self.emitters.is_empty() {
+            self.passes.emission += 1;
             self.births.clear();
             for e in &mut self.emitters {
                 e.emit(self.t, dt, &mut self.rng, &mut self.births);
@@ -379,9 +395,11 @@ impl Simulation {
         }
         self.advance(dt)?;
         if let Some(a) = &mut self.sys.age {
+            self.passes.ageing += 1;
             a.iter_mut().for_each(|x| *x += dt);
         }
         if self.sys.age.is_some() || self.bounds.is_some() {
+            self.passes.death += 1;
             let bounds = self.bounds;
             self.sys.retain(|s, i| {
                 let alive = match (s.age.as_ref(), s.lifetime.as_ref()) {
@@ -423,6 +441,10 @@ impl Simulation {
     pub fn t(&self) -> f64 {
         self.t
     }
+    /// How often each optional pass has run.
+    pub fn passes(&self) -> Passes {
+        self.passes
+    }
     /// Collisions handled so far.
     pub fn hits(&self) -> usize {
         self.hits
@@ -447,6 +469,7 @@ impl Simulation {
         } = &mut self.sys;
         let deriv = Deriv { forces, mass, acc };
         let y = if self.contacts == Contacts::Exact && !self.colliders.is_empty() {
+            self.passes.collision += 1;
             let n = y0.len() / 6;
             let cols = &self.colliders;
             let hits = std::cell::Cell::new(0usize);
@@ -495,6 +518,7 @@ impl Simulation {
         }
         self.sys.state = y;
         if self.contacts == Contacts::Projection && !self.colliders.is_empty() {
+            self.passes.collision += 1;
             // A particle resting on a surface gains about |g_n|·dt of normal speed per
             // interval: a bounce slower than twice that is resting contact, not a bounce.
             let mut a = [0.0; 3];

@@ -251,12 +251,96 @@ fn symplectic_energy_stays_bounded_over_ten_thousand_periods_euler_grows() {
 }
 
 #[test]
-fn a_plain_system_holds_only_its_state() {
-    let sys = ParticleSystem::new(vec![0.0; 48]);
-    // 8 particles: 48 numbers, uniform mass (no column), no forces.
-    assert_eq!(sys.state().len(), particles::state_len(8));
-    assert_eq!(sys.mass(), &Mass::Uniform(1.0));
-    assert!(sys.force_names().is_empty());
+fn a_scene_carries_only_what_it_declares() {
+    use particles::emit::Emitter;
+    use particles::Passes;
+    let plain = || {
+        let mut sys = ParticleSystem::new(vec![0.0; 48]);
+        sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+        Simulation::new(sys, m("velocity-verlet"), 0.01).unwrap()
+    };
+    // 8 particles: 48 numbers (6 a particle), uniform mass, no other column; after 10
+    // frames no emission, ageing, death or collision pass has run.
+    let mut sim = plain();
+    for _ in 0..10 {
+        sim.frame(0.1).unwrap();
+    }
+    assert_eq!(sim.system().state().len(), particles::state_len(8));
+    assert_eq!(sim.system().mass(), &Mass::Uniform(1.0));
+    assert!(sim.system().columns().is_empty());
+    assert_eq!(sim.passes(), Passes::default());
+    // A collider adds its pass and no column.
+    let mut sim = plain();
+    sim.add_collider(Collider::plane(
+        [0.0, -100.0, 0.0],
+        [0.0, 1.0, 0.0],
+        0.5,
+        0.0,
+    ));
+    for _ in 0..10 {
+        sim.frame(0.1).unwrap();
+    }
+    assert!(sim.system().columns().is_empty());
+    assert_eq!(
+        sim.passes(),
+        Passes {
+            collision: 10,
+            ..Passes::default()
+        }
+    );
+    // An emitter adds id, age and lifetime columns and the emission, ageing, death passes.
+    let mut sim = plain();
+    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 5.0));
+    for _ in 0..10 {
+        sim.frame(0.1).unwrap();
+    }
+    assert_eq!(sim.system().columns(), vec!["id", "age", "lifetime"]);
+    assert_eq!(
+        sim.passes(),
+        Passes {
+            emission: 10,
+            ageing: 10,
+            death: 10,
+            collision: 0
+        }
+    );
+    // Per-particle masses add exactly the mass column.
+    let sys = ParticleSystem::new(vec![0.0; 12]).with_mass(Mass::PerParticle(vec![1.0, 2.0]));
+    assert_eq!(sys.columns(), vec!["mass"]);
+}
+
+#[test]
+fn a_non_finite_state_ends_the_frame_with_a_typed_error() {
+    // A stiff spring far beyond explicit Euler's stability limit (h·ω ≈ 70): the
+    // oscillation grows by ~5000 a step until it overflows.
+    let mut sys = ParticleSystem::new(vec![
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.1, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ]);
+    sys.add_force(Spring {
+        a: 0,
+        b: 1,
+        k: 1e6,
+        rest: 1.0,
+        damping: 0.0,
+    });
+    let mut sim = Simulation::new(sys, m("euler"), 0.05).unwrap();
+    let mut failed = None;
+    for _ in 0..400 {
+        if let Err(e) = sim.frame(0.05) {
+            failed = Some(e);
+            break;
+        }
+    }
+    let e = failed.expect("the state overflows");
+    assert!(
+        matches!(
+            e,
+            ode::SolveError::NonFiniteState { .. } | ode::SolveError::NonFiniteDerivative { .. }
+        ),
+        "{e:?}"
+    );
+    // The state is the last good frame's.
+    assert!(sim.system().state().iter().all(|v| v.is_finite()));
 }
 
 #[test]
