@@ -441,7 +441,7 @@ struct ParticleView {
 }
 
 impl ParticleView {
-    fn of(frames: &[Vec<[f64; 6]>]) -> Self {
+    fn of(frames: &[Vec<[f64; 9]>]) -> Self {
         let (mut x0, mut x1, mut y0, mut y1, mut vmax) = (
             f64::INFINITY,
             f64::NEG_INFINITY,
@@ -472,7 +472,7 @@ impl ParticleView {
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-        pts: &[[f64; 6]],
+        pts: &[[f64; 9]],
         t: f64,
     ) -> Result<(), String>
     where
@@ -482,7 +482,15 @@ impl ParticleView {
         root.fill(&WHITE).map_err(|x| e(&x))?;
         let mut chart = ChartBuilder::on(root)
             .caption(
-                format!("t = {t:.2} s, {} particles (colour: speed)", pts.len()),
+                format!(
+                    "t = {t:.2} s, {} particles{}",
+                    pts.len(),
+                    if pts.first().is_some_and(|p| !p[6].is_nan()) {
+                        ""
+                    } else {
+                        " (colour: speed)"
+                    }
+                ),
                 ("sans-serif", 22),
             )
             .margin(10)
@@ -498,13 +506,19 @@ impl ParticleView {
             .map_err(|x| e(&x))?;
         chart
             .draw_series(pts.iter().map(|p| {
-                let s =
-                    ((p[3] * p[3] + p[4] * p[4] + p[5] * p[5]).sqrt() / self.vmax).clamp(0.0, 1.0);
-                let c = RGBColor(
-                    (40.0 + 215.0 * s) as u8,
-                    (90.0 * (1.0 - s)) as u8 + 40,
-                    (255.0 * (1.0 - s)) as u8,
-                );
+                // The particle's colour attribute where the scene has one, else speed.
+                let c = if p[6].is_nan() {
+                    let s = ((p[3] * p[3] + p[4] * p[4] + p[5] * p[5]).sqrt() / self.vmax)
+                        .clamp(0.0, 1.0);
+                    RGBColor(
+                        (40.0 + 215.0 * s) as u8,
+                        (90.0 * (1.0 - s)) as u8 + 40,
+                        (255.0 * (1.0 - s)) as u8,
+                    )
+                } else {
+                    let q = |v: f64| (255.0 * v.clamp(0.0, 1.0)) as u8;
+                    RGBColor(q(p[6]), q(p[7]), q(p[8]))
+                };
                 Circle::new((p[0], p[1]), 3, c.filled())
             }))
             .map_err(|x| e(&x))?;
@@ -513,13 +527,13 @@ impl ParticleView {
 }
 
 /// One particle frame as a PNG.
-pub fn particles_png(path: &Path, pts: &[[f64; 6]], t: f64) -> Result<(), String> {
+pub fn particles_png(path: &Path, pts: &[[f64; 9]], t: f64) -> Result<(), String> {
     let view = ParticleView::of(&[pts.to_vec()]);
     render!(path, (640, 640), |root| view.draw(&root, pts, t))
 }
 
 /// All frames as an animated GIF (fixed camera), written to a temporary file first.
-pub fn particles_gif(path: &Path, frames: &[Vec<[f64; 6]>], dt: f64) -> Result<(), String> {
+pub fn particles_gif(path: &Path, frames: &[Vec<[f64; 9]>], dt: f64) -> Result<(), String> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
             std::fs::create_dir_all(dir)

@@ -113,7 +113,7 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let mut gif_frames: Vec<Vec<[f64; 6]>> = Vec::new();
+    let mut gif_frames: Vec<Vec<[f64; 9]>> = Vec::new();
     let mut header_written = false;
     let mut failure = None;
     for frame in 0..=nframes {
@@ -151,10 +151,14 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
             )
             .map_err(io)?;
             for c in &extra {
+                let col = s.colour(i).unwrap_or([0.0; 3]);
                 let v = match *c {
                     "mass" => s.mass().of(i),
                     "age" => s.ages().map_or(0.0, |a| a[i]),
                     "lifetime" => s.lifetimes().map_or(0.0, |a| a[i]),
+                    "r" => col[0],
+                    "g" => col[1],
+                    "b" => col[2],
                     _ => 0.0,
                 };
                 write!(pc.w, ",{v}").map_err(io)?;
@@ -178,9 +182,14 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
             write_ply(&frames_dir.join(format!("frame_{frame:05}.ply")), st).map_err(io)?;
         }
         if a.gif.is_some() || a.png {
-            let pts: Vec<[f64; 6]> = st
+            // Position, velocity, and colour (NaN when the scene has none: colour by speed).
+            let pts: Vec<[f64; 9]> = st
                 .chunks(6)
-                .map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]])
+                .enumerate()
+                .map(|(i, c)| {
+                    let col = s.colour(i).unwrap_or([f64::NAN; 3]);
+                    [c[0], c[1], c[2], c[3], c[4], c[5], col[0], col[1], col[2]]
+                })
                 .collect();
             if a.png {
                 crate::plot::particles_png(

@@ -66,6 +66,9 @@ pub struct Emitter {
     pub spread_degrees: f64,
     /// Lifetime, seconds.
     pub lifetime: Spread,
+    /// Colour at birth and at the end of life (RGB in [0, 1]), ramped linearly over
+    /// each particle's life; `None`: the particles have no colour column.
+    pub colour: Option<([f64; 3], [f64; 3])>,
     /// Fractional particle carried to the next frame.
     carry: f64,
 }
@@ -77,6 +80,8 @@ pub struct Birth {
     pub state: [f64; 6],
     /// Lifetime.
     pub lifetime: f64,
+    /// Colour ramp (start, end), if the emitter has one.
+    pub colour: Option<([f64; 3], [f64; 3])>,
 }
 
 impl Emitter {
@@ -97,6 +102,7 @@ impl Emitter {
             direction,
             spread_degrees: 0.0,
             lifetime: Spread::fixed(lifetime),
+            colour: None,
             carry: 0.0,
         }
     }
@@ -162,6 +168,7 @@ impl Emitter {
                     sp * dir[2],
                 ],
                 lifetime: life,
+                colour: self.colour,
             });
         }
     }

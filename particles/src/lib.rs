@@ -77,6 +77,8 @@ pub struct ParticleSystem {
     /// Age and lifetime columns, only with emitters.
     age: Option<Vec<f64>>,
     lifetime: Option<Vec<f64>>,
+    /// Colour column (current RGB, start RGB, end RGB), only when an emitter has colour.
+    colour: Option<Vec<[f64; 9]>>,
 }
 
 impl ParticleSystem {
@@ -92,6 +94,7 @@ impl ParticleSystem {
             next_id: n as u64,
             age: None,
             lifetime: None,
+            colour: None,
         }
     }
 
@@ -123,7 +126,15 @@ impl ParticleSystem {
         if self.lifetime.is_some() {
             c.push("lifetime");
         }
+        if self.colour.is_some() {
+            c.extend(["r", "g", "b"]);
+        }
         c
+    }
+
+    /// Colour of particle i, if the system has a colour column.
+    pub fn colour(&self, i: usize) -> Option<[f64; 3]> {
+        self.colour.as_ref().map(|c| [c[i][0], c[i][1], c[i][2]])
     }
 
     fn ensure_life_columns(&mut self) {
@@ -151,6 +162,16 @@ impl ParticleSystem {
         if let (Some(a), Some(l)) = (&mut self.age, &mut self.lifetime) {
             a.push(0.0);
             l.push(b.lifetime);
+        }
+        if b.colour.is_some() && self.colour.is_none() {
+            let n = self.len() - 1;
+            self.colour = Some(vec![[1.0; 9]; n]);
+        }
+        if let Some(c) = &mut self.colour {
+            let (s0, s1) = b.colour.unwrap_or(([1.0; 3], [1.0; 3]));
+            c.push([
+                s0[0], s0[1], s0[2], s0[0], s0[1], s0[2], s1[0], s1[1], s1[2],
+            ]);
         }
     }
 
@@ -180,6 +201,9 @@ impl ParticleSystem {
                     if let Some(ids) = &mut self.ids {
                         ids[w] = ids[i];
                     }
+                    if let Some(c) = &mut self.colour {
+                        c[w] = c[i];
+                    }
                 }
                 w += 1;
             }
@@ -193,6 +217,9 @@ impl ParticleSystem {
         }
         if let Some(ids) = &mut self.ids {
             ids.truncate(w);
+        }
+        if let Some(c) = &mut self.colour {
+            c.truncate(w);
         }
         removed
     }
@@ -367,6 +394,10 @@ impl Simulation {
     /// Adds an emitter (the system then has id, age and lifetime columns).
     pub fn add_emitter(&mut self, e: Emitter) {
         self.sys.ensure_life_columns();
+        // The columns a scene declares exist from the start (so output headers do).
+        if e.colour.is_some() && self.sys.colour.is_none() {
+            self.sys.colour = Some(vec![[1.0; 9]; self.sys.len()]);
+        }
         self.emitters.push(e);
     }
     /// Seeds every random draw.
@@ -397,6 +428,19 @@ impl Simulation {
         if let Some(a) = &mut self.sys.age {
             self.passes.ageing += 1;
             a.iter_mut().for_each(|x| *x += dt);
+            // Colour ramps follow the age.
+            if let (Some(c), Some(l)) = (&mut self.sys.colour, &self.sys.lifetime) {
+                for ((c, &age), &life) in c.iter_mut().zip(a.iter()).zip(l.iter()) {
+                    let f = if life.is_finite() && life > 0.0 {
+                        (age / life).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    for k in 0..3 {
+                        c[k] = c[3 + k] + f * (c[6 + k] - c[3 + k]);
+                    }
+                }
+            }
         }
         if self.sys.age.is_some() || self.bounds.is_some() {
             self.passes.death += 1;

@@ -94,6 +94,10 @@ struct EmitterSec {
     lifetime: f64,
     #[serde(default)]
     lifetime_variance: f64,
+    #[serde(default)]
+    colour: Option<[f64; 3]>,
+    #[serde(default)]
+    colour_end: Option<[f64; 3]>,
 }
 
 fn point() -> Spanned<String> {
@@ -446,6 +450,7 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
         };
         em.spread_degrees = e.spread_degrees;
         em.bursts = e.bursts.clone();
+        em.colour = e.colour.map(|c0| (c0, e.colour_end.unwrap_or(c0)));
         summary.push(format!(
             "emitter: {} at {:?}, {} ± {} per second",
             e.shape.get_ref(),

@@ -416,3 +416,29 @@ fn particles_die_by_age_and_by_leaving_the_bounds_with_stable_ids() {
         s.len()
     );
 }
+
+#[test]
+fn colour_ramps_over_each_particles_life() {
+    use particles::emit::Emitter;
+    let mut sim =
+        Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1).unwrap();
+    let mut e = Emitter::point([0.0; 3], 10.0, 0.0, [0.0, 1.0, 0.0], 1.0);
+    e.colour = Some(([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]));
+    sim.add_emitter(e);
+    assert_eq!(
+        sim.system().columns(),
+        vec!["id", "age", "lifetime", "r", "g", "b"]
+    );
+    for _ in 0..5 {
+        sim.frame(0.1).unwrap();
+    }
+    let s = sim.system();
+    for i in 0..s.len() {
+        let f = s.ages().unwrap()[i] / 1.0;
+        let c = s.colour(i).unwrap();
+        assert!(
+            (c[0] - (1.0 - f)).abs() < 1e-12 && (c[2] - f).abs() < 1e-12 && c[1] == 0.0,
+            "{c:?} at age {f}"
+        );
+    }
+}
