@@ -572,13 +572,20 @@ impl Simulation {
                 }
             }
             let amag = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            let mut killed: Vec<usize> = Vec::new();
             for c in &self.colliders {
                 let rest = c.rest_speed.max(2.0 * amag * dt.abs());
                 for i in 0..self.sys.len() {
                     if c.resolve_with(&mut self.sys.state[6 * i..6 * i + 6], rest) {
                         self.hits += 1;
+                        if c.on_hit == collide::OnHit::Kill {
+                            killed.push(i);
+                        }
                     }
                 }
+            }
+            if !killed.is_empty() {
+                self.sys.retain(|_, i| killed.binary_search(&i).is_err());
             }
         }
         self.t = t1;

@@ -442,3 +442,25 @@ fn colour_ramps_over_each_particles_life() {
         );
     }
 }
+
+#[test]
+fn on_hit_kill_removes_the_particles_that_touch() {
+    use particles::collide::OnHit;
+    // Two particles: one falls onto a killing floor, one hovers above it at rest (no
+    // gravity on it would be simpler, but both feel gravity: the second starts higher).
+    let mut sys = ParticleSystem::new(vec![
+        0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 1.0, 50.0, 0.0, 0.0, 0.0, 0.0,
+    ]);
+    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+    let mut sim = Simulation::new(sys, m("velocity-verlet"), 0.01).unwrap();
+    let mut floor = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.0);
+    floor.on_hit = OnHit::Kill;
+    sim.add_collider(floor);
+    for _ in 0..10 {
+        sim.frame(0.05).unwrap();
+    }
+    let s = sim.system();
+    assert_eq!(s.len(), 1);
+    assert_eq!(s.id(0), 1, "the survivor keeps its id");
+    assert_eq!(sim.hits(), 1);
+}
