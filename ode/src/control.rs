@@ -355,3 +355,30 @@ pub(crate) fn initial_step<T: Real, S: State<T>, F: System<T, S>>(
         h0
     }
 }
+
+/// The checks every engine makes before its first step: a non-empty, finite initial
+/// state, a finite span and sensible options. Returns the per-component atol.
+pub(crate) fn validate_start<T: Real, S: State<T>>(
+    t0: T,
+    y0: &S,
+    t1: T,
+    opts: &Options<T>,
+) -> Result<Vec<T>, SolveError> {
+    let n = y0.dim();
+    if n == 0 {
+        return Err(SolveError::EmptyState);
+    }
+    if !(t0.is_finite() && t1.is_finite()) {
+        return Err(SolveError::NonFiniteSpan {
+            t0: t0.as_f64(),
+            t1: t1.as_f64(),
+        });
+    }
+    if let Some(i) = y0.first_non_finite() {
+        return Err(SolveError::NonFiniteInitial {
+            index: i,
+            value: y0.as_slice()[i].as_f64(),
+        });
+    }
+    opts.validate(n)
+}

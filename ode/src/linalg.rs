@@ -247,6 +247,28 @@ pub(crate) trait ShiftedSolver<E: Elem> {
     fn solve(&mut self, b: &mut [E]);
 }
 
+/// Writes `shift·I − J` column-major into `m` (n × n), from either storage.
+fn shifted_dense<E: Elem>(m: &mut [E], n: usize, shift: E, jac: &JacStore) {
+    match jac {
+        JacStore::Dense { a, .. } => {
+            for (m, &j) in m.iter_mut().zip(a) {
+                *m = -E::from(j);
+            }
+        }
+        JacStore::Sparse { pattern, vals } => {
+            m.iter_mut().for_each(|m| *m = E::from(0.0));
+            for j in 0..n {
+                for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                    m[j * n + pattern.row_idx[k]] = -E::from(vals[k]);
+                }
+            }
+        }
+    }
+    for i in 0..n {
+        m[i * n + i] += shift;
+    }
+}
+
 /// Dense partial-pivoting LU (faer), all workspace allocated once.
 pub(crate) struct DenseLu<E: Elem> {
     n: usize,
@@ -275,24 +297,7 @@ impl<E: Elem> DenseLu<E> {
 impl<E: Elem> ShiftedSolver<E> for DenseLu<E> {
     fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
         let n = self.n;
-        match jac {
-            JacStore::Dense { a, .. } => {
-                for (m, &j) in self.m.iter_mut().zip(a) {
-                    *m = -E::from(j);
-                }
-            }
-            JacStore::Sparse { pattern, vals } => {
-                self.m.iter_mut().for_each(|m| *m = E::from(0.0));
-                for j in 0..n {
-                    for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                        self.m[j * n + pattern.row_idx[k]] = -E::from(vals[k]);
-                    }
-                }
-            }
-        }
-        for i in 0..n {
-            self.m[i * n + i] += shift;
-        }
+        shifted_dense(&mut self.m, n, shift, jac);
         let mat = MatMut::from_column_major_slice_mut(&mut self.m, n, n);
         factor::lu_in_place(
             mat,
@@ -472,24 +477,7 @@ impl<E: Elem> SmallLu<E> {
 impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
     fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
         let n = self.n;
-        match jac {
-            JacStore::Dense { a, .. } => {
-                for (m, &j) in self.m.iter_mut().zip(a) {
-                    *m = -E::from(j);
-                }
-            }
-            JacStore::Sparse { pattern, vals } => {
-                self.m.iter_mut().for_each(|m| *m = E::from(0.0));
-                for j in 0..n {
-                    for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                        self.m[j * n + pattern.row_idx[k]] = -E::from(vals[k]);
-                    }
-                }
-            }
-        }
-        for i in 0..n {
-            self.m[i * n + i] += shift;
-        }
+        shifted_dense(&mut self.m, n, shift, jac);
         let m = &mut self.m;
         for k in 0..n {
             // Pivot: the largest entry of column k at or below the diagonal.

@@ -275,22 +275,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
         opts: &Options<T>,
     ) -> Result<Self, SolveError> {
         let n = y0.dim();
-        if n == 0 {
-            return Err(SolveError::EmptyState);
-        }
-        if !(t0.is_finite() && t1.is_finite()) {
-            return Err(SolveError::NonFiniteSpan {
-                t0: t0.as_f64(),
-                t1: t1.as_f64(),
-            });
-        }
-        if let Some(i) = y0.first_non_finite() {
-            return Err(SolveError::NonFiniteInitial {
-                index: i,
-                value: y0.as_slice()[i].as_f64(),
-            });
-        }
-        let atol = opts.validate(n)?;
+        let atol = crate::control::validate_start(t0, &y0, t1, opts)?;
         let adaptive = opts.h.is_none() && opts.substeps.is_none();
         if adaptive && !adaptive_capable {
             return Err(SolveError::Unsupported {
