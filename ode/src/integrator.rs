@@ -48,6 +48,10 @@ pub(crate) struct Explicit<T: Real, S: State<T>> {
     t_floor: T,
     /// Component that was not finite in the last rejected attempt, if any.
     nan_index: Option<usize>,
+    /// Tile scratch of blockwise systems under fixed-step symplectic methods (empty
+    /// otherwise), and whether the last step already wrote f(t + h, y_new).
+    tile: Vec<T>,
+    fnew_done: Option<Option<usize>>,
 }
 
 impl<T: Real, S: State<T>> Explicit<T, S> {
@@ -114,6 +118,8 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             t_floor: T::min_positive_value().sqrt(),
             symplectic: None,
             nan_index: None,
+            tile: Vec::new(),
+            fnew_done: None,
         };
         std::mem::swap(&mut it.k, &mut k);
         it.h = match (opts.h, opts.h0) {
@@ -158,6 +164,10 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
                 }
                 let mut it = Self::new(&erk::EULER, sys, t0, y0, t1, opts)?;
                 it.symplectic = Some(s.kind);
+                if sys.is_blockwise() && s.kind != Kind::Yoshida4 {
+                    let len = (symplectic::TILE_BLOCKS * block).min(n);
+                    it.tile = vec![T::zero(); 2 * len];
+                }
                 Ok(it)
             }
         }
@@ -256,6 +266,22 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             });
         }
         self.y.copy_from(y);
+        self.restart_current(sys, t)
+    }
+
+    /// Restarts at (t, the current y), which the caller has changed in place.
+    pub(crate) fn restart_current<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        t: T,
+    ) -> Result<(), SolveError> {
+        if let Some(i) = self.y.first_non_finite() {
+            return Err(SolveError::NonFiniteState {
+                t: t.as_f64(),
+                index: i,
+                h: self.h.as_f64(),
+            });
+        }
         self.t = t;
         self.tprev = t;
         self.hlast = T::zero();
@@ -317,6 +343,31 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
                 });
             }
             let err = match self.symplectic {
+                Some(kind) if !self.tile.is_empty() => {
+                    let (k0, rest) = self.k.split_at_mut(1);
+                    let check = symplectic::step_tiled(
+                        kind,
+                        sys,
+                        self.t,
+                        h,
+                        if last { self.tend } else { self.t + h },
+                        &self.y,
+                        &k0[0],
+                        &mut self.ynew,
+                        &mut rest[self.co.fnew - 1],
+                        &mut self.tile,
+                        &mut self.stats.rhs_evals,
+                    );
+                    if let Some(i) = check.state {
+                        return Err(SolveError::NonFiniteState {
+                            t: (self.t + h).as_f64(),
+                            index: i,
+                            h: h.abs().as_f64(),
+                        });
+                    }
+                    self.fnew_done = Some(check.deriv);
+                    T::zero()
+                }
                 Some(kind) => {
                     // k = [f(t, y), scratch]: the scratch slot is where accept() writes
                     // f(t + h, y_new) afterwards.
@@ -357,7 +408,12 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
                 None
             };
             if !self.adaptive {
-                if let Some(i) = self.ynew.first_non_finite() {
+                // A tiled step has checked the new state already.
+                let bad = match self.fnew_done {
+                    Some(_) => None,
+                    None => self.ynew.first_non_finite(),
+                };
+                if let Some(i) = bad {
                     return Err(SolveError::NonFiniteState {
                         t: (self.t + h).as_f64(),
                         index: i,
@@ -406,12 +462,18 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         self.t = if last { self.tend } else { self.t + h };
         self.hlast = self.t - self.tprev;
         self.extras_ready = false;
-        if !self.co.fsal {
+        // A tiled step has evaluated (and checked) f at the new point already.
+        let done = self.fnew_done.take();
+        if !self.co.fsal && done.is_none() {
             sys.rhs(self.t, &self.y, &mut self.k[self.co.fnew]);
             self.stats.rhs_evals += 1;
         }
         self.k0_pending = true;
-        if let Some(i) = self.k[self.co.fnew].first_non_finite() {
+        let bad = match done {
+            Some(d) => d,
+            None => self.k[self.co.fnew].first_non_finite(),
+        };
+        if let Some(i) = bad {
             return Err(SolveError::NonFiniteDerivative {
                 t: self.t.as_f64(),
                 index: i,
@@ -467,7 +529,8 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
 ///
 /// All buffers are allocated in [`Integrator::new`] / [`Integrator::with_method`];
 /// [`Integrator::step`] and [`Integrator::dense`] never allocate (`auto` allocates
-/// once when it switches method).
+/// once when it switches method). An `Integrator` is a [`Stepper`] together with the
+/// system it owns.
 ///
 /// ```
 /// use ode::{Integrator, Options, erk::DOPRI5};
@@ -480,7 +543,27 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
 /// ```
 pub struct Integrator<T: Real, S: State<T>, F: System<T, S>> {
     sys: F,
+    st: Stepper<T, S>,
+}
+
+/// The integrator without its system: each call that evaluates f borrows it. For
+/// callers that keep the system inside a larger structure and lend it per call (a
+/// particle simulation keeps one `Stepper` across frames, so that no frame allocates).
+///
+/// ```
+/// use ode::{Method, Options, Stepper};
+/// let mut f = |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -x[0];
+/// let m = Method::by_name("rk4").unwrap();
+/// let mut st = Stepper::with_method(m, &mut f, 0.0, vec![1.0], 1.0, &Options::fixed(0.01)).unwrap();
+/// while !st.finished() {
+///     st.step(&mut f).unwrap();
+/// }
+/// assert!((st.y()[0] - (-1.0f64).exp()).abs() < 1e-9);
+/// ```
+pub struct Stepper<T: Real, S: State<T>> {
     core: Core<T, S>,
+    /// The state was taken out ([`Stepper::take_state`]): restart before stepping.
+    taken: bool,
 }
 
 pub(crate) enum Core<T: Real, S: State<T>> {
@@ -503,27 +586,27 @@ macro_rules! each {
     };
 }
 
-impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
-    /// An integrator for an explicit tableau.
-    pub fn new(
+impl<T: Real, S: State<T>> Stepper<T, S> {
+    /// A stepper for an explicit tableau.
+    pub fn new<F: System<T, S>>(
         tableau: &'static ButcherTableau,
-        mut sys: F,
+        sys: &mut F,
         t0: T,
         y0: S,
         t1: T,
         opts: &Options<T>,
     ) -> Result<Self, SolveError> {
-        let e = Explicit::new(tableau, &mut sys, t0, y0, t1, opts)?;
+        let e = Explicit::new(tableau, sys, t0, y0, t1, opts)?;
         Ok(Self {
-            sys,
             core: Core::Explicit(Box::new(e)),
+            taken: false,
         })
     }
 
-    /// An integrator for any registry method.
-    pub fn with_method(
+    /// A stepper for any registry method.
+    pub fn with_method<F: System<T, S>>(
         method: Method,
-        mut sys: F,
+        sys: &mut F,
         t0: T,
         y0: S,
         t1: T,
@@ -531,16 +614,14 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
     ) -> Result<Self, SolveError> {
         let core = match method {
             Method::Explicit(_) | Method::Symplectic(_) => Core::Explicit(Box::new(
-                Explicit::with_method(method, &mut sys, t0, y0, t1, opts)?,
+                Explicit::with_method(method, sys, t0, y0, t1, opts)?,
             )),
             Method::Implicit(s) => {
-                Core::Implicit(Box::new(Implicit::new(s, &mut sys, t0, y0, t1, opts)?))
+                Core::Implicit(Box::new(Implicit::new(s, sys, t0, y0, t1, opts)?))
             }
-            Method::Auto => Core::Auto(Box::new(crate::auto::Auto::new(
-                &mut sys, t0, y0, t1, opts,
-            )?)),
+            Method::Auto => Core::Auto(Box::new(crate::auto::Auto::new(sys, t0, y0, t1, opts)?)),
         };
-        Ok(Self { sys, core })
+        Ok(Self { core, taken: false })
     }
 
     /// Whether the end of the span has been reached.
@@ -618,10 +699,6 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
             _ => &[],
         }
     }
-    /// The system (for example to read counters kept inside it).
-    pub fn system(&self) -> &F {
-        &self.sys
-    }
     /// The end of the span.
     pub fn t_end(&self) -> T {
         each!(self, e => e.tend)
@@ -650,22 +727,80 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
     }
 
     /// Restarts at (t, y), e.g. after an event changed the state: f is re-evaluated, the
-    /// step size is kept.
-    pub fn restart(&mut self, t: T, y: &S) -> Result<(), SolveError> {
-        match &mut self.core {
-            Core::Explicit(e) => e.restart(&mut self.sys, t, y),
-            Core::Implicit(i) => i.restart(&mut self.sys, t, y),
-            Core::Auto(a) => a.restart(&mut self.sys, t, y),
+    /// step size is kept. `y` must have the dimension the stepper was made with.
+    pub fn restart<F: System<T, S>>(&mut self, sys: &mut F, t: T, y: &S) -> Result<(), SolveError> {
+        if y.dim() != self.y().dim() {
+            return Err(SolveError::DimensionMismatch {
+                what: "the restart state",
+                expected: self.y().dim(),
+                found: y.dim(),
+            });
         }
+        self.taken = false;
+        match &mut self.core {
+            Core::Explicit(e) => e.restart(sys, t, y),
+            Core::Implicit(i) => i.restart(sys, t, y),
+            Core::Auto(a) => a.restart(sys, t, y),
+        }
+    }
+
+    /// [`Stepper::restart`] at (t, *y) without copying the state where the engine allows
+    /// (explicit and symplectic methods swap buffers): afterwards *y holds a buffer of
+    /// the same dimension with unspecified contents.
+    pub fn restart_swap<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        t: T,
+        y: &mut S,
+    ) -> Result<(), SolveError> {
+        match &mut self.core {
+            Core::Explicit(e) if y.dim() == e.y.dim() => {
+                std::mem::swap(&mut e.y, y);
+                self.taken = false;
+                let r = e.restart_current(sys, t);
+                if r.is_err() {
+                    // Leave the caller's state where it was.
+                    std::mem::swap(&mut e.y, y);
+                    self.taken = true;
+                }
+                r
+            }
+            _ => self.restart(sys, t, y),
+        }
+    }
+
+    /// Moves the current state into *out (same dimension; swapped for explicit and
+    /// symplectic methods, copied otherwise). The stepper must then be restarted
+    /// ([`Stepper::restart`] or [`Stepper::restart_swap`]) before it steps again.
+    pub fn take_state(&mut self, out: &mut S) -> Result<(), SolveError> {
+        if out.dim() != self.y().dim() {
+            return Err(SolveError::DimensionMismatch {
+                what: "the buffer for the state",
+                expected: self.y().dim(),
+                found: out.dim(),
+            });
+        }
+        match &mut self.core {
+            Core::Explicit(e) => std::mem::swap(&mut e.y, out),
+            _ => out.copy_from(self.y()),
+        }
+        self.taken = true;
+        Ok(())
     }
 
     /// Takes one accepted step (retrying rejected attempts) towards the end point, never
     /// past it. Returns the new time.
-    pub fn step(&mut self) -> Result<T, SolveError> {
+    pub fn step<F: System<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
+        if self.taken {
+            return Err(SolveError::Unsupported {
+                method: self.method_name(),
+                reason: "cannot step after take_state without a restart",
+            });
+        }
         match &mut self.core {
-            Core::Explicit(e) => e.step(&mut self.sys),
-            Core::Implicit(i) => i.step(&mut self.sys),
-            Core::Auto(a) => a.step(&mut self.sys),
+            Core::Explicit(e) => e.step(sys),
+            Core::Implicit(i) => i.step(sys),
+            Core::Auto(a) => a.step(sys),
         }
     }
 
@@ -674,11 +809,114 @@ impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
     ///
     /// Before any step, or for t outside the last step, the result is the
     /// extrapolation of the same polynomial.
-    pub fn dense(&mut self, t: T, out: &mut S) {
+    pub fn dense<F: System<T, S>>(&mut self, sys: &mut F, t: T, out: &mut S) {
         match &mut self.core {
-            Core::Explicit(e) => e.dense(&mut self.sys, t, out),
+            Core::Explicit(e) => e.dense(sys, t, out),
             Core::Implicit(i) => i.dense(t, out),
-            Core::Auto(a) => a.dense(&mut self.sys, t, out),
+            Core::Auto(a) => a.dense(sys, t, out),
         }
+    }
+}
+
+impl<T: Real, S: State<T>, F: System<T, S>> Integrator<T, S, F> {
+    /// An integrator for an explicit tableau.
+    pub fn new(
+        tableau: &'static ButcherTableau,
+        mut sys: F,
+        t0: T,
+        y0: S,
+        t1: T,
+        opts: &Options<T>,
+    ) -> Result<Self, SolveError> {
+        let st = Stepper::new(tableau, &mut sys, t0, y0, t1, opts)?;
+        Ok(Self { sys, st })
+    }
+
+    /// An integrator for any registry method.
+    pub fn with_method(
+        method: Method,
+        mut sys: F,
+        t0: T,
+        y0: S,
+        t1: T,
+        opts: &Options<T>,
+    ) -> Result<Self, SolveError> {
+        let st = Stepper::with_method(method, &mut sys, t0, y0, t1, opts)?;
+        Ok(Self { sys, st })
+    }
+
+    /// Whether the end of the span has been reached.
+    pub fn finished(&self) -> bool {
+        self.st.finished()
+    }
+    /// Current time.
+    pub fn t(&self) -> T {
+        self.st.t()
+    }
+    /// Start of the last accepted step.
+    pub fn t_prev(&self) -> T {
+        self.st.t_prev()
+    }
+    /// Current state.
+    pub fn y(&self) -> &S {
+        self.st.y()
+    }
+    /// f(t, y) at the current point (see [`Stepper::dydt`]).
+    pub fn dydt(&self) -> &S {
+        self.st.dydt()
+    }
+    /// The step the integrator will try next (signed).
+    pub fn next_step(&self) -> T {
+        self.st.next_step()
+    }
+    /// Error norm of the last attempted step (see [`Stepper::error_estimate`]).
+    pub fn error_estimate(&self) -> T {
+        self.st.error_estimate()
+    }
+    /// Counters so far.
+    pub fn stats(&self) -> Stats {
+        self.st.stats()
+    }
+    /// The explicit tableau, when the running method is an explicit Runge–Kutta method.
+    pub fn tableau(&self) -> Option<&'static ButcherTableau> {
+        self.st.tableau()
+    }
+    /// Name of the running method (for `auto`, the one active now).
+    pub fn method_name(&self) -> &'static str {
+        self.st.method_name()
+    }
+    /// Where `auto` switched method: (time, the method switched to).
+    pub fn switches(&self) -> &[(T, &'static str)] {
+        self.st.switches()
+    }
+    /// The system (for example to read counters kept inside it).
+    pub fn system(&self) -> &F {
+        &self.sys
+    }
+    /// The end of the span.
+    pub fn t_end(&self) -> T {
+        self.st.t_end()
+    }
+    /// Sets the size of the next step (in fixed-step mode: of every step).
+    pub fn set_step(&mut self, h: T) {
+        self.st.set_step(h)
+    }
+    /// Moves the end of the span (same direction, not behind the current time).
+    pub fn set_end(&mut self, t1: T) {
+        self.st.set_end(t1)
+    }
+    /// Restarts at (t, y), e.g. after an event changed the state: f is re-evaluated, the
+    /// step size is kept.
+    pub fn restart(&mut self, t: T, y: &S) -> Result<(), SolveError> {
+        self.st.restart(&mut self.sys, t, y)
+    }
+    /// Takes one accepted step (retrying rejected attempts) towards the end point, never
+    /// past it. Returns the new time.
+    pub fn step(&mut self) -> Result<T, SolveError> {
+        self.st.step(&mut self.sys)
+    }
+    /// The state at time `t` inside the last accepted step (see [`Stepper::dense`]).
+    pub fn dense(&mut self, t: T, out: &mut S) {
+        self.st.dense(&mut self.sys, t, out)
     }
 }

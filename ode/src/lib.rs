@@ -46,7 +46,7 @@ pub mod tableau;
 
 pub use control::{Atol, Controller, Options};
 pub use error::SolveError;
-pub use integrator::Integrator;
+pub use integrator::{Integrator, Stepper};
 pub use linalg::{LinearSolver, Sparsity};
 pub use methods::{Method, MethodInfo};
 pub use scalar::Real;

@@ -190,3 +190,131 @@ fn verlet<T: Real, S: State<T>, F: System<T, S>>(
         *evals += 1;
     }
 }
+
+/// Blocks per tile for blockwise systems: three tile buffers of 256 particle blocks
+/// (36 KB of f64) stay in L1/L2 through a whole step.
+pub(crate) const TILE_BLOCKS: usize = 256;
+
+/// First non-finite entries found by [`step_tiled`]: in the new state, and in f there.
+#[derive(Debug, Default, Clone, Copy)]
+pub(crate) struct TileCheck {
+    pub(crate) state: Option<usize>,
+    pub(crate) deriv: Option<usize>,
+}
+
+/// One fixed symplectic Euler or Verlet step of a blockwise system
+/// ([`System::is_blockwise`]), a tile of blocks at a time: from y and k0 = f(t, y),
+/// y(t + h) goes to `ynew` and f(t + h, ynew) to `fnew`, each written once while the
+/// tile is in cache. Bit for bit the arithmetic of
+/// [`step`] followed by the end-of-step evaluation; `tile` is scratch of at least
+/// 2 · TILE_BLOCKS · block numbers; `t_new` is the time the step ends at (t + h, or
+/// the end point itself on the last step).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn step_tiled<T: Real, S: State<T>, F: System<T, S>>(
+    kind: Kind,
+    sys: &mut F,
+    t: T,
+    h: T,
+    t_new: T,
+    y: &S,
+    k0: &S,
+    ynew: &mut S,
+    fnew: &mut S,
+    tile: &mut [T],
+    evals: &mut usize,
+) -> TileCheck {
+    let n = y.dim();
+    let block = sys.second_order_block().unwrap_or(n);
+    let split = block / 2;
+    let len = (TILE_BLOCKS * block).min(n);
+    let (tmp, a1) = tile.split_at_mut(len);
+    let hh = h / (T::one() + T::one());
+    let th = t + h;
+    let mut check = TileCheck::default();
+    let (ys, ks) = (y.as_slice(), k0.as_slice());
+    let (out, fs) = (ynew.as_mut_slice(), fnew.as_mut_slice());
+    let mut start = 0;
+    while start < n {
+        let end = (start + len).min(n);
+        let m = end - start;
+        let first = start / block;
+        let (yt, ot) = (&ys[start..end], &mut out[start..end]);
+        let k = &ks[start..end];
+        // Particle blocks (6) get a loop the compiler unrolls; other sizes the general one.
+        match (kind, block) {
+            (Kind::Euler, 6) => euler_tile::<T, 3>(h, yt, k, ot),
+            (Kind::Euler, _) => euler_tile_dyn(split, h, yt, k, ot),
+            _ => {
+                let (tmp, a1) = (&mut tmp[..m], &mut a1[..m]);
+                for ((yb, kb), (ob, tb)) in yt
+                    .chunks_exact(block)
+                    .zip(k.chunks_exact(block))
+                    .zip(ot.chunks_exact_mut(block).zip(tmp.chunks_exact_mut(block)))
+                {
+                    for o in 0..split {
+                        let v = o + split;
+                        let vh = yb[v] + hh * kb[v];
+                        ob[v] = vh;
+                        tb[o] = yb[o] + h * vh;
+                        tb[v] = vh + hh * kb[v];
+                    }
+                }
+                sys.rhs_blocks(th, first, tmp, a1);
+                for ((ob, tb), ab) in ot
+                    .chunks_exact_mut(block)
+                    .zip(tmp.chunks_exact(block))
+                    .zip(a1.chunks_exact(block))
+                {
+                    for o in 0..split {
+                        ob[o] = tb[o];
+                        ob[o + split] = ob[o + split] + hh * ab[o + split];
+                    }
+                }
+            }
+        }
+        let ft = &mut fs[start..end];
+        sys.rhs_blocks(t_new, first, ot, ft);
+        if check.state.is_none() {
+            check.state = ot.iter().position(|v| !v.is_finite()).map(|i| start + i);
+        }
+        if check.deriv.is_none() {
+            check.deriv = ft.iter().position(|v| !v.is_finite()).map(|i| start + i);
+        }
+        start = end;
+    }
+    // Counted as whole evaluations of f, as the untiled step would.
+    *evals += if kind == Kind::Euler { 1 } else { 2 };
+    check
+}
+
+/// Symplectic Euler on blocks of 2·H numbers (positions then velocities).
+#[inline]
+fn euler_tile<T: Real, const H: usize>(h: T, y: &[T], k: &[T], out: &mut [T]) {
+    for ((yb, kb), ob) in y
+        .chunks_exact(2 * H)
+        .zip(k.chunks_exact(2 * H))
+        .zip(out.chunks_exact_mut(2 * H))
+    {
+        for o in 0..H {
+            let v1 = yb[o + H] + h * kb[o + H];
+            ob[o + H] = v1;
+            ob[o] = yb[o] + h * v1;
+        }
+    }
+}
+
+/// [`euler_tile`] for a block size known only at run time.
+fn euler_tile_dyn<T: Real>(split: usize, h: T, y: &[T], k: &[T], out: &mut [T]) {
+    let b = 2 * split;
+    for ((yb, kb), ob) in y
+        .chunks_exact(b)
+        .zip(k.chunks_exact(b))
+        .zip(out.chunks_exact_mut(b))
+    {
+        for o in 0..split {
+            let v1 = yb[o + split] + h * kb[o + split];
+            ob[o + split] = v1;
+            ob[o] = yb[o] + h * v1;
+        }
+    }
+}

@@ -56,6 +56,20 @@ pub trait System<T: Real, S: State<T>> {
     fn second_order_block(&self) -> Option<usize> {
         None
     }
+
+    /// Whether f is local to the blocks of [`System::second_order_block`]: block i of
+    /// f(t, x) depends on t and block i of x only (particles under gravity, drag, wind,
+    /// fields; not springs or N-body). Fixed-step symplectic engines then evaluate f a
+    /// tile of blocks at a time through [`System::rhs_blocks`], so that a tile stays in
+    /// cache through a whole step: one pass over the state per step instead of three.
+    fn is_blockwise(&self) -> bool {
+        false
+    }
+
+    /// f on whole blocks: `x` and `dxdt` hold the blocks `first`, `first + 1`, … (as
+    /// slices of the state). Only called when [`System::is_blockwise`] is true, and must
+    /// then agree to the bit with [`System::rhs`] on those blocks.
+    fn rhs_blocks(&mut self, _t: T, _first: usize, _x: &[T], _dxdt: &mut [T]) {}
 }
 
 impl<T: Real, S: State<T>, F: FnMut(T, &S, &mut S)> System<T, S> for F {

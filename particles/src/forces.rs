@@ -8,8 +8,21 @@ pub trait Force: Send {
     /// Name as in scene files (`"gravity"`, `"drag"`, …).
     fn name(&self) -> &'static str;
     /// Adds this force to `f` (fx, fy, fz per particle) for the state `x` (x, y, z, vx,
-    /// vy, vz per particle) at time t.
-    fn add(&mut self, t: f64, x: &[f64], mass: &Mass, f: &mut [f64]);
+    /// vy, vz per particle) at time t. `x` and `f` hold the particles `first`,
+    /// `first + 1`, …: a tile of the system for local forces, the whole system (first
+    /// = 0) otherwise.
+    fn add(&mut self, t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]);
+    /// Whether the force on a particle depends on that particle alone (gravity, drag,
+    /// fields), so that the system can be evaluated a tile of particles at a time.
+    fn is_local(&self) -> bool {
+        self.closed_form().is_some()
+    }
+    /// The force in closed form, for the built-in local forces: the derivative loop
+    /// then inlines it and evaluates every force on a particle in one pass, without
+    /// force accumulators.
+    fn closed_form(&self) -> Option<Closed> {
+        None
+    }
     /// Potential energy at `x`, for conservative forces.
     fn potential(&self, _x: &[f64], _mass: &Mass) -> Option<f64> {
         None
@@ -40,6 +53,85 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// A built-in local force in closed form: the force on one particle from its own mass,
+/// position and velocity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Closed {
+    /// f = m g.
+    Gravity([f64; 3]),
+    /// f = −k v.
+    Drag(f64),
+    /// f = −k |v| v.
+    QuadraticDrag(f64),
+    /// f = −k (v − w).
+    Wind {
+        /// Air velocity w.
+        velocity: [f64; 3],
+        /// Coefficient k.
+        k: f64,
+    },
+    /// f = s m (c − x) / (|c − x|² + ε²)^{3/2}.
+    Attractor {
+        /// Centre c.
+        center: [f64; 3],
+        /// Strength s.
+        strength: f64,
+        /// ε².
+        softening2: f64,
+    },
+    /// f = m ω (â × v).
+    Vortex {
+        /// Unit axis â.
+        axis: [f64; 3],
+        /// ω.
+        strength: f64,
+    },
+}
+
+impl Closed {
+    /// The force on a particle of mass m with state p = (x, y, z, vx, vy, vz).
+    #[inline(always)]
+    pub fn force(&self, m: f64, p: &[f64]) -> [f64; 3] {
+        let v = [p[3], p[4], p[5]];
+        match *self {
+            Closed::Gravity(g) => [m * g[0], m * g[1], m * g[2]],
+            Closed::Drag(k) => [-k * v[0], -k * v[1], -k * v[2]],
+            Closed::QuadraticDrag(k) => {
+                let s = dot(v, v).sqrt();
+                [-k * s * v[0], -k * s * v[1], -k * s * v[2]]
+            }
+            Closed::Wind { velocity: w, k } => {
+                [-k * (v[0] - w[0]), -k * (v[1] - w[1]), -k * (v[2] - w[2])]
+            }
+            Closed::Attractor {
+                center: c,
+                strength,
+                softening2,
+            } => {
+                let d = [c[0] - p[0], c[1] - p[1], c[2] - p[2]];
+                let r2 = dot(d, d) + softening2;
+                let w = strength * m / (r2 * r2.sqrt());
+                [w * d[0], w * d[1], w * d[2]]
+            }
+            Closed::Vortex { axis, strength } => {
+                let c = cross(axis, v);
+                let w = m * strength;
+                [w * c[0], w * c[1], w * c[2]]
+            }
+        }
+    }
+}
+
+/// Adds a closed-form force to the accumulators of the particles `first..`.
+fn add_closed(c: &Closed, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+    for (i, (f, p)) in f.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
+        let a = c.force(mass.of(first + i), p);
+        for k in 0..3 {
+            f[k] += a[k];
+        }
+    }
+}
+
 /// Constant acceleration g (down for sand, up for smoke): f = m g, V = −m g·x.
 #[derive(Debug, Clone)]
 pub struct Gravity {
@@ -47,17 +139,21 @@ pub struct Gravity {
     pub g: [f64; 3],
 }
 
+impl Gravity {
+    fn closed(&self) -> Closed {
+        Closed::Gravity(self.g)
+    }
+}
+
 impl Force for Gravity {
     fn name(&self) -> &'static str {
         "gravity"
     }
-    fn add(&mut self, _t: f64, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        for i in 0..x.len() / 6 {
-            let m = mass.of(i);
-            for k in 0..3 {
-                f[3 * i + k] += m * self.g[k];
-            }
-        }
+    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        add_closed(&self.closed(), first, x, mass, f);
+    }
+    fn closed_form(&self) -> Option<Closed> {
+        Some(self.closed())
     }
     fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
         Some(
@@ -78,16 +174,21 @@ pub struct Drag {
     pub k: f64,
 }
 
+impl Drag {
+    fn closed(&self) -> Closed {
+        Closed::Drag(self.k)
+    }
+}
+
 impl Force for Drag {
     fn name(&self) -> &'static str {
         "drag"
     }
-    fn add(&mut self, _t: f64, x: &[f64], _mass: &Mass, f: &mut [f64]) {
-        for i in 0..x.len() / 6 {
-            for k in 0..3 {
-                f[3 * i + k] -= self.k * x[6 * i + 3 + k];
-            }
-        }
+    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        add_closed(&self.closed(), first, x, mass, f);
+    }
+    fn closed_form(&self) -> Option<Closed> {
+        Some(self.closed())
     }
 }
 
@@ -98,18 +199,21 @@ pub struct QuadraticDrag {
     pub k: f64,
 }
 
+impl QuadraticDrag {
+    fn closed(&self) -> Closed {
+        Closed::QuadraticDrag(self.k)
+    }
+}
+
 impl Force for QuadraticDrag {
     fn name(&self) -> &'static str {
         "quadratic-drag"
     }
-    fn add(&mut self, _t: f64, x: &[f64], _mass: &Mass, f: &mut [f64]) {
-        for i in 0..x.len() / 6 {
-            let v = vel(x, i);
-            let s = dot(v, v).sqrt();
-            for k in 0..3 {
-                f[3 * i + k] -= self.k * s * v[k];
-            }
-        }
+    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        add_closed(&self.closed(), first, x, mass, f);
+    }
+    fn closed_form(&self) -> Option<Closed> {
+        Some(self.closed())
     }
 }
 
@@ -122,16 +226,24 @@ pub struct Wind {
     pub k: f64,
 }
 
+impl Wind {
+    fn closed(&self) -> Closed {
+        Closed::Wind {
+            velocity: self.velocity,
+            k: self.k,
+        }
+    }
+}
+
 impl Force for Wind {
     fn name(&self) -> &'static str {
         "wind"
     }
-    fn add(&mut self, _t: f64, x: &[f64], _mass: &Mass, f: &mut [f64]) {
-        for i in 0..x.len() / 6 {
-            for k in 0..3 {
-                f[3 * i + k] -= self.k * (x[6 * i + 3 + k] - self.velocity[k]);
-            }
-        }
+    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        add_closed(&self.closed(), first, x, mass, f);
+    }
+    fn closed_form(&self) -> Option<Closed> {
+        Some(self.closed())
     }
 }
 
@@ -147,24 +259,25 @@ pub struct Attractor {
     pub softening: f64,
 }
 
+impl Attractor {
+    fn closed(&self) -> Closed {
+        Closed::Attractor {
+            center: self.center,
+            strength: self.strength,
+            softening2: self.softening * self.softening,
+        }
+    }
+}
+
 impl Force for Attractor {
     fn name(&self) -> &'static str {
         "attractor"
     }
-    fn add(&mut self, _t: f64, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        for i in 0..x.len() / 6 {
-            let p = pos(x, i);
-            let d = [
-                self.center[0] - p[0],
-                self.center[1] - p[1],
-                self.center[2] - p[2],
-            ];
-            let r2 = dot(d, d) + self.softening * self.softening;
-            let w = self.strength * mass.of(i) / (r2 * r2.sqrt());
-            for k in 0..3 {
-                f[3 * i + k] += w * d[k];
-            }
-        }
+    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        add_closed(&self.closed(), first, x, mass, f);
+    }
+    fn closed_form(&self) -> Option<Closed> {
+        Some(self.closed())
     }
     fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
         Some(
@@ -195,18 +308,24 @@ pub struct Vortex {
     pub strength: f64,
 }
 
+impl Vortex {
+    fn closed(&self) -> Closed {
+        Closed::Vortex {
+            axis: self.axis,
+            strength: self.strength,
+        }
+    }
+}
+
 impl Force for Vortex {
     fn name(&self) -> &'static str {
         "vortex"
     }
-    fn add(&mut self, _t: f64, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        for i in 0..x.len() / 6 {
-            let c = cross(self.axis, vel(x, i));
-            let w = mass.of(i) * self.strength;
-            for k in 0..3 {
-                f[3 * i + k] += w * c[k];
-            }
-        }
+    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        add_closed(&self.closed(), first, x, mass, f);
+    }
+    fn closed_form(&self) -> Option<Closed> {
+        Some(self.closed())
     }
 }
 
@@ -230,7 +349,7 @@ impl Force for Spring {
     fn name(&self) -> &'static str {
         "spring"
     }
-    fn add(&mut self, _t: f64, x: &[f64], _mass: &Mass, f: &mut [f64]) {
+    fn add(&mut self, _t: f64, _first: usize, x: &[f64], _mass: &Mass, f: &mut [f64]) {
         let (pa, pb, va, vb) = (
             pos(x, self.a),
             pos(x, self.b),
@@ -272,7 +391,7 @@ impl Force for NBody {
     fn name(&self) -> &'static str {
         "nbody"
     }
-    fn add(&mut self, _t: f64, x: &[f64], mass: &Mass, f: &mut [f64]) {
+    fn add(&mut self, _t: f64, _first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
         let n = x.len() / 6;
         let e2 = self.softening * self.softening;
         for i in 0..n {

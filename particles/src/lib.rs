@@ -31,7 +31,7 @@ pub mod scene;
 use collide::Collider;
 use emit::{Birth, Emitter, Rng};
 use forces::Force;
-use ode::{Method, Options, Output, SolveError, System};
+use ode::{Method, Options, Output, SolveError, Stepper, System};
 
 /// Numbers per particle in the state handed to `ode`: x, y, z, vx, vy, vz.
 pub const STATE_PER_PARTICLE: usize = 6;
@@ -70,6 +70,8 @@ pub struct ParticleSystem {
     state: Vec<f64>,
     mass: Mass,
     forces: Vec<Box<dyn Force>>,
+    /// The forces' closed forms, when every force has one (the one-pass derivative).
+    closed: Option<Vec<forces::Closed>>,
     acc: Vec<f64>,
     /// Stable ids, only once particles are born or die (else the index is the id).
     ids: Option<Vec<u64>>,
@@ -89,6 +91,7 @@ impl ParticleSystem {
             state,
             mass: Mass::Uniform(1.0),
             forces: Vec::new(),
+            closed: Some(Vec::new()),
             acc: vec![0.0; 3 * n],
             ids: None,
             next_id: n as u64,
@@ -230,6 +233,10 @@ impl ParticleSystem {
     }
     /// Adds a force object.
     pub fn add_force(&mut self, f: impl Force + 'static) {
+        match (&mut self.closed, f.closed_form()) {
+            (Some(c), Some(cf)) => c.push(cf),
+            (c, _) => *c = None,
+        }
         self.forces.push(Box::new(f));
     }
     /// Number of particles.
@@ -287,31 +294,86 @@ impl ParticleSystem {
 /// The derivative of a particle system, lent to `ode` for one integration interval.
 struct Deriv<'a> {
     forces: &'a mut [Box<dyn Force>],
+    closed: &'a Option<Vec<forces::Closed>>,
     mass: &'a Mass,
     acc: &'a mut Vec<f64>,
 }
 
-impl System<f64, Vec<f64>> for Deriv<'_> {
-    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+impl Deriv<'_> {
+    /// The lecture's derivative on the particles `first..` held in `x`: clear the force
+    /// accumulators, let each force add its part, divide by mass.
+    fn eval(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
+        if let Some(closed) = self.closed {
+            // Every force in closed form: one pass, no accumulators. The sums are taken
+            // in the accumulator path's order, so both give the same bits.
+            let one = |d: &mut [f64], p: &[f64], m: f64| {
+                let mut f = [0.0; 3];
+                for c in closed {
+                    let a = c.force(m, p);
+                    for k in 0..3 {
+                        f[k] += a[k];
+                    }
+                }
+                let inv = 1.0 / m;
+                for k in 0..3 {
+                    d[k] = p[3 + k];
+                    d[3 + k] = f[k] * inv;
+                }
+            };
+            let blocks = dx.chunks_exact_mut(6).zip(x.chunks_exact(6));
+            match self.mass {
+                Mass::Uniform(m) => blocks.for_each(|(d, p)| one(d, p, *m)),
+                Mass::PerParticle(v) => blocks
+                    .zip(&v[first..])
+                    .for_each(|((d, p), m)| one(d, p, *m)),
+            }
+            return;
+        }
         let n = x.len() / 6;
-        if self.acc.len() != 3 * n {
-            // Only after births or deaths, between integration intervals.
+        if self.acc.len() < 3 * n {
+            // Only after births, between integration intervals.
             self.acc.resize(3 * n, 0.0);
         }
-        self.acc.iter_mut().for_each(|a| *a = 0.0);
+        let acc = &mut self.acc[..3 * n];
+        acc.iter_mut().for_each(|a| *a = 0.0);
         for f in self.forces.iter_mut() {
-            f.add(t, x, self.mass, self.acc);
+            f.add(t, first, x, self.mass, acc);
         }
-        for i in 0..n {
-            let inv = 1.0 / self.mass.of(i);
+        let fill = |dx: &mut [f64], x: &[f64], a: &[f64], inv: f64| {
             for k in 0..3 {
-                dx[6 * i + k] = x[6 * i + 3 + k];
-                dx[6 * i + 3 + k] = self.acc[3 * i + k] * inv;
+                dx[k] = x[3 + k];
+                dx[3 + k] = a[k] * inv;
+            }
+        };
+        let blocks = dx.chunks_exact_mut(6).zip(x.chunks_exact(6));
+        match self.mass {
+            Mass::Uniform(m) => {
+                let inv = 1.0 / m;
+                for ((d, x), a) in blocks.zip(acc.chunks_exact(3)) {
+                    fill(d, x, a, inv);
+                }
+            }
+            Mass::PerParticle(v) => {
+                for (((d, x), a), m) in blocks.zip(acc.chunks_exact(3)).zip(&v[first..]) {
+                    fill(d, x, a, 1.0 / m);
+                }
             }
         }
     }
+}
+
+impl System<f64, Vec<f64>> for Deriv<'_> {
+    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+        self.eval(t, 0, x, dx);
+    }
     fn second_order_block(&self) -> Option<usize> {
         Some(6)
+    }
+    fn is_blockwise(&self) -> bool {
+        self.closed.is_some() || self.forces.iter().all(|f| f.is_local())
+    }
+    fn rhs_blocks(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
+        self.eval(t, first, x, dx);
     }
 }
 
@@ -354,6 +416,9 @@ pub struct Simulation {
     bounds: Option<([f64; 3], [f64; 3])>,
     births: Vec<Birth>,
     passes: Passes,
+    /// The integrator, kept across frames while the particle count stays (restarted on
+    /// the state the frame loop changed), so that a frame allocates nothing.
+    stepper: Option<Stepper<f64, Vec<f64>>>,
 }
 
 impl Simulation {
@@ -389,6 +454,7 @@ impl Simulation {
             bounds: None,
             births: Vec::new(),
             passes: Passes::default(),
+            stepper: None,
         })
     }
     /// Adds an emitter (the system then has id, age and lifetime columns).
@@ -498,8 +564,54 @@ impl Simulation {
         self.h
     }
 
-    /// Integrates over `dt` (one frame). A non-finite state ends with a typed error and
-    /// leaves the state as it was at the start of the frame.
+    /// Integrates from t0 to t1 with the kept stepper (made on first use, or anew when
+    /// births or deaths changed the particle count). The state moves into the stepper
+    /// and back without a copy. On failure the state is the last finite one reached and
+    /// `t` its time.
+    fn integrate(&mut self, t0: f64, t1: f64) -> Result<(), SolveError> {
+        let ParticleSystem {
+            forces,
+            closed,
+            mass,
+            acc,
+            state,
+            ..
+        } = &mut self.sys;
+        let mut deriv = Deriv {
+            forces,
+            closed,
+            mass,
+            acc,
+        };
+        let st = match &mut self.stepper {
+            Some(st) if st.y().len() == state.len() => {
+                st.set_end(t1);
+                st.restart_swap(&mut deriv, t0, state)?;
+                st
+            }
+            slot => slot.insert(Stepper::with_method(
+                self.method,
+                &mut deriv,
+                t0,
+                state.clone(),
+                t1,
+                &self.opts,
+            )?),
+        };
+        let mut result = Ok(());
+        while !st.finished() {
+            if let Err(e) = st.step(&mut deriv) {
+                result = Err(e);
+                break;
+            }
+        }
+        self.t = st.t();
+        st.take_state(state)?;
+        result
+    }
+
+    /// Integrates over `dt` (one frame). A non-finite state ends with a typed error; the
+    /// state is then the last finite one (with contact events: the frame's start).
     pub fn advance(&mut self, dt: f64) -> Result<(), SolveError> {
         if self.sys.is_empty() || dt == 0.0 {
             self.t += dt;
@@ -507,12 +619,25 @@ impl Simulation {
         }
         let t0 = self.t;
         let t1 = t0 + dt;
-        let y0 = self.sys.state.clone();
-        let ParticleSystem {
-            forces, mass, acc, ..
-        } = &mut self.sys;
-        let deriv = Deriv { forces, mass, acc };
-        let y = if self.contacts == Contacts::Exact && !self.colliders.is_empty() {
+        let exact = self.contacts == Contacts::Exact && !self.colliders.is_empty();
+        if !exact {
+            self.integrate(t0, t1)?;
+        }
+        if exact {
+            let y0 = self.sys.state.clone();
+            let ParticleSystem {
+                forces,
+                closed,
+                mass,
+                acc,
+                ..
+            } = &mut self.sys;
+            let deriv = Deriv {
+                forces,
+                closed,
+                mass,
+                acc,
+            };
             self.passes.collision += 1;
             let n = y0.len() / 6;
             let cols = &self.colliders;
@@ -547,20 +672,16 @@ impl Simulation {
             .map_err(|f| f.error)?;
             drop(events);
             self.hits += hits.get();
-            sol.y.into_iter().next_back().unwrap_or_default()
-        } else {
-            let sol = ode::solve(self.method, deriv, t0, y0, t1, &self.opts, Output::End)
-                .map_err(|f| f.error)?;
-            sol.y.into_iter().next_back().unwrap_or_default()
-        };
-        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
-            return Err(SolveError::NonFiniteState {
-                t: t1,
-                index: i,
-                h: self.h,
-            });
+            let y = sol.y.into_iter().next_back().unwrap_or_default();
+            if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+                return Err(SolveError::NonFiniteState {
+                    t: t1,
+                    index: i,
+                    h: self.h,
+                });
+            }
+            self.sys.state = y;
         }
-        self.sys.state = y;
         if self.contacts == Contacts::Projection && !self.colliders.is_empty() {
             self.passes.collision += 1;
             // A particle resting on a surface gains about |g_n|·dt of normal speed per

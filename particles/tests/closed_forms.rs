@@ -464,3 +464,58 @@ fn on_hit_kill_removes_the_particles_that_touch() {
     assert_eq!(s.id(0), 1, "the survivor keeps its id");
     assert_eq!(sim.hits(), 1);
 }
+
+/// A force with no closed form (it adds nothing): its presence sends the derivative
+/// through the force accumulators instead of the one-pass closed-form loop.
+struct Opaque;
+impl particles::forces::Force for Opaque {
+    fn name(&self) -> &'static str {
+        "opaque"
+    }
+    fn add(&mut self, _t: f64, _first: usize, _x: &[f64], _m: &Mass, _f: &mut [f64]) {}
+}
+
+#[test]
+fn one_pass_closed_forms_and_force_accumulators_agree_bit_for_bit() {
+    use particles::forces::{Attractor, QuadraticDrag, Wind};
+    let run = |opaque: bool, method: &str| {
+        let state: Vec<f64> = (0..600)
+            .map(|i| ((i * 37) % 23) as f64 / 7.0 - 1.5)
+            .collect();
+        let masses: Vec<f64> = (0..100).map(|i| 1.0 + (i % 5) as f64).collect();
+        let mut sys = ParticleSystem::new(state).with_mass(Mass::PerParticle(masses));
+        sys.add_force(Gravity {
+            g: [0.0, -9.81, 0.0],
+        });
+        sys.add_force(Drag { k: 0.2 });
+        sys.add_force(QuadraticDrag { k: 0.05 });
+        sys.add_force(Wind {
+            velocity: [1.0, 0.0, 0.5],
+            k: 0.3,
+        });
+        sys.add_force(Attractor {
+            center: [0.0, 2.0, 0.0],
+            strength: 3.0,
+            softening: 0.1,
+        });
+        sys.add_force(Vortex {
+            axis: [0.0, 1.0, 0.0],
+            strength: 0.7,
+        });
+        if opaque {
+            sys.add_force(Opaque);
+        }
+        let mut sim = Simulation::new(sys, m(method), 1.0 / 240.0).unwrap();
+        sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.2));
+        for _ in 0..20 {
+            sim.frame(1.0 / 60.0).unwrap();
+        }
+        sim.system().state().to_vec()
+    };
+    for method in ["symplectic-euler", "velocity-verlet", "rk4"] {
+        let (a, b) = (run(false, method), run(true, method));
+        assert!(a.iter().all(|v| v.is_finite()));
+        let same = a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
+        assert!(same, "{method}: the two derivative paths differ");
+    }
+}

@@ -1,0 +1,142 @@
+//! Blockwise systems: the tiled fixed-step symplectic path must give the same bits as
+//! the whole-state path, and the borrowed-system `Stepper` the same as `Integrator`.
+
+use ode::{Method, Options, Stepper, System};
+
+/// Damped oscillators with a time-dependent push, one per block of `block` numbers
+/// (positions then velocities in each block); `tiled` says whether to offer the tiled
+/// evaluation.
+struct Osc {
+    block: usize,
+    tiled: bool,
+}
+
+impl Osc {
+    fn eval(&self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
+        let s = self.block / 2;
+        for (b, (xb, db)) in x
+            .chunks_exact(self.block)
+            .zip(dx.chunks_exact_mut(self.block))
+            .enumerate()
+        {
+            let w = 1.0 + 0.01 * (first + b) as f64;
+            for o in 0..s {
+                db[o] = xb[o + s];
+                db[o + s] = -w * w * xb[o] - 0.1 * xb[o + s] + (0.3 * t).sin();
+            }
+        }
+    }
+}
+
+impl System<f64, Vec<f64>> for Osc {
+    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+        self.eval(t, 0, x, dx);
+    }
+    fn second_order_block(&self) -> Option<usize> {
+        Some(self.block)
+    }
+    fn is_blockwise(&self) -> bool {
+        self.tiled
+    }
+    fn rhs_blocks(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
+        self.eval(t, first, x, dx);
+    }
+}
+
+fn run(method: &str, block: usize, blocks: usize, tiled: bool) -> (Vec<f64>, usize) {
+    let y0: Vec<f64> = (0..block * blocks)
+        .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0)
+        .collect();
+    let mut sys = Osc { block, tiled };
+    let m = Method::by_name(method).unwrap();
+    // h does not divide the span: the last step is shortened and ends exactly at t1.
+    let mut st = Stepper::with_method(m, &mut sys, 0.0, y0, 1.234, &Options::fixed(0.01)).unwrap();
+    while !st.finished() {
+        st.step(&mut sys).unwrap();
+    }
+    (st.y().clone(), st.stats().steps)
+}
+
+#[test]
+fn tiled_steps_match_whole_state_steps_bit_for_bit() {
+    // 700 blocks of 6: two full tiles of 256 and a partial one; blocks of 4 take the
+    // general kernel.
+    for method in ["symplectic-euler", "velocity-verlet"] {
+        for (block, blocks) in [(6, 700), (4, 300), (6, 3)] {
+            let (a, sa) = run(method, block, blocks, true);
+            let (b, sb) = run(method, block, blocks, false);
+            assert_eq!(sa, sb);
+            assert_eq!(sa, 124);
+            for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(
+                    x.to_bits(),
+                    y.to_bits(),
+                    "{method}, block {block}: component {i}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn stepper_restart_swap_and_take_state_round_trip() {
+    let mut sys = Osc {
+        block: 6,
+        tiled: true,
+    };
+    let m = Method::by_name("symplectic-euler").unwrap();
+    let y0: Vec<f64> = (0..60).map(|i| i as f64 / 60.0).collect();
+    let opts = Options::fixed(0.01);
+    // Reference: one stepper straight through 0 → 0.5 → 1.
+    let mut reference = ode::Integrator::with_method(
+        m,
+        Osc {
+            block: 6,
+            tiled: false,
+        },
+        0.0,
+        y0.clone(),
+        1.0,
+        &opts,
+    )
+    .unwrap();
+    reference.set_end(0.5);
+    while !reference.finished() {
+        reference.step().unwrap();
+    }
+    let mid = reference.y().clone();
+    reference.set_end(1.0);
+    reference.restart(0.5, &mid).unwrap();
+    while !reference.finished() {
+        reference.step().unwrap();
+    }
+    // The same through take_state / restart_swap, the caller holding the state between.
+    let mut st = Stepper::with_method(m, &mut sys, 0.0, y0.clone(), 0.5, &opts).unwrap();
+    while !st.finished() {
+        st.step(&mut sys).unwrap();
+    }
+    let mut held = vec![0.0; 60];
+    st.take_state(&mut held).unwrap();
+    assert_eq!(held, mid);
+    // Stepping without a restart is refused, not silently wrong.
+    assert!(matches!(
+        st.step(&mut sys),
+        Err(ode::SolveError::Unsupported { .. })
+    ));
+    st.set_end(1.0);
+    st.restart_swap(&mut sys, 0.5, &mut held).unwrap();
+    while !st.finished() {
+        st.step(&mut sys).unwrap();
+    }
+    assert_eq!(st.y(), reference.y());
+    // A restart with the wrong dimension is a typed error.
+    let mut short = vec![0.0; 6];
+    assert!(matches!(
+        st.restart_swap(&mut sys, 1.0, &mut short),
+        Err(ode::SolveError::DimensionMismatch {
+            expected: 60,
+            found: 6,
+            ..
+        })
+    ));
+}

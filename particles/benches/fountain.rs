@@ -1,0 +1,127 @@
+//! A fountain-like scene with 10^6 live particles (gravity, linear drag, a ground plane
+//! with restitution, symplectic Euler, 4 substeps a frame) through `particles`'
+//! `Simulation`, against a hand-fused loop doing the same arithmetic in one pass over
+//! the state per step: the memory-bound limit, 96 bytes (read and write x and v) per
+//! particle-step. Printed as particle-steps per second and their ratio; written to
+//! `target/particles-bench.json`.
+//!
+//! `cargo bench -p particles --bench fountain [-- --n 1000000 --frames 30]`
+
+use particles::collide::Collider;
+use particles::forces::{Drag, Gravity};
+use particles::{ParticleSystem, Simulation};
+use std::time::Instant;
+
+const G: [f64; 3] = [0.0, -9.81, 0.0];
+const K: f64 = 0.1;
+const EPS: f64 = 0.6;
+const FPS: f64 = 30.0;
+const SUB: usize = 4;
+
+/// Deterministic initial state: particles in a column above the ground, moving out.
+fn initial(n: usize) -> Vec<f64> {
+    let mut s = Vec::with_capacity(6 * n);
+    let mut r = particles::emit::Rng::new(7);
+    for _ in 0..n {
+        let u = [r.uniform(), r.uniform(), r.uniform()];
+        s.extend_from_slice(&[
+            u[0] - 0.5,
+            3.0 * u[1],
+            u[2] - 0.5,
+            4.0 * (u[0] - 0.5),
+            8.0 * u[1],
+            4.0 * (u[2] - 0.5),
+        ]);
+    }
+    s
+}
+
+fn simulation(n: usize) -> Simulation {
+    let mut sys = ParticleSystem::new(initial(n));
+    sys.add_force(Gravity { g: G });
+    sys.add_force(Drag { k: K });
+    let method = ode::Method::by_name("symplectic-euler").expect("registered");
+    let mut sim = Simulation::new(sys, method, 1.0 / (FPS * SUB as f64)).expect("valid step");
+    sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], EPS, 0.0));
+    sim
+}
+
+/// The hand-fused loop: per step one pass doing v ← v + h(g − k v/m), x ← x + h v, the
+/// ground test folded into the last substep of each frame (as `Simulation` tests
+/// contacts once per frame).
+fn fused(state: &mut [f64], frames: usize) {
+    let h = 1.0 / (FPS * SUB as f64);
+    // Resting contact as `Simulation`: bounces slower than 2|g|·dt come to rest.
+    let rest = (2.0 * 9.81 / FPS).max(1e-3);
+    for _ in 0..frames {
+        for s in 0..SUB {
+            let last = s + 1 == SUB;
+            for p in state.chunks_exact_mut(6) {
+                for k in 0..3 {
+                    let v = p[3 + k] + h * (G[k] - K * p[3 + k]);
+                    p[3 + k] = v;
+                    p[k] += h * v;
+                }
+                if last && p[1] < 0.0 {
+                    p[1] = 0.0;
+                    if p[4] < 0.0 {
+                        let w = -EPS * p[4];
+                        p[4] = if w < rest { 0.0 } else { w };
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn arg(name: &str, default: usize) -> usize {
+    let a: Vec<String> = std::env::args().collect();
+    a.iter()
+        .position(|x| x == name)
+        .and_then(|i| a.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn main() {
+    let n = arg("--n", 1_000_000);
+    let frames = arg("--frames", 30);
+    let reps = arg("--reps", 3);
+    let steps = (n * SUB * frames) as f64;
+    let mut best_sim = f64::INFINITY;
+    let mut best_fused = f64::INFINITY;
+    let (mut ys, mut yf) = (0.0, 0.0);
+    for _ in 0..reps {
+        let mut sim = simulation(n);
+        let t = Instant::now();
+        for _ in 0..frames {
+            sim.frame(1.0 / FPS).expect("finite");
+        }
+        best_sim = best_sim.min(t.elapsed().as_secs_f64());
+        ys = sim.system().state()[1];
+        let mut st = initial(n);
+        let t = Instant::now();
+        fused(&mut st, frames);
+        best_fused = best_fused.min(t.elapsed().as_secs_f64());
+        yf = st[1];
+    }
+    let (rs, rf) = (steps / best_sim, steps / best_fused);
+    println!("fountain-like scene, N = {n}, {frames} frames x {SUB} substeps, best of {reps}");
+    println!(
+        "  particles::Simulation  {:>8.2} M particle-steps/s  ({best_sim:.3} s)",
+        rs / 1e6
+    );
+    println!("  hand-fused loop        {:>8.2} M particle-steps/s  ({best_fused:.3} s, {:.2} GB/s at 96 B/particle-step)", rf / 1e6, rf * 96.0 / 1e9);
+    println!(
+        "  ratio (time) Simulation / fused: {:.2}",
+        best_sim / best_fused
+    );
+    // Both did the same arithmetic: the states agree (up to the frame-level contact).
+    println!("  check: y0 = {ys:.9} (Simulation) vs {yf:.9} (fused)");
+    let json = format!(
+        "{{\"n\":{n},\"frames\":{frames},\"substeps\":{SUB},\"simulation_steps_per_s\":{rs},\"fused_steps_per_s\":{rf},\"ratio\":{}}}\n",
+        best_sim / best_fused
+    );
+    let _ = std::fs::create_dir_all("../target");
+    let _ = std::fs::write("../target/particles-bench.json", json);
+}
