@@ -2,6 +2,7 @@
 
 use crate::Outcome;
 use clap::{Args, Subcommand};
+use particles::render::{self, Dot};
 use particles::scene::{self, Scene};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -113,7 +114,7 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let mut gif_frames: Vec<Vec<[f64; 9]>> = Vec::new();
+    let mut gif_frames: Vec<Vec<Dot>> = Vec::new();
     let mut header_written = false;
     let mut failure = None;
     for frame in 0..=nframes {
@@ -159,6 +160,30 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
                     "r" => col[0],
                     "g" => col[1],
                     "b" => col[2],
+                    "size" => s.size(i).unwrap_or(1.0),
+                    "pinned" => f64::from(u8::from(s.is_pinned(i))),
+                    _ => 0.0,
+                };
+                write!(pc.w, ",{v}").map_err(io)?;
+            }
+            writeln!(pc.w).map_err(io)?;
+        }
+        // Procedural particles: their formula's state; attributes they lack are 0.
+        for p in &sc.procedural {
+            let q = p.state(t);
+            write!(
+                pc.w,
+                "{frame},{t},{},{},{},{},{},{},{}",
+                p.id, q[0], q[1], q[2], q[3], q[4], q[5]
+            )
+            .map_err(io)?;
+            for c in &extra {
+                let col = p.colour.unwrap_or([0.0; 3]);
+                let v = match *c {
+                    "mass" | "size" => 1.0,
+                    "r" => col[0],
+                    "g" => col[1],
+                    "b" => col[2],
                     _ => 0.0,
                 };
                 write!(pc.w, ",{v}").map_err(io)?;
@@ -182,18 +207,29 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
             write_ply(&frames_dir.join(format!("frame_{frame:05}.ply")), st).map_err(io)?;
         }
         if a.gif.is_some() || a.png {
-            // Position, velocity, and colour (NaN when the scene has none: colour by speed).
-            let pts: Vec<[f64; 9]> = st
+            let mut pts: Vec<Dot> = st
                 .chunks(6)
                 .enumerate()
-                .map(|(i, c)| {
-                    let col = s.colour(i).unwrap_or([f64::NAN; 3]);
-                    [c[0], c[1], c[2], c[3], c[4], c[5], col[0], col[1], col[2]]
+                .map(|(i, c)| Dot {
+                    pos: [c[0], c[1], c[2]],
+                    vel: [c[3], c[4], c[5]],
+                    colour: s.colour(i),
+                    size: s.size(i).unwrap_or(1.0),
                 })
                 .collect();
+            pts.extend(sc.procedural.iter().map(|p| {
+                let q = p.state(t);
+                Dot {
+                    pos: [q[0], q[1], q[2]],
+                    vel: [q[3], q[4], q[5]],
+                    colour: p.colour,
+                    size: 1.0,
+                }
+            }));
             if a.png {
-                crate::plot::particles_png(
+                render::png(
                     &frames_dir.join(format!("frame_{frame:05}.png")),
+                    &sc.render,
                     &pts,
                     t,
                 )
@@ -209,7 +245,7 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
     pc.finish().map_err(io)?;
     dc.finish().map_err(io)?;
     if let Some(g) = &a.gif {
-        crate::plot::particles_gif(g, &gif_frames, dt).map_err(Outcome::SolverFailed)?;
+        render::gif(g, &sc.render, &gif_frames, dt).map_err(Outcome::SolverFailed)?;
     }
     match failure {
         Some(f) => Err(Outcome::SolverFailed(f)),

@@ -22,6 +22,16 @@ pub enum Shape {
         /// Keep particles inside instead of outside.
         inside: bool,
     },
+    /// Axis-aligned box: H is the signed distance to its surface (solid: particles stay
+    /// outside); with `inside` true, its negative (a container: particles stay inside).
+    Box {
+        /// Centre.
+        center: [f64; 3],
+        /// Half the edge lengths.
+        half: [f64; 3],
+        /// Keep particles inside instead of outside.
+        inside: bool,
+    },
     /// Union (min of H) and intersection (max of H) of shapes.
     Union(Vec<Shape>),
     /// Intersection.
@@ -45,6 +55,23 @@ impl Shape {
                     d - radius
                 }
             }
+            Shape::Box {
+                center,
+                half,
+                inside,
+            } => {
+                let q = [0, 1, 2].map(|k| (x[k] - center[k]).abs() - half[k]);
+                let outside = q.map(|v| v.max(0.0));
+                let d =
+                    (outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2])
+                        .sqrt()
+                        + q[0].max(q[1]).max(q[2]).min(0.0);
+                if *inside {
+                    -d
+                } else {
+                    d
+                }
+            }
             Shape::Union(v) => v.iter().map(|s| s.h(x)).fold(f64::INFINITY, f64::min),
             Shape::Intersection(v) => v.iter().map(|s| s.h(x)).fold(f64::NEG_INFINITY, f64::max),
         }
@@ -58,6 +85,28 @@ impl Shape {
                 let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-300);
                 let s = if *inside { -1.0 } else { 1.0 };
                 [s * d[0] / r, s * d[1] / r, s * d[2] / r]
+            }
+            Shape::Box {
+                center,
+                half,
+                inside,
+            } => {
+                // Nearest face (inside the box) or the direction to the nearest surface
+                // point (outside): the gradient of the signed distance.
+                let d = [0, 1, 2].map(|k| x[k] - center[k]);
+                let q = [0, 1, 2].map(|k| d[k].abs() - half[k]);
+                let s = if *inside { -1.0 } else { 1.0 };
+                let g = if q.iter().all(|v| *v <= 0.0) {
+                    let k = (0..3).fold(0, |b, k| if q[k] > q[b] { k } else { b });
+                    let mut g = [0.0; 3];
+                    g[k] = d[k].signum();
+                    g
+                } else {
+                    let o = [0, 1, 2].map(|k| q[k].max(0.0) * d[k].signum());
+                    let l = (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt().max(1e-300);
+                    o.map(|v| v / l)
+                };
+                g.map(|v| s * v)
             }
             _ => {
                 let e = 1e-7;

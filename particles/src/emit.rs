@@ -69,6 +69,12 @@ pub struct Emitter {
     /// Colour at birth and at the end of life (RGB in [0, 1]), ramped linearly over
     /// each particle's life; `None`: the particles have no colour column.
     pub colour: Option<([f64; 3], [f64; 3])>,
+    /// Variance of the birth colour: each channel gets uniform(−1, 1)·variance, clamped
+    /// to [0, 1].
+    pub colour_variance: f64,
+    /// Size at birth (mean ± variance) and at the end of life (`None`: constant);
+    /// `None`: the particles have no size column.
+    pub size: Option<(Spread, Option<f64>)>,
     /// Fractional particle carried to the next frame.
     carry: f64,
 }
@@ -82,6 +88,8 @@ pub struct Birth {
     pub lifetime: f64,
     /// Colour ramp (start, end), if the emitter has one.
     pub colour: Option<([f64; 3], [f64; 3])>,
+    /// Size ramp (start, end), if the emitter has one.
+    pub size: Option<(f64, f64)>,
 }
 
 impl Emitter {
@@ -103,6 +111,8 @@ impl Emitter {
             spread_degrees: 0.0,
             lifetime: Spread::fixed(lifetime),
             colour: None,
+            colour_variance: 0.0,
+            size: None,
             carry: 0.0,
         }
     }
@@ -158,6 +168,20 @@ impl Emitter {
             let dir = [0, 1, 2].map(|k| ct * d[k] + st * (ph.cos() * u[k] + ph.sin() * w[k]));
             let sp = self.speed.draw(rng);
             let life = self.lifetime.draw(rng).max(0.0);
+            let colour = self.colour.map(|(c0, c1)| {
+                if self.colour_variance > 0.0 {
+                    let c = c0.map(|v| {
+                        (v + self.colour_variance * (2.0 * rng.uniform() - 1.0)).clamp(0.0, 1.0)
+                    });
+                    (c, c1)
+                } else {
+                    (c0, c1)
+                }
+            });
+            let size = self.size.map(|(s, end)| {
+                let s0 = s.draw(rng).max(0.0);
+                (s0, end.unwrap_or(s0))
+            });
             out.push(Birth {
                 state: [
                     self.center[0] + off[0],
@@ -168,7 +192,8 @@ impl Emitter {
                     sp * dir[2],
                 ],
                 lifetime: life,
-                colour: self.colour,
+                colour,
+                size,
             });
         }
     }

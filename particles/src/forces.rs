@@ -422,3 +422,35 @@ impl Force for NBody {
         Some(v)
     }
 }
+
+/// A force field given as a function of position and time, F(t, x) (a scene's `field`
+/// force, an expression of x, y, z and t per component). With `acceleration` the field
+/// is an acceleration and the force m·F.
+pub struct Field {
+    /// F(t, [x, y, z]).
+    pub f: Box<dyn Fn(f64, [f64; 3]) -> [f64; 3] + Send>,
+    /// Whether F is an acceleration (else a force).
+    pub acceleration: bool,
+}
+
+impl Force for Field {
+    fn name(&self) -> &'static str {
+        "field"
+    }
+    fn is_local(&self) -> bool {
+        true
+    }
+    fn add(&mut self, t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        for (i, (f, p)) in f.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
+            let a = (self.f)(t, [p[0], p[1], p[2]]);
+            let m = if self.acceleration {
+                mass.of(first + i)
+            } else {
+                1.0
+            };
+            for k in 0..3 {
+                f[k] += m * a[k];
+            }
+        }
+    }
+}

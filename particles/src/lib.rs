@@ -25,8 +25,11 @@
 pub mod collide;
 pub mod emit;
 pub mod forces;
+#[cfg(feature = "render")]
+pub mod render;
 #[cfg(feature = "scene")]
 pub mod scene;
+pub mod view;
 
 use collide::Collider;
 use emit::{Birth, Emitter, Rng};
@@ -81,6 +84,10 @@ pub struct ParticleSystem {
     lifetime: Option<Vec<f64>>,
     /// Colour column (current RGB, start RGB, end RGB), only when an emitter has colour.
     colour: Option<Vec<[f64; 9]>>,
+    /// Size column (current, start, end), only when an emitter has a size.
+    size: Option<Vec<[f64; 3]>>,
+    /// Pinned particles (they do not move), only when a scene pins one.
+    pinned: Option<Vec<bool>>,
 }
 
 impl ParticleSystem {
@@ -98,6 +105,8 @@ impl ParticleSystem {
             age: None,
             lifetime: None,
             colour: None,
+            size: None,
+            pinned: None,
         }
     }
 
@@ -132,9 +141,19 @@ impl ParticleSystem {
         if self.colour.is_some() {
             c.extend(["r", "g", "b"]);
         }
+        if self.size.is_some() {
+            c.push("size");
+        }
+        if self.pinned.is_some() {
+            c.push("pinned");
+        }
         c
     }
 
+    /// Size of particle i, if the system has a size column.
+    pub fn size(&self, i: usize) -> Option<f64> {
+        self.size.as_ref().map(|s| s[i][0])
+    }
     /// Colour of particle i, if the system has a colour column.
     pub fn colour(&self, i: usize) -> Option<[f64; 3]> {
         self.colour.as_ref().map(|c| [c[i][0], c[i][1], c[i][2]])
@@ -176,6 +195,17 @@ impl ParticleSystem {
                 s0[0], s0[1], s0[2], s0[0], s0[1], s0[2], s1[0], s1[1], s1[2],
             ]);
         }
+        if b.size.is_some() && self.size.is_none() {
+            let n = self.len() - 1;
+            self.size = Some(vec![[1.0; 3]; n]);
+        }
+        if let Some(s) = &mut self.size {
+            let (a, e) = b.size.unwrap_or((1.0, 1.0));
+            s.push([a, a, e]);
+        }
+        if let Some(p) = &mut self.pinned {
+            p.push(false);
+        }
     }
 
     /// Keeps the particles for which `keep(i)` holds, compacting every column in order
@@ -207,6 +237,12 @@ impl ParticleSystem {
                     if let Some(c) = &mut self.colour {
                         c[w] = c[i];
                     }
+                    if let Some(s) = &mut self.size {
+                        s[w] = s[i];
+                    }
+                    if let Some(p) = &mut self.pinned {
+                        p[w] = p[i];
+                    }
                 }
                 w += 1;
             }
@@ -224,7 +260,31 @@ impl ParticleSystem {
         if let Some(c) = &mut self.colour {
             c.truncate(w);
         }
+        if let Some(s) = &mut self.size {
+            s.truncate(w);
+        }
+        if let Some(p) = &mut self.pinned {
+            p.truncate(w);
+        }
         removed
+    }
+    /// Pins particle i: it keeps its position and does not move (a rope's anchor). Adds
+    /// the `pinned` column on first use. Its velocity is set to zero.
+    pub fn pin(&mut self, i: usize) {
+        let n = self.len();
+        if i < n {
+            self.pinned.get_or_insert_with(|| vec![false; n])[i] = true;
+            self.state[6 * i + 3..6 * i + 6].fill(0.0);
+        }
+    }
+    /// Whether particle i is pinned.
+    pub fn is_pinned(&self, i: usize) -> bool {
+        self.pinned.as_ref().is_some_and(|p| p[i])
+    }
+    /// Reserves `k` ids (for particles kept outside the state, such as procedural
+    /// ones), so that particles born later do not reuse them.
+    pub fn reserve_ids(&mut self, k: usize) {
+        self.next_id += k as u64;
     }
     /// Sets the masses.
     pub fn with_mass(mut self, mass: Mass) -> Self {
@@ -294,6 +354,7 @@ impl ParticleSystem {
 /// The derivative of a particle system, lent to `ode` for one integration interval.
 struct Deriv<'a> {
     forces: &'a mut [Box<dyn Force>],
+    pinned: &'a Option<Vec<bool>>,
     closed: &'a Option<Vec<forces::Closed>>,
     mass: &'a Mass,
     acc: &'a mut Vec<f64>,
@@ -303,6 +364,20 @@ impl Deriv<'_> {
     /// The lecture's derivative on the particles `first..` held in `x`: clear the force
     /// accumulators, let each force add its part, divide by mass.
     fn eval(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
+        self.eval_free(t, first, x, dx);
+        if let Some(p) = self.pinned {
+            for (d, _) in dx
+                .chunks_exact_mut(6)
+                .zip(&p[first..])
+                .filter(|(_, pinned)| **pinned)
+            {
+                d.fill(0.0);
+            }
+        }
+    }
+
+    /// [`Deriv::eval`] before pinned particles are held still.
+    fn eval_free(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
         if let Some(closed) = self.closed {
             // Every force in closed form: one pass, no accumulators. The sums are taken
             // in the accumulator path's order, so both give the same bits.
@@ -464,6 +539,9 @@ impl Simulation {
         if e.colour.is_some() && self.sys.colour.is_none() {
             self.sys.colour = Some(vec![[1.0; 9]; self.sys.len()]);
         }
+        if e.size.is_some() && self.sys.size.is_none() {
+            self.sys.size = Some(vec![[1.0; 3]; self.sys.len()]);
+        }
         self.emitters.push(e);
     }
     /// Seeds every random draw.
@@ -494,17 +572,25 @@ impl Simulation {
         if let Some(a) = &mut self.sys.age {
             self.passes.ageing += 1;
             a.iter_mut().for_each(|x| *x += dt);
-            // Colour ramps follow the age.
+            // Colour and size ramps follow the age.
+            let frac = |age: f64, life: f64| {
+                if life.is_finite() && life > 0.0 {
+                    (age / life).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            };
             if let (Some(c), Some(l)) = (&mut self.sys.colour, &self.sys.lifetime) {
                 for ((c, &age), &life) in c.iter_mut().zip(a.iter()).zip(l.iter()) {
-                    let f = if life.is_finite() && life > 0.0 {
-                        (age / life).clamp(0.0, 1.0)
-                    } else {
-                        0.0
-                    };
+                    let f = frac(age, life);
                     for k in 0..3 {
                         c[k] = c[3 + k] + f * (c[6 + k] - c[3 + k]);
                     }
+                }
+            }
+            if let (Some(s), Some(l)) = (&mut self.sys.size, &self.sys.lifetime) {
+                for ((s, &age), &life) in s.iter_mut().zip(a.iter()).zip(l.iter()) {
+                    s[0] = s[1] + frac(age, life) * (s[2] - s[1]);
                 }
             }
         }
@@ -575,10 +661,12 @@ impl Simulation {
             mass,
             acc,
             state,
+            pinned,
             ..
         } = &mut self.sys;
         let mut deriv = Deriv {
             forces,
+            pinned,
             closed,
             mass,
             acc,
@@ -630,10 +718,12 @@ impl Simulation {
                 closed,
                 mass,
                 acc,
+                pinned,
                 ..
             } = &mut self.sys;
             let deriv = Deriv {
                 forces,
+                pinned,
                 closed,
                 mass,
                 acc,
@@ -642,10 +732,12 @@ impl Simulation {
             let n = y0.len() / 6;
             let cols = &self.colliders;
             let hits = std::cell::Cell::new(0usize);
+            // Particles that touched a `kill` collider: removed once the interval ends.
+            let killed = std::cell::RefCell::new(Vec::new());
             let mut events: Vec<ode::Event<'_, f64, Vec<f64>>> = Vec::new();
             for (ci, c) in cols.iter().enumerate() {
                 for i in 0..n {
-                    let hits = &hits;
+                    let (hits, killed) = (&hits, &killed);
                     events.push(
                         ode::Event::new(move |_t, x: &Vec<f64>| {
                             c.h([x[6 * i], x[6 * i + 1], x[6 * i + 2]])
@@ -653,7 +745,11 @@ impl Simulation {
                         .direction(ode::Direction::Falling)
                         .action(move |_t, x: &mut Vec<f64>| {
                             hits.set(hits.get() + 1);
-                            cols[ci].respond(&mut x[6 * i..6 * i + 6]);
+                            if cols[ci].on_hit == collide::OnHit::Kill {
+                                killed.borrow_mut().push(i);
+                            } else {
+                                cols[ci].respond(&mut x[6 * i..6 * i + 6]);
+                            }
                             ode::EventAction::Continue
                         }),
                     );
@@ -681,6 +777,11 @@ impl Simulation {
                 });
             }
             self.sys.state = y;
+            let mut killed = killed.into_inner();
+            if !killed.is_empty() {
+                killed.sort_unstable();
+                self.sys.retain(|_, i| killed.binary_search(&i).is_err());
+            }
         }
         if self.contacts == Contacts::Projection && !self.colliders.is_empty() {
             self.passes.collision += 1;

@@ -3,9 +3,11 @@
 
 use crate::collide::{Collider, OnHit, Shape};
 use crate::emit::{EmitShape, Emitter, Spread};
-use crate::forces::{Attractor, Drag, Gravity, NBody, QuadraticDrag, Spring, Vortex, Wind};
+use crate::forces::{Attractor, Drag, Field, Gravity, NBody, QuadraticDrag, Spring, Vortex, Wind};
+use crate::view::{RenderSettings, View};
 use crate::{Contacts, Mass, ParticleSystem, Simulation};
 use serde::Deserialize;
+use tangent_expr::Expr;
 use toml::Spanned;
 
 /// A scene error: what is wrong, and where (line in the file, when known).
@@ -35,6 +37,33 @@ struct File {
     force: Vec<Spanned<ForceSec>>,
     #[serde(default)]
     collider: Vec<ColliderSec>,
+    #[serde(default)]
+    procedural: Vec<ProceduralSec>,
+    #[serde(default)]
+    render: Option<RenderSec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProceduralSec {
+    position: Spanned<[String; 3]>,
+    #[serde(default)]
+    colour: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RenderSec {
+    #[serde(default)]
+    view: Option<Spanned<String>>,
+    #[serde(default)]
+    eye: Option<[f64; 3]>,
+    #[serde(default)]
+    target: Option<[f64; 3]>,
+    #[serde(default)]
+    fov_degrees: Option<f64>,
+    #[serde(default)]
+    point_size: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -64,6 +93,8 @@ struct ParticleSec {
     velocity: [f64; 3],
     #[serde(default)]
     mass: Option<Spanned<f64>>,
+    #[serde(default)]
+    pinned: bool,
 }
 
 #[derive(Deserialize)]
@@ -76,7 +107,7 @@ struct EmitterSec {
     #[serde(default)]
     radius: Option<f64>,
     #[serde(default)]
-    size: Option<[f64; 3]>,
+    extent: Option<[f64; 3]>,
     rate: Spanned<f64>,
     #[serde(default)]
     rate_variance: f64,
@@ -98,6 +129,14 @@ struct EmitterSec {
     colour: Option<[f64; 3]>,
     #[serde(default)]
     colour_end: Option<[f64; 3]>,
+    #[serde(default)]
+    colour_variance: f64,
+    #[serde(default)]
+    size: Option<Spanned<f64>>,
+    #[serde(default)]
+    size_variance: f64,
+    #[serde(default)]
+    size_end: Option<f64>,
 }
 
 fn point() -> Spanned<String> {
@@ -105,6 +144,9 @@ fn point() -> Spanned<String> {
 }
 fn up() -> [f64; 3] {
     [0.0, 1.0, 0.0]
+}
+fn zero() -> String {
+    "0".into()
 }
 fn forever() -> f64 {
     f64::INFINITY
@@ -145,6 +187,16 @@ enum ForceSec {
         #[serde(default)]
         damping: f64,
     },
+    Field {
+        #[serde(default = "zero")]
+        fx: String,
+        #[serde(default = "zero")]
+        fy: String,
+        #[serde(default = "zero")]
+        fz: String,
+        #[serde(default)]
+        acceleration: bool,
+    },
     Nbody {
         #[serde(rename = "G")]
         g: f64,
@@ -172,6 +224,8 @@ struct ColliderSec {
     #[serde(default)]
     inside: bool,
     #[serde(default)]
+    size: Option<[f64; 3]>,
+    #[serde(default)]
     restitution: f64,
     #[serde(default)]
     friction: f64,
@@ -191,6 +245,54 @@ pub struct Scene {
     pub integrator: String,
     /// What the scene contains, for `tangent scene check`.
     pub summary: Vec<String>,
+    /// Particles moved by formulas of t instead of integrated (the lecture's
+    /// procedural animation), drawn and written next to the simulated ones.
+    pub procedural: Vec<Procedural>,
+    /// How frames are drawn.
+    pub render: RenderSettings,
+}
+
+/// A particle whose position is a formula of t (velocity: its exact derivative).
+pub struct Procedural {
+    /// Output id (after the file's explicit particles).
+    pub id: u64,
+    pos: [Expr; 3],
+    vel: [Expr; 3],
+    /// Colour, if given.
+    pub colour: Option<[f64; 3]>,
+}
+
+impl Procedural {
+    /// x, y, z, vx, vy, vz at time t.
+    pub fn state(&self, t: f64) -> [f64; 6] {
+        let v = [t];
+        [
+            self.pos[0].eval(&v),
+            self.pos[1].eval(&v),
+            self.pos[2].eval(&v),
+            self.vel[0].eval(&v),
+            self.vel[1].eval(&v),
+            self.vel[2].eval(&v),
+        ]
+    }
+}
+
+/// Parses an expression of `vars`, naming the key and line on failure.
+fn expr(
+    text: &str,
+    span: std::ops::Range<usize>,
+    key: &str,
+    src: &str,
+    vars: &[&str],
+) -> Result<Expr, SceneError> {
+    Expr::parse(src, vars).map_err(|e| {
+        err(
+            text,
+            span,
+            key,
+            format!("cannot parse '{src}': {} (at '{}')", e.message, e.token),
+        )
+    })
 }
 
 /// Parses and validates a scene; `integrator` and `seed` override the file's.
@@ -285,6 +387,11 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
             sys = sys.with_mass(Mass::PerParticle(masses));
         }
     }
+    for (i, p) in f.particle.iter().enumerate() {
+        if p.pinned {
+            sys.pin(i);
+        }
+    }
     let mut summary = vec![format!("{n} particles")];
     for fs in &f.force {
         let what = fs.get_ref();
@@ -344,6 +451,25 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                     k: *k,
                     rest: *rest,
                     damping: *damping,
+                })
+            }
+            ForceSec::Field {
+                fx,
+                fy,
+                fz,
+                acceleration,
+            } => {
+                let vars = ["x", "y", "z", "t"];
+                let e = [("force.fx", fx), ("force.fy", fy), ("force.fz", fz)]
+                    .map(|(k, src)| expr(text, fs.span(), k, src, &vars));
+                let [ex, ey, ez] = e;
+                let (ex, ey, ez) = (ex?, ey?, ez?);
+                sys.add_force(Field {
+                    f: Box::new(move |t, p| {
+                        let v = [p[0], p[1], p[2], t];
+                        [ex.eval(&v), ey.eval(&v), ez.eval(&v)]
+                    }),
+                    acceleration: *acceleration,
                 })
             }
             ForceSec::Nbody {
@@ -406,7 +532,7 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 radius: e.radius.unwrap_or(1.0),
             },
             "box" => {
-                let s = e.size.unwrap_or([1.0; 3]);
+                let s = e.extent.unwrap_or([1.0; 3]);
                 EmitShape::Box {
                     half: [s[0] / 2.0, s[1] / 2.0, s[2] / 2.0],
                 }
@@ -451,6 +577,19 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
         em.spread_degrees = e.spread_degrees;
         em.bursts = e.bursts.clone();
         em.colour = e.colour.map(|c0| (c0, e.colour_end.unwrap_or(c0)));
+        em.colour_variance = e.colour_variance;
+        if let Some(sz) = &e.size {
+            if !(sz.get_ref().is_finite() && *sz.get_ref() > 0.0) {
+                return Err(err(text, sz.span(), "emitter.size", "must be > 0".into()));
+            }
+            em.size = Some((
+                Spread {
+                    mean: *sz.get_ref(),
+                    variance: e.size_variance,
+                },
+                e.size_end,
+            ));
+        }
         summary.push(format!(
             "emitter: {} at {:?}, {} ± {} per second",
             e.shape.get_ref(),
@@ -482,12 +621,28 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 radius: c.radius,
                 inside: c.inside,
             },
+            "box" => {
+                let sz = c.size.unwrap_or([1.0; 3]);
+                if sz.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(err(
+                        text,
+                        c.kind.span(),
+                        "collider.size",
+                        format!("box edge lengths must be > 0 (got {sz:?})"),
+                    ));
+                }
+                Shape::Box {
+                    center: c.center,
+                    half: sz.map(|v| v / 2.0),
+                    inside: c.inside,
+                }
+            }
             other => {
                 return Err(err(
                     text,
                     c.kind.span(),
                     "collider.kind",
-                    format!("unknown collider '{other}' (plane, sphere)"),
+                    format!("unknown collider '{other}' (plane, sphere, box)"),
                 ))
             }
         };
@@ -520,11 +675,74 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
         s.fps.get_ref(),
         s.duration.get_ref()
     ));
+    let mut procedural = Vec::new();
+    for (k, p) in f.procedural.iter().enumerate() {
+        let mut pos = Vec::new();
+        for (j, src) in p.position.get_ref().iter().enumerate() {
+            let key = [
+                "procedural.position[0]",
+                "procedural.position[1]",
+                "procedural.position[2]",
+            ][j];
+            pos.push(expr(text, p.position.span(), key, src, &["t"])?);
+        }
+        let pos: [Expr; 3] = pos.try_into().map_err(|_| SceneError {
+            message: "procedural.position: three expressions".into(),
+        })?;
+        let vel = [0, 1, 2].map(|j| pos[j].derivative(0).simplify());
+        procedural.push(Procedural {
+            id: (n + k) as u64,
+            pos,
+            vel,
+            colour: p.colour,
+        });
+    }
+    if !procedural.is_empty() {
+        sim.system_mut().reserve_ids(procedural.len());
+        summary.push(format!("{} procedural particles", procedural.len()));
+    }
+    let mut render = RenderSettings::default();
+    if let Some(r) = &f.render {
+        if let Some(v) = &r.view {
+            render.view = match v.get_ref().as_str() {
+                "front" => View::Front,
+                "top" => View::Top,
+                "side" => View::Side,
+                "perspective" => View::Perspective {
+                    eye: r.eye,
+                    target: r.target,
+                    fov_degrees: r.fov_degrees.unwrap_or(45.0),
+                },
+                o => {
+                    return Err(err(
+                        text,
+                        v.span(),
+                        "render.view",
+                        format!("unknown view '{o}' (front, top, side, perspective)"),
+                    ))
+                }
+            };
+        }
+        if let Some(p) = &r.point_size {
+            if !(p.get_ref().is_finite() && *p.get_ref() > 0.0) {
+                return Err(err(
+                    text,
+                    p.span(),
+                    "render.point_size",
+                    "must be > 0".into(),
+                ));
+            }
+            render.point_size = *p.get_ref();
+        }
+        summary.push(format!("render: {:?}", render.view));
+    }
     Ok(Scene {
         duration: *s.duration.get_ref(),
         fps: *s.fps.get_ref(),
         sim,
         integrator: name,
         summary,
+        procedural,
+        render,
     })
 }

@@ -1,0 +1,252 @@
+//! Box colliders, field forces, kill-on-contact with exact contact times, size ramps,
+//! pinned particles, procedural particles and the scene errors of each.
+
+use ode::Method;
+use particles::collide::{Collider, OnHit, Shape};
+use particles::forces::{Field, Gravity};
+use particles::scene;
+use particles::{Contacts, ParticleSystem, Simulation};
+
+fn m(name: &str) -> Method {
+    Method::by_name(name).unwrap()
+}
+
+#[test]
+fn a_box_is_a_signed_distance_with_its_gradient() {
+    let b = Shape::Box {
+        center: [1.0, 0.0, 0.0],
+        half: [1.0, 2.0, 3.0],
+        inside: false,
+    };
+    // Outside a face, an edge and a corner; inside, the nearest face.
+    assert!((b.h([3.5, 0.0, 0.0]) - 1.5).abs() < 1e-15);
+    assert!((b.h([3.0, 3.0, 0.0]) - 2f64.sqrt()).abs() < 1e-15);
+    assert!((b.h([1.0, 0.0, -1.0]) + 1.0).abs() < 1e-15);
+    assert_eq!(b.grad([1.0, 0.0, -2.5]), [0.0, 0.0, -1.0]);
+    let g = b.grad([3.0, 3.0, 0.0]);
+    assert!((g[0] - 0.5f64.sqrt()).abs() < 1e-15 && (g[1] - 0.5f64.sqrt()).abs() < 1e-15);
+    let c = Shape::Box {
+        center: [0.0; 3],
+        half: [1.0; 3],
+        inside: true,
+    };
+    assert!((c.h([0.5, 0.0, 0.0]) - 0.5).abs() < 1e-15);
+    assert_eq!(c.grad([0.5, 0.0, 0.0]), [-1.0, 0.0, 0.0]);
+}
+
+#[test]
+fn particles_rest_on_a_box_and_stay_inside_a_box_container() {
+    // Dropped onto a solid box whose top is at y = 1: comes to rest on it.
+    let mut sys = ParticleSystem::new(vec![
+        0.3, 3.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 4.0, 3.0, -2.0,
+    ]);
+    sys.add_force(Gravity {
+        g: [0.0, -9.81, 0.0],
+    });
+    let mut sim = Simulation::new(sys, m("symplectic-euler"), 1.0 / 240.0).unwrap();
+    let solid = Shape::Box {
+        center: [0.0, 0.0, 0.0],
+        half: [1.0, 1.0, 1.0],
+        inside: false,
+    };
+    let cage = Shape::Box {
+        center: [0.0, 1.0, 0.0],
+        half: [3.0, 3.0, 3.0],
+        inside: true,
+    };
+    for s in [solid, cage.clone()] {
+        sim.add_collider(Collider {
+            shape: s,
+            restitution: 0.5,
+            friction: 0.3,
+            on_hit: OnHit::Bounce,
+            rest_speed: 1e-3,
+        });
+    }
+    for _ in 0..600 {
+        sim.frame(1.0 / 60.0).unwrap();
+    }
+    let st = sim.system().state();
+    assert!(
+        (st[1] - 1.0).abs() < 1e-9,
+        "resting on the box top: y = {}",
+        st[1]
+    );
+    assert!(st[3..6].iter().all(|v| v.abs() < 1e-9));
+    // The second particle bounced around inside the cage and never left it.
+    assert!(cage.h([st[6], st[7], st[8]]) >= -1e-12);
+}
+
+#[test]
+fn a_constant_field_force_gives_uniform_acceleration() {
+    // F = (2, 0, 0) on a particle of mass 4: x = ½ (F/m) t².
+    let mut sys = ParticleSystem::new(vec![0.0; 6]).with_mass(particles::Mass::Uniform(4.0));
+    sys.add_force(Field {
+        f: Box::new(|_t, _p| [2.0, 0.0, 0.0]),
+        acceleration: false,
+    });
+    let mut sim = Simulation::new(sys, m("velocity-verlet"), 0.01).unwrap();
+    for _ in 0..30 {
+        sim.frame(0.1).unwrap();
+    }
+    let x = sim.system().state()[0];
+    assert!((x - 0.5 * 0.5 * 9.0).abs() < 1e-12, "x = {x}");
+}
+
+#[test]
+fn kill_on_contact_with_exact_contact_times_removes_the_particle() {
+    // Two particles fall from 1 m and 4 m: the first touches at t = 0.4515 s, the
+    // second at 0.9031 s; a kill plane removes each in the frame it touches.
+    let mut sys = ParticleSystem::new(vec![
+        0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 4.0, 0.0, 0.0, 0.0, 0.0,
+    ]);
+    sys.add_force(Gravity {
+        g: [0.0, -9.81, 0.0],
+    });
+    let mut sim = Simulation::new(sys, m("velocity-verlet"), 0.01)
+        .unwrap()
+        .contacts(Contacts::Exact);
+    let mut c = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.0);
+    c.on_hit = OnHit::Kill;
+    sim.add_collider(c);
+    let mut alive = Vec::new();
+    for k in 0..20 {
+        sim.frame(0.05).unwrap();
+        alive.push(sim.system().len());
+        if k == 9 {
+            // The survivor keeps its id.
+            assert_eq!(sim.system().id(0), 1);
+        }
+    }
+    // Frames end at 0.05 k: the first dies in the frame ending at 0.5 s (k = 10),
+    // the second in the one ending at 0.95 s.
+    assert_eq!(&alive[..9], &[2; 9]);
+    assert_eq!(alive[9], 1);
+    assert_eq!(alive[17], 1);
+    assert_eq!(alive[18], 0);
+    assert_eq!(sim.hits(), 2);
+}
+
+#[test]
+fn pinned_particles_hold_still_while_springs_pull_them() {
+    let text = r#"
+[simulation]
+duration = 1.0
+fps = 10
+substeps = 10
+[[particle]]
+position = [0, 0, 0]
+pinned = true
+[[particle]]
+position = [1, 0, 0]
+[[force]]
+kind = "gravity"
+g = [0, -9.81, 0]
+[[force]]
+kind = "spring"
+a = 0
+b = 1
+k = 50
+rest = 1
+"#;
+    let mut sc = scene::parse(text, None, None).unwrap();
+    assert!(sc.sim.system().columns().contains(&"pinned"));
+    for _ in 0..10 {
+        sc.sim.frame(0.1).unwrap();
+    }
+    let st = sc.sim.system().state();
+    assert_eq!(&st[..6], &[0.0; 6]);
+    assert!(st[7] < -0.5, "the free end swings down: y = {}", st[7]);
+}
+
+#[test]
+fn size_and_colour_ramp_over_life_and_only_exist_when_declared() {
+    let text = r#"
+[simulation]
+duration = 1.0
+fps = 10
+substeps = 1
+integrator = "symplectic-euler"
+[[emitter]]
+rate = 0
+bursts = [[0.0, 5]]
+lifetime = 2.0
+size = 1.0
+size_end = 3.0
+"#;
+    let mut sc = scene::parse(text, None, None).unwrap();
+    assert_eq!(
+        sc.sim.system().columns(),
+        vec!["id", "age", "lifetime", "size"]
+    );
+    for _ in 0..10 {
+        sc.sim.frame(0.1).unwrap();
+    }
+    let s = sc.sim.system();
+    assert_eq!(s.len(), 5);
+    // Age 1 s of a 2 s life: halfway from 1 to 3.
+    for i in 0..5 {
+        assert!((s.size(i).unwrap() - 2.0).abs() < 1e-12, "{:?}", s.size(i));
+    }
+}
+
+#[test]
+fn procedural_particles_follow_their_formula_and_its_derivative() {
+    let text = r#"
+[simulation]
+duration = 1.0
+fps = 10
+[[particle]]
+position = [0, 0, 0]
+[[procedural]]
+position = ["1", "3 * abs(sin(2 * t + 0.5)) * exp(-0.3 * t)", "t^2"]
+"#;
+    let sc = scene::parse(text, None, None).unwrap();
+    let p = &sc.procedural[0];
+    assert_eq!(p.id, 1);
+    let t: f64 = 0.7;
+    let q = p.state(t);
+    let y = 3.0 * (2.0 * t + 0.5).sin().abs() * (-0.3 * t).exp();
+    assert!((q[1] - y).abs() < 1e-14);
+    let dy = 3.0 * (2.0 * t + 0.5).sin().signum() * 2.0 * (2.0 * t + 0.5).cos() * (-0.3 * t).exp()
+        - 0.3 * y;
+    assert!((q[4] - dy).abs() < 1e-12, "{} vs {dy}", q[4]);
+    assert_eq!((q[0], q[3]), (1.0, 0.0));
+    assert!((q[2] - t * t).abs() < 1e-15 && (q[5] - 2.0 * t).abs() < 1e-14);
+}
+
+#[test]
+fn new_keys_report_their_errors_with_key_and_line() {
+    let base = "[simulation]\nduration = 1\nfps = 10\n";
+    let cases = [
+        (
+            "[[force]]\nkind = \"field\"\nfx = \"2 * (x\"\n",
+            "force.fx",
+            4,
+        ),
+        (
+            "[[collider]]\nkind = \"box\"\nsize = [1, 0, 1]\n",
+            "collider.size",
+            5,
+        ),
+        ("[render]\nview = \"fisheye\"\n", "render.view", 5),
+        ("[render]\npoint_size = -1\n", "render.point_size", 5),
+        ("[[emitter]]\nrate = 1\nsize = 0\n", "emitter.size", 6),
+        (
+            "[[procedural]]\nposition = [\"t\", \"q\", \"0\"]\n",
+            "procedural.position[1]",
+            5,
+        ),
+    ];
+    for (extra, key, line) in cases {
+        let e = scene::parse(&format!("{base}{extra}"), None, None)
+            .err()
+            .unwrap_or_else(|| panic!("{key}: accepted"));
+        assert!(e.message.contains(key), "{key}: {}", e.message);
+        assert!(
+            e.message.contains(&format!("line {line}")),
+            "{key}: {}",
+            e.message
+        );
+    }
+}
