@@ -384,6 +384,23 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
                         &mut self.ytmp,
                         &mut self.stats.rhs_evals,
                     );
+                    if kind == Kind::Verlet
+                        && !self.adaptive
+                        && self.co.fnew == 1
+                        && sys.acceleration_ignores_velocity()
+                    {
+                        // The scratch holds f(t + h, [x₁, v_pred]) = [v_pred, a(x₁)]: with
+                        // velocity-free accelerations only the first half changes.
+                        if let Some(i) = self.ynew.first_non_finite() {
+                            return Err(SolveError::NonFiniteState {
+                                t: (self.t + h).as_f64(),
+                                index: i,
+                                h: h.abs().as_f64(),
+                            });
+                        }
+                        symplectic::set_velocity_part(sys, &self.ynew, &mut rest[0]);
+                        self.fnew_done = Some(rest[0].first_non_finite());
+                    }
                     T::zero()
                 }
                 None => erk::step(

@@ -318,3 +318,19 @@ fn euler_tile_dyn<T: Real>(split: usize, h: T, y: &[T], k: &[T], out: &mut [T]) 
         }
     }
 }
+
+/// Copies the velocities of `y` into the position slots of `f` (f = [v, a] per block),
+/// making f(t, y) from an evaluation at the same positions and other velocities when
+/// the acceleration ignores velocities.
+pub(crate) fn set_velocity_part<T: Real, S: State<T>, F: System<T, S>>(sys: &F, y: &S, f: &mut S) {
+    let n = y.dim();
+    let block = sys.second_order_block().unwrap_or(n);
+    let split = block / 2;
+    for (yb, fb) in y
+        .as_slice()
+        .chunks_exact(block)
+        .zip(f.as_mut_slice().chunks_exact_mut(block))
+    {
+        fb[..split].copy_from_slice(&yb[split..]);
+    }
+}

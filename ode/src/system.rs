@@ -70,6 +70,14 @@ pub trait System<T: Real, S: State<T>> {
     /// slices of the state). Only called when [`System::is_blockwise`] is true, and must
     /// then agree to the bit with [`System::rhs`] on those blocks.
     fn rhs_blocks(&mut self, _t: T, _first: usize, _x: &[T], _dxdt: &mut [T]) {}
+
+    /// For second-order systems: whether the acceleration depends on the positions (and
+    /// t) only, not on the velocities (gravity, N-body, Lennard-Jones; not drag). Velocity
+    /// Verlet then takes f(t + h, y_new) from its own evaluation at the new positions,
+    /// one evaluation of f per step instead of two.
+    fn acceleration_ignores_velocity(&self) -> bool {
+        false
+    }
 }
 
 impl<T: Real, S: State<T>, F: FnMut(T, &S, &mut S)> System<T, S> for F {

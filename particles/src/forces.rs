@@ -23,6 +23,11 @@ pub trait Force: Send {
     fn closed_form(&self) -> Option<Closed> {
         None
     }
+    /// Whether the force depends on velocities (drag, wind, vortex, damping). Forces that
+    /// do not let velocity Verlet take one evaluation per step.
+    fn uses_velocity(&self) -> bool {
+        true
+    }
     /// Potential energy at `x`, for conservative forces.
     fn potential(&self, _x: &[f64], _mass: &Mass) -> Option<f64> {
         None
@@ -149,6 +154,9 @@ impl Force for Gravity {
     fn name(&self) -> &'static str {
         "gravity"
     }
+    fn uses_velocity(&self) -> bool {
+        false
+    }
     fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
         add_closed(&self.closed(), first, x, mass, f);
     }
@@ -273,6 +281,9 @@ impl Force for Attractor {
     fn name(&self) -> &'static str {
         "attractor"
     }
+    fn uses_velocity(&self) -> bool {
+        false
+    }
     fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
         add_closed(&self.closed(), first, x, mass, f);
     }
@@ -349,6 +360,9 @@ impl Force for Spring {
     fn name(&self) -> &'static str {
         "spring"
     }
+    fn uses_velocity(&self) -> bool {
+        self.damping != 0.0
+    }
     fn add(&mut self, _t: f64, _first: usize, x: &[f64], _mass: &Mass, f: &mut [f64]) {
         let (pa, pb, va, vb) = (
             pos(x, self.a),
@@ -390,6 +404,9 @@ pub struct NBody {
 impl Force for NBody {
     fn name(&self) -> &'static str {
         "nbody"
+    }
+    fn uses_velocity(&self) -> bool {
+        false
     }
     fn add(&mut self, _t: f64, _first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
         let n = x.len() / 6;
@@ -439,6 +456,9 @@ impl Force for Field {
     }
     fn is_local(&self) -> bool {
         true
+    }
+    fn uses_velocity(&self) -> bool {
+        false
     }
     fn add(&mut self, t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
         for (i, (f, p)) in f.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {

@@ -22,9 +22,14 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod barnes_hut;
 pub mod collide;
 pub mod emit;
+pub mod flock;
 pub mod forces;
+pub mod init;
+pub mod pair;
+mod par;
 #[cfg(feature = "render")]
 pub mod render;
 #[cfg(feature = "scene")]
@@ -449,6 +454,9 @@ impl System<f64, Vec<f64>> for Deriv<'_> {
     }
     fn rhs_blocks(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
         self.eval(t, first, x, dx);
+    }
+    fn acceleration_ignores_velocity(&self) -> bool {
+        self.forces.iter().all(|f| !f.uses_velocity())
     }
 }
 

@@ -1,9 +1,12 @@
 //! Scene files (TOML, `shared/spec/scene.md`) mapped onto the particle API. Unknown keys,
 //! wrong types and bad values are errors that name the key and its line.
 
+use crate::barnes_hut::BarnesHut;
 use crate::collide::{Collider, OnHit, Shape};
 use crate::emit::{EmitShape, Emitter, Spread};
+use crate::flock::Flock;
 use crate::forces::{Attractor, Drag, Field, Gravity, NBody, QuadraticDrag, Spring, Vortex, Wind};
+use crate::pair::LennardJones;
 use crate::view::{RenderSettings, View};
 use crate::{Contacts, Mass, ParticleSystem, Simulation};
 use serde::Deserialize;
@@ -40,7 +43,44 @@ struct File {
     #[serde(default)]
     procedural: Vec<ProceduralSec>,
     #[serde(default)]
+    lattice: Vec<LatticeSec>,
+    #[serde(default)]
+    cluster: Vec<ClusterSec>,
+    #[serde(default)]
     render: Option<RenderSec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LatticeSec {
+    #[serde(default = "fcc")]
+    kind: Spanned<String>,
+    cells: [usize; 3],
+    density: Spanned<f64>,
+    #[serde(default)]
+    origin: [f64; 3],
+    #[serde(default)]
+    temperature: f64,
+    #[serde(default = "one")]
+    mass: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ClusterSec {
+    n: usize,
+    #[serde(default)]
+    center: [f64; 3],
+    #[serde(default)]
+    velocity: [f64; 3],
+    radius: Spanned<f64>,
+    mass: Spanned<f64>,
+    #[serde(default = "one", rename = "G")]
+    g: f64,
+}
+
+fn fcc() -> Spanned<String> {
+    Spanned::new(0..0, "fcc".to_string())
 }
 
 #[derive(Deserialize)]
@@ -145,6 +185,18 @@ fn point() -> Spanned<String> {
 fn up() -> [f64; 3] {
     [0.0, 1.0, 0.0]
 }
+fn one() -> f64 {
+    1.0
+}
+fn lj_cutoff() -> f64 {
+    2.5
+}
+fn lj_skin() -> f64 {
+    0.3
+}
+fn view() -> f64 {
+    135.0
+}
 fn zero() -> String {
     "0".into()
 }
@@ -196,6 +248,31 @@ enum ForceSec {
         fz: String,
         #[serde(default)]
         acceleration: bool,
+    },
+    LennardJones {
+        #[serde(default = "one")]
+        epsilon: f64,
+        #[serde(default = "one")]
+        sigma: f64,
+        #[serde(default = "lj_cutoff")]
+        cutoff: f64,
+        #[serde(default = "lj_skin")]
+        skin: f64,
+        #[serde(default, rename = "box")]
+        period: Option<[f64; 3]>,
+    },
+    Flock {
+        radius: f64,
+        #[serde(default = "view")]
+        view_degrees: f64,
+        #[serde(default)]
+        separation: f64,
+        #[serde(default)]
+        alignment: f64,
+        #[serde(default)]
+        cohesion: f64,
+        #[serde(default)]
+        speed: f64,
     },
     Nbody {
         #[serde(rename = "G")]
@@ -377,7 +454,60 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
         };
         masses.push(m);
     }
-    let n = f.particle.len();
+    // Lattices and clusters: many particles at once, drawn from the scene's seed.
+    let mut rng = crate::emit::Rng::new(seed.or(s.seed).unwrap_or(1) ^ 0x9e37_79b9_7f4a_7c15);
+    for l in &f.lattice {
+        if l.kind.get_ref() != "fcc" {
+            return Err(err(
+                text,
+                l.kind.span(),
+                "lattice.kind",
+                format!("unknown lattice '{}' (fcc)", l.kind.get_ref()),
+            ));
+        }
+        let rho = *l.density.get_ref();
+        let valid = rho.is_finite()
+            && rho > 0.0
+            && l.mass.is_finite()
+            && l.mass > 0.0
+            && l.temperature.is_finite()
+            && l.temperature >= 0.0;
+        if !valid {
+            return Err(err(
+                text,
+                l.density.span(),
+                "lattice.density",
+                "density and mass must be > 0, temperature >= 0".into(),
+            ));
+        }
+        let a = (4.0 / rho).cbrt();
+        let sites = crate::init::fcc(l.cells, a, l.origin);
+        let vel = crate::init::maxwell(sites.len(), l.temperature, l.mass, &mut rng);
+        for (p, v) in sites.iter().zip(&vel) {
+            state.extend_from_slice(p);
+            state.extend_from_slice(v);
+            masses.push(l.mass);
+        }
+        any_mass |= l.mass != 1.0;
+    }
+    for c in &f.cluster {
+        let (a, m) = (*c.radius.get_ref(), *c.mass.get_ref());
+        if !(a.is_finite() && a > 0.0 && m.is_finite() && m > 0.0) || c.n == 0 {
+            return Err(err(
+                text,
+                c.radius.span(),
+                "cluster.radius / cluster.mass",
+                "radius and mass must be > 0 and n >= 1".into(),
+            ));
+        }
+        for (p, v) in crate::init::plummer(c.n, a, m, c.g, &mut rng) {
+            state.extend_from_slice(&[0, 1, 2].map(|k| c.center[k] + p[k]));
+            state.extend_from_slice(&[0, 1, 2].map(|k| c.velocity[k] + v[k]));
+            masses.push(m / c.n as f64);
+        }
+        any_mass = true;
+    }
+    let n = masses.len();
     let mut sys = ParticleSystem::new(state);
     // Only a column when masses differ: one value otherwise.
     if any_mass {
@@ -453,6 +583,37 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                     damping: *damping,
                 })
             }
+            ForceSec::LennardJones {
+                epsilon,
+                sigma,
+                cutoff,
+                skin,
+                period,
+            } => {
+                let lj = LennardJones::new(*epsilon, *sigma, *cutoff, *skin, *period)
+                    .map_err(|m| err(text, fs.span(), "force (lennard-jones)", m))?;
+                sys.add_force(lj)
+            }
+            ForceSec::Flock {
+                radius,
+                view_degrees,
+                separation,
+                alignment,
+                cohesion,
+                speed,
+            } => {
+                if !(radius.is_finite() && *radius > 0.0) {
+                    return Err(err(text, fs.span(), "force.radius", "must be > 0".into()));
+                }
+                sys.add_force(Flock {
+                    radius: *radius,
+                    view_degrees: *view_degrees,
+                    separation: *separation,
+                    alignment: *alignment,
+                    cohesion: *cohesion,
+                    speed: *speed,
+                })
+            }
             ForceSec::Field {
                 fx,
                 fy,
@@ -477,23 +638,32 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 softening,
                 method,
                 theta,
-            } => {
-                if let Some(m) = method {
-                    if m != "direct" {
+            } => match method.as_deref() {
+                None | Some("direct") => sys.add_force(NBody {
+                    g: *g,
+                    softening: *softening,
+                }),
+                Some("barnes-hut") => {
+                    let th = theta.unwrap_or(0.5);
+                    if !(th.is_finite() && th > 0.0 && th < 1.5) {
                         return Err(err(
                             text,
                             fs.span(),
-                            "force.method",
-                            format!("'{m}' is not available yet (only \"direct\")"),
+                            "force.theta",
+                            format!("the opening angle must be in (0, 1.5) (got {th})"),
                         ));
                     }
+                    sys.add_force(BarnesHut::new(*g, *softening, th))
                 }
-                let _ = theta;
-                sys.add_force(NBody {
-                    g: *g,
-                    softening: *softening,
-                })
-            }
+                Some(m) => {
+                    return Err(err(
+                        text,
+                        fs.span(),
+                        "force.method",
+                        format!("unknown method '{m}' (direct, barnes-hut)"),
+                    ))
+                }
+            },
         }
     }
     summary.push(format!(

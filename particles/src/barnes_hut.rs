@@ -1,0 +1,376 @@
+//! Barnes–Hut gravity: an octree built over the particles in Morton (Z-curve) order,
+//! each cell carrying its mass, centre of mass and traceless quadrupole, walked without
+//! a stack (each node knows where its subtree ends). A cell of side s at distance d from
+//! a particle is used whole when s < θ·d and the particle is outside it; otherwise it is
+//! opened, and leaves are summed directly. Softening as in direct summation.
+
+use crate::forces::Force;
+use crate::Mass;
+
+/// Particles per leaf at most.
+const LEAF: usize = 16;
+/// Bits per axis of the Morton key.
+const BITS: u32 = 21;
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Node {
+    com: [f64; 3],
+    mass: f64,
+    /// Traceless quadrupole Σ m (3 d dᵀ − |d|² I) about the centre of mass:
+    /// xx, yy, zz, xy, xz, yz.
+    quad: [f64; 6],
+    /// Cell centre and half side.
+    centre: [f64; 3],
+    half: f64,
+    /// Index of the first node after this subtree.
+    skip: u32,
+    /// Leaf: particles [first, end) in Morton order; internal: end = first.
+    first: u32,
+    end: u32,
+}
+
+/// An octree over one configuration, its buffers kept for the next build.
+#[derive(Default)]
+pub(crate) struct Tree {
+    nodes: Vec<Node>,
+    /// Particles in Morton order: x, y, z, m.
+    body: Vec<[f64; 4]>,
+    /// Original index of each Morton-ordered particle.
+    order: Vec<u32>,
+    keys: Vec<(u64, u32)>,
+}
+
+fn spread(v: u64) -> u64 {
+    // Interleave: bit k of v goes to bit 3k.
+    let mut x = v & 0x1f_ffff;
+    x = (x | x << 32) & 0x1f00000000ffff;
+    x = (x | x << 16) & 0x1f0000ff0000ff;
+    x = (x | x << 8) & 0x100f00f00f00f00f;
+    x = (x | x << 4) & 0x10c30c30c30c30c3;
+    x = (x | x << 2) & 0x1249249249249249;
+    x
+}
+
+impl Tree {
+    /// Rebuilds over the particles of `x` (6 numbers each) with their masses.
+    pub(crate) fn build(&mut self, x: &[f64], mass: &Mass) {
+        let n = x.len() / 6;
+        self.nodes.clear();
+        self.body.clear();
+        self.order.clear();
+        self.keys.clear();
+        if n == 0 {
+            return;
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for i in 0..n {
+            for k in 0..3 {
+                lo[k] = lo[k].min(x[6 * i + k]);
+                hi[k] = hi[k].max(x[6 * i + k]);
+            }
+        }
+        let side = (0..3)
+            .map(|k| hi[k] - lo[k])
+            .fold(0.0, f64::max)
+            .max(1e-300)
+            * (1.0 + 1e-9);
+        let scale = (1u64 << BITS) as f64 / side;
+        let top = ((1u64 << BITS) - 1) as f64;
+        for i in 0..n {
+            let q = [0, 1, 2].map(|k| ((x[6 * i + k] - lo[k]) * scale).clamp(0.0, top) as u64);
+            let key = spread(q[0]) | spread(q[1]) << 1 | spread(q[2]) << 2;
+            self.keys.push((key, i as u32));
+        }
+        // Ties keep index order: the tree is a function of the configuration alone.
+        self.keys.sort_unstable();
+        for &(_, i) in &self.keys {
+            let i = i as usize;
+            self.order.push(i as u32);
+            self.body
+                .push([x[6 * i], x[6 * i + 1], x[6 * i + 2], mass.of(i)]);
+        }
+        let centre = [0, 1, 2].map(|k| lo[k] + 0.5 * side);
+        self.subtree(0, n, 0, centre, 0.5 * side);
+    }
+
+    /// Builds the node over Morton-ordered particles [a, b), which share their key's
+    /// top `level` octant digits; returns its index.
+    fn subtree(&mut self, a: usize, b: usize, level: u32, centre: [f64; 3], half: f64) -> usize {
+        let me = self.nodes.len();
+        self.nodes.push(Node {
+            centre,
+            half,
+            ..Node::default()
+        });
+        if b - a <= LEAF || level == BITS {
+            let (mut m, mut c) = (0.0, [0.0; 3]);
+            for p in &self.body[a..b] {
+                m += p[3];
+                for k in 0..3 {
+                    c[k] += p[3] * p[k];
+                }
+            }
+            let com = if m > 0.0 { c.map(|v| v / m) } else { centre };
+            let mut quad = [0.0; 6];
+            for p in &self.body[a..b] {
+                add_quad(
+                    &mut quad,
+                    p[3],
+                    [p[0] - com[0], p[1] - com[1], p[2] - com[2]],
+                );
+            }
+            let nd = &mut self.nodes[me];
+            nd.com = com;
+            nd.mass = m;
+            nd.quad = quad;
+            nd.first = a as u32;
+            nd.end = b as u32;
+            nd.skip = (me + 1) as u32;
+            return me;
+        }
+        let shift = 3 * (BITS - 1 - level);
+        let mut children = Vec::with_capacity(8);
+        let mut s = a;
+        while s < b {
+            let oct = (self.keys[s].0 >> shift) & 7;
+            let e = s + self.keys[s..b].partition_point(|k| (k.0 >> shift) & 7 <= oct);
+            let h = 0.5 * half;
+            let c = [0, 1, 2].map(|k| centre[k] + if oct >> k & 1 == 1 { h } else { -h });
+            children.push(self.subtree(s, e, level + 1, c, h));
+            s = e;
+        }
+        let (mut m, mut cm) = (0.0, [0.0; 3]);
+        for &ch in &children {
+            let nd = &self.nodes[ch];
+            m += nd.mass;
+            for k in 0..3 {
+                cm[k] += nd.mass * nd.com[k];
+            }
+        }
+        let com = if m > 0.0 { cm.map(|v| v / m) } else { centre };
+        // Parallel-axis theorem: the children's quadrupoles moved to this centre of mass.
+        let mut quad = [0.0; 6];
+        for &ch in &children {
+            let nd = self.nodes[ch];
+            for k in 0..6 {
+                quad[k] += nd.quad[k];
+            }
+            add_quad(
+                &mut quad,
+                nd.mass,
+                [nd.com[0] - com[0], nd.com[1] - com[1], nd.com[2] - com[2]],
+            );
+        }
+        let skip = self.nodes.len() as u32;
+        let nd = &mut self.nodes[me];
+        nd.com = com;
+        nd.mass = m;
+        nd.quad = quad;
+        nd.skip = skip;
+        nd.first = a as u32;
+        nd.end = a as u32;
+        me
+    }
+}
+
+impl Tree {
+    /// The leaves, in Morton order (their particle ranges tile [0, n)).
+    fn leaves(&self) -> Vec<usize> {
+        (0..self.nodes.len())
+            .filter(|&k| self.nodes[k].end > self.nodes[k].first)
+            .collect()
+    }
+
+    /// Accelerations (per unit G) of the particles of leaf `g` into `out`, by one walk
+    /// for the whole group: a cell is used whole when s < θ·d for d the distance from
+    /// its centre of mass to the group's bounding box (so for every particle of the
+    /// group), and is outside that box; leaves that are not are summed directly.
+    fn group_accel(&self, g: usize, theta2: f64, eps2: f64, out: &mut [[f64; 3]]) {
+        let leaf = self.nodes[g];
+        let (a, b) = (leaf.first as usize, leaf.end as usize);
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in &self.body[a..b] {
+            for c in 0..3 {
+                lo[c] = lo[c].min(p[c]);
+                hi[c] = hi[c].max(p[c]);
+            }
+        }
+        let (mut far, mut near) = (Vec::with_capacity(256), Vec::with_capacity(64));
+        let mut k = 0;
+        while k < self.nodes.len() {
+            let nd = &self.nodes[k];
+            // Distance from the node's centre of mass to the group's box, and whether
+            // the node's cell and the box overlap.
+            let mut d2 = 0.0;
+            let mut overlap = true;
+            for c in 0..3 {
+                let e = (lo[c] - nd.com[c]).max(nd.com[c] - hi[c]).max(0.0);
+                d2 += e * e;
+                if nd.centre[c] + nd.half < lo[c] || nd.centre[c] - nd.half > hi[c] {
+                    overlap = false;
+                }
+            }
+            let s = 2.0 * nd.half;
+            if !overlap && s * s < theta2 * d2 {
+                far.push(k as u32);
+                k = nd.skip as usize;
+            } else if nd.end > nd.first {
+                near.push(k as u32);
+                k = nd.skip as usize;
+            } else {
+                k += 1;
+            }
+        }
+        // Group positions and accelerations as arrays, so that each interaction is a
+        // loop over the group's particles the compiler can vectorise.
+        let m = b - a;
+        let (mut px, mut py, mut pz) = ([0.0; LEAF], [0.0; LEAF], [0.0; LEAF]);
+        let (mut ax, mut ay, mut az) = ([0.0; LEAF], [0.0; LEAF], [0.0; LEAF]);
+        for (t, p) in self.body[a..b].iter().enumerate() {
+            (px[t], py[t], pz[t]) = (p[0], p[1], p[2]);
+        }
+        for &k in &near {
+            let nd = &self.nodes[k as usize];
+            for j in nd.first as usize..nd.end as usize {
+                let q = self.body[j];
+                for t in 0..m {
+                    let d = [q[0] - px[t], q[1] - py[t], q[2] - pz[t]];
+                    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + eps2;
+                    // Itself: no force (and no 0/0 without softening).
+                    let own = a + t == j;
+                    let r2 = if own { 1.0 } else { r2 };
+                    let w = if own { 0.0 } else { q[3] / (r2 * r2.sqrt()) };
+                    ax[t] += w * d[0];
+                    ay[t] += w * d[1];
+                    az[t] += w * d[2];
+                }
+            }
+        }
+        for &k in &far {
+            let nd = &self.nodes[k as usize];
+            let (c, q, mass) = (nd.com, nd.quad, nd.mass);
+            for t in 0..m {
+                let d = [px[t] - c[0], py[t] - c[1], pz[t] - c[2]];
+                let r2s = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + eps2;
+                let inv2 = 1.0 / r2s;
+                let inv3 = inv2 * inv2.sqrt();
+                let qd = [
+                    q[0] * d[0] + q[3] * d[1] + q[4] * d[2],
+                    q[3] * d[0] + q[1] * d[1] + q[5] * d[2],
+                    q[4] * d[0] + q[5] * d[1] + q[2] * d[2],
+                ];
+                let dqd = d[0] * qd[0] + d[1] * qd[1] + d[2] * qd[2];
+                let inv5 = inv3 * inv2;
+                let inv7 = inv5 * inv2;
+                // a = −M d/r³ + Q d/r⁵ − (5/2)(dᵀQd) d/r⁷.
+                let s = -mass * inv3 - 2.5 * dqd * inv7;
+                ax[t] += s * d[0] + qd[0] * inv5;
+                ay[t] += s * d[1] + qd[1] * inv5;
+                az[t] += s * d[2] + qd[2] * inv5;
+            }
+        }
+        for (t, o) in out.iter_mut().enumerate() {
+            *o = [ax[t], ay[t], az[t]];
+        }
+    }
+}
+
+fn add_quad(q: &mut [f64; 6], m: f64, d: [f64; 3]) {
+    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    q[0] += m * (3.0 * d[0] * d[0] - r2);
+    q[1] += m * (3.0 * d[1] * d[1] - r2);
+    q[2] += m * (3.0 * d[2] * d[2] - r2);
+    q[3] += m * 3.0 * d[0] * d[1];
+    q[4] += m * 3.0 * d[0] * d[2];
+    q[5] += m * 3.0 * d[1] * d[2];
+}
+
+/// N-body gravity by Barnes–Hut (scene `kind = "nbody"`, `method = "barnes-hut"`).
+pub struct BarnesHut {
+    /// Gravitational constant G.
+    pub g: f64,
+    /// Softening ε.
+    pub softening: f64,
+    /// Opening angle θ.
+    pub theta: f64,
+    tree: Tree,
+    acc: Vec<[f64; 3]>,
+}
+
+impl BarnesHut {
+    /// G, softening and opening angle θ (> 0; 0.5 is the usual choice).
+    pub fn new(g: f64, softening: f64, theta: f64) -> Self {
+        Self {
+            g,
+            softening,
+            theta,
+            tree: Tree::default(),
+            acc: Vec::new(),
+        }
+    }
+
+    /// Accelerations of every particle of `x` (original order), from a fresh tree.
+    pub fn accelerations(&mut self, x: &[f64], mass: &Mass) -> Vec<[f64; 3]> {
+        let mut f = vec![0.0; x.len() / 2];
+        self.add_accel(x, mass, &mut f, false);
+        f.chunks(3).map(|c| [c[0], c[1], c[2]]).collect()
+    }
+
+    fn add_accel(&mut self, x: &[f64], mass: &Mass, f: &mut [f64], times_mass: bool) {
+        self.tree.build(x, mass);
+        let n = x.len() / 6;
+        self.acc.resize(n, [0.0; 3]);
+        let (t2, e2, g) = (
+            self.theta * self.theta,
+            self.softening * self.softening,
+            self.g,
+        );
+        let tree = &self.tree;
+        // One walk per leaf for its whole group, in Morton order; each group writes its
+        // own contiguous range, then the results are scattered to the original order.
+        let leaves = tree.leaves();
+        let mut parts: Vec<(usize, &mut [[f64; 3]])> = Vec::with_capacity(leaves.len());
+        let mut rest: &mut [[f64; 3]] = &mut self.acc[..];
+        for &l in &leaves {
+            let len = (tree.nodes[l].end - tree.nodes[l].first) as usize;
+            let (head, tail) = rest.split_at_mut(len);
+            parts.push((l, head));
+            rest = tail;
+        }
+        crate::par::for_each_item(&mut parts, |_, (l, out)| {
+            tree.group_accel(*l, t2, e2, out);
+            for o in out.iter_mut() {
+                for c in 0..3 {
+                    o[c] *= g;
+                }
+            }
+        });
+        for (si, &i) in self.tree.order.iter().enumerate() {
+            let i = i as usize;
+            let m = if times_mass { mass.of(i) } else { 1.0 };
+            for c in 0..3 {
+                f[3 * i + c] += m * self.acc[si][c];
+            }
+        }
+    }
+}
+
+impl Force for BarnesHut {
+    fn name(&self) -> &'static str {
+        "nbody"
+    }
+    fn uses_velocity(&self) -> bool {
+        false
+    }
+    fn add(&mut self, _t: f64, _first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        self.add_accel(x, mass, f, true);
+    }
+    fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
+        // The diagnostics' energy: exact (direct) pair sum, as for `method = "direct"`.
+        crate::forces::NBody {
+            g: self.g,
+            softening: self.softening,
+        }
+        .potential(x, mass)
+    }
+}

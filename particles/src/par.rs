@@ -1,0 +1,64 @@
+//! Per-particle loops, on rayon's threads with the `parallel` feature. Each particle's
+//! result is computed by the same code in the same order whatever the thread count, so
+//! the output is identical to the bit with 1 or many threads; only large systems are
+//! split (below the threshold the threads would cost more than they save).
+
+/// Systems smaller than this run on the calling thread.
+pub(crate) const PARALLEL_MIN: usize = 2048;
+
+/// Calls `f(i, block_i)` for every block of `width` numbers of `out`.
+pub(crate) fn for_each_block<F>(out: &mut [f64], width: usize, f: F)
+where
+    F: Fn(usize, &mut [f64]) + Sync + Send,
+{
+    #[cfg(feature = "parallel")]
+    {
+        if out.len() / width >= PARALLEL_MIN {
+            use rayon::prelude::*;
+            out.par_chunks_mut(width)
+                .enumerate()
+                .for_each(|(i, b)| f(i, b));
+            return;
+        }
+    }
+    out.chunks_mut(width).enumerate().for_each(|(i, b)| f(i, b));
+}
+
+/// Calls `f(i, slot_i)` for every slot of `width` entries of `out`, storing what it
+/// returns in `counts[i]`.
+pub(crate) fn for_each_slot<E, F>(out: &mut [E], width: usize, counts: &mut [u32], f: F)
+where
+    E: Send,
+    F: Fn(usize, &mut [E]) -> u32 + Sync + Send,
+{
+    #[cfg(feature = "parallel")]
+    {
+        if counts.len() >= PARALLEL_MIN {
+            use rayon::prelude::*;
+            out.par_chunks_mut(width)
+                .zip(counts.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (b, c))| *c = f(i, b));
+            return;
+        }
+    }
+    out.chunks_mut(width)
+        .zip(counts.iter_mut())
+        .enumerate()
+        .for_each(|(i, (b, c))| *c = f(i, b));
+}
+
+/// Calls `f(i, item_i)` for every item, on rayon's threads with `parallel`.
+pub(crate) fn for_each_item<E, F>(items: &mut [E], f: F)
+where
+    E: Send,
+    F: Fn(usize, &mut E) + Sync + Send,
+{
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        items.par_iter_mut().enumerate().for_each(|(i, e)| f(i, e));
+    }
+    #[cfg(not(feature = "parallel"))]
+    items.iter_mut().enumerate().for_each(|(i, e)| f(i, e));
+}
