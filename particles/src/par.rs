@@ -4,6 +4,7 @@
 //! split (below the threshold the threads would cost more than they save).
 
 /// Systems smaller than this run on the calling thread.
+#[cfg_attr(not(feature = "parallel"), allow(dead_code))]
 pub(crate) const PARALLEL_MIN: usize = 2048;
 
 /// Calls `f(i, block_i)` for every block of `width` numbers of `out`.
