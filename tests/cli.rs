@@ -797,3 +797,64 @@ fn demo_writes_the_gif_and_the_plots() {
     assert_eq!(&gif[..6], b"GIF89a");
     assert!(gif.iter().filter(|&&b| b == 0x2C).count() > 10);
 }
+
+#[test]
+fn scene_output_is_byte_identical_on_one_and_two_threads() {
+    // Barnes–Hut on 2,500 stars and Lennard-Jones on 2,048 atoms: both above the size
+    // at which the force loops go parallel.
+    let dir = std::env::temp_dir().join(format!("tangent-threads-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        r#"
+[simulation]
+duration = 0.1
+fps = 20
+substeps = 5
+integrator = "velocity-verlet"
+seed = 9
+[[cluster]]
+n = 2500
+radius = 0.5
+mass = 1.0
+[[lattice]]
+cells = [8, 8, 8]
+density = 0.8442
+temperature = 1.44
+origin = [100, 0, 0]
+[[force]]
+kind = "nbody"
+G = 1.0
+softening = 0.05
+method = "barnes-hut"
+[[force]]
+kind = "lennard-jones"
+cutoff = 2.5
+"#,
+    )
+    .unwrap();
+    let mut outs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.join(format!("out{threads}"));
+        let st = Command::new(env!("CARGO_BIN_EXE_tangent"))
+            .args([
+                "scene",
+                "run",
+                scene.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .env("RAYON_NUM_THREADS", threads)
+            .status()
+            .unwrap();
+        assert!(st.success());
+        outs.push(std::fs::read(out.join("particles.csv")).unwrap());
+    }
+    assert!(outs[0].len() > 4500 * 3 * 50);
+    assert!(
+        outs[0] == outs[1],
+        "particles.csv differs between 1 and 2 threads"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -223,13 +223,33 @@ impl Tree {
         }
         // Group positions and accelerations as arrays, so that each interaction is a
         // loop over the group's particles the compiler can vectorise.
-        let m = b - a;
+        // A leaf at the deepest level may hold more than LEAF particles (coincident
+        // keys): its particles go through in blocks of LEAF.
+        for base in (a..b).step_by(LEAF) {
+            let m = (b - base).min(LEAF);
+            let o = &mut out[base - a..base - a + m];
+            self.block_accel(base, m, &near, &far, eps2, o);
+        }
+    }
+
+    /// The accelerations of the Morton-ordered particles base..base + m (m ≤ LEAF) from
+    /// the near leaves (direct) and far cells (multipoles) of their group.
+    fn block_accel(
+        &self,
+        base: usize,
+        m: usize,
+        near: &[u32],
+        far: &[u32],
+        eps2: f64,
+        out: &mut [[f64; 3]],
+    ) {
+        let a = base;
         let (mut px, mut py, mut pz) = ([0.0; LEAF], [0.0; LEAF], [0.0; LEAF]);
         let (mut ax, mut ay, mut az) = ([0.0; LEAF], [0.0; LEAF], [0.0; LEAF]);
-        for (t, p) in self.body[a..b].iter().enumerate() {
+        for (t, p) in self.body[a..a + m].iter().enumerate() {
             (px[t], py[t], pz[t]) = (p[0], p[1], p[2]);
         }
-        for &k in &near {
+        for &k in near {
             let nd = &self.nodes[k as usize];
             for j in nd.first as usize..nd.end as usize {
                 let q = self.body[j];
@@ -246,7 +266,7 @@ impl Tree {
                 }
             }
         }
-        for &k in &far {
+        for &k in far {
             let nd = &self.nodes[k as usize];
             let (c, q, mass) = (nd.com, nd.quad, nd.mass);
             for t in 0..m {

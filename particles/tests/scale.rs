@@ -280,3 +280,25 @@ fn forces_are_identical_to_the_bit_on_one_and_two_threads() {
     let (a, b) = (run(1), run(2));
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
 }
+
+#[test]
+fn barnes_hut_handles_coincident_particles_and_tiny_systems() {
+    // 40 particles at one point (one deepest leaf with more than a block of them) and
+    // 5 elsewhere: every force finite and equal to direct summation with softening.
+    let mut x = Vec::new();
+    for _ in 0..40 {
+        x.extend_from_slice(&[0.5, 0.5, 0.5, 0.0, 0.0, 0.0]);
+    }
+    for i in 0..5 {
+        x.extend_from_slice(&[i as f64, -1.0, 2.0, 0.0, 0.0, 0.0]);
+    }
+    let m = Mass::Uniform(1.0);
+    let (mut a, mut b) = (vec![0.0; x.len() / 2], vec![0.0; x.len() / 2]);
+    BarnesHut::new(1.0, 0.1, 0.5).add(0.0, 0, &x, &m, &mut a);
+    NBody { g: 1.0, softening: 0.1 }.add(0.0, 0, &x, &m, &mut b);
+    assert!(a.iter().all(|v| v.is_finite()));
+    assert!(max_rel(&a, &b) < 1e-3, "{}", max_rel(&a, &b));
+    let mut one = vec![0.0; 3];
+    BarnesHut::new(1.0, 0.0, 0.5).add(0.0, 0, &x[..6], &m, &mut one);
+    assert_eq!(one, vec![0.0; 3]);
+}
