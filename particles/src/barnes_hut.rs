@@ -9,6 +9,8 @@ use crate::Mass;
 
 /// Particles per leaf at most.
 const LEAF: usize = 16;
+/// Particles per group at most: the largest subtrees this small share one walk.
+const GROUP: usize = 64;
 /// Bits per axis of the Morton key.
 const BITS: u32 = 21;
 
@@ -27,6 +29,8 @@ struct Node {
     /// Leaf: particles [first, end) in Morton order; internal: end = first.
     first: u32,
     end: u32,
+    /// The subtree's particles are [first, last).
+    last: u32,
 }
 
 /// An octree over one configuration, its buffers kept for the next build.
@@ -125,6 +129,7 @@ impl Tree {
             nd.quad = quad;
             nd.first = a as u32;
             nd.end = b as u32;
+            nd.last = b as u32;
             nd.skip = (me + 1) as u32;
             return me;
         }
@@ -169,16 +174,27 @@ impl Tree {
         nd.skip = skip;
         nd.first = a as u32;
         nd.end = a as u32;
+        nd.last = b as u32;
         me
     }
 }
 
 impl Tree {
-    /// The leaves, in Morton order (their particle ranges tile [0, n)).
-    fn leaves(&self) -> Vec<usize> {
-        (0..self.nodes.len())
-            .filter(|&k| self.nodes[k].end > self.nodes[k].first)
-            .collect()
+    /// The groups: the largest subtrees of at most GROUP particles (or leaves), in
+    /// Morton order, so that their particle ranges tile [0, n).
+    fn groups(&self) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut k = 0;
+        while k < self.nodes.len() {
+            let nd = &self.nodes[k];
+            if (nd.last - nd.first) as usize <= GROUP || nd.end > nd.first {
+                out.push(k);
+                k = nd.skip as usize;
+            } else {
+                k += 1;
+            }
+        }
+        out
     }
 
     /// Accelerations (per unit G) of the particles of leaf `g` into `out`, by one walk
@@ -186,8 +202,8 @@ impl Tree {
     /// its centre of mass to the group's bounding box (so for every particle of the
     /// group), and is outside that box; leaves that are not are summed directly.
     fn group_accel(&self, g: usize, theta2: f64, eps2: f64, out: &mut [[f64; 3]]) {
-        let leaf = self.nodes[g];
-        let (a, b) = (leaf.first as usize, leaf.end as usize);
+        let grp = self.nodes[g];
+        let (a, b) = (grp.first as usize, grp.last as usize);
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         for p in &self.body[a..b] {
             for c in 0..3 {
@@ -223,16 +239,16 @@ impl Tree {
         }
         // Group positions and accelerations as arrays, so that each interaction is a
         // loop over the group's particles the compiler can vectorise.
-        // A leaf at the deepest level may hold more than LEAF particles (coincident
-        // keys): its particles go through in blocks of LEAF.
-        for base in (a..b).step_by(LEAF) {
-            let m = (b - base).min(LEAF);
+        // A leaf at the deepest level may hold more than GROUP particles (coincident
+        // keys): the particles go through in blocks of GROUP.
+        for base in (a..b).step_by(GROUP) {
+            let m = (b - base).min(GROUP);
             let o = &mut out[base - a..base - a + m];
             self.block_accel(base, m, &near, &far, eps2, o);
         }
     }
 
-    /// The accelerations of the Morton-ordered particles base..base + m (m ≤ LEAF) from
+    /// The accelerations of the Morton-ordered particles base..base + m (m ≤ GROUP) from
     /// the near leaves (direct) and far cells (multipoles) of their group.
     fn block_accel(
         &self,
@@ -244,8 +260,8 @@ impl Tree {
         out: &mut [[f64; 3]],
     ) {
         let a = base;
-        let (mut px, mut py, mut pz) = ([0.0; LEAF], [0.0; LEAF], [0.0; LEAF]);
-        let (mut ax, mut ay, mut az) = ([0.0; LEAF], [0.0; LEAF], [0.0; LEAF]);
+        let (mut px, mut py, mut pz) = ([0.0; GROUP], [0.0; GROUP], [0.0; GROUP]);
+        let (mut ax, mut ay, mut az) = ([0.0; GROUP], [0.0; GROUP], [0.0; GROUP]);
         for (t, p) in self.body[a..a + m].iter().enumerate() {
             (px[t], py[t], pz[t]) = (p[0], p[1], p[2]);
         }
@@ -348,11 +364,11 @@ impl BarnesHut {
         let tree = &self.tree;
         // One walk per leaf for its whole group, in Morton order; each group writes its
         // own contiguous range, then the results are scattered to the original order.
-        let leaves = tree.leaves();
+        let leaves = tree.groups();
         let mut parts: Vec<(usize, &mut [[f64; 3]])> = Vec::with_capacity(leaves.len());
         let mut rest: &mut [[f64; 3]] = &mut self.acc[..];
         for &l in &leaves {
-            let len = (tree.nodes[l].end - tree.nodes[l].first) as usize;
+            let len = (tree.nodes[l].last - tree.nodes[l].first) as usize;
             let (head, tail) = rest.split_at_mut(len);
             parts.push((l, head));
             rest = tail;

@@ -295,7 +295,11 @@ fn barnes_hut_handles_coincident_particles_and_tiny_systems() {
     let m = Mass::Uniform(1.0);
     let (mut a, mut b) = (vec![0.0; x.len() / 2], vec![0.0; x.len() / 2]);
     BarnesHut::new(1.0, 0.1, 0.5).add(0.0, 0, &x, &m, &mut a);
-    NBody { g: 1.0, softening: 0.1 }.add(0.0, 0, &x, &m, &mut b);
+    NBody {
+        g: 1.0,
+        softening: 0.1,
+    }
+    .add(0.0, 0, &x, &m, &mut b);
     assert!(a.iter().all(|v| v.is_finite()));
     assert!(max_rel(&a, &b) < 1e-3, "{}", max_rel(&a, &b));
     let mut one = vec![0.0; 3];
