@@ -167,7 +167,7 @@ fn main() {
         };
         let mut pts = Vec::new();
         for (k, &n) in sizes.iter().enumerate() {
-            let reps = if n >= 1_000_000 { 1 } else { 3 };
+            let reps = if n >= 1_000_000 { 2 } else { 5 };
             let a = bh_time(n, 1, reps);
             let b = bh_time(n, 2, reps);
             println!(

@@ -24,6 +24,8 @@ struct Node {
     /// Cell centre and half side.
     centre: [f64; 3],
     half: f64,
+    /// Largest distance from the centre of mass to a particle of the cell (bmax).
+    bmax: f64,
     /// Index of the first node after this subtree.
     skip: u32,
     /// Leaf: particles [first, end) in Morton order; internal: end = first.
@@ -86,7 +88,7 @@ impl Tree {
             self.keys.push((key, i as u32));
         }
         // Ties keep index order: the tree is a function of the configuration alone.
-        self.keys.sort_unstable();
+        crate::par::sort_unstable(&mut self.keys);
         for &(_, i) in &self.keys {
             let i = i as usize;
             self.order.push(i as u32);
@@ -123,10 +125,18 @@ impl Tree {
                     [p[0] - com[0], p[1] - com[1], p[2] - com[2]],
                 );
             }
+            let bmax = self.body[a..b]
+                .iter()
+                .map(|p| {
+                    ((p[0] - com[0]).powi(2) + (p[1] - com[1]).powi(2) + (p[2] - com[2]).powi(2))
+                        .sqrt()
+                })
+                .fold(0.0, f64::max);
             let nd = &mut self.nodes[me];
             nd.com = com;
             nd.mass = m;
             nd.quad = quad;
+            nd.bmax = bmax;
             nd.first = a as u32;
             nd.end = b as u32;
             nd.last = b as u32;
@@ -166,11 +176,30 @@ impl Tree {
                 [nd.com[0] - com[0], nd.com[1] - com[1], nd.com[2] - com[2]],
             );
         }
+        // bmax bounded through the children (no farther than the cell's corners).
+        let corner = 3f64.sqrt() * half
+            + (0..3)
+                .map(|k| (com[k] - centre[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+        let bmax = children
+            .iter()
+            .map(|&ch| {
+                let c = &self.nodes[ch];
+                c.bmax
+                    + (0..3)
+                        .map(|k| (c.com[k] - com[k]).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+            })
+            .fold(0.0, f64::max)
+            .min(corner);
         let skip = self.nodes.len() as u32;
         let nd = &mut self.nodes[me];
         nd.com = com;
         nd.mass = m;
         nd.quad = quad;
+        nd.bmax = bmax;
         nd.skip = skip;
         nd.first = a as u32;
         nd.end = a as u32;
@@ -226,7 +255,9 @@ impl Tree {
                     overlap = false;
                 }
             }
-            let s = 2.0 * nd.half;
+            // Barnes's bmax form of the opening angle: the cell's reach around its
+            // centre of mass, not its side, against the distance.
+            let s = nd.bmax;
             if !overlap && s * s < theta2 * d2 {
                 far.push(k as u32);
                 k = nd.skip as usize;

@@ -63,3 +63,16 @@ where
     #[cfg(not(feature = "parallel"))]
     items.iter_mut().enumerate().for_each(|(i, e)| f(i, e));
 }
+
+/// Sorts distinct keys (the result is the same whichever sort runs).
+pub(crate) fn sort_unstable<K: Ord + Send>(v: &mut [K]) {
+    #[cfg(feature = "parallel")]
+    {
+        if v.len() >= PARALLEL_MIN {
+            use rayon::prelude::*;
+            v.par_sort_unstable();
+            return;
+        }
+    }
+    v.sort_unstable();
+}
