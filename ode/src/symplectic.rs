@@ -274,10 +274,12 @@ pub(crate) fn step_tiled<T: Real, S: State<T>, F: System<T, S>>(
         }
         let ft = &mut fs[start..end];
         sys.rhs_blocks(t_new, first, ot, ft);
-        if check.state.is_none() {
+        // v·0 is NaN exactly for non-finite v: a branch-free test of the whole tile,
+        // and the position is looked for only when it fails.
+        if check.state.is_none() && !all_finite(ot) {
             check.state = ot.iter().position(|v| !v.is_finite()).map(|i| start + i);
         }
-        if check.deriv.is_none() {
+        if check.deriv.is_none() && !all_finite(ft) {
             check.deriv = ft.iter().position(|v| !v.is_finite()).map(|i| start + i);
         }
         start = end;
@@ -333,4 +335,22 @@ pub(crate) fn set_velocity_part<T: Real, S: State<T>, F: System<T, S>>(sys: &F, 
     {
         fb[..split].copy_from_slice(&yb[split..]);
     }
+}
+
+/// Whether every entry is finite, without a branch per entry (four partial sums of
+/// v·0, which stay 0 unless some v is infinite or NaN).
+#[inline]
+fn all_finite<T: Real>(v: &[T]) -> bool {
+    let mut acc = [T::zero(); 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] = acc[k] + c[k] * T::zero();
+        }
+    }
+    let mut tail = T::zero();
+    for &x in chunks.remainder() {
+        tail = tail + x * T::zero();
+    }
+    (acc[0] + acc[1] + acc[2] + acc[3] + tail).is_finite()
 }

@@ -140,3 +140,56 @@ fn stepper_restart_swap_and_take_state_round_trip() {
         })
     ));
 }
+
+/// x'' = 1e200 x: overflows within a few steps (offered blockwise or not).
+struct Blowup(bool);
+
+impl System<f64, Vec<f64>> for Blowup {
+    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+        self.rhs_blocks(t, 0, x, dx);
+    }
+    fn second_order_block(&self) -> Option<usize> {
+        Some(6)
+    }
+    fn is_blockwise(&self) -> bool {
+        self.0
+    }
+    fn acceleration_ignores_velocity(&self) -> bool {
+        true
+    }
+    fn rhs_blocks(&mut self, _t: f64, _first: usize, x: &[f64], dx: &mut [f64]) {
+        for (xb, db) in x.chunks_exact(6).zip(dx.chunks_exact_mut(6)) {
+            for o in 0..3 {
+                db[o] = xb[o + 3];
+                db[o + 3] = 1e200 * xb[o];
+            }
+        }
+    }
+}
+
+#[test]
+fn overflow_in_a_tiled_or_velocity_free_step_is_a_typed_error() {
+    for (method, tiled) in [
+        ("symplectic-euler", true),
+        ("velocity-verlet", true),
+        ("velocity-verlet", false),
+    ] {
+        let mut y0 = vec![0.0; 600];
+        y0[300] = 1.0;
+        let m = Method::by_name(method).unwrap();
+        let r = ode::solve(
+            m,
+            Blowup(tiled),
+            0.0,
+            y0,
+            1.0,
+            &Options::fixed(0.1),
+            ode::Output::End,
+        );
+        let e = r.err().map(|f| f.error);
+        assert!(
+            matches!(e, Some(ode::SolveError::NonFiniteState { index, .. }) if index >= 300),
+            "{method}: {e:?}"
+        );
+    }
+}

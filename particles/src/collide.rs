@@ -40,9 +40,14 @@ pub enum Shape {
 
 impl Shape {
     /// H(x).
+    #[inline]
     pub fn h(&self, x: [f64; 3]) -> f64 {
         match self {
-            Shape::Plane { point, normal } => (0..3).map(|k| (x[k] - point[k]) * normal[k]).sum(),
+            Shape::Plane { point, normal } => {
+                (x[0] - point[0]) * normal[0]
+                    + (x[1] - point[1]) * normal[1]
+                    + (x[2] - point[2]) * normal[2]
+            }
             Shape::Sphere {
                 center,
                 radius,
@@ -77,6 +82,7 @@ impl Shape {
         }
     }
     /// ∇H(x) (by central differences for compound shapes).
+    #[inline]
     pub fn grad(&self, x: [f64; 3]) -> [f64; 3] {
         match self {
             Shape::Plane { normal, .. } => *normal,
@@ -219,6 +225,7 @@ impl Collider {
     }
 
     /// [`Collider::resolve`] with a given resting-contact speed threshold.
+    #[inline]
     pub fn resolve_with(&self, p: &mut [f64], rest_speed: f64) -> bool {
         let x = [p[0], p[1], p[2]];
         let h = self.shape.h(x);
