@@ -746,13 +746,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     /// Restarts at (t, y), e.g. after an event changed the state: f is re-evaluated, the
     /// step size is kept. `y` must have the dimension the stepper was made with.
     pub fn restart<F: System<T, S>>(&mut self, sys: &mut F, t: T, y: &S) -> Result<(), SolveError> {
-        if y.dim() != self.y().dim() {
-            return Err(SolveError::DimensionMismatch {
-                what: "the restart state",
-                expected: self.y().dim(),
-                found: y.dim(),
-            });
-        }
+        self.same_dim("the restart state", y)?;
         self.taken = false;
         match &mut self.core {
             Core::Explicit(e) => e.restart(sys, t, y),
@@ -786,17 +780,23 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
         }
     }
 
+    /// A typed error unless `v` has the state's dimension.
+    fn same_dim(&self, what: &'static str, v: &S) -> Result<(), SolveError> {
+        if v.dim() == self.y().dim() {
+            return Ok(());
+        }
+        Err(SolveError::DimensionMismatch {
+            what,
+            expected: self.y().dim(),
+            found: v.dim(),
+        })
+    }
+
     /// Moves the current state into *out (same dimension; swapped for explicit and
     /// symplectic methods, copied otherwise). The stepper must then be restarted
     /// ([`Stepper::restart`] or [`Stepper::restart_swap`]) before it steps again.
     pub fn take_state(&mut self, out: &mut S) -> Result<(), SolveError> {
-        if out.dim() != self.y().dim() {
-            return Err(SolveError::DimensionMismatch {
-                what: "the buffer for the state",
-                expected: self.y().dim(),
-                found: out.dim(),
-            });
-        }
+        self.same_dim("the buffer for the state", out)?;
         match &mut self.core {
             Core::Explicit(e) => std::mem::swap(&mut e.y, out),
             _ => out.copy_from(self.y()),

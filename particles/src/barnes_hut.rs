@@ -44,6 +44,16 @@ pub(crate) struct Tree {
     /// Original index of each Morton-ordered particle.
     order: Vec<u32>,
     keys: Vec<(u64, u32)>,
+    /// Group nodes (see [`Tree::find_groups`]).
+    groups: Vec<usize>,
+}
+
+/// A group's interaction lists: cells taken whole, and leaves summed directly (scratch
+/// kept per thread).
+#[derive(Default)]
+struct Lists {
+    far: Vec<u32>,
+    near: Vec<u32>,
 }
 
 fn spread(v: u64) -> u64 {
@@ -65,6 +75,7 @@ impl Tree {
         self.body.clear();
         self.order.clear();
         self.keys.clear();
+        self.groups.clear();
         if n == 0 {
             return;
         }
@@ -97,6 +108,7 @@ impl Tree {
         }
         let centre = [0, 1, 2].map(|k| lo[k] + 0.5 * side);
         self.subtree(0, n, 0, centre, 0.5 * side);
+        self.find_groups();
     }
 
     /// Builds the node over Morton-ordered particles [a, b), which share their key's
@@ -108,111 +120,55 @@ impl Tree {
             half,
             ..Node::default()
         });
-        if b - a <= LEAF || level == BITS {
-            let (mut m, mut c) = (0.0, [0.0; 3]);
-            for p in &self.body[a..b] {
-                m += p[3];
-                for k in 0..3 {
-                    c[k] += p[3] * p[k];
-                }
+        let leaf = b - a <= LEAF || level == BITS;
+        let (mut kids, mut nkids) = ([0usize; 8], 0);
+        if !leaf {
+            let shift = 3 * (BITS - 1 - level);
+            let mut s = a;
+            while s < b {
+                let oct = (self.keys[s].0 >> shift) & 7;
+                let e = s + self.keys[s..b].partition_point(|k| (k.0 >> shift) & 7 <= oct);
+                let h = 0.5 * half;
+                let c = [0, 1, 2].map(|k| centre[k] + if oct >> k & 1 == 1 { h } else { -h });
+                kids[nkids] = self.subtree(s, e, level + 1, c, h);
+                nkids += 1;
+                s = e;
             }
-            let com = if m > 0.0 { c.map(|v| v / m) } else { centre };
-            let mut quad = [0.0; 6];
-            for p in &self.body[a..b] {
-                add_quad(
-                    &mut quad,
-                    p[3],
-                    [p[0] - com[0], p[1] - com[1], p[2] - com[2]],
-                );
-            }
-            let bmax = self.body[a..b]
+        }
+        // A leaf's moments are those of its particles (points: no quadrupole, no
+        // reach); an internal node's those of its children.
+        let (mass, com, quad, bmax) = if leaf {
+            let pts = self.body[a..b]
                 .iter()
-                .map(|p| {
-                    ((p[0] - com[0]).powi(2) + (p[1] - com[1]).powi(2) + (p[2] - com[2]).powi(2))
-                        .sqrt()
-                })
-                .fold(0.0, f64::max);
-            let nd = &mut self.nodes[me];
-            nd.com = com;
-            nd.mass = m;
-            nd.quad = quad;
-            nd.bmax = bmax;
-            nd.first = a as u32;
-            nd.end = b as u32;
-            nd.last = b as u32;
-            nd.skip = (me + 1) as u32;
-            return me;
-        }
-        let shift = 3 * (BITS - 1 - level);
-        let mut children = Vec::with_capacity(8);
-        let mut s = a;
-        while s < b {
-            let oct = (self.keys[s].0 >> shift) & 7;
-            let e = s + self.keys[s..b].partition_point(|k| (k.0 >> shift) & 7 <= oct);
-            let h = 0.5 * half;
-            let c = [0, 1, 2].map(|k| centre[k] + if oct >> k & 1 == 1 { h } else { -h });
-            children.push(self.subtree(s, e, level + 1, c, h));
-            s = e;
-        }
-        let (mut m, mut cm) = (0.0, [0.0; 3]);
-        for &ch in &children {
-            let nd = &self.nodes[ch];
-            m += nd.mass;
-            for k in 0..3 {
-                cm[k] += nd.mass * nd.com[k];
-            }
-        }
-        let com = if m > 0.0 { cm.map(|v| v / m) } else { centre };
-        // Parallel-axis theorem: the children's quadrupoles moved to this centre of mass.
-        let mut quad = [0.0; 6];
-        for &ch in &children {
-            let nd = self.nodes[ch];
-            for k in 0..6 {
-                quad[k] += nd.quad[k];
-            }
-            add_quad(
-                &mut quad,
-                nd.mass,
-                [nd.com[0] - com[0], nd.com[1] - com[1], nd.com[2] - com[2]],
-            );
-        }
-        // bmax bounded through the children (no farther than the cell's corners).
-        let corner = 3f64.sqrt() * half
-            + (0..3)
-                .map(|k| (com[k] - centre[k]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-        let bmax = children
-            .iter()
-            .map(|&ch| {
-                let c = &self.nodes[ch];
-                c.bmax
-                    + (0..3)
-                        .map(|k| (c.com[k] - com[k]).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-            })
-            .fold(0.0, f64::max)
-            .min(corner);
-        let skip = self.nodes.len() as u32;
+                .map(|p| (p[3], [p[0], p[1], p[2]], [0.0; 6], 0.0));
+            moments(pts, centre, half)
+        } else {
+            let ch = kids[..nkids].iter().map(|&k| {
+                let n = &self.nodes[k];
+                (n.mass, n.com, n.quad, n.bmax)
+            });
+            moments(ch, centre, half)
+        };
+        let skip = if leaf { me + 1 } else { self.nodes.len() };
         let nd = &mut self.nodes[me];
         nd.com = com;
-        nd.mass = m;
+        nd.mass = mass;
         nd.quad = quad;
         nd.bmax = bmax;
-        nd.skip = skip;
+        nd.skip = skip as u32;
         nd.first = a as u32;
-        nd.end = a as u32;
+        nd.end = if leaf { b } else { a } as u32;
         nd.last = b as u32;
         me
     }
 }
 
 impl Tree {
-    /// The groups: the largest subtrees of at most GROUP particles (or leaves), in
-    /// Morton order, so that their particle ranges tile [0, n).
-    fn groups(&self) -> Vec<usize> {
-        let mut out = Vec::new();
+    /// Finds the groups: the largest subtrees of at most GROUP particles (or leaves),
+    /// in Morton order, so that their particle ranges tile [0, n).
+    fn find_groups(&mut self) {
+        let mut out = std::mem::take(&mut self.groups);
+        out.clear();
         let mut k = 0;
         while k < self.nodes.len() {
             let nd = &self.nodes[k];
@@ -223,14 +179,21 @@ impl Tree {
                 k += 1;
             }
         }
-        out
+        self.groups = out;
     }
 
     /// Accelerations (per unit G) of the particles of leaf `g` into `out`, by one walk
     /// for the whole group: a cell is used whole when s < θ·d for d the distance from
     /// its centre of mass to the group's bounding box (so for every particle of the
     /// group), and is outside that box; leaves that are not are summed directly.
-    fn group_accel(&self, g: usize, theta2: f64, eps2: f64, out: &mut [[f64; 3]]) {
+    fn group_accel(
+        &self,
+        g: usize,
+        theta2: f64,
+        eps2: f64,
+        lists: &mut Lists,
+        out: &mut [[f64; 3]],
+    ) {
         let grp = self.nodes[g];
         let (a, b) = (grp.first as usize, grp.last as usize);
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
@@ -240,7 +203,9 @@ impl Tree {
                 hi[c] = hi[c].max(p[c]);
             }
         }
-        let (mut far, mut near) = (Vec::with_capacity(256), Vec::with_capacity(64));
+        let Lists { far, near } = lists;
+        far.clear();
+        near.clear();
         let mut k = 0;
         while k < self.nodes.len() {
             let nd = &self.nodes[k];
@@ -275,7 +240,7 @@ impl Tree {
         for base in (a..b).step_by(GROUP) {
             let m = (b - base).min(GROUP);
             let o = &mut out[base - a..base - a + m];
-            self.block_accel(base, m, &near, &far, eps2, o);
+            self.block_accel(base, m, near, far, eps2, o);
         }
     }
 
@@ -342,6 +307,40 @@ impl Tree {
     }
 }
 
+/// Mass, centre of mass, quadrupole about it and reach (b_max) of parts given as
+/// (mass, centre of mass, own quadrupole, own reach), in a cell of this centre and half
+/// side: the quadrupoles moved to the common centre by the parallel-axis theorem, the
+/// reach bounded by the cell's corners.
+fn moments(
+    parts: impl Iterator<Item = (f64, [f64; 3], [f64; 6], f64)> + Clone,
+    centre: [f64; 3],
+    half: f64,
+) -> (f64, [f64; 3], [f64; 6], f64) {
+    let (mut m, mut cm) = (0.0, [0.0; 3]);
+    for (pm, pc, _, _) in parts.clone() {
+        m += pm;
+        for k in 0..3 {
+            cm[k] += pm * pc[k];
+        }
+    }
+    let com = if m > 0.0 { cm.map(|v| v / m) } else { centre };
+    let dist = |c: [f64; 3]| (0..3).map(|k| (c[k] - com[k]).powi(2)).sum::<f64>().sqrt();
+    let mut quad = [0.0; 6];
+    let mut bmax = 0.0f64;
+    for (pm, pc, pq, pb) in parts {
+        for k in 0..6 {
+            quad[k] += pq[k];
+        }
+        add_quad(
+            &mut quad,
+            pm,
+            [pc[0] - com[0], pc[1] - com[1], pc[2] - com[2]],
+        );
+        bmax = bmax.max(pb + dist(pc));
+    }
+    (m, com, quad, bmax.min(3f64.sqrt() * half + dist(centre)))
+}
+
 fn add_quad(q: &mut [f64; 6], m: f64, d: [f64; 3]) {
     let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     q[0] += m * (3.0 * d[0] * d[0] - r2);
@@ -395,17 +394,16 @@ impl BarnesHut {
         let tree = &self.tree;
         // One walk per leaf for its whole group, in Morton order; each group writes its
         // own contiguous range, then the results are scattered to the original order.
-        let leaves = tree.groups();
-        let mut parts: Vec<(usize, &mut [[f64; 3]])> = Vec::with_capacity(leaves.len());
+        let mut parts: Vec<(usize, &mut [[f64; 3]])> = Vec::with_capacity(tree.groups.len());
         let mut rest: &mut [[f64; 3]] = &mut self.acc[..];
-        for &l in &leaves {
+        for &l in &tree.groups {
             let len = (tree.nodes[l].last - tree.nodes[l].first) as usize;
             let (head, tail) = rest.split_at_mut(len);
             parts.push((l, head));
             rest = tail;
         }
-        crate::par::for_each_item(&mut parts, |_, (l, out)| {
-            tree.group_accel(*l, t2, e2, out);
+        crate::par::for_each_item_with(&mut parts, Lists::default, |lists, _, (l, out)| {
+            tree.group_accel(*l, t2, e2, lists, out);
             for o in out.iter_mut() {
                 for c in 0..3 {
                     o[c] *= g;

@@ -23,6 +23,30 @@ pub struct Flock {
     /// Cruise speed (0: none): each boid accelerates by (speed − |v|) v̂ towards it, so
     /// that alignment turns headings instead of stopping the boids.
     pub speed: f64,
+    /// The cell grid, rebuilt in place on every evaluation.
+    grid: Grid,
+}
+
+impl Flock {
+    /// A flock force with these weights (see the fields).
+    pub fn new(
+        radius: f64,
+        view_degrees: f64,
+        separation: f64,
+        alignment: f64,
+        cohesion: f64,
+        speed: f64,
+    ) -> Self {
+        Self {
+            radius,
+            view_degrees,
+            separation,
+            alignment,
+            cohesion,
+            speed,
+            grid: Grid::default(),
+        }
+    }
 }
 
 #[inline]
@@ -88,7 +112,8 @@ impl Force for Flock {
         "flock"
     }
     fn add(&mut self, _t: f64, _first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        let g = Grid::build(x, self.radius, None);
+        let mut g = std::mem::take(&mut self.grid);
+        g.rebuild(x, self.radius, None);
         let this = &*self;
         crate::par::for_each_block(f, 3, |i, fi| {
             let a = this.steer(&g, x, i);
@@ -97,5 +122,6 @@ impl Force for Flock {
                 fi[k] += m * a[k];
             }
         });
+        self.grid = g;
     }
 }

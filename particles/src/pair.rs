@@ -39,6 +39,7 @@ pub(crate) fn diff(a: [f64; 3], b: [f64; 3], period: Option<[f64; 3]>) -> [f64; 
 
 /// A uniform grid of cells, each at least `reach` wide, with the particles sorted by
 /// cell (counting sort, so the order within a cell is the particles' order).
+#[derive(Debug, Clone, Default)]
 pub(crate) struct Grid {
     lo: [f64; 3],
     cell: [f64; 3],
@@ -53,6 +54,14 @@ impl Grid {
     /// The grid over the n particles of `x` (6 numbers each) for interactions up to
     /// `reach`; a periodic box has its origin at 0.
     pub(crate) fn build(x: &[f64], reach: f64, period: Option<[f64; 3]>) -> Self {
+        let mut g = Self::default();
+        g.rebuild(x, reach, period);
+        g
+    }
+
+    /// [`Grid::build`] into this grid's buffers (no allocation once they are large
+    /// enough).
+    pub(crate) fn rebuild(&mut self, x: &[f64], reach: f64, period: Option<[f64; 3]>) {
         let n = x.len() / 6;
         let (lo, ext, periodic) = match period {
             Some(l) => ([0.0; 3], l, true),
@@ -88,15 +97,12 @@ impl Grid {
                 (ext[k] / dims[k] as f64).max(reach)
             }
         });
-        let mut g = Self {
-            lo,
-            cell,
-            dims,
-            periodic,
-            start: vec![0; dims[0] * dims[1] * dims[2] + 1],
-            items: vec![0; n],
-            of: vec![0; n],
-        };
+        let g = self;
+        (g.lo, g.cell, g.dims, g.periodic) = (lo, cell, dims, periodic);
+        g.start.clear();
+        g.start.resize(dims[0] * dims[1] * dims[2] + 1, 0);
+        g.items.resize(n, 0);
+        g.of.resize(n, 0);
         for i in 0..n {
             let c = g.cell_of(pos(x, i));
             g.of[i] = c as u32;
@@ -105,13 +111,16 @@ impl Grid {
         for c in 0..g.start.len() - 1 {
             g.start[c + 1] += g.start[c];
         }
-        let mut fill = g.start.clone();
+        // Place each particle at its cell's running start, then shift the starts back.
         for i in 0..n {
             let c = g.of[i] as usize;
-            g.items[fill[c] as usize] = i as u32;
-            fill[c] += 1;
+            g.items[g.start[c] as usize] = i as u32;
+            g.start[c] += 1;
         }
-        g
+        for c in (1..g.start.len()).rev() {
+            g.start[c] = g.start[c - 1];
+        }
+        g.start[0] = 0;
     }
 
     fn coords(&self, p: [f64; 3]) -> [usize; 3] {
@@ -227,6 +236,7 @@ pub(crate) struct Entry {
 /// when built, in fixed-size slots (so that the list builds in parallel, each particle
 /// its own slot).
 pub(crate) struct Neighbours {
+    grid: Grid,
     slot: usize,
     count: Vec<u32>,
     list: Vec<Entry>,
@@ -238,6 +248,7 @@ pub(crate) struct Neighbours {
 impl Neighbours {
     pub(crate) fn new() -> Self {
         Self {
+            grid: Grid::default(),
             slot: 64,
             count: Vec::new(),
             list: Vec::new(),
@@ -265,14 +276,14 @@ impl Neighbours {
         let n = x.len() / 6;
         // Cells of half the reach and a 5×5×5 stencil: 1.7 times fewer candidates than
         // reach-wide cells and 27.
-        let g = Grid::build(x, 0.5 * reach, period);
+        self.grid.rebuild(x, 0.5 * reach, period);
         let r2 = reach * reach;
         let inv_l = period.map_or([0.0; 3], |l| l.map(|v| 1.0 / v));
         self.count.resize(n, 0);
         loop {
             let slot = self.slot;
             self.list.resize(n * slot, Entry::default());
-            let g = &g;
+            let g = &self.grid;
             // Each particle fills its own slot and returns its count, which may exceed
             // the slot (the build is then redone with a larger one).
             // Half list, each pair once: from i's own cell the higher-numbered particles,

@@ -55,13 +55,33 @@ where
     E: Send,
     F: Fn(usize, &mut E) + Sync + Send,
 {
+    for_each_item_with(items, || (), |_, i, e| f(i, e));
+}
+
+/// [`for_each_item`] with a scratch value per thread (made by `init`, reused from item
+/// to item, so `f` must not let one item's leftovers change another's result).
+pub(crate) fn for_each_item_with<E, W, I, F>(items: &mut [E], init: I, f: F)
+where
+    E: Send,
+    I: Fn() -> W + Sync + Send,
+    F: Fn(&mut W, usize, &mut E) + Sync + Send,
+{
     #[cfg(feature = "parallel")]
     {
         use rayon::prelude::*;
-        items.par_iter_mut().enumerate().for_each(|(i, e)| f(i, e));
+        items
+            .par_iter_mut()
+            .enumerate()
+            .for_each_init(&init, |w, (i, e)| f(w, i, e));
     }
     #[cfg(not(feature = "parallel"))]
-    items.iter_mut().enumerate().for_each(|(i, e)| f(i, e));
+    {
+        let mut w = init();
+        items
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, e)| f(&mut w, i, e));
+    }
 }
 
 /// Sorts distinct keys (the result is the same whichever sort runs).

@@ -605,14 +605,14 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 if !(radius.is_finite() && *radius > 0.0) {
                     return Err(err(text, fs.span(), "force.radius", "must be > 0".into()));
                 }
-                sys.add_force(Flock {
-                    radius: *radius,
-                    view_degrees: *view_degrees,
-                    separation: *separation,
-                    alignment: *alignment,
-                    cohesion: *cohesion,
-                    speed: *speed,
-                })
+                sys.add_force(Flock::new(
+                    *radius,
+                    *view_degrees,
+                    *separation,
+                    *alignment,
+                    *cohesion,
+                    *speed,
+                ))
             }
             ForceSec::Field {
                 fx,

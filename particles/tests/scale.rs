@@ -228,14 +228,9 @@ fn a_flock_aligns_its_velocities() {
     let before = order(&state);
     let run = |alignment: f64| {
         let mut sys = ParticleSystem::new(state.clone());
-        sys.add_force(particles::flock::Flock {
-            radius: 1.5,
-            view_degrees: 180.0,
-            separation: 0.05,
-            alignment,
-            cohesion: 0.3,
-            speed: 1.0,
-        });
+        sys.add_force(particles::flock::Flock::new(
+            1.5, 180.0, 0.05, alignment, 0.3, 1.0,
+        ));
         let mut sim = Simulation::new(sys, ode::Method::by_name("rk4").unwrap(), 0.01).unwrap();
         for _ in 0..150 {
             sim.frame(0.1).unwrap();
