@@ -127,6 +127,13 @@ impl Closed {
     }
 }
 
+/// Adds a force with a closed form (its `add`) through that form.
+fn add_own<F: Force + ?Sized>(force: &F, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+    if let Some(c) = force.closed_form() {
+        add_closed(&c, first, x, mass, f);
+    }
+}
+
 /// Adds a closed-form force to the accumulators of the particles `first..`.
 fn add_closed(c: &Closed, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
     for (i, (f, p)) in f.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
@@ -144,12 +151,6 @@ pub struct Gravity {
     pub g: [f64; 3],
 }
 
-impl Gravity {
-    fn closed(&self) -> Closed {
-        Closed::Gravity(self.g)
-    }
-}
-
 impl Force for Gravity {
     fn name(&self) -> &'static str {
         "gravity"
@@ -158,10 +159,10 @@ impl Force for Gravity {
         false
     }
     fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_closed(&self.closed(), first, x, mass, f);
+        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
-        Some(self.closed())
+        Some(Closed::Gravity(self.g))
     }
     fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
         Some(
@@ -182,21 +183,15 @@ pub struct Drag {
     pub k: f64,
 }
 
-impl Drag {
-    fn closed(&self) -> Closed {
-        Closed::Drag(self.k)
-    }
-}
-
 impl Force for Drag {
     fn name(&self) -> &'static str {
         "drag"
     }
     fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_closed(&self.closed(), first, x, mass, f);
+        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
-        Some(self.closed())
+        Some(Closed::Drag(self.k))
     }
 }
 
@@ -207,21 +202,15 @@ pub struct QuadraticDrag {
     pub k: f64,
 }
 
-impl QuadraticDrag {
-    fn closed(&self) -> Closed {
-        Closed::QuadraticDrag(self.k)
-    }
-}
-
 impl Force for QuadraticDrag {
     fn name(&self) -> &'static str {
         "quadratic-drag"
     }
     fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_closed(&self.closed(), first, x, mass, f);
+        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
-        Some(self.closed())
+        Some(Closed::QuadraticDrag(self.k))
     }
 }
 
@@ -234,24 +223,18 @@ pub struct Wind {
     pub k: f64,
 }
 
-impl Wind {
-    fn closed(&self) -> Closed {
-        Closed::Wind {
-            velocity: self.velocity,
-            k: self.k,
-        }
-    }
-}
-
 impl Force for Wind {
     fn name(&self) -> &'static str {
         "wind"
     }
     fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_closed(&self.closed(), first, x, mass, f);
+        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
-        Some(self.closed())
+        Some(Closed::Wind {
+            velocity: self.velocity,
+            k: self.k,
+        })
     }
 }
 
@@ -267,16 +250,6 @@ pub struct Attractor {
     pub softening: f64,
 }
 
-impl Attractor {
-    fn closed(&self) -> Closed {
-        Closed::Attractor {
-            center: self.center,
-            strength: self.strength,
-            softening2: self.softening * self.softening,
-        }
-    }
-}
-
 impl Force for Attractor {
     fn name(&self) -> &'static str {
         "attractor"
@@ -285,10 +258,14 @@ impl Force for Attractor {
         false
     }
     fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_closed(&self.closed(), first, x, mass, f);
+        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
-        Some(self.closed())
+        Some(Closed::Attractor {
+            center: self.center,
+            strength: self.strength,
+            softening2: self.softening * self.softening,
+        })
     }
     fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
         Some(
@@ -319,24 +296,18 @@ pub struct Vortex {
     pub strength: f64,
 }
 
-impl Vortex {
-    fn closed(&self) -> Closed {
-        Closed::Vortex {
-            axis: self.axis,
-            strength: self.strength,
-        }
-    }
-}
-
 impl Force for Vortex {
     fn name(&self) -> &'static str {
         "vortex"
     }
     fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_closed(&self.closed(), first, x, mass, f);
+        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
-        Some(self.closed())
+        Some(Closed::Vortex {
+            axis: self.axis,
+            strength: self.strength,
+        })
     }
 }
 
