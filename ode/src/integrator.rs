@@ -52,6 +52,10 @@ pub(crate) struct Explicit<T: Real, S: State<T>> {
     /// otherwise), and whether the last step already wrote f(t + h, y_new).
     tile: Vec<T>,
     fnew_done: Option<Option<usize>>,
+    /// Scratch of the span engine ([`symplectic::advance_tiled`]; allocated on first
+    /// use) and its step schedule, kept so that spans after the first allocate nothing.
+    span_tile: Vec<T>,
+    schedule: Vec<(T, T, T)>,
 }
 
 impl<T: Real, S: State<T>> Explicit<T, S> {
@@ -120,6 +124,8 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             nan_index: None,
             tile: Vec::new(),
             fnew_done: None,
+            span_tile: Vec::new(),
+            schedule: Vec::new(),
         };
         std::mem::swap(&mut it.k, &mut k);
         it.h = match (opts.h, opts.h0) {
@@ -253,6 +259,90 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     pub fn set_end(&mut self, t1: T) {
         self.tend = t1;
         self.finished = (t1 - self.t) * self.dir <= T::zero();
+    }
+
+    /// The span from (t0, *y) to the end point in one go, when the method is fixed-step
+    /// symplectic Euler or Verlet and the system blockwise: the steps
+    /// [`Explicit::step`] would take (same sizes, same checks, same bits) run tile by
+    /// tile through [`symplectic::advance_tiled`], and the end state is swapped into
+    /// *y. Returns false, having changed nothing the slow path depends on, when the
+    /// method does not allow it or a step would fail (too many steps, step underflow,
+    /// a value not finite): the caller then steps one step at a time, which reports it.
+    pub(crate) fn span_blockwise<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        t0: T,
+        y: &mut S,
+        post: Option<&mut crate::BlockMap<'_, T>>,
+    ) -> bool {
+        let kind = match self.symplectic {
+            Some(k) if k != Kind::Yoshida4 && !self.tile.is_empty() && !self.adaptive => k,
+            _ => return false,
+        };
+        if y.dim() != self.y.dim() || (self.tend - t0) * self.dir <= T::zero() {
+            return false;
+        }
+        self.schedule.clear();
+        let (mut t, mut steps) = (t0, self.stats.steps);
+        loop {
+            if steps >= self.opts.max_steps {
+                return false;
+            }
+            let mut h = self.h;
+            if let Some(hm) = self.opts.h_max {
+                if h.abs() > hm {
+                    h = self.dir * hm;
+                }
+            }
+            let remaining = self.tend - t;
+            let last = (h * T::lit(1.01) - remaining) * self.dir >= T::zero();
+            if last {
+                h = remaining;
+            }
+            let tiny = T::lit(16.0) * T::epsilon() * t.abs().max(self.t_floor);
+            if !last && (h.abs() <= tiny || h.abs() < self.opts.h_min) {
+                return false;
+            }
+            let t_new = if last { self.tend } else { t + h };
+            self.schedule.push((t, h, t_new));
+            steps += 1;
+            if last {
+                break;
+            }
+            t = t_new;
+        }
+        let n = y.dim();
+        let block = sys.second_order_block().unwrap_or(n);
+        let need = 4 * (symplectic::SPAN_TILE_BLOCKS * block).min(n);
+        if self.span_tile.len() < need {
+            self.span_tile = vec![T::zero(); need];
+        }
+        if !symplectic::advance_tiled(
+            kind,
+            sys,
+            self.tend,
+            &self.schedule,
+            y,
+            &mut self.ynew,
+            &mut self.span_tile,
+            post,
+        ) {
+            return false;
+        }
+        std::mem::swap(y, &mut self.ynew);
+        let k = self.schedule.len();
+        let (t_last, _, _) = self.schedule[k - 1];
+        self.t = self.tend;
+        self.tprev = t_last;
+        self.hlast = self.t - t_last;
+        self.stats.steps += k;
+        self.stats.accepted += k;
+        // As the restart and the steps would have counted them.
+        self.stats.rhs_evals += 1 + k * if kind == Kind::Euler { 1 } else { 2 };
+        self.k0_pending = false;
+        self.extras_ready = false;
+        self.finished = true;
+        true
     }
 
     /// Restarts at (t, y), e.g. after an event changed the state: f is re-evaluated, the
@@ -778,6 +868,68 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             }
             _ => self.restart(sys, t, y),
         }
+    }
+
+    /// Integrates from (t0, *y) to t1 and hands the end state back in *y: in one call,
+    /// what [`Stepper::set_end`], [`Stepper::restart_swap`], [`Stepper::step`] until
+    /// finished and [`Stepper::take_state`] do. Where the method and system allow it
+    /// (fixed-step symplectic Euler or Verlet on a [blockwise](System::is_blockwise)
+    /// system) each tile of blocks is taken through every step of the span while it is
+    /// in cache: two passes over memory for the whole span instead of several per
+    /// step, with the same bits, statistics and errors as the steps.
+    ///
+    /// On an error *y holds the last finite state reached and [`Stepper::t`] its
+    /// time. Either way the stepper must be restarted before it steps again; its dense
+    /// output is not kept.
+    pub fn integrate_swap<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        t0: T,
+        y: &mut S,
+        t1: T,
+    ) -> Result<(), SolveError> {
+        self.integrate_swap_then(sys, t0, y, t1, None)
+    }
+
+    /// [`Stepper::integrate_swap`], then `post(first, blocks)` on the end state: a map
+    /// that acts on each block of [`System::second_order_block`] on its own (a
+    /// particle's collision response), given the blocks `first..` it is handed. Where
+    /// the span runs tile by tile it is applied to each tile while that is still in
+    /// cache, which saves a pass over memory; otherwise once to the whole state
+    /// (first = 0). On an error the state is as for `integrate_swap`, and `post` may
+    /// have seen some tiles of the failed span: effects other than on the tiles should
+    /// be kept only when the call succeeds.
+    pub fn integrate_swap_then<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        t0: T,
+        y: &mut S,
+        t1: T,
+        mut post: Option<&mut crate::BlockMap<'_, T>>,
+    ) -> Result<(), SolveError> {
+        self.same_dim("the state", y)?;
+        self.set_end(t1);
+        if let Core::Explicit(e) = &mut self.core {
+            if e.span_blockwise(sys, t0, y, post.as_deref_mut()) {
+                self.taken = true;
+                return Ok(());
+            }
+        }
+        self.restart_swap(sys, t0, y)?;
+        let mut result = Ok(());
+        while !self.finished() {
+            if let Err(e) = self.step(sys) {
+                result = Err(e);
+                break;
+            }
+        }
+        self.take_state(y)?;
+        if result.is_ok() {
+            if let Some(post) = post {
+                post(0, y.as_mut_slice());
+            }
+        }
+        result
     }
 
     /// A typed error unless `v` has the state's dimension.

@@ -56,4 +56,4 @@ pub use solve::{
 };
 pub use state::State;
 pub use stats::Stats;
-pub use system::System;
+pub use system::{BlockMap, System};

@@ -202,6 +202,62 @@ pub(crate) struct TileCheck {
     pub(crate) deriv: Option<usize>,
 }
 
+/// One step of one tile of blocks (`first` is the index of its first block): from `yt`
+/// and `kt` = f(t, yt) to `ot` = y(t + h) and `ft` = f(t_new, ot). `tmp` and `a1` are
+/// scratch of the tile's length. Both tiled engines ([`step_tiled`], one step over the
+/// whole state, and [`advance_tiled`], every step of a span on one tile) run this
+/// kernel, so that they give the same bits.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn tile_step<T: Real, S: State<T>, F: System<T, S>>(
+    kind: Kind,
+    sys: &mut F,
+    block: usize,
+    (t, h, t_new): (T, T, T),
+    first: usize,
+    yt: &[T],
+    kt: &[T],
+    ot: &mut [T],
+    ft: &mut [T],
+    tmp: &mut [T],
+    a1: &mut [T],
+) {
+    let split = block / 2;
+    let hh = h / (T::one() + T::one());
+    // Particle blocks (6) get a loop the compiler unrolls; other sizes the general one.
+    match (kind, block) {
+        (Kind::Euler, 6) => euler_tile::<T, 3>(h, yt, kt, ot),
+        (Kind::Euler, _) => euler_tile_dyn(split, h, yt, kt, ot),
+        _ => {
+            for ((yb, kb), (ob, tb)) in yt
+                .chunks_exact(block)
+                .zip(kt.chunks_exact(block))
+                .zip(ot.chunks_exact_mut(block).zip(tmp.chunks_exact_mut(block)))
+            {
+                for o in 0..split {
+                    let v = o + split;
+                    let vh = yb[v] + hh * kb[v];
+                    ob[v] = vh;
+                    tb[o] = yb[o] + h * vh;
+                    tb[v] = vh + hh * kb[v];
+                }
+            }
+            sys.rhs_blocks(t + h, first, tmp, a1);
+            for ((ob, tb), ab) in ot
+                .chunks_exact_mut(block)
+                .zip(tmp.chunks_exact(block))
+                .zip(a1.chunks_exact(block))
+            {
+                for o in 0..split {
+                    ob[o] = tb[o];
+                    ob[o + split] = ob[o + split] + hh * ab[o + split];
+                }
+            }
+        }
+    }
+    sys.rhs_blocks(t_new, first, ot, ft);
+}
+
 /// One fixed symplectic Euler or Verlet step of a blockwise system
 /// ([`System::is_blockwise`]), a tile of blocks at a time: from y and k0 = f(t, y),
 /// y(t + h) goes to `ynew` and f(t + h, ynew) to `fnew`, each written once while the
@@ -225,11 +281,8 @@ pub(crate) fn step_tiled<T: Real, S: State<T>, F: System<T, S>>(
 ) -> TileCheck {
     let n = y.dim();
     let block = sys.second_order_block().unwrap_or(n);
-    let split = block / 2;
     let len = (TILE_BLOCKS * block).min(n);
     let (tmp, a1) = tile.split_at_mut(len);
-    let hh = h / (T::one() + T::one());
-    let th = t + h;
     let mut check = TileCheck::default();
     let (ys, ks) = (y.as_slice(), k0.as_slice());
     let (out, fs) = (ynew.as_mut_slice(), fnew.as_mut_slice());
@@ -237,43 +290,20 @@ pub(crate) fn step_tiled<T: Real, S: State<T>, F: System<T, S>>(
     while start < n {
         let end = (start + len).min(n);
         let m = end - start;
-        let first = start / block;
-        let (yt, ot) = (&ys[start..end], &mut out[start..end]);
-        let k = &ks[start..end];
-        // Particle blocks (6) get a loop the compiler unrolls; other sizes the general one.
-        match (kind, block) {
-            (Kind::Euler, 6) => euler_tile::<T, 3>(h, yt, k, ot),
-            (Kind::Euler, _) => euler_tile_dyn(split, h, yt, k, ot),
-            _ => {
-                let (tmp, a1) = (&mut tmp[..m], &mut a1[..m]);
-                for ((yb, kb), (ob, tb)) in yt
-                    .chunks_exact(block)
-                    .zip(k.chunks_exact(block))
-                    .zip(ot.chunks_exact_mut(block).zip(tmp.chunks_exact_mut(block)))
-                {
-                    for o in 0..split {
-                        let v = o + split;
-                        let vh = yb[v] + hh * kb[v];
-                        ob[v] = vh;
-                        tb[o] = yb[o] + h * vh;
-                        tb[v] = vh + hh * kb[v];
-                    }
-                }
-                sys.rhs_blocks(th, first, tmp, a1);
-                for ((ob, tb), ab) in ot
-                    .chunks_exact_mut(block)
-                    .zip(tmp.chunks_exact(block))
-                    .zip(a1.chunks_exact(block))
-                {
-                    for o in 0..split {
-                        ob[o] = tb[o];
-                        ob[o + split] = ob[o + split] + hh * ab[o + split];
-                    }
-                }
-            }
-        }
-        let ft = &mut fs[start..end];
-        sys.rhs_blocks(t_new, first, ot, ft);
+        let (ot, ft) = (&mut out[start..end], &mut fs[start..end]);
+        tile_step(
+            kind,
+            sys,
+            block,
+            (t, h, t_new),
+            start / block,
+            &ys[start..end],
+            &ks[start..end],
+            ot,
+            ft,
+            &mut tmp[..m],
+            &mut a1[..m],
+        );
         // v·0 is NaN exactly for non-finite v: a branch-free test of the whole tile,
         // and the position is looked for only when it fails.
         if check.state.is_none() && !all_finite(ot) {
@@ -287,6 +317,163 @@ pub(crate) fn step_tiled<T: Real, S: State<T>, F: System<T, S>>(
     // Counted as whole evaluations of f, as the untiled step would.
     *evals += if kind == Kind::Euler { 1 } else { 2 };
     check
+}
+
+/// Blocks per tile of [`advance_tiled`]: four tile buffers of 128 particle blocks
+/// (24 KB of f64) stay in L1 through every step of the span.
+pub(crate) const SPAN_TILE_BLOCKS: usize = 128;
+
+/// Every step of a span at once, for a blockwise system under fixed-step symplectic
+/// Euler or Verlet: each tile of blocks is read from `y` once, taken through all the
+/// steps of `schedule` ((t, h, t_new) per step) while it sits in cache, and written to
+/// `out` once (temporal blocking: two passes over memory for the span instead of about
+/// four per step). Inside a tile each evaluation of f is fused with the update that
+/// uses it ([`System::rhs_blocks_each`]): symplectic Euler is one loop over the blocks
+/// per step, Verlet two. The arithmetic is that of [`step_tiled`] step after step, so
+/// the states are the same to the bit: f(t_j, y_j) is evaluated at the start of step j
+/// instead of at the end of step j − 1, with the same time and state. `tile` is scratch
+/// of at least 4 · SPAN_TILE_BLOCKS · block numbers.
+///
+/// Values are checked once, at the end of the span: every update is y + (something),
+/// and a sum with a non-finite term is never finite, so a state that went infinite or
+/// NaN at any step stays so to the end, and so does one after a non-finite f (h ≠ 0).
+/// f at the end is evaluated and checked as the steps would. Returns false, with `out`
+/// partly written and `y` untouched, when a check fails: the caller then steps from `y`
+/// one step at a time, which finds the first bad value and reports where it went wrong.
+///
+/// `post(first block, tile)` is then applied to each checked end tile while it is
+/// still in cache (see [`crate::Stepper::integrate_swap_then`]).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn advance_tiled<T: Real, S: State<T>, F: System<T, S>>(
+    kind: Kind,
+    sys: &mut F,
+    t_end: T,
+    schedule: &[(T, T, T)],
+    y: &S,
+    out: &mut S,
+    tile: &mut [T],
+    mut post: Option<&mut crate::BlockMap<'_, T>>,
+) -> bool {
+    let n = y.dim();
+    let block = sys.second_order_block().unwrap_or(n);
+    let len = (SPAN_TILE_BLOCKS * block).min(n);
+    let (sa, rest) = tile.split_at_mut(len);
+    let (sb, rest) = rest.split_at_mut(len);
+    let (tmp, rest) = rest.split_at_mut(len);
+    let scratch = &mut rest[..len];
+    let (ys, os) = (y.as_slice(), out.as_mut_slice());
+    let steps = schedule.len();
+    let mut start = 0;
+    while start < n {
+        let end = (start + len).min(n);
+        let m = end - start;
+        let first = start / block;
+        let (mut cur, mut next) = (&mut sa[..m], &mut sb[..m]);
+        // The first step reads the tile from y and the last writes it to out: memory is
+        // streamed by the kernels themselves, overlapped with their arithmetic.
+        let (yt, ot) = (&ys[start..end], &mut os[start..end]);
+        for (j, &step) in schedule.iter().enumerate() {
+            let input: &[T] = if j == 0 { yt } else { cur };
+            let output: &mut [T] = if j + 1 == steps { &mut *ot } else { &mut *next };
+            span_step(
+                kind,
+                sys,
+                block,
+                step,
+                first,
+                input,
+                output,
+                &mut tmp[..m],
+                &mut scratch[..m],
+            );
+            std::mem::swap(&mut cur, &mut next);
+        }
+        // f at the end only for its check, fused: v·0 sums stay 0 unless some value is
+        // not finite.
+        let mut zero = T::zero();
+        sys.rhs_blocks_each(t_end, first, ot, scratch, |_, d| {
+            for &v in d {
+                zero = zero + v * T::zero();
+            }
+        });
+        if !zero.is_finite() || !all_finite(ot) {
+            return false;
+        }
+        if let Some(post) = post.as_mut() {
+            post(first, ot);
+        }
+        start = end;
+    }
+    true
+}
+
+/// One step of one tile for [`advance_tiled`], each f fused with its update: from
+/// `yt` at t to `ot` at t + h. `tmp` and `scratch` are of the tile's length.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn span_step<T: Real, S: State<T>, F: System<T, S>>(
+    kind: Kind,
+    sys: &mut F,
+    block: usize,
+    (t, h, _t_new): (T, T, T),
+    first: usize,
+    yt: &[T],
+    ot: &mut [T],
+    tmp: &mut [T],
+    scratch: &mut [T],
+) {
+    let split = block / 2;
+    let hh = h / (T::one() + T::one());
+    match kind {
+        Kind::Euler if block == 6 => sys.rhs_blocks_each(t, first, yt, scratch, |i, k| {
+            euler_block::<T, 3>(h, &yt[6 * i..6 * i + 6], k, &mut ot[6 * i..6 * i + 6])
+        }),
+        Kind::Euler => sys.rhs_blocks_each(t, first, yt, scratch, |i, k| {
+            let (yb, ob) = (
+                &yt[i * block..(i + 1) * block],
+                &mut ot[i * block..(i + 1) * block],
+            );
+            for o in 0..split {
+                let v1 = yb[o + split] + h * k[o + split];
+                ob[o + split] = v1;
+                ob[o] = yb[o] + h * v1;
+            }
+        }),
+        _ => {
+            // Verlet as in tile_step: the kick to v½ and the predicted state, then the
+            // drift and the second kick with f at the predicted state.
+            sys.rhs_blocks_each(t, first, yt, scratch, |i, k| {
+                let r = i * block..(i + 1) * block;
+                let (yb, ob, tb) = (&yt[r.clone()], &mut ot[r.clone()], &mut tmp[r]);
+                for o in 0..split {
+                    let v = o + split;
+                    let vh = yb[v] + hh * k[v];
+                    ob[v] = vh;
+                    tb[o] = yb[o] + h * vh;
+                    tb[v] = vh + hh * k[v];
+                }
+            });
+            let tmp = &*tmp;
+            sys.rhs_blocks_each(t + h, first, tmp, scratch, |i, a| {
+                let r = i * block..(i + 1) * block;
+                let (ob, tb) = (&mut ot[r.clone()], &tmp[r]);
+                for o in 0..split {
+                    ob[o] = tb[o];
+                    ob[o + split] = ob[o + split] + hh * a[o + split];
+                }
+            });
+        }
+    }
+}
+
+/// One symplectic Euler block of 2·H numbers: v₁ = v + h a, x₁ = x + h v₁.
+#[inline(always)]
+fn euler_block<T: Real, const H: usize>(h: T, yb: &[T], kb: &[T], ob: &mut [T]) {
+    for o in 0..H {
+        let v1 = yb[o + H] + h * kb[o + H];
+        ob[o + H] = v1;
+        ob[o] = yb[o] + h * v1;
+    }
 }
 
 /// Symplectic Euler on blocks of 2·H numbers (positions then velocities).

@@ -2,6 +2,10 @@
 
 use crate::{Real, State};
 
+/// A map over whole blocks of a state, `(first block, blocks)`, applied to each block on
+/// its own (see [`crate::Stepper::integrate_swap_then`]).
+pub type BlockMap<'a, T> = dyn FnMut(usize, &mut [T]) + 'a;
+
 /// A first-order system dx/dt = f(t, x), evaluated in place.
 ///
 /// Plain closures `FnMut(t, &x, &mut dxdt)` implement it, so most users never name it:
@@ -70,6 +74,32 @@ pub trait System<T: Real, S: State<T>> {
     /// slices of the state). Only called when [`System::is_blockwise`] is true, and must
     /// then agree to the bit with [`System::rhs`] on those blocks.
     fn rhs_blocks(&mut self, _t: T, _first: usize, _x: &[T], _dxdt: &mut [T]) {}
+
+    /// [`System::rhs_blocks`] handed over a block at a time: `each(i, f_i)` receives
+    /// f on the i-th block of `x` as soon as it is computed, so that the caller can use
+    /// it while it is still in registers (the symplectic span engine fuses its update
+    /// into the evaluation this way: one loop over the particles per step, not one per
+    /// force and one per update). The values must be those of `rhs_blocks`, to the bit.
+    /// The default evaluates `rhs_blocks` into `scratch` (at least as long as `x`) and
+    /// then hands over its blocks in turn.
+    fn rhs_blocks_each<G: FnMut(usize, &[T])>(
+        &mut self,
+        t: T,
+        first: usize,
+        x: &[T],
+        scratch: &mut [T],
+        mut each: G,
+    ) where
+        Self: Sized,
+    {
+        let n = x.len();
+        let block = self.second_order_block().unwrap_or(n).max(1);
+        let f = &mut scratch[..n];
+        self.rhs_blocks(t, first, x, f);
+        for (i, b) in f.chunks_exact(block).enumerate() {
+            each(i, b);
+        }
+    }
 
     /// For second-order systems: whether the acceleration depends on the positions (and
     /// t) only, not on the velocities (gravity, N-body, Lennard-Jones; not drag). Velocity

@@ -193,3 +193,101 @@ fn overflow_in_a_tiled_or_velocity_free_step_is_a_typed_error() {
         );
     }
 }
+
+/// Steps one at a time over spans 0 → 0.5 → 1.234 (restarting between), for
+/// comparison with `Stepper::integrate_swap`.
+fn stepwise<F: System<f64, Vec<f64>>>(
+    m: Method,
+    sys: &mut F,
+    y0: &[f64],
+    h: f64,
+) -> (Vec<f64>, Result<(), ode::SolveError>, f64, ode::Stats) {
+    let opts = Options::fixed(h);
+    let mut st = Stepper::with_method(m, sys, 0.0, y0.to_vec(), 0.5, &opts).unwrap();
+    let mut result = Ok(());
+    let mut y = y0.to_vec();
+    for (a, b) in [(0.0, 0.5), (0.5, 1.234)] {
+        st.set_end(b);
+        st.restart(sys, a, &y).unwrap();
+        while !st.finished() {
+            if let Err(e) = st.step(sys) {
+                result = Err(e);
+                break;
+            }
+        }
+        st.take_state(&mut y).unwrap();
+        if result.is_err() {
+            break;
+        }
+    }
+    (y, result, st.t(), st.stats())
+}
+
+/// The same spans through `integrate_swap`.
+fn spanwise<F: System<f64, Vec<f64>>>(
+    m: Method,
+    sys: &mut F,
+    y0: &[f64],
+    h: f64,
+) -> (Vec<f64>, Result<(), ode::SolveError>, f64, ode::Stats) {
+    let opts = Options::fixed(h);
+    let mut st = Stepper::with_method(m, sys, 0.0, y0.to_vec(), 0.5, &opts).unwrap();
+    let mut result = Ok(());
+    let mut y = y0.to_vec();
+    for (a, b) in [(0.0, 0.5), (0.5, 1.234)] {
+        result = st.integrate_swap(sys, a, &mut y, b);
+        if result.is_err() {
+            break;
+        }
+    }
+    (y, result, st.t(), st.stats())
+}
+
+#[test]
+fn whole_spans_in_cache_match_steps_bit_for_bit() {
+    // 700 blocks of 6: five full span tiles of 128 and a partial one; blocks of 4 take
+    // the general kernel; one short tile.
+    for method in ["symplectic-euler", "velocity-verlet", "yoshida4", "rk4"] {
+        let m = Method::by_name(method).unwrap();
+        for (block, blocks) in [(6, 700), (4, 300), (6, 3)] {
+            let y0: Vec<f64> = (0..block * blocks)
+                .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0)
+                .collect();
+            let mut sys = Osc { block, tiled: true };
+            let (a, ra, ta, sa) = stepwise(m, &mut sys, &y0, 0.01);
+            let (b, rb, tb, sb) = spanwise(m, &mut sys, &y0, 0.01);
+            assert!(ra.is_ok() && rb.is_ok());
+            assert_eq!((ta, tb), (1.234, 1.234));
+            assert_eq!(sa.steps, 124, "{method}");
+            assert_eq!(sa.steps, sb.steps, "{method}");
+            assert_eq!(sa.rhs_evals, sb.rhs_evals, "{method}");
+            for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(x.to_bits(), y.to_bits(), "{method}, block {block}: {i}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_span_that_overflows_reports_as_the_steps_do() {
+    for method in ["symplectic-euler", "velocity-verlet"] {
+        let m = Method::by_name(method).unwrap();
+        let mut y0 = vec![0.0; 1200];
+        y0[900] = 1e-300;
+        let mut sys = Blowup(true);
+        let (a, ra, ta, _) = stepwise(m, &mut sys, &y0, 0.01);
+        let (b, rb, tb, _) = spanwise(m, &mut sys, &y0, 0.01);
+        // Fails after some steps of the first or second span, at the same time and
+        // index, leaving the same last finite state.
+        let (ea, eb) = (ra.unwrap_err(), rb.unwrap_err());
+        assert!(
+            matches!(ea, ode::SolveError::NonFiniteState { index, .. } if index >= 900),
+            "{method}: {ea:?}"
+        );
+        assert_eq!(format!("{ea:?}"), format!("{eb:?}"));
+        assert_eq!(ta, tb);
+        assert!(ta > 0.0 && ta < 1.234, "{method}: {ta}");
+        assert!(a.iter().all(|v| v.is_finite()));
+        assert_eq!(a, b);
+    }
+}

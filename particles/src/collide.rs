@@ -184,8 +184,13 @@ impl Collider {
 
     /// [`Collider::respond`] with a given resting-contact speed threshold.
     pub fn respond_with(&self, p: &mut [f64], rest_speed: f64) {
-        let x = [p[0], p[1], p[2]];
-        let g = self.shape.grad(x);
+        let g = self.shape.grad([p[0], p[1], p[2]]);
+        self.respond_along(p, g, rest_speed);
+    }
+
+    /// The response with ∇H at the particle already known.
+    #[inline]
+    fn respond_along(&self, p: &mut [f64], g: [f64; 3], rest_speed: f64) {
         let gl = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt().max(1e-300);
         let n = [g[0] / gl, g[1] / gl, g[2] / gl];
         let v = [p[3], p[4], p[5]];
@@ -224,6 +229,42 @@ impl Collider {
         self.resolve_with(p, self.rest_speed)
     }
 
+    /// [`Collider::resolve_with`] on every particle of a 6N state, calling `hit` with
+    /// the index of each particle hit; returns how many were. A plane (the common ground)
+    /// is tested in a straight loop, with the very H of [`Shape::h`]; other shapes
+    /// particle by particle.
+    pub fn resolve_all(
+        &self,
+        state: &mut [f64],
+        rest_speed: f64,
+        mut hit: impl FnMut(usize),
+    ) -> usize {
+        let mut hits = 0;
+        let particles = state.chunks_exact_mut(6).enumerate();
+        match &self.shape {
+            Shape::Plane { point, normal } => {
+                let (q, n) = (*point, *normal);
+                for (i, p) in particles {
+                    let h = (p[0] - q[0]) * n[0] + (p[1] - q[1]) * n[1] + (p[2] - q[2]) * n[2];
+                    if h < 0.0 {
+                        self.project_and_respond(p, h, n, rest_speed);
+                        hits += 1;
+                        hit(i);
+                    }
+                }
+            }
+            _ => {
+                for (i, p) in particles {
+                    if self.resolve_with(p, rest_speed) {
+                        hits += 1;
+                        hit(i);
+                    }
+                }
+            }
+        }
+        hits
+    }
+
     /// [`Collider::resolve`] with a given resting-contact speed threshold.
     #[inline]
     pub fn resolve_with(&self, p: &mut [f64], rest_speed: f64) -> bool {
@@ -232,12 +273,22 @@ impl Collider {
         if h >= 0.0 {
             return false;
         }
-        let g = self.shape.grad(x);
+        self.project_and_respond(p, h, self.shape.grad(x), rest_speed);
+        true
+    }
+
+    /// Moves a particle with H = h < 0 and gradient g there back to the surface, then
+    /// responds (with the gradient at the new position).
+    #[inline]
+    fn project_and_respond(&self, p: &mut [f64], h: f64, g: [f64; 3], rest_speed: f64) {
         let g2 = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).max(1e-300);
         for k in 0..3 {
             p[k] -= h * g[k] / g2;
         }
-        self.respond_with(p, rest_speed);
-        true
+        match self.shape {
+            // A plane's gradient is the same everywhere.
+            Shape::Plane { normal, .. } => self.respond_along(p, normal, rest_speed),
+            _ => self.respond_with(p, rest_speed),
+        }
     }
 }

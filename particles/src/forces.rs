@@ -135,11 +135,154 @@ fn add_own<F: Force + ?Sized>(force: &F, first: usize, x: &[f64], mass: &Mass, f
 }
 
 /// Adds a closed-form force to the accumulators of the particles `first..`.
-fn add_closed(c: &Closed, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-    for (i, (f, p)) in f.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
-        let a = c.force(mass.of(first + i), p);
-        for k in 0..3 {
-            f[k] += a[k];
+///
+/// The kind of force and of mass are matched once, outside the particle loop, so that
+/// each arm is a straight loop the compiler can vectorise.
+pub(crate) fn add_closed(c: &Closed, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+    match mass {
+        Mass::Uniform(m) => add_closed_with(c, x, f, |_| *m),
+        Mass::PerParticle(v) => add_closed_with(c, x, f, |i| v[first + i]),
+    }
+}
+
+#[inline(always)]
+fn add_closed_with(c: &Closed, x: &[f64], f: &mut [f64], mass: impl Fn(usize) -> f64) {
+    #[inline(always)]
+    fn each(c: &Closed, x: &[f64], f: &mut [f64], mass: impl Fn(usize) -> f64) {
+        for (i, (f, p)) in f.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
+            let a = c.force(mass(i), p);
+            for k in 0..3 {
+                f[k] += a[k];
+            }
+        }
+    }
+    // Every arm is the same loop: inside each, `c.force` is inlined with its variant
+    // known, so its own match folds away.
+    match c {
+        Closed::Gravity(_) => each(c, x, f, mass),
+        Closed::Drag(_) => each(c, x, f, mass),
+        Closed::QuadraticDrag(_) => each(c, x, f, mass),
+        Closed::Wind { .. } => each(c, x, f, mass),
+        Closed::Attractor { .. } => each(c, x, f, mass),
+        Closed::Vortex { .. } => each(c, x, f, mass),
+    }
+}
+
+/// The accelerations f/m of the particles `first..` held in `x` when every force has
+/// a closed form, into `acc` (3 per particle): force by force over the particles, the
+/// first force writing the accumulators and the last one adding its part and dividing
+/// by mass (a pass per force, each a straight loop; no clearing pass). The sums are
+/// those of the accumulator path, 0 + f₁ + f₂ + … in force order, then times 1/m, so
+/// the two give the same bits.
+#[inline(always)]
+pub(crate) fn closed_accel(
+    forces: &[Closed],
+    first: usize,
+    x: &[f64],
+    mass: &Mass,
+    acc: &mut [f64],
+) {
+    match mass {
+        Mass::Uniform(m) => {
+            let inv = 1.0 / m;
+            closed_passes(forces, x, acc, |_| *m, |_| inv)
+        }
+        Mass::PerParticle(v) => {
+            let v = &v[first..];
+            closed_passes(forces, x, acc, |i| v[i], |i| 1.0 / v[i])
+        }
+    }
+}
+
+#[inline(always)]
+fn closed_passes(
+    forces: &[Closed],
+    x: &[f64],
+    acc: &mut [f64],
+    mass: impl Fn(usize) -> f64,
+    inv: impl Fn(usize) -> f64,
+) {
+    if forces.is_empty() {
+        // No force: the zero accumulators divided by mass, as the accumulator path.
+        for (i, a) in acc.chunks_exact_mut(3).enumerate() {
+            a.fill(0.0 * inv(i));
+        }
+        return;
+    }
+    let last = forces.len() - 1;
+    for (j, c) in forces.iter().enumerate() {
+        match (j == 0, j == last) {
+            (true, true) => closed_pass::<true, true>(c, x, acc, &mass, &inv),
+            (true, false) => closed_pass::<true, false>(c, x, acc, &mass, &inv),
+            (false, true) => closed_pass::<false, true>(c, x, acc, &mass, &inv),
+            (false, false) => closed_pass::<false, false>(c, x, acc, &mass, &inv),
+        }
+    }
+}
+
+/// One force's pass; FIRST: the accumulators start from 0; LAST: the sums are divided
+/// by mass.
+#[inline(always)]
+fn closed_pass<const FIRST: bool, const LAST: bool>(
+    c: &Closed,
+    x: &[f64],
+    acc: &mut [f64],
+    mass: &impl Fn(usize) -> f64,
+    inv: &impl Fn(usize) -> f64,
+) {
+    #[inline(always)]
+    fn each<const FIRST: bool, const LAST: bool>(
+        c: &Closed,
+        x: &[f64],
+        acc: &mut [f64],
+        mass: &impl Fn(usize) -> f64,
+        inv: &impl Fn(usize) -> f64,
+    ) {
+        for (i, (a, p)) in acc.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
+            let f = c.force(mass(i), p);
+            let mut s = [0.0; 3];
+            for k in 0..3 {
+                // 0 + f, not f: the same signed zeros as accumulators cleared to 0.
+                s[k] = if FIRST { 0.0 + f[k] } else { a[k] + f[k] };
+            }
+            if LAST {
+                let inv = inv(i);
+                for k in 0..3 {
+                    a[k] = s[k] * inv;
+                }
+            } else {
+                a.copy_from_slice(&s);
+            }
+        }
+    }
+    // Every arm is the same loop on a copy of the force built in the arm, so that its
+    // variant is a compile-time fact there: `force` inlines and its match folds away.
+    match *c {
+        Closed::Gravity(g) => each::<FIRST, LAST>(&Closed::Gravity(g), x, acc, mass, inv),
+        Closed::Drag(k) => each::<FIRST, LAST>(&Closed::Drag(k), x, acc, mass, inv),
+        Closed::QuadraticDrag(k) => {
+            each::<FIRST, LAST>(&Closed::QuadraticDrag(k), x, acc, mass, inv)
+        }
+        Closed::Wind { velocity, k } => {
+            each::<FIRST, LAST>(&Closed::Wind { velocity, k }, x, acc, mass, inv)
+        }
+        Closed::Attractor {
+            center,
+            strength,
+            softening2,
+        } => each::<FIRST, LAST>(
+            &Closed::Attractor {
+                center,
+                strength,
+                softening2,
+            },
+            x,
+            acc,
+            mass,
+            inv,
+        ),
+        Closed::Vortex { axis, strength } => {
+            each::<FIRST, LAST>(&Closed::Vortex { axis, strength }, x, acc, mass, inv)
         }
     }
 }

@@ -384,28 +384,29 @@ impl Deriv<'_> {
     /// [`Deriv::eval`] before pinned particles are held still.
     fn eval_free(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
         if let Some(closed) = self.closed {
-            // Every force in closed form: one pass, no accumulators. The sums are taken
-            // in the accumulator path's order, so both give the same bits.
-            let one = |d: &mut [f64], p: &[f64], m: f64| {
-                let mut f = [0.0; 3];
-                for c in closed {
-                    let a = c.force(m, p);
-                    for k in 0..3 {
-                        f[k] += a[k];
-                    }
+            // Every force in closed form: a chunk of particles at a time, force by force
+            // through accumulators on the stack (each force one straight loop); the chunk
+            // never leaves L1. The same sums in the same order as the accumulator path
+            // below, so both give the same bits.
+            const CHUNK: usize = 64;
+            let mut acc = [0.0f64; 3 * CHUNK];
+            for (c, (xc, dc)) in x
+                .chunks(6 * CHUNK)
+                .zip(dx.chunks_mut(6 * CHUNK))
+                .enumerate()
+            {
+                let m = xc.len() / 6;
+                let f0 = first + c * CHUNK;
+                let a = &mut acc[..3 * m];
+                forces::closed_accel(closed, f0, xc, self.mass, a);
+                for ((d, p), a) in dc
+                    .chunks_exact_mut(6)
+                    .zip(xc.chunks_exact(6))
+                    .zip(a.chunks_exact(3))
+                {
+                    d[..3].copy_from_slice(&p[3..]);
+                    d[3..].copy_from_slice(a);
                 }
-                let inv = 1.0 / m;
-                for k in 0..3 {
-                    d[k] = p[3 + k];
-                    d[3 + k] = f[k] * inv;
-                }
-            };
-            let blocks = dx.chunks_exact_mut(6).zip(x.chunks_exact(6));
-            match self.mass {
-                Mass::Uniform(m) => blocks.for_each(|(d, p)| one(d, p, *m)),
-                Mass::PerParticle(v) => blocks
-                    .zip(&v[first..])
-                    .for_each(|((d, p), m)| one(d, p, *m)),
             }
             return;
         }
@@ -419,24 +420,31 @@ impl Deriv<'_> {
         for f in self.forces.iter_mut() {
             f.add(t, first, x, self.mass, acc);
         }
-        let fill = |dx: &mut [f64], x: &[f64], a: &[f64], inv: f64| {
-            for k in 0..3 {
-                dx[k] = x[3 + k];
-                dx[3 + k] = a[k] * inv;
+        divide_by_mass(dx, x, acc, self.mass, first);
+    }
+}
+
+/// dx = [v, f/m] per particle from the states `x` and the summed forces `acc` of the
+/// particles `first..`.
+#[inline]
+fn divide_by_mass(dx: &mut [f64], x: &[f64], acc: &[f64], mass: &Mass, first: usize) {
+    let fill = |dx: &mut [f64], x: &[f64], a: &[f64], inv: f64| {
+        for k in 0..3 {
+            dx[k] = x[3 + k];
+            dx[3 + k] = a[k] * inv;
+        }
+    };
+    let blocks = dx.chunks_exact_mut(6).zip(x.chunks_exact(6));
+    match mass {
+        Mass::Uniform(m) => {
+            let inv = 1.0 / m;
+            for ((d, x), a) in blocks.zip(acc.chunks_exact(3)) {
+                fill(d, x, a, inv);
             }
-        };
-        let blocks = dx.chunks_exact_mut(6).zip(x.chunks_exact(6));
-        match self.mass {
-            Mass::Uniform(m) => {
-                let inv = 1.0 / m;
-                for ((d, x), a) in blocks.zip(acc.chunks_exact(3)) {
-                    fill(d, x, a, inv);
-                }
-            }
-            Mass::PerParticle(v) => {
-                for (((d, x), a), m) in blocks.zip(acc.chunks_exact(3)).zip(&v[first..]) {
-                    fill(d, x, a, 1.0 / m);
-                }
+        }
+        Mass::PerParticle(v) => {
+            for (((d, x), a), m) in blocks.zip(acc.chunks_exact(3)).zip(&v[first..]) {
+                fill(d, x, a, 1.0 / m);
             }
         }
     }
@@ -455,6 +463,52 @@ impl System<f64, Vec<f64>> for Deriv<'_> {
     fn rhs_blocks(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
         self.eval(t, first, x, dx);
     }
+    fn rhs_blocks_each<G: FnMut(usize, &[f64])>(
+        &mut self,
+        t: f64,
+        first: usize,
+        x: &[f64],
+        scratch: &mut [f64],
+        mut each: G,
+    ) {
+        let Some(closed) = self.closed else {
+            self.eval(t, first, x, &mut scratch[..x.len()]);
+            scratch[..x.len()]
+                .chunks_exact(6)
+                .enumerate()
+                .for_each(|(i, d)| each(i, d));
+            return;
+        };
+        // Every force in closed form: a chunk at a time, the accelerations of the chunk
+        // summed force by force (`forces::closed_accel`), then each particle's
+        // derivative handed straight to `each`, which fuses its update into this loop.
+        const CHUNK: usize = 64;
+        let mut acc = [0.0f64; 3 * CHUNK];
+        let pinned = self.pinned.as_deref();
+        for (c, xc) in x.chunks(6 * CHUNK).enumerate() {
+            let m = xc.len() / 6;
+            let (f0, i0) = (first + c * CHUNK, c * CHUNK);
+            let a = &mut acc[..3 * m];
+            forces::closed_accel(closed, f0, xc, self.mass, a);
+            if let Some(pin) = pinned {
+                for (i, ai) in a.chunks_exact_mut(3).enumerate() {
+                    if pin[f0 + i] {
+                        ai.fill(0.0);
+                    }
+                }
+            }
+            for (i, (ai, p)) in a.chunks_exact(3).zip(xc.chunks_exact(6)).enumerate() {
+                // A pinned particle's velocity is 0 (set when pinned) and stays so.
+                let v = if pinned.is_some_and(|pin| pin[f0 + i]) {
+                    [0.0; 3]
+                } else {
+                    [p[3], p[4], p[5]]
+                };
+                each(i0 + i, &[v[0], v[1], v[2], ai[0], ai[1], ai[2]]);
+            }
+        }
+    }
+
     fn acceleration_ignores_velocity(&self) -> bool {
         self.forces.iter().all(|f| !f.uses_velocity())
     }
@@ -661,8 +715,13 @@ impl Simulation {
     /// Integrates from t0 to t1 with the kept stepper (made on first use, or anew when
     /// births or deaths changed the particle count). The state moves into the stepper
     /// and back without a copy. On failure the state is the last finite one reached and
-    /// `t` its time.
-    fn integrate(&mut self, t0: f64, t1: f64) -> Result<(), SolveError> {
+    /// `t` its time. `post` is handed to [`Stepper::integrate_swap_then`].
+    fn integrate(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        post: Option<&mut ode::BlockMap<'_, f64>>,
+    ) -> Result<(), SolveError> {
         let ParticleSystem {
             forces,
             closed,
@@ -680,11 +739,7 @@ impl Simulation {
             acc,
         };
         let st = match &mut self.stepper {
-            Some(st) if st.y().len() == state.len() => {
-                st.set_end(t1);
-                st.restart_swap(&mut deriv, t0, state)?;
-                st
-            }
+            Some(st) if st.y().len() == state.len() => st,
             slot => slot.insert(Stepper::with_method(
                 self.method,
                 &mut deriv,
@@ -694,16 +749,26 @@ impl Simulation {
                 &self.opts,
             )?),
         };
-        let mut result = Ok(());
-        while !st.finished() {
-            if let Err(e) = st.step(&mut deriv) {
-                result = Err(e);
-                break;
+        let result = st.integrate_swap_then(&mut deriv, t0, state, t1, post);
+        self.t = st.t();
+        result
+    }
+
+    /// Per collider, the normal speed below which a bounce is resting contact: a
+    /// particle resting on a surface gains about |g_n|·dt of normal speed per interval,
+    /// so a bounce slower than twice that is not a bounce.
+    fn rest_speeds(&self, dt: f64) -> Vec<f64> {
+        let mut a = [0.0; 3];
+        for f in &self.sys.forces {
+            if let Some(g) = f.uniform_acceleration() {
+                (0..3).for_each(|k| a[k] += g[k]);
             }
         }
-        self.t = st.t();
-        st.take_state(state)?;
-        result
+        let amag = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        self.colliders
+            .iter()
+            .map(|c| c.rest_speed.max(2.0 * amag * dt.abs()))
+            .collect()
     }
 
     /// Integrates over `dt` (one frame). A non-finite state ends with a typed error; the
@@ -716,8 +781,8 @@ impl Simulation {
         let t0 = self.t;
         let t1 = t0 + dt;
         let exact = self.contacts == Contacts::Exact && !self.colliders.is_empty();
-        if !exact {
-            self.integrate(t0, t1)?;
+        if !exact && self.colliders.is_empty() {
+            self.integrate(t0, t1, None)?;
         }
         if exact {
             let y0 = self.sys.state.clone();
@@ -791,30 +856,31 @@ impl Simulation {
                 self.sys.retain(|_, i| killed.binary_search(&i).is_err());
             }
         }
-        if self.contacts == Contacts::Projection && !self.colliders.is_empty() {
-            self.passes.collision += 1;
-            // A particle resting on a surface gains about |g_n|·dt of normal speed per
-            // interval: a bounce slower than twice that is resting contact, not a bounce.
-            let mut a = [0.0; 3];
-            for f in &self.sys.forces {
-                if let Some(g) = f.uniform_acceleration() {
-                    (0..3).for_each(|k| a[k] += g[k]);
-                }
-            }
-            let amag = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-            let mut killed: Vec<usize> = Vec::new();
-            for c in &self.colliders {
-                let rest = c.rest_speed.max(2.0 * amag * dt.abs());
-                for i in 0..self.sys.len() {
-                    if c.resolve_with(&mut self.sys.state[6 * i..6 * i + 6], rest) {
-                        self.hits += 1;
-                        if c.on_hit == collide::OnHit::Kill {
-                            killed.push(i);
+        if !exact && !self.colliders.is_empty() {
+            // Projection contacts, applied to the end state of the interval a tile at a
+            // time as the integration hands the tiles over (see `collide_pass`).
+            let rest = self.rest_speeds(dt);
+            let cols = std::mem::take(&mut self.colliders);
+            let (mut hits, mut killed) = (0, Vec::new());
+            let mut pass = |first: usize, tile: &mut [f64]| {
+                for (c, &rest) in cols.iter().zip(&rest) {
+                    let kill = c.on_hit == collide::OnHit::Kill;
+                    hits += c.resolve_all(tile, rest, |i| {
+                        if kill {
+                            killed.push(first + i);
                         }
-                    }
+                    });
                 }
-            }
+            };
+            let r = self.integrate(t0, t1, Some(&mut pass));
+            self.colliders = cols;
+            r?;
+            self.passes.collision += 1;
+            self.hits += hits;
             if !killed.is_empty() {
+                // Several colliders, or tiles, may list a particle out of order or twice.
+                killed.sort_unstable();
+                killed.dedup();
                 self.sys.retain(|_, i| killed.binary_search(&i).is_err());
             }
         }
