@@ -99,7 +99,9 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             co,
             ytmp: y0.zeros_like(),
             ynew: y0.zeros_like(),
-            yprev: y0.clone(),
+            // Read only after a step has swapped the old state in; zeros are pages the
+            // system need not touch (large states allocate lazily).
+            yprev: y0.zeros_like(),
             k: Vec::new(),
             y: y0,
             t: t0,
@@ -331,10 +333,10 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         }
         std::mem::swap(y, &mut self.ynew);
         let k = self.schedule.len();
-        let (t_last, _, _) = self.schedule[k - 1];
+        // No dense output is kept over the span: the stepper stands at its end.
         self.t = self.tend;
-        self.tprev = t_last;
-        self.hlast = self.t - t_last;
+        self.tprev = self.t;
+        self.hlast = T::zero();
         self.stats.steps += k;
         self.stats.accepted += k;
         // As the restart and the steps would have counted them.

@@ -56,4 +56,4 @@ pub use solve::{
 };
 pub use state::State;
 pub use stats::Stats;
-pub use system::{BlockMap, System};
+pub use system::{BlockMap, BlockSink, System};

@@ -70,7 +70,7 @@ pub const YOSHIDA4: SymplecticScheme = SymplecticScheme {
 /// Every symplectic scheme, in listing order.
 pub const ALL: &[&SymplecticScheme] = &[&SYMPLECTIC_EULER, &VELOCITY_VERLET, &YOSHIDA4];
 
-use crate::{Real, State, System};
+use crate::{BlockSink, Real, State, System};
 
 /// Where positions and velocities sit: the state is a sequence of blocks of `block`
 /// numbers, positions in the first half of each block and velocities in the second
@@ -388,15 +388,10 @@ pub(crate) fn advance_tiled<T: Real, S: State<T>, F: System<T, S>>(
             );
             std::mem::swap(&mut cur, &mut next);
         }
-        // f at the end only for its check, fused: v·0 sums stay 0 unless some value is
-        // not finite.
-        let mut zero = T::zero();
-        sys.rhs_blocks_each(t_end, first, ot, scratch, |_, d| {
-            for &v in d {
-                zero = zero + v * T::zero();
-            }
-        });
-        if !zero.is_finite() || !all_finite(ot) {
+        // f at the end only for its check, fused with the evaluation.
+        let mut check = FiniteSink { zero: T::zero() };
+        sys.rhs_blocks_each(t_end, first, ot, scratch, &mut check);
+        if !check.all_finite() || !all_finite(ot) {
             return false;
         }
         if let Some(post) = post.as_mut() {
@@ -422,47 +417,156 @@ fn span_step<T: Real, S: State<T>, F: System<T, S>>(
     tmp: &mut [T],
     scratch: &mut [T],
 ) {
-    let split = block / 2;
     let hh = h / (T::one() + T::one());
     match kind {
-        Kind::Euler if block == 6 => sys.rhs_blocks_each(t, first, yt, scratch, |i, k| {
-            euler_block::<T, 3>(h, &yt[6 * i..6 * i + 6], k, &mut ot[6 * i..6 * i + 6])
-        }),
-        Kind::Euler => sys.rhs_blocks_each(t, first, yt, scratch, |i, k| {
-            let (yb, ob) = (
-                &yt[i * block..(i + 1) * block],
-                &mut ot[i * block..(i + 1) * block],
-            );
-            for o in 0..split {
-                let v1 = yb[o + split] + h * k[o + split];
-                ob[o + split] = v1;
-                ob[o] = yb[o] + h * v1;
-            }
-        }),
+        Kind::Euler if block == 6 => {
+            let sink = EulerSink::<T, 3> { h, y: yt, out: ot };
+            sys.rhs_blocks_each(t, first, yt, scratch, sink)
+        }
+        Kind::Euler => {
+            let sink = EulerDyn {
+                h,
+                block,
+                y: yt,
+                out: ot,
+            };
+            sys.rhs_blocks_each(t, first, yt, scratch, sink)
+        }
         _ => {
             // Verlet as in tile_step: the kick to v½ and the predicted state, then the
             // drift and the second kick with f at the predicted state.
-            sys.rhs_blocks_each(t, first, yt, scratch, |i, k| {
-                let r = i * block..(i + 1) * block;
-                let (yb, ob, tb) = (&yt[r.clone()], &mut ot[r.clone()], &mut tmp[r]);
-                for o in 0..split {
-                    let v = o + split;
-                    let vh = yb[v] + hh * k[v];
-                    ob[v] = vh;
-                    tb[o] = yb[o] + h * vh;
-                    tb[v] = vh + hh * k[v];
-                }
-            });
+            let sink = VerletKick {
+                h,
+                hh,
+                block,
+                y: yt,
+                out: &mut *ot,
+                tmp: &mut *tmp,
+            };
+            sys.rhs_blocks_each(t, first, yt, scratch, sink);
             let tmp = &*tmp;
-            sys.rhs_blocks_each(t + h, first, tmp, scratch, |i, a| {
-                let r = i * block..(i + 1) * block;
-                let (ob, tb) = (&mut ot[r.clone()], &tmp[r]);
-                for o in 0..split {
-                    ob[o] = tb[o];
-                    ob[o + split] = ob[o + split] + hh * a[o + split];
-                }
-            });
+            let sink = VerletDrift {
+                hh,
+                block,
+                tmp,
+                out: ot,
+            };
+            sys.rhs_blocks_each(t + h, first, tmp, scratch, sink);
         }
+    }
+}
+
+/// Symplectic Euler on particle-like blocks of 2·H numbers, as f arrives.
+struct EulerSink<'a, T, const H: usize> {
+    h: T,
+    y: &'a [T],
+    out: &'a mut [T],
+}
+
+impl<T: Real, const H: usize> BlockSink<T> for EulerSink<'_, T, H> {
+    #[inline(always)]
+    fn put(&mut self, i: usize, k: &[T]) {
+        let r = 2 * H * i..2 * H * (i + 1);
+        euler_block::<T, H>(self.h, &self.y[r.clone()], k, &mut self.out[r]);
+    }
+}
+
+/// Symplectic Euler on blocks of a size known at run time.
+struct EulerDyn<'a, T> {
+    h: T,
+    block: usize,
+    y: &'a [T],
+    out: &'a mut [T],
+}
+
+impl<T: Real> BlockSink<T> for EulerDyn<'_, T> {
+    #[inline(always)]
+    fn put(&mut self, i: usize, k: &[T]) {
+        let (b, split) = (self.block, self.block / 2);
+        let (yb, ob) = (
+            &self.y[i * b..(i + 1) * b],
+            &mut self.out[i * b..(i + 1) * b],
+        );
+        for o in 0..split {
+            let v1 = yb[o + split] + self.h * k[o + split];
+            ob[o + split] = v1;
+            ob[o] = yb[o] + self.h * v1;
+        }
+    }
+}
+
+/// Verlet's first half: v½ into `out`, the predicted state [x₁, v½ + (h/2)a₀] into `tmp`.
+struct VerletKick<'a, T> {
+    h: T,
+    hh: T,
+    block: usize,
+    y: &'a [T],
+    out: &'a mut [T],
+    tmp: &'a mut [T],
+}
+
+impl<T: Real> BlockSink<T> for VerletKick<'_, T> {
+    #[inline(always)]
+    fn put(&mut self, i: usize, k: &[T]) {
+        let (b, split) = (self.block, self.block / 2);
+        let r = i * b..(i + 1) * b;
+        let (yb, ob, tb) = (
+            &self.y[r.clone()],
+            &mut self.out[r.clone()],
+            &mut self.tmp[r],
+        );
+        for o in 0..split {
+            let v = o + split;
+            let vh = yb[v] + self.hh * k[v];
+            ob[v] = vh;
+            tb[o] = yb[o] + self.h * vh;
+            tb[v] = vh + self.hh * k[v];
+        }
+    }
+}
+
+/// Verlet's second half: the drift from `tmp` and the kick with f there.
+struct VerletDrift<'a, T> {
+    hh: T,
+    block: usize,
+    tmp: &'a [T],
+    out: &'a mut [T],
+}
+
+impl<T: Real> BlockSink<T> for VerletDrift<'_, T> {
+    #[inline(always)]
+    fn put(&mut self, i: usize, a: &[T]) {
+        let (b, split) = (self.block, self.block / 2);
+        let r = i * b..(i + 1) * b;
+        let (ob, tb) = (&mut self.out[r.clone()], &self.tmp[r]);
+        for o in 0..split {
+            ob[o] = tb[o];
+            ob[o + split] = ob[o + split] + self.hh * a[o + split];
+        }
+    }
+}
+
+/// Adds v·0 over every f it is given: the total stays 0 exactly when every value was
+/// finite. A block's products are summed among themselves first, so that one addition
+/// per block waits on the last.
+struct FiniteSink<T> {
+    zero: T,
+}
+
+impl<T: Real> BlockSink<T> for &mut FiniteSink<T> {
+    #[inline(always)]
+    fn put(&mut self, _i: usize, d: &[T]) {
+        let mut z = [T::zero(); 2];
+        for (k, &v) in d.iter().enumerate() {
+            z[k & 1] = z[k & 1] + v * T::zero();
+        }
+        self.zero = self.zero + (z[0] + z[1]);
+    }
+}
+
+impl<T: Real> FiniteSink<T> {
+    fn all_finite(&self) -> bool {
+        self.zero.is_finite()
     }
 }
 

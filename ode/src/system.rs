@@ -6,6 +6,22 @@ use crate::{Real, State};
 /// its own (see [`crate::Stepper::integrate_swap_then`]).
 pub type BlockMap<'a, T> = dyn FnMut(usize, &mut [T]) + 'a;
 
+/// Receives f a block at a time from [`System::rhs_blocks_each`]: `put(i, f_i)` for the
+/// i-th block. Closures `FnMut(usize, &[T])` are sinks; the engines' own sinks are
+/// types whose `put` is always inlined, so that an evaluation calling it from several
+/// places still compiles to one loop with the update inside.
+pub trait BlockSink<T> {
+    /// Takes f on the i-th block.
+    fn put(&mut self, i: usize, f: &[T]);
+}
+
+impl<T, G: FnMut(usize, &[T])> BlockSink<T> for G {
+    #[inline(always)]
+    fn put(&mut self, i: usize, f: &[T]) {
+        self(i, f)
+    }
+}
+
 /// A first-order system dx/dt = f(t, x), evaluated in place.
 ///
 /// Plain closures `FnMut(t, &x, &mut dxdt)` implement it, so most users never name it:
@@ -75,14 +91,14 @@ pub trait System<T: Real, S: State<T>> {
     /// then agree to the bit with [`System::rhs`] on those blocks.
     fn rhs_blocks(&mut self, _t: T, _first: usize, _x: &[T], _dxdt: &mut [T]) {}
 
-    /// [`System::rhs_blocks`] handed over a block at a time: `each(i, f_i)` receives
+    /// [`System::rhs_blocks`] handed over a block at a time: `each.put(i, f_i)` receives
     /// f on the i-th block of `x` as soon as it is computed, so that the caller can use
     /// it while it is still in registers (the symplectic span engine fuses its update
     /// into the evaluation this way: one loop over the particles per step, not one per
     /// force and one per update). The values must be those of `rhs_blocks`, to the bit.
     /// The default evaluates `rhs_blocks` into `scratch` (at least as long as `x`) and
     /// then hands over its blocks in turn.
-    fn rhs_blocks_each<G: FnMut(usize, &[T])>(
+    fn rhs_blocks_each<G: BlockSink<T>>(
         &mut self,
         t: T,
         first: usize,
@@ -97,7 +113,7 @@ pub trait System<T: Real, S: State<T>> {
         let f = &mut scratch[..n];
         self.rhs_blocks(t, first, x, f);
         for (i, b) in f.chunks_exact(block).enumerate() {
-            each(i, b);
+            each.put(i, b);
         }
     }
 

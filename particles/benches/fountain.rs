@@ -90,23 +90,36 @@ fn main() {
     let steps = (n * SUB * frames) as f64;
     let mut best_sim = f64::INFINITY;
     let mut best_fused = f64::INFINITY;
-    let (mut ys, mut yf) = (0.0, 0.0);
+    let (mut diff, mut hits) = (0.0, 0.0);
+    let mut first_frame = f64::INFINITY;
     for _ in 0..reps {
+        // Steady state, after one warm-up frame on each side: the simulation's first
+        // frame makes its integrator (buffers of the state's size, whose pages the
+        // system maps on first touch), which is timed on its own.
         let mut sim = simulation(n);
+        let t = Instant::now();
+        sim.frame(1.0 / FPS).expect("finite");
+        first_frame = first_frame.min(t.elapsed().as_secs_f64());
         let t = Instant::now();
         for _ in 0..frames {
             sim.frame(1.0 / FPS).expect("finite");
         }
         best_sim = best_sim.min(t.elapsed().as_secs_f64());
-        ys = sim.system().state()[1];
+        let ys = sim.system().state().to_vec();
+        hits = sim.hits() as f64 / (frames + 1) as f64;
         let mut st = initial(n);
+        fused(&mut st, 1);
         let t = Instant::now();
         fused(&mut st, frames);
         best_fused = best_fused.min(t.elapsed().as_secs_f64());
-        yf = st[1];
+        diff = ys
+            .iter()
+            .zip(&st)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
     }
     let (rs, rf) = (steps / best_sim, steps / best_fused);
-    println!("fountain-like scene, N = {n}, {frames} frames x {SUB} substeps, best of {reps}");
+    println!("fountain-like scene, N = {n}, {frames} frames x {SUB} substeps after one warm-up frame, best of {reps}");
     println!(
         "  particles::Simulation  {:>8.2} M particle-steps/s  ({best_sim:.3} s)",
         rs / 1e6
@@ -116,10 +129,17 @@ fn main() {
         "  ratio (time) Simulation / fused: {:.2}",
         best_sim / best_fused
     );
-    // Both did the same arithmetic: the states agree (up to the frame-level contact).
-    println!("  check: y0 = {ys:.9} (Simulation) vs {yf:.9} (fused)");
+    println!(
+        "  Simulation's first frame (integrator set-up included): {:.1} ms, a steady frame {:.1} ms",
+        first_frame * 1e3,
+        best_sim / frames as f64 * 1e3
+    );
+    // Both did the same arithmetic, so they reach the same state.
+    println!(
+        "  check: max |Simulation - fused| over the state = {diff:e}; {hits:.0} ground hits a frame"
+    );
     let json = format!(
-        "{{\"n\":{n},\"frames\":{frames},\"substeps\":{SUB},\"simulation_steps_per_s\":{rs},\"fused_steps_per_s\":{rf},\"ratio\":{}}}\n",
+        "{{\"n\":{n},\"frames\":{frames},\"substeps\":{SUB},\"simulation_steps_per_s\":{rs},\"fused_steps_per_s\":{rf},\"ratio\":{},\"first_frame_s\":{first_frame}}}\n",
         best_sim / best_fused
     );
     let _ = std::fs::create_dir_all("../target");

@@ -129,6 +129,13 @@ impl Shape {
     }
 }
 
+/// g / |g| (with |g| at least 1e-300), the normal the response uses.
+#[inline]
+fn unit(g: [f64; 3]) -> [f64; 3] {
+    let gl = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt().max(1e-300);
+    [g[0] / gl, g[1] / gl, g[2] / gl]
+}
+
 /// What a hit does to the particle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OnHit {
@@ -191,8 +198,12 @@ impl Collider {
     /// The response with ∇H at the particle already known.
     #[inline]
     fn respond_along(&self, p: &mut [f64], g: [f64; 3], rest_speed: f64) {
-        let gl = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt().max(1e-300);
-        let n = [g[0] / gl, g[1] / gl, g[2] / gl];
+        self.respond_unit(p, unit(g), rest_speed);
+    }
+
+    /// The response along the unit normal n (from [`unit`]).
+    #[inline]
+    fn respond_unit(&self, p: &mut [f64], n: [f64; 3], rest_speed: f64) {
         let v = [p[3], p[4], p[5]];
         let vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
         if vn >= 0.0 {
@@ -212,11 +223,15 @@ impl Collider {
         };
         // Coulomb friction: the tangential speed drops by at most μ times the normal
         // impulse per unit mass, never below zero.
-        let st = (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]).sqrt();
-        let scale = if self.on_hit == OnHit::Stick || st == 0.0 {
+        let st2 = vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2];
+        let scale = if self.on_hit == OnHit::Stick || st2 == 0.0 {
             0.0
+        } else if self.friction == 0.0 {
+            // What the formula below gives without friction (1 − 0/st), without its
+            // square root and division.
+            1.0
         } else {
-            (1.0 - self.friction * (new_vn - vn) / st).max(0.0)
+            (1.0 - self.friction * (new_vn - vn) / st2.sqrt()).max(0.0)
         };
         for k in 0..3 {
             p[3 + k] = scale * vt[k] + new_vn * n[k];
@@ -243,11 +258,20 @@ impl Collider {
         let particles = state.chunks_exact_mut(6).enumerate();
         match &self.shape {
             Shape::Plane { point, normal } => {
+                // The projection and response of `project_and_respond`, with what
+                // depends on the normal only worked out once.
                 let (q, n) = (*point, *normal);
+                let g2 = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).max(1e-300);
+                let nu = unit(n);
                 for (i, p) in particles {
                     let h = (p[0] - q[0]) * n[0] + (p[1] - q[1]) * n[1] + (p[2] - q[2]) * n[2];
                     if h < 0.0 {
-                        self.project_and_respond(p, h, n, rest_speed);
+                        for k in 0..3 {
+                            // x/1 is x: no division for a unit normal.
+                            let d = h * n[k];
+                            p[k] -= if g2 == 1.0 { d } else { d / g2 };
+                        }
+                        self.respond_unit(p, nu, rest_speed);
                         hits += 1;
                         hit(i);
                     }

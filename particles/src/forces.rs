@@ -2,6 +2,7 @@
 //! lecture's "clear, let each force add, divide by mass".
 
 use crate::Mass;
+use ode::BlockSink;
 
 /// A force acting on the particles.
 pub trait Force: Send {
@@ -168,123 +169,199 @@ fn add_closed_with(c: &Closed, x: &[f64], f: &mut [f64], mass: impl Fn(usize) ->
     }
 }
 
-/// The accelerations f/m of the particles `first..` held in `x` when every force has
-/// a closed form, into `acc` (3 per particle): force by force over the particles, the
-/// first force writing the accumulators and the last one adding its part and dividing
-/// by mass (a pass per force, each a straight loop; no clearing pass). The sums are
-/// those of the accumulator path, 0 + f₁ + f₂ + … in force order, then times 1/m, so
-/// the two give the same bits.
-#[inline(always)]
-pub(crate) fn closed_accel(
+/// The derivative [v, f/m] of the particles `first..` held in `x` when every force has
+/// a closed form, handed to `sink` particle by particle (`put(i, d)`, i counted from the
+/// start of `x`); particles that `pinned` marks get 0.
+///
+/// The forces are summed in their order, 0 + f₁ + f₂ + …, then times 1/m: the sums of
+/// the accumulator path, so the two give the same bits. How, to keep the arithmetic in
+/// registers and L1:
+/// - leading forces that are the same for every particle (gravity, with a uniform mass)
+///   are summed once;
+/// - the others but the last take a pass each over a chunk of particles, into
+///   accumulators on the stack, each pass a straight loop for its kind of force;
+/// - the last is added particle by particle in the loop that hands the derivative over,
+///   so that the caller's use of it (an integrator's update) is fused into that loop.
+pub(crate) fn closed_each<S: BlockSink<f64>>(
     forces: &[Closed],
     first: usize,
     x: &[f64],
     mass: &Mass,
-    acc: &mut [f64],
+    pinned: Option<&[bool]>,
+    sink: &mut S,
 ) {
+    let pinned = pinned.map(|p| &p[first..]);
     match mass {
         Mass::Uniform(m) => {
             let inv = 1.0 / m;
-            closed_passes(forces, x, acc, |_| *m, |_| inv)
+            // Leading gravity, summed once: 0 + m g₁ + m g₂ … as for each particle.
+            let (mut lead, mut base) = (0, [0.0; 3]);
+            while lead + 1 < forces.len() {
+                let Closed::Gravity(g) = forces[lead] else {
+                    break;
+                };
+                let f = forces[lead].force(*m, &[0.0; 6]);
+                for k in 0..3 {
+                    base[k] += f[k];
+                }
+                debug_assert_eq!(f[0], m * g[0]);
+                lead += 1;
+            }
+            closed_chunks(&forces[lead..], base, x, pinned, sink, |_| *m, |_| inv)
         }
         Mass::PerParticle(v) => {
             let v = &v[first..];
-            closed_passes(forces, x, acc, |i| v[i], |i| 1.0 / v[i])
+            closed_chunks(forces, [0.0; 3], x, pinned, sink, |i| v[i], |i| 1.0 / v[i])
         }
     }
 }
 
+/// Particles per chunk of [`closed_each`]: its accumulators (1.5 KB) live on the stack.
+const CHUNK: usize = 64;
+
 #[inline(always)]
-fn closed_passes(
+fn closed_chunks<S: BlockSink<f64>>(
     forces: &[Closed],
+    base: [f64; 3],
     x: &[f64],
-    acc: &mut [f64],
+    pinned: Option<&[bool]>,
+    sink: &mut S,
     mass: impl Fn(usize) -> f64,
     inv: impl Fn(usize) -> f64,
 ) {
-    if forces.is_empty() {
+    let Some((last, mid)) = forces.split_last() else {
         // No force: the zero accumulators divided by mass, as the accumulator path.
-        for (i, a) in acc.chunks_exact_mut(3).enumerate() {
-            a.fill(0.0 * inv(i));
+        for (i, p) in x.chunks_exact(6).enumerate() {
+            let z = base[0] * inv(i);
+            let d = [p[3], p[4], p[5], z, z, z];
+            let pin = pinned.is_some_and(|p| p[i]);
+            sink.put(i, if pin { &[0.0; 6] } else { &d });
         }
         return;
-    }
-    let last = forces.len() - 1;
-    for (j, c) in forces.iter().enumerate() {
-        match (j == 0, j == last) {
-            (true, true) => closed_pass::<true, true>(c, x, acc, &mass, &inv),
-            (true, false) => closed_pass::<true, false>(c, x, acc, &mass, &inv),
-            (false, true) => closed_pass::<false, true>(c, x, acc, &mass, &inv),
-            (false, false) => closed_pass::<false, false>(c, x, acc, &mass, &inv),
+    };
+    let mut acc = [0.0f64; 3 * CHUNK];
+    for (c, xc) in x.chunks(6 * CHUNK).enumerate() {
+        let i0 = c * CHUNK;
+        let a = &mut acc[..xc.len() / 2];
+        let (mass, inv) = (|i| mass(i0 + i), |i| inv(i0 + i));
+        for (j, f) in mid.iter().enumerate() {
+            if j == 0 {
+                closed_pass::<true>(f, xc, a, base, &mass);
+            } else {
+                closed_pass::<false>(f, xc, a, base, &mass);
+            }
+        }
+        let pin = pinned.map(|p| &p[i0..]);
+        if mid.is_empty() {
+            last_pass::<false, S>(last, xc, a, base, i0, pin, sink, &mass, &inv);
+        } else {
+            last_pass::<true, S>(last, xc, a, base, i0, pin, sink, &mass, &inv);
         }
     }
 }
 
-/// One force's pass; FIRST: the accumulators start from 0; LAST: the sums are divided
-/// by mass.
-#[inline(always)]
-fn closed_pass<const FIRST: bool, const LAST: bool>(
-    c: &Closed,
-    x: &[f64],
-    acc: &mut [f64],
-    mass: &impl Fn(usize) -> f64,
-    inv: &impl Fn(usize) -> f64,
-) {
-    #[inline(always)]
-    fn each<const FIRST: bool, const LAST: bool>(
-        c: &Closed,
-        x: &[f64],
-        acc: &mut [f64],
-        mass: &impl Fn(usize) -> f64,
-        inv: &impl Fn(usize) -> f64,
-    ) {
-        for (i, (a, p)) in acc.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
-            let f = c.force(mass(i), p);
-            let mut s = [0.0; 3];
-            for k in 0..3 {
-                // 0 + f, not f: the same signed zeros as accumulators cleared to 0.
-                s[k] = if FIRST { 0.0 + f[k] } else { a[k] + f[k] };
-            }
-            if LAST {
-                let inv = inv(i);
-                for k in 0..3 {
-                    a[k] = s[k] * inv;
-                }
-            } else {
-                a.copy_from_slice(&s);
-            }
-        }
-    }
-    // Every arm is the same loop on a copy of the force built in the arm, so that its
-    // variant is a compile-time fact there: `force` inlines and its match folds away.
-    match *c {
-        Closed::Gravity(g) => each::<FIRST, LAST>(&Closed::Gravity(g), x, acc, mass, inv),
-        Closed::Drag(k) => each::<FIRST, LAST>(&Closed::Drag(k), x, acc, mass, inv),
-        Closed::QuadraticDrag(k) => {
-            each::<FIRST, LAST>(&Closed::QuadraticDrag(k), x, acc, mass, inv)
-        }
-        Closed::Wind { velocity, k } => {
-            each::<FIRST, LAST>(&Closed::Wind { velocity, k }, x, acc, mass, inv)
-        }
-        Closed::Attractor {
-            center,
-            strength,
-            softening2,
-        } => each::<FIRST, LAST>(
-            &Closed::Attractor {
+/// Builds the variant of `c` inside each arm and calls `$each` with it, so that the
+/// variant is a compile-time fact there: `force` inlines and its match folds away.
+macro_rules! by_kind {
+    ($c:expr, $each:path, ( $($arg:expr),* )) => {
+        match *$c {
+            Closed::Gravity(g) => $each(&Closed::Gravity(g), $($arg),*),
+            Closed::Drag(k) => $each(&Closed::Drag(k), $($arg),*),
+            Closed::QuadraticDrag(k) => $each(&Closed::QuadraticDrag(k), $($arg),*),
+            Closed::Wind { velocity, k } => $each(&Closed::Wind { velocity, k }, $($arg),*),
+            Closed::Attractor {
                 center,
                 strength,
                 softening2,
-            },
-            x,
-            acc,
-            mass,
-            inv,
-        ),
-        Closed::Vortex { axis, strength } => {
-            each::<FIRST, LAST>(&Closed::Vortex { axis, strength }, x, acc, mass, inv)
+            } => $each(
+                &Closed::Attractor {
+                    center,
+                    strength,
+                    softening2,
+                },
+                $($arg),*
+            ),
+            Closed::Vortex { axis, strength } => {
+                $each(&Closed::Vortex { axis, strength }, $($arg),*)
+            }
+        }
+    };
+}
+
+/// One force's pass over a chunk into the accumulators; FIRST: they start from `base`.
+#[inline(always)]
+fn closed_pass<const FIRST: bool>(
+    c: &Closed,
+    x: &[f64],
+    acc: &mut [f64],
+    base: [f64; 3],
+    mass: &impl Fn(usize) -> f64,
+) {
+    #[inline(always)]
+    fn each<const FIRST: bool>(
+        c: &Closed,
+        x: &[f64],
+        acc: &mut [f64],
+        base: [f64; 3],
+        mass: &impl Fn(usize) -> f64,
+    ) {
+        for (i, (a, p)) in acc.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
+            let f = c.force(mass(i), p);
+            for k in 0..3 {
+                a[k] = if FIRST { base[k] } else { a[k] } + f[k];
+            }
         }
     }
+    by_kind!(c, each::<FIRST>, (x, acc, base, mass))
+}
+
+/// The last force, added particle by particle (to the accumulators if ACC, else to
+/// `base`) and divided by mass, each particle's derivative handed to the sink.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn last_pass<const ACC: bool, S: BlockSink<f64>>(
+    c: &Closed,
+    x: &[f64],
+    acc: &[f64],
+    base: [f64; 3],
+    i0: usize,
+    pinned: Option<&[bool]>,
+    sink: &mut S,
+    mass: &impl Fn(usize) -> f64,
+    inv: &impl Fn(usize) -> f64,
+) {
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn each<const ACC: bool, S: BlockSink<f64>>(
+        c: &Closed,
+        x: &[f64],
+        acc: &[f64],
+        base: [f64; 3],
+        i0: usize,
+        pinned: Option<&[bool]>,
+        sink: &mut S,
+        mass: &impl Fn(usize) -> f64,
+        inv: &impl Fn(usize) -> f64,
+    ) {
+        for (i, p) in x.chunks_exact(6).enumerate() {
+            let f = c.force(mass(i), p);
+            let inv = inv(i);
+            let mut d = [p[3], p[4], p[5], 0.0, 0.0, 0.0];
+            for k in 0..3 {
+                let s = if ACC { acc[3 * i + k] } else { base[k] };
+                d[3 + k] = (s + f[k]) * inv;
+            }
+            if pinned.is_some_and(|p| p[i]) {
+                d = [0.0; 6];
+            }
+            sink.put(i0 + i, &d);
+        }
+    }
+    by_kind!(
+        c,
+        each::<ACC, S>,
+        (x, acc, base, i0, pinned, sink, mass, inv)
+    )
 }
 
 /// Constant acceleration g (down for sand, up for smoke): f = m g, V = −m g·x.

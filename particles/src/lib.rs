@@ -384,30 +384,10 @@ impl Deriv<'_> {
     /// [`Deriv::eval`] before pinned particles are held still.
     fn eval_free(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
         if let Some(closed) = self.closed {
-            // Every force in closed form: a chunk of particles at a time, force by force
-            // through accumulators on the stack (each force one straight loop); the chunk
-            // never leaves L1. The same sums in the same order as the accumulator path
-            // below, so both give the same bits.
-            const CHUNK: usize = 64;
-            let mut acc = [0.0f64; 3 * CHUNK];
-            for (c, (xc, dc)) in x
-                .chunks(6 * CHUNK)
-                .zip(dx.chunks_mut(6 * CHUNK))
-                .enumerate()
-            {
-                let m = xc.len() / 6;
-                let f0 = first + c * CHUNK;
-                let a = &mut acc[..3 * m];
-                forces::closed_accel(closed, f0, xc, self.mass, a);
-                for ((d, p), a) in dc
-                    .chunks_exact_mut(6)
-                    .zip(xc.chunks_exact(6))
-                    .zip(a.chunks_exact(3))
-                {
-                    d[..3].copy_from_slice(&p[3..]);
-                    d[3..].copy_from_slice(a);
-                }
-            }
+            // Every force in closed form: summed in registers and L1, in the order of the
+            // accumulator path below, so both give the same bits.
+            let mut sink = |i: usize, d: &[f64]| dx[6 * i..6 * i + 6].copy_from_slice(d);
+            forces::closed_each(closed, first, x, self.mass, None, &mut sink);
             return;
         }
         let n = x.len() / 6;
@@ -463,7 +443,7 @@ impl System<f64, Vec<f64>> for Deriv<'_> {
     fn rhs_blocks(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
         self.eval(t, first, x, dx);
     }
-    fn rhs_blocks_each<G: FnMut(usize, &[f64])>(
+    fn rhs_blocks_each<G: ode::BlockSink<f64>>(
         &mut self,
         t: f64,
         first: usize,
@@ -471,44 +451,22 @@ impl System<f64, Vec<f64>> for Deriv<'_> {
         scratch: &mut [f64],
         mut each: G,
     ) {
-        let Some(closed) = self.closed else {
-            self.eval(t, first, x, &mut scratch[..x.len()]);
-            scratch[..x.len()]
-                .chunks_exact(6)
-                .enumerate()
-                .for_each(|(i, d)| each(i, d));
-            return;
-        };
-        // Every force in closed form: a chunk at a time, the accelerations of the chunk
-        // summed force by force (`forces::closed_accel`), then each particle's
-        // derivative handed straight to `each`, which fuses its update into this loop.
-        const CHUNK: usize = 64;
-        let mut acc = [0.0f64; 3 * CHUNK];
-        let pinned = self.pinned.as_deref();
-        for (c, xc) in x.chunks(6 * CHUNK).enumerate() {
-            let m = xc.len() / 6;
-            let (f0, i0) = (first + c * CHUNK, c * CHUNK);
-            let a = &mut acc[..3 * m];
-            forces::closed_accel(closed, f0, xc, self.mass, a);
-            if let Some(pin) = pinned {
-                for (i, ai) in a.chunks_exact_mut(3).enumerate() {
-                    if pin[f0 + i] {
-                        ai.fill(0.0);
-                    }
-                }
+        match self.closed {
+            // The last force's loop hands each particle's derivative straight to `each`,
+            // which fuses its update into that loop (`forces::closed_each`).
+            Some(closed) => {
+                let pinned = self.pinned.as_deref();
+                forces::closed_each(closed, first, x, self.mass, pinned, &mut each);
             }
-            for (i, (ai, p)) in a.chunks_exact(3).zip(xc.chunks_exact(6)).enumerate() {
-                // A pinned particle's velocity is 0 (set when pinned) and stays so.
-                let v = if pinned.is_some_and(|pin| pin[f0 + i]) {
-                    [0.0; 3]
-                } else {
-                    [p[3], p[4], p[5]]
-                };
-                each(i0 + i, &[v[0], v[1], v[2], ai[0], ai[1], ai[2]]);
+            None => {
+                let f = &mut scratch[..x.len()];
+                self.eval(t, first, x, f);
+                f.chunks_exact(6)
+                    .enumerate()
+                    .for_each(|(i, d)| each.put(i, d));
             }
         }
     }
-
     fn acceleration_ignores_velocity(&self) -> bool {
         self.forces.iter().all(|f| !f.uses_velocity())
     }
