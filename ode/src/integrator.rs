@@ -315,7 +315,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         }
         let n = y.dim();
         let block = sys.second_order_block().unwrap_or(n);
-        let need = 4 * (symplectic::SPAN_TILE_BLOCKS * block).min(n);
+        let need = 3 * (symplectic::SPAN_TILE_BLOCKS * block).min(n);
         if self.span_tile.len() < need {
             self.span_tile = vec![T::zero(); need];
         }
