@@ -194,8 +194,11 @@ fn overflow_in_a_tiled_or_velocity_free_step_is_a_typed_error() {
     }
 }
 
-/// Steps one at a time over spans 0 → 0.5 → 1.234 (restarting between), for
-/// comparison with `Stepper::integrate_swap`.
+/// Spans of 50, 3, 1 and 70 steps of 0.01: even and odd counts, one step alone.
+const SPANS: [(f64, f64); 4] = [(0.0, 0.5), (0.5, 0.53), (0.53, 0.54), (0.54, 1.234)];
+
+/// Steps one at a time over `SPANS` (restarting between), for comparison with
+/// `Stepper::integrate_swap`.
 fn stepwise<F: System<f64, Vec<f64>>>(
     m: Method,
     sys: &mut F,
@@ -206,7 +209,7 @@ fn stepwise<F: System<f64, Vec<f64>>>(
     let mut st = Stepper::with_method(m, sys, 0.0, y0.to_vec(), 0.5, &opts).unwrap();
     let mut result = Ok(());
     let mut y = y0.to_vec();
-    for (a, b) in [(0.0, 0.5), (0.5, 1.234)] {
+    for (a, b) in SPANS {
         st.set_end(b);
         st.restart(sys, a, &y).unwrap();
         while !st.finished() {
@@ -234,7 +237,7 @@ fn spanwise<F: System<f64, Vec<f64>>>(
     let mut st = Stepper::with_method(m, sys, 0.0, y0.to_vec(), 0.5, &opts).unwrap();
     let mut result = Ok(());
     let mut y = y0.to_vec();
-    for (a, b) in [(0.0, 0.5), (0.5, 1.234)] {
+    for (a, b) in SPANS {
         result = st.integrate_swap(sys, a, &mut y, b);
         if result.is_err() {
             break;
