@@ -478,11 +478,13 @@ impl particles::forces::Force for Opaque {
 #[test]
 fn one_pass_closed_forms_and_force_accumulators_agree_bit_for_bit() {
     use particles::forces::{Attractor, QuadraticDrag, Wind};
+    // 1000 particles: the span engine's tiles of 128, one short; an opaque force sends
+    // the other run through accumulators and whole-state steps, contacts included.
     let run = |opaque: bool, method: &str| {
-        let state: Vec<f64> = (0..600)
+        let state: Vec<f64> = (0..6000)
             .map(|i| ((i * 37) % 23) as f64 / 7.0 - 1.5)
             .collect();
-        let masses: Vec<f64> = (0..100).map(|i| 1.0 + (i % 5) as f64).collect();
+        let masses: Vec<f64> = (0..1000).map(|i| 1.0 + (i % 5) as f64).collect();
         let mut sys = ParticleSystem::new(state).with_mass(Mass::PerParticle(masses));
         sys.add_force(Gravity {
             g: [0.0, -9.81, 0.0],
@@ -507,14 +509,28 @@ fn one_pass_closed_forms_and_force_accumulators_agree_bit_for_bit() {
         }
         let mut sim = Simulation::new(sys, m(method), 1.0 / 240.0).unwrap();
         sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.2));
+        // A wall that removes what reaches it, and a second ground without friction.
+        let mut wall = Collider::plane([1.4, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.0);
+        wall.on_hit = particles::collide::OnHit::Kill;
+        sim.add_collider(wall);
+        sim.add_collider(Collider::plane([0.0, -0.5, 0.0], [0.0, 1.0, 0.0], 0.8, 0.0));
         for _ in 0..20 {
             sim.frame(1.0 / 60.0).unwrap();
         }
-        sim.system().state().to_vec()
+        let s = sim.system();
+        let ids: Vec<u64> = (0..s.len()).map(|i| s.id(i)).collect();
+        (s.state().to_vec(), ids, sim.hits())
     };
     for method in ["symplectic-euler", "velocity-verlet", "rk4"] {
-        let (a, b) = (run(false, method), run(true, method));
+        let ((a, ia, ha), (b, ib, hb)) = (run(false, method), run(true, method));
         assert!(a.iter().all(|v| v.is_finite()));
+        assert!(
+            ia.len() < 1000 && ia.len() > 500,
+            "{method}: {} left",
+            ia.len()
+        );
+        assert_eq!(ia, ib, "{method}: the same particles are killed");
+        assert_eq!(ha, hb, "{method}: hits");
         let same = a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
         assert!(same, "{method}: the two derivative paths differ");
     }
