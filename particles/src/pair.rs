@@ -62,13 +62,23 @@ impl Grid {
     /// [`Grid::build`] into this grid's buffers (no allocation once they are large
     /// enough).
     pub(crate) fn rebuild(&mut self, x: &[f64], reach: f64, period: Option<[f64; 3]>) {
-        let n = x.len() / 6;
+        self.rebuild_from(x.len() / 6, |i| pos(x, i), reach, period)
+    }
+
+    /// [`Grid::rebuild`] over the n positions `pos(i)`.
+    pub(crate) fn rebuild_from(
+        &mut self,
+        n: usize,
+        pos: impl Fn(usize) -> [f64; 3],
+        reach: f64,
+        period: Option<[f64; 3]>,
+    ) {
         let (lo, ext, periodic) = match period {
             Some(l) => ([0.0; 3], l, true),
             None => {
                 let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
                 for i in 0..n {
-                    let p = pos(x, i);
+                    let p = pos(i);
                     for k in 0..3 {
                         lo[k] = lo[k].min(p[k]);
                         hi[k] = hi[k].max(p[k]);
@@ -104,7 +114,7 @@ impl Grid {
         g.items.resize(n, 0);
         g.of.resize(n, 0);
         for i in 0..n {
-            let c = g.cell_of(pos(x, i));
+            let c = g.cell_of(pos(i));
             g.of[i] = c as u32;
             g.start[c + 1] += 1;
         }
@@ -160,8 +170,56 @@ impl Grid {
     /// (0, 0, 0) in (z, y, x) order, so that two cells see each other from one side
     /// only (its own cell excluded). `half` needs a stencil that does not wrap.
     pub(crate) fn stencil(&self, x: &[f64], i: usize, r: i64, half: bool) -> Cells {
+        self.stencil_at(self.coords(pos(x, i)), r, half)
+    }
+
+    /// [`Grid::stencil`] around the cell `cell`.
+    pub(crate) fn stencil_of_cell(&self, cell: usize, r: i64, half: bool) -> Cells {
+        self.stencil_at(self.cell_coords(cell), r, half)
+    }
+
+    /// The coordinates of cell `cell`.
+    #[inline]
+    pub(crate) fn cell_coords(&self, cell: usize) -> [usize; 3] {
+        let (dx, dy) = (self.dims[0], self.dims[1]);
+        [cell % dx, (cell / dx) % dy, cell / (dx * dy)]
+    }
+
+    /// The cell at offset `o` (each |o| ≤ 2) from the cell at `c`, and the image its
+    /// particles are seen in from there: wrapped in a periodic box (whose stencil must
+    /// not wrap, see [`Grid::wraps`]; image −1 below the box, 1 above), None outside an
+    /// open one.
+    #[inline]
+    pub(crate) fn offset_cell(&self, c: [usize; 3], o: [i64; 3]) -> Option<(usize, [i64; 3])> {
+        let mut q = [0usize; 3];
+        let mut m = [0i64; 3];
+        for k in 0..3 {
+            let d = self.dims[k] as i64;
+            let mut v = c[k] as i64 + o[k];
+            if self.periodic {
+                if v < 0 {
+                    v += d;
+                    m[k] = -1;
+                } else if v >= d {
+                    v -= d;
+                    m[k] = 1;
+                }
+            } else if v < 0 || v >= d {
+                return None;
+            }
+            q[k] = v as usize;
+        }
+        Some(((q[2] * self.dims[1] + q[1]) * self.dims[0] + q[0], m))
+    }
+
+    /// The positions in `items` of cell `cell`'s particles.
+    #[inline]
+    pub(crate) fn range(&self, cell: usize) -> (usize, usize) {
+        (self.start[cell] as usize, self.start[cell + 1] as usize)
+    }
+
+    fn stencil_at(&self, c: [usize; 3], r: i64, half: bool) -> Cells {
         let mut out = Cells::default();
-        let c = self.coords(pos(x, i));
         // Small periodic boxes wrap onto the same cell twice: only they need the check.
         let wraps = self.wraps(r);
         for dz in -r..=r {
@@ -223,26 +281,78 @@ impl Cells {
     }
 }
 
-/// One neighbour: its index and the periodic image it is seen in (multiples of the box
-/// on each axis, fixed when the list is built: between rebuilds nobody moves more than
-/// half the skin, so the nearest image stays the nearest).
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Entry {
-    pub(crate) j: u32,
-    pub(crate) image: [i8; 3],
+/// One neighbour: its index in the list's cell order, shifted left by [`IMAGE_BITS`],
+/// and the periodic image it is seen in, as a code 0..27 (for images −1, 0, 1 on each
+/// axis of the box-wrapped positions, fixed when the list is built: between rebuilds
+/// nobody moves more than half the skin, so the nearest image stays the nearest).
+pub(crate) type Entry = u32;
+
+/// Low bits of an [`Entry`] that hold the image code.
+const IMAGE_BITS: u32 = 5;
+
+/// The image code of images m ∈ {−1, 0, 1}³.
+#[inline]
+fn image_code(m: [i64; 3]) -> u32 {
+    ((m[0] + 1) + 3 * (m[1] + 1) + 9 * (m[2] + 1)) as u32
 }
 
-/// A half neighbour list: for each particle, the higher-numbered others within `reach`
-/// when built, in fixed-size slots (so that the list builds in parallel, each particle
+/// The 27 image shifts l·m, by code (4 wide, for aligned loads).
+fn image_shifts(l: [f64; 3]) -> [[f64; 4]; 27] {
+    let mut s = [[0.0; 4]; 27];
+    for mz in -1..=1i64 {
+        for my in -1..=1i64 {
+            for mx in -1..=1i64 {
+                let c = image_code([mx, my, mz]) as usize;
+                s[c] = [l[0] * mx as f64, l[1] * my as f64, l[2] * mz as f64, 0.0];
+            }
+        }
+    }
+    s
+}
+
+/// A half neighbour list: for each particle, the others within `reach` when built, each
+/// pair once, in fixed-size slots (so that the list builds in parallel, each particle
 /// its own slot).
+///
+/// The particles are numbered in cell order (`perm`, the grid's counting sort): a
+/// particle's neighbours are then near it in memory, the forward cells of a cell are a
+/// few ranges of indices, and a fixed chunk of particles touches a narrow window of the
+/// force buffers. In a periodic box each particle's position is taken modulo the box at
+/// the build (`offset` is what was taken off), so that every listed pair is seen in an
+/// image −1, 0 or 1 on each axis.
 pub(crate) struct Neighbours {
     grid: Grid,
     slot: usize,
     count: Vec<u32>,
     list: Vec<Entry>,
     built_at: Vec<[f64; 3]>,
+    /// perm[k]: the particle that is k-th in cell order; rank is its inverse.
+    pub(crate) perm: Vec<u32>,
+    pub(crate) rank: Vec<u32>,
+    /// Per particle in cell order, the multiple of the box taken off its position.
+    pub(crate) offset: Vec<[f64; 4]>,
+    sorted: Vec<[f64; 4]>,
+    wrapped: Vec<[f64; 3]>,
+    /// For each chunk of [`CHUNKS`], the range of particles (in cell order) its pairs
+    /// touch: its own and those of its neighbours.
+    pub(crate) window: [(usize, usize); CHUNKS],
     /// Rebuilds so far.
     pub(crate) builds: usize,
+}
+
+/// The forward half of the 5×5×5 stencil: offsets after (0, 0, 0) in (z, y, x) order.
+fn forward_offsets() -> Vec<[i64; 3]> {
+    let mut v = Vec::with_capacity(62);
+    for dz in -2..=2i64 {
+        for dy in -2..=2i64 {
+            for dx in -2..=2i64 {
+                if (dz, dy, dx) > (0, 0, 0) {
+                    v.push([dx, dy, dz]);
+                }
+            }
+        }
+    }
+    v
 }
 
 impl Neighbours {
@@ -253,6 +363,12 @@ impl Neighbours {
             count: Vec::new(),
             list: Vec::new(),
             built_at: Vec::new(),
+            perm: Vec::new(),
+            rank: Vec::new(),
+            offset: Vec::new(),
+            sorted: Vec::new(),
+            wrapped: Vec::new(),
+            window: [(0, 0); CHUNKS],
             builds: 0,
         }
     }
@@ -274,51 +390,116 @@ impl Neighbours {
 
     pub(crate) fn build(&mut self, x: &[f64], reach: f64, period: Option<[f64; 3]>) {
         let n = x.len() / 6;
+        let l = period.unwrap_or([0.0; 3]);
+        let inv_l = period.map_or([0.0; 3], |l| l.map(|v| 1.0 / v));
+        // Positions taken into the box [0, L) (the same numbers for the grid and the
+        // list, so that a neighbour cell's image follows from how its index wrapped).
+        self.wrapped.clear();
+        self.wrapped.extend((0..n).map(|i| {
+            let p = pos(x, i);
+            match period {
+                Some(_) => [0, 1, 2].map(|k| {
+                    let w = p[k] - l[k] * (p[k] * inv_l[k]).floor();
+                    if w >= 0.0 && w < l[k] {
+                        w
+                    } else {
+                        // Rounding at the box's faces: the face itself is cell 0's.
+                        0.0
+                    }
+                }),
+                None => p,
+            }
+        }));
         // Cells of half the reach and a 5×5×5 stencil: 1.7 times fewer candidates than
         // reach-wide cells and 27.
-        self.grid.rebuild(x, 0.5 * reach, period);
+        let wrapped = &self.wrapped;
+        self.grid
+            .rebuild_from(n, |i| wrapped[i], 0.5 * reach, period);
+        let g = &self.grid;
+        if let Some(l) = period {
+            // A position a hair below L may round into cell 0 (and one at 0 into the
+            // last cell): move it to that cell's side, so that positions and cells agree.
+            for (i, w) in self.wrapped.iter_mut().enumerate() {
+                let c = g.cell_coords(g.of[i] as usize);
+                for k in 0..3 {
+                    if c[k] == 0 && w[k] > 0.5 * l[k] {
+                        w[k] -= l[k];
+                    } else if c[k] + 1 == g.dims[k] && w[k] < 0.5 * l[k] {
+                        w[k] += l[k];
+                    }
+                }
+            }
+        }
+        self.perm.clear();
+        self.perm.extend_from_slice(&g.items);
+        self.rank.resize(n, 0);
+        for (k, &i) in self.perm.iter().enumerate() {
+            self.rank[i as usize] = k as u32;
+        }
+        self.offset.clear();
+        self.sorted.clear();
+        for &i in &self.perm {
+            let (p, w) = (pos(x, i as usize), self.wrapped[i as usize]);
+            self.offset
+                .push([p[0] - w[0], p[1] - w[1], p[2] - w[2], 0.0]);
+            self.sorted.push([w[0], w[1], w[2], 0.0]);
+        }
+        // Each particle's cell, in cell order: the cells' ranges of `items`.
+        let cell_of: Vec<u32> = self.perm.iter().map(|&i| g.of[i as usize]).collect();
         let r2 = reach * reach;
-        let inv_l = period.map_or([0.0; 3], |l| l.map(|v| 1.0 / v));
+        let wraps = g.wraps(2);
+        let offsets = forward_offsets();
         self.count.resize(n, 0);
         loop {
             let slot = self.slot;
-            self.list.resize(n * slot, Entry::default());
-            let g = &self.grid;
+            self.list.resize(n * slot, 0);
+            let (g, sorted) = (&self.grid, &self.sorted);
             // Each particle fills its own slot and returns its count, which may exceed
-            // the slot (the build is then redone with a larger one).
-            // Half list, each pair once: from i's own cell the higher-numbered particles,
-            // from the forward half of the stencil all of them (or, where the stencil
-            // wraps, every cell and the higher-numbered particles).
-            let wraps = g.wraps(2);
-            let fill = |i: usize, out: &mut [Entry]| -> u32 {
-                let p = pos(x, i);
+            // the slot (the build is then redone with a larger one). Half list, each pair
+            // once: from k's own cell the particles after k, from the forward half of
+            // the stencil all of them (or, where the stencil wraps onto a cell twice in
+            // a small periodic box, every distinct cell and the particles after k).
+            let fill = |k: usize, out: &mut [Entry]| -> u32 {
+                let p = sorted[k];
                 let mut c = 0usize;
-                let own = g.cell_of(p);
-                let cells = g.stencil(x, i, 2, !wraps);
-                let all = std::iter::once(own)
-                    .filter(|_| !wraps)
-                    .chain(cells.as_slice().iter().copied());
-                for cell in all {
-                    let by_index = wraps || cell == own;
-                    for &j in g.members(cell) {
-                        if by_index && j as usize <= i {
-                            continue;
+                // Candidates j seen in the image shift s (code `code`).
+                let mut take = |j: usize, s: [f64; 3], code: u32, c: &mut usize| {
+                    let q = sorted[j];
+                    let d = [p[0] - q[0] - s[0], p[1] - q[1] - s[1], p[2] - q[2] - s[2]];
+                    if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < r2 {
+                        if *c < out.len() {
+                            out[*c] = ((j as u32) << IMAGE_BITS) | code;
                         }
-                        let q = pos(x, j as usize);
-                        let mut d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-                        let mut image = [0i8; 3];
-                        if let Some(l) = period {
-                            for k in 0..3 {
-                                let m = nearest(d[k] * inv_l[k]);
-                                d[k] -= l[k] * m;
-                                image[k] = m.clamp(-127.0, 127.0) as i8;
-                            }
+                        *c += 1;
+                    }
+                };
+                let own = cell_of[k] as usize;
+                let zero = image_code([0; 3]);
+                if wraps {
+                    // A small periodic box: the nearest image pair by pair.
+                    for &cell in g.stencil_of_cell(own, 2, false).as_slice() {
+                        let (a, b) = g.range(cell);
+                        for j in a.max(k + 1)..b {
+                            let q = sorted[j];
+                            let m = [0, 1, 2].map(|a| nearest((p[a] - q[a]) * inv_l[a]));
+                            let s = [0, 1, 2].map(|a| l[a] * m[a]);
+                            take(j, s, image_code(m.map(|v| v as i64)), &mut c);
                         }
-                        if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < r2 {
-                            if c < out.len() {
-                                out[c] = Entry { j, image };
-                            }
-                            c += 1;
+                    }
+                    return c as u32;
+                }
+                let (_, b) = g.range(own);
+                for j in k + 1..b {
+                    take(j, [0.0; 3], zero, &mut c);
+                }
+                let cc = g.cell_coords(own);
+                for o in &offsets {
+                    if let Some((cell, m)) = g.offset_cell(cc, *o) {
+                        let s = [0, 1, 2].map(|a| l[a] * m[a] as f64);
+                        let code = image_code(m);
+                        let (a, b) = g.range(cell);
+                        for j in a..b {
+                            take(j, s, code, &mut c);
                         }
                     }
                 }
@@ -331,14 +512,27 @@ impl Neighbours {
             }
             self.slot = most + most / 4 + 8;
         }
+        for c in 0..CHUNKS {
+            let (a, b) = (c * n / CHUNKS, (c + 1) * n / CHUNKS);
+            let (mut lo, mut hi) = (a, b);
+            for k in a..b {
+                for &e in self.of(k) {
+                    let j = (e >> IMAGE_BITS) as usize;
+                    lo = lo.min(j);
+                    hi = hi.max(j + 1);
+                }
+            }
+            self.window[c] = (lo, hi);
+        }
         self.built_at.clear();
         self.built_at.extend((0..n).map(|i| pos(x, i)));
         self.builds += 1;
     }
 
+    /// The neighbours of the k-th particle in cell order.
     #[inline]
-    pub(crate) fn of(&self, i: usize) -> &[Entry] {
-        &self.list[i * self.slot..i * self.slot + self.count[i] as usize]
+    pub(crate) fn of(&self, k: usize) -> &[Entry] {
+        &self.list[k * self.slot..k * self.slot + self.count[k] as usize]
     }
 }
 
@@ -407,9 +601,12 @@ impl LennardJones {
         self.neigh.builds
     }
 
-    /// The pair forces of chunk `c` of the particles into `buf` (3 per particle, zeroed
-    /// here): each listed pair within the cutoff adds to both of its particles.
-    fn chunk_forces(&self, x: &[[f64; 4]], c: usize, buf: &mut [f64]) {
+    /// The pair forces of chunk `c` of the particles (in cell order) into `buf`, 3 per
+    /// particle of the chunk's window, zeroed here: each listed pair within the cutoff
+    /// adds to both of its particles.
+    fn chunk_forces(&self, x: &[[f64; 4]], shifts: &[[f64; 4]; 27], c: usize, buf: &mut [f64]) {
+        let (lo, hi) = self.neigh.window[c];
+        let buf = &mut buf[..3 * (hi - lo)];
         buf.iter_mut().for_each(|v| *v = 0.0);
         let n = x.len();
         let (s2, rc2, e24) = (
@@ -417,15 +614,15 @@ impl LennardJones {
             self.rc * self.rc,
             24.0 * self.epsilon,
         );
-        let l = self.period.unwrap_or([0.0; 3]);
         for i in c * n / CHUNKS..(c + 1) * n / CHUNKS {
             let p = x[i];
             let mut f = [0.0; 3];
-            for e in self.neigh.of(i) {
-                let j = e.j as usize;
+            for &e in self.neigh.of(i) {
+                let j = (e >> IMAGE_BITS) as usize;
                 let q = x[j];
                 // The image fixed at the last build (0 in an open box).
-                let d = [0, 1, 2].map(|k| p[k] - q[k] - l[k] * f64::from(e.image[k]));
+                let s = shifts[(e & ((1 << IMAGE_BITS) - 1)) as usize];
+                let d = [0, 1, 2].map(|k| p[k] - q[k] - s[k]);
                 let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
                 // Branch-free: about a third of the listed pairs lie in the skin, beyond
                 // the cutoff, and a mispredicted branch costs more than the arithmetic.
@@ -438,13 +635,14 @@ impl LennardJones {
                 } else {
                     0.0
                 };
+                let bj = 3 * (j - lo);
                 for k in 0..3 {
                     f[k] += w * d[k];
-                    buf[3 * j + k] -= w * d[k];
+                    buf[bj + k] -= w * d[k];
                 }
             }
             for k in 0..3 {
-                buf[3 * i + k] += f[k];
+                buf[3 * (i - lo) + k] += f[k];
             }
         }
     }
@@ -469,21 +667,33 @@ impl Force for LennardJones {
         if self.neigh.stale(x, 0.5 * self.skin) {
             self.neigh.build(x, self.rc + self.skin, self.period);
         }
-        // Positions alone, 32 bytes each: the neighbour loop touches half the lines.
+        // Positions alone, 32 bytes each, in the list's cell order, with the multiple of
+        // the box taken off at the build: the neighbour loop touches half the lines, and
+        // neighbours sit near each other.
         self.packed.clear();
+        let nb = &self.neigh;
         self.packed
-            .extend(x.chunks_exact(6).map(|b| [b[0], b[1], b[2], 0.0]));
-        let n = self.packed.len();
+            .extend(nb.perm.iter().zip(&nb.offset).map(|(&i, o)| {
+                let b = &x[6 * i as usize..6 * i as usize + 3];
+                [b[0] - o[0], b[1] - o[1], b[2] - o[2], 0.0]
+            }));
+        let shifts = image_shifts(self.period.unwrap_or([0.0; 3]));
         let mut bufs = std::mem::take(&mut self.bufs);
         bufs.resize_with(CHUNKS, Vec::new);
-        bufs.iter_mut().for_each(|b| b.resize(3 * n, 0.0));
+        for (b, &(lo, hi)) in bufs.iter_mut().zip(&self.neigh.window) {
+            b.resize(3 * (hi - lo), 0.0);
+        }
         let (this, packed) = (&*self, &self.packed);
-        crate::par::for_each_item(&mut bufs, |c, b| this.chunk_forces(packed, c, b));
-        let bufs_ref = &bufs;
+        crate::par::for_each_item(&mut bufs, |c, b| this.chunk_forces(packed, &shifts, c, b));
+        // Each particle's force from the chunks whose window holds it, in chunk order.
+        let (bufs_ref, nb) = (&bufs, &self.neigh);
         crate::par::for_each_block(f, 3, |i, fi| {
-            for b in bufs_ref {
-                for k in 0..3 {
-                    fi[k] += b[3 * i + k];
+            let k = nb.rank[i] as usize;
+            for (b, &(lo, hi)) in bufs_ref.iter().zip(&nb.window) {
+                if (lo..hi).contains(&k) {
+                    for a in 0..3 {
+                        fi[a] += b[3 * (k - lo) + a];
+                    }
                 }
             }
         });
