@@ -296,9 +296,10 @@ fn image_code(m: [i64; 3]) -> u32 {
     ((m[0] + 1) + 3 * (m[1] + 1) + 9 * (m[2] + 1)) as u32
 }
 
-/// The 27 image shifts l·m, by code (4 wide, for aligned loads).
-fn image_shifts(l: [f64; 3]) -> [[f64; 4]; 27] {
-    let mut s = [[0.0; 4]; 27];
+/// The 27 image shifts l·m, by code (4 wide, for aligned loads; 32 entries, so that
+/// any code's bits index it without a bounds check).
+fn image_shifts(l: [f64; 3]) -> [[f64; 4]; 32] {
+    let mut s = [[0.0; 4]; 32];
     for mz in -1..=1i64 {
         for my in -1..=1i64 {
             for mx in -1..=1i64 {
@@ -604,7 +605,7 @@ impl LennardJones {
     /// The pair forces of chunk `c` of the particles (in cell order) into `buf`, 3 per
     /// particle of the chunk's window, zeroed here: each listed pair within the cutoff
     /// adds to both of its particles.
-    fn chunk_forces(&self, x: &[[f64; 4]], shifts: &[[f64; 4]; 27], c: usize, buf: &mut [f64]) {
+    fn chunk_forces(&self, x: &[[f64; 4]], shifts: &[[f64; 4]; 32], c: usize, buf: &mut [f64]) {
         let (lo, hi) = self.neigh.window[c];
         let buf = &mut buf[..3 * (hi - lo)];
         buf.iter_mut().for_each(|v| *v = 0.0);
@@ -626,19 +627,19 @@ impl LennardJones {
                 let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
                 // Branch-free: about a third of the listed pairs lie in the skin, beyond
                 // the cutoff, and a mispredicted branch costs more than the arithmetic.
+                // (The compiler turns selects of values into branches; a mask of bits it
+                // leaves alone.)
                 let inside = r2 < rc2;
-                let inv = 1.0 / if inside { r2 } else { rc2 };
+                let mask = (inside as u64).wrapping_neg();
+                let r2c = f64::from_bits((r2.to_bits() & mask) | (rc2.to_bits() & !mask));
+                let inv = 1.0 / r2c;
                 let sr2 = s2 * inv;
                 let sr6 = sr2 * sr2 * sr2;
-                let w = if inside {
-                    e24 * sr6 * (2.0 * sr6 - 1.0) * inv
-                } else {
-                    0.0
-                };
-                let bj = 3 * (j - lo);
+                let w = f64::from_bits((e24 * sr6 * (2.0 * sr6 - 1.0) * inv).to_bits() & mask);
+                let bj = &mut buf[3 * (j - lo)..3 * (j - lo) + 3];
                 for k in 0..3 {
                     f[k] += w * d[k];
-                    buf[bj + k] -= w * d[k];
+                    bj[k] -= w * d[k];
                 }
             }
             for k in 0..3 {
