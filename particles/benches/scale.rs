@@ -47,6 +47,11 @@ fn tangent_lj(threads: usize, reps: usize) -> f64 {
                 sys.add_force(LennardJones::new(1.0, 1.0, 2.5, 0.3, Some([l; 3])).expect("valid"));
                 let m = ode::Method::by_name("velocity-verlet").expect("registered");
                 let mut sim = Simulation::new(sys, m, 0.005).expect("valid");
+                // As LAMMPS's "Loop time", which leaves out its setup (the first
+                // neighbour list and forces): one step first, which makes the integrator
+                // (f at the start, the first list), then 100 timed steps. The timed frame
+                // still restarts the integrator (one more force evaluation than LAMMPS).
+                sim.frame(0.005).expect("finite");
                 let t = Instant::now();
                 sim.frame(0.5).expect("finite");
                 t.elapsed().as_secs_f64()

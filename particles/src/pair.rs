@@ -452,8 +452,10 @@ impl Neighbours {
         let offsets = forward_offsets();
         self.count.resize(n, 0);
         loop {
+            // One spare entry per slot: candidates are written unconditionally at the
+            // next free place (see `take`), so a full slot needs somewhere harmless.
             let slot = self.slot;
-            self.list.resize(n * slot, 0);
+            self.list.resize(n * (slot + 1), 0);
             let (g, sorted) = (&self.grid, &self.sorted);
             // Each particle fills its own slot and returns its count, which may exceed
             // the slot (the build is then redone with a larger one). Half list, each pair
@@ -464,15 +466,15 @@ impl Neighbours {
                 let p = sorted[k];
                 let mut c = 0usize;
                 // Candidates j seen in the image shift s (code `code`).
+                // Branch-free: about three candidates in four are rejected, at random, so
+                // each is written at the next free place and counted only if accepted.
+                let last = out.len() - 1;
                 let mut take = |j: usize, s: [f64; 3], code: u32, c: &mut usize| {
                     let q = sorted[j];
                     let d = [p[0] - q[0] - s[0], p[1] - q[1] - s[1], p[2] - q[2] - s[2]];
-                    if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < r2 {
-                        if *c < out.len() {
-                            out[*c] = ((j as u32) << IMAGE_BITS) | code;
-                        }
-                        *c += 1;
-                    }
+                    let accept = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < r2;
+                    out[(*c).min(last)] = ((j as u32) << IMAGE_BITS) | code;
+                    *c += accept as usize;
                 };
                 let own = cell_of[k] as usize;
                 let zero = image_code([0; 3]);
@@ -506,7 +508,7 @@ impl Neighbours {
                 }
                 c as u32
             };
-            crate::par::for_each_slot(&mut self.list, slot, &mut self.count, fill);
+            crate::par::for_each_slot(&mut self.list, slot + 1, &mut self.count, fill);
             let most = self.count.iter().copied().max().unwrap_or(0) as usize;
             if most <= slot {
                 break;
@@ -533,7 +535,8 @@ impl Neighbours {
     /// The neighbours of the k-th particle in cell order.
     #[inline]
     pub(crate) fn of(&self, k: usize) -> &[Entry] {
-        &self.list[k * self.slot..k * self.slot + self.count[k] as usize]
+        let at = k * (self.slot + 1);
+        &self.list[at..at + self.count[k] as usize]
     }
 }
 
