@@ -334,6 +334,7 @@ pub(crate) struct Neighbours {
     pub(crate) offset: Vec<[f64; 4]>,
     sorted: Vec<[f64; 4]>,
     wrapped: Vec<[f64; 3]>,
+    cell_of: Vec<u32>,
     /// For each chunk of [`CHUNKS`], the range of particles (in cell order) its pairs
     /// touch: its own and those of its neighbours.
     pub(crate) window: [(usize, usize); CHUNKS],
@@ -369,6 +370,7 @@ impl Neighbours {
             offset: Vec::new(),
             sorted: Vec::new(),
             wrapped: Vec::new(),
+            cell_of: Vec::new(),
             window: [(0, 0); CHUNKS],
             builds: 0,
         }
@@ -382,7 +384,7 @@ impl Neighbours {
             return true;
         }
         let h2 = half_skin * half_skin;
-        (0..n).any(|i| {
+        crate::par::any(n, |i| {
             let (p, q) = (pos(x, i), self.built_at[i]);
             let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
             d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > h2
@@ -395,8 +397,8 @@ impl Neighbours {
         let inv_l = period.map_or([0.0; 3], |l| l.map(|v| 1.0 / v));
         // Positions taken into the box [0, L) (the same numbers for the grid and the
         // list, so that a neighbour cell's image follows from how its index wrapped).
-        self.wrapped.clear();
-        self.wrapped.extend((0..n).map(|i| {
+        self.wrapped.resize(n, [0.0; 3]);
+        crate::par::fill(&mut self.wrapped, |i| {
             let p = pos(x, i);
             match period {
                 Some(_) => [0, 1, 2].map(|k| {
@@ -410,7 +412,7 @@ impl Neighbours {
                 }),
                 None => p,
             }
-        }));
+        });
         // Cells of half the reach and a 5×5×5 stencil: 1.7 times fewer candidates than
         // reach-wide cells and 27.
         let wrapped = &self.wrapped;
@@ -437,16 +439,22 @@ impl Neighbours {
         for (k, &i) in self.perm.iter().enumerate() {
             self.rank[i as usize] = k as u32;
         }
-        self.offset.clear();
-        self.sorted.clear();
-        for &i in &self.perm {
-            let (p, w) = (pos(x, i as usize), self.wrapped[i as usize]);
-            self.offset
-                .push([p[0] - w[0], p[1] - w[1], p[2] - w[2], 0.0]);
-            self.sorted.push([w[0], w[1], w[2], 0.0]);
-        }
+        self.offset.resize(n, [0.0; 4]);
+        self.sorted.resize(n, [0.0; 4]);
+        let (perm, wrapped) = (&self.perm, &self.wrapped);
+        crate::par::fill(&mut self.offset, |k| {
+            let i = perm[k] as usize;
+            let (p, w) = (pos(x, i), wrapped[i]);
+            [p[0] - w[0], p[1] - w[1], p[2] - w[2], 0.0]
+        });
+        crate::par::fill(&mut self.sorted, |k| {
+            let w = wrapped[perm[k] as usize];
+            [w[0], w[1], w[2], 0.0]
+        });
         // Each particle's cell, in cell order: the cells' ranges of `items`.
-        let cell_of: Vec<u32> = self.perm.iter().map(|&i| g.of[i as usize]).collect();
+        let mut cell_of = std::mem::take(&mut self.cell_of);
+        cell_of.resize(n, 0);
+        crate::par::fill(&mut cell_of, |k| g.of[perm[k] as usize]);
         let r2 = reach * reach;
         let wraps = g.wraps(2);
         let offsets = forward_offsets();
@@ -515,20 +523,24 @@ impl Neighbours {
             }
             self.slot = most + most / 4 + 8;
         }
-        for c in 0..CHUNKS {
+        self.cell_of = cell_of;
+        let mut window = [(0, 0); CHUNKS];
+        let this = &*self;
+        crate::par::for_each_item(&mut window, |c, w| {
             let (a, b) = (c * n / CHUNKS, (c + 1) * n / CHUNKS);
             let (mut lo, mut hi) = (a, b);
             for k in a..b {
-                for &e in self.of(k) {
+                for &e in this.of(k) {
                     let j = (e >> IMAGE_BITS) as usize;
                     lo = lo.min(j);
                     hi = hi.max(j + 1);
                 }
             }
-            self.window[c] = (lo, hi);
-        }
-        self.built_at.clear();
-        self.built_at.extend((0..n).map(|i| pos(x, i)));
+            *w = (lo, hi);
+        });
+        self.window = window;
+        self.built_at.resize(n, [0.0; 3]);
+        crate::par::fill(&mut self.built_at, |i| pos(x, i));
         self.builds += 1;
     }
 
@@ -674,13 +686,17 @@ impl Force for LennardJones {
         // Positions alone, 32 bytes each, in the list's cell order, with the multiple of
         // the box taken off at the build: the neighbour loop touches half the lines, and
         // neighbours sit near each other.
-        self.packed.clear();
         let nb = &self.neigh;
-        self.packed
-            .extend(nb.perm.iter().zip(&nb.offset).map(|(&i, o)| {
-                let b = &x[6 * i as usize..6 * i as usize + 3];
-                [b[0] - o[0], b[1] - o[1], b[2] - o[2], 0.0]
-            }));
+        self.packed.resize(nb.perm.len(), [0.0; 4]);
+        crate::par::fill(&mut self.packed, |k| {
+            let (i, o) = (nb.perm[k] as usize, nb.offset[k]);
+            [
+                x[6 * i] - o[0],
+                x[6 * i + 1] - o[1],
+                x[6 * i + 2] - o[2],
+                0.0,
+            ]
+        });
         let shifts = image_shifts(self.period.unwrap_or([0.0; 3]));
         let mut bufs = std::mem::take(&mut self.bufs);
         bufs.resize_with(CHUNKS, Vec::new);

@@ -96,3 +96,28 @@ pub(crate) fn sort_unstable<K: Ord + Send>(v: &mut [K]) {
     }
     v.sort_unstable();
 }
+
+/// Whether `f(i)` holds for some i < n (on rayon's threads with `parallel`).
+pub(crate) fn any<F: Fn(usize) -> bool + Sync + Send>(n: usize, f: F) -> bool {
+    #[cfg(feature = "parallel")]
+    {
+        if n >= PARALLEL_MIN {
+            use rayon::prelude::*;
+            return (0..n).into_par_iter().any(f);
+        }
+    }
+    (0..n).any(f)
+}
+
+/// `out[i] = f(i)` for every i (on rayon's threads with `parallel`).
+pub(crate) fn fill<E: Send, F: Fn(usize) -> E + Sync + Send>(out: &mut [E], f: F) {
+    #[cfg(feature = "parallel")]
+    {
+        if out.len() >= PARALLEL_MIN {
+            use rayon::prelude::*;
+            out.par_iter_mut().enumerate().for_each(|(i, e)| *e = f(i));
+            return;
+        }
+    }
+    out.iter_mut().enumerate().for_each(|(i, e)| *e = f(i));
+}
