@@ -212,6 +212,29 @@ impl Grid {
         Some(((q[2] * self.dims[1] + q[1]) * self.dims[0] + q[0], m))
     }
 
+    /// The cells x0..=x1 of a row along x with nx cells, as segments (first, last,
+    /// image): wrapped around a periodic box (image −1 or 1 for the part that wrapped),
+    /// cut at the faces of an open one. At most two segments.
+    #[inline]
+    pub(crate) fn row_segments(
+        &self,
+        x0: i64,
+        x1: i64,
+        nx: i64,
+    ) -> impl Iterator<Item = (usize, usize, i64)> {
+        // Below the box (seen as image −1), inside, above (image 1).
+        let zones = [
+            (x0, x1.min(-1), -1),
+            (x0.max(0), x1.min(nx - 1), 0),
+            (x0.max(nx), x1, 1),
+        ];
+        let periodic = self.periodic;
+        zones
+            .into_iter()
+            .filter(move |&(a, b, m)| a <= b && (periodic || m == 0))
+            .map(move |(a, b, m)| ((a + m * -nx) as usize, (b + m * -nx) as usize, m))
+    }
+
     /// The positions in `items` of cell `cell`'s particles.
     #[inline]
     pub(crate) fn range(&self, cell: usize) -> (usize, usize) {
@@ -342,21 +365,6 @@ pub(crate) struct Neighbours {
     pub(crate) builds: usize,
 }
 
-/// The forward half of the 5×5×5 stencil: offsets after (0, 0, 0) in (z, y, x) order.
-fn forward_offsets() -> Vec<[i64; 3]> {
-    let mut v = Vec::with_capacity(62);
-    for dz in -2..=2i64 {
-        for dy in -2..=2i64 {
-            for dx in -2..=2i64 {
-                if (dz, dy, dx) > (0, 0, 0) {
-                    v.push([dx, dy, dz]);
-                }
-            }
-        }
-    }
-    v
-}
-
 impl Neighbours {
     pub(crate) fn new() -> Self {
         Self {
@@ -457,7 +465,17 @@ impl Neighbours {
         crate::par::fill(&mut cell_of, |k| g.of[perm[k] as usize]);
         let r2 = reach * reach;
         let wraps = g.wraps(2);
-        let offsets = forward_offsets();
+        // Forward rows (dy, dz, first dx): dz > 0 or dy > 0 from dx = −2, and the own
+        // row from dx = 1.
+        let mut rows = Vec::with_capacity(13);
+        for dz in 0..=2i64 {
+            for dy in -2..=2i64 {
+                if (dz, dy) > (0, 0) {
+                    rows.push((dy, dz, -2i64));
+                }
+            }
+        }
+        rows.push((0, 0, 1));
         self.count.resize(n, 0);
         loop {
             // One spare entry per slot: candidates are written unconditionally at the
@@ -503,12 +521,22 @@ impl Neighbours {
                 for j in k + 1..b {
                     take(j, [0.0; 3], zero, &mut c);
                 }
+                // The forward cells as 13 rows along x (cells of a row are next to each
+                // other in cell order, so a row is one range of particles, or two where
+                // it wraps around a periodic box).
                 let cc = g.cell_coords(own);
-                for o in &offsets {
-                    if let Some((cell, m)) = g.offset_cell(cc, *o) {
-                        let s = [0, 1, 2].map(|a| l[a] * m[a] as f64);
-                        let code = image_code(m);
-                        let (a, b) = g.range(cell);
+                for &(dy, dz, x0) in &rows {
+                    let Some((first, m)) = g.offset_cell(cc, [0, dy, dz]) else {
+                        continue;
+                    };
+                    let (cx, nx) = (cc[0] as i64, g.dims[0] as i64);
+                    let row0 = first - cc[0];
+                    for (lo, hi, mx) in g.row_segments(cx + x0, cx + 2, nx) {
+                        let mm = [mx, m[1], m[2]];
+                        let s = [0, 1, 2].map(|a| l[a] * mm[a] as f64);
+                        let (a, _) = g.range(row0 + lo);
+                        let (_, b) = g.range(row0 + hi);
+                        let code = image_code(mm);
                         for j in a..b {
                             take(j, s, code, &mut c);
                         }

@@ -109,10 +109,13 @@ fn max_rel(a: &[f64], b: &[f64]) -> f64 {
 
 #[test]
 fn lennard_jones_neighbour_lists_equal_brute_force_open_and_periodic() {
-    let side = 9;
-    let spacing = 1.1;
-    let l = side as f64 * spacing;
-    for period in [None, Some([l; 3])] {
+    // 9 × 1.1: seven cells of half the reach a side (the stencil rows, wrapping at
+    // the faces); 5 × 1.2: four, so the stencil wraps onto itself (pair by pair images).
+    for (side, spacing, period) in [
+        (9, 1.1, None),
+        (9, 1.1, Some([9.9; 3])),
+        (5, 1.2, Some([6.0; 3])),
+    ] {
         let mut x = jittered(side, spacing, 11);
         let mut lj = LennardJones::new(1.0, 1.0, 2.5, 0.3, period).unwrap();
         let m = Mass::Uniform(1.0);
