@@ -68,7 +68,25 @@ pub trait State<T: Real>: Clone {
     /// Whether every component is finite; the index of the first that is not otherwise.
     #[inline]
     fn first_non_finite(&self) -> Option<usize> {
-        self.as_slice().iter().position(|x| !x.is_finite())
+        let v = self.as_slice();
+        // A branch-free test first (v·0 sums stay 0 unless some v is not finite), and
+        // the position looked for only when it fails: the common case is one
+        // vectorised pass.
+        let mut acc = [T::zero(); 4];
+        let mut chunks = v.chunks_exact(4);
+        for c in &mut chunks {
+            for k in 0..4 {
+                acc[k] = acc[k] + c[k] * T::zero();
+            }
+        }
+        let tail = chunks
+            .remainder()
+            .iter()
+            .fold(T::zero(), |a, &x| a + x * T::zero());
+        if (acc[0] + acc[1] + acc[2] + acc[3] + tail).is_finite() {
+            return None;
+        }
+        v.iter().position(|x| !x.is_finite())
     }
     /// Largest absolute component (0 for an empty vector).
     #[inline]

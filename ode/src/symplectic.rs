@@ -128,9 +128,28 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
             }
         }
         Kind::Verlet => {
-            ynew.copy_from(y);
-            scratch.copy_from(k0);
-            verlet(sys, t, h, ynew, scratch, ytmp, false, evals, lay);
+            // verlet() below, from y and k0 into ynew and scratch without copying them
+            // there first (the same arithmetic, two passes over the state fewer).
+            let hh = h / two;
+            {
+                let (ys, av) = (y.as_slice(), k0.as_slice());
+                let (out, tmp) = (ynew.as_mut_slice(), ytmp.as_mut_slice());
+                for k in 0..lay.half {
+                    let (p, v) = lay.at(k);
+                    let vh = ys[v] + hh * av[v];
+                    out[v] = vh;
+                    tmp[p] = ys[p] + h * vh;
+                    tmp[v] = vh + hh * av[v];
+                }
+            }
+            sys.rhs(t + h, ytmp, scratch);
+            *evals += 1;
+            let (tmp, av, out) = (ytmp.as_slice(), scratch.as_slice(), ynew.as_mut_slice());
+            for k in 0..lay.half {
+                let (p, v) = lay.at(k);
+                out[p] = tmp[p];
+                out[v] = out[v] + hh * av[v];
+            }
         }
         Kind::Yoshida4 => {
             let cbrt2 = two.cbrt();

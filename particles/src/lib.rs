@@ -396,7 +396,7 @@ impl Deriv<'_> {
             self.acc.resize(3 * n, 0.0);
         }
         let acc = &mut self.acc[..3 * n];
-        acc.iter_mut().for_each(|a| *a = 0.0);
+        par::fill(acc, |_| 0.0);
         for f in self.forces.iter_mut() {
             f.add(t, first, x, self.mass, acc);
         }
@@ -408,26 +408,22 @@ impl Deriv<'_> {
 /// particles `first..`.
 #[inline]
 fn divide_by_mass(dx: &mut [f64], x: &[f64], acc: &[f64], mass: &Mass, first: usize) {
-    let fill = |dx: &mut [f64], x: &[f64], a: &[f64], inv: f64| {
-        for k in 0..3 {
-            dx[k] = x[3 + k];
-            dx[3 + k] = a[k] * inv;
-        }
+    // Particle by particle, in parallel for large systems (one thread per particle,
+    // the same arithmetic: the same bits on any thread count).
+    let inv_uniform = match mass {
+        Mass::Uniform(m) => 1.0 / m,
+        Mass::PerParticle(_) => 0.0,
     };
-    let blocks = dx.chunks_exact_mut(6).zip(x.chunks_exact(6));
-    match mass {
-        Mass::Uniform(m) => {
-            let inv = 1.0 / m;
-            for ((d, x), a) in blocks.zip(acc.chunks_exact(3)) {
-                fill(d, x, a, inv);
-            }
+    par::for_each_block(dx, 6, |i, d| {
+        let inv = match mass {
+            Mass::Uniform(_) => inv_uniform,
+            Mass::PerParticle(v) => 1.0 / v[first + i],
+        };
+        for k in 0..3 {
+            d[k] = x[6 * i + 3 + k];
+            d[3 + k] = acc[3 * i + k] * inv;
         }
-        Mass::PerParticle(v) => {
-            for (((d, x), a), m) in blocks.zip(acc.chunks_exact(3)).zip(&v[first..]) {
-                fill(d, x, a, 1.0 / m);
-            }
-        }
-    }
+    });
 }
 
 impl System<f64, Vec<f64>> for Deriv<'_> {
