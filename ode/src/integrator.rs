@@ -483,15 +483,16 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
                     {
                         // The scratch holds f(t + h, [x₁, v_pred]) = [v_pred, a(x₁)]: with
                         // velocity-free accelerations only the first half changes.
-                        if let Some(i) = self.ynew.first_non_finite() {
+                        let (bad_y, bad_f) =
+                            symplectic::finish_velocity_free(sys, &self.ynew, &mut rest[0]);
+                        if let Some(i) = bad_y {
                             return Err(SolveError::NonFiniteState {
                                 t: (self.t + h).as_f64(),
                                 index: i,
                                 h: h.abs().as_f64(),
                             });
                         }
-                        symplectic::set_velocity_part(sys, &self.ynew, &mut rest[0]);
-                        self.fnew_done = Some(rest[0].first_non_finite());
+                        self.fnew_done = Some(bad_f);
                     }
                     T::zero()
                 }

@@ -130,25 +130,39 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
         Kind::Verlet => {
             // verlet() below, from y and k0 into ynew and scratch without copying them
             // there first (the same arithmetic, two passes over the state fewer).
+            // Block by block (positions then velocities in each), as the tile kernels.
             let hh = h / two;
+            let (b, split) = (lay.block, lay.split);
+            for ((yb, kb), (ob, tb)) in y
+                .as_slice()
+                .chunks_exact(b)
+                .zip(k0.as_slice().chunks_exact(b))
+                .zip(
+                    ynew.as_mut_slice()
+                        .chunks_exact_mut(b)
+                        .zip(ytmp.as_mut_slice().chunks_exact_mut(b)),
+                )
             {
-                let (ys, av) = (y.as_slice(), k0.as_slice());
-                let (out, tmp) = (ynew.as_mut_slice(), ytmp.as_mut_slice());
-                for k in 0..lay.half {
-                    let (p, v) = lay.at(k);
-                    let vh = ys[v] + hh * av[v];
-                    out[v] = vh;
-                    tmp[p] = ys[p] + h * vh;
-                    tmp[v] = vh + hh * av[v];
+                for o in 0..split {
+                    let v = o + split;
+                    let vh = yb[v] + hh * kb[v];
+                    ob[v] = vh;
+                    tb[o] = yb[o] + h * vh;
+                    tb[v] = vh + hh * kb[v];
                 }
             }
             sys.rhs(t + h, ytmp, scratch);
             *evals += 1;
-            let (tmp, av, out) = (ytmp.as_slice(), scratch.as_slice(), ynew.as_mut_slice());
-            for k in 0..lay.half {
-                let (p, v) = lay.at(k);
-                out[p] = tmp[p];
-                out[v] = out[v] + hh * av[v];
+            for ((ob, tb), ab) in ynew
+                .as_mut_slice()
+                .chunks_exact_mut(b)
+                .zip(ytmp.as_slice().chunks_exact(b))
+                .zip(scratch.as_slice().chunks_exact(b))
+            {
+                for o in 0..split {
+                    ob[o] = tb[o];
+                    ob[o + split] = ob[o + split] + hh * ab[o + split];
+                }
             }
         }
         Kind::Yoshida4 => {
@@ -630,18 +644,40 @@ fn euler_tile_dyn<T: Real>(split: usize, h: T, y: &[T], k: &[T], out: &mut [T]) 
 
 /// Copies the velocities of `y` into the position slots of `f` (f = [v, a] per block),
 /// making f(t, y) from an evaluation at the same positions and other velocities when
-/// the acceleration ignores velocities.
-pub(crate) fn set_velocity_part<T: Real, S: State<T>, F: System<T, S>>(sys: &F, y: &S, f: &mut S) {
+/// the acceleration ignores velocities; and, in the same pass, checks that y and the
+/// resulting f are finite: the first non-finite entries of each (looked for only when
+/// the pass finds one).
+pub(crate) fn finish_velocity_free<T: Real, S: State<T>, F: System<T, S>>(
+    sys: &F,
+    y: &S,
+    f: &mut S,
+) -> (Option<usize>, Option<usize>) {
     let n = y.dim();
     let block = sys.second_order_block().unwrap_or(n);
     let split = block / 2;
+    let (mut zy, mut zf) = ([T::zero(); 2], [T::zero(); 2]);
     for (yb, fb) in y
         .as_slice()
         .chunks_exact(block)
         .zip(f.as_mut_slice().chunks_exact_mut(block))
     {
         fb[..split].copy_from_slice(&yb[split..]);
+        for (k, (&a, &b)) in yb.iter().zip(fb.iter()).enumerate() {
+            zy[k & 1] = zy[k & 1] + a * T::zero();
+            zf[k & 1] = zf[k & 1] + b * T::zero();
+        }
     }
+    let bad_y = if (zy[0] + zy[1]).is_finite() {
+        None
+    } else {
+        y.first_non_finite()
+    };
+    let bad_f = if (zf[0] + zf[1]).is_finite() {
+        None
+    } else {
+        f.first_non_finite()
+    };
+    (bad_y, bad_f)
 }
 
 /// Whether every entry is finite, without a branch per entry (four partial sums of
