@@ -207,7 +207,14 @@ pub(crate) fn closed_each<S: BlockSink<f64>>(
                 debug_assert_eq!(f[0], m * g[0]);
                 lead += 1;
             }
-            closed_chunks(&forces[lead..], base, x, pinned, sink, |_| *m, |_| inv)
+            let rest = &forces[lead..];
+            if *m == 1.0 {
+                // The default unit mass as a constant: m·f and f·(1/m) are f exactly, and
+                // the compiler drops the products.
+                closed_chunks(rest, base, x, pinned, sink, |_| 1.0, |_| 1.0)
+            } else {
+                closed_chunks(rest, base, x, pinned, sink, |_| *m, |_| inv)
+            }
         }
         Mass::PerParticle(v) => {
             let v = &v[first..];
