@@ -480,12 +480,13 @@ fn one_pass_closed_forms_and_force_accumulators_agree_bit_for_bit() {
     use particles::forces::{Attractor, QuadraticDrag, Wind};
     // 1000 particles: the span engine's tiles of 128, one short; an opaque force sends
     // the other run through accumulators and whole-state steps, contacts included.
-    let run = |opaque: bool, method: &str| {
+    // Masses per particle, one uniform mass, and the default unit mass (which the
+    // closed-form loop treats as a constant).
+    let run = |opaque: bool, method: &str, mass: &Mass| {
         let state: Vec<f64> = (0..6000)
             .map(|i| ((i * 37) % 23) as f64 / 7.0 - 1.5)
             .collect();
-        let masses: Vec<f64> = (0..1000).map(|i| 1.0 + (i % 5) as f64).collect();
-        let mut sys = ParticleSystem::new(state).with_mass(Mass::PerParticle(masses));
+        let mut sys = ParticleSystem::new(state).with_mass(mass.clone());
         sys.add_force(Gravity {
             g: [0.0, -9.81, 0.0],
         });
@@ -521,8 +522,16 @@ fn one_pass_closed_forms_and_force_accumulators_agree_bit_for_bit() {
         let ids: Vec<u64> = (0..s.len()).map(|i| s.id(i)).collect();
         (s.state().to_vec(), ids, sim.hits())
     };
-    for method in ["symplectic-euler", "velocity-verlet", "rk4"] {
-        let ((a, ia, ha), (b, ib, hb)) = (run(false, method), run(true, method));
+    let masses = [
+        Mass::PerParticle((0..1000).map(|i| 1.0 + (i % 5) as f64).collect()),
+        Mass::Uniform(2.5),
+        Mass::Uniform(1.0),
+    ];
+    for (method, mass) in ["symplectic-euler", "velocity-verlet", "rk4"]
+        .into_iter()
+        .flat_map(|m| masses.iter().map(move |k| (m, k)))
+    {
+        let ((a, ia, ha), (b, ib, hb)) = (run(false, method, mass), run(true, method, mass));
         assert!(a.iter().all(|v| v.is_finite()));
         assert!(
             ia.len() < 1000 && ia.len() > 500,
