@@ -36,7 +36,7 @@ fn stiff_set() -> Vec<(Problem, f64)> {
 #[test]
 fn radau5_bdf_rodas5p_reach_the_references_at_rtol_1e8() {
     for (p, atol) in stiff_set() {
-        for m in ["radau5", "bdf", "rodas5p"] {
+        for m in ["radau5", "bdf", "rodas5p", "rodas4"] {
             let s = run(m, &p, 1e-8, atol).unwrap_or_else(|e| panic!("{m} on {}: {e}", p.name));
             let y = &s.y[0];
             let err = p.error(y).unwrap();
@@ -71,7 +71,7 @@ fn the_stiff_methods_reach_1e3_at_rtol_1e4() {
     // (A- but not L-stable), rosenbrock23 (order 2; 1.8e-2 on OREGO) and ndf (1.04e-3 on
     // OREGO) need tighter tolerances: see the next test.
     for (p, _) in stiff_set() {
-        for m in ["sdirk4", "radau5", "bdf", "rodas5p", "auto"] {
+        for m in ["sdirk4", "radau5", "bdf", "rodas5p", "rodas4", "auto"] {
             let s =
                 run(m, &p, 1e-4, 1e-4 * p.eta).unwrap_or_else(|e| panic!("{m} on {}: {e}", p.name));
             let err = p.error(&s.y[0]).unwrap();
@@ -162,7 +162,7 @@ fn stiff_decay(m: &str) -> Vec<f64> {
 
 #[test]
 fn l_stable_methods_damp_hk_1e8_without_sign_changes() {
-    for m in ["backward-euler", "radau5", "bdf", "sdirk4"] {
+    for m in ["backward-euler", "radau5", "bdf", "sdirk4", "rodas4"] {
         let x = stiff_decay(m);
         let mut prev = 1.0;
         for (i, &v) in x.iter().enumerate() {
@@ -174,7 +174,7 @@ fn l_stable_methods_damp_hk_1e8_without_sign_changes() {
             prev = v;
         }
         // One step multiplies by R(−1e8): 1/(1 + 1e8) for BE and BDF1, ≈ 3/1e8 for
-        // Radau IIA (R ~ −3/z), ≈ 1.5e-8 for SDIRK4.
+        // Radau IIA (R ~ −3/z), ≈ 1.5e-8 for SDIRK4, 8.84e-8 for RODAS4 (R ~ −8.84/z).
         assert!(x[0] < 1e-7, "{m}: first step left {:e}", x[0]);
     }
 }

@@ -17,7 +17,7 @@ pub use dirk::{
     DirkTableau, BACKWARD_EULER, IMPLICIT_MIDPOINT, KVAERNO4, SDIRK4, TRAPEZOID, TR_BDF2,
 };
 pub use radau::radau_iia5_matrix;
-pub use rosenbrock::{RosenbrockTableau, RODAS5P};
+pub use rosenbrock::{RosenbrockTableau, RODAS4, RODAS5P};
 
 use crate::control::Options;
 use crate::linalg::{JacStore, LinearSolver, Lu};
@@ -186,8 +186,22 @@ pub static RODAS5P_SCHEME: ImplicitScheme = ImplicitScheme {
     kind: Kind::Rosenbrock(&RODAS5P),
 };
 
+/// RODAS (Hairer & Wanner), order 4(3).
+pub static RODAS4_SCHEME: ImplicitScheme = ImplicitScheme {
+    name: "rodas4",
+    family: "Rosenbrock (linearly implicit, stiffly accurate)",
+    order: 4,
+    embedded_order: Some(3),
+    stages: 6,
+    dense_order: 3,
+    a_stable: true,
+    l_stable: true,
+    source: RODAS4.source,
+    kind: Kind::Rosenbrock(&RODAS4),
+};
+
 /// Every implicit scheme, in listing order.
-pub static ALL: [&ImplicitScheme; 11] = [
+pub static ALL: [&ImplicitScheme; 12] = [
     &BACKWARD_EULER_SCHEME,
     &TRAPEZOID_SCHEME,
     &IMPLICIT_MIDPOINT_SCHEME,
@@ -198,6 +212,7 @@ pub static ALL: [&ImplicitScheme; 11] = [
     &BDF,
     &NDF,
     &ROSENBROCK23,
+    &RODAS4_SCHEME,
     &RODAS5P_SCHEME,
 ];
 

@@ -146,6 +146,68 @@ pub static RODAS5P: RosenbrockTableau = RosenbrockTableau {
     source: "Steinebach, Construction of Rosenbrock-Wanner method Rodas5P and numerical benchmarks within the Julia Differential Equations package, BIT 63 (2023); coefficients in the transformed form as tabulated in OrdinaryDiffEq.jl",
 };
 
+const A51: f64 = 1.221224509226641;
+const A52: f64 = 6.019134481288629;
+const A53: f64 = 12.53708332932087;
+const A54: f64 = -0.6878860361058950;
+
+/// RODAS (Hairer & Wanner): 6 stages, order 4 with an order-3 estimate, stiffly
+/// accurate, with its order-3 dense output. Its stability function stays positive far
+/// out on the negative axis (R(−10⁸) = 8.8e-8, where Rodas5P's is −1.25e-7): very
+/// stiff components decay without changing sign.
+pub static RODAS4: RosenbrockTableau = RosenbrockTableau {
+    name: "rodas4",
+    order: 4,
+    embedded_order: 3,
+    gamma: 0.25,
+    a: &[
+        &[],
+        &[1.544],
+        &[0.9466785280815826, 0.2557011698983284],
+        &[3.314825187068521, 2.896124015972201, 0.9986419139977817],
+        &[A51, A52, A53, A54],
+        &[A51, A52, A53, A54, 1.0],
+    ],
+    cm: &[
+        &[],
+        &[-5.6688],
+        &[-2.430093356833875, -0.2063599157091915],
+        &[-0.1073529058151375, -9.594562251023355, -20.47028614809616],
+        &[7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160],
+        &[
+            8.083246795921522,
+            -7.981132988064893,
+            -31.52159432874371,
+            16.31930543123136,
+            -6.058818238834054,
+        ],
+    ],
+    c: &[0.0, 0.386, 0.21, 0.63, 1.0, 1.0],
+    d: &[0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0, 0.0],
+    b: &[A51, A52, A53, A54, 1.0, 1.0],
+    btilde: &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+    dense: &[
+        &[
+            10.12623508344586,
+            -7.487995877610167,
+            -34.80091861555747,
+            -7.992771707568823,
+            1.025137723295662,
+            0.0,
+        ],
+        &[
+            -0.6762803392801253,
+            6.087714651680015,
+            16.43084320892478,
+            24.76722511418386,
+            -6.594389125716872,
+            0.0,
+        ],
+        &[0.0; 6],
+    ],
+    source: "Hairer & Wanner, Solving ODEs II, §IV.7 (Table 7.5) and their code rodas.f (METH = 1): coefficients of RODAS in the transformed form, with its dense output",
+};
+
 pub(crate) struct Ros<T: Real, S: State<T>> {
     tab: &'static RosenbrockTableau,
     a: Vec<Vec<T>>,
