@@ -307,6 +307,7 @@ fn dense_output_of_stiff_methods_matches_the_solution() {
         "radau5",
         "bdf",
         "rodas5p",
+        "rodas4",
         "rosenbrock23",
         "kvaerno4",
         "tr-bdf2",
