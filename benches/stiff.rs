@@ -404,6 +404,7 @@ fn main() {
         "bdf",
         "ndf",
         "rodas5p",
+        "rodas4",
         "sdirk4",
         "kvaerno4",
         "tr-bdf2",
