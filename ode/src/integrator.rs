@@ -290,19 +290,8 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             if steps >= self.opts.max_steps {
                 return false;
             }
-            let mut h = self.h;
-            if let Some(hm) = self.opts.h_max {
-                if h.abs() > hm {
-                    h = self.dir * hm;
-                }
-            }
-            let remaining = self.tend - t;
-            let last = (h * T::lit(1.01) - remaining) * self.dir >= T::zero();
-            if last {
-                h = remaining;
-            }
-            let tiny = T::lit(16.0) * T::epsilon() * t.abs().max(self.t_floor);
-            if !last && (h.abs() <= tiny || h.abs() < self.opts.h_min) {
+            let (h, last, too_small) = self.next_attempt(t);
+            if too_small {
                 return false;
             }
             let t_new = if last { self.tend } else { t + h };
@@ -391,6 +380,26 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         Ok(())
     }
 
+    /// The step to attempt from t: the current size within h_max, shortened to land on
+    /// the end point when within 1% of it (`last`); `too_small` when it is not the last
+    /// and below h_min or 16 ulps of t (the step has underflowed).
+    fn next_attempt(&self, t: T) -> (T, bool, bool) {
+        let mut h = self.h;
+        if let Some(hm) = self.opts.h_max {
+            if h.abs() > hm {
+                h = self.dir * hm;
+            }
+        }
+        let remaining = self.tend - t;
+        let last = (h * T::lit(1.01) - remaining) * self.dir >= T::zero();
+        if last {
+            h = remaining;
+        }
+        let tiny = T::lit(16.0) * T::epsilon() * t.abs().max(self.t_floor);
+        let too_small = !last && (h.abs() <= tiny || h.abs() < self.opts.h_min);
+        (h, last, too_small)
+    }
+
     /// Takes one accepted step (retrying rejected attempts) towards the end point, never
     /// past it. Returns the new time.
     pub fn step<F: System<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
@@ -401,7 +410,6 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             self.k.swap(0, self.co.fnew);
             self.k0_pending = false;
         }
-        let eps = T::epsilon();
         loop {
             if self.stats.steps >= self.opts.max_steps {
                 return Err(SolveError::MaxSteps {
@@ -409,19 +417,8 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
                     steps: self.opts.max_steps,
                 });
             }
-            let mut h = self.h;
-            if let Some(hm) = self.opts.h_max {
-                if h.abs() > hm {
-                    h = self.dir * hm;
-                }
-            }
-            let remaining = self.tend - self.t;
-            let last = (h * T::lit(1.01) - remaining) * self.dir >= T::zero();
-            if last {
-                h = remaining;
-            }
-            let tiny = T::lit(16.0) * eps * self.t.abs().max(self.t_floor);
-            if !last && (h.abs() <= tiny || h.abs() < self.opts.h_min) {
+            let (h, last, too_small) = self.next_attempt(self.t);
+            if too_small {
                 if let Some(index) = self.nan_index {
                     return Err(SolveError::NonFiniteDerivative {
                         t: self.t.as_f64(),

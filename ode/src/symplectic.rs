@@ -79,7 +79,6 @@ use crate::{BlockSink, Real, State, System};
 pub(crate) struct Layout {
     block: usize,
     split: usize,
-    half: usize,
 }
 
 impl Layout {
@@ -88,15 +87,7 @@ impl Layout {
         Self {
             block,
             split: block / 2,
-            half: n / 2,
         }
-    }
-    /// State indices of the k-th position and its velocity.
-    #[inline(always)]
-    fn at(self, k: usize) -> (usize, usize) {
-        let (b, o) = (k / self.split, k % self.split);
-        let p = b * self.block + o;
-        (p, p + self.split)
     }
 }
 
@@ -118,52 +109,35 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
     let two = T::one() + T::one();
     let lay = Layout::of(sys, y.dim());
     match kind {
-        Kind::Euler => {
-            let (ys, a, out) = (y.as_slice(), k0.as_slice(), ynew.as_mut_slice());
-            for k in 0..lay.half {
-                let (p, v) = lay.at(k);
-                let v1 = ys[v] + h * a[v];
-                out[v] = v1;
-                out[p] = ys[p] + h * v1;
-            }
-        }
+        Kind::Euler => euler_blocks(
+            h,
+            lay.split,
+            y.as_slice(),
+            k0.as_slice(),
+            ynew.as_mut_slice(),
+        ),
         Kind::Verlet => {
             // verlet() below, from y and k0 into ynew and scratch without copying them
             // there first (the same arithmetic, two passes over the state fewer).
-            // Block by block (positions then velocities in each), as the tile kernels.
             let hh = h / two;
-            let (b, split) = (lay.block, lay.split);
-            for ((yb, kb), (ob, tb)) in y
-                .as_slice()
-                .chunks_exact(b)
-                .zip(k0.as_slice().chunks_exact(b))
-                .zip(
-                    ynew.as_mut_slice()
-                        .chunks_exact_mut(b)
-                        .zip(ytmp.as_mut_slice().chunks_exact_mut(b)),
-                )
-            {
-                for o in 0..split {
-                    let v = o + split;
-                    let vh = yb[v] + hh * kb[v];
-                    ob[v] = vh;
-                    tb[o] = yb[o] + h * vh;
-                    tb[v] = vh + hh * kb[v];
-                }
-            }
+            kick_blocks(
+                h,
+                hh,
+                lay.split,
+                y.as_slice(),
+                k0.as_slice(),
+                ynew.as_mut_slice(),
+                ytmp.as_mut_slice(),
+            );
             sys.rhs(t + h, ytmp, scratch);
             *evals += 1;
-            for ((ob, tb), ab) in ynew
-                .as_mut_slice()
-                .chunks_exact_mut(b)
-                .zip(ytmp.as_slice().chunks_exact(b))
-                .zip(scratch.as_slice().chunks_exact(b))
-            {
-                for o in 0..split {
-                    ob[o] = tb[o];
-                    ob[o + split] = ob[o + split] + hh * ab[o + split];
-                }
-            }
+            drift_blocks(
+                hh,
+                lay.split,
+                ytmp.as_slice(),
+                scratch.as_slice(),
+                ynew.as_mut_slice(),
+            );
         }
         Kind::Yoshida4 => {
             let cbrt2 = two.cbrt();
@@ -196,28 +170,26 @@ fn verlet<T: Real, S: State<T>, F: System<T, S>>(
     lay: Layout,
 ) {
     let hh = h / (T::one() + T::one());
+    let (b, split) = (lay.block, lay.split);
+    // ytmp = [x₁, v½ + (h/2)a₀]; y keeps v½ in its velocity half until the update (the
+    // kick of `kick_block`, written in place).
+    for ((yb, ab), tb) in y
+        .as_mut_slice()
+        .chunks_exact_mut(b)
+        .zip(a.as_slice().chunks_exact(b))
+        .zip(ytmp.as_mut_slice().chunks_exact_mut(b))
     {
-        // ytmp = [x₁, v½ + (h/2)a₀]; y keeps v½ in its velocity half until the update.
-        let (av, tmp) = (a.as_slice(), ytmp.as_mut_slice());
-        let ys = y.as_mut_slice();
-        for k in 0..lay.half {
-            let (p, v) = lay.at(k);
-            let vh = ys[v] + hh * av[v];
-            ys[v] = vh;
-            tmp[p] = ys[p] + h * vh;
-            tmp[v] = vh + hh * av[v];
+        for o in 0..split {
+            let v = o + split;
+            let vh = yb[v] + hh * ab[v];
+            yb[v] = vh;
+            tb[o] = yb[o] + h * vh;
+            tb[v] = vh + hh * ab[v];
         }
     }
     sys.rhs(t + h, ytmp, a);
     *evals += 1;
-    {
-        let (tmp, av, ys) = (ytmp.as_slice(), a.as_slice(), y.as_mut_slice());
-        for k in 0..lay.half {
-            let (p, v) = lay.at(k);
-            ys[p] = tmp[p];
-            ys[v] = ys[v] + hh * av[v];
-        }
-    }
+    drift_blocks(hh, split, ytmp.as_slice(), a.as_slice(), y.as_mut_slice());
     if refresh {
         sys.rhs(t + h, y, a);
         *evals += 1;
@@ -259,33 +231,12 @@ fn tile_step<T: Real, S: State<T>, F: System<T, S>>(
     let hh = h / (T::one() + T::one());
     // Particle blocks (6) get a loop the compiler unrolls; other sizes the general one.
     match (kind, block) {
-        (Kind::Euler, 6) => euler_tile::<T, 3>(h, yt, kt, ot),
-        (Kind::Euler, _) => euler_tile_dyn(split, h, yt, kt, ot),
+        (Kind::Euler, 6) => euler_blocks(h, 3, yt, kt, ot),
+        (Kind::Euler, _) => euler_blocks(h, split, yt, kt, ot),
         _ => {
-            for ((yb, kb), (ob, tb)) in yt
-                .chunks_exact(block)
-                .zip(kt.chunks_exact(block))
-                .zip(ot.chunks_exact_mut(block).zip(tmp.chunks_exact_mut(block)))
-            {
-                for o in 0..split {
-                    let v = o + split;
-                    let vh = yb[v] + hh * kb[v];
-                    ob[v] = vh;
-                    tb[o] = yb[o] + h * vh;
-                    tb[v] = vh + hh * kb[v];
-                }
-            }
+            kick_blocks(h, hh, split, yt, kt, ot, tmp);
             sys.rhs_blocks(t + h, first, tmp, a1);
-            for ((ob, tb), ab) in ot
-                .chunks_exact_mut(block)
-                .zip(tmp.chunks_exact(block))
-                .zip(a1.chunks_exact(block))
-            {
-                for o in 0..split {
-                    ob[o] = tb[o];
-                    ob[o + split] = ob[o + split] + hh * ab[o + split];
-                }
-            }
+            drift_blocks(hh, split, tmp, a1, ot);
         }
     }
     sys.rhs_blocks(t_new, first, ot, ft);
@@ -447,16 +398,21 @@ fn span_step<T: Real, S: State<T>, F: System<T, S>>(
     tmp: &mut [T],
     scratch: &mut [T],
 ) {
-    let hh = h / (T::one() + T::one());
+    let (split, hh) = (block / 2, h / (T::one() + T::one()));
     match kind {
         Kind::Euler if block == 6 => {
-            let sink = EulerSink::<T, 3> { h, y: yt, out: ot };
+            let sink = EulerSink::<T, 3> {
+                h,
+                split,
+                y: yt,
+                out: ot,
+            };
             sys.rhs_blocks_each(t, first, yt, scratch, sink)
         }
         Kind::Euler => {
-            let sink = EulerDyn {
+            let sink = EulerSink::<T, 0> {
                 h,
-                block,
+                split,
                 y: yt,
                 out: ot,
             };
@@ -468,7 +424,7 @@ fn span_step<T: Real, S: State<T>, F: System<T, S>>(
             let sink = VerletKick {
                 h,
                 hh,
-                block,
+                split,
                 y: yt,
                 out: &mut *ot,
                 tmp: &mut *tmp,
@@ -477,7 +433,7 @@ fn span_step<T: Real, S: State<T>, F: System<T, S>>(
             let tmp = &*tmp;
             let sink = VerletDrift {
                 hh,
-                block,
+                split,
                 tmp,
                 out: ot,
             };
@@ -486,9 +442,11 @@ fn span_step<T: Real, S: State<T>, F: System<T, S>>(
     }
 }
 
-/// Symplectic Euler on particle-like blocks of 2·H numbers, as f arrives.
+/// Symplectic Euler, a block as its f arrives. `H` is the half block when known at
+/// compile time (3 for particles: the loop unrolls), 0 to take `split`.
 struct EulerSink<'a, T, const H: usize> {
     h: T,
+    split: usize,
     y: &'a [T],
     out: &'a mut [T],
 }
@@ -496,40 +454,17 @@ struct EulerSink<'a, T, const H: usize> {
 impl<T: Real, const H: usize> BlockSink<T> for EulerSink<'_, T, H> {
     #[inline(always)]
     fn put(&mut self, i: usize, k: &[T]) {
-        let r = 2 * H * i..2 * H * (i + 1);
-        euler_block::<T, H>(self.h, &self.y[r.clone()], k, &mut self.out[r]);
+        let split = if H > 0 { H } else { self.split };
+        let r = 2 * split * i..2 * split * (i + 1);
+        euler_block(self.h, split, &self.y[r.clone()], k, &mut self.out[r]);
     }
 }
 
-/// Symplectic Euler on blocks of a size known at run time.
-struct EulerDyn<'a, T> {
-    h: T,
-    block: usize,
-    y: &'a [T],
-    out: &'a mut [T],
-}
-
-impl<T: Real> BlockSink<T> for EulerDyn<'_, T> {
-    #[inline(always)]
-    fn put(&mut self, i: usize, k: &[T]) {
-        let (b, split) = (self.block, self.block / 2);
-        let (yb, ob) = (
-            &self.y[i * b..(i + 1) * b],
-            &mut self.out[i * b..(i + 1) * b],
-        );
-        for o in 0..split {
-            let v1 = yb[o + split] + self.h * k[o + split];
-            ob[o + split] = v1;
-            ob[o] = yb[o] + self.h * v1;
-        }
-    }
-}
-
-/// Verlet's first half: v½ into `out`, the predicted state [x₁, v½ + (h/2)a₀] into `tmp`.
+/// Verlet's first half ([`kick_block`]), a block as its f arrives.
 struct VerletKick<'a, T> {
     h: T,
     hh: T,
-    block: usize,
+    split: usize,
     y: &'a [T],
     out: &'a mut [T],
     tmp: &'a mut [T],
@@ -538,27 +473,23 @@ struct VerletKick<'a, T> {
 impl<T: Real> BlockSink<T> for VerletKick<'_, T> {
     #[inline(always)]
     fn put(&mut self, i: usize, k: &[T]) {
-        let (b, split) = (self.block, self.block / 2);
-        let r = i * b..(i + 1) * b;
-        let (yb, ob, tb) = (
+        let r = 2 * self.split * i..2 * self.split * (i + 1);
+        kick_block(
+            self.h,
+            self.hh,
+            self.split,
             &self.y[r.clone()],
+            k,
             &mut self.out[r.clone()],
             &mut self.tmp[r],
         );
-        for o in 0..split {
-            let v = o + split;
-            let vh = yb[v] + self.hh * k[v];
-            ob[v] = vh;
-            tb[o] = yb[o] + self.h * vh;
-            tb[v] = vh + self.hh * k[v];
-        }
     }
 }
 
-/// Verlet's second half: the drift from `tmp` and the kick with f there.
+/// Verlet's second half ([`drift_block`]), a block as its f arrives.
 struct VerletDrift<'a, T> {
     hh: T,
-    block: usize,
+    split: usize,
     tmp: &'a [T],
     out: &'a mut [T],
 }
@@ -566,13 +497,14 @@ struct VerletDrift<'a, T> {
 impl<T: Real> BlockSink<T> for VerletDrift<'_, T> {
     #[inline(always)]
     fn put(&mut self, i: usize, a: &[T]) {
-        let (b, split) = (self.block, self.block / 2);
-        let r = i * b..(i + 1) * b;
-        let (ob, tb) = (&mut self.out[r.clone()], &self.tmp[r]);
-        for o in 0..split {
-            ob[o] = tb[o];
-            ob[o + split] = ob[o + split] + self.hh * a[o + split];
-        }
+        let r = 2 * self.split * i..2 * self.split * (i + 1);
+        drift_block(
+            self.hh,
+            self.split,
+            &self.tmp[r.clone()],
+            a,
+            &mut self.out[r],
+        );
     }
 }
 
@@ -600,45 +532,78 @@ impl<T: Real> FiniteSink<T> {
     }
 }
 
-/// One symplectic Euler block of 2·H numbers: v₁ = v + h a, x₁ = x + h v₁.
+// The arithmetic of the fixed-step engines, once, on one block of 2·split numbers
+// (positions then velocities); every engine (whole state, tile, span) calls these, so
+// that they give the same bits.
+
+/// Symplectic Euler: v₁ = v + h a, x₁ = x + h v₁.
 #[inline(always)]
-fn euler_block<T: Real, const H: usize>(h: T, yb: &[T], kb: &[T], ob: &mut [T]) {
-    for o in 0..H {
-        let v1 = yb[o + H] + h * kb[o + H];
-        ob[o + H] = v1;
+fn euler_block<T: Real>(h: T, split: usize, yb: &[T], kb: &[T], ob: &mut [T]) {
+    for o in 0..split {
+        let v1 = yb[o + split] + h * kb[o + split];
+        ob[o + split] = v1;
         ob[o] = yb[o] + h * v1;
     }
 }
 
-/// Symplectic Euler on blocks of 2·H numbers (positions then velocities).
-#[inline]
-fn euler_tile<T: Real, const H: usize>(h: T, y: &[T], k: &[T], out: &mut [T]) {
-    for ((yb, kb), ob) in y
-        .chunks_exact(2 * H)
-        .zip(k.chunks_exact(2 * H))
-        .zip(out.chunks_exact_mut(2 * H))
-    {
-        for o in 0..H {
-            let v1 = yb[o + H] + h * kb[o + H];
-            ob[o + H] = v1;
-            ob[o] = yb[o] + h * v1;
-        }
+/// Verlet's first half: v½ = v + (h/2)a₀ into the velocities of `ob`, and the
+/// predicted state [x₁, v½ + (h/2)a₀] = [x + h v½, …] into `tb`.
+#[inline(always)]
+fn kick_block<T: Real>(h: T, hh: T, split: usize, yb: &[T], kb: &[T], ob: &mut [T], tb: &mut [T]) {
+    for o in 0..split {
+        let v = o + split;
+        let vh = yb[v] + hh * kb[v];
+        ob[v] = vh;
+        tb[o] = yb[o] + h * vh;
+        tb[v] = vh + hh * kb[v];
     }
 }
 
-/// [`euler_tile`] for a block size known only at run time.
-fn euler_tile_dyn<T: Real>(split: usize, h: T, y: &[T], k: &[T], out: &mut [T]) {
+/// Verlet's second half: x₁ from `tb`, v₁ = v½ + (h/2)a₁ with a₁ = f at `tb`.
+#[inline(always)]
+fn drift_block<T: Real>(hh: T, split: usize, tb: &[T], ab: &[T], ob: &mut [T]) {
+    for o in 0..split {
+        ob[o] = tb[o];
+        ob[o + split] = ob[o + split] + hh * ab[o + split];
+    }
+}
+
+/// [`euler_block`] over every block.
+#[inline(always)]
+fn euler_blocks<T: Real>(h: T, split: usize, y: &[T], k: &[T], out: &mut [T]) {
     let b = 2 * split;
     for ((yb, kb), ob) in y
         .chunks_exact(b)
         .zip(k.chunks_exact(b))
         .zip(out.chunks_exact_mut(b))
     {
-        for o in 0..split {
-            let v1 = yb[o + split] + h * kb[o + split];
-            ob[o + split] = v1;
-            ob[o] = yb[o] + h * v1;
-        }
+        euler_block(h, split, yb, kb, ob);
+    }
+}
+
+/// [`kick_block`] over every block.
+#[inline(always)]
+fn kick_blocks<T: Real>(h: T, hh: T, split: usize, y: &[T], k: &[T], out: &mut [T], tmp: &mut [T]) {
+    let b = 2 * split;
+    for ((yb, kb), (ob, tb)) in y
+        .chunks_exact(b)
+        .zip(k.chunks_exact(b))
+        .zip(out.chunks_exact_mut(b).zip(tmp.chunks_exact_mut(b)))
+    {
+        kick_block(h, hh, split, yb, kb, ob, tb);
+    }
+}
+
+/// [`drift_block`] over every block.
+#[inline(always)]
+fn drift_blocks<T: Real>(hh: T, split: usize, tmp: &[T], a: &[T], out: &mut [T]) {
+    let b = 2 * split;
+    for ((ob, tb), ab) in out
+        .chunks_exact_mut(b)
+        .zip(tmp.chunks_exact(b))
+        .zip(a.chunks_exact(b))
+    {
+        drift_block(hh, split, tb, ab, ob);
     }
 }
 

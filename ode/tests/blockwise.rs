@@ -197,48 +197,29 @@ fn overflow_in_a_tiled_or_velocity_free_step_is_a_typed_error() {
 /// Spans of 50, 3, 1 and 70 steps of 0.01: even and odd counts, one step alone.
 const SPANS: [(f64, f64); 4] = [(0.0, 0.5), (0.5, 0.53), (0.53, 0.54), (0.54, 1.234)];
 
-/// Steps one at a time over `SPANS` (restarting between), for comparison with
-/// `Stepper::integrate_swap`.
-fn stepwise<F: System<f64, Vec<f64>>>(
+/// Integrates over `SPANS` with one stepper: one step at a time, restarting between
+/// spans (`whole` false), or a span at a time through `Stepper::integrate_swap`.
+fn over_spans<F: System<f64, Vec<f64>>>(
+    whole: bool,
     m: Method,
     sys: &mut F,
     y0: &[f64],
-    h: f64,
 ) -> (Vec<f64>, Result<(), ode::SolveError>, f64, ode::Stats) {
-    let opts = Options::fixed(h);
+    let opts = Options::fixed(0.01);
     let mut st = Stepper::with_method(m, sys, 0.0, y0.to_vec(), 0.5, &opts).unwrap();
     let mut result = Ok(());
     let mut y = y0.to_vec();
     for (a, b) in SPANS {
-        st.set_end(b);
-        st.restart(sys, a, &y).unwrap();
-        while !st.finished() {
-            if let Err(e) = st.step(sys) {
-                result = Err(e);
-                break;
+        if whole {
+            result = st.integrate_swap(sys, a, &mut y, b);
+        } else {
+            st.set_end(b);
+            st.restart(sys, a, &y).unwrap();
+            while result.is_ok() && !st.finished() {
+                result = st.step(sys).map(|_| ());
             }
+            st.take_state(&mut y).unwrap();
         }
-        st.take_state(&mut y).unwrap();
-        if result.is_err() {
-            break;
-        }
-    }
-    (y, result, st.t(), st.stats())
-}
-
-/// The same spans through `integrate_swap`.
-fn spanwise<F: System<f64, Vec<f64>>>(
-    m: Method,
-    sys: &mut F,
-    y0: &[f64],
-    h: f64,
-) -> (Vec<f64>, Result<(), ode::SolveError>, f64, ode::Stats) {
-    let opts = Options::fixed(h);
-    let mut st = Stepper::with_method(m, sys, 0.0, y0.to_vec(), 0.5, &opts).unwrap();
-    let mut result = Ok(());
-    let mut y = y0.to_vec();
-    for (a, b) in SPANS {
-        result = st.integrate_swap(sys, a, &mut y, b);
         if result.is_err() {
             break;
         }
@@ -257,8 +238,8 @@ fn whole_spans_in_cache_match_steps_bit_for_bit() {
                 .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0)
                 .collect();
             let mut sys = Osc { block, tiled: true };
-            let (a, ra, ta, sa) = stepwise(m, &mut sys, &y0, 0.01);
-            let (b, rb, tb, sb) = spanwise(m, &mut sys, &y0, 0.01);
+            let (a, ra, ta, sa) = over_spans(false, m, &mut sys, &y0);
+            let (b, rb, tb, sb) = over_spans(true, m, &mut sys, &y0);
             assert!(ra.is_ok() && rb.is_ok());
             assert_eq!((ta, tb), (1.234, 1.234));
             assert_eq!(sa.steps, 124, "{method}");
@@ -278,8 +259,8 @@ fn a_span_that_overflows_reports_as_the_steps_do() {
         let mut y0 = vec![0.0; 1200];
         y0[900] = 1e-300;
         let mut sys = Blowup(true);
-        let (a, ra, ta, _) = stepwise(m, &mut sys, &y0, 0.01);
-        let (b, rb, tb, _) = spanwise(m, &mut sys, &y0, 0.01);
+        let (a, ra, ta, _) = over_spans(false, m, &mut sys, &y0);
+        let (b, rb, tb, _) = over_spans(true, m, &mut sys, &y0);
         // Fails after some steps of the first or second span, at the same time and
         // index, leaving the same last finite state.
         let (ea, eb) = (ra.unwrap_err(), rb.unwrap_err());

@@ -135,37 +135,13 @@ fn add_own<F: Force + ?Sized>(force: &F, first: usize, x: &[f64], mass: &Mass, f
     }
 }
 
-/// Adds a closed-form force to the accumulators of the particles `first..`.
-///
-/// The kind of force and of mass are matched once, outside the particle loop, so that
-/// each arm is a straight loop the compiler can vectorise.
-pub(crate) fn add_closed(c: &Closed, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+/// Adds a closed-form force to the accumulators of the particles `first..`: the pass of
+/// [`closed_each`] that adds to accumulators, with the kind of force and of mass matched
+/// once, outside the particle loop.
+fn add_closed(c: &Closed, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
     match mass {
-        Mass::Uniform(m) => add_closed_with(c, x, f, |_| *m),
-        Mass::PerParticle(v) => add_closed_with(c, x, f, |i| v[first + i]),
-    }
-}
-
-#[inline(always)]
-fn add_closed_with(c: &Closed, x: &[f64], f: &mut [f64], mass: impl Fn(usize) -> f64) {
-    #[inline(always)]
-    fn each(c: &Closed, x: &[f64], f: &mut [f64], mass: impl Fn(usize) -> f64) {
-        for (i, (f, p)) in f.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
-            let a = c.force(mass(i), p);
-            for k in 0..3 {
-                f[k] += a[k];
-            }
-        }
-    }
-    // Every arm is the same loop: inside each, `c.force` is inlined with its variant
-    // known, so its own match folds away.
-    match c {
-        Closed::Gravity(_) => each(c, x, f, mass),
-        Closed::Drag(_) => each(c, x, f, mass),
-        Closed::QuadraticDrag(_) => each(c, x, f, mass),
-        Closed::Wind { .. } => each(c, x, f, mass),
-        Closed::Attractor { .. } => each(c, x, f, mass),
-        Closed::Vortex { .. } => each(c, x, f, mass),
+        Mass::Uniform(m) => closed_pass::<false>(c, x, f, [0.0; 3], &|_| *m),
+        Mass::PerParticle(v) => closed_pass::<false>(c, x, f, [0.0; 3], &|i| v[first + i]),
     }
 }
 
@@ -196,15 +172,11 @@ pub(crate) fn closed_each<S: BlockSink<f64>>(
             let inv = 1.0 / m;
             // Leading gravity, summed once: 0 + m g₁ + m g₂ … as for each particle.
             let (mut lead, mut base) = (0, [0.0; 3]);
-            while lead + 1 < forces.len() {
-                let Closed::Gravity(g) = forces[lead] else {
-                    break;
-                };
+            while lead + 1 < forces.len() && matches!(forces[lead], Closed::Gravity(_)) {
                 let f = forces[lead].force(*m, &[0.0; 6]);
                 for k in 0..3 {
                     base[k] += f[k];
                 }
-                debug_assert_eq!(f[0], m * g[0]);
                 lead += 1;
             }
             let rest = &forces[lead..];

@@ -708,21 +708,16 @@ impl Simulation {
         result
     }
 
-    /// Per collider, the normal speed below which a bounce is resting contact: a
-    /// particle resting on a surface gains about |g_n|·dt of normal speed per interval,
-    /// so a bounce slower than twice that is not a bounce.
-    fn rest_speeds(&self, dt: f64) -> Vec<f64> {
+    /// The speed a particle resting on a surface gains over an interval dt, about
+    /// |g|·dt: a bounce slower than twice that is resting contact, not a bounce.
+    fn resting_gain(&self, dt: f64) -> f64 {
         let mut a = [0.0; 3];
         for f in &self.sys.forces {
             if let Some(g) = f.uniform_acceleration() {
                 (0..3).for_each(|k| a[k] += g[k]);
             }
         }
-        let amag = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-        self.colliders
-            .iter()
-            .map(|c| c.rest_speed.max(2.0 * amag * dt.abs()))
-            .collect()
+        (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt() * dt.abs()
     }
 
     /// Integrates over `dt` (one frame). A non-finite state ends with a typed error; the
@@ -812,13 +807,14 @@ impl Simulation {
         }
         if !exact && !self.colliders.is_empty() {
             // Projection contacts, applied to the end state of the interval a tile at a
-            // time as the integration hands the tiles over (see `collide_pass`).
-            let rest = self.rest_speeds(dt);
+            // time as the integration hands the tiles over.
+            let gain = self.resting_gain(dt);
             let cols = std::mem::take(&mut self.colliders);
             let (mut hits, mut killed) = (0, Vec::new());
             let mut pass = |first: usize, tile: &mut [f64]| {
-                for (c, &rest) in cols.iter().zip(&rest) {
+                for c in &cols {
                     let kill = c.on_hit == collide::OnHit::Kill;
+                    let rest = c.rest_speed.max(2.0 * gain);
                     hits += c.resolve_all(tile, rest, |i| {
                         if kill {
                             killed.push(first + i);

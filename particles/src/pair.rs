@@ -465,17 +465,6 @@ impl Neighbours {
         crate::par::fill(&mut cell_of, |k| g.of[perm[k] as usize]);
         let r2 = reach * reach;
         let wraps = g.wraps(2);
-        // Forward rows (dy, dz, first dx): dz > 0 or dy > 0 from dx = −2, and the own
-        // row from dx = 1.
-        let mut rows = Vec::with_capacity(13);
-        for dz in 0..=2i64 {
-            for dy in -2..=2i64 {
-                if (dz, dy) > (0, 0) {
-                    rows.push((dy, dz, -2i64));
-                }
-            }
-        }
-        rows.push((0, 0, 1));
         self.count.resize(n, 0);
         loop {
             // One spare entry per slot: candidates are written unconditionally at the
@@ -525,7 +514,7 @@ impl Neighbours {
                 // other in cell order, so a row is one range of particles, or two where
                 // it wraps around a periodic box).
                 let cc = g.cell_coords(own);
-                for &(dy, dz, x0) in &rows {
+                for &(dy, dz, x0) in &FORWARD_ROWS {
                     let Some((first, m)) = g.offset_cell(cc, [0, dy, dz]) else {
                         continue;
                     };
@@ -579,6 +568,25 @@ impl Neighbours {
         &self.list[at..at + self.count[k] as usize]
     }
 }
+
+/// The forward half of the 5×5×5 stencil as rows along x, (dy, dz, first dx), in
+/// (dz, dy) order: the rows with dz = 0 and dy > 0, or dz > 0, from dx = −2, and the
+/// own row from dx = 1.
+const FORWARD_ROWS: [(i64, i64, i64); 13] = [
+    (1, 0, -2),
+    (2, 0, -2),
+    (-2, 1, -2),
+    (-1, 1, -2),
+    (0, 1, -2),
+    (1, 1, -2),
+    (2, 1, -2),
+    (-2, 2, -2),
+    (-1, 2, -2),
+    (0, 2, -2),
+    (1, 2, -2),
+    (2, 2, -2),
+    (0, 0, 1),
+];
 
 /// How many chunks the particles are split into for the force sums (fixed, so that
 /// the sums do not depend on the thread count).
