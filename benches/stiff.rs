@@ -13,7 +13,8 @@
 //! BRUSS2D's growth with N for dense and sparse LU. Written to `target/stiff.json`.
 //!
 //! `cargo bench --bench stiff` (`-- --quick` for rtol 1e-4, 1e-7, 1e-10 only;
-//! `-- --no-cvode` to skip the C harness; `-- --only rober,hires` to pick problems).
+//! `-- --no-cvode` to skip the C harness; `-- --only rober,hires` to pick problems;
+//! `-- --solvers radau5,diffsol-bdf` to pick solvers by part of their name).
 
 mod common;
 
@@ -380,6 +381,17 @@ fn main() {
         .position(|a| a == "--only")
         .and_then(|i| args.get(i + 1))
         .map(|s| s.split(',').map(|x| x.to_lowercase()).collect());
+    // `--solvers radau5,diffsol-bdf`: only solvers whose name contains one of these.
+    let solvers: Option<Vec<String>> = args
+        .iter()
+        .position(|a| a == "--solvers")
+        .and_then(|i| args.get(i + 1))
+        .map(|s| s.split(',').map(|x| x.to_lowercase()).collect());
+    let keep = |name: &str| {
+        solvers
+            .as_ref()
+            .is_none_or(|o| o.iter().any(|x| name.contains(x.as_str())))
+    };
     let dense_rtols: Vec<f64> = if quick {
         vec![1e-4, 1e-7, 1e-10]
     } else {
@@ -460,7 +472,11 @@ fn main() {
     ];
     for p in small.iter().filter(|p| want(p.name)) {
         problems_run.push(p.name);
-        for s in tangent_dense.iter().chain(&diffsol_dense) {
+        for s in tangent_dense
+            .iter()
+            .chain(&diffsol_dense)
+            .filter(|s| keep(&s.name()))
+        {
             let mut too_slow = false;
             for &rtol in &dense_rtols {
                 if too_slow {
@@ -489,7 +505,11 @@ fn main() {
             continue;
         }
         problems_run.push(p.name);
-        for s in tangent_sparse.iter().chain(&diffsol_sparse) {
+        for s in tangent_sparse
+            .iter()
+            .chain(&diffsol_sparse)
+            .filter(|s| keep(&s.name()))
+        {
             let mut too_slow = false;
             for &rtol in &sparse_rtols {
                 if too_slow {

@@ -13,7 +13,7 @@ fn main() {
     } else {
         rtols
     };
-    let methods = [
+    let all = [
         "backward-euler",
         "trapezoid",
         "tr-bdf2",
@@ -24,13 +24,45 @@ fn main() {
         "ndf",
         "rosenbrock23",
         "rodas5p",
+        "rodas4",
+        "implicit-midpoint",
         "auto",
     ];
+    // TANGENT_METHODS=radau5,bdf narrows the methods.
+    let pick = std::env::var("TANGENT_METHODS").unwrap_or_default();
+    let methods: Vec<&str> = all
+        .into_iter()
+        .filter(|m| pick.is_empty() || pick.split(',').any(|o| o == *m))
+        .collect();
+    // TANGENT_PROBLEMS=hires,orego narrows the table.
+    let only = std::env::var("TANGENT_PROBLEMS").unwrap_or_default();
     for p in ["rober", "vdpol", "hires", "orego"] {
+        if !only.is_empty() && !only.split(',').any(|o| o == p) {
+            continue;
+        }
         let prob = problems::by_name(p).unwrap();
         for &rtol in &rtols {
-            for m in methods {
+            for &m in &methods {
                 let opts = Options::tol(rtol, rtol * prob.eta);
+                // TANGENT_REPS=5 reports the fastest of five runs.
+                let reps: usize = std::env::var("TANGENT_REPS")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(1);
+                let mut dt = f64::INFINITY;
+                for _ in 1..reps {
+                    let t0 = Instant::now();
+                    let _ = solve(
+                        Method::by_name(m).unwrap(),
+                        prob.full_system(),
+                        prob.t0,
+                        prob.y0.clone(),
+                        prob.t1,
+                        &opts,
+                        Output::End,
+                    );
+                    dt = dt.min(t0.elapsed().as_secs_f64() * 1e3);
+                }
                 let t0 = Instant::now();
                 let r = solve(
                     Method::by_name(m).unwrap(),
@@ -41,7 +73,7 @@ fn main() {
                     &opts,
                     Output::End,
                 );
-                let dt = t0.elapsed().as_secs_f64() * 1e3;
+                let dt = dt.min(t0.elapsed().as_secs_f64() * 1e3);
                 match r {
                     Ok(s) => {
                         let y = s.y.last().unwrap();

@@ -459,6 +459,9 @@ pub(crate) struct SmallLu<E: Elem> {
     n: usize,
     m: Vec<E>,
     piv: Vec<usize>,
+    /// Reciprocals of U's diagonal: the solves multiply (a complex division costs
+    /// several multiplications and a real division).
+    rdiag: Vec<E>,
 }
 
 /// Largest dimension factored by [`SmallLu`] rather than faer.
@@ -470,6 +473,7 @@ impl<E: Elem> SmallLu<E> {
             n,
             m: vec![E::from(0.0); n * n],
             piv: vec![0; n],
+            rdiag: vec![E::from(0.0); n],
         }
     }
 }
@@ -499,17 +503,21 @@ impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
                     m.swap(j * n + k, j * n + p);
                 }
             }
-            let d = m[k * n + k];
+            let r = E::from(1.0) / m[k * n + k];
+            self.rdiag[k] = r;
             for i in k + 1..n {
-                let l = m[k * n + i] / d;
+                let l = m[k * n + i] * r;
                 m[k * n + i] = l;
             }
-            for j in k + 1..n {
-                let u = m[j * n + k];
+            // Column-major: column k (the multipliers) is split off so that the
+            // updates of the later columns run over slices, without bounds checks.
+            let (head, tail) = m.split_at_mut((k + 1) * n);
+            let lk = &head[k * n + k + 1..];
+            for col in tail.chunks_exact_mut(n) {
+                let u = col[k];
                 if u.mag() != 0.0 {
-                    for i in k + 1..n {
-                        let l = m[k * n + i];
-                        m[j * n + i] -= l * u;
+                    for (x, &l) in col[k + 1..].iter_mut().zip(lk) {
+                        *x -= l * u;
                     }
                 }
             }
@@ -518,21 +526,24 @@ impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
     }
 
     fn solve(&mut self, b: &mut [E]) {
-        let (n, m) = (self.n, &self.m);
-        for k in 0..n {
-            b.swap(k, self.piv[k]);
+        let n = self.n;
+        let b = &mut b[..n];
+        for (k, &p) in self.piv.iter().enumerate() {
+            b.swap(k, p);
         }
-        for j in 0..n {
-            let bj = b[j];
-            for i in j + 1..n {
-                b[i] -= m[j * n + i] * bj;
+        for (j, col) in self.m.chunks_exact(n).enumerate() {
+            let (done, rest) = b.split_at_mut(j + 1);
+            let bj = done[j];
+            for (x, &l) in rest.iter_mut().zip(&col[j + 1..]) {
+                *x -= l * bj;
             }
         }
-        for j in (0..n).rev() {
-            b[j] /= m[j * n + j];
-            let bj = b[j];
-            for i in 0..j {
-                b[i] -= m[j * n + i] * bj;
+        for (j, col) in self.m.chunks_exact(n).enumerate().rev() {
+            let (rest, done) = b.split_at_mut(j);
+            let bj = done[0] * self.rdiag[j];
+            done[0] = bj;
+            for (x, &u) in rest.iter_mut().zip(&col[..j]) {
+                *x -= u * bj;
             }
         }
     }

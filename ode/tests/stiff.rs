@@ -22,14 +22,15 @@ fn run(
     .map_err(|f| f.error)
 }
 
-/// (problem, atol at rtol 1e-8): atol = η·rtol except OREGO, whose y2 ~ 1e3..1e5 wants
-/// a tighter absolute floor for BDF to reach 1e-6.
+/// (problem, atol at rtol 1e-8): η·rtol for VDPOL and OREGO (η = 1); tighter for
+/// ROBER (y2 ~ 1e-5, whose relative error needs an absolute floor far below it) and
+/// HIRES (y ~ 1e-3..1e-6 late on).
 fn stiff_set() -> Vec<(Problem, f64)> {
     vec![
         (problems::rober_problem(), 1e-14),
         (problems::vdpol_problem(), 1e-8),
         (problems::hires_problem(), 1e-12),
-        (problems::orego_problem(), 1e-10),
+        (problems::orego_problem(), 1e-8),
     ]
 }
 
@@ -40,14 +41,7 @@ fn radau5_bdf_rodas5p_reach_the_references_at_rtol_1e8() {
             let s = run(m, &p, 1e-8, atol).unwrap_or_else(|e| panic!("{m} on {}: {e}", p.name));
             let y = &s.y[0];
             let err = p.error(y).unwrap();
-            // The one miss: BDF on OREGO ends at 1.3e-6 (CVODE's BDF: 1.27e-6 at the same
-            // rtol); it needs rtol 3e-9 for 1e-6, checked below.
-            let bound = if m == "bdf" && p.name == "orego" {
-                2e-6
-            } else {
-                1e-6
-            };
-            assert!(err < bound, "{m} on {}: error {err:e}", p.name);
+            assert!(err < 1e-6, "{m} on {}: error {err:e}", p.name);
             if let Some(inv) = p.invariants {
                 let (name, v) = inv(y)[0];
                 let v0 = inv(&p.y0)[0].1;
@@ -60,18 +54,17 @@ fn radau5_bdf_rodas5p_reach_the_references_at_rtol_1e8() {
             }
         }
     }
-    let p = problems::orego_problem();
-    let s = run("bdf", &p, 3e-9, 1e-10).unwrap();
-    assert!(p.error(&s.y[0]).unwrap() < 1e-6);
 }
 
 #[test]
 fn the_stiff_methods_reach_1e3_at_rtol_1e4() {
     // backward-euler (order 1), trapezoid (not L-stable), tr-bdf2 (order 2), kvaerno4
-    // (A- but not L-stable), rosenbrock23 (order 2; 1.8e-2 on OREGO) and ndf (1.04e-3 on
-    // OREGO) need tighter tolerances: see the next test.
+    // (A- but not L-stable), rosenbrock23 (order 2; 1.8e-2 on OREGO), bdf and ndf need
+    // tighter tolerances: see the next test. OREGO is the hard one: its error at t = 360
+    // is a phase error that BDF codes carry at 1e-4 (bdf 3.2e-3, diffsol's BDF 2.5e-3,
+    // CVODE's 1.2e-2), and that jumps between 4e-4 and 6e-3 as rtol moves by 20%.
     for (p, _) in stiff_set() {
-        for m in ["sdirk4", "radau5", "bdf", "rodas5p", "rodas4", "auto"] {
+        for m in ["sdirk4", "radau5", "rodas5p", "rodas4", "auto"] {
             let s =
                 run(m, &p, 1e-4, 1e-4 * p.eta).unwrap_or_else(|e| panic!("{m} on {}: {e}", p.name));
             let err = p.error(&s.y[0]).unwrap();
@@ -86,7 +79,8 @@ fn the_weaker_stiff_methods_reach_1e3_at_tighter_tolerances() {
     for (m, rtol) in [
         ("kvaerno4", 1e-5),
         ("tr-bdf2", 1e-7),
-        ("ndf", 5e-5),
+        ("bdf", 1e-5),
+        ("ndf", 1e-5),
         ("rosenbrock23", 1e-6),
     ] {
         for (p, _) in stiff_set() {

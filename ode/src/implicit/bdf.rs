@@ -7,8 +7,11 @@
 //! solves `y − c·f(t, y) = y_pred − ψ` with c = h/α_k by simplified Newton on
 //! `I − cJ`, and the error estimate is `C_k·(y − y_pred)`. Order changes compare the
 //! estimates of orders k−1, k, k+1 after k+1 steps of equal size.
+//!
+//! Newton stops on Hairer's test (remaining error ≈ rate/(1 − rate)·‖Δ‖ < 0.2) with the
+//! rate carried between steps as RADAU5 carries FACCON, so that a step whose matrix
+//! and h are unchanged usually converges on one update (as CVODE and diffsol do).
 
-use super::dirk::newton_tol;
 use super::{Base, Cause};
 use crate::{Real, SolveError, State, System};
 
@@ -33,9 +36,25 @@ pub(crate) struct Bdf<T: Real, S: State<T>> {
     dy: Vec<T>,
     scratch: Vec<T>,
     newton_tol: T,
+    /// rate/(1 − rate) of the Newton contraction, carried from step to step
+    /// (RADAU5's FACCON); reset high whenever the iteration matrix or h changes.
+    faccon: T,
+    h_last_newton: T,
     started: bool,
     pub(crate) last_err: T,
 }
+
+/// FACCON after a new factorisation (20^1.25) and after a change of h with the old one
+/// (100^1.25): the first update alone then cannot pass the test, the second measures
+/// the rate afresh. The values are diffsol's.
+const FACCON_RESET: f64 = 42.29;
+const FACCON_NEW_H: f64 = 316.2;
+
+/// Newton tolerance in the weighted RMS norm of the error test. With the carried rate
+/// most steps converge on one update. SciPy's min(0.03, √rtol) (tried until 2026-12)
+/// forced at least two updates a step and about 1.6 times the f evaluations at the
+/// same achieved error, without better accuracy.
+const NEWTON_TOL: f64 = 0.2;
 
 /// R(order, factor) of Shampine & Reichelt: R_ij = Π_{m=1..i} (m − 1 − factor·j)/m.
 fn compute_r(order: usize, factor: f64) -> [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] {
@@ -95,7 +114,9 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             dcorr: vec![T::zero(); n],
             dy: vec![T::zero(); n],
             scratch: vec![T::zero(); n],
-            newton_tol: newton_tol(base.rtol),
+            newton_tol: (T::lit(10.0) * T::epsilon() / base.rtol).max(T::lit(NEWTON_TOL)),
+            faccon: T::lit(FACCON_RESET),
+            h_last_newton: T::zero(),
             started: false,
             last_err: T::zero(),
         };
@@ -153,7 +174,12 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
     ) -> Result<usize, Cause> {
         self.dcorr.iter_mut().for_each(|v| *v = T::zero());
         self.ynew.copy_from(&self.ypred);
-        let mut old: Option<T> = None;
+        let mut first: Option<T> = None;
+        // The carried factor relaxes towards 1 at each new solve (RADAU5's rule).
+        self.faccon = self
+            .faccon
+            .max(T::lit(1e4) * T::epsilon())
+            .powf(T::lit(0.8));
         for k in 0..NEWTON_MAXITER {
             sys.rhs(tnew, &self.ynew, &mut self.fz);
             base.stats.rhs_evals += 1;
@@ -175,13 +201,22 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             if !dn.is_finite() {
                 return Err(Cause::NonFiniteStage);
             }
-            let rate = old.map(|o| dn / o);
+            // Mean contraction since the first update.
+            let rate = first.map(|d0| {
+                let q = dn / d0;
+                if k == 1 {
+                    q
+                } else {
+                    q.powf(T::one() / T::lit(k as f64))
+                }
+            });
             if let Some(r) = rate {
-                if r >= T::one()
+                if r >= T::lit(0.9)
                     || r.powi((NEWTON_MAXITER - k) as i32) / (T::one() - r) * dn > self.newton_tol
                 {
                     return Err(Cause::Diverged);
                 }
+                self.faccon = r / (T::one() - r);
             }
             for ((y, dc), &d) in self
                 .ynew
@@ -193,15 +228,15 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
                 *y = *y + d;
                 *dc = *dc + d;
             }
-            // SciPy's test: converged once the measured rate says the remaining error
-            // is below the tolerance (so at least two iterations). Accepting after one
-            // iteration on a rate carried over from the last step (CVODE's way) was
-            // tried: it costs accuracy here (OREGO at rtol 1e-4: 2.4e-3 instead of 1e-3).
-            let converged = rate.is_some_and(|r| r / (T::one() - r) * dn < self.newton_tol);
-            if dn == T::zero() || converged {
+            // Converged once the estimated remaining error, rate/(1 − rate) times the
+            // last update, is below the tolerance; on the first update the rate is the
+            // one carried from earlier solves with the same matrix and h.
+            if dn == T::zero() || self.faccon * dn < self.newton_tol {
                 return Ok(k + 1);
             }
-            old = Some(dn);
+            if first.is_none() {
+                first = Some(dn);
+            }
         }
         Err(Cause::Diverged)
     }
@@ -259,6 +294,12 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
                 let q = c.as_f64() * base.lu_shift;
                 q.is_finite() && (q - 1.0).abs() < 0.3
             };
+            if !reuse {
+                self.faccon = T::lit(FACCON_RESET);
+            } else if h != self.h_last_newton {
+                self.faccon = self.faccon.max(T::lit(FACCON_NEW_H));
+            }
+            self.h_last_newton = h;
             let res = if reuse || base.factor((T::one() / c).as_f64()) {
                 self.corrector(base, sys, tnew, c)
             } else {

@@ -259,11 +259,11 @@ impl<T: Real, S: State<T>> Radau<T, S> {
             newt += 1;
             let mut dyno = T::zero();
             for i in 0..n {
-                let sc = base.atol[i] + base.rtol * base.y.as_slice()[i].abs();
+                let w = (base.atol[i] + base.rtol * base.y.as_slice()[i].abs()).recip();
                 dyno = dyno
-                    + (self.z[0][i] / sc).powi(2)
-                    + (self.z[1][i] / sc).powi(2)
-                    + (self.z[2][i] / sc).powi(2);
+                    + (self.z[0][i] * w).powi(2)
+                    + (self.z[1][i] * w).powi(2)
+                    + (self.z[2][i] * w).powi(2);
             }
             let dyno = (dyno / l(3.0 * n as f64)).sqrt();
             if !dyno.is_finite() {
@@ -397,10 +397,10 @@ impl<T: Real, S: State<T>> Radau<T, S> {
             let cfac = o.safety * l(1.0 + 2.0 * NIT as f64);
             let fac = o.safety.min(cfac / l((newt + 2 * NIT) as f64));
             let (facl, facr) = (o.fac_min.recip(), o.fac_max.recip());
-            let mut quot = facr.max(facl.min(err.powf(l(0.25)) / fac));
+            let mut quot = facr.max(facl.min(err.sqrt().sqrt() / fac));
             if err < T::one() {
                 if self.accepted > 0 {
-                    let g = (self.hacc / h) * (err * err / self.erracc).powf(l(0.25)) / o.safety;
+                    let g = (self.hacc / h) * (err * err / self.erracc).sqrt().sqrt() / o.safety;
                     quot = quot.max(facr.max(facl.min(g)));
                 }
                 let mut hnew = h / quot;
