@@ -472,18 +472,24 @@ fn main() {
     ];
     for p in small.iter().filter(|p| want(p.name)) {
         problems_run.push(p.name);
-        for s in tangent_dense
+        let solvers: Vec<&dyn Solver> = tangent_dense
             .iter()
             .chain(&diffsol_dense)
             .filter(|s| keep(&s.name()))
-        {
-            let mut too_slow = false;
-            for &rtol in &dense_rtols {
-                if too_slow {
+            .map(|s| s.as_ref())
+            .collect();
+        // Tolerance by tolerance, every solver in turn: the machine's speed drifts by
+        // several per cent over minutes, and this spreads the drift over all solvers
+        // instead of favouring whichever ran in a fast spell.
+        let mut too_slow = vec![false; solvers.len()];
+        let mut by_solver: Vec<Vec<Row>> = vec![Vec::new(); solvers.len()];
+        for &rtol in &dense_rtols {
+            for (i, s) in solvers.iter().enumerate() {
+                if too_slow[i] {
                     continue;
                 }
-                let r = measure(s.as_ref(), p, rtol);
-                too_slow = r.seconds > 8.0;
+                let r = measure(*s, p, rtol);
+                too_slow[i] = r.seconds > 8.0;
                 eprintln!(
                     "{:<10} {:<24} rtol {rtol:.0e}: err {:.2e} {:.4} ms {}",
                     p.name,
@@ -492,9 +498,10 @@ fn main() {
                     r.seconds * 1e3,
                     r.status
                 );
-                rows.push(r);
+                by_solver[i].push(r);
             }
         }
+        rows.extend(by_solver.into_iter().flatten());
         if let Ok(bin) = &cvode {
             rows.extend(cvode_rows(bin, "bdf-dense", p, &dense_rtols));
         }

@@ -29,7 +29,7 @@ fn main() {
     let dt = t0.elapsed().as_secs_f64();
     let err = p.error(&s.y[0]);
     println!(
-        "N={n} {m} rtol {rtol:e}: {dt:.3} s, err {err:?}, {:?}",
+        "N={n} {m} rtol {rtol:e}: {dt:.5} s, err {err:?}, {:?}",
         s.stats
     );
 }
