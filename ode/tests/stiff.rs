@@ -623,3 +623,23 @@ fn implicit_methods_reject_bad_setups() {
         }
     ));
 }
+
+#[test]
+fn newton_takes_few_updates_once_h_and_the_matrix_settle() {
+    // BDF carries its Newton rate from step to step, so a step whose h and iteration
+    // matrix are unchanged converges on one update; the DIRK methods refresh a
+    // Jacobian that contracts slowly. Before either, BDF took ~3 updates a step and
+    // the DIRKs 5–6 a stage (newton_iters per attempted step / implicit stages).
+    for (m, p, rtol, stages, bound) in [
+        ("bdf", problems::hires_problem(), 1e-8, 1.0, 2.2),
+        ("bdf", problems::rober_problem(), 1e-8, 1.0, 2.2),
+        ("ndf", problems::vdpol_problem(), 1e-8, 1.0, 2.2),
+        ("tr-bdf2", problems::rober_problem(), 1e-6, 2.0, 4.5),
+        ("kvaerno4", problems::hires_problem(), 1e-6, 4.0, 4.5),
+    ] {
+        let s = run(m, &p, rtol, rtol * p.eta).unwrap();
+        let per = s.stats.newton_iters as f64 / (s.stats.steps as f64 * stages);
+        assert!(per < bound, "{m} on {}: {per:.2} updates", p.name);
+        assert!(p.error(&s.y[0]).unwrap() < 1e3 * rtol, "{m} on {}", p.name);
+    }
+}
