@@ -382,13 +382,13 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .map(|s| s.split(',').map(|x| x.to_lowercase()).collect());
     // `--solvers radau5,diffsol-bdf`: only solvers whose name contains one of these.
-    let solvers: Option<Vec<String>> = args
+    let solver_filter: Option<Vec<String>> = args
         .iter()
         .position(|a| a == "--solvers")
         .and_then(|i| args.get(i + 1))
         .map(|s| s.split(',').map(|x| x.to_lowercase()).collect());
     let keep = |name: &str| {
-        solvers
+        solver_filter
             .as_ref()
             .is_none_or(|o| o.iter().any(|x| name.contains(x.as_str())))
     };

@@ -13,6 +13,11 @@ fn main() {
     } else {
         rtols
     };
+    // TANGENT_REPS=5 reports the fastest of five runs.
+    let reps: usize = std::env::var("TANGENT_REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
     let all = [
         "backward-euler",
         "trapezoid",
@@ -44,15 +49,9 @@ fn main() {
         for &rtol in &rtols {
             for &m in &methods {
                 let opts = Options::tol(rtol, rtol * prob.eta);
-                // TANGENT_REPS=5 reports the fastest of five runs.
-                let reps: usize = std::env::var("TANGENT_REPS")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(1);
-                let mut dt = f64::INFINITY;
-                for _ in 1..reps {
+                let timed = || {
                     let t0 = Instant::now();
-                    let _ = solve(
+                    let r = solve(
                         Method::by_name(m).unwrap(),
                         prob.full_system(),
                         prob.t0,
@@ -61,19 +60,12 @@ fn main() {
                         &opts,
                         Output::End,
                     );
-                    dt = dt.min(t0.elapsed().as_secs_f64() * 1e3);
+                    (r, t0.elapsed().as_secs_f64() * 1e3)
+                };
+                let (r, mut dt) = timed();
+                for _ in 1..reps {
+                    dt = dt.min(timed().1);
                 }
-                let t0 = Instant::now();
-                let r = solve(
-                    Method::by_name(m).unwrap(),
-                    prob.full_system(),
-                    prob.t0,
-                    prob.y0.clone(),
-                    prob.t1,
-                    &opts,
-                    Output::End,
-                );
-                let dt = dt.min(t0.elapsed().as_secs_f64() * 1e3);
                 match r {
                     Ok(s) => {
                         let y = s.y.last().unwrap();
