@@ -14,19 +14,30 @@ fn main() {
     let p = problems::bruss2d_problem(n).expect("N = 16, 32, 64 or 128");
     let mut o = Options::tol(rtol, rtol);
     o.linear = lin;
-    let t0 = Instant::now();
-    let s = solve(
-        Method::by_name(m).unwrap(),
-        p.full_system(),
-        0.0,
-        p.y0.clone(),
-        1.0,
-        &o,
-        Output::End,
-    )
-    .map_err(|f| f.error)
-    .unwrap();
-    let dt = t0.elapsed().as_secs_f64();
+    // The fastest of TANGENT_REPS solves (default 1): the machine's noise is one-sided.
+    let reps: usize = std::env::var("TANGENT_REPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let mut dt = f64::INFINITY;
+    let mut s = None;
+    for _ in 0..reps.max(1) {
+        let t0 = Instant::now();
+        let r = solve(
+            Method::by_name(m).unwrap(),
+            p.full_system(),
+            0.0,
+            p.y0.clone(),
+            1.0,
+            &o,
+            Output::End,
+        )
+        .map_err(|f| f.error)
+        .unwrap();
+        dt = dt.min(t0.elapsed().as_secs_f64());
+        s = Some(r);
+    }
+    let s = s.expect("at least one solve");
     let err = p.error(&s.y[0]);
     println!(
         "N={n} {m} rtol {rtol:e}: {dt:.5} s, err {err:?}, {:?}",

@@ -14,6 +14,7 @@
 use crate::SolveError;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::sparse::linalg::amd;
 use faer::sparse::linalg::lu as splu;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{c64, MatMut, MatRef, Par};
@@ -329,9 +330,440 @@ impl<E: Elem> ShiftedSolver<E> for DenseLu<E> {
     }
 }
 
-/// Sparse LU (faer): COLAMD ordering and symbolic analysis once, at construction;
-/// numeric factorisation of each new matrix into preallocated storage.
+/// Sparse LU for repeated factorisations of one pattern, as KLU's refactor does.
+///
+/// The first factorisation (and any whose pivots go bad) is faer's simplicial LU
+/// with partial pivoting, over an AMD ordering of the pattern of M + Mᵀ. Its row
+/// pivots and the patterns of L and U are then kept, and every matrix is factored
+/// numerically over them: a left-looking pass with no reach computation, pivot
+/// search or allocation. A pivot smaller than [`REPIVOT`] times its column's
+/// largest entry sends the factorisation back to faer to choose new pivots.
+///
+/// L is stored by supernodes: runs of columns whose patterns nest (column k's
+/// rows are k + 1 and column k + 1's), each a dense column-major panel over the
+/// run's own rows and the rows below it they share. An update from a supernode is
+/// then a small dense triangular solve and a dense multiply into a short buffer,
+/// scattered once, rather than one indexed update per entry: on BRUSS2D 88-99% of
+/// the arithmetic comes from supernodes of eight or more columns.
+///
+/// Why by hand: M = c·I − J changes only by values between factorisations, and
+/// at BRUSS2D's sizes faer's numeric LU spent most of its time in structure work
+/// and dispatch (supernodal: 70% of a whole N = 16 solve, on a fill twice AMD's,
+/// because its symbolic analysis bounds the fill over every pivot order).
 pub(crate) struct SparseLu<E: Elem> {
+    /// Pattern of M (the Jacobian's plus the diagonal).
+    pattern: Sparsity,
+    /// Where each Jacobian entry sits in M's values.
+    jac_pos: Vec<usize>,
+    diag_pos: Vec<usize>,
+    vals: Vec<E>,
+    /// Column order (AMD): position j holds column `col_perm[j]` of M.
+    col_perm: Vec<usize>,
+    col_perm_inv: Vec<usize>,
+    /// Row pivots: position k holds row `row_perm[k]` of M; `row_pinv` inverts.
+    row_perm: Vec<usize>,
+    row_pinv: Vec<usize>,
+    /// Supernode s holds columns `sn_start[s]..sn_start[s + 1]`.
+    sn_start: Vec<usize>,
+    /// Supernode of each column.
+    sn_of: Vec<usize>,
+    /// Rows below supernode s shared by its columns: `sn_rows[sn_rows_ptr[s]..]`.
+    sn_rows_ptr: Vec<usize>,
+    sn_rows: Vec<usize>,
+    /// Start of supernode s's panel in `panel`: (width + shared rows) × width,
+    /// column-major; column k's multipliers sit below its diagonal position.
+    sn_val_ptr: Vec<usize>,
+    panel: Vec<E>,
+    /// U above its diagonal, by columns, rows ascending (a topological order for
+    /// the left-looking pass), and the reciprocals of its diagonal.
+    u_ptr: Vec<usize>,
+    u_idx: Vec<usize>,
+    u_val: Vec<E>,
+    u_rdiag: Vec<E>,
+    /// Dense work column, zero between uses.
+    work: Vec<E>,
+    /// A supernode's update to its shared rows, before it is scattered.
+    buf: Vec<E>,
+    faer_lu: splu::simplicial::SimplicialLu<usize, E>,
+    mem: MemBuffer,
+    /// Whether pivots and patterns exist to refactor with.
+    pivoted: bool,
+    /// How many times faer chose pivots (the first factorisation and every
+    /// failed pivot test).
+    pivotings: usize,
+    factored: bool,
+}
+
+/// Threshold of the refactorisation's pivot test (KLU's default pivot tolerance).
+const REPIVOT: f64 = 1e-3;
+
+impl<E: Elem> SparseLu<E> {
+    pub(crate) fn new(jac_pattern: &Sparsity) -> Result<Self, SolveError> {
+        let pattern = jac_pattern.with_diagonal();
+        let n = pattern.n;
+        let jac_pos = (0..n)
+            .flat_map(|j| {
+                let p = &pattern;
+                jac_pattern.row_idx[jac_pattern.col_ptr[j]..jac_pattern.col_ptr[j + 1]]
+                    .iter()
+                    .map(move |&r| p.position(r, j).expect("pattern contains the Jacobian's"))
+            })
+            .collect();
+        let diag_pos = (0..n)
+            .map(|j| pattern.position(j, j).expect("diagonal was added"))
+            .collect();
+        let sym =
+            SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
+        let mut col_perm = vec![0usize; n];
+        let mut col_perm_inv = vec![0usize; n];
+        let bad = |e: faer::sparse::FaerError| SolveError::BadSparsity {
+            reason: format!("AMD ordering failed: {e:?}"),
+        };
+        // AMD on M + Mᵀ, not faer's default COLAMD (which orders for MᵀM): with
+        // pivots mostly on the diagonal it gave half the fill on BRUSS2D.
+        let mut amd_mem =
+            MemBuffer::try_new(amd::order_maybe_unsorted_scratch::<usize>(n, pattern.nnz()))
+                .map_err(|_| bad(faer::sparse::FaerError::OutOfMemory))?;
+        amd::order_maybe_unsorted(
+            &mut col_perm,
+            &mut col_perm_inv,
+            sym,
+            Default::default(),
+            MemStack::new(&mut amd_mem),
+        )
+        .map_err(bad)?;
+        let nnz = pattern.nnz();
+        Ok(Self {
+            pattern,
+            jac_pos,
+            diag_pos,
+            vals: vec![E::from(0.0); nnz],
+            col_perm,
+            col_perm_inv,
+            row_perm: vec![0; n],
+            row_pinv: vec![0; n],
+            sn_start: Vec::new(),
+            sn_of: vec![0; n],
+            sn_rows_ptr: Vec::new(),
+            sn_rows: Vec::new(),
+            sn_val_ptr: Vec::new(),
+            panel: Vec::new(),
+            u_ptr: vec![0; n + 1],
+            u_idx: Vec::new(),
+            u_val: Vec::new(),
+            u_rdiag: vec![E::from(0.0); n],
+            work: vec![E::from(0.0); n],
+            buf: Vec::new(),
+            faer_lu: splu::simplicial::SimplicialLu::new(),
+            mem: MemBuffer::new(splu::simplicial::factorize_simplicial_numeric_lu_scratch::<
+                usize,
+                E,
+            >(n, n)),
+            pivoted: false,
+            pivotings: 0,
+            factored: false,
+        })
+    }
+
+    /// Numeric factorisation over the kept pivots and patterns; false if a pivot
+    /// fails the threshold test (or is zero or not finite).
+    fn refactor(&mut self) -> bool {
+        let n = self.pattern.n;
+        let zero = E::from(0.0);
+        let x = &mut self.work;
+        for j in 0..n {
+            let c = self.col_perm[j];
+            for k in self.pattern.col_ptr[c]..self.pattern.col_ptr[c + 1] {
+                x[self.row_pinv[self.pattern.row_idx[k]]] = self.vals[k];
+            }
+            // U(:, j) meets each supernode in a run of consecutive rows (the
+            // reach of a row includes the rows its column's multipliers touch).
+            let (mut p, end) = (self.u_ptr[j], self.u_ptr[j + 1]);
+            while p < end {
+                let k0 = self.u_idx[p];
+                let s = self.sn_of[k0];
+                let (s0, s1) = (self.sn_start[s], self.sn_start[s + 1]);
+                let e = s1.min(j);
+                let run = e - k0;
+                let rows = &self.sn_rows[self.sn_rows_ptr[s]..self.sn_rows_ptr[s + 1]];
+                let (w, nr) = (s1 - s0, rows.len());
+                let ld = w + nr;
+                let base = self.sn_val_ptr[s];
+                // The run's own rows: a unit lower triangular solve.
+                let sp = &self.panel[base..base + ld * w];
+                triangular_run(x, sp, ld, s0, s1, k0, e);
+                self.u_val[p..p + run].copy_from_slice(&x[k0..e]);
+                x[k0..e].iter_mut().for_each(|v| *v = zero);
+                // The shared rows below: one dense product, scattered once.
+                let t = &mut self.buf[..nr];
+                t.iter_mut().for_each(|v| *v = zero);
+                sub_product(t, &sp[ld * (k0 - s0)..], ld, w, &self.u_val[p..p + run]);
+                for (&r, &ti) in rows.iter().zip(t.iter()) {
+                    x[r] += ti;
+                }
+                p += run;
+            }
+            let d = x[j];
+            x[j] = zero;
+            let s = self.sn_of[j];
+            let (s0, s1) = (self.sn_start[s], self.sn_start[s + 1]);
+            let rows = &self.sn_rows[self.sn_rows_ptr[s]..self.sn_rows_ptr[s + 1]];
+            let w = s1 - s0;
+            let ld = w + rows.len();
+            let base = self.sn_val_ptr[s] + ld * (j - s0);
+            let mut big = 0.0f64;
+            for v in &x[j + 1..s1] {
+                big = big.max(v.mag());
+            }
+            for &r in rows {
+                big = big.max(x[r].mag());
+            }
+            let dm = d.mag();
+            if !(dm.is_finite() && dm > 0.0 && dm >= REPIVOT * big) {
+                // Leave the work column zero for the next attempt.
+                x.iter_mut().for_each(|v| *v = zero);
+                return false;
+            }
+            let rd = E::from(1.0) / d;
+            self.u_rdiag[j] = rd;
+            let col = &mut self.panel[base..base + ld];
+            for (l, xi) in col[j - s0 + 1..w].iter_mut().zip(&mut x[j + 1..s1]) {
+                *l = *xi * rd;
+                *xi = zero;
+            }
+            for (l, &r) in col[w..].iter_mut().zip(rows) {
+                *l = x[r] * rd;
+                x[r] = zero;
+            }
+        }
+        true
+    }
+
+    /// faer's partial-pivoting LU of the current values: keeps its pivots and
+    /// the patterns of its factors, finds the supernodes, then refactors.
+    fn pivot(&mut self) -> bool {
+        let n = self.pattern.n;
+        let sym = SymbolicSparseColMatRef::new_checked(
+            n,
+            n,
+            &self.pattern.col_ptr,
+            None,
+            &self.pattern.row_idx,
+        );
+        let a = SparseColMatRef::new(sym, &self.vals);
+        let cp = faer::perm::PermRef::new_checked(&self.col_perm, &self.col_perm_inv, n);
+        self.pivotings += 1;
+        if splu::simplicial::factorize_simplicial_numeric_lu(
+            &mut self.row_perm,
+            &mut self.row_pinv,
+            &mut self.faer_lu,
+            a,
+            cp,
+            MemStack::new(&mut self.mem),
+        )
+        .is_err()
+        {
+            return false;
+        }
+        let l = self.faer_lu.l_factor_unsorted();
+        let u = self.faer_lu.u_factor_unsorted();
+        // U's pattern without its diagonal, rows ascending.
+        self.u_idx.clear();
+        self.u_ptr[0] = 0;
+        for j in 0..n {
+            let start = self.u_idx.len();
+            self.u_idx
+                .extend(u.row_idx_of_col_raw(j).iter().filter(|&&i| i != j));
+            self.u_idx[start..].sort_unstable();
+            self.u_ptr[j + 1] = self.u_idx.len();
+        }
+        self.u_val.clear();
+        self.u_val.resize(self.u_idx.len(), E::from(0.0));
+        // L's columns below the diagonal, sorted; column j + 1 joins j's
+        // supernode when column j's rows are j + 1 followed by column j + 1's.
+        let mut lrows: Vec<Vec<usize>> = (0..n)
+            .map(|j| {
+                let mut v: Vec<usize> = l
+                    .row_idx_of_col_raw(j)
+                    .iter()
+                    .copied()
+                    .filter(|&i| i != j)
+                    .collect();
+                v.sort_unstable();
+                v
+            })
+            .collect();
+        self.sn_start.clear();
+        self.sn_start.push(0);
+        for j in 1..n {
+            let joins = lrows[j - 1].first() == Some(&j) && lrows[j - 1][1..] == lrows[j][..];
+            if !joins {
+                self.sn_start.push(j);
+            }
+        }
+        self.sn_start.push(n);
+        self.sn_rows.clear();
+        self.sn_rows_ptr.clear();
+        self.sn_rows_ptr.push(0);
+        self.sn_val_ptr.clear();
+        let mut len = 0;
+        let mut widest = 0;
+        for (s, cols) in self.sn_start.windows(2).enumerate() {
+            let (s0, s1) = (cols[0], cols[1]);
+            self.sn_of[s0..s1].iter_mut().for_each(|v| *v = s);
+            let shared = std::mem::take(&mut lrows[s1 - 1]);
+            self.sn_val_ptr.push(len);
+            len += (s1 - s0 + shared.len()) * (s1 - s0);
+            widest = widest.max(shared.len());
+            self.sn_rows.extend(shared);
+            self.sn_rows_ptr.push(self.sn_rows.len());
+        }
+        self.panel.clear();
+        self.panel.resize(len, E::from(0.0));
+        self.buf.resize(widest, E::from(0.0));
+        self.pivoted = true;
+        self.refactor()
+    }
+}
+
+/// y −= Σ_c panel[off + c·ld ..][..y.len()] · u[c]: the columns four at a time,
+/// so that y is read and written once per four columns rather than once per column.
+fn sub_product<E: Elem>(y: &mut [E], panel: &[E], ld: usize, off: usize, u: &[E]) {
+    let nr = y.len();
+    let col = |c: usize| &panel[off + c * ld..off + c * ld + nr];
+    let mut c = 0;
+    while c + 4 <= u.len() {
+        let (u0, u1, u2, u3) = (u[c], u[c + 1], u[c + 2], u[c + 3]);
+        let (a, b, d, e) = (col(c), col(c + 1), col(c + 2), col(c + 3));
+        for ((((yi, &a), &b), &d), &e) in y.iter_mut().zip(a).zip(b).zip(d).zip(e) {
+            *yi -= a * u0 + b * u1 + d * u2 + e * u3;
+        }
+        c += 4;
+    }
+    for (k, &uk) in u.iter().enumerate().skip(c) {
+        for (yi, &a) in y.iter_mut().zip(col(k)) {
+            *yi -= a * uk;
+        }
+    }
+}
+
+/// Forward substitution with the unit lower triangle of supernode `s0..s1` (its
+/// panel `sp`, leading dimension `ld`) for the columns `k0..e`, updating x over
+/// the supernode's rows up to `s1`: blocks of four columns, each solved by hand
+/// and then applied to the rows below it with [`sub_product`].
+fn triangular_run<E: Elem>(
+    x: &mut [E],
+    sp: &[E],
+    ld: usize,
+    s0: usize,
+    s1: usize,
+    k0: usize,
+    e: usize,
+) {
+    let mut b = k0;
+    while b < e {
+        let bend = (b + 4).min(e);
+        for c in b..bend {
+            let u = x[c];
+            let col = &sp[ld * (c - s0)..];
+            for (r, xr) in x[c + 1..bend].iter_mut().enumerate() {
+                *xr -= col[c + 1 + r - s0] * u;
+            }
+        }
+        let (lo, hi) = x.split_at_mut(bend);
+        sub_product(
+            &mut hi[..s1 - bend],
+            &sp[ld * (b - s0)..],
+            ld,
+            bend - s0,
+            &lo[b..bend],
+        );
+        b = bend;
+    }
+}
+
+impl<E: Elem> ShiftedSolver<E> for SparseLu<E> {
+    fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
+        self.vals.iter_mut().for_each(|v| *v = E::from(0.0));
+        match jac {
+            JacStore::Sparse { vals, .. } => {
+                for (&p, &v) in self.jac_pos.iter().zip(vals) {
+                    self.vals[p] = -E::from(v);
+                }
+            }
+            JacStore::Dense { n, a } => {
+                for j in 0..*n {
+                    for k in self.pattern.col_ptr[j]..self.pattern.col_ptr[j + 1] {
+                        self.vals[k] = -E::from(a[j * n + self.pattern.row_idx[k]]);
+                    }
+                }
+            }
+        }
+        for &d in &self.diag_pos {
+            self.vals[d] += shift;
+        }
+        self.factored = (self.pivoted && self.refactor()) || self.pivot();
+        self.factored
+    }
+
+    fn solve(&mut self, b: &mut [E]) {
+        if !self.factored {
+            b.iter_mut().for_each(|v| *v = E::from(f64::NAN));
+            return;
+        }
+        let zero = E::from(0.0);
+        let y = &mut self.work;
+        for (yk, &r) in y.iter_mut().zip(&self.row_perm) {
+            *yk = b[r];
+        }
+        // L y = P b, a supernode at a time.
+        for (s, cols) in self.sn_start.windows(2).enumerate() {
+            let (s0, s1) = (cols[0], cols[1]);
+            let rows = &self.sn_rows[self.sn_rows_ptr[s]..self.sn_rows_ptr[s + 1]];
+            let (w, nr) = (s1 - s0, rows.len());
+            let ld = w + nr;
+            let base = self.sn_val_ptr[s];
+            let sp = &self.panel[base..base + ld * w];
+            triangular_run(y, sp, ld, s0, s1, s0, s1);
+            let t = &mut self.buf[..nr];
+            t.iter_mut().for_each(|v| *v = zero);
+            sub_product(t, sp, ld, w, &y[s0..s1]);
+            for (&r, &ti) in rows.iter().zip(t.iter()) {
+                y[r] += ti;
+            }
+        }
+        // U z = y, by columns from the last.
+        // Column j's entries come in runs of consecutive rows, one per supernode
+        // (as in `refactor`), so each run is a contiguous update.
+        for j in (0..self.pattern.n).rev() {
+            let yj = y[j] * self.u_rdiag[j];
+            y[j] = yj;
+            if yj.mag() != 0.0 {
+                let (mut p, end) = (self.u_ptr[j], self.u_ptr[j + 1]);
+                while p < end {
+                    let k0 = self.u_idx[p];
+                    let e = self.sn_start[self.sn_of[k0] + 1].min(j);
+                    let run = e - k0;
+                    for (yk, &u) in y[k0..e].iter_mut().zip(&self.u_val[p..p + run]) {
+                        *yk -= u * yj;
+                    }
+                    p += run;
+                }
+            }
+        }
+        for (yk, &c) in y.iter_mut().zip(&self.col_perm) {
+            b[c] = *yk;
+            *yk = zero;
+        }
+    }
+}
+
+/// Sparse LU (faer), for the largest systems: COLAMD ordering and symbolic
+/// analysis once, at construction; numeric factorisation of each new matrix into
+/// preallocated storage. Its supernodal kernels are blocked (matrix-matrix) and
+/// SIMD-dispatched, which pays once the dense blocks of the factors are large:
+/// on BRUSS2D it is 15% faster than [`SparseLu`] at n = 32768, 26% slower at 8192.
+pub(crate) struct SupernodalLu<E: Elem> {
     /// Pattern of M (the Jacobian's plus the diagonal).
     pattern: Sparsity,
     /// Where each Jacobian entry sits in M's values.
@@ -344,7 +776,7 @@ pub(crate) struct SparseLu<E: Elem> {
     factored: bool,
 }
 
-impl<E: Elem> SparseLu<E> {
+impl<E: Elem> SupernodalLu<E> {
     pub(crate) fn new(jac_pattern: &Sparsity) -> Result<Self, SolveError> {
         let pattern = jac_pattern.with_diagonal();
         let n = pattern.n;
@@ -392,7 +824,7 @@ impl<E: Elem> SparseLu<E> {
     }
 }
 
-impl<E: Elem> ShiftedSolver<E> for SparseLu<E> {
+impl<E: Elem> ShiftedSolver<E> for SupernodalLu<E> {
     fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
         self.vals.iter_mut().for_each(|v| *v = E::from(0.0));
         match jac {
@@ -554,14 +986,25 @@ pub(crate) enum Lu<E: Elem> {
     Small(SmallLu<E>),
     Dense(DenseLu<E>),
     Sparse(Box<SparseLu<E>>),
+    Supernodal(Box<SupernodalLu<E>>),
 }
+
+/// Largest sparse system factored by [`SparseLu`]; above it, [`SupernodalLu`].
+/// BRUSS2D was measured at n = 8192 and 32768 (see [`SupernodalLu`]); the limit
+/// sits between them.
+pub(crate) const REFACTOR_MAX: usize = 1 << 14;
 
 impl<E: Elem> Lu<E> {
     pub(crate) fn for_jacobian(jac: &JacStore) -> Result<Self, SolveError> {
         Ok(match jac {
             JacStore::Dense { n, .. } if *n <= SMALL => Lu::Small(SmallLu::new(*n)),
             JacStore::Dense { n, .. } => Lu::Dense(DenseLu::new(*n)),
-            JacStore::Sparse { pattern, .. } => Lu::Sparse(Box::new(SparseLu::new(pattern)?)),
+            JacStore::Sparse { pattern, .. } if pattern.n() <= REFACTOR_MAX => {
+                Lu::Sparse(Box::new(SparseLu::new(pattern)?))
+            }
+            JacStore::Sparse { pattern, .. } => {
+                Lu::Supernodal(Box::new(SupernodalLu::new(pattern)?))
+            }
         })
     }
     pub(crate) fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
@@ -569,6 +1012,7 @@ impl<E: Elem> Lu<E> {
             Lu::Small(d) => d.factor(shift, jac),
             Lu::Dense(d) => d.factor(shift, jac),
             Lu::Sparse(s) => s.factor(shift, jac),
+            Lu::Supernodal(s) => s.factor(shift, jac),
         }
     }
     pub(crate) fn solve(&mut self, b: &mut [E]) {
@@ -576,6 +1020,7 @@ impl<E: Elem> Lu<E> {
             Lu::Small(d) => d.solve(b),
             Lu::Dense(d) => d.solve(b),
             Lu::Sparse(s) => s.solve(b),
+            Lu::Supernodal(s) => s.solve(b),
         }
     }
 }
@@ -635,6 +1080,131 @@ mod tests {
         let mut y = b;
         s.solve(&mut y);
         assert!(residual(10.0, &y, &b) < 1e-14);
+    }
+
+    /// A BRUSS2D-like pattern: a periodic k × k grid with two unknowns per point,
+    /// each coupled to its partner and to its four neighbours of the same kind;
+    /// values from a fixed LCG, so some pivots go bad at small shifts.
+    fn grid_jacobian(k: usize) -> (JacStore, JacStore) {
+        let n = 2 * k * k;
+        let idx = |x: usize, y: usize, c: usize| 2 * ((y % k) * k + (x % k)) + c;
+        let mut e = Vec::new();
+        for y in 0..k {
+            for x in 0..k {
+                for c in 0..2 {
+                    let i = idx(x, y, c);
+                    e.push((i, idx(x, y, 1 - c)));
+                    e.push((i, i));
+                    for (dx, dy) in [(1, 0), (k - 1, 0), (0, 1), (0, k - 1)] {
+                        e.push((i, idx(x + dx, y + dy, c)));
+                    }
+                }
+            }
+        }
+        let pattern = Sparsity::from_entries(n, &e).unwrap();
+        let mut seed = 12345u64;
+        let vals: Vec<f64> = (0..pattern.nnz())
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((seed >> 11) as f64 / (1u64 << 53) as f64) * 8.0 - 4.0
+            })
+            .collect();
+        let mut a = vec![0.0; n * n];
+        for j in 0..n {
+            for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                a[j * n + pattern.row_idx[p]] = vals[p];
+            }
+        }
+        (JacStore::Sparse { pattern, vals }, JacStore::Dense { n, a })
+    }
+
+    #[test]
+    fn sparse_refactor_agrees_with_dense_across_shifts_and_repivots() {
+        let (js, jd) = grid_jacobian(6);
+        let JacStore::Sparse { pattern, .. } = &js else {
+            unreachable!()
+        };
+        let n = pattern.n();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut s = SparseLu::<f64>::new(pattern).unwrap();
+        let mut sn = SupernodalLu::<f64>::new(pattern).unwrap();
+        let mut d = DenseLu::<f64>::new(n);
+        // Large shifts keep the first pivots; small ones break some of them.
+        for shift in [60.0, 40.0, 25.0, 0.3, 1e-2, -3.0, 90.0, 2.0] {
+            assert!(s.factor(shift, &js) && sn.factor(shift, &js) && d.factor(shift, &jd));
+            let (mut x, mut y, mut z) = (b.clone(), b.clone(), b.clone());
+            s.solve(&mut x);
+            sn.solve(&mut y);
+            d.solve(&mut z);
+            let scale = z.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                assert!(
+                    (x[i] - z[i]).abs() < 1e-10 * scale,
+                    "shift {shift}, {i}: {} vs {}",
+                    x[i],
+                    z[i]
+                );
+                assert!(
+                    (y[i] - z[i]).abs() < 1e-10 * scale,
+                    "shift {shift}, {i}: {} vs {}",
+                    y[i],
+                    z[i]
+                );
+            }
+        }
+        // The refactorisation's pivot test fired and faer chose new pivots, and the
+        // factors have supernodes wider than one column.
+        assert!(
+            s.pivotings > 1 && s.pivotings < 8,
+            "pivotings {}",
+            s.pivotings
+        );
+        let widest = s.sn_start.windows(2).map(|w| w[1] - w[0]).max().unwrap();
+        assert!(widest >= 4, "widest supernode {widest}");
+
+        // Radau's complex shifts.
+        let mut s = SparseLu::<c64>::new(pattern).unwrap();
+        let mut d = DenseLu::<c64>::new(n);
+        for shift in [
+            c64::new(30.0, 12.0),
+            c64::new(0.5, -2.0),
+            c64::new(45.0, 20.0),
+        ] {
+            assert!(s.factor(shift, &js) && d.factor(shift, &jd));
+            let mut x: Vec<c64> = b.iter().map(|&v| c64::new(v, 1.0 - v)).collect();
+            let mut z = x.clone();
+            s.solve(&mut x);
+            d.solve(&mut z);
+            for i in 0..n {
+                assert!(
+                    (x[i] - z[i]).norm() < 1e-10 * (1.0 + z[i].norm()),
+                    "{shift}, {i}"
+                );
+            }
+        }
+
+        // M with a zero column is singular, whichever path factors it.
+        let JacStore::Sparse { pattern, mut vals } = js else {
+            unreachable!()
+        };
+        let mut s = SparseLu::<f64>::new(&pattern).unwrap();
+        assert!(s.factor(
+            50.0,
+            &JacStore::Sparse {
+                pattern: pattern.clone(),
+                vals: vals.clone()
+            }
+        ));
+        vals[pattern.col_ptr[5]..pattern.col_ptr[6]]
+            .iter_mut()
+            .for_each(|v| *v = 0.0);
+        let zcol = JacStore::Sparse { pattern, vals };
+        assert!(!s.factor(0.0, &zcol));
+        let mut x = b.clone();
+        s.solve(&mut x);
+        assert!(x.iter().all(|v| v.is_nan()));
     }
 
     #[test]
