@@ -4,8 +4,9 @@
 //! `M = c·I − J`: `c = 1/(hγ)` for SDIRK, Rosenbrock and BDF, and for Radau IIA one real
 //! shift and one complex one (Hairer's transformation). One small trait,
 //! [`ShiftedSolver`], covers both scalar kinds and both storage kinds:
-//! faer's dense partial-pivoting LU and faer's sparse LU (COLAMD ordering, symbolic
-//! analysis once, numeric refactorisation per matrix).
+//! faer's dense partial-pivoting LU, and a sparse LU whose pivots faer chooses once
+//! (AMD ordering) and which later matrices reuse, as KLU's refactorisation does
+//! (faer's supernodal LU for the largest systems).
 //!
 //! The Jacobian is kept in f64 whatever the state's scalar type: Newton's method only
 //! needs an approximate iteration matrix, while residuals and updates stay in the
@@ -154,8 +155,10 @@ pub enum LinearSolver {
     Auto,
     /// faer's dense LU with partial pivoting.
     Dense,
-    /// faer's sparse LU over the system's declared pattern (or, if it declares none,
-    /// a pattern detected from finite differences at the initial point).
+    /// Sparse LU over the system's declared pattern (or, if it declares none, a
+    /// pattern detected from finite differences at the initial point): pivots from
+    /// faer's partial-pivoting LU, reused by a numeric refactorisation while they
+    /// stay good.
     Sparse,
 }
 
