@@ -628,14 +628,16 @@ fn implicit_methods_reject_bad_setups() {
 fn newton_takes_few_updates_once_h_and_the_matrix_settle() {
     // BDF carries its Newton rate from step to step, so a step whose h and iteration
     // matrix are unchanged converges on one update; the DIRK methods refresh a
-    // Jacobian that contracts slowly. Before either, BDF took ~3 updates a step and
-    // the DIRKs 5–6 a stage (newton_iters per attempted step / implicit stages).
+    // Jacobian that contracts slowly and start each stage from the previous stage's
+    // k. Before these, BDF took ~3 updates a step and the DIRKs 5–6 a stage
+    // (newton_iters per attempted step / implicit stages); with the refresh but
+    // starting from the previous stage value, 3.71 (tr-bdf2) and 3.63 (kvaerno4).
     for (m, p, rtol, stages, bound) in [
         ("bdf", problems::hires_problem(), 1e-8, 1.0, 2.2),
         ("bdf", problems::rober_problem(), 1e-8, 1.0, 2.2),
         ("ndf", problems::vdpol_problem(), 1e-8, 1.0, 2.2),
-        ("tr-bdf2", problems::rober_problem(), 1e-6, 2.0, 4.5),
-        ("kvaerno4", problems::hires_problem(), 1e-6, 4.0, 4.5),
+        ("tr-bdf2", problems::rober_problem(), 1e-6, 2.0, 3.2),
+        ("kvaerno4", problems::hires_problem(), 1e-6, 4.0, 3.45),
     ] {
         let s = run(m, &p, rtol, rtol * p.eta).unwrap();
         let per = s.stats.newton_iters as f64 / (s.stats.steps as f64 * stages);
