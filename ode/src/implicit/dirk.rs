@@ -526,9 +526,19 @@ pub(crate) fn hermite<T: Real, S: State<T>>(base: &Base<T, S>, f0: &S, f1: &S, t
     }
 }
 
-/// Hairer's Newton tolerance: max(10·u/rtol, min(0.03, sqrt(rtol))).
+/// Newton stops when its estimated error is below 1% of the local error tolerance
+/// (the norm is already weighted by it), or 10·u/rtol if that is larger.
+///
+/// Hairer's SDIRK4 takes min(0.03, √rtol), which tightens without need as rtol does:
+/// with the stage predictor from the previous stage's k, the constant 0.01 takes
+/// 15-30% fewer f evaluations at rtol 1e-6 and 1e-8 (tr-bdf2, sdirk4, kvaerno4 on
+/// ROBER, HIRES, VDPOL, OREGO) with the same errors to within the estimators'
+/// scatter. Looser is not safe: each stage's Newton error feeds the later stages, and
+/// at 0.1 sdirk4 took 5.5x the work on OREGO at 1e-8 (before the predictor, 0.03
+/// already broke kvaerno4 there). BDF, whose corrector error feeds nothing, stops at
+/// 0.2 as diffsol's does.
 pub(crate) fn newton_tol<T: Real>(rtol: T) -> T {
-    (T::lit(10.0) * T::epsilon() / rtol).max(T::lit(0.03).min(rtol.sqrt()))
+    (T::lit(10.0) * T::epsilon() / rtol).max(T::lit(0.01))
 }
 
 #[cfg(test)]
