@@ -333,6 +333,74 @@ impl<E: Elem> ShiftedSolver<E> for DenseLu<E> {
     }
 }
 
+/// M = shift·I − J over the Jacobian's pattern plus the diagonal, for both sparse LUs.
+struct ShiftedPattern<E: Elem> {
+    pattern: Sparsity,
+    /// Where each Jacobian entry sits in M's values.
+    jac_pos: Vec<usize>,
+    diag_pos: Vec<usize>,
+    vals: Vec<E>,
+}
+
+impl<E: Elem> ShiftedPattern<E> {
+    fn new(jac_pattern: &Sparsity) -> Self {
+        let pattern = jac_pattern.with_diagonal();
+        let n = pattern.n;
+        let jac_pos = (0..n)
+            .flat_map(|j| {
+                let p = &pattern;
+                jac_pattern.row_idx[jac_pattern.col_ptr[j]..jac_pattern.col_ptr[j + 1]]
+                    .iter()
+                    .map(move |&r| p.position(r, j).expect("pattern contains the Jacobian's"))
+            })
+            .collect();
+        let diag_pos = (0..n)
+            .map(|j| pattern.position(j, j).expect("diagonal was added"))
+            .collect();
+        let vals = vec![E::from(0.0); pattern.nnz()];
+        Self {
+            pattern,
+            jac_pos,
+            diag_pos,
+            vals,
+        }
+    }
+
+    /// Writes shift·I − J into the values, from either storage of J.
+    fn fill(&mut self, shift: E, jac: &JacStore) {
+        self.vals.iter_mut().for_each(|v| *v = E::from(0.0));
+        match jac {
+            JacStore::Sparse { vals, .. } => {
+                for (&p, &v) in self.jac_pos.iter().zip(vals) {
+                    self.vals[p] = -E::from(v);
+                }
+            }
+            JacStore::Dense { n, a } => {
+                for j in 0..*n {
+                    for k in self.pattern.col_ptr[j]..self.pattern.col_ptr[j + 1] {
+                        self.vals[k] = -E::from(a[j * n + self.pattern.row_idx[k]]);
+                    }
+                }
+            }
+        }
+        for &d in &self.diag_pos {
+            self.vals[d] += shift;
+        }
+    }
+
+    fn matrix(&self) -> SparseColMatRef<'_, usize, E> {
+        let n = self.pattern.n;
+        let sym = SymbolicSparseColMatRef::new_checked(
+            n,
+            n,
+            &self.pattern.col_ptr,
+            None,
+            &self.pattern.row_idx,
+        );
+        SparseColMatRef::new(sym, &self.vals)
+    }
+}
+
 /// Sparse LU for repeated factorisations of one pattern, as KLU's refactor does.
 ///
 /// The first factorisation (and any whose pivots go bad) is faer's simplicial LU
@@ -354,12 +422,8 @@ impl<E: Elem> ShiftedSolver<E> for DenseLu<E> {
 /// and dispatch (supernodal: 70% of a whole N = 16 solve, on a fill twice AMD's,
 /// because its symbolic analysis bounds the fill over every pivot order).
 pub(crate) struct SparseLu<E: Elem> {
-    /// Pattern of M (the Jacobian's plus the diagonal).
-    pattern: Sparsity,
-    /// Where each Jacobian entry sits in M's values.
-    jac_pos: Vec<usize>,
-    diag_pos: Vec<usize>,
-    vals: Vec<E>,
+    /// M's pattern and values.
+    m: ShiftedPattern<E>,
     /// Column order (AMD): position j holds column `col_perm[j]` of M.
     col_perm: Vec<usize>,
     col_perm_inv: Vec<usize>,
@@ -402,19 +466,9 @@ const REPIVOT: f64 = 1e-3;
 
 impl<E: Elem> SparseLu<E> {
     pub(crate) fn new(jac_pattern: &Sparsity) -> Result<Self, SolveError> {
-        let pattern = jac_pattern.with_diagonal();
+        let m = ShiftedPattern::new(jac_pattern);
+        let pattern = &m.pattern;
         let n = pattern.n;
-        let jac_pos = (0..n)
-            .flat_map(|j| {
-                let p = &pattern;
-                jac_pattern.row_idx[jac_pattern.col_ptr[j]..jac_pattern.col_ptr[j + 1]]
-                    .iter()
-                    .map(move |&r| p.position(r, j).expect("pattern contains the Jacobian's"))
-            })
-            .collect();
-        let diag_pos = (0..n)
-            .map(|j| pattern.position(j, j).expect("diagonal was added"))
-            .collect();
         let sym =
             SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
         let mut col_perm = vec![0usize; n];
@@ -435,12 +489,8 @@ impl<E: Elem> SparseLu<E> {
             MemStack::new(&mut amd_mem),
         )
         .map_err(bad)?;
-        let nnz = pattern.nnz();
         Ok(Self {
-            pattern,
-            jac_pos,
-            diag_pos,
-            vals: vec![E::from(0.0); nnz],
+            m,
             col_perm,
             col_perm_inv,
             row_perm: vec![0; n],
@@ -471,13 +521,13 @@ impl<E: Elem> SparseLu<E> {
     /// Numeric factorisation over the kept pivots and patterns; false if a pivot
     /// fails the threshold test (or is zero or not finite).
     fn refactor(&mut self) -> bool {
-        let n = self.pattern.n;
+        let n = self.m.pattern.n;
         let zero = E::from(0.0);
         let x = &mut self.work;
         for j in 0..n {
             let c = self.col_perm[j];
-            for k in self.pattern.col_ptr[c]..self.pattern.col_ptr[c + 1] {
-                x[self.row_pinv[self.pattern.row_idx[k]]] = self.vals[k];
+            for k in self.m.pattern.col_ptr[c]..self.m.pattern.col_ptr[c + 1] {
+                x[self.row_pinv[self.m.pattern.row_idx[k]]] = self.m.vals[k];
             }
             // U(:, j) meets each supernode in a run of consecutive rows (the
             // reach of a row includes the rows its column's multipliers touch).
@@ -545,15 +595,8 @@ impl<E: Elem> SparseLu<E> {
     /// faer's partial-pivoting LU of the current values: keeps its pivots and
     /// the patterns of its factors, finds the supernodes, then refactors.
     fn pivot(&mut self) -> bool {
-        let n = self.pattern.n;
-        let sym = SymbolicSparseColMatRef::new_checked(
-            n,
-            n,
-            &self.pattern.col_ptr,
-            None,
-            &self.pattern.row_idx,
-        );
-        let a = SparseColMatRef::new(sym, &self.vals);
+        let n = self.m.pattern.n;
+        let a = self.m.matrix();
         let cp = faer::perm::PermRef::new_checked(&self.col_perm, &self.col_perm_inv, n);
         self.pivotings += 1;
         if splu::simplicial::factorize_simplicial_numeric_lu(
@@ -687,24 +730,7 @@ fn triangular_run<E: Elem>(
 
 impl<E: Elem> ShiftedSolver<E> for SparseLu<E> {
     fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
-        self.vals.iter_mut().for_each(|v| *v = E::from(0.0));
-        match jac {
-            JacStore::Sparse { vals, .. } => {
-                for (&p, &v) in self.jac_pos.iter().zip(vals) {
-                    self.vals[p] = -E::from(v);
-                }
-            }
-            JacStore::Dense { n, a } => {
-                for j in 0..*n {
-                    for k in self.pattern.col_ptr[j]..self.pattern.col_ptr[j + 1] {
-                        self.vals[k] = -E::from(a[j * n + self.pattern.row_idx[k]]);
-                    }
-                }
-            }
-        }
-        for &d in &self.diag_pos {
-            self.vals[d] += shift;
-        }
+        self.m.fill(shift, jac);
         self.factored = (self.pivoted && self.refactor()) || self.pivot();
         self.factored
     }
@@ -738,7 +764,7 @@ impl<E: Elem> ShiftedSolver<E> for SparseLu<E> {
         // U z = y, by columns from the last.
         // Column j's entries come in runs of consecutive rows, one per supernode
         // (as in `refactor`), so each run is a contiguous update.
-        for j in (0..self.pattern.n).rev() {
+        for j in (0..self.m.pattern.n).rev() {
             let yj = y[j] * self.u_rdiag[j];
             y[j] = yj;
             if yj.mag() != 0.0 {
@@ -767,12 +793,8 @@ impl<E: Elem> ShiftedSolver<E> for SparseLu<E> {
 /// SIMD-dispatched, which pays once the dense blocks of the factors are large:
 /// on BRUSS2D it is 15% faster than [`SparseLu`] at n = 32768, 26% slower at 8192.
 pub(crate) struct SupernodalLu<E: Elem> {
-    /// Pattern of M (the Jacobian's plus the diagonal).
-    pattern: Sparsity,
-    /// Where each Jacobian entry sits in M's values.
-    jac_pos: Vec<usize>,
-    diag_pos: Vec<usize>,
-    vals: Vec<E>,
+    /// M's pattern and values.
+    m: ShiftedPattern<E>,
     symbolic: splu::SymbolicLu<usize>,
     numeric: splu::NumericLu<usize, E>,
     mem: MemBuffer,
@@ -781,19 +803,9 @@ pub(crate) struct SupernodalLu<E: Elem> {
 
 impl<E: Elem> SupernodalLu<E> {
     pub(crate) fn new(jac_pattern: &Sparsity) -> Result<Self, SolveError> {
-        let pattern = jac_pattern.with_diagonal();
+        let m = ShiftedPattern::new(jac_pattern);
+        let pattern = &m.pattern;
         let n = pattern.n;
-        let jac_pos = (0..n)
-            .flat_map(|j| {
-                let p = &pattern;
-                jac_pattern.row_idx[jac_pattern.col_ptr[j]..jac_pattern.col_ptr[j + 1]]
-                    .iter()
-                    .map(move |&r| p.position(r, j).expect("pattern contains the Jacobian's"))
-            })
-            .collect();
-        let diag_pos = (0..n)
-            .map(|j| pattern.position(j, j).expect("diagonal was added"))
-            .collect();
         let sym =
             SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
         // Supernodal always: faer's simplicial (left-looking) LU recomputes each
@@ -813,12 +825,8 @@ impl<E: Elem> SupernodalLu<E> {
             symbolic.factorize_numeric_lu_scratch::<E>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<E>(1, Par::Seq),
         ]);
-        let nnz = pattern.nnz();
         Ok(Self {
-            pattern,
-            jac_pos,
-            diag_pos,
-            vals: vec![E::from(0.0); nnz],
+            m,
             symbolic,
             numeric: splu::NumericLu::new(),
             mem: MemBuffer::new(req),
@@ -829,33 +837,8 @@ impl<E: Elem> SupernodalLu<E> {
 
 impl<E: Elem> ShiftedSolver<E> for SupernodalLu<E> {
     fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
-        self.vals.iter_mut().for_each(|v| *v = E::from(0.0));
-        match jac {
-            JacStore::Sparse { vals, .. } => {
-                for (&p, &v) in self.jac_pos.iter().zip(vals) {
-                    self.vals[p] = -E::from(v);
-                }
-            }
-            JacStore::Dense { n, a } => {
-                for j in 0..*n {
-                    for k in self.pattern.col_ptr[j]..self.pattern.col_ptr[j + 1] {
-                        self.vals[k] = -E::from(a[j * n + self.pattern.row_idx[k]]);
-                    }
-                }
-            }
-        }
-        for &d in &self.diag_pos {
-            self.vals[d] += shift;
-        }
-        let n = self.pattern.n;
-        let sym = SymbolicSparseColMatRef::new_checked(
-            n,
-            n,
-            &self.pattern.col_ptr,
-            None,
-            &self.pattern.row_idx,
-        );
-        let a = SparseColMatRef::new(sym, &self.vals);
+        self.m.fill(shift, jac);
+        let a = self.m.matrix();
         self.factored = self
             .symbolic
             .factorize_numeric_lu(
@@ -874,7 +857,7 @@ impl<E: Elem> ShiftedSolver<E> for SupernodalLu<E> {
             b.iter_mut().for_each(|v| *v = E::from(f64::NAN));
             return;
         }
-        let n = self.pattern.n;
+        let n = self.m.pattern.n;
         // `numeric` is the output of `symbolic.factorize_numeric_lu` on a matrix with
         // `symbolic`'s pattern (checked by `factored`): the contract of `new_unchecked`.
         let lu = splu::LuRef::new_unchecked(&self.symbolic, &self.numeric);
