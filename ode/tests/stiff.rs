@@ -368,6 +368,24 @@ fn sparse_path_solves_bruss2d_and_agrees_with_dense() {
     .unwrap();
     let diff = problems::relative_error(&s.y[0], &d.y[0], 1.0);
     assert!(diff < 1e-9, "sparse vs dense LU: {diff:e}");
+    // The other users of the sparse LU: radau5 (its complex factorisation too),
+    // rodas5p (one LU per step, no Newton) and sdirk4, against the reference
+    // (measured at rtol 1e-6: 2.6e-8, 4.6e-7, 3.5e-7).
+    o.linear = ode::LinearSolver::Sparse;
+    for (m, bound) in [("radau5", 1e-6), ("rodas5p", 2e-6), ("sdirk4", 2e-6)] {
+        let s = solve(
+            Method::by_name(m).unwrap(),
+            p.full_system(),
+            0.0,
+            p.y0.clone(),
+            1.0,
+            &o,
+            Output::End,
+        )
+        .unwrap();
+        let err = p.error(&s.y[0]).unwrap();
+        assert!(err < bound, "sparse {m} error {err:e}");
+    }
 }
 
 /// BRUSS2D without its analytic Jacobian: the coloured finite differences need one f

@@ -526,19 +526,17 @@ pub(crate) fn hermite<T: Real, S: State<T>>(base: &Base<T, S>, f0: &S, f1: &S, t
     }
 }
 
-/// Newton stops when its estimated error is below 1% of the local error tolerance
-/// (the norm is already weighted by it), or 10·u/rtol if that is larger.
+/// Hairer's Newton tolerance: max(10·u/rtol, min(0.03, sqrt(rtol))), in the error
+/// test's weighted norm.
 ///
-/// Hairer's SDIRK4 takes min(0.03, √rtol), which tightens without need as rtol does:
-/// with the stage predictor from the previous stage's k, the constant 0.01 takes
-/// 15-30% fewer f evaluations at rtol 1e-6 and 1e-8 (tr-bdf2, sdirk4, kvaerno4 on
-/// ROBER, HIRES, VDPOL, OREGO) with the same errors to within the estimators'
-/// scatter. Looser is not safe: each stage's Newton error feeds the later stages, and
-/// at 0.1 sdirk4 took 5.5x the work on OREGO at 1e-8 (before the predictor, 0.03
-/// already broke kvaerno4 there). BDF, whose corrector error feeds nothing, stops at
-/// 0.2 as diffsol's does.
+/// Not looser, although each step's error estimate would allow it: a stage's Newton
+/// error feeds the later stages and the new y, and the embedded estimate, built from
+/// the same stages, does not see it. A constant 0.01 took 15-30% fewer f evaluations
+/// on ROBER, HIRES, VDPOL and OREGO at the same errors, but sdirk4 on BRUSS2D N = 16
+/// at rtol 1e-6 then ended with error 2.5e-5 (3.6e-7 with this rule); with the
+/// previous stage value as starting value, 0.03 broke kvaerno4 on OREGO.
 pub(crate) fn newton_tol<T: Real>(rtol: T) -> T {
-    (T::lit(10.0) * T::epsilon() / rtol).max(T::lit(0.01))
+    (T::lit(10.0) * T::epsilon() / rtol).max(T::lit(0.03).min(rtol.sqrt()))
 }
 
 #[cfg(test)]
