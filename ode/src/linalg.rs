@@ -944,6 +944,47 @@ impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
     }
 
     fn solve(&mut self, b: &mut [E]) {
+        // The sizes of the common small problems get their own copy of the loops, with
+        // the size known: fully unrolled, no bounds checks (HIRES n = 8, OREGO and
+        // ROBER 3, VDPOL 2).
+        match self.n {
+            2 => self.solve_fixed::<2>(b),
+            3 => self.solve_fixed::<3>(b),
+            4 => self.solve_fixed::<4>(b),
+            5 => self.solve_fixed::<5>(b),
+            6 => self.solve_fixed::<6>(b),
+            7 => self.solve_fixed::<7>(b),
+            8 => self.solve_fixed::<8>(b),
+            _ => self.solve_any(b),
+        }
+    }
+}
+
+impl<E: Elem> SmallLu<E> {
+    fn solve_fixed<const N: usize>(&self, b: &mut [E]) {
+        let b = &mut b[..N];
+        let m = &self.m[..N * N];
+        let piv = &self.piv[..N];
+        let rdiag = &self.rdiag[..N];
+        for k in 0..N {
+            b.swap(k, piv[k]);
+        }
+        for j in 0..N {
+            let bj = b[j];
+            for i in j + 1..N {
+                b[i] -= m[j * N + i] * bj;
+            }
+        }
+        for j in (0..N).rev() {
+            let bj = b[j] * rdiag[j];
+            b[j] = bj;
+            for i in 0..j {
+                b[i] -= m[j * N + i] * bj;
+            }
+        }
+    }
+
+    fn solve_any(&self, b: &mut [E]) {
         let n = self.n;
         let b = &mut b[..n];
         for (k, &p) in self.piv.iter().enumerate() {
@@ -1195,8 +1236,19 @@ mod tests {
 
     #[test]
     fn small_lu_agrees_with_faer() {
-        // A 7×7 matrix needing row exchanges, real and complex shifts.
-        let n = 7;
+        // Matrices needing row exchanges, real and complex shifts; every size with its
+        // own unrolled solve (2..=8) and two without.
+        for n in [2, 3, 4, 5, 6, 7, 8, 9, 16] {
+            small_lu_agrees_with_faer_at(n);
+        }
+        let zero = JacStore::Dense {
+            n: 2,
+            a: vec![0.0; 4],
+        };
+        assert!(!SmallLu::<f64>::new(2).factor(0.0, &zero));
+    }
+
+    fn small_lu_agrees_with_faer_at(n: usize) {
         let a: Vec<f64> = (0..n * n)
             .map(|k| ((k * 37 % 11) as f64 - 5.0) * if k % 3 == 0 { 10.0 } else { 1.0 })
             .collect();
@@ -1210,7 +1262,7 @@ mod tests {
         for i in 0..n {
             assert!(
                 (x[i] - y[i]).abs() < 1e-12 * (1.0 + y[i].abs()),
-                "{i}: {} vs {}",
+                "n {n}, {i}: {} vs {}",
                 x[i],
                 y[i]
             );
@@ -1225,13 +1277,11 @@ mod tests {
         s.solve(&mut x);
         d.solve(&mut y);
         for i in 0..n {
-            assert!((x[i] - y[i]).norm() < 1e-12 * (1.0 + y[i].norm()));
+            assert!(
+                (x[i] - y[i]).norm() < 1e-12 * (1.0 + y[i].norm()),
+                "n {n}, {i}"
+            );
         }
-        let zero = JacStore::Dense {
-            n: 2,
-            a: vec![0.0; 4],
-        };
-        assert!(!SmallLu::<f64>::new(2).factor(0.0, &zero));
     }
 
     #[test]
