@@ -388,16 +388,19 @@ impl<E: Elem> ShiftedPattern<E> {
         }
     }
 
-    fn matrix(&self) -> SparseColMatRef<'_, usize, E> {
+    fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
         let n = self.pattern.n;
-        let sym = SymbolicSparseColMatRef::new_checked(
+        SymbolicSparseColMatRef::new_checked(
             n,
             n,
             &self.pattern.col_ptr,
             None,
             &self.pattern.row_idx,
-        );
-        SparseColMatRef::new(sym, &self.vals)
+        )
+    }
+
+    fn matrix(&self) -> SparseColMatRef<'_, usize, E> {
+        SparseColMatRef::new(self.symbolic(), &self.vals)
     }
 }
 
@@ -430,16 +433,13 @@ pub(crate) struct SparseLu<E: Elem> {
     /// Row pivots: position k holds row `row_perm[k]` of M; `row_pinv` inverts.
     row_perm: Vec<usize>,
     row_pinv: Vec<usize>,
-    /// Supernode s holds columns `sn_start[s]..sn_start[s + 1]`.
-    sn_start: Vec<usize>,
+    /// The supernodes, in column order.
+    snodes: Vec<Snode>,
     /// Supernode of each column.
     sn_of: Vec<usize>,
-    /// Rows below supernode s shared by its columns: `sn_rows[sn_rows_ptr[s]..]`.
-    sn_rows_ptr: Vec<usize>,
+    /// The shared rows of every supernode, one after another.
     sn_rows: Vec<usize>,
-    /// Start of supernode s's panel in `panel`: (width + shared rows) × width,
-    /// column-major; column k's multipliers sit below its diagonal position.
-    sn_val_ptr: Vec<usize>,
+    /// Every supernode's panel, one after another.
     panel: Vec<E>,
     /// U above its diagonal, by columns, rows ascending (a topological order for
     /// the left-looking pass), and the reciprocals of its diagonal.
@@ -461,16 +461,36 @@ pub(crate) struct SparseLu<E: Elem> {
     factored: bool,
 }
 
+/// Supernode: columns `s0..s1`, the rows below them that they share
+/// (`sn_rows[r0..r1]`), and its panel at `panel[base..]`: (width + shared rows) ×
+/// width, column-major, column k's multipliers below its diagonal position.
+#[derive(Clone, Copy)]
+struct Snode {
+    s0: usize,
+    s1: usize,
+    r0: usize,
+    r1: usize,
+    base: usize,
+}
+
+impl Snode {
+    fn width(self) -> usize {
+        self.s1 - self.s0
+    }
+    /// The panel's leading dimension.
+    fn ld(self) -> usize {
+        self.width() + self.r1 - self.r0
+    }
+}
+
 /// Threshold of the refactorisation's pivot test (KLU's default pivot tolerance).
 const REPIVOT: f64 = 1e-3;
 
 impl<E: Elem> SparseLu<E> {
     pub(crate) fn new(jac_pattern: &Sparsity) -> Result<Self, SolveError> {
         let m = ShiftedPattern::new(jac_pattern);
-        let pattern = &m.pattern;
-        let n = pattern.n;
-        let sym =
-            SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
+        let n = m.pattern.n;
+        let sym = m.symbolic();
         let mut col_perm = vec![0usize; n];
         let mut col_perm_inv = vec![0usize; n];
         let bad = |e: faer::sparse::FaerError| SolveError::BadSparsity {
@@ -478,9 +498,11 @@ impl<E: Elem> SparseLu<E> {
         };
         // AMD on M + Mᵀ, not faer's default COLAMD (which orders for MᵀM): with
         // pivots mostly on the diagonal it gave half the fill on BRUSS2D.
-        let mut amd_mem =
-            MemBuffer::try_new(amd::order_maybe_unsorted_scratch::<usize>(n, pattern.nnz()))
-                .map_err(|_| bad(faer::sparse::FaerError::OutOfMemory))?;
+        let mut amd_mem = MemBuffer::try_new(amd::order_maybe_unsorted_scratch::<usize>(
+            n,
+            m.pattern.nnz(),
+        ))
+        .map_err(|_| bad(faer::sparse::FaerError::OutOfMemory))?;
         amd::order_maybe_unsorted(
             &mut col_perm,
             &mut col_perm_inv,
@@ -495,11 +517,9 @@ impl<E: Elem> SparseLu<E> {
             col_perm_inv,
             row_perm: vec![0; n],
             row_pinv: vec![0; n],
-            sn_start: Vec::new(),
+            snodes: Vec::new(),
             sn_of: vec![0; n],
-            sn_rows_ptr: Vec::new(),
             sn_rows: Vec::new(),
-            sn_val_ptr: Vec::new(),
             panel: Vec::new(),
             u_ptr: vec![0; n + 1],
             u_idx: Vec::new(),
@@ -534,21 +554,18 @@ impl<E: Elem> SparseLu<E> {
             let (mut p, end) = (self.u_ptr[j], self.u_ptr[j + 1]);
             while p < end {
                 let k0 = self.u_idx[p];
-                let s = self.sn_of[k0];
-                let (s0, s1) = (self.sn_start[s], self.sn_start[s + 1]);
+                let sn = self.snodes[self.sn_of[k0]];
+                let (s0, s1, w, ld) = (sn.s0, sn.s1, sn.width(), sn.ld());
                 let e = s1.min(j);
                 let run = e - k0;
-                let rows = &self.sn_rows[self.sn_rows_ptr[s]..self.sn_rows_ptr[s + 1]];
-                let (w, nr) = (s1 - s0, rows.len());
-                let ld = w + nr;
-                let base = self.sn_val_ptr[s];
+                let rows = &self.sn_rows[sn.r0..sn.r1];
                 // The run's own rows: a unit lower triangular solve.
-                let sp = &self.panel[base..base + ld * w];
+                let sp = &self.panel[sn.base..sn.base + ld * w];
                 triangular_run(x, sp, ld, s0, s1, k0, e);
                 self.u_val[p..p + run].copy_from_slice(&x[k0..e]);
                 x[k0..e].iter_mut().for_each(|v| *v = zero);
                 // The shared rows below: one dense product, scattered once.
-                let t = &mut self.buf[..nr];
+                let t = &mut self.buf[..rows.len()];
                 t.iter_mut().for_each(|v| *v = zero);
                 sub_product(t, &sp[ld * (k0 - s0)..], ld, w, &self.u_val[p..p + run]);
                 for (&r, &ti) in rows.iter().zip(t.iter()) {
@@ -558,12 +575,10 @@ impl<E: Elem> SparseLu<E> {
             }
             let d = x[j];
             x[j] = zero;
-            let s = self.sn_of[j];
-            let (s0, s1) = (self.sn_start[s], self.sn_start[s + 1]);
-            let rows = &self.sn_rows[self.sn_rows_ptr[s]..self.sn_rows_ptr[s + 1]];
-            let w = s1 - s0;
-            let ld = w + rows.len();
-            let base = self.sn_val_ptr[s] + ld * (j - s0);
+            let sn = self.snodes[self.sn_of[j]];
+            let (s0, s1, w, ld) = (sn.s0, sn.s1, sn.width(), sn.ld());
+            let rows = &self.sn_rows[sn.r0..sn.r1];
+            let base = sn.base + ld * (j - s0);
             let mut big = 0.0f64;
             for v in &x[j + 1..s1] {
                 big = big.max(v.mag());
@@ -639,30 +654,35 @@ impl<E: Elem> SparseLu<E> {
                 v
             })
             .collect();
-        self.sn_start.clear();
-        self.sn_start.push(0);
-        for j in 1..n {
-            let joins = lrows[j - 1].first() == Some(&j) && lrows[j - 1][1..] == lrows[j][..];
-            if !joins {
-                self.sn_start.push(j);
-            }
-        }
-        self.sn_start.push(n);
+        self.snodes.clear();
         self.sn_rows.clear();
-        self.sn_rows_ptr.clear();
-        self.sn_rows_ptr.push(0);
-        self.sn_val_ptr.clear();
         let mut len = 0;
         let mut widest = 0;
-        for (s, cols) in self.sn_start.windows(2).enumerate() {
-            let (s0, s1) = (cols[0], cols[1]);
-            self.sn_of[s0..s1].iter_mut().for_each(|v| *v = s);
-            let shared = std::mem::take(&mut lrows[s1 - 1]);
-            self.sn_val_ptr.push(len);
-            len += (s1 - s0 + shared.len()) * (s1 - s0);
+        let mut s0 = 0;
+        for j in 1..=n {
+            let joins =
+                j < n && lrows[j - 1].first() == Some(&j) && lrows[j - 1][1..] == lrows[j][..];
+            if joins {
+                continue;
+            }
+            // Columns s0..j form a supernode; its last column's rows are the shared ones.
+            let shared = std::mem::take(&mut lrows[j - 1]);
+            let r0 = self.sn_rows.len();
             widest = widest.max(shared.len());
             self.sn_rows.extend(shared);
-            self.sn_rows_ptr.push(self.sn_rows.len());
+            let sn = Snode {
+                s0,
+                s1: j,
+                r0,
+                r1: self.sn_rows.len(),
+                base: len,
+            };
+            len += sn.ld() * sn.width();
+            self.sn_of[s0..j]
+                .iter_mut()
+                .for_each(|v| *v = self.snodes.len());
+            self.snodes.push(sn);
+            s0 = j;
         }
         self.panel.clear();
         self.panel.resize(len, E::from(0.0));
@@ -746,15 +766,12 @@ impl<E: Elem> ShiftedSolver<E> for SparseLu<E> {
             *yk = b[r];
         }
         // L y = P b, a supernode at a time.
-        for (s, cols) in self.sn_start.windows(2).enumerate() {
-            let (s0, s1) = (cols[0], cols[1]);
-            let rows = &self.sn_rows[self.sn_rows_ptr[s]..self.sn_rows_ptr[s + 1]];
-            let (w, nr) = (s1 - s0, rows.len());
-            let ld = w + nr;
-            let base = self.sn_val_ptr[s];
-            let sp = &self.panel[base..base + ld * w];
+        for &sn in &self.snodes {
+            let (s0, s1, w, ld) = (sn.s0, sn.s1, sn.width(), sn.ld());
+            let rows = &self.sn_rows[sn.r0..sn.r1];
+            let sp = &self.panel[sn.base..sn.base + ld * w];
             triangular_run(y, sp, ld, s0, s1, s0, s1);
-            let t = &mut self.buf[..nr];
+            let t = &mut self.buf[..rows.len()];
             t.iter_mut().for_each(|v| *v = zero);
             sub_product(t, sp, ld, w, &y[s0..s1]);
             for (&r, &ti) in rows.iter().zip(t.iter()) {
@@ -771,7 +788,7 @@ impl<E: Elem> ShiftedSolver<E> for SparseLu<E> {
                 let (mut p, end) = (self.u_ptr[j], self.u_ptr[j + 1]);
                 while p < end {
                     let k0 = self.u_idx[p];
-                    let e = self.sn_start[self.sn_of[k0] + 1].min(j);
+                    let e = self.snodes[self.sn_of[k0]].s1.min(j);
                     let run = e - k0;
                     for (yk, &u) in y[k0..e].iter_mut().zip(&self.u_val[p..p + run]) {
                         *yk -= u * yj;
@@ -804,10 +821,7 @@ pub(crate) struct SupernodalLu<E: Elem> {
 impl<E: Elem> SupernodalLu<E> {
     pub(crate) fn new(jac_pattern: &Sparsity) -> Result<Self, SolveError> {
         let m = ShiftedPattern::new(jac_pattern);
-        let pattern = &m.pattern;
-        let n = pattern.n;
-        let sym =
-            SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
+        let sym = m.symbolic();
         // Supernodal always: faer's simplicial (left-looking) LU recomputes each
         // column's reach at every numeric factorisation, which dominated BRUSS2D_16
         // (85% of the solve); the supernodal one keeps its structure from the symbolic
@@ -1188,7 +1202,7 @@ mod tests {
             "pivotings {}",
             s.pivotings
         );
-        let widest = s.sn_start.windows(2).map(|w| w[1] - w[0]).max().unwrap();
+        let widest = s.snodes.iter().map(|sn| sn.width()).max().unwrap();
         assert!(widest >= 4, "widest supernode {widest}");
 
         // Radau's complex shifts.

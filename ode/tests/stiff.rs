@@ -335,45 +335,10 @@ fn dense_output_of_stiff_methods_matches_the_solution() {
 #[test]
 fn sparse_path_solves_bruss2d_and_agrees_with_dense() {
     let p = problems::bruss2d_problem(16).unwrap();
-    let mut o = Options::tol(1e-6, 1e-6);
-    o.linear = ode::LinearSolver::Sparse;
-    let s = solve(
-        Method::by_name("bdf").unwrap(),
-        p.full_system(),
-        0.0,
-        p.y0.clone(),
-        1.0,
-        &o,
-        Output::End,
-    )
-    .unwrap();
-    let err = p.error(&s.y[0]).unwrap();
-    assert!(err < 1e-5, "sparse bdf error {err:e}");
-    // One analytic sparse Jacobian evaluation, no finite-difference columns.
-    assert!(
-        s.stats.rhs_evals < 2 * s.stats.newton_iters + 10,
-        "{:?}",
-        s.stats
-    );
-    o.linear = ode::LinearSolver::Dense;
-    let d = solve(
-        Method::by_name("bdf").unwrap(),
-        p.full_system(),
-        0.0,
-        p.y0.clone(),
-        1.0,
-        &o,
-        Output::End,
-    )
-    .unwrap();
-    let diff = problems::relative_error(&s.y[0], &d.y[0], 1.0);
-    assert!(diff < 1e-9, "sparse vs dense LU: {diff:e}");
-    // The other users of the sparse LU: radau5 (its complex factorisation too),
-    // rodas5p (one LU per step, no Newton) and sdirk4, against the reference
-    // (measured at rtol 1e-6: 2.6e-8, 4.6e-7, 3.5e-7).
-    o.linear = ode::LinearSolver::Sparse;
-    for (m, bound) in [("radau5", 1e-6), ("rodas5p", 2e-6), ("sdirk4", 2e-6)] {
-        let s = solve(
+    let bruss = |m: &str, linear| {
+        let mut o = Options::tol(1e-6, 1e-6);
+        o.linear = linear;
+        solve(
             Method::by_name(m).unwrap(),
             p.full_system(),
             0.0,
@@ -382,8 +347,25 @@ fn sparse_path_solves_bruss2d_and_agrees_with_dense() {
             &o,
             Output::End,
         )
-        .unwrap();
-        let err = p.error(&s.y[0]).unwrap();
+        .unwrap()
+    };
+    let s = bruss("bdf", ode::LinearSolver::Sparse);
+    let err = p.error(&s.y[0]).unwrap();
+    assert!(err < 1e-5, "sparse bdf error {err:e}");
+    // One analytic sparse Jacobian evaluation, no finite-difference columns.
+    assert!(
+        s.stats.rhs_evals < 2 * s.stats.newton_iters + 10,
+        "{:?}",
+        s.stats
+    );
+    let d = bruss("bdf", ode::LinearSolver::Dense);
+    let diff = problems::relative_error(&s.y[0], &d.y[0], 1.0);
+    assert!(diff < 1e-9, "sparse vs dense LU: {diff:e}");
+    // The other users of the sparse LU: radau5 (its complex factorisation too),
+    // rodas5p (one LU per step, no Newton) and sdirk4, against the reference
+    // (measured at rtol 1e-6: 2.6e-8, 4.6e-7, 3.5e-7).
+    for (m, bound) in [("radau5", 1e-6), ("rodas5p", 2e-6), ("sdirk4", 2e-6)] {
+        let err = p.error(&bruss(m, ode::LinearSolver::Sparse).y[0]).unwrap();
         assert!(err < bound, "sparse {m} error {err:e}");
     }
 }
