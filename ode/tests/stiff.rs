@@ -112,6 +112,22 @@ fn the_weaker_stiff_methods_reach_1e3_at_tighter_tolerances() {
         let s = run("trapezoid", &p, 1e-5, 1e-5 * p.eta).unwrap();
         assert!(p.error(&s.y[0]).unwrap() < 1e-3, "trapezoid on {}", p.name);
     }
+    // The implicit midpoint rule (adaptive against explicit Euler, the estimate filtered)
+    // reaches 1e-3 on the same three at rtol 1e-4 (1.0e-5, 3.1e-4, 1.2e-4); on ROBER it
+    // rings as the trapezoid rule does and runs out of steps.
+    for p in [
+        problems::vdpol_problem(),
+        problems::hires_problem(),
+        problems::orego_problem(),
+    ] {
+        let s = run("implicit-midpoint", &p, 1e-4, 1e-4 * p.eta).unwrap();
+        let err = p.error(&s.y[0]).unwrap();
+        assert!(err < 1e-3, "implicit-midpoint on {}: {err:e}", p.name);
+    }
+    assert!(matches!(
+        run("implicit-midpoint", &problems::rober_problem(), 1e-4, 1e-10),
+        Err(SolveError::MaxSteps { .. })
+    ));
 }
 
 /// x' = −k x with its exact Jacobian.
@@ -242,6 +258,59 @@ fn trapezoid_is_a_stable_but_not_l_stable() {
         prev = v;
     }
     assert!(x[19].abs() > 0.99, "barely damped: |x20| = {}", x[19].abs());
+}
+
+/// x' = v, v' = −x with its exact Jacobian.
+struct Oscillator;
+impl System<f64, Vec<f64>> for Oscillator {
+    fn rhs(&mut self, _t: f64, y: &Vec<f64>, dy: &mut Vec<f64>) {
+        dy[0] = y[1];
+        dy[1] = -y[0];
+    }
+    fn has_jacobian(&self) -> bool {
+        true
+    }
+    fn jacobian(&mut self, _t: f64, _y: &Vec<f64>, j: &mut [f64]) {
+        // Column-major 2 × 2.
+        j.copy_from_slice(&[0.0, -1.0, 1.0, 0.0]);
+    }
+    fn is_autonomous(&self) -> bool {
+        true
+    }
+}
+
+#[test]
+fn implicit_midpoint_with_a_fixed_step_is_the_cayley_map() {
+    // On a linear problem Newton is exact, so the step is R(ih) = (1 + ih/2)/(1 − ih/2):
+    // |R| = 1 (the energy is kept) and the phase advances by 2·atan(h/2) per step.
+    let (h, n) = (0.1, 1000);
+    let s = solve(
+        Method::by_name("implicit-midpoint").unwrap(),
+        Oscillator,
+        0.0,
+        vec![1.0, 0.0],
+        h * n as f64,
+        &Options::fixed(h),
+        Output::End,
+    )
+    .unwrap();
+    let y = &s.y[0];
+    // Bounds: a few ulps of round-off per step over 1000 steps.
+    let phase = n as f64 * 2.0 * (h / 2.0).atan();
+    assert!(
+        (y[0] - phase.cos()).abs() < 1e-11,
+        "x = {} vs {}",
+        y[0],
+        phase.cos()
+    );
+    assert!(
+        (y[1] + phase.sin()).abs() < 1e-11,
+        "v = {} vs {}",
+        y[1],
+        -phase.sin()
+    );
+    assert!((y[0] * y[0] + y[1] * y[1] - 1.0).abs() < 1e-12);
+    assert_eq!(s.stats.accepted, n);
 }
 
 #[test]
@@ -566,20 +635,6 @@ fn implicit_methods_reject_bad_setups() {
         .unwrap_err()
         .error,
         SolveError::InvalidOption { name: "rtol", .. }
-    ));
-    assert!(matches!(
-        solve(
-            Method::by_name("implicit-midpoint").unwrap(),
-            decay2,
-            0.0,
-            vec![1.0, 1.0],
-            1.0,
-            &Options::default(),
-            Output::End
-        )
-        .unwrap_err()
-        .error,
-        SolveError::Unsupported { .. }
     ));
     assert!(matches!(
         solve(

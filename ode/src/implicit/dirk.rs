@@ -81,18 +81,32 @@ pub static TRAPEZOID: DirkTableau = DirkTableau {
     source: "Crank & Nicolson (1947); estimate against explicit Euler",
 };
 
-/// The implicit midpoint rule: symplectic, A-stable, not L-stable; fixed steps.
+/// The implicit midpoint rule: symplectic (with a fixed step), A-stable, not L-stable.
+///
+/// Written as a 2-stage ESDIRK with an explicit first stage, f(t, y), which the step
+/// needs anyway for the Hermite dense output: the implicit stage is the midpoint
+/// z = y + h/2·f(t + h/2, z), and y_new = y + h·f(t + h/2, z) = 2z − y, the same
+/// scheme as the 1-stage tableau. The first stage also gives the error estimate against
+/// explicit Euler, h·(f(t + h/2, z) − f(t, y)), of order 2 as for the trapezoid rule.
+///
+/// Unlike the trapezoid rule's, this estimate is filtered through (I − h/2·J)⁻¹. Raw, it
+/// is h·λ·d for a stiff component ringing with amplitude d (f(t, y) carries the ringing,
+/// the midpoint z averages it out), and it held the step down: 18x the steps on OREGO and
+/// VDPOL at rtol 1e-4. Filtered it measures d itself; the errors stay below 1e-3 at rtol
+/// 1e-4 on VDPOL, HIRES and OREGO. (Filtering the trapezoid rule's estimate instead let
+/// ROBER blow up.) With a fixed step the method keeps its geometric properties;
+/// adaptive steps trade them for error control.
 pub static IMPLICIT_MIDPOINT: DirkTableau = DirkTableau {
     name: "implicit-midpoint",
     order: 2,
-    embedded_order: None,
-    c: &[0.5],
-    a: &[&[0.5]],
-    b: &[1.0],
-    btilde: None,
+    embedded_order: Some(1),
+    c: &[0.0, 0.5],
+    a: &[&[0.0], &[0.0, 0.5]],
+    b: &[0.0, 1.0],
+    btilde: Some(&[-1.0, 1.0]),
     dense_order: 2,
-    filter_estimate: false,
-    source: "Hairer, Lubich & Wanner, Geometric Numerical Integration, §II.1",
+    filter_estimate: true,
+    source: "Hairer, Lubich & Wanner, Geometric Numerical Integration, §II.1; estimate against explicit Euler",
 };
 
 /// TR-BDF2 as an ESDIRK (γ = 2 − √2): a trapezoid stage to t + γh, then BDF2.
@@ -575,7 +589,7 @@ mod tests {
     fn dirk_tableaux_have_their_orders() {
         check(&BACKWARD_EULER, 1, Some(2), 1e-14);
         check(&TRAPEZOID, 2, Some(1), 1e-14);
-        check(&IMPLICIT_MIDPOINT, 2, None, 1e-14);
+        check(&IMPLICIT_MIDPOINT, 2, Some(1), 1e-14);
         check(&TR_BDF2, 2, Some(3), 1e-14);
         // Kværnø's coefficients are published to 10-15 digits (γ to 10).
         check(&KVAERNO4, 4, Some(3), 1e-9);

@@ -92,7 +92,7 @@ impl ImplicitScheme {
 pub static BACKWARD_EULER_SCHEME: ImplicitScheme = dirk_scheme(&BACKWARD_EULER, true, true);
 /// Trapezoidal rule (Crank–Nicolson).
 pub static TRAPEZOID_SCHEME: ImplicitScheme = dirk_scheme(&TRAPEZOID, true, false);
-/// Implicit midpoint rule (symplectic, fixed step).
+/// Implicit midpoint rule (symplectic with a fixed step; adaptive against explicit Euler).
 pub static IMPLICIT_MIDPOINT_SCHEME: ImplicitScheme = dirk_scheme(&IMPLICIT_MIDPOINT, true, false);
 /// TR-BDF2 (Hosea & Shampine).
 pub static TR_BDF2_SCHEME: ImplicitScheme = dirk_scheme(&TR_BDF2, true, true);
