@@ -135,7 +135,7 @@ mod tests {
         let p = problems::oscillator_problem();
         let r = p.reference.clone().unwrap();
         // The oscillator has drag, so it is a test of the Runge–Kutta methods; the
-        // symplectic ones are checked on Kepler (tests/symplectic.rs).
+        // symplectic ones are checked on Kepler (tests/suite/symplectic.rs).
         for m in Method::all()
             .into_iter()
             .filter(|m| !m.is_adaptive() && m.tableau().is_some())

@@ -26,7 +26,7 @@ fn aren_and_plei_reach_their_reference_values() {
 #[test]
 fn every_adaptive_method_solves_aren_loosely() {
     // Explicit methods and auto; the implicit ones are tested on stiff problems
-    // (tests/stiff.rs), where their cost per step pays off.
+    // (tests/suite/stiff.rs), where their cost per step pays off.
     for m in Method::all()
         .into_iter()
         .filter(|m| m.is_adaptive() && !m.info().implicit)

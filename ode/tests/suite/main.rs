@@ -1,0 +1,13 @@
+//! The `ode` integration tests as one binary: each file under `tests/` would be its own
+//! executable, linked with the release profile's fat LTO (about a minute each on two
+//! cores). `tests/alloc.rs` stays apart: its counting global allocator must not see the
+//! other tests' threads.
+
+mod blockwise;
+mod convergence;
+mod errors;
+mod events;
+mod lecture;
+mod reference;
+mod stiff;
+mod symplectic;

@@ -1,0 +1,5 @@
+//! The `particles` integration tests as one binary (one fat-LTO link instead of three).
+
+mod closed_forms;
+mod features;
+mod scale;
