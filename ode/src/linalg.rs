@@ -891,6 +891,10 @@ pub(crate) struct SmallLu<E: Elem> {
     n: usize,
     m: Vec<E>,
     piv: Vec<usize>,
+    /// The row swaps of `piv` composed into one permutation: b[perm[i]] is the i-th
+    /// entry of Pb. The size-specialised solves gather through it, so that they work
+    /// on a local array the compiler keeps in registers.
+    perm: Vec<usize>,
     /// Reciprocals of U's diagonal: the solves multiply (a complex division costs
     /// several multiplications and a real division).
     rdiag: Vec<E>,
@@ -905,6 +909,7 @@ impl<E: Elem> SmallLu<E> {
             n,
             m: vec![E::from(0.0); n * n],
             piv: vec![0; n],
+            perm: (0..n).collect(),
             rdiag: vec![E::from(0.0); n],
         }
     }
@@ -954,6 +959,12 @@ impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
                 }
             }
         }
+        for (i, p) in self.perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        for (k, &p) in self.piv.iter().enumerate() {
+            self.perm.swap(k, p);
+        }
         true
     }
 
@@ -975,27 +986,32 @@ impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
 }
 
 impl<E: Elem> SmallLu<E> {
+    /// The same operations in the same order as [`SmallLu::solve_any`], on a local
+    /// array: working in `b` itself, every update went through memory (a store and a
+    /// reload per entry and column), which made the solve latency-bound.
     fn solve_fixed<const N: usize>(&self, b: &mut [E]) {
         let b = &mut b[..N];
         let m = &self.m[..N * N];
-        let piv = &self.piv[..N];
+        let perm = &self.perm[..N];
         let rdiag = &self.rdiag[..N];
-        for k in 0..N {
-            b.swap(k, piv[k]);
+        let mut x = [E::from(0.0); N];
+        for i in 0..N {
+            x[i] = b[perm[i]];
         }
         for j in 0..N {
-            let bj = b[j];
+            let xj = x[j];
             for i in j + 1..N {
-                b[i] -= m[j * N + i] * bj;
+                x[i] -= m[j * N + i] * xj;
             }
         }
         for j in (0..N).rev() {
-            let bj = b[j] * rdiag[j];
-            b[j] = bj;
+            let xj = x[j] * rdiag[j];
+            x[j] = xj;
             for i in 0..j {
-                b[i] -= m[j * N + i] * bj;
+                x[i] -= m[j * N + i] * xj;
             }
         }
+        b.copy_from_slice(&x);
     }
 
     fn solve_any(&self, b: &mut [E]) {

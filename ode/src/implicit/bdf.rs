@@ -28,6 +28,9 @@ pub(crate) struct Bdf<T: Real, S: State<T>> {
     alpha: [T; MAX_ORDER + 1],
     gamma: [T; MAX_ORDER + 1],
     err_const: [T; MAX_ORDER + 2],
+    /// U = R(order, 1) for each order, which [`Bdf::change_d`] needs at every change of
+    /// h (it does not depend on the factor).
+    u: [[[f64; MAX_ORDER + 1]; MAX_ORDER + 1]; MAX_ORDER + 1],
     ypred: S,
     ynew: S,
     fz: S,
@@ -107,6 +110,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             alpha,
             gamma,
             err_const,
+            u: std::array::from_fn(|k| compute_r(k, 1.0)),
             ypred: base.y.zeros_like(),
             ynew: base.y.zeros_like(),
             fz: base.y.zeros_like(),
@@ -139,7 +143,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
     fn change_d(&mut self, factor: T) {
         let k = self.order;
         let r = compute_r(k, factor.as_f64());
-        let u = compute_r(k, 1.0);
+        let u = &self.u[k];
         // RU = R·U; D ← RUᵀ D.
         let mut ru = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
         for i in 0..=k {
