@@ -2,7 +2,7 @@
 //! `z_i = y + h Σ_{j<i} a_ij k_j + h γ_i f(t + c_i h, z_i)`, solved by simplified Newton
 //! with the shared iteration matrix `(1/(hγ))·I − J`.
 
-use super::{ratio, Base, Cause};
+use super::{Base, Cause, Predictive};
 use crate::{Real, SolveError, State, System};
 
 /// A diagonally implicit Runge–Kutta method as data.
@@ -220,6 +220,8 @@ pub(crate) struct Dirk<T: Real, S: State<T>> {
     k_exp: T,
     /// Slowest Newton contraction of the last step's stages.
     theta_max: T,
+    /// Gustafsson's controller, as RADAU5, RODAS and Hairer's SDIRK4 use.
+    ctl: Predictive<T>,
     last_rejected: bool,
     pub(crate) last_err: T,
 }
@@ -256,12 +258,14 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
             eta: T::one(),
             k_exp: T::lit(q as f64 + 1.0),
             theta_max: T::zero(),
+            ctl: Predictive::new(),
             last_rejected: false,
             last_err: T::zero(),
         }
     }
 
     pub(crate) fn restart(&mut self, _base: &Base<T, S>) {
+        self.ctl = Predictive::new();
         self.eta = T::one();
         self.theta_max = T::zero();
     }
@@ -479,7 +483,11 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
             };
             self.last_err = err;
             if !base.adaptive || err <= T::one() {
-                let mut hnew = h * ratio(&base.opts, err, self.k_exp);
+                let mut hnew = if base.adaptive {
+                    self.ctl.accept(&base.opts, h, err, self.k_exp)
+                } else {
+                    h
+                };
                 if self.last_rejected && hnew.abs() > h.abs() {
                     hnew = h;
                 }
@@ -507,7 +515,7 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
             }
             base.stats.rejected += 1;
             self.last_rejected = true;
-            base.h = h * ratio(&base.opts, err, self.k_exp).min(T::one());
+            base.h = self.ctl.reject(&base.opts, h, err, self.k_exp);
         }
     }
 

@@ -856,18 +856,10 @@ impl<T: Real, S: State<T>> Implicit<T, S> {
     }
 }
 
-/// Step-size ratio from an error norm with exponent 1/k, clamped (shared by the
-/// one-step implicit families; Radau and BDF use their codes' own rules).
-pub(crate) fn ratio<T: Real>(o: &Options<T>, err: T, k: T) -> T {
-    let e = err.max(T::lit(1e-10));
-    (o.safety * e.powf(-k.recip()))
-        .max(o.fac_min)
-        .min(o.fac_max)
-}
-
 /// Gustafsson's predictive step-size controller (Hairer & Wanner II, (IV.8.25)), as in
-/// RADAU5 and RODAS: it damps the step oscillations plain control shows on stiff
-/// problems.
+/// RADAU5, RODAS and SDIRK4: it damps the step oscillations plain control shows on stiff
+/// problems. The Rosenbrock and DIRK methods use it; Radau and BDF keep their codes'
+/// own rules.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Predictive<T> {
     hacc: T,
