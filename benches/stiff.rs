@@ -620,7 +620,13 @@ fn main() {
                     }
                 }
                 let t = median(&mut times);
-                println!("  N={n:<4} {label:<6} {t:.3} s  (error {err:.1e})");
+                // N = 128 has no stored reference solution.
+                let note = if p.reference.is_some() {
+                    format!("error {err:.1e}")
+                } else {
+                    "no reference to measure the error".to_string()
+                };
+                println!("  N={n:<4} {label:<6} {t:.3} s  ({note})");
                 line[label] = serde_json::json!(t);
             }
             scale.push(line);
