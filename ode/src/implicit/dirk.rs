@@ -91,8 +91,8 @@ pub static TRAPEZOID: DirkTableau = DirkTableau {
 ///
 /// Unlike the trapezoid rule's, this estimate is filtered through (I − h/2·J)⁻¹. Raw, it
 /// is h·λ·d for a stiff component ringing with amplitude d (f(t, y) carries the ringing,
-/// the midpoint z averages it out), and it held the step down: 18x the steps on OREGO and
-/// VDPOL at rtol 1e-4. Filtered it measures d itself; the errors stay below 1e-3 at rtol
+/// the midpoint z averages it out), and it held the step down: 17-18x the steps on OREGO
+/// and VDPOL at rtol 1e-4 (measured with plain step control). Filtered it measures d itself; the errors stay below 1e-3 at rtol
 /// 1e-4 on VDPOL, HIRES and OREGO. (Filtering the trapezoid rule's estimate instead let
 /// ROBER blow up.) With a fixed step the method keeps its geometric properties;
 /// adaptive steps trade them for error control.
