@@ -100,10 +100,10 @@ pub fn reference<F: System<f64, Vec<f64>>>(
     )
     .map_err(|f| f.error)?;
     let by = format!(
-        "{} at rtol = {:e}, atol = {:e}",
+        "{} at rtol = {}, atol = {}",
         how.method.name(),
-        how.rtol,
-        how.atol
+        short_float(how.rtol),
+        short_float(how.atol)
     );
     let (end, source) = match stored {
         Some(r) => (
@@ -241,10 +241,28 @@ pub fn study<F: System<f64, Vec<f64>>>(
     out
 }
 
+/// A tolerance to four significant digits, trailing zeros dropped: atol is often
+/// η·rtol, whose product prints as 9.999999999999999e-19 in full.
+fn short_float(x: f64) -> String {
+    let s = format!("{x:.3e}");
+    match s.split_once('e') {
+        Some((m, e)) => format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.')),
+        None => s,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::problems;
+
+    #[test]
+    fn tolerances_print_short() {
+        assert_eq!(short_float(1e-12 * 1e-6), "1e-18");
+        assert_eq!(short_float(2.5e-7), "2.5e-7");
+        assert_eq!(short_float(1.0), "1e0");
+        assert_eq!(short_float(1.234_56e-3), "1.235e-3");
+    }
 
     #[test]
     fn errors_fall_as_tolerances_fall_and_failures_are_kept() {
