@@ -893,7 +893,10 @@ pub(crate) struct SmallLu<E: Elem> {
     piv: Vec<usize>,
     /// The row swaps of `piv` composed into one permutation: b[perm[i]] is the i-th
     /// entry of Pb. The size-specialised solves gather through it, so that they work
-    /// on a local array the compiler keeps in registers.
+    /// on a local array the compiler keeps in registers. `piv` stays for
+    /// [`SmallLu::solve_any`]: building `perm` inside the factorisation and gathering
+    /// there too (without `piv`) gave the same bits but measured 5–7% slower on HIRES
+    /// with ndf and bdf (interleaved best of 6), for no reason found.
     perm: Vec<usize>,
     /// Reciprocals of U's diagonal: the solves multiply (a complex division costs
     /// several multiplications and a real division).
