@@ -479,9 +479,10 @@ fn finish(
         }
         out.push('\n');
         for (t, y) in sol.t.iter().zip(&sol.y) {
-            out.push_str(&format!("{t}"));
+            out.push_str(&csv_num(*t));
             for v in y {
-                out.push_str(&format!(",{v}"));
+                out.push(',');
+                out.push_str(&csv_num(*v));
             }
             out.push('\n');
         }
@@ -539,4 +540,42 @@ fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), Outcome> {
     let tmp = path.with_extension("partial");
     std::fs::write(&tmp, bytes).map_err(|e| bad(format!("writing {}: {e}", tmp.display())))?;
     std::fs::rename(&tmp, path).map_err(|e| bad(format!("writing {}: {e}", path.display())))
+}
+
+/// The shortest text that reads back to the same f64, with an exponent for very large
+/// or very small magnitudes: plain `{}` writes 1e300 as 301 digits.
+fn csv_num(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::csv_num;
+
+    #[test]
+    fn csv_numbers_round_trip_and_stay_short() {
+        for (x, text) in [
+            (1e300, "1e300"),
+            (-2.5e-7, "-2.5e-7"),
+            (0.1, "0.1"),
+            (123456.0, "123456"),
+            (0.0, "0"),
+            (f64::NAN, "NaN"),
+        ] {
+            assert_eq!(csv_num(x), text);
+        }
+        for x in [
+            std::f64::consts::PI * 1e-9,
+            6.02214076e23,
+            1.0 / 3.0,
+            5e-324,
+        ] {
+            assert_eq!(csv_num(x).parse::<f64>().unwrap(), x);
+        }
+    }
 }

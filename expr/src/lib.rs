@@ -163,6 +163,15 @@ fn lex(src: &str) -> Result<Vec<(Tok, usize, String)>, ParseError> {
                 token: text.into(),
                 position: start,
             })?;
+            // Rust reads 1e400 as infinity; say so here rather than as a non-finite
+            // derivative at the first step.
+            if !v.is_finite() {
+                return Err(ParseError {
+                    message: "number out of range (larger than 1.8e308)".into(),
+                    token: text.into(),
+                    position: start,
+                });
+            }
             out.push((Tok::Num(v), start, text.to_string()));
         } else if c.is_ascii_alphabetic() || c == '_' {
             let start = i;
@@ -524,6 +533,10 @@ impl Expr {
     }
 
     /// Folds constants and removes additions of 0 and multiplications by 0 or 1.
+    ///
+    /// Constant subtrees fold completely first, by IEEE arithmetic, so `0*e` and `0/e`
+    /// become 0 only where `e` depends on a variable (as in symbolic algebra, which
+    /// takes 0·e = 0 without asking whether e is finite).
     pub fn simplify(self) -> Expr {
         use Expr::*;
         match self {
@@ -550,7 +563,9 @@ impl Expr {
                 (a, b) => Mul(a.into(), b.into()),
             },
             Div(a, b) => match (a.simplify(), b.simplify()) {
-                (Num(x), Num(y)) if y != 0.0 => Num(x / y),
+                // Constants fold with IEEE rules (1/0 = inf, 0/0 = NaN), so that the
+                // solver reports them; 0/e = 0 only for an e that uses a variable.
+                (Num(x), Num(y)) => Num(x / y),
                 (Num(z), _) if z == 0.0 => Num(0.0),
                 (e, Num(o)) if o == 1.0 => e,
                 (a, b) => Div(a.into(), b.into()),
@@ -664,8 +679,19 @@ mod tests {
         assert!(e.message.contains("takes 2"));
         let e = Expr::parse("x $ 2", &["x"]).unwrap_err();
         assert_eq!(e.token, "$");
+        let e = Expr::parse("2*1e400", &[]).unwrap_err();
+        assert_eq!((e.token.as_str(), e.position), ("1e400", 2));
+        assert!(e.message.contains("out of range"));
         assert!(Expr::parse("", &[]).is_err());
         assert!(Expr::parse("x y", &["x", "y"]).is_err());
+    }
+
+    #[test]
+    fn simplification_keeps_divisions_by_zero() {
+        // Folding 0/0 to 0 once made `x' = 0/0` integrate quietly to x(t) = x(0).
+        assert!(ev("0/0").is_nan());
+        assert_eq!(ev("1/0"), f64::INFINITY);
+        assert!(ev("0*(1/0)").is_nan());
     }
 
     #[test]

@@ -123,7 +123,13 @@ struct Sim {
     bounds: Option<[[f64; 3]; 2]>,
     #[serde(default)]
     exact_contacts: Option<bool>,
+    #[serde(default)]
+    max_particles: Option<Spanned<i64>>,
 }
+
+/// The most particles a scene may hold unless `simulation.max_particles` says more:
+/// about 50 MB of state, which a run on a small machine can afford several copies of.
+pub const DEFAULT_MAX_PARTICLES: usize = 1_000_000;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -372,6 +378,164 @@ fn expr(
     })
 }
 
+/// The first `nan` or `inf` written as a TOML value, as an error naming its line and
+/// key. TOML accepts them as floats; in a scene they would only surface later as a
+/// non-finite state at frame 1, or pass quietly where nothing reads them (a force on no
+/// particles). `lifetime = inf` is allowed: it means "forever", the default.
+fn non_finite_literal(text: &str) -> Option<SceneError> {
+    let b = text.as_bytes();
+    let (mut i, mut line) = (0, 1);
+    let (mut table, mut key) = (String::new(), String::new());
+    let mut line_start = true;
+    let mut depth = 0usize;
+    while i < b.len() {
+        let c = b[i];
+        match c {
+            b'\n' => {
+                line += 1;
+                line_start = true;
+                i += 1;
+                continue;
+            }
+            b'#' => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'"' | b'\'' => {
+                // Strings (basic, literal, multi-line): skip, counting lines.
+                let triple = b[i..].starts_with(if c == b'"' { b"\"\"\"" } else { b"'''" });
+                let q = if triple { 3 } else { 1 };
+                i += q;
+                while i < b.len() {
+                    if b[i] == b'\n' {
+                        line += 1;
+                    }
+                    if c == b'"' && b[i] == b'\\' {
+                        i += 2;
+                        continue;
+                    }
+                    if b[i] == c && (!triple || b[i..].starts_with(&[c, c, c])) {
+                        i += q;
+                        break;
+                    }
+                    i += 1;
+                }
+                line_start = false;
+                continue;
+            }
+            b'[' if line_start && depth == 0 => {
+                let end = text[i..].find('\n').map_or(b.len(), |e| i + e);
+                table = text[i..end]
+                    .split('#')
+                    .next()
+                    .unwrap_or("")
+                    .trim_matches(|c: char| c == '[' || c == ']' || c.is_whitespace())
+                    .to_string();
+                i = end;
+                continue;
+            }
+            b'[' => depth += 1,
+            b']' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        if c.is_ascii_alphanumeric() || matches!(c, b'_' | b'-' | b'+' | b'.') {
+            let start = i;
+            while i < b.len()
+                && (b[i].is_ascii_alphanumeric() || matches!(b[i], b'_' | b'-' | b'+' | b'.'))
+            {
+                i += 1;
+            }
+            let word = &text[start..i];
+            let rest = text[i..].trim_start_matches([' ', '\t']);
+            if rest.starts_with('=') {
+                key = word.to_string();
+            } else if matches!(word, "nan" | "+nan" | "-nan" | "inf" | "+inf" | "-inf")
+                && !(key == "lifetime" && matches!(word, "inf" | "+inf"))
+            {
+                let at = if table.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{table}.{key}")
+                };
+                return Some(SceneError {
+                    message: format!(
+                        "line {line}, key '{at}': {word} is not a finite number (only lifetime may be inf, meaning forever)"
+                    ),
+                });
+            }
+            line_start = false;
+            continue;
+        }
+        if !c.is_ascii_whitespace() {
+            line_start = false;
+        }
+        i += 1;
+    }
+    None
+}
+
+/// Refuses a scene that could come to hold more than `simulation.max_particles`
+/// particles, before any is allocated: an emitter's rate of 1e12 per second would
+/// otherwise fill the memory in its first frame. The bound counts explicit, lattice and
+/// cluster particles, and for each emitter its bursts plus its highest rate times the
+/// longest any of its particles can live (or the duration, if shorter).
+fn check_particle_budget(text: &str, f: &File) -> Result<(), SceneError> {
+    let s = &f.simulation;
+    let max = match &s.max_particles {
+        Some(m) if *m.get_ref() < 1 => {
+            return Err(err(
+                text,
+                m.span(),
+                "simulation.max_particles",
+                format!("must be at least 1 (got {})", m.get_ref()),
+            ))
+        }
+        Some(m) => *m.get_ref() as f64,
+        None => DEFAULT_MAX_PARTICLES as f64,
+    };
+    let duration = *s.duration.get_ref();
+    let mut n = f.particle.len() as f64;
+    for l in &f.lattice {
+        n += 4.0 * l.cells.iter().map(|&c| c as f64).product::<f64>();
+    }
+    for c in &f.cluster {
+        n += c.n as f64;
+    }
+    let mut worst = None;
+    for (k, e) in f.emitter.iter().enumerate() {
+        let rate = e.rate.get_ref() + e.rate_variance.abs();
+        let life = (e.lifetime + e.lifetime_variance.abs()).min(duration);
+        // A frame's births are all allocated before any of them can die.
+        let dt = 1.0 / s.fps.get_ref();
+        let m = rate * (life + dt) + 1.0 + e.bursts.iter().map(|b| b.1 as f64).sum::<f64>();
+        n += m;
+        if worst.as_ref().is_none_or(|(_, w, _)| m > *w) {
+            worst = Some((k, m, e.rate.span()));
+        }
+    }
+    if n > max {
+        let (span, key, what) = match worst {
+            Some((k, m, sp)) => (
+                sp,
+                "emitter.rate",
+                format!(" (emitter {} alone up to {m:.3e})", k + 1),
+            ),
+            None => (s.duration.span(), "simulation.max_particles", String::new()),
+        };
+        return Err(err(
+            text,
+            span,
+            key,
+            format!(
+                "the scene could hold up to {n:.3e} particles{what}, more than simulation.max_particles = {max}; raise it if that is meant"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Parses and validates a scene; `integrator` and `seed` override the file's.
 pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<Scene, SceneError> {
     let f: File = toml::from_str(text).map_err(|e| {
@@ -383,6 +547,9 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
             message: format!("{line}{}", e.message()),
         }
     })?;
+    if let Some(e) = non_finite_literal(text) {
+        return Err(e);
+    }
     let s = &f.simulation;
     if !(s.duration.get_ref().is_finite() && *s.duration.get_ref() > 0.0) {
         return Err(err(
@@ -692,7 +859,30 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
     if s.exact_contacts == Some(true) {
         sim = sim.contacts(Contacts::Exact);
     }
+    check_particle_budget(text, &f)?;
     for e in &f.emitter {
+        let dl = e.direction.iter().map(|v| v * v).sum::<f64>();
+        if dl == 0.0 {
+            return Err(err(
+                text,
+                e.rate.span(),
+                "emitter.direction",
+                "must not be zero".into(),
+            ));
+        }
+        let sizes_ok = e.radius.is_none_or(|r| r >= 0.0)
+            && e.extent.is_none_or(|x| x.iter().all(|v| *v >= 0.0));
+        if !sizes_ok || e.lifetime.is_nan() || e.lifetime <= 0.0 {
+            return Err(err(
+                text,
+                e.rate.span(),
+                "emitter.radius / extent / lifetime",
+                format!(
+                    "radius and extent must be >= 0 and lifetime > 0 (got {:?}, {:?}, {})",
+                    e.radius, e.extent, e.lifetime
+                ),
+            ));
+        }
         let shape = match e.shape.get_ref().as_str() {
             "point" => EmitShape::Point,
             "sphere" => EmitShape::Sphere {
@@ -786,11 +976,21 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                     normal: [c.normal[0] / l, c.normal[1] / l, c.normal[2] / l],
                 }
             }
-            "sphere" => Shape::Sphere {
-                center: c.center,
-                radius: c.radius,
-                inside: c.inside,
-            },
+            "sphere" => {
+                if !(c.radius.is_finite() && c.radius > 0.0) {
+                    return Err(err(
+                        text,
+                        c.kind.span(),
+                        "collider.radius",
+                        format!("must be > 0 (got {})", c.radius),
+                    ));
+                }
+                Shape::Sphere {
+                    center: c.center,
+                    radius: c.radius,
+                    inside: c.inside,
+                }
+            }
             "box" => {
                 let sz = c.size.unwrap_or([1.0; 3]);
                 if sz.iter().any(|v| !(v.is_finite() && *v > 0.0)) {

@@ -216,6 +216,28 @@ position = ["1", "3 * abs(sin(2 * t + 0.5)) * exp(-0.3 * t)", "t^2"]
 }
 
 #[test]
+fn the_particle_budget_counts_every_source_and_can_be_raised() {
+    // 2 explicit + 4·2·2·2 lattice sites + an emitter's 100/s over a 1 s life plus one
+    // frame's births (10) and a burst of 50, plus one for the rounding carry: 195.
+    let body = "[[particle]]\nposition = [0, 0, 0]\n[[particle]]\nposition = [1, 0, 0]\n\
+                [[lattice]]\ncells = [2, 2, 2]\ndensity = 0.8\n\
+                [[emitter]]\nrate = 100\nlifetime = 1\nbursts = [[0.5, 50]]\n";
+    let with =
+        |max: usize| format!("[simulation]\nduration = 5\nfps = 10\nmax_particles = {max}\n{body}");
+    let e = scene::parse(&with(194), None, None)
+        .err()
+        .expect("194 < 195 accepted");
+    assert!(e.message.contains("1.950e2"), "{}", e.message);
+    assert!(scene::parse(&with(195), None, None).is_ok());
+    // Lifetime = inf is "forever" (the default): the bound is then rate × (duration +
+    // one frame) + 1 = 211.
+    let forever = "[simulation]\nduration = 2\nfps = 10\nmax_particles = 211\n\
+                   [[emitter]]\nrate = 100\nlifetime = inf\n";
+    assert!(scene::parse(forever, None, None).is_ok());
+    assert!(scene::parse(&forever.replace("211", "210"), None, None).is_err());
+}
+
+#[test]
 fn new_keys_report_their_errors_with_key_and_line() {
     let base = "[simulation]\nduration = 1\nfps = 10\n";
     let cases = [
@@ -237,6 +259,46 @@ fn new_keys_report_their_errors_with_key_and_line() {
             "procedural.position[1]",
             5,
         ),
+        // TOML's nan and inf: named where written, even across lines of an array,
+        // and not mistaken inside strings or comments.
+        (
+            "[[particle]] # inf\nposition = [0, 0, 0] # nan\nvelocity = [\n  1,\n  -inf, 0]\n",
+            "particle.velocity",
+            8,
+        ),
+        (
+            "[[force]]\nkind = \"gravity\"\ng = [0, nan, 0]\n",
+            "force.g",
+            6,
+        ),
+        (
+            "[[emitter]]\nshape = \"inf\"\nrate = 1\n",
+            "unknown shape 'inf'",
+            5,
+        ),
+        (
+            "[[emitter]]\nrate = 1\nlifetime = nan\n",
+            "emitter.lifetime",
+            6,
+        ),
+        (
+            "[[emitter]]\nrate = 1\ndirection = [0, 0, 0]\n",
+            "emitter.direction",
+            5,
+        ),
+        (
+            "[[particle]]\nposition = [0, 0, 0]\n[[collider]]\nkind = \"sphere\"\nradius = -1\n",
+            "collider.radius",
+            7,
+        ),
+        // 1e12 per second would fill the memory in the first frame; 1e-9 s lifetimes
+        // do not help, since a frame's births exist before any dies.
+        (
+            "[[emitter]]\nrate = 1e12\nlifetime = 1e-9\n",
+            "emitter.rate",
+            5,
+        ),
+        ("max_particles = 0\n", "simulation.max_particles", 4),
     ];
     for (extra, key, line) in cases {
         let e = scene::parse(&format!("{base}{extra}"), None, None)
