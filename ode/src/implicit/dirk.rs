@@ -254,7 +254,7 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
             delta: vec![T::zero(); base.n],
             err: vec![T::zero(); base.n],
             z,
-            fnewt: newton_tol(rtol),
+            fnewt: newton_tol(tab, rtol),
             eta: T::one(),
             k_exp: T::lit(q as f64 + 1.0),
             theta_max: T::zero(),
@@ -548,17 +548,34 @@ pub(crate) fn hermite<T: Real, S: State<T>>(base: &Base<T, S>, f0: &S, f1: &S, t
     }
 }
 
-/// Hairer's Newton tolerance: max(10·u/rtol, min(0.03, sqrt(rtol))), in the error
-/// test's weighted norm.
+/// The Newton tolerance of a DIRK method's stages, in the error test's weighted norm.
 ///
-/// Not looser, although each step's error estimate would allow it: a stage's Newton
-/// error feeds the later stages and the new y, and the embedded estimate, built from
-/// the same stages, does not see it. A constant 0.01 took 15-30% fewer f evaluations
-/// on ROBER, HIRES, VDPOL and OREGO at the same errors, but sdirk4 on BRUSS2D N = 16
-/// at rtol 1e-6 then ended with error 2.5e-5 (3.6e-7 with this rule); with the
-/// previous stage value as starting value, 0.03 broke kvaerno4 on OREGO.
-pub(crate) fn newton_tol<T: Real>(rtol: T) -> T {
-    (T::lit(10.0) * T::epsilon() / rtol).max(T::lit(0.03).min(rtol.sqrt()))
+/// A stage's Newton error feeds the later stages and the new y, and the embedded
+/// estimate, built from the same stages, does not see it. How much of it a step can
+/// afford depends on what the estimate measures:
+///
+/// - Where the method advances with the higher-order solution (sdirk4, kvaerno4, and
+///   the trapezoid and midpoint rules against explicit Euler), the step's true error
+///   is far below the estimate that the controller holds near the tolerance. The
+///   Newton error must be smaller still: Hairer's max(10·u/rtol, min(0.03, √rtol)).
+///   A constant 0.2 left sdirk4 on BRUSS2D N = 16 at rtol 1e-8 with error 1.1e-6
+///   against 4.0e-9, and kvaerno4 2.1e-8 against 8.3e-10; even 0.01 left sdirk4 at
+///   rtol 1e-6 with 2.5e-5 against 3.6e-7.
+/// - Where it advances with the lower-order solution, whose own error the estimate
+///   measures (backward Euler against its second-order extrapolation, TR-BDF2 against
+///   its third-order companion), that error is about the tolerance at every step, and
+///   a Newton error of 0.2 of it is lost in it, as in BDF (CVODE's 0.1, our and
+///   diffsol's 0.2). Measured on ROBER, VDPOL, HIRES, OREGO and BRUSS2D N = 16 at rtol
+///   1e-4…1e-8, against Hairer's rule: errors the same to within 10% (most to 2
+///   digits); tr-bdf2 took 15–35% less time and backward Euler 30–45% fewer f
+///   evaluations.
+pub(crate) fn newton_tol<T: Real>(tab: &DirkTableau, rtol: T) -> T {
+    let floor = T::lit(10.0) * T::epsilon() / rtol;
+    if tab.embedded_order.is_some_and(|q| q > tab.order) {
+        floor.max(T::lit(0.2))
+    } else {
+        floor.max(T::lit(0.03).min(rtol.sqrt()))
+    }
 }
 
 #[cfg(test)]
