@@ -566,9 +566,9 @@ pub(crate) fn hermite<T: Real, S: State<T>>(base: &Base<T, S>, f0: &S, f1: &S, t
 ///   its third-order companion), that error is about the tolerance at every step, and
 ///   a Newton error of 0.2 of it is lost in it, as in BDF (CVODE's 0.1, our and
 ///   diffsol's 0.2). Measured on ROBER, VDPOL, HIRES, OREGO and BRUSS2D N = 16 at rtol
-///   1e-4…1e-8, against Hairer's rule: errors the same to within 10% (most to 2
-///   digits); tr-bdf2 took 15–35% less time and backward Euler 30–45% fewer f
-///   evaluations.
+///   1e-4…1e-8, against Hairer's rule: errors within 1.5x (tr-bdf2 on ROBER at 1e-4;
+///   most within 20%, backward Euler's within 3%); tr-bdf2 took 15–35% less time and
+///   both 30–45% fewer f evaluations.
 pub(crate) fn newton_tol<T: Real>(tab: &DirkTableau, rtol: T) -> T {
     let floor = T::lit(10.0) * T::epsilon() / rtol;
     if tab.embedded_order.is_some_and(|q| q > tab.order) {
