@@ -323,15 +323,27 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
         eqs = fe;
     }
     let problem_name = a.problem.clone().or(file.problem.take());
-    let mut init = Vec::new();
-    if let Some(m) = &file.init {
-        init.extend(m.iter().map(|(k, v)| (k.clone(), *v)));
-    }
+    // TOML reads nan and inf as floats: refuse them here, as the flags' values are.
+    let finite = |m: &BTreeMap<String, f64>, what: &str| -> Result<Vec<(String, f64)>, Outcome> {
+        m.iter()
+            .map(|(k, &v)| {
+                if v.is_finite() {
+                    Ok((k.clone(), v))
+                } else {
+                    Err(bad(format!("problem file: {what}.{k} = {v} is not finite")))
+                }
+            })
+            .collect()
+    };
+    let mut init = match &file.init {
+        Some(m) => finite(m, "init")?,
+        None => Vec::new(),
+    };
     assignments(&a.init, "init", &mut init)?;
-    let mut params = Vec::new();
-    if let Some(m) = &file.params {
-        params.extend(m.iter().map(|(k, v)| (k.clone(), *v)));
-    }
+    let mut params = match &file.params {
+        Some(m) => finite(m, "params")?,
+        None => Vec::new(),
+    };
     assignments(&a.param, "param", &mut params)?;
     a.method = a.method.or(file.method.take());
     a.rtol = a.rtol.or(file.rtol);
@@ -479,10 +491,10 @@ fn finish(
         }
         out.push('\n');
         for (t, y) in sol.t.iter().zip(&sol.y) {
-            out.push_str(&csv_num(*t));
+            out.push_str(&ode::shortest(*t));
             for v in y {
                 out.push(',');
-                out.push_str(&csv_num(*v));
+                out.push_str(&ode::shortest(*v));
             }
             out.push('\n');
         }
@@ -540,42 +552,4 @@ fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), Outcome> {
     let tmp = path.with_extension("partial");
     std::fs::write(&tmp, bytes).map_err(|e| bad(format!("writing {}: {e}", tmp.display())))?;
     std::fs::rename(&tmp, path).map_err(|e| bad(format!("writing {}: {e}", path.display())))
-}
-
-/// The shortest text that reads back to the same f64, with an exponent for very large
-/// or very small magnitudes: plain `{}` writes 1e300 as 301 digits.
-fn csv_num(x: f64) -> String {
-    let a = x.abs();
-    if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::csv_num;
-
-    #[test]
-    fn csv_numbers_round_trip_and_stay_short() {
-        for (x, text) in [
-            (1e300, "1e300"),
-            (-2.5e-7, "-2.5e-7"),
-            (0.1, "0.1"),
-            (123456.0, "123456"),
-            (0.0, "0"),
-            (f64::NAN, "NaN"),
-        ] {
-            assert_eq!(csv_num(x), text);
-        }
-        for x in [
-            std::f64::consts::PI * 1e-9,
-            6.02214076e23,
-            1.0 / 3.0,
-            5e-324,
-        ] {
-            assert_eq!(csv_num(x).parse::<f64>().unwrap(), x);
-        }
-    }
 }

@@ -380,5 +380,25 @@ pub(crate) fn validate_start<T: Real, S: State<T>>(
             value: y0.as_slice()[i].as_f64(),
         });
     }
-    opts.validate(n)
+    let atol = opts.validate(n)?;
+    // A fixed step that cannot move t, or that needs more steps than allowed, is known
+    // before the first step: say so now rather than after max_steps of them.
+    if let (Some(h), true) = (opts.h, t1 != t0) {
+        if t0 + h == t0 || t0 - h == t0 {
+            return Err(SolveError::InvalidOption {
+                name: "h",
+                value: h.as_f64(),
+                reason: "the step is too small to move t from t0 in floating point",
+            });
+        }
+        let needed = ((t1 - t0).abs() / h).as_f64().ceil();
+        if needed > opts.max_steps as f64 {
+            return Err(SolveError::InvalidOption {
+                name: "h",
+                value: h.as_f64(),
+                reason: "the span needs more fixed steps than max_steps allows",
+            });
+        }
+    }
+    Ok(atol)
 }

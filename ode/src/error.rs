@@ -1,5 +1,17 @@
 //! Typed failures. Every variant carries what went wrong and where (the time t).
 
+/// The shortest text that reads back to the same `f64`, with an exponent for
+/// magnitudes below 1e-5 or from 1e16 up: plain `{}` writes 1e300 as 301 digits and
+/// 1e-300 as 302. Used by the error messages and by the command line's CSV.
+pub fn shortest(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// Why a solve could not start or could not finish.
 ///
 /// Times and values are reported as `f64` whatever the scalar type, so the error type is
@@ -29,7 +41,7 @@ pub enum SolveError {
         value: f64,
     },
     /// The time span is not finite.
-    #[error("the time span [{t0}, {t1}] is not finite")]
+    #[error("the time span [{}, {}] is not finite", shortest(*.t0), shortest(*.t1))]
     NonFiniteSpan {
         /// Start.
         t0: f64,
@@ -37,7 +49,7 @@ pub enum SolveError {
         t1: f64,
     },
     /// The right-hand side returned NaN or infinity.
-    #[error("the derivative is not finite at t = {t} (component {index})")]
+    #[error("the derivative is not finite at t = {} (component {index})", shortest(*.t))]
     NonFiniteDerivative {
         /// Where.
         t: f64,
@@ -45,7 +57,7 @@ pub enum SolveError {
         index: usize,
     },
     /// A fixed-step integration produced a non-finite state.
-    #[error("the state became non-finite at t = {t} (component {index}); the step h = {h} may be beyond the method's stability limit")]
+    #[error("the state became non-finite at t = {} (component {index}); the step h = {} may be beyond the method's stability limit", shortest(*.t), shortest(*.h))]
     NonFiniteState {
         /// Where.
         t: f64,
@@ -55,7 +67,7 @@ pub enum SolveError {
         h: f64,
     },
     /// An option has a value that makes no sense.
-    #[error("invalid option {name} = {value}: {reason}")]
+    #[error("invalid option {name} = {}: {reason}", shortest(*.value))]
     InvalidOption {
         /// Option name.
         name: &'static str,
@@ -75,7 +87,7 @@ pub enum SolveError {
         max_abs: f64,
     },
     /// The maximum number of steps was reached before the end of the span.
-    #[error("maximum number of steps ({steps}) reached at t = {t} before the end of the span")]
+    #[error("maximum number of steps ({steps}) reached at t = {} before the end of the span", shortest(*.t))]
     MaxSteps {
         /// Where.
         t: f64,
@@ -140,4 +152,31 @@ pub enum SolveError {
         /// Where.
         t: f64,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shortest;
+
+    #[test]
+    fn shortest_numbers_read_back_and_stay_short() {
+        for (x, text) in [
+            (1e300, "1e300"),
+            (-2.5e-7, "-2.5e-7"),
+            (0.1, "0.1"),
+            (123456.0, "123456"),
+            (0.0, "0"),
+            (f64::NAN, "NaN"),
+        ] {
+            assert_eq!(shortest(x), text);
+        }
+        for x in [
+            std::f64::consts::PI * 1e-9,
+            6.02214076e23,
+            1.0 / 3.0,
+            5e-324,
+        ] {
+            assert_eq!(shortest(x).parse::<f64>().unwrap(), x);
+        }
+    }
 }

@@ -92,6 +92,40 @@ fn bad_inputs_have_typed_errors() {
             "h = {h}: {e}"
         );
     }
+    // A step that cannot move t, and one that needs more than max_steps steps over
+    // the span, for an explicit and an implicit fixed-step method: known up front.
+    for m in ["rk4", "backward-euler"] {
+        for (h, why) in [(1e-17, "too small to move t"), (1e-7, "more fixed steps")] {
+            let e = solve(
+                Method::by_name(m).unwrap(),
+                decay,
+                1.0,
+                vec![1.0],
+                2.0,
+                &Options::fixed(h),
+                Output::End,
+            )
+            .unwrap_err()
+            .error;
+            assert!(
+                matches!(e, SolveError::InvalidOption { name: "h", .. })
+                    && e.to_string().contains(why),
+                "{m}, h = {h}: {e}"
+            );
+        }
+    }
+    let mut o = Options::fixed(1e-7);
+    o.max_steps = 10_000_000;
+    assert!(solve(
+        Method::by_name("euler").unwrap(),
+        decay,
+        0.0,
+        vec![1.0],
+        1.0,
+        &o,
+        Output::End
+    )
+    .is_ok());
     let e = decay_error("rk4", Options::default(), Output::End);
     assert!(matches!(e, SolveError::Unsupported { method: "rk4", .. }));
     assert!(matches!(
