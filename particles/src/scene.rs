@@ -413,6 +413,11 @@ fn non_finite_literal(text: &str) -> Option<SceneError> {
                         line += 1;
                     }
                     if c == b'"' && b[i] == b'\\' {
+                        // An escape; a backslash ending a line of a multi-line
+                        // string still ends the line.
+                        if b.get(i + 1) == Some(&b'\n') {
+                            line += 1;
+                        }
                         i += 2;
                         continue;
                     }
@@ -480,7 +485,7 @@ fn non_finite_literal(text: &str) -> Option<SceneError> {
 /// particles, before any is allocated: an emitter's rate of 1e12 per second would
 /// otherwise fill the memory in its first frame. The bound counts explicit, lattice and
 /// cluster particles, and for each emitter its bursts plus its highest rate times the
-/// longest any of its particles can live (or the duration, if shorter).
+/// longest any of its particles can live (or the duration, if shorter) and one frame.
 fn check_particle_budget(text: &str, f: &File) -> Result<(), SceneError> {
     let s = &f.simulation;
     let max = match &s.max_particles {

@@ -271,6 +271,12 @@ fn new_keys_report_their_errors_with_key_and_line() {
             "force.g",
             6,
         ),
+        // A multi-line string whose line ends in a backslash still counts that line.
+        (
+            "[[procedural]]\nposition = [\"\"\"t + \\\n 1\"\"\", \"0\", \"0\"]\ncolour = [nan, 0, 0]\n",
+            "procedural.colour",
+            7,
+        ),
         (
             "[[emitter]]\nshape = \"inf\"\nrate = 1\n",
             "unknown shape 'inf'",
