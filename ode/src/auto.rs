@@ -38,6 +38,11 @@ pub(crate) struct Auto<T: Real, S: State<T>> {
     nonsti: usize,
     calm: usize,
     switches: Vec<(T, &'static str)>,
+    /// The state handed over at a switch, and the power iteration's two vectors: both
+    /// allocated at the first switch, so that later switches and stiff steps allocate
+    /// nothing.
+    handover: Option<S>,
+    rho_buf: Vec<f64>,
 }
 
 impl<T: Real, S: State<T>> Auto<T, S> {
@@ -70,7 +75,10 @@ impl<T: Real, S: State<T>> Auto<T, S> {
             iasti: 0,
             nonsti: 0,
             calm: 0,
-            switches: Vec::new(),
+            // Room for the usual few switches; beyond 16 the list grows (amortised).
+            switches: Vec::with_capacity(16),
+            handover: None,
+            rho_buf: Vec::new(),
         })
     }
 
@@ -173,24 +181,29 @@ impl<T: Real, S: State<T>> Auto<T, S> {
                 .as_ref()
                 .expect("stiff engine exists while active");
             let (t, h) = (st.base.t, st.base.h);
-            let y = st.base.y.clone();
+            let y = self.handover.get_or_insert_with(|| st.base.y.clone());
+            y.copy_from(&st.base.y);
             self.explicit.set_end(self.tend);
-            self.explicit.restart(sys, t, &y)?;
+            self.explicit.restart(sys, t, y)?;
             self.explicit.set_step(h);
             self.stiff_active = false;
             self.switches.push((t, "dopri5"));
         } else {
             let (t, h) = (self.explicit.t, self.explicit.h);
-            let y = self.explicit.y.clone();
             match &mut self.stiff {
                 Some(st) => {
+                    let y = self.handover.get_or_insert_with(|| self.explicit.y.clone());
+                    y.copy_from(&self.explicit.y);
                     st.base.tend = self.tend;
-                    st.restart(sys, t, &y)?;
+                    st.restart(sys, t, y)?;
                     st.base.h = h;
                 }
                 None => {
                     let mut o = self.opts.clone();
                     o.h0 = Some(h.abs());
+                    let y = self.explicit.y.clone();
+                    self.rho_buf = vec![0.0; 2 * y.dim()];
+                    self.handover = Some(y.clone());
                     self.stiff = Some(Implicit::new(self.scheme, sys, t, y, self.tend, &o)?);
                 }
             }
@@ -216,7 +229,9 @@ impl<T: Real, S: State<T>> Auto<T, S> {
                 .as_mut()
                 .expect("stiff engine exists while active");
             let t = st.step(sys)?;
-            let hrho = st.base.h.abs().as_f64() * st.base.spectral_radius();
+            let h = st.base.h.abs().as_f64();
+            // Only h·ρ < 1 matters: stop the power iteration once ρ is clearly above.
+            let hrho = h * st.base.spectral_radius(&mut self.rho_buf, 10.0 / h);
             if hrho < 1.0 {
                 self.calm += 1;
                 if self.calm >= NONSTIFF_STEPS_TO_SWITCH && !st.base.finished {

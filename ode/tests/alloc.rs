@@ -143,4 +143,27 @@ fn no_allocation_in_implicit_steps() {
             assert_eq!(allocs, 0, "{name} on {label}");
         }
     }
+    // auto allocates its stiff engine at the first switch, then nothing: not at later
+    // switches (VDPOL switches 5 times over [0, 2]) nor in its stiffness checks.
+    let p = problems::vdpol_problem();
+    let mut it = Integrator::with_method(
+        Method::by_name("auto").unwrap(),
+        p.full_system(),
+        0.0,
+        p.y0.clone(),
+        2.0,
+        &Options::tol(1e-6, 1e-6),
+    )
+    .unwrap();
+    while it.stats().switches == 0 {
+        it.step().unwrap();
+    }
+    it.step().unwrap();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    while !it.finished() {
+        it.step().unwrap();
+    }
+    let allocs = ALLOCS.load(Ordering::SeqCst) - before;
+    assert!(it.stats().switches >= 3, "{} switches", it.stats().switches);
+    assert_eq!(allocs, 0, "auto on VDPOL after its first switch");
 }

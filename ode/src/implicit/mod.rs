@@ -615,20 +615,30 @@ impl<T: Real, S: State<T>> Base<T, S> {
     /// A Jacobian-vector estimate of the spectral radius of J by power iteration
     /// (a few products with the stored Jacobian; used by `auto` to decide when to
     /// switch back to an explicit method).
-    pub(crate) fn spectral_radius(&self) -> f64 {
+    ///
+    /// `buf` holds the two vectors (2n long, so that a step allocates nothing). Up to 12
+    /// products; after the third, it stops once the estimate exceeds `enough`. `auto`
+    /// only asks whether h·ρ < 1, and on a stiff stretch the answer is clear early:
+    /// the full 12 products took a third of auto's time on ROBER at rtol 1e-8.
+    pub(crate) fn spectral_radius(&self, buf: &mut [f64], enough: f64) -> f64 {
         let n = self.n;
-        let mut x: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64 * 0.1).collect();
-        let mut y = vec![0.0; n];
+        let (mut x, mut y) = buf[..2 * n].split_at_mut(n);
+        for (i, v) in x.iter_mut().enumerate() {
+            *v = 1.0 + (i % 7) as f64 * 0.1;
+        }
         let mut rho = 0.0;
-        for _ in 0..12 {
+        for k in 0..12 {
             let nx = x.iter().map(|v| v * v).sum::<f64>().sqrt();
             if nx == 0.0 || !nx.is_finite() {
                 return rho;
             }
             x.iter_mut().for_each(|v| *v /= nx);
-            self.jac.mul(&x, &mut y);
+            self.jac.mul(x, y);
             rho = y.iter().map(|v| v * v).sum::<f64>().sqrt();
             std::mem::swap(&mut x, &mut y);
+            if k >= 2 && rho > enough {
+                break;
+            }
         }
         rho
     }
