@@ -450,6 +450,7 @@ fn finish(
             if matches!(
                 f.error,
                 ode::SolveError::InvalidOption { .. }
+                    | ode::SolveError::TooManyFixedSteps { .. }
                     | ode::SolveError::DimensionMismatch { .. }
                     | ode::SolveError::NonFiniteInitial { .. }
                     | ode::SolveError::NonFiniteSpan { .. }

@@ -393,10 +393,10 @@ pub(crate) fn validate_start<T: Real, S: State<T>>(
         }
         let needed = ((t1 - t0).abs() / h).as_f64().ceil();
         if needed > opts.max_steps as f64 {
-            return Err(SolveError::InvalidOption {
-                name: "h",
-                value: h.as_f64(),
-                reason: "the span needs more fixed steps than max_steps allows",
+            return Err(SolveError::TooManyFixedSteps {
+                h: h.as_f64(),
+                needed,
+                max_steps: opts.max_steps,
             });
         }
     }

@@ -94,6 +94,17 @@ pub enum SolveError {
         /// The limit.
         steps: usize,
     },
+    /// A fixed step too small for the span: covering it would take more than
+    /// `max_steps` steps (known before the first one).
+    #[error("the fixed step h = {} needs {} steps to cover the span, more than max_steps = {max_steps} (raise max_steps or h)", shortest(*.h), shortest(*.needed))]
+    TooManyFixedSteps {
+        /// The step.
+        h: f64,
+        /// Steps the span needs, |t1 − t0|/h rounded up.
+        needed: f64,
+        /// The limit.
+        max_steps: usize,
+    },
     /// A method name that the registry does not know.
     #[error("unknown method '{name}' (see `tangent methods` for the list)")]
     UnknownMethod {

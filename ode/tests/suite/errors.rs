@@ -95,7 +95,13 @@ fn bad_inputs_have_typed_errors() {
     // A step that cannot move t, and one that needs more than max_steps steps over
     // the span, for an explicit and an implicit fixed-step method: known up front.
     for m in ["rk4", "backward-euler"] {
-        for (h, why) in [(1e-17, "too small to move t"), (1e-7, "more fixed steps")] {
+        for (h, why) in [
+            (1e-17, "too small to move t"),
+            (
+                1e-7,
+                "needs 10000000 steps to cover the span, more than max_steps = 1000000",
+            ),
+        ] {
             let e = solve(
                 Method::by_name(m).unwrap(),
                 decay,
@@ -108,8 +114,14 @@ fn bad_inputs_have_typed_errors() {
             .unwrap_err()
             .error;
             assert!(
-                matches!(e, SolveError::InvalidOption { name: "h", .. })
-                    && e.to_string().contains(why),
+                matches!(
+                    e,
+                    SolveError::InvalidOption { name: "h", .. }
+                        | SolveError::TooManyFixedSteps {
+                            max_steps: 1_000_000,
+                            ..
+                        }
+                ) && e.to_string().contains(why),
                 "{m}, h = {h}: {e}"
             );
         }
