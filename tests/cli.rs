@@ -575,7 +575,8 @@ fn solve_defaults_to_auto_which_switches_on_a_stiff_equation() {
     let exact = (1e6 * 10f64.cos() + 1e3 * 10f64.sin()) / (1e6 + 1.0);
     assert!((x - exact).abs() < 1e-7, "{x} vs {exact}");
     let sw = v["stats"]["switches"].as_array().unwrap();
-    assert_eq!(sw[0]["to"], "rodas5p");
+    // Radau5 at rtol <= 1e-7 (rodas5p above).
+    assert_eq!(sw[0]["to"], "radau5");
     assert!(sw[0]["t"].as_f64().unwrap() < 0.1);
     // A stability-limited dopri5 would need ~3e3 steps for t = 10.
     assert!(

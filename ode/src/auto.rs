@@ -9,9 +9,12 @@
 //! the stiff method already holds (power iteration); after 20 consecutive steps with
 //! h·ρ below 1, an explicit step of the same size would be stable and cheaper, and
 //! DOPRI5 resumes. Every switch is recorded with its time.
+//!
+//! The stiff method: Rodas5P for up to 50 unknowns, Radau5 there at rtol ≤ 1e-7
+//! (`RADAU5_AT_OR_BELOW`), BDF above 50.
 
 use crate::control::Options;
-use crate::implicit::{Implicit, ImplicitScheme, BDF, RODAS5P_SCHEME};
+use crate::implicit::{Implicit, ImplicitScheme, BDF, RADAU5, RODAS5P_SCHEME};
 use crate::integrator::Explicit;
 use crate::{Real, SolveError, State, Stats, System};
 
@@ -25,6 +28,14 @@ const BOUNDARY: f64 = 1.2;
 const STIFF_STEPS_TO_SWITCH: usize = 15;
 const NONSTIFF_RESET: usize = 6;
 const NONSTIFF_STEPS_TO_SWITCH: usize = 20;
+/// The rtol at and below which a small system's stiff method is Radau5 rather than
+/// Rodas5P. Hairer & Wanner's advice (Rosenbrock methods for moderate tolerances,
+/// Radau5 for stringent ones), and what the stiff bench measured on ROBER, HIRES, VDPOL
+/// and OREGO: auto's time against the best single method at error 1e-8 was 1.6 / 1.6 /
+/// 2.3 / 1.6x with Rodas5P and 1.1 / 1.7 / 0.9 / 1.1x with Radau5; at 1e-10 3.4 / 2.2 /
+/// 3.5 / 1.4x against 1.5 / 2.1 / 1.0 / 1.8x. Above it Rodas5P stays ahead (at error
+/// 1e-4, ROBER 1.5x against Radau5's 1.9x).
+const RADAU5_AT_OR_BELOW: f64 = 1e-7;
 
 pub(crate) struct Auto<T: Real, S: State<T>> {
     explicit: Explicit<T, S>,
@@ -60,9 +71,16 @@ impl<T: Real, S: State<T>> Auto<T, S> {
             });
         }
         let n = y0.dim();
-        // Small systems: Rodas5P (one LU per step, no Newton). Large ones: BDF, whose
-        // Jacobian and factorisation live for many steps.
-        let scheme = if n > 50 { &BDF } else { &RODAS5P_SCHEME };
+        // Small systems: Rodas5P (one LU per step, no Newton), Radau5 at tight
+        // tolerances. Large ones: BDF, whose Jacobian and factorisation live for many
+        // steps.
+        let scheme = if n > 50 {
+            &BDF
+        } else if opts.rtol.as_f64() <= RADAU5_AT_OR_BELOW {
+            &RADAU5
+        } else {
+            &RODAS5P_SCHEME
+        };
         let explicit = Explicit::new(&crate::erk::DOPRI5, sys, t0, y0, t1, opts)?;
         Ok(Self {
             explicit,
