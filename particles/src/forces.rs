@@ -38,6 +38,13 @@ pub trait Force: Send {
     fn uniform_acceleration(&self) -> Option<[f64; 3]> {
         None
     }
+    /// Called after particles died: `new_index[i]` is where particle i now is, or
+    /// `usize::MAX` if it died. A force that names particles by index moves its
+    /// indices along; it returns false when it no longer applies (a spring that lost
+    /// an end), and the system drops it.
+    fn reindex(&mut self, _new_index: &[usize]) -> bool {
+        true
+    }
 }
 
 #[inline]
@@ -529,6 +536,17 @@ pub struct Spring {
 impl Force for Spring {
     fn name(&self) -> &'static str {
         "spring"
+    }
+    /// A spring whose end died breaks: it is dropped, as a constraint on a dead point is
+    /// in Houdini. Before, its index ran past the state and the next frame panicked.
+    fn reindex(&mut self, new_index: &[usize]) -> bool {
+        match (new_index.get(self.a), new_index.get(self.b)) {
+            (Some(&a), Some(&b)) if a != usize::MAX && b != usize::MAX => {
+                (self.a, self.b) = (a, b);
+                true
+            }
+            _ => false,
+        }
     }
     fn uses_velocity(&self) -> bool {
         self.damping != 0.0

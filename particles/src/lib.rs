@@ -271,6 +271,27 @@ impl ParticleSystem {
         if let Some(p) = &mut self.pinned {
             p.truncate(w);
         }
+        // Forces that name particles by index follow them, and springs that lost an end
+        // break. Without forces that do, nothing is built.
+        if self.forces.iter().any(|f| f.closed_form().is_none()) {
+            let mut next = 0;
+            let map: Vec<usize> = flags
+                .iter()
+                .map(|&k| {
+                    if k {
+                        next += 1;
+                        next - 1
+                    } else {
+                        usize::MAX
+                    }
+                })
+                .collect();
+            let before = self.forces.len();
+            self.forces.retain_mut(|f| f.reindex(&map));
+            if self.forces.len() != before {
+                self.closed = self.forces.iter().map(|f| f.closed_form()).collect();
+            }
+        }
         removed
     }
     /// Pins particle i: it keeps its position and does not move (a rope's anchor). Adds

@@ -3,7 +3,7 @@
 
 use ode::Method;
 use particles::collide::{Collider, OnHit, Shape};
-use particles::forces::{Field, Gravity};
+use particles::forces::{Field, Gravity, Spring};
 use particles::scene;
 use particles::{Contacts, ParticleSystem, Simulation};
 
@@ -91,6 +91,48 @@ fn a_constant_field_force_gives_uniform_acceleration() {
     }
     let x = sim.system().state()[0];
     assert!((x - 0.5 * 0.5 * 9.0).abs() < 1e-12, "x = {x}");
+}
+
+#[test]
+fn a_spring_whose_end_dies_breaks_and_the_others_follow_their_particles() {
+    // Three unit masses in a row: a weak spring 0–1 (k = 1e-6) and a spring 1–2 with
+    // k = 1 and rest length 0.5, stretched to 1. Particle 0 is shot out of the bounds
+    // along −x and dies at the end of the first frame; spring 0–1 breaks, and spring
+    // 1–2 now joins particles 0 and 1 of the shrunk state. Their separation is the
+    // two-body oscillation 0.5 + 0.5 cos(√(2k) t). Before, the stale index ran past
+    // the state and the next frame panicked.
+    let mut sys = ParticleSystem::new(vec![
+        0.0, 0.0, 0.0, -50.0, 0.0, 0.0, //
+        1.0, 0.0, 0.0, 0.0, 0.0, 0.0, //
+        2.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ]);
+    for (a, b, k, rest) in [(0, 1, 1e-6, 1.0), (1, 2, 1.0, 0.5)] {
+        sys.add_force(Spring {
+            a,
+            b,
+            k,
+            rest,
+            damping: 0.0,
+        });
+    }
+    let mut sim = Simulation::new(sys, m("velocity-verlet"), 0.001)
+        .unwrap()
+        .bounds([-3.0; 3], [3.0; 3]);
+    for _ in 0..10 {
+        sim.frame(0.1).unwrap();
+    }
+    let sys = sim.system();
+    assert_eq!(sys.len(), 2);
+    assert_eq!(sys.force_names(), vec!["spring"]);
+    let x = sys.state();
+    let exact = 0.5 + 0.5 * (2f64.sqrt() * 1.0).cos();
+    // Velocity Verlet's phase error at h = 1e-3 is ~1e-7; the weak spring's pull while
+    // particle 0 was inside moved particle 1 by ~1e-8.
+    assert!(
+        ((x[6] - x[0]) - exact).abs() < 1e-6,
+        "{} vs {exact}",
+        x[6] - x[0]
+    );
 }
 
 #[test]
