@@ -45,6 +45,11 @@ pub trait Force: Send {
     fn reindex(&mut self, _new_index: &[usize]) -> bool {
         true
     }
+    /// The highest particle index this force names, for forces that name particles
+    /// (a spring's ends): checked against the state when a simulation starts.
+    fn max_index(&self) -> Option<usize> {
+        None
+    }
 }
 
 #[inline]
@@ -539,6 +544,9 @@ impl Force for Spring {
     }
     /// A spring whose end died breaks: it is dropped, as a constraint on a dead point is
     /// in Houdini. Before, its index ran past the state and the next frame panicked.
+    fn max_index(&self) -> Option<usize> {
+        Some(self.a.max(self.b))
+    }
     fn reindex(&mut self, new_index: &[usize]) -> bool {
         match (new_index.get(self.a), new_index.get(self.b)) {
             (Some(&a), Some(&b)) if a != usize::MAX && b != usize::MAX => {

@@ -536,6 +536,10 @@ pub struct Simulation {
 impl Simulation {
     /// A simulation stepping with `method`, fixed step `h` for fixed-step methods (the
     /// first step of adaptive ones).
+    ///
+    /// Checks what the frame loop would otherwise trip over: a state of whole
+    /// particles, one positive finite mass per particle, and forces that name only
+    /// particles that exist.
     pub fn new(sys: ParticleSystem, method: Method, h: f64) -> Result<Self, SolveError> {
         if !(h.is_finite() && h > 0.0) {
             return Err(SolveError::InvalidOption {
@@ -543,6 +547,41 @@ impl Simulation {
                 value: h,
                 reason: "the step must be finite and > 0",
             });
+        }
+        if sys.state.len() % 6 != 0 {
+            return Err(SolveError::InvalidOption {
+                name: "state length",
+                value: sys.state.len() as f64,
+                reason: "must be a multiple of 6 (x, y, z, vx, vy, vz a particle)",
+            });
+        }
+        let n = sys.len();
+        let masses: &[f64] = match &sys.mass {
+            Mass::Uniform(m) => std::slice::from_ref(m),
+            Mass::PerParticle(v) if v.len() != n => {
+                return Err(SolveError::DimensionMismatch {
+                    what: "the mass column",
+                    expected: n,
+                    found: v.len(),
+                })
+            }
+            Mass::PerParticle(v) => v,
+        };
+        if let Some(&m) = masses.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
+            return Err(SolveError::InvalidOption {
+                name: "mass",
+                value: m,
+                reason: "every mass must be finite and > 0",
+            });
+        }
+        for f in &sys.forces {
+            if let Some(i) = f.max_index().filter(|&i| i >= n) {
+                return Err(SolveError::InvalidOption {
+                    name: f.name(),
+                    value: i as f64,
+                    reason: "names a particle index beyond the state",
+                });
+            }
         }
         let mut opts = if method.is_adaptive() {
             let mut o = Options::tol(1e-8, 1e-10);

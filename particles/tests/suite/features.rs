@@ -136,6 +136,64 @@ fn a_spring_whose_end_dies_breaks_and_the_others_follow_their_particles() {
 }
 
 #[test]
+fn a_simulation_refuses_systems_its_frames_would_trip_over() {
+    use ode::SolveError;
+    use particles::Mass;
+    let start = |sys: ParticleSystem| Simulation::new(sys, m("velocity-verlet"), 0.01).err();
+    // Seven numbers are not whole particles.
+    let e = start(ParticleSystem::new(vec![0.0; 7])).expect("7 numbers accepted");
+    assert!(
+        matches!(
+            e,
+            SolveError::InvalidOption {
+                name: "state length",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    // Two particles, three masses; then a zero and a NaN mass.
+    let two = || ParticleSystem::new(vec![0.0; 12]);
+    let e = start(two().with_mass(Mass::PerParticle(vec![1.0; 3]))).expect("3 masses");
+    assert!(
+        matches!(
+            e,
+            SolveError::DimensionMismatch {
+                expected: 2,
+                found: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    for bad in [0.0, f64::NAN] {
+        let e = start(two().with_mass(Mass::PerParticle(vec![1.0, bad]))).expect("bad mass");
+        assert!(
+            matches!(e, SolveError::InvalidOption { name: "mass", .. }),
+            "{e}"
+        );
+    }
+    // A spring to particle 2 of two.
+    let mut sys = two();
+    sys.add_force(Spring {
+        a: 0,
+        b: 2,
+        k: 1.0,
+        rest: 1.0,
+        damping: 0.0,
+    });
+    let e = start(sys).expect("spring to a missing particle");
+    assert_eq!(
+        e,
+        SolveError::InvalidOption {
+            name: "spring",
+            value: 2.0,
+            reason: "names a particle index beyond the state"
+        }
+    );
+}
+
+#[test]
 fn kill_on_contact_with_exact_contact_times_removes_the_particle() {
     // Two particles fall from 1 m and 4 m: the first touches at t = 0.4515 s, the
     // second at 0.9031 s; a kill plane removes each in the frame it touches.
