@@ -120,7 +120,8 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
     for frame in 0..=nframes {
         if frame > 0 {
             if let Err(e) = sc.sim.frame(dt) {
-                failure = Some(format!("frame {frame} (t = {:.6}): {e}", sc.sim.t()));
+                let which = culprit(&e, sc.sim.system());
+                failure = Some(format!("frame {frame} (t = {:.6}): {e}{which}", sc.sim.t()));
                 break;
             }
         }
@@ -268,4 +269,35 @@ fn write_ply(path: &Path, st: &[f64]) -> std::io::Result<()> {
         )?;
     }
     w.flush()
+}
+
+/// For an error that names a state component: which particle and which of its six
+/// numbers that is, since "component 651" means nothing in a scene.
+fn culprit(e: &ode::SolveError, sys: &particles::ParticleSystem) -> String {
+    use ode::SolveError::*;
+    let index = match e {
+        NonFiniteDerivative { index, .. }
+        | NonFiniteState { index, .. }
+        | NonFiniteInitial { index, .. } => *index,
+        _ => return String::new(),
+    };
+    let (i, k) = (index / 6, index % 6);
+    if i >= sys.len() {
+        return String::new();
+    }
+    let what = ["x", "y", "z", "vx", "vy", "vz"][k];
+    let hint = if k >= 3 && matches!(e, NonFiniteDerivative { .. }) {
+        "; perhaps an infinite force, such as two particles at one point under a pair force"
+    } else {
+        ""
+    };
+    let of = if matches!(e, NonFiniteDerivative { .. }) {
+        "the rate of change of "
+    } else {
+        ""
+    };
+    format!(
+        " [component {index} is {of}particle {i} (id {})'s {what}{hint}]",
+        sys.id(i)
+    )
 }

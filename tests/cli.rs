@@ -770,6 +770,40 @@ fn scene_errors_name_the_key_and_line() {
 }
 
 #[test]
+fn a_failed_scene_names_the_particle_and_keeps_the_frames_before() {
+    // Two particles at one point under Lennard-Jones: the force is not finite at the
+    // first evaluation. The message says which particle's number that is.
+    let dir = std::env::temp_dir().join(format!("tangent-scene-nan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("lj.toml");
+    std::fs::write(
+        &f,
+        "[simulation]\nduration = 1\nfps = 10\n\
+         [[particle]]\nposition = [1, 1, 1]\n[[particle]]\nposition = [1, 1, 1]\n\
+         [[force]]\nkind = \"lennard-jones\"\nepsilon = 1\nsigma = 1\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (code, _, err) = tangent(&[
+        "scene",
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(err.contains("frame 1"), "{err}");
+    assert!(
+        err.contains("is the rate of change of particle 0 (id 0)'s vx"),
+        "{err}"
+    );
+    // Frame 0 was written before the failure, and the file is complete.
+    let csv = std::fs::read_to_string(out.join("particles.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn demo_writes_the_gif_and_the_plots() {
     let dir = std::env::temp_dir().join(format!("tangent-demo-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
