@@ -49,10 +49,9 @@ pub(crate) struct Auto<T: Real, S: State<T>> {
     nonsti: usize,
     calm: usize,
     switches: Vec<(T, &'static str)>,
-    /// The state handed over at a switch, and the power iteration's two vectors: both
-    /// allocated at the first switch, so that later switches and stiff steps allocate
-    /// nothing.
-    handover: Option<S>,
+    /// The state handed over at a switch, and the power iteration's two vectors,
+    /// allocated up front so that switches and stiff steps allocate nothing.
+    handover: S,
     rho_buf: Vec<f64>,
 }
 
@@ -81,6 +80,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
         } else {
             &RODAS5P_SCHEME
         };
+        let handover = y0.clone();
         let explicit = Explicit::new(&crate::erk::DOPRI5, sys, t0, y0, t1, opts)?;
         Ok(Self {
             explicit,
@@ -95,8 +95,8 @@ impl<T: Real, S: State<T>> Auto<T, S> {
             calm: 0,
             // Room for the usual few switches; beyond 16 the list grows (amortised).
             switches: Vec::with_capacity(16),
-            handover: None,
-            rho_buf: Vec::new(),
+            handover,
+            rho_buf: vec![0.0; 2 * n],
         })
     }
 
@@ -199,10 +199,9 @@ impl<T: Real, S: State<T>> Auto<T, S> {
                 .as_ref()
                 .expect("stiff engine exists while active");
             let (t, h) = (st.base.t, st.base.h);
-            let y = self.handover.get_or_insert_with(|| st.base.y.clone());
-            y.copy_from(&st.base.y);
+            self.handover.copy_from(&st.base.y);
             self.explicit.set_end(self.tend);
-            self.explicit.restart(sys, t, y)?;
+            self.explicit.restart(sys, t, &self.handover)?;
             self.explicit.set_step(h);
             self.stiff_active = false;
             self.switches.push((t, "dopri5"));
@@ -210,18 +209,15 @@ impl<T: Real, S: State<T>> Auto<T, S> {
             let (t, h) = (self.explicit.t, self.explicit.h);
             match &mut self.stiff {
                 Some(st) => {
-                    let y = self.handover.get_or_insert_with(|| self.explicit.y.clone());
-                    y.copy_from(&self.explicit.y);
+                    self.handover.copy_from(&self.explicit.y);
                     st.base.tend = self.tend;
-                    st.restart(sys, t, y)?;
+                    st.restart(sys, t, &self.handover)?;
                     st.base.h = h;
                 }
                 None => {
                     let mut o = self.opts.clone();
                     o.h0 = Some(h.abs());
                     let y = self.explicit.y.clone();
-                    self.rho_buf = vec![0.0; 2 * y.dim()];
-                    self.handover = Some(y.clone());
                     self.stiff = Some(Implicit::new(self.scheme, sys, t, y, self.tend, &o)?);
                 }
             }

@@ -381,104 +381,53 @@ fn expr(
 /// The first `nan` or `inf` written as a TOML value, as an error naming its line and
 /// key. TOML accepts them as floats; in a scene they would only surface later as a
 /// non-finite state at frame 1, or pass quietly where nothing reads them (a force on no
-/// particles). `lifetime = inf` is allowed: it means "forever", the default.
+/// particles). `lifetime = inf` is allowed: it means "forever", the default. The walk
+/// is over toml_edit's document, the parser `toml` itself uses, for its spans.
 fn non_finite_literal(text: &str) -> Option<SceneError> {
-    let b = text.as_bytes();
-    let (mut i, mut line) = (0, 1);
-    let (mut table, mut key) = (String::new(), String::new());
-    let mut line_start = true;
-    let mut depth = 0usize;
-    while i < b.len() {
-        let c = b[i];
-        match c {
-            b'\n' => {
-                line += 1;
-                line_start = true;
-                i += 1;
-                continue;
+    use toml_edit::{Item, Value};
+    fn value(text: &str, key: &str, v: &Value) -> Option<SceneError> {
+        match v {
+            Value::Float(f) if !f.value().is_finite() => {
+                let forever = key.ends_with(".lifetime") && *f.value() == f64::INFINITY;
+                (!forever).then(|| {
+                    err(
+                        text,
+                        v.span().unwrap_or(0..0),
+                        key,
+                        format!(
+                            "{} is not a finite number (only lifetime may be inf, meaning forever)",
+                            f.value()
+                        ),
+                    )
+                })
             }
-            b'#' => {
-                while i < b.len() && b[i] != b'\n' {
-                    i += 1;
-                }
-                continue;
-            }
-            b'"' | b'\'' => {
-                // Strings (basic, literal, multi-line): skip, counting lines.
-                let triple = b[i..].starts_with(if c == b'"' { b"\"\"\"" } else { b"'''" });
-                let q = if triple { 3 } else { 1 };
-                i += q;
-                while i < b.len() {
-                    if b[i] == b'\n' {
-                        line += 1;
-                    }
-                    if c == b'"' && b[i] == b'\\' {
-                        // An escape; a backslash ending a line of a multi-line
-                        // string still ends the line.
-                        if b.get(i + 1) == Some(&b'\n') {
-                            line += 1;
-                        }
-                        i += 2;
-                        continue;
-                    }
-                    if b[i] == c && (!triple || b[i..].starts_with(&[c, c, c])) {
-                        i += q;
-                        break;
-                    }
-                    i += 1;
-                }
-                line_start = false;
-                continue;
-            }
-            b'[' if line_start && depth == 0 => {
-                let end = text[i..].find('\n').map_or(b.len(), |e| i + e);
-                table = text[i..end]
-                    .split('#')
-                    .next()
-                    .unwrap_or("")
-                    .trim_matches(|c: char| c == '[' || c == ']' || c.is_whitespace())
-                    .to_string();
-                i = end;
-                continue;
-            }
-            b'[' => depth += 1,
-            b']' => depth = depth.saturating_sub(1),
-            _ => {}
+            Value::Array(a) => a.iter().find_map(|x| value(text, key, x)),
+            Value::InlineTable(t) => t
+                .iter()
+                .find_map(|(k, x)| value(text, &format!("{key}.{k}"), x)),
+            _ => None,
         }
-        if c.is_ascii_alphanumeric() || matches!(c, b'_' | b'-' | b'+' | b'.') {
-            let start = i;
-            while i < b.len()
-                && (b[i].is_ascii_alphanumeric() || matches!(b[i], b'_' | b'-' | b'+' | b'.'))
-            {
-                i += 1;
-            }
-            let word = &text[start..i];
-            let rest = text[i..].trim_start_matches([' ', '\t']);
-            if rest.starts_with('=') {
-                key = word.to_string();
-            } else if matches!(word, "nan" | "+nan" | "-nan" | "inf" | "+inf" | "-inf")
-                && !(key == "lifetime" && matches!(word, "inf" | "+inf"))
-            {
-                let at = if table.is_empty() {
-                    key.clone()
-                } else {
-                    format!("{table}.{key}")
-                };
-                return Some(SceneError {
-                    message: format!(
-                        "line {line}, key '{at}': {word} is not a finite number (only lifetime may be inf, meaning forever)"
-                    ),
-                });
-            }
-            line_start = false;
-            continue;
-        }
-        if !c.is_ascii_whitespace() {
-            line_start = false;
-        }
-        i += 1;
     }
-    None
+    fn item(text: &str, key: &str, it: &Item) -> Option<SceneError> {
+        let sub = |k: &str| {
+            if key.is_empty() {
+                k.to_string()
+            } else {
+                format!("{key}.{k}")
+            }
+        };
+        match it {
+            Item::Value(v) => value(text, key, v),
+            Item::Table(t) => t.iter().find_map(|(k, x)| item(text, &sub(k), x)),
+            Item::ArrayOfTables(a) => a
+                .iter()
+                .find_map(|t| t.iter().find_map(|(k, x)| item(text, &sub(k), x))),
+            Item::None => None,
+        }
+    }
+    // A document that does not parse is reported by the typed parse that follows.
+    let doc = toml_edit::ImDocument::parse(text).ok()?;
+    item(text, "", doc.as_item())
 }
 
 /// Refuses a scene that could come to hold more than `simulation.max_particles`
@@ -500,7 +449,7 @@ fn check_particle_budget(text: &str, f: &File) -> Result<(), SceneError> {
         Some(m) => *m.get_ref() as f64,
         None => DEFAULT_MAX_PARTICLES as f64,
     };
-    let duration = *s.duration.get_ref();
+    let (duration, frame) = (*s.duration.get_ref(), 1.0 / s.fps.get_ref());
     let mut n = f.particle.len() as f64;
     for l in &f.lattice {
         n += 4.0 * l.cells.iter().map(|&c| c as f64).product::<f64>();
@@ -513,8 +462,7 @@ fn check_particle_budget(text: &str, f: &File) -> Result<(), SceneError> {
         let rate = e.rate.get_ref() + e.rate_variance.abs();
         let life = (e.lifetime + e.lifetime_variance.abs()).min(duration);
         // A frame's births are all allocated before any of them can die.
-        let dt = 1.0 / s.fps.get_ref();
-        let m = rate * (life + dt) + 1.0 + e.bursts.iter().map(|b| b.1 as f64).sum::<f64>();
+        let m = rate * (life + frame) + 1.0 + e.bursts.iter().map(|b| b.1 as f64).sum::<f64>();
         n += m;
         if worst.as_ref().is_none_or(|(_, w, _)| m > *w) {
             worst = Some((k, m, e.rate.span()));
