@@ -3,21 +3,35 @@
 #![allow(unsafe_code)] // A counting allocator has to implement the unsafe GlobalAlloc trait.
 
 use std::alloc::{GlobalAlloc, Layout, System as Sys};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Only the test's own thread counts. The harness's main thread allocates while
+    /// it sets up and reports; on a loaded machine that landed inside the counted
+    /// window (4 allocations in 13 of 60 runs beside two busy loops).
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.with(Cell::get) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { Sys.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { Sys.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { Sys.realloc(p, l, n) }
     }
 }
@@ -50,6 +64,7 @@ fn count_steps<S: State<f64>>(y0: S) -> usize {
 
 #[test]
 fn no_allocation_while_stepping() {
+    COUNTED.with(|c| c.set(true));
     let y0 = problems::aren_problem().y0;
     assert_eq!(count_steps(y0.clone()), 0, "Vec<f64> state");
     let dv = nalgebra::DVector::from_vec(y0.clone());
@@ -58,8 +73,8 @@ fn no_allocation_while_stepping() {
     assert_eq!(count_steps(sv), 0, "nalgebra SVector state");
     let fc = faer::Col::<f64>::from_fn(4, |i| y0[i]);
     assert_eq!(count_steps(fc), 0, "faer Col state");
-    // One test function: the counter is global, and parallel tests would count each
-    // other's set-up.
+    // One test function, so that the engines' set-up outside the counted windows is
+    // the only other allocation on this thread.
     no_allocation_in_implicit_steps();
 }
 
