@@ -402,3 +402,139 @@ pub(crate) fn validate_start<T: Real, S: State<T>>(
     }
     Ok(atol)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-14 * b.abs()
+    }
+
+    #[test]
+    fn defaults_are_hairers() {
+        // DOPRI5's defaults (Hairer, Nørsett & Wanner I, §II.4 and dopri5.f): safety
+        // 0.9, step ratio in [0.2, 10], PI control with β = 0.04.
+        let o = Options::<f64>::default();
+        assert_eq!((o.safety, o.fac_min, o.fac_max), (0.9, 0.2, 10.0));
+        assert_eq!(o.controller, Controller::PI { beta: 0.04 });
+        assert_eq!((o.rtol, o.atol.clone(), o.max_steps), (1e-6, Atol::Scalar(1e-9), 1_000_000));
+    }
+
+    #[test]
+    fn integral_control_is_safety_times_err_to_minus_one_over_k() {
+        let o = Options::<f64>::default();
+        let mut c = ControlState::new();
+        let fac = c.accept(Controller::I, 5.0, 0.25, &o);
+        assert!(close(fac, 0.9 * 0.25f64.powf(-0.2)), "{fac}");
+        // Clamped: a tiny error gives fac_max, a large one fac_min; below 1e-10 the
+        // error counts as 1e-10.
+        assert_eq!(c.accept(Controller::I, 5.0, 1e-30, &o), 10.0);
+        assert_eq!(c.accept(Controller::I, 5.0, 1e6, &o), 0.2);
+        let mut o2 = o.clone();
+        o2.fac_max = 1e9;
+        let a = c.accept(Controller::I, 5.0, 1e-30, &o2);
+        assert!(close(a, 0.9 * 1e-10f64.powf(-0.2)), "{a}");
+    }
+
+    #[test]
+    fn pi_control_carries_the_last_error() {
+        let o = Options::<f64>::default();
+        let ctl = Controller::default();
+        let beta = 0.04;
+        let k = 5.0;
+        let mut c = ControlState::new();
+        // First step: the previous error is Hairer's facold = 1e-4.
+        let f1 = c.accept(ctl, k, 0.5, &o);
+        let want1 = 0.9 * 0.5f64.powf(-(1.0 / k - 0.75 * beta)) * 1e-4f64.powf(beta);
+        assert!(close(f1, want1), "{f1} vs {want1}");
+        let f2 = c.accept(ctl, k, 0.8, &o);
+        let want2 = 0.9 * 0.8f64.powf(-(1.0 / k - 0.75 * beta)) * 0.5f64.powf(beta);
+        assert!(close(f2, want2), "{f2} vs {want2}");
+    }
+
+    #[test]
+    fn pid_control_uses_the_last_three_errors() {
+        let o = Options::<f64>::default();
+        let (b1, b2, b3) = (0.25, 0.5, 0.25);
+        let k = 4.0;
+        let mut c = ControlState::new();
+        c.accept(Controller::H312, k, 0.3, &o);
+        c.accept(Controller::H312, k, 0.6, &o);
+        let f = c.accept(Controller::H312, k, 0.9, &o);
+        let want =
+            0.9 * 0.9f64.powf(-b1 / k) * 0.6f64.powf(-b2 / k) * 0.3f64.powf(-b3 / k);
+        assert!(close(f, want), "{f} vs {want}");
+    }
+
+    #[test]
+    fn a_rejected_step_never_grows() {
+        let o = Options::<f64>::default();
+        let f = ControlState::reject(5.0, 3.0, &o);
+        assert!(close(f, 0.9 * 3.0f64.powf(-0.2)), "{f}");
+        assert_eq!(ControlState::reject(5.0, 1e9, &o), 0.2);
+        // An error just above 1 would give 0.9·err^(−1/k) < 1 anyway; the cap at 1
+        // holds for a safety factor above 1.
+        let mut o2 = o.clone();
+        o2.safety = 2.0;
+        assert_eq!(ControlState::reject(5.0, 1.01, &o2), 1.0);
+        assert!(close(ControlState::reject(5.0, f64::NAN, &o), 0.04));
+        assert!(close(ControlState::reject(5.0, f64::INFINITY, &o), 0.04));
+    }
+
+    #[test]
+    fn predictive_control_is_gustafssons() {
+        use crate::implicit::Predictive as p;
+        let o = Options::<f64>::default();
+        let k = 4.0;
+        // First accepted step: plain control, h/fac with fac = err^(1/k)/safety.
+        let (h1, e1) = (0.1, 0.5);
+        let mut c = p::<f64>::new();
+        let n1 = c.accept(&o, h1, e1, k);
+        assert!(close(n1, h1 / (e1.powf(1.0 / k) / 0.9)), "{n1}");
+        // Second: the larger of plain and predictive factors,
+        // fac_pred = (h_old/h)·(err²/err_old)^(1/k)/safety.
+        let (h2, e2) = (0.12, 0.3);
+        let n2 = c.accept(&o, h2, e2, k);
+        let plain = e2.powf(1.0 / k) / 0.9;
+        let pred = (h1 / h2) * (e2 * e2 / e1).powf(1.0 / k) / 0.9;
+        assert!(close(n2, h2 / plain.max(pred)), "{n2}");
+        // Rejections shrink by err^(1/k)/safety, at most by 1/fac_min, never grow;
+        // before any acceptance, and for a non-finite error, by 10.
+        assert!(close(c.reject(&o, 0.2, 2.0, k), 0.2 / (2.0f64.powf(0.25) / 0.9)));
+        assert!(close(c.reject(&o, 0.2, 1e12, k), 0.2 * 0.2));
+        assert!(close(c.reject(&o, 0.2, f64::NAN, k), 0.02));
+        assert!(close(p::<f64>::new().reject(&o, 0.2, 2.0, k), 0.02));
+    }
+
+    #[test]
+    fn initial_step_follows_hairers_formula() {
+        // y' = λy, y0 = 1, λ = −50, scalar tolerances (HNW I, §II.4, (a)–(f)):
+        // d0 = |y0|/sk, d1 = |f0|/sk, h0 = 0.01·d0/d1, one Euler step for
+        // d2 = |f(y0 + h0 f0) − f0|/(sk·h0), h1 = (0.01/max(d1, d2))^(1/(p+1)),
+        // h = min(100·h0, h1).
+        let lam = -50.0;
+        let mut f = move |_t: f64, y: &Vec<f64>, dy: &mut Vec<f64>| dy[0] = lam * y[0];
+        let mut o = Options::<f64>::tol(1e-3, 1e-6);
+        o.h_max = None;
+        let (y0, f0) = (vec![1.0], vec![lam]);
+        let (mut a, mut b, mut evals) = (vec![0.0], vec![0.0], 0);
+        let p = 4;
+        let h = initial_step(&mut f, 0.0, &y0, &f0, 10.0, &[1e-6], &o, p, &mut a, &mut b, &mut evals);
+        let sk = 1e-6 + 1e-3;
+        let (d0, d1) = (1.0 / sk, 50.0 / sk);
+        let h0 = 0.01 * d0 / d1;
+        let d2 = (lam * (1.0 + h0 * lam) - lam).abs() / sk / h0;
+        let h1 = (0.01 / d1.max(d2)).powf(1.0 / (p as f64 + 1.0));
+        let want = (100.0 * h0).min(h1);
+        assert!(close(h, want), "{h} vs {want}");
+        assert_eq!(evals, 1);
+        // Bounded by h_max and by the span.
+        o.h_max = Some(1e-5);
+        let h = initial_step(&mut f, 0.0, &y0, &f0, 10.0, &[1e-6], &o, p, &mut a, &mut b, &mut evals);
+        assert_eq!(h, 1e-5);
+        o.h_max = None;
+        let h = initial_step(&mut f, 0.0, &y0, &f0, 1e-9, &[1e-6], &o, p, &mut a, &mut b, &mut evals);
+        assert_eq!(h, 1e-9);
+    }
+}

@@ -17,7 +17,7 @@ pub use dirk::{
     DirkTableau, BACKWARD_EULER, IMPLICIT_MIDPOINT, KVAERNO4, SDIRK4, TRAPEZOID, TR_BDF2,
 };
 pub use radau::radau_iia5_matrix;
-pub use rosenbrock::{RosenbrockTableau, RODAS4, RODAS5P};
+pub use rosenbrock::{RosenbrockStandard, RosenbrockTableau, RODAS4, RODAS5P};
 
 use crate::control::Options;
 use crate::linalg::{JacStore, LinearSolver, Lu};

@@ -41,6 +41,63 @@ pub struct RosenbrockTableau {
     pub source: &'static str,
 }
 
+/// A Rosenbrock method in its standard form (Hairer & Wanner II, (IV.7.4)):
+///
+/// ```text
+/// k_i = h f(y0 + Σ_{j<i} α_ij k_j) + h J Σ_{j≤i} γ_ij k_j,   y1 = y0 + Σ b_i k_i
+/// ```
+/// recovered from the transformed coefficients the engine steps with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RosenbrockStandard {
+    /// α (strictly lower triangular).
+    pub alpha: Vec<Vec<f64>>,
+    /// Γ (lower triangular, γ on the diagonal).
+    pub gamma: Vec<Vec<f64>>,
+    /// Weights of y1.
+    pub b: Vec<f64>,
+    /// Weights of the embedded solution.
+    pub bhat: Vec<f64>,
+}
+
+impl RosenbrockTableau {
+    /// The standard form: with u = Γk the transformed stages, a = αΓ⁻¹,
+    /// C = diag(1/γ) − Γ⁻¹ and m = bΓ⁻¹ (Hairer & Wanner II, (IV.7.25)); so Γ⁻¹ is
+    /// diag(1/γ) − C, α = aΓ and b = mΓ.
+    pub fn standard_form(&self) -> RosenbrockStandard {
+        let s = self.b.len();
+        // Γ⁻¹, lower triangular.
+        let mut ginv = vec![vec![0.0; s]; s];
+        for i in 0..s {
+            ginv[i][i] = 1.0 / self.gamma;
+            for (j, &c) in self.cm[i].iter().enumerate() {
+                ginv[i][j] = -c;
+            }
+        }
+        // Γ by forward substitution on Γ⁻¹·Γ = I, column by column.
+        let mut g = vec![vec![0.0; s]; s];
+        for col in 0..s {
+            for i in col..s {
+                let rhs = if i == col { 1.0 } else { 0.0 };
+                let acc: f64 = (col..i).map(|k| ginv[i][k] * g[k][col]).sum();
+                g[i][col] = (rhs - acc) / ginv[i][i];
+            }
+        }
+        let times_gamma = |row: &[f64]| -> Vec<f64> {
+            (0..s)
+                .map(|j| (0..row.len()).map(|k| row[k] * g[k][j]).sum())
+                .collect()
+        };
+        let alpha = self.a.iter().map(|r| times_gamma(r)).collect();
+        let mhat: Vec<f64> = self.b.iter().zip(self.btilde).map(|(m, e)| m - e).collect();
+        RosenbrockStandard {
+            alpha,
+            b: times_gamma(self.b),
+            bhat: times_gamma(&mhat),
+            gamma: g,
+        }
+    }
+}
+
 const R61: f64 = -7.502846399306121;
 const R62: f64 = 2.561846144803919;
 const R63: f64 = -11.627539656261098;
@@ -577,6 +634,88 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
         let y0 = base.yprev.as_slice();
         for (i, o) in out.as_mut_slice().iter_mut().enumerate() {
             *o = y0[i] + h * (w1 * self.k1[i] + w2 * self.k2[i]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tableau::{trees_of_order, Tree};
+
+    /// Stage weights of tree t for the standard form: k_i's coefficient of the
+    /// elementary differential F(t). h f(y0 + Σ α_ij k_j) contributes the product over
+    /// t's subtrees of (α·c(subtree))_i; h J Σ γ_ij k_j contributes (Γ·c(u))_i when t
+    /// is [u], a root with one child (J is linear).
+    fn weights(t: &Tree, f: &RosenbrockStandard) -> Vec<f64> {
+        let s = f.b.len();
+        let kids: Vec<Vec<f64>> = t.0.iter().map(|u| weights(u, f)).collect();
+        let dot = |m: &Vec<Vec<f64>>, v: &[f64], i: usize| (0..s).map(|j| m[i][j] * v[j]).sum::<f64>();
+        (0..s)
+            .map(|i| {
+                let mut w: f64 = kids.iter().map(|k| dot(&f.alpha, k, i)).product();
+                if kids.len() == 1 {
+                    w += dot(&f.gamma, &kids[0], i);
+                }
+                w
+            })
+            .collect()
+    }
+
+    /// The largest |Σ b_i c_i(t) − 1/γ(t)| over the trees of order n.
+    fn defect(f: &RosenbrockStandard, b: &[f64], n: usize) -> f64 {
+        trees_of_order(n)
+            .iter()
+            .map(|t| {
+                let w: f64 = b.iter().zip(weights(t, f)).map(|(b, c)| b * c).sum();
+                (w - 1.0 / t.gamma()).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    fn check(tab: &RosenbrockTableau, tol: f64) {
+        let f = tab.standard_form();
+        let s = f.b.len();
+        for i in 0..s {
+            let ai: f64 = f.alpha[i].iter().sum();
+            let gi: f64 = f.gamma[i].iter().sum();
+            assert!((ai - tab.c[i]).abs() < tol, "{} c[{i}]: Σα = {ai}", tab.name);
+            assert!((gi - tab.d[i]).abs() < tol, "{} d[{i}]: Σγ = {gi}", tab.name);
+            assert!((f.gamma[i][i] - tab.gamma).abs() < 1e-15, "{} γ", tab.name);
+        }
+        let p = tab.order as usize;
+        for n in 1..=p {
+            let d = defect(&f, &f.b, n);
+            assert!(d < tol, "{}: order-{n} defect {d:e}", tab.name);
+        }
+        let d = defect(&f, &f.b, p + 1);
+        assert!(d > 1e-4, "{} beats its order {p}: defect {d:e}", tab.name);
+        let q = tab.embedded_order as usize;
+        for n in 1..=q {
+            let d = defect(&f, &f.bhat, n);
+            assert!(d < tol, "{} embedded: order-{n} defect {d:e}", tab.name);
+        }
+        let d = defect(&f, &f.bhat, q + 1);
+        assert!(d > 1e-4, "{} embedded beats its order {q}: {d:e}", tab.name);
+    }
+
+    #[test]
+    fn rosenbrock_tableaux_satisfy_their_order_conditions() {
+        // The coefficients are tabulated to 16 digits; every defect through each order
+        // is below 1e-13 for both (measured 2026-12-17), and above 1e-4 one order up.
+        check(&RODAS4, 1e-12);
+        check(&RODAS5P, 1e-12);
+    }
+
+    #[test]
+    fn order_condition_weights_reproduce_known_sums() {
+        // For the tree [•] the weight is α_i + γ_i (Hairer & Wanner's β_i): the
+        // condition Σ b_i β_i = 1/2 is theirs, Σ b_i β'_i = 1/2 − γ with β'_i = β_i − γ.
+        let f = RODAS4.standard_form();
+        let t = Tree(vec![Tree(vec![])]);
+        let w = weights(&t, &f);
+        for i in 0..w.len() {
+            assert!((w[i] - (RODAS4.c[i] + RODAS4.d[i])).abs() < 1e-12);
         }
     }
 }

@@ -9,5 +9,6 @@ mod errors;
 mod events;
 mod lecture;
 mod reference;
+mod step_counts;
 mod stiff;
 mod symplectic;
