@@ -71,8 +71,10 @@ pub struct Options<T> {
     pub substeps: Option<usize>,
     /// Attempted steps before the solve fails. Default 1,000,000.
     pub max_steps: usize,
-    /// Step-size controller. Default: PI with β = 0.04.
-    pub controller: Controller,
+    /// Step-size controller of the explicit pairs. Default (`None`): the method's own,
+    /// PI with the tableau's `pi_beta` (Hairer's 0.04 for DOPRI5, 0 for DOP853). The
+    /// implicit methods keep their codes' own controllers.
+    pub controller: Option<Controller>,
     /// Safety factor. Default 0.9.
     pub safety: T,
     /// Smallest step ratio. Default 0.2.
@@ -100,7 +102,7 @@ impl<T: Real> Default for Options<T> {
             h_max: None,
             substeps: None,
             max_steps: 1_000_000,
-            controller: Controller::default(),
+            controller: None,
             safety: T::lit(0.9),
             fac_min: T::lit(0.2),
             fac_max: T::lit(10.0),
@@ -417,7 +419,9 @@ mod tests {
         // 0.9, step ratio in [0.2, 10], PI control with β = 0.04.
         let o = Options::<f64>::default();
         assert_eq!((o.safety, o.fac_min, o.fac_max), (0.9, 0.2, 10.0));
-        assert_eq!(o.controller, Controller::PI { beta: 0.04 });
+        assert_eq!(o.controller, None);
+        assert_eq!(Controller::default(), Controller::PI { beta: 0.04 });
+        assert_eq!((crate::erk::DOPRI5.pi_beta, crate::erk::DOP853.pi_beta), (0.04, 0.0));
         assert_eq!((o.rtol, o.atol.clone(), o.max_steps), (1e-6, Atol::Scalar(1e-9), 1_000_000));
     }
 

@@ -2,7 +2,7 @@
 //! last step. The driver in [`crate::solve`] (output times, events) is built on it, and
 //! so can any caller that wants to own the time loop.
 
-use crate::control::{ControlState, Options};
+use crate::control::{ControlState, Controller, Options};
 use crate::erk::{self, Coeffs};
 use crate::implicit::Implicit;
 use crate::methods::Method;
@@ -33,6 +33,8 @@ pub(crate) struct Explicit<T: Real, S: State<T>> {
     /// Order of the error estimate + 1, the controller's exponent base.
     k_exp: T,
     ctl: ControlState<T>,
+    /// The options' controller, or the method's own.
+    controller: Controller,
     last_rejected: bool,
     /// f(t, y) sits in the extended slot `fnew`, not yet moved to `k[0]`.
     k0_pending: bool,
@@ -115,6 +117,9 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             adaptive,
             k_exp,
             ctl: ControlState::new(),
+            controller: opts.controller.unwrap_or(Controller::PI {
+                beta: tableau.pi_beta,
+            }),
             last_rejected: false,
             k0_pending: false,
             extras_ready: false,
@@ -543,7 +548,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             if err <= T::one() {
                 let fac = self
                     .ctl
-                    .accept(self.opts.controller, self.k_exp, err, &self.opts);
+                    .accept(self.controller, self.k_exp, err, &self.opts);
                 let mut hnew = h * fac;
                 if self.last_rejected && hnew.abs() > h.abs() {
                     hnew = h;

@@ -63,6 +63,10 @@ pub struct ButcherTableau {
     pub dense_order: u32,
     /// Where the coefficients come from.
     pub source: &'static str,
+    /// β of the PI step-size controller by default (when `Options::controller` is
+    /// `None`): the value of the method's reference code, 0.04 for DOPRI5 (and the
+    /// pairs without a code of their own), 0 for DOP853 (Hairer's dop853.f).
+    pub pi_beta: f64,
     /// `exact − f64` remainders of `c`, `A`, `b`, `b̃`, where the exact values are known;
     /// added for scalar types more precise than f64 (double-double), so that they run
     /// the exact method rather than its f64 rounding.

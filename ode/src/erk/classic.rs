@@ -19,6 +19,7 @@ pub const EULER: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 1,
     source: "L. Euler, Institutionum calculi integralis (1768); Hairer, Nørsett & Wanner, Solving ODEs I, §I.7",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -37,6 +38,7 @@ pub const MIDPOINT: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 2,
     source: "C. Runge, Math. Ann. 46 (1895) 167-178; Hairer, Nørsett & Wanner I, Table II.1.1",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -55,6 +57,7 @@ pub const HEUN: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 2,
     source: "K. Heun, Z. Math. Phys. 45 (1900) 23-38",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -73,6 +76,7 @@ pub const RALSTON: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 2,
     source: "A. Ralston, Math. Comp. 16 (1962) 431-437",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -91,6 +95,7 @@ pub const RK3: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "W. Kutta, Z. Math. Phys. 46 (1901) 435-453",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -109,6 +114,7 @@ pub const RK4: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "W. Kutta, Z. Math. Phys. 46 (1901) 435-453",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -127,6 +133,7 @@ pub const RK38: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "W. Kutta, Z. Math. Phys. 46 (1901) 435-453 (the 3/8 rule)",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -145,6 +152,7 @@ pub const HEUN_EULER: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 2,
     source: "Heun (1900) with an embedded Euler step; Hairer, Nørsett & Wanner I, §II.4",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -174,6 +182,7 @@ pub const BS3: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "P. Bogacki & L. F. Shampine, Appl. Math. Lett. 2 (1989) 321-325",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -219,6 +228,7 @@ pub const RKF45: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "E. Fehlberg, NASA Technical Report R-315 (1969)",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -264,5 +274,6 @@ pub const CASH_KARP: ButcherTableau = ButcherTableau {
     dense: DenseKind::Hermite,
     dense_order: 3,
     source: "J. R. Cash & A. H. Karp, ACM Trans. Math. Software 16 (1990) 201-222",
+    pi_beta: 0.04,
     lo: None,
 };

@@ -64,6 +64,7 @@ pub const DOPRI5: ButcherTableau = ButcherTableau {
     },
     dense_order: 4,
     source: "J. R. Dormand & P. J. Prince, J. Comput. Appl. Math. 6 (1980) 19-26; dense output: Hairer, Nørsett & Wanner I, §II.6 (DOPRI5 contd5)",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -352,5 +353,6 @@ pub const DOP853: ButcherTableau = ButcherTableau {
     },
     dense_order: 7,
     source: "P. J. Prince & J. R. Dormand, J. Comput. Appl. Math. 7 (1981) 67-75; Hairer, Nørsett & Wanner I, §II.10 (DOP853, its error estimate and contd8)",
+    pi_beta: 0.0,
     lo: None,
 };

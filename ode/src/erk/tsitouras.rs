@@ -90,5 +90,6 @@ pub const TSIT5: ButcherTableau = ButcherTableau {
     },
     dense_order: 4,
     source: "Ch. Tsitouras, Comput. Math. Appl. 62 (2011) 770-775",
+    pi_beta: 0.04,
     lo: None,
 };

@@ -320,6 +320,7 @@ pub const VERN7: ButcherTableau = ButcherTableau {
     // so order 6 is what is claimed here.
     dense_order: 6,
     source: "J. H. Verner, Numer. Algorithms 53 (2010) 383-396 (efficient 7(6) pair and its interpolant with 6 extra stages)",
+    pi_beta: 0.04,
     lo: None,
 };
 
@@ -988,6 +989,7 @@ pub const VERN9: ButcherTableau = ButcherTableau {
     },
     dense_order: 9,
     source: "J. H. Verner, Numer. Algorithms 53 (2010) 383-396 (efficient 9(8) pair and its order-9 interpolant)",
+    pi_beta: 0.04,
     lo: Some(&VERN9_LO),
 };
 

@@ -58,7 +58,7 @@ fn every_controller_reaches_the_reference() {
         ode::Controller::H312,
     ] {
         let mut o = Options::tol(1e-10, 1e-10);
-        o.controller = ctl;
+        o.controller = Some(ctl);
         let sol = solve(
             Method::by_name("dopri5").unwrap(),
             p.system(),

@@ -7,6 +7,7 @@
 
 use ode::{problems, solve, Method, Options, Output};
 
+
 struct Row {
     solver: String,
     problem: String,
@@ -58,50 +59,44 @@ fn ours(method: &str, problem: &str, rtol: f64) -> (usize, usize, usize) {
     (s.stats.accepted, s.stats.rejected, s.stats.rhs_evals)
 }
 
-/// |a − b| / b.
-fn rel(a: usize, b: usize) -> f64 {
-    (a as f64 - b as f64).abs() / b as f64
+/// The largest relative difference in accepted steps between Tangent's `method` and
+/// the peer `solver` over the rows with rtol ≤ 1e-4. At 1e-3 the step sequence is
+/// chaotic: the peers disagree with each other there (PLEI: ode_solvers' Dopri5 82
+/// accepted steps, SciPy's RK45 55), so the row says nothing about the controller.
+fn worst(solver: &str, method: &str) -> (f64, String) {
+    let mut worst = (0.0f64, String::new());
+    for r in peers().iter().filter(|r| r.solver == solver && r.rtol <= 1.0001e-4) {
+        let (acc, rej, nfev) = ours(method, &r.problem, r.rtol);
+        let d = (acc as f64 - r.steps as f64).abs() / r.steps as f64;
+        let line = format!(
+            "{method} vs {solver} on {} at {:e}: accepted {acc}/{}, rejected {rej}/{}, nfev {nfev}/{}",
+            r.problem, r.rtol, r.steps, r.rejected, r.nfev
+        );
+        println!("{line}");
+        if d >= worst.0 {
+            worst = (d, line);
+        }
+    }
+    worst
 }
 
 #[test]
-fn dopri5_and_dop853_take_the_steps_of_hairers_codes() {
+fn dopri5_and_dop853_take_the_steps_of_independent_implementations() {
+    // (peer, our method, largest relative difference in accepted steps allowed).
     // ode_solvers ports Hairer's DOPRI5 and DOP853 with their defaults, which are ours
-    // (PI β = 0.04 for DOPRI5 and 0 for DOP853 in Hairer's codes; ode_solvers uses
-    // 0.04 for both, as we do). Measured (2026-12-17): accepted steps within MARGIN
-    // of the peer's on every row, rejections within REJ.
-    let mut worst = (0.0f64, String::new());
-    for r in peers().iter().filter(|r| r.solver.starts_with("ode_solvers")) {
-        let method = if r.solver.ends_with("dopri5") { "dopri5" } else { "dop853" };
-        let (acc, rej, nfev) = ours(method, &r.problem, r.rtol);
-        let d = rel(acc, r.steps);
-        if d > worst.0 {
-            worst = (d, format!("{method} {} {:e}: {acc} vs {}", r.problem, r.rtol, r.steps));
-        }
-        println!(
-            "{method} {} {:e}: accepted {acc}/{}, rejected {rej}/{}, nfev {nfev}/{}",
-            r.problem, r.rtol, r.steps, r.rejected, r.nfev
-        );
+    // (PI β = 0.04 for DOPRI5, 0 for DOP853); SciPy's RK45 is DOPRI5 with plain
+    // control and its own first step, SciPy's DOP853 Hairer's DOP853.
+    // Measured worst differences (2026-12-17): 0.031 (AREN 1e-4, 66 against 64), 0.032
+    // (PLEI 1e-5, 65/63), 0.100 (AREN 1e-4, 66/60) and 0.021 (PLEI 1e-4, 49/48); from
+    // rtol 1e-6 on, dopri5 and ode_solvers' Dopri5 agree to one step on both problems.
+    for (solver, method, margin) in [
+        ("ode_solvers-dopri5", "dopri5", 0.05),
+        ("ode_solvers-dop853", "dop853", 0.05),
+        ("scipy-RK45", "dopri5", 0.12),
+        ("scipy-DOP853", "dop853", 0.05),
+    ] {
+        let (d, line) = worst(solver, method);
+        println!("worst: {d:.4}  {line}");
+        assert!(d <= margin, "{d:.4} > {margin}: {line}");
     }
-    assert!(worst.0 <= MARGIN, "worst {:.3}: {}", worst.0, worst.1);
 }
-
-#[test]
-fn dopri5_and_dop853_take_the_steps_of_scipys_rk45_and_dop853() {
-    let mut worst = (0.0f64, String::new());
-    for r in peers().iter().filter(|r| r.solver.starts_with("scipy")) {
-        let method = if r.solver.ends_with("RK45") { "dopri5" } else { "dop853" };
-        let (acc, rej, nfev) = ours(method, &r.problem, r.rtol);
-        let d = rel(acc, r.steps);
-        if d > worst.0 {
-            worst = (d, format!("{method} {} {:e}: {acc} vs {}", r.problem, r.rtol, r.steps));
-        }
-        println!(
-            "{method} {} {:e}: accepted {acc}/{}, rejected {rej}/{}, nfev {nfev}/{}",
-            r.problem, r.rtol, r.steps, r.rejected, r.nfev
-        );
-    }
-    assert!(worst.0 <= MARGIN_SCIPY, "worst {:.3}: {}", worst.0, worst.1);
-}
-
-const MARGIN: f64 = 1.0;
-const MARGIN_SCIPY: f64 = 1.0;
