@@ -421,8 +421,14 @@ mod tests {
         assert_eq!((o.safety, o.fac_min, o.fac_max), (0.9, 0.2, 10.0));
         assert_eq!(o.controller, None);
         assert_eq!(Controller::default(), Controller::PI { beta: 0.04 });
-        assert_eq!((crate::erk::DOPRI5.pi_beta, crate::erk::DOP853.pi_beta), (0.04, 0.0));
-        assert_eq!((o.rtol, o.atol.clone(), o.max_steps), (1e-6, Atol::Scalar(1e-9), 1_000_000));
+        assert_eq!(
+            (crate::erk::DOPRI5.pi_beta, crate::erk::DOP853.pi_beta),
+            (0.04, 0.0)
+        );
+        assert_eq!(
+            (o.rtol, o.atol.clone(), o.max_steps),
+            (1e-6, Atol::Scalar(1e-9), 1_000_000)
+        );
     }
 
     #[test]
@@ -466,8 +472,7 @@ mod tests {
         c.accept(Controller::H312, k, 0.3, &o);
         c.accept(Controller::H312, k, 0.6, &o);
         let f = c.accept(Controller::H312, k, 0.9, &o);
-        let want =
-            0.9 * 0.9f64.powf(-b1 / k) * 0.6f64.powf(-b2 / k) * 0.3f64.powf(-b3 / k);
+        let want = 0.9 * 0.9f64.powf(-b1 / k) * 0.6f64.powf(-b2 / k) * 0.3f64.powf(-b3 / k);
         assert!(close(f, want), "{f} vs {want}");
     }
 
@@ -505,7 +510,10 @@ mod tests {
         assert!(close(n2, h2 / plain.max(pred)), "{n2}");
         // Rejections shrink by err^(1/k)/safety, at most by 1/fac_min, never grow;
         // before any acceptance, and for a non-finite error, by 10.
-        assert!(close(c.reject(&o, 0.2, 2.0, k), 0.2 / (2.0f64.powf(0.25) / 0.9)));
+        assert!(close(
+            c.reject(&o, 0.2, 2.0, k),
+            0.2 / (2.0f64.powf(0.25) / 0.9)
+        ));
         assert!(close(c.reject(&o, 0.2, 1e12, k), 0.2 * 0.2));
         assert!(close(c.reject(&o, 0.2, f64::NAN, k), 0.02));
         assert!(close(p::<f64>::new().reject(&o, 0.2, 2.0, k), 0.02));
@@ -524,7 +532,19 @@ mod tests {
         let (y0, f0) = (vec![1.0], vec![lam]);
         let (mut a, mut b, mut evals) = (vec![0.0], vec![0.0], 0);
         let p = 4;
-        let h = initial_step(&mut f, 0.0, &y0, &f0, 10.0, &[1e-6], &o, p, &mut a, &mut b, &mut evals);
+        let h = initial_step(
+            &mut f,
+            0.0,
+            &y0,
+            &f0,
+            10.0,
+            &[1e-6],
+            &o,
+            p,
+            &mut a,
+            &mut b,
+            &mut evals,
+        );
         let sk = 1e-6 + 1e-3;
         let (d0, d1) = (1.0 / sk, 50.0 / sk);
         let h0 = 0.01 * d0 / d1;
@@ -535,10 +555,34 @@ mod tests {
         assert_eq!(evals, 1);
         // Bounded by h_max and by the span.
         o.h_max = Some(1e-5);
-        let h = initial_step(&mut f, 0.0, &y0, &f0, 10.0, &[1e-6], &o, p, &mut a, &mut b, &mut evals);
+        let h = initial_step(
+            &mut f,
+            0.0,
+            &y0,
+            &f0,
+            10.0,
+            &[1e-6],
+            &o,
+            p,
+            &mut a,
+            &mut b,
+            &mut evals,
+        );
         assert_eq!(h, 1e-5);
         o.h_max = None;
-        let h = initial_step(&mut f, 0.0, &y0, &f0, 1e-9, &[1e-6], &o, p, &mut a, &mut b, &mut evals);
+        let h = initial_step(
+            &mut f,
+            0.0,
+            &y0,
+            &f0,
+            1e-9,
+            &[1e-6],
+            &o,
+            p,
+            &mut a,
+            &mut b,
+            &mut evals,
+        );
         assert_eq!(h, 1e-9);
     }
 }

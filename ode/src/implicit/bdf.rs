@@ -79,7 +79,13 @@ const NDF_KAPPA: [f64; MAX_ORDER + 1] = [0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0
 /// (γ_k, α_k, C_k) for k = 0..: γ_k = Σ_{j≤k} 1/j, α_k = (1 − κ_k)·γ_k, and the error
 /// constant C_k = κ_k·γ_k + 1/(k + 1) (Shampine & Reichelt 1997, §2), one past the
 /// highest order for the order-raising estimate.
-fn coefficients(ndf: bool) -> ([f64; MAX_ORDER + 1], [f64; MAX_ORDER + 1], [f64; MAX_ORDER + 2]) {
+fn coefficients(
+    ndf: bool,
+) -> (
+    [f64; MAX_ORDER + 1],
+    [f64; MAX_ORDER + 1],
+    [f64; MAX_ORDER + 2],
+) {
     let kappa = if ndf { NDF_KAPPA } else { [0.0; MAX_ORDER + 1] };
     let mut gamma = [0.0; MAX_ORDER + 1];
     let mut alpha = [0.0; MAX_ORDER + 1];
@@ -474,7 +480,11 @@ mod tests {
         let mut l = vec![0.0; k + 2];
         l[0] = alpha[k];
         for j in 0..=k {
-            let w = if j == 0 { -alpha[k] } else { gamma[j] - alpha[k] };
+            let w = if j == 0 {
+                -alpha[k]
+            } else {
+                gamma[j] - alpha[k]
+            };
             for (i, c) in nabla(j).iter().enumerate() {
                 l[1 + i] += w * c;
             }
@@ -523,14 +533,26 @@ mod tests {
         let (_, _, e_ndf) = coefficients(true);
         // Normalised (leading coefficient 1) BDF error constants −1/2, −2/9, −3/22,
         // −12/125, −10/137 (Hairer, Nørsett & Wanner I, §III.2).
-        let normalised = [-1.0 / 2.0, -2.0 / 9.0, -3.0 / 22.0, -12.0 / 125.0, -10.0 / 137.0];
+        let normalised = [
+            -1.0 / 2.0,
+            -2.0 / 9.0,
+            -3.0 / 22.0,
+            -12.0 / 125.0,
+            -10.0 / 137.0,
+        ];
         for k in 1..=5 {
-            assert!((-e_bdf[k] / gamma[k] - normalised[k - 1]).abs() < 1e-15, "BDF{k}");
+            assert!(
+                (-e_bdf[k] / gamma[k] - normalised[k - 1]).abs() < 1e-15,
+                "BDF{k}"
+            );
             // The engine scales y_{n+1} − y_pred = ∇^{k+1} y_{n+1} by C_k, which must be
             // minus the error constant of the formula it solves.
             for (ndf, e) in [(false, e_bdf[k]), (true, e_ndf[k])] {
                 let c = error_constant(&lagrange(k, ndf));
-                assert!((c + e).abs() < 1e-13, "k = {k}, ndf = {ndf}: C = {c}, engine {e}");
+                assert!(
+                    (c + e).abs() < 1e-13,
+                    "k = {k}, ndf = {ndf}: C = {c}, engine {e}"
+                );
             }
             // NDF-k is BDF-k minus κ_k·γ_k·∇^{k+1}y_{n+1}.
             let (l_bdf, l_ndf) = (lagrange(k, false), lagrange(k, true));
@@ -581,9 +603,14 @@ mod tests {
         for ndf in [false, true] {
             for k in 1..=5 {
                 let hs: Vec<f64> = (4..=7).map(|i| 0.5f64.powi(i)).collect();
-                let pts: Vec<(f64, f64)> = hs.iter().map(|&h| (h.ln(), max_error(k, ndf, h).ln())).collect();
+                let pts: Vec<(f64, f64)> = hs
+                    .iter()
+                    .map(|&h| (h.ln(), max_error(k, ndf, h).ln()))
+                    .collect();
                 let n = pts.len() as f64;
-                let (mx, my) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
+                let (mx, my) = pts
+                    .iter()
+                    .fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
                 let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
                     / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
                 assert!(

@@ -650,7 +650,8 @@ mod tests {
     fn weights(t: &Tree, f: &RosenbrockStandard) -> Vec<f64> {
         let s = f.b.len();
         let kids: Vec<Vec<f64>> = t.0.iter().map(|u| weights(u, f)).collect();
-        let dot = |m: &Vec<Vec<f64>>, v: &[f64], i: usize| (0..s).map(|j| m[i][j] * v[j]).sum::<f64>();
+        let dot =
+            |m: &Vec<Vec<f64>>, v: &[f64], i: usize| (0..s).map(|j| m[i][j] * v[j]).sum::<f64>();
         (0..s)
             .map(|i| {
                 let mut w: f64 = kids.iter().map(|k| dot(&f.alpha, k, i)).product();
@@ -679,8 +680,16 @@ mod tests {
         for i in 0..s {
             let ai: f64 = f.alpha[i].iter().sum();
             let gi: f64 = f.gamma[i].iter().sum();
-            assert!((ai - tab.c[i]).abs() < tol, "{} c[{i}]: Σα = {ai}", tab.name);
-            assert!((gi - tab.d[i]).abs() < tol, "{} d[{i}]: Σγ = {gi}", tab.name);
+            assert!(
+                (ai - tab.c[i]).abs() < tol,
+                "{} c[{i}]: Σα = {ai}",
+                tab.name
+            );
+            assert!(
+                (gi - tab.d[i]).abs() < tol,
+                "{} d[{i}]: Σγ = {gi}",
+                tab.name
+            );
             assert!((f.gamma[i][i] - tab.gamma).abs() < 1e-15, "{} γ", tab.name);
         }
         let p = tab.order as usize;

@@ -7,7 +7,6 @@
 
 use ode::{problems, solve, Method, Options, Output};
 
-
 struct Row {
     solver: String,
     problem: String,
@@ -65,7 +64,10 @@ fn ours(method: &str, problem: &str, rtol: f64) -> (usize, usize, usize) {
 /// accepted steps, SciPy's RK45 55), so the row says nothing about the controller.
 fn worst(solver: &str, method: &str) -> (f64, String) {
     let mut worst = (0.0f64, String::new());
-    for r in peers().iter().filter(|r| r.solver == solver && r.rtol <= 1.0001e-4) {
+    for r in peers()
+        .iter()
+        .filter(|r| r.solver == solver && r.rtol <= 1.0001e-4)
+    {
         let (acc, rej, nfev) = ours(method, &r.problem, r.rtol);
         let d = (acc as f64 - r.steps as f64).abs() / r.steps as f64;
         let line = format!(
