@@ -389,7 +389,9 @@ fn study_convergence_reports_observed_orders() {
         "--format",
         "json",
     ]);
-    for r in v.as_array().unwrap() {
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 7, "one row per method");
+    for r in rows {
         let (p, q) = (
             r["observed_order"].as_f64().unwrap(),
             r["claimed_order"].as_f64().unwrap(),
@@ -451,6 +453,7 @@ fn study_work_precision_on_aren() {
             .filter(|r| r["method"] == m)
             .map(|r| r["error"].as_f64().unwrap())
             .collect();
+        assert!(errs.len() >= 3, "{m}: {} runs", errs.len());
         assert!(
             errs.windows(2).all(|w| w[1] < w[0]),
             "{m}: errors do not fall: {errs:?}"
@@ -731,6 +734,16 @@ fn scene_run_writes_csv_and_the_same_seed_gives_the_same_bytes() {
     let (b, db, _) = run("b");
     assert_eq!(a, b);
     assert_eq!(da, db);
+    // Equal because equal, not because empty: 50 ± 10 births a second live 0.5 s, so
+    // every frame after the first holds particles (the diagnostics' count column).
+    let counts: Vec<usize> = String::from_utf8(da.clone())
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(counts.len(), 11);
+    assert!(counts[1..].iter().all(|&c| c >= 5), "{counts:?}");
     let text = String::from_utf8(a).unwrap();
     assert!(
         text.starts_with("frame,t,id,x,y,z,vx,vy,vz,age,lifetime\n"),

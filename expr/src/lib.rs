@@ -613,6 +613,68 @@ fn step_le(a: &Expr, b: &Expr) -> Expr {
     )
 }
 
+impl Expr {
+    /// The expression as source text that [`Expr::parse`] reads back, with variable `i`
+    /// written as `vars[i]`: fully parenthesised, numbers in Rust's shortest
+    /// round-trip form (a negative one in parentheses; ±∞ and NaN as ±1/0 and 0/0).
+    ///
+    /// ```
+    /// use tangent_expr::Expr;
+    /// let e = Expr::parse("x^2 - 3*sin(y)", &["x", "y"]).unwrap();
+    /// let back = Expr::parse(&e.to_source(&["x", "y"]), &["x", "y"]).unwrap();
+    /// assert_eq!(back.eval(&[1.5, 0.5]), e.eval(&[1.5, 0.5]));
+    /// ```
+    pub fn to_source(&self, vars: &[&str]) -> String {
+        let mut out = String::new();
+        self.write_source(vars, &mut out);
+        out
+    }
+
+    fn write_source(&self, vars: &[&str], out: &mut String) {
+        use std::fmt::Write;
+        use Expr::*;
+        let bin = |a: &Expr, op: &str, b: &Expr, out: &mut String| {
+            out.push('(');
+            a.write_source(vars, out);
+            out.push_str(op);
+            b.write_source(vars, out);
+            out.push(')');
+        };
+        match self {
+            Num(x) if x.is_nan() => out.push_str("(0/0)"),
+            Num(x) if x.is_infinite() => out.push_str(if *x > 0.0 { "(1/0)" } else { "(-1/0)" }),
+            Num(x) if x.is_sign_negative() => {
+                let _ = write!(out, "(-{})", -x);
+            }
+            Num(x) => {
+                let _ = write!(out, "{x}");
+            }
+            Var(i) => out.push_str(vars.get(*i).copied().unwrap_or("?")),
+            Neg(a) => {
+                out.push_str("(-");
+                a.write_source(vars, out);
+                out.push(')');
+            }
+            Add(a, b) => bin(a, " + ", b, out),
+            Sub(a, b) => bin(a, " - ", b, out),
+            Mul(a, b) => bin(a, " * ", b, out),
+            Div(a, b) => bin(a, " / ", b, out),
+            Pow(a, b) => bin(a, " ^ ", b, out),
+            Call(g, args) => {
+                out.push_str(g.name());
+                out.push('(');
+                for (k, a) in args.iter().enumerate() {
+                    if k > 0 {
+                        out.push_str(", ");
+                    }
+                    a.write_source(vars, out);
+                }
+                out.push(')');
+            }
+        }
+    }
+}
+
 impl fmt::Display for Expr {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Expr::*;
@@ -719,6 +781,133 @@ mod tests {
                 assert!(
                     (d - fd).abs() < 1e-6 * (1.0 + fd.abs()),
                     "{s} ∂{i}: {d} vs {fd}"
+                );
+            }
+        }
+    }
+
+    use proptest::prelude::*;
+
+    const VARS: [&str; 2] = ["x", "y"];
+
+    /// Random expressions over x and y: every operator and function, constants
+    /// including 0, −0, and huge and tiny ones.
+    fn any_expr() -> impl Strategy<Value = Expr> {
+        let leaf = prop_oneof![
+            (0usize..2).prop_map(Expr::Var),
+            prop_oneof![
+                -1e3..1e3f64,
+                Just(0.0),
+                Just(-0.0),
+                Just(1e300),
+                Just(2.5e-300)
+            ]
+            .prop_map(Expr::Num),
+        ];
+        leaf.prop_recursive(5, 40, 2, |inner| {
+            prop_oneof![
+                inner.clone().prop_map(|a| Expr::Neg(Box::new(a))),
+                (inner.clone(), inner.clone(), 0..5u8).prop_map(|(a, c, k)| {
+                    let (a, c) = (Box::new(a), Box::new(c));
+                    match k {
+                        0 => Expr::Add(a, c),
+                        1 => Expr::Sub(a, c),
+                        2 => Expr::Mul(a, c),
+                        3 => Expr::Div(a, c),
+                        _ => Expr::Pow(a, c),
+                    }
+                }),
+                (inner, 0..FUNCS.len()).prop_map(|(a, k)| {
+                    let (_, f, n) = FUNCS[k];
+                    Expr::Call(f, vec![a; n])
+                }),
+            ]
+        })
+    }
+
+    /// The same value, any NaN for any NaN.
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    /// Smooth expressions (no kinks, poles or domain edges on the reals), for the
+    /// derivative check.
+    fn smooth_expr() -> impl Strategy<Value = Expr> {
+        let leaf = prop_oneof![
+            (0usize..2).prop_map(Expr::Var),
+            (-3.0..3.0f64).prop_map(Expr::Num)
+        ];
+        leaf.prop_recursive(4, 24, 2, |inner| {
+            prop_oneof![
+                (inner.clone(), inner.clone(), 0..3u8).prop_map(|(a, c, k)| {
+                    let (a, c) = (Box::new(a), Box::new(c));
+                    match k {
+                        0 => Expr::Add(a, c),
+                        1 => Expr::Sub(a, c),
+                        _ => Expr::Mul(a, c),
+                    }
+                }),
+                // a / (1 + c²): no pole.
+                (inner.clone(), inner.clone()).prop_map(|(a, c)| {
+                    let c2 = Expr::Mul(Box::new(c.clone()), Box::new(c));
+                    Expr::Div(
+                        Box::new(a),
+                        Box::new(Expr::Add(Box::new(Expr::Num(1.0)), Box::new(c2))),
+                    )
+                }),
+                (
+                    inner,
+                    prop_oneof![
+                        Just(Func::Sin),
+                        Just(Func::Cos),
+                        Just(Func::Tanh),
+                        Just(Func::Atan),
+                        Just(Func::Sinh),
+                        Just(Func::Cosh)
+                    ]
+                )
+                    .prop_map(|(a, f)| Expr::Call(f, vec![a])),
+            ]
+        })
+    }
+
+    proptest! {
+        #[test]
+        fn printed_expressions_parse_back_to_the_same_function(
+            e in any_expr(),
+            x in -5.0..5.0f64,
+            y in -5.0..5.0f64,
+        ) {
+            let e = e.simplify();
+            let src = e.to_source(&VARS);
+            let back = Expr::parse(&src, &VARS).unwrap_or_else(|err| panic!("{src}: {err:?}"));
+            prop_assert!(same(back.eval(&[x, y]), e.eval(&[x, y])), "{}", src);
+            // Printing is a fixed point after one round trip.
+            let again = back.to_source(&VARS);
+            prop_assert_eq!(Expr::parse(&again, &VARS).unwrap().to_source(&VARS), again);
+        }
+
+        #[test]
+        fn symbolic_derivatives_match_central_differences(
+            e in smooth_expr(),
+            x in -2.0..2.0f64,
+            y in -2.0..2.0f64,
+        ) {
+            let p = [x, y];
+            for i in 0..2 {
+                let d = e.derivative(i).eval(&p);
+                // Central differences with h = 1e-5: truncation h²·|f'''|/6 and
+                // round-off 1e-16·|f|/h stay within the bound for |f| < 1e4.
+                let h = 1e-5;
+                let (mut a, mut b) = (p, p);
+                a[i] += h;
+                b[i] -= h;
+                let (fa, fb) = (e.eval(&a), e.eval(&b));
+                prop_assume!(fa.abs() < 1e4 && fb.abs() < 1e4);
+                let fd = (fa - fb) / (2.0 * h);
+                prop_assert!(
+                    (d - fd).abs() < 1e-5 * (1.0 + fd.abs() + e.eval(&p).abs()),
+                    "{} d/d{}: {} vs {}", e.to_source(&VARS), VARS[i], d, fd
                 );
             }
         }

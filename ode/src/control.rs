@@ -117,8 +117,14 @@ impl<T: Real> Options<T> {
     /// Adaptive stepping with scalar tolerances.
     ///
     /// ```
-    /// let o = ode::Options::<f64>::tol(1e-8, 1e-10);
-    /// assert_eq!(o.rtol, 1e-8);
+    /// use ode::{solve, Method, Options, Output};
+    /// // x' = −x to t = 1: the end error is below the tolerances asked for.
+    /// let o = Options::<f64>::tol(1e-8, 1e-10);
+    /// let f = |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = -x[0];
+    /// let sol = solve(Method::by_name("dopri5")?, f, 0.0, vec![1.0], 1.0, &o, Output::End)
+    ///     .map_err(|f| f.error)?;
+    /// assert!((sol.y[0][0] - (-1f64).exp()).abs() < 1e-8);
+    /// # Ok::<(), ode::SolveError>(())
     /// ```
     pub fn tol(rtol: T, atol: T) -> Self {
         Self {

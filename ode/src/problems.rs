@@ -854,11 +854,32 @@ mod tests {
 
     #[test]
     fn oscillator_reference_satisfies_the_ode() {
-        // Differentiate the closed form numerically at t1 and compare with f.
+        // The closed form x(t) = e^{αt}(cos βt − (α/β) sin βt), α = −0.1, β = √3.99,
+        // written out again here: it starts at (1, 0), its central differences are
+        // (v, f₂(x, v)) to 1e-8 (δ = 1e-4, error O(δ²)), and it is the reference at t1.
         let p = oscillator_problem();
+        let (a, b) = (-0.1f64, 3.99f64.sqrt());
+        let x = |t: f64| (a * t).exp() * ((b * t).cos() - (a / b) * (b * t).sin());
         let r = p.reference.clone().unwrap();
-        let mut dy = [0.0; 2];
-        p.f(p.t1, &r, &mut dy);
-        assert!((dy[0] - r[1]).abs() < 1e-15);
+        assert!((x(0.0) - 1.0).abs() < 1e-15 && (x(p.t1) - r[0]).abs() < 1e-15);
+        let d = 1e-4;
+        for t in [0.0, 1.3, 4.7, p.t1] {
+            let v = (x(t + d) - x(t - d)) / (2.0 * d);
+            let acc = (x(t + d) - 2.0 * x(t) + x(t - d)) / (d * d);
+            let mut dy = [0.0; 2];
+            p.f(t, &[x(t), v], &mut dy);
+            assert!((dy[0] - v).abs() < 1e-12, "x' at t = {t}");
+            assert!(
+                (dy[1] - acc).abs() < 1e-6,
+                "x'' at t = {t}: {} vs {acc}",
+                dy[1]
+            );
+            if t == 0.0 {
+                assert!(v.abs() < 1e-8, "v(0) = {v}");
+            }
+            if t == p.t1 {
+                assert!((v - r[1]).abs() < 1e-8, "v(t1) = {v} vs {}", r[1]);
+            }
+        }
     }
 }

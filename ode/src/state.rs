@@ -192,38 +192,104 @@ mod faer_impls {
 mod tests {
     use super::*;
 
-    fn exercise<S: State<f64>>(mut a: S, b: S) {
-        let n = a.dim();
-        a.axpy(2.0, &b);
-        a.scale(0.5);
-        let mut c = a.zeros_like();
-        c.set_lincomb(&a, &[(1.0, &b), (-1.0, &b)]);
-        assert_eq!(c.as_slice(), a.as_slice());
-        assert_eq!(c.dim(), n);
-        assert!(c.first_non_finite().is_none());
+    use proptest::prelude::*;
+
+    /// One operation of the state algebra, with its scalars.
+    #[derive(Debug, Clone)]
+    enum Op {
+        Axpy(f64),
+        Scale(f64),
+        Lincomb(f64, f64),
+        Fill(f64),
+        CopyBack,
     }
 
-    #[test]
-    fn every_backend_agrees() {
-        let a = [1.0, -2.0, 3.0];
-        let b = [0.5, 0.25, -1.0];
-        exercise(a.to_vec(), b.to_vec());
-        exercise(a, b);
-        exercise(
-            nalgebra::DVector::from_row_slice(&a),
-            nalgebra::DVector::from_row_slice(&b),
-        );
-        exercise(
-            nalgebra::SVector::<f64, 3>::from_row_slice(&a),
-            nalgebra::SVector::<f64, 3>::from_row_slice(&b),
-        );
-        exercise(
-            faer::Col::from_fn(3, |i| a[i]),
-            faer::Col::from_fn(3, |i| b[i]),
-        );
-        let mut v = vec![1.0, 2.0];
-        v.axpy(1.0, &vec![1.0, 1.0]);
-        assert_eq!(v, vec![2.0, 3.0]);
+    fn op() -> impl Strategy<Value = Op> {
+        let x = -1e3..1e3f64;
+        prop_oneof![
+            x.clone().prop_map(Op::Axpy),
+            x.clone().prop_map(Op::Scale),
+            (x.clone(), x.clone()).prop_map(|(a, b)| Op::Lincomb(a, b)),
+            x.prop_map(Op::Fill),
+            Just(Op::CopyBack),
+        ]
+    }
+
+    /// Runs the operations on (a, b) and returns a's numbers after each, with
+    /// `max_abs` and `first_non_finite`.
+    fn run<S: State<f64>>(mut a: S, mut b: S, ops: &[Op]) -> Vec<(Vec<u64>, u64, Option<usize>)> {
+        let mut out = Vec::new();
+        for op in ops {
+            match *op {
+                Op::Axpy(c) => a.axpy(c, &b),
+                Op::Scale(c) => a.scale(c),
+                Op::Lincomb(c, d) => {
+                    let mut z = a.zeros_like();
+                    z.set_lincomb(&a, &[(c, &b), (d, &a)]);
+                    a.copy_from(&z);
+                }
+                Op::Fill(c) => b.fill(c),
+                Op::CopyBack => b.copy_from(&a),
+            }
+            assert_eq!(a.dim(), b.dim());
+            out.push((
+                a.as_slice().iter().map(|v| v.to_bits()).collect(),
+                a.max_abs().to_bits(),
+                a.first_non_finite(),
+            ));
+        }
+        out
+    }
+
+    proptest! {
+        #[test]
+        fn every_backend_matches_vec_to_the_bit(
+            a in proptest::collection::vec(-1e6..1e6f64, 3),
+            b in proptest::collection::vec(-1e6..1e6f64, 3),
+            ops in proptest::collection::vec(op(), 1..12),
+        ) {
+            // The backends share the default implementations over slices, so the
+            // arithmetic, and hence every bit, is the same.
+            let want = run(a.clone(), b.clone(), &ops);
+            let arr = |v: &[f64]| [v[0], v[1], v[2]];
+            prop_assert_eq!(&run(arr(&a), arr(&b), &ops), &want);
+            prop_assert_eq!(
+                &run(nalgebra::DVector::from_row_slice(&a), nalgebra::DVector::from_row_slice(&b), &ops),
+                &want
+            );
+            prop_assert_eq!(
+                &run(
+                    nalgebra::SVector::<f64, 3>::from_row_slice(&a),
+                    nalgebra::SVector::<f64, 3>::from_row_slice(&b),
+                    &ops
+                ),
+                &want
+            );
+            prop_assert_eq!(
+                &run(faer::Col::from_fn(3, |i| a[i]), faer::Col::from_fn(3, |i| b[i]), &ops),
+                &want
+            );
+        }
+
+        #[test]
+        fn vec_arithmetic_is_the_formula(
+            a in proptest::collection::vec(-1e6..1e6f64, 0..9),
+            c in -1e3..1e3f64,
+        ) {
+            // axpy, scale and set_lincomb against the same expressions written out.
+            let b: Vec<f64> = a.iter().map(|v| v * 0.5 - 1.0).collect();
+            let mut x = a.clone();
+            x.axpy(c, &b);
+            let want: Vec<f64> = a.iter().zip(&b).map(|(a, b)| a + c * b).collect();
+            prop_assert_eq!(&x, &want);
+            x.scale(c);
+            let want: Vec<f64> = want.iter().map(|v| v * c).collect();
+            prop_assert_eq!(&x, &want);
+            let mut z = a.zeros_like();
+            z.set_lincomb(&a, &[(c, &b), (2.0, &a)]);
+            let want: Vec<f64> = a.iter().zip(&b).map(|(a, b)| a + c * b + 2.0 * a).collect();
+            prop_assert_eq!(z, want);
+        }
     }
 
     #[test]

@@ -189,10 +189,12 @@ fn non_finite_derivative_names_t() {
     }
 }
 
+/// Measured: 416 steps (2026-12-17).
+const STEPS_BOUND: usize = 1000;
+
 #[test]
 fn finite_time_blow_up_ends_near_the_singularity() {
     // x' = x², x(0) = 1 blows up at t = 1.
-    let t0 = std::time::Instant::now();
     let fail = solve(
         Method::by_name("dopri5").unwrap(),
         |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = x[0] * x[0],
@@ -215,7 +217,9 @@ fn finite_time_blow_up_ends_near_the_singularity() {
         fail.partial.t.len() > 10,
         "the steps before the failure are kept"
     );
-    assert!(t0.elapsed().as_secs_f64() < 5.0);
+    // It gives up after a bounded number of steps rather than crawling towards t = 1.
+    let steps = fail.partial.stats.steps;
+    assert!(steps < STEPS_BOUND, "{steps} steps");
 }
 
 #[test]

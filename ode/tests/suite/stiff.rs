@@ -190,15 +190,63 @@ fn l_stable_methods_damp_hk_1e8_without_sign_changes() {
     }
 }
 
+/// R(z) = 1 + z bᵀ(I − zB)⁻¹1 for lower-triangular B, by forward substitution in
+/// double-double: at z = −1e8, 1 + z bᵀx cancels to 1e-7 and f64 keeps 1-2 digits.
+fn stability_lower(b: &[Vec<f64>], w: &[f64], z: f64) -> f64 {
+    use twofloat::TwoFloat as D;
+    let z = D::from(z);
+    let mut x: Vec<D> = Vec::new();
+    for i in 0..w.len() {
+        let s = (0..i).fold(D::from(1.0), |s, j| s + z * D::from(b[i][j]) * x[j]);
+        x.push(s / (D::from(1.0) - z * D::from(b[i][i])));
+    }
+    let r = (0..w.len()).fold(D::from(0.0), |r, i| r + D::from(w[i]) * x[i]);
+    f64::from(D::from(1.0) + z * r)
+}
+
 #[test]
 fn rosenbrock_and_tr_bdf2_damp_hk_1e8_but_alternate_in_sign() {
     // Rodas5P, Rosenbrock 2(3) and TR-BDF2 are L-stable (R(−∞) = 0) but approach 0
     // from below: R(−1e8) ≈ −1.25e-7 for Rodas5P and −4.83e-8 for the other two, so
-    // x changes sign every step while |x| falls by those factors.
+    // x changes sign every step while |x| falls by those factors. The values come
+    // from the coefficients: R(z) = 1 + z bᵀ(I − zB)⁻¹1 with B = α + Γ for a
+    // Rosenbrock method in standard form (Hairer & Wanner II, §IV.7) and B = A for
+    // TR-BDF2; Rosenbrock 2(3) (Shampine & Reichelt 1997) steps
+    // k1 = W⁻¹f(y), k2 = W⁻¹(f(y + h k1/2) − k1) + k1, y1 = y + h k2 with W = I − hdJ,
+    // d = 1/(2 + √2); its R is written out below with w = 1/(1 − dz).
+    let z = -1e8;
+    let rodas5p = {
+        let f = ode::implicit::RODAS5P.standard_form();
+        let b: Vec<Vec<f64>> = (0..f.b.len())
+            .map(|i| {
+                (0..f.b.len())
+                    .map(|j| f.alpha[i][j] + f.gamma[i][j])
+                    .collect()
+            })
+            .collect();
+        stability_lower(&b, &f.b, z)
+    };
+    let tr_bdf2 = {
+        let (a, b) = ode::implicit::TR_BDF2_SCHEME.runge_kutta().unwrap();
+        stability_lower(&a, &b, z)
+    };
+    let ros23 = {
+        // For f = λy, z = hλ: h k1 = z w y, h f(y + h k1/2) = z (1 + z w/2) y, and
+        // h k2 = w (z(1 + z w/2) − z w) + z w, per unit y.
+        let d = 1.0 / (2.0 + 2f64.sqrt());
+        let w = 1.0 / (1.0 - d * z);
+        1.0 + w * (z * (1.0 + z * w / 2.0) - z * w) + z * w
+    };
+    for (want, r) in [(-1.25e-7, rodas5p), (-4.83e-8, tr_bdf2), (-4.83e-8, ros23)] {
+        assert!(
+            (r / want - 1.0).abs() < 2e-3,
+            "R(-1e8) = {r:e}, about {want:e}"
+        );
+    }
     for (m, r) in [
-        ("rodas5p", -1.2520878608e-7),
-        ("rosenbrock23", -4.8284266807e-8),
-        ("tr-bdf2", -4.8284266807e-8),
+        ("rodas5p", rodas5p),
+        ("rosenbrock23", ros23),
+        ("tr-bdf2", tr_bdf2),
     ] {
         let x = stiff_decay(m);
         let mut prev = 1.0f64;

@@ -469,6 +469,14 @@ fn colour_ramps_over_each_particles_life() {
         sim.frame(0.1).unwrap();
     }
     let s = sim.system();
+    // 10 per second over 5 frames of 0.1 s: one birth a frame, none dead yet (life 1 s),
+    // so the ramp is seen at five different ages.
+    assert_eq!(s.len(), 5);
+    let ages = s.ages().unwrap();
+    assert!(
+        ages.iter().all(|&a| a > 0.0 && a <= 0.5 + 1e-12),
+        "{ages:?}"
+    );
     for i in 0..s.len() {
         let f = s.ages().unwrap()[i] / 1.0;
         let c = s.colour(i).unwrap();
