@@ -2,4 +2,5 @@
 
 mod closed_forms;
 mod features;
+mod forces_and_contacts;
 mod scale;
