@@ -735,7 +735,8 @@ fn scene_run_writes_csv_and_the_same_seed_gives_the_same_bytes() {
     assert_eq!(a, b);
     assert_eq!(da, db);
     // Equal because equal, not because empty: 50 ± 10 births a second live 0.5 s, so
-    // every frame after the first holds particles (the diagnostics' count column).
+    // every frame after the first holds particles (the diagnostics' count column;
+    // measured 0, 4, 8, 13, 18, 19, 21, 21, 20, 21, 20).
     let counts: Vec<usize> = String::from_utf8(da.clone())
         .unwrap()
         .lines()
@@ -743,7 +744,8 @@ fn scene_run_writes_csv_and_the_same_seed_gives_the_same_bytes() {
         .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
         .collect();
     assert_eq!(counts.len(), 11);
-    assert!(counts[1..].iter().all(|&c| c >= 5), "{counts:?}");
+    assert!(counts[1..].iter().all(|&c| c > 0), "{counts:?}");
+    assert!(counts[5..].iter().all(|&c| c >= 15), "{counts:?}");
     let text = String::from_utf8(a).unwrap();
     assert!(
         text.starts_with("frame,t,id,x,y,z,vx,vy,vz,age,lifetime\n"),

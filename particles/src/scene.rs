@@ -21,6 +21,25 @@ pub struct SceneError {
     pub message: String,
 }
 
+/// Where `key = …` is written inside the section at `section`, or the section itself
+/// when the key is not written there. Force sections are read through serde's tagged
+/// enums, which keep no spans of their own fields; this finds them in the text.
+fn key_span(text: &str, section: std::ops::Range<usize>, key: &str) -> std::ops::Range<usize> {
+    let body = &text[section.start.min(text.len())..section.end.min(text.len())];
+    let mut at = section.start;
+    for line in body.split_inclusive('\n') {
+        let t = line.trim_start();
+        if let Some(rest) = t.strip_prefix(key) {
+            if rest.trim_start().starts_with('=') {
+                let start = at + (line.len() - t.len());
+                return start..start + key.len();
+            }
+        }
+        at += line.len();
+    }
+    section
+}
+
 fn err(text: &str, span: std::ops::Range<usize>, key: &str, what: String) -> SceneError {
     let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
     SceneError {
@@ -55,7 +74,7 @@ struct File {
 struct LatticeSec {
     #[serde(default = "fcc")]
     kind: Spanned<String>,
-    cells: [usize; 3],
+    cells: Spanned<[usize; 3]>,
     density: Spanned<f64>,
     #[serde(default)]
     origin: [f64; 3],
@@ -68,7 +87,7 @@ struct LatticeSec {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ClusterSec {
-    n: usize,
+    n: Spanned<usize>,
     #[serde(default)]
     center: [f64; 3],
     #[serde(default)]
@@ -161,12 +180,12 @@ struct EmitterSec {
     speed: f64,
     #[serde(default)]
     speed_variance: f64,
-    #[serde(default = "up")]
-    direction: [f64; 3],
+    #[serde(default = "up_spanned")]
+    direction: Spanned<[f64; 3]>,
     #[serde(default)]
     spread_degrees: f64,
     #[serde(default = "forever")]
-    lifetime: f64,
+    lifetime: Spanned<f64>,
     #[serde(default)]
     lifetime_variance: f64,
     #[serde(default)]
@@ -189,6 +208,11 @@ fn point() -> Spanned<String> {
 fn up() -> [f64; 3] {
     [0.0, 1.0, 0.0]
 }
+/// A default has no place in the file: its span is empty (and it is valid, so no
+/// error points at it).
+fn up_spanned() -> Spanned<[f64; 3]> {
+    Spanned::new(0..0, up())
+}
 fn one() -> f64 {
     1.0
 }
@@ -204,8 +228,8 @@ fn view() -> f64 {
 fn zero() -> String {
     "0".into()
 }
-fn forever() -> f64 {
-    f64::INFINITY
+fn forever() -> Spanned<f64> {
+    Spanned::new(0..0, f64::INFINITY)
 }
 
 #[derive(Deserialize)]
@@ -296,16 +320,16 @@ struct ColliderSec {
     kind: Spanned<String>,
     #[serde(default)]
     point: [f64; 3],
-    #[serde(default = "up")]
-    normal: [f64; 3],
+    #[serde(default = "up_spanned")]
+    normal: Spanned<[f64; 3]>,
     #[serde(default)]
     center: [f64; 3],
     #[serde(default)]
-    radius: f64,
+    radius: Option<Spanned<f64>>,
     #[serde(default)]
     inside: bool,
     #[serde(default)]
-    size: Option<[f64; 3]>,
+    size: Option<Spanned<[f64; 3]>>,
     #[serde(default)]
     restitution: f64,
     #[serde(default)]
@@ -473,25 +497,25 @@ fn check_particle_budget(text: &str, f: &File) -> Result<usize, SceneError> {
         }
     };
     for (k, l) in f.lattice.iter().enumerate() {
-        let m = 4.0 * l.cells.iter().map(|&c| c as f64).product::<f64>();
+        let m = 4.0 * l.cells.get_ref().iter().map(|&c| c as f64).product::<f64>();
         count(
             m,
-            l.density.span(),
+            l.cells.span(),
             "lattice.cells",
             format!("lattice {}", k + 1),
         );
     }
     for (k, c) in f.cluster.iter().enumerate() {
         count(
-            c.n as f64,
-            c.radius.span(),
+            *c.n.get_ref() as f64,
+            c.n.span(),
             "cluster.n",
             format!("cluster {}", k + 1),
         );
     }
     for (k, e) in f.emitter.iter().enumerate() {
         let rate = e.rate.get_ref() + e.rate_variance.abs();
-        let life = (e.lifetime + e.lifetime_variance.abs()).min(duration);
+        let life = (*e.lifetime.get_ref() + e.lifetime_variance.abs()).min(duration);
         // A frame's births are all allocated before any of them can die.
         let m = rate * (life + frame) + 1.0 + e.bursts.iter().map(|b| b.1 as f64).sum::<f64>();
         count(
@@ -621,7 +645,7 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
             ));
         }
         let a = (4.0 / rho).cbrt();
-        let sites = crate::init::fcc(l.cells, a, l.origin);
+        let sites = crate::init::fcc(*l.cells.get_ref(), a, l.origin);
         let vel = crate::init::maxwell(sites.len(), l.temperature, l.mass, &mut rng);
         for (p, v) in sites.iter().zip(&vel) {
             state.extend_from_slice(p);
@@ -631,19 +655,27 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
         any_mass |= l.mass != 1.0;
     }
     for c in &f.cluster {
-        let (a, m) = (*c.radius.get_ref(), *c.mass.get_ref());
-        if !(a.is_finite() && a > 0.0 && m.is_finite() && m > 0.0) || c.n == 0 {
+        let (a, m, cn) = (*c.radius.get_ref(), *c.mass.get_ref(), *c.n.get_ref());
+        if cn == 0 {
             return Err(err(
                 text,
-                c.radius.span(),
-                "cluster.radius / cluster.mass",
-                "radius and mass must be > 0 and n >= 1".into(),
+                c.n.span(),
+                "cluster.n",
+                "must be at least 1 (got 0)".into(),
             ));
         }
-        for (p, v) in crate::init::plummer(c.n, a, m, c.g, &mut rng) {
+        for (v, sp, key) in [
+            (a, c.radius.span(), "cluster.radius"),
+            (m, c.mass.span(), "cluster.mass"),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(text, sp, key, format!("must be > 0 (got {v})")));
+            }
+        }
+        for (p, v) in crate::init::plummer(cn, a, m, c.g, &mut rng) {
             state.extend_from_slice(&[0, 1, 2].map(|k| c.center[k] + p[k]));
             state.extend_from_slice(&[0, 1, 2].map(|k| c.velocity[k] + v[k]));
-            masses.push(m / c.n as f64);
+            masses.push(m / cn as f64);
         }
         any_mass = true;
     }
@@ -683,16 +715,16 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 softening: *softening,
             }),
             ForceSec::Vortex { axis, strength } => {
-                let Some(axis) = crate::unit(*axis) else {
+                let Some(unit_axis) = crate::unit(*axis) else {
                     return Err(err(
                         text,
-                        fs.span(),
+                        key_span(text, fs.span(), "axis"),
                         "force.axis",
                         "must not be zero".into(),
                     ));
                 };
                 sys.add_force(Vortex {
-                    axis,
+                    axis: unit_axis,
                     strength: *strength,
                 })
             }
@@ -703,20 +735,31 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 rest,
                 damping,
             } => {
-                if *a >= n || *b >= n || a == b {
+                let (ia, ib) = (*a, *b);
+                for (v, end, key) in [(ia, "a", "force.a"), (ib, "b", "force.b")] {
+                    if v >= n {
+                        return Err(err(
+                            text,
+                            key_span(text, fs.span(), end),
+                            key,
+                            format!("a spring end must be a particle id below {n} (got {v})"),
+                        ));
+                    }
+                }
+                if ia == ib {
                     return Err(err(
                         text,
-                        fs.span(),
-                        "force.a / force.b",
-                        format!("spring ends must be two distinct particle ids below {n}"),
+                        key_span(text, fs.span(), "b"),
+                        "force.b",
+                        format!("a spring joins two distinct particles (both ends are {ia})"),
                     ));
                 }
                 if !f.emitter.is_empty() {
-                    return Err(err(text, fs.span(), "force.kind", "springs join particles by id and cannot be combined with emitters (births and deaths renumber the state)".into()));
+                    return Err(err(text, key_span(text, fs.span(), "kind"), "force.kind", "springs join particles by id and cannot be combined with emitters (births and deaths renumber the state)".into()));
                 }
                 sys.add_force(Spring {
-                    a: *a,
-                    b: *b,
+                    a: ia,
+                    b: ib,
                     k: *k,
                     rest: *rest,
                     damping: *damping,
@@ -742,7 +785,12 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 speed,
             } => {
                 if !(radius.is_finite() && *radius > 0.0) {
-                    return Err(err(text, fs.span(), "force.radius", "must be > 0".into()));
+                    return Err(err(
+                        text,
+                        key_span(text, fs.span(), "radius"),
+                        "force.radius",
+                        "must be > 0".into(),
+                    ));
                 }
                 sys.add_force(Flock::new(
                     *radius,
@@ -761,7 +809,7 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
             } => {
                 let vars = ["x", "y", "z", "t"];
                 let e = [("force.fx", fx), ("force.fy", fy), ("force.fz", fz)]
-                    .map(|(k, src)| expr(text, fs.span(), k, src, &vars));
+                    .map(|(k, src)| expr(text, key_span(text, fs.span(), &k[6..]), k, src, &vars));
                 let [ex, ey, ez] = e;
                 let (ex, ey, ez) = (ex?, ey?, ez?);
                 sys.add_force(Field {
@@ -787,7 +835,7 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                     if !(th.is_finite() && th > 0.0 && th < 1.5) {
                         return Err(err(
                             text,
-                            fs.span(),
+                            key_span(text, fs.span(), "theta"),
                             "force.theta",
                             format!("the opening angle must be in (0, 1.5) (got {th})"),
                         ));
@@ -797,7 +845,7 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 Some(m) => {
                     return Err(err(
                         text,
-                        fs.span(),
+                        key_span(text, fs.span(), "method"),
                         "force.method",
                         format!("unknown method '{m}' (direct, barnes-hut)"),
                     ))
@@ -834,25 +882,34 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
         sim = sim.contacts(Contacts::Exact);
     }
     for e in &f.emitter {
-        if crate::unit(e.direction).is_none() {
+        if crate::unit(*e.direction.get_ref()).is_none() {
             return Err(err(
                 text,
-                e.rate.span(),
+                e.direction.span(),
                 "emitter.direction",
                 "must not be zero".into(),
             ));
         }
         let sizes_ok = e.radius.is_none_or(|r| r >= 0.0)
             && e.extent.is_none_or(|x| x.iter().all(|v| *v >= 0.0));
-        if !sizes_ok || e.lifetime.is_nan() || e.lifetime <= 0.0 {
+        if !sizes_ok {
             return Err(err(
                 text,
                 e.rate.span(),
-                "emitter.radius / extent / lifetime",
+                "emitter.radius / extent",
                 format!(
-                    "radius and extent must be >= 0 and lifetime > 0 (got {:?}, {:?}, {})",
-                    e.radius, e.extent, e.lifetime
+                    "radius and extent must be >= 0 (got {:?}, {:?})",
+                    e.radius, e.extent
                 ),
+            ));
+        }
+        let lifetime = *e.lifetime.get_ref();
+        if lifetime.is_nan() || lifetime <= 0.0 {
+            return Err(err(
+                text,
+                e.lifetime.span(),
+                "emitter.lifetime",
+                format!("must be > 0 (got {lifetime})"),
             ));
         }
         let shape = match e.shape.get_ref().as_str() {
@@ -890,8 +947,8 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
             e.center,
             *e.rate.get_ref(),
             e.speed,
-            e.direction,
-            e.lifetime,
+            *e.direction.get_ref(),
+            lifetime,
         );
         em.shape = shape;
         em.rate = Spread {
@@ -903,7 +960,7 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
             variance: e.speed_variance,
         };
         em.lifetime = Spread {
-            mean: e.lifetime,
+            mean: lifetime,
             variance: e.lifetime_variance,
         };
         em.spread_degrees = e.spread_degrees;
@@ -934,10 +991,10 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
     for c in &f.collider {
         let shape = match c.kind.get_ref().as_str() {
             "plane" => {
-                let Some(normal) = crate::unit(c.normal) else {
+                let Some(normal) = crate::unit(*c.normal.get_ref()) else {
                     return Err(err(
                         text,
-                        c.kind.span(),
+                        c.normal.span(),
                         "collider.normal",
                         "must not be zero".into(),
                     ));
@@ -948,26 +1005,34 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 }
             }
             "sphere" => {
-                if !(c.radius.is_finite() && c.radius > 0.0) {
+                // A missing radius is named at the collider's kind.
+                let (radius, span) = c
+                    .radius
+                    .as_ref()
+                    .map_or((0.0, c.kind.span()), |r| (*r.get_ref(), r.span()));
+                if !(radius.is_finite() && radius > 0.0) {
                     return Err(err(
                         text,
-                        c.kind.span(),
+                        span,
                         "collider.radius",
-                        format!("must be > 0 (got {})", c.radius),
+                        format!("must be > 0 (got {radius})"),
                     ));
                 }
                 Shape::Sphere {
                     center: c.center,
-                    radius: c.radius,
+                    radius,
                     inside: c.inside,
                 }
             }
             "box" => {
-                let sz = c.size.unwrap_or([1.0; 3]);
+                let (sz, span) = c
+                    .size
+                    .as_ref()
+                    .map_or(([1.0; 3], c.kind.span()), |s| (*s.get_ref(), s.span()));
                 if sz.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
                     return Err(err(
                         text,
-                        c.kind.span(),
+                        span,
                         "collider.size",
                         format!("box edge lengths must be > 0 (got {sz:?})"),
                     ));

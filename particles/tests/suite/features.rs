@@ -343,7 +343,8 @@ fn the_particle_budget_counts_every_source_and_can_be_raised() {
         .err()
         .expect("4e12 sites accepted");
     assert!(
-        e.message.contains("line 6") && e.message.contains("lattice 1 alone up to 4.000e12"),
+        e.message.contains("line 5, key 'lattice.cells'")
+            && e.message.contains("lattice 1 alone up to 4.000e12"),
         "{}",
         e.message
     );
@@ -356,12 +357,12 @@ fn new_keys_report_their_errors_with_key_and_line() {
         (
             "[[force]]\nkind = \"field\"\nfx = \"2 * (x\"\n",
             "force.fx",
-            4,
+            6,
         ),
         (
             "[[collider]]\nkind = \"box\"\nsize = [1, 0, 1]\n",
             "collider.size",
-            5,
+            6,
         ),
         ("[render]\nview = \"fisheye\"\n", "render.view", 5),
         ("[render]\npoint_size = -1\n", "render.point_size", 5),
@@ -402,12 +403,12 @@ fn new_keys_report_their_errors_with_key_and_line() {
         (
             "[[emitter]]\nrate = 1\ndirection = [0, 0, 0]\n",
             "emitter.direction",
-            5,
+            6,
         ),
         (
             "[[particle]]\nposition = [0, 0, 0]\n[[collider]]\nkind = \"sphere\"\nradius = -1\n",
             "collider.radius",
-            7,
+            8,
         ),
         // 1e12 per second would fill the memory in the first frame; 1e-9 s lifetimes
         // do not help, since a frame's births exist before any dies.

@@ -4,3 +4,4 @@ mod closed_forms;
 mod features;
 mod forces_and_contacts;
 mod scale;
+mod scene_keys;
