@@ -478,7 +478,7 @@ pub fn rober40_problem() -> Problem {
         description: "Robertson chemical kinetics, t = 40 (stiff)",
         t1: 40.0,
         reference: Some(vec![0.7158270687194038, 9.185534764557768e-06, 0.28416374574582975]),
-        source: "Robertson (1966); reference: SciPy Radau at rtol 1e-13 (shared/peers/reference.json), agreeing with CVODE to 1e-11",
+        source: "Robertson (1966); reference: SciPy Radau at rtol 1e-13 (ode/data/references.md), agreeing with CVODE to 1e-11",
         ..rober_problem()
     }
 }

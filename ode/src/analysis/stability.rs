@@ -252,7 +252,7 @@ mod tests {
     use super::*;
     use crate::erk;
 
-    // Facts from shared/reference/problems.md (Hairer & Wanner II, §IV.2).
+    // Facts from docs/reference-problems.md (Hairer & Wanner II, §IV.2).
     #[test]
     fn real_axis_ends_match_the_literature() {
         let cases: [(&ButcherTableau, f64, f64); 7] = [
