@@ -45,6 +45,16 @@ pub enum Outcome {
     SolverFailed(String),
 }
 
+impl Outcome {
+    /// An `ode` error with the message `text`, sorted by `ode`'s own classification.
+    pub fn of(e: &ode::SolveError, text: String) -> Self {
+        match e.kind() {
+            ode::ErrorKind::BadInput => Outcome::BadInput(text),
+            _ => Outcome::SolverFailed(text),
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,

@@ -447,16 +447,7 @@ fn finish(
     let (sol, err) = match res {
         Ok(s) => (s, None),
         Err(f) => {
-            if matches!(
-                f.error,
-                ode::SolveError::InvalidOption { .. }
-                    | ode::SolveError::TooManyFixedSteps { .. }
-                    | ode::SolveError::DimensionMismatch { .. }
-                    | ode::SolveError::NonFiniteInitial { .. }
-                    | ode::SolveError::NonFiniteSpan { .. }
-                    | ode::SolveError::EmptyState
-                    | ode::SolveError::Unsupported { .. }
-            ) {
+            if f.error.kind() == ode::ErrorKind::BadInput {
                 return Err(bad(f.error.to_string()));
             }
             (f.partial, Some(f.error))

@@ -418,7 +418,7 @@ fn trajectory(
         ode::Output::Steps
     };
     ode::solve(m, f, 0.0, y0.to_vec(), t1, &opts, out)
-        .map_err(|e| Outcome::SolverFailed(e.error.to_string()))
+        .map_err(|e| Outcome::of(&e.error, e.error.to_string()))
 }
 
 /// A lecture figure: title, axis labels, named series, legend position.
@@ -625,10 +625,7 @@ fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
         )));
     }
     let opts = ode::Options::tol(a.rtol, a.atol);
-    let failed = |e: ode::SolveError| match e {
-        ode::SolveError::InvalidOption { .. } => bad(e.to_string()),
-        e => Outcome::SolverFailed(e.to_string()),
-    };
+    let failed = |e: ode::SolveError| Outcome::of(&e, e.to_string());
     let r = a.input.resolve()?;
     let name = r.name.clone();
     let prof =
@@ -708,7 +705,7 @@ fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let tick = |d: usize, _t: usize| bar.set_position(d as u64);
-    let no_ref = |e: ode::SolveError| Outcome::SolverFailed(format!("reference solution: {e}"));
+    let no_ref = |e: ode::SolveError| Outcome::of(&e, format!("reference solution: {e}"));
     let r = a.input.resolve()?;
     let refr = r.reference().map_err(no_ref)?;
     let runs = study(
@@ -815,7 +812,7 @@ fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
         .collect::<Result<_, _>>()?;
     let steps = halving_steps(a.levels);
     let failed =
-        |m: &ode::Method, e: ode::SolveError| Outcome::SolverFailed(format!("{}: {e}", m.name()));
+        |m: &ode::Method, e: ode::SolveError| Outcome::of(&e, format!("{}: {e}", m.name()));
     let r = a.input.resolve()?;
     let reference = r.reference.as_ref().map(|(v, eta)| (v.as_slice(), *eta));
     let mut results = Vec::new();

@@ -908,3 +908,45 @@ cutoff = 2.5
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn errors_known_before_the_first_step_are_bad_input() {
+    // `ode` classifies its errors (`SolveError::kind`): a symplectic method on a state
+    // of odd length is refused before any step, exit 2 with the reason; a solve that
+    // runs out of steps is a solver failure, exit 3 with a JSON document of what it did.
+    let (code, out, err) = tangent(&[
+        "solve",
+        "--problem",
+        "rober",
+        "--method",
+        "symplectic-euler",
+        "--h",
+        "1e-3",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(
+        out.is_empty() && err.contains("positions then velocities (even length), got 3"),
+        "{err}"
+    );
+    let (code, out, err) = tangent(&[
+        "solve",
+        "--problem",
+        "rober",
+        "--method",
+        "dopri5",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "error");
+    assert!(
+        v["error"]
+            .as_str()
+            .unwrap()
+            .contains("maximum number of steps (1000000)"),
+        "{v}"
+    );
+}

@@ -168,6 +168,55 @@ pub enum SolveError {
     },
 }
 
+/// Whose side a failure is on, so that every front end maps errors the same way (the
+/// command line: exit 2 for bad input, 3 for a failed solve).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ErrorKind {
+    /// The problem or the options cannot be solved as given, and that is known before
+    /// the first step: an empty or non-finite initial state, a non-finite span, a vector
+    /// of the wrong length, an invalid option, an unknown method or one that cannot do
+    /// what was asked, a malformed sparsity pattern. Nothing was integrated.
+    BadInput,
+    /// The integration started and could not finish: the solution or its derivative
+    /// left floating point, the step underflowed, the step budget ran out, the implicit
+    /// stages or an event function failed. What was computed before is kept.
+    SolverFailed,
+}
+
+impl SolveError {
+    /// Whether this is bad input or a failed solve.
+    ///
+    /// ```
+    /// use ode::{ErrorKind, SolveError};
+    /// assert_eq!(SolveError::EmptyState.kind(), ErrorKind::BadInput);
+    /// let e = SolveError::MaxSteps { t: 1.0, h: 1e-9, steps: 10 };
+    /// assert_eq!(e.kind(), ErrorKind::SolverFailed);
+    /// ```
+    pub fn kind(&self) -> ErrorKind {
+        use SolveError::*;
+        match self {
+            EmptyState
+            | DimensionMismatch { .. }
+            | NonFiniteInitial { .. }
+            | NonFiniteSpan { .. }
+            | InvalidOption { .. }
+            | TooManyFixedSteps { .. }
+            | UnknownMethod { .. }
+            | Unsupported { .. }
+            | NotSecondOrder { .. }
+            | BadSparsity { .. } => ErrorKind::BadInput,
+            NonFiniteDerivative { .. }
+            | NonFiniteState { .. }
+            | StepSizeUnderflow { .. }
+            | MaxSteps { .. }
+            | NonFiniteJacobian { .. }
+            | ImplicitSolveFailed { .. }
+            | NonFiniteEvent { .. } => ErrorKind::SolverFailed,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::shortest;

@@ -46,7 +46,7 @@ mod system;
 pub mod tableau;
 
 pub use control::{Atol, Controller, Options};
-pub use error::{shortest, SolveError};
+pub use error::{shortest, ErrorKind, SolveError};
 pub use integrator::{Integrator, Stepper};
 pub use linalg::{LinearSolver, Sparsity};
 pub use methods::{Method, MethodInfo};
