@@ -67,6 +67,12 @@ pub struct SolveArgs {
     /// Phase portrait of X against Y instead of components against t.
     #[arg(long)]
     pub phase: Option<String>,
+    /// Attempted steps before the solve fails (default 1000000).
+    #[arg(long = "max-steps")]
+    pub max_steps: Option<usize>,
+    /// The largest step any method may take (default: the whole span).
+    #[arg(long = "max-step", allow_hyphen_values = true)]
+    pub max_step: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -362,6 +368,10 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
     if let Some(at) = a.atol {
         opts.atol = ode::Atol::Scalar(at);
     }
+    if let Some(n) = a.max_steps {
+        opts.max_steps = n;
+    }
+    opts.h_max = a.max_step;
     if let Some(h) = a.h {
         if method.is_adaptive() {
             opts.h0 = Some(h);

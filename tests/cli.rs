@@ -936,6 +936,8 @@ fn errors_known_before_the_first_step_are_bad_input() {
         "rober",
         "--method",
         "dopri5",
+        "--max-steps",
+        "100",
         "--format",
         "json",
     ]);
@@ -946,7 +948,35 @@ fn errors_known_before_the_first_step_are_bad_input() {
         v["error"]
             .as_str()
             .unwrap()
-            .contains("maximum number of steps (1000000)"),
+            .contains("maximum number of steps (100)"),
         "{v}"
     );
+}
+
+#[test]
+fn max_step_bounds_every_step_and_bad_limits_are_refused() {
+    // --max-step 0.01 over [0, 1]: at least 100 steps, where x' = -x alone takes a few.
+    let steps = |extra: &[&str]| {
+        let mut args = vec![
+            "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--method", "dopri5",
+            "--steps", "--format", "json",
+        ];
+        args.extend(extra);
+        let v = json_ok(&args);
+        v["t"].as_array().unwrap().len() - 1
+    };
+    let free = steps(&[]);
+    assert!(free < 20, "{free} steps");
+    let bounded = steps(&["--max-step", "0.01"]);
+    assert!((100..=102).contains(&bounded), "{bounded} steps");
+    for (flag, value, name) in [
+        ("--max-step", "-1", "h_max"),
+        ("--max-steps", "0", "max_steps"),
+    ] {
+        let (code, _, err) = tangent(&[
+            "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", flag, value,
+        ]);
+        assert_eq!(code, 2, "{flag} {value}: {err}");
+        assert!(err.contains(name), "{flag}: {err}");
+    }
 }
