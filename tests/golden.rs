@@ -6,7 +6,7 @@
 //!
 //! - Normalisation removes only what is measured rather than computed: the
 //!   `wall_seconds` keys of JSON documents and columns of CSV files, and the seconds
-//!   `tangent demo` reports.
+//!   `tangent demo` reports; and the checkout's path, written as `<root>`.
 //! - `GOLDEN_UPDATE=1 cargo test --profile ci --test golden` rewrites the manifest
 //!   (say in the commit why each entry changed);
 //!   `GOLDEN_DUMP=DIR` also writes every normalised output under DIR, to diff two runs.
@@ -308,11 +308,15 @@ fn strip_wall(v: &mut serde_json::Value) {
     }
 }
 
-/// What is measured rather than computed, taken out of one output.
+/// What is measured rather than computed, taken out of one output, and the checkout's
+/// path (`scene check` names its file), which differs from clone to clone.
 fn normalise(name: &str, bytes: &[u8]) -> Vec<u8> {
     let Ok(text) = std::str::from_utf8(bytes) else {
         return bytes.to_vec();
     };
+    if text.contains(ROOT) {
+        return normalise(name, text.replace(ROOT, "<root>").as_bytes());
+    }
     if let Ok(mut v) = serde_json::from_str::<serde_json::Value>(text) {
         if text.contains("wall_seconds") {
             strip_wall(&mut v);
@@ -417,7 +421,9 @@ fn hex(bytes: &[u8]) -> String {
 
 #[test]
 fn the_command_line_matches_the_golden_corpus() {
-    let cases = cases();
+    // The slowest cases first, so that the two workers end together.
+    let mut cases = cases();
+    cases.sort_by_key(|c| !(c.name.contains("star-clusters") || c.name.contains("lj-fluid")));
     let base = std::env::temp_dir().join(format!("tangent-golden-{}", std::process::id()));
     let dump = std::env::var_os("GOLDEN_DUMP").map(PathBuf::from);
     let results: Mutex<BTreeMap<String, String>> = Mutex::new(BTreeMap::new());

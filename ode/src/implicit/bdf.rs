@@ -607,12 +607,7 @@ mod tests {
                     .iter()
                     .map(|&h| (h.ln(), max_error(k, ndf, h).ln()))
                     .collect();
-                let n = pts.len() as f64;
-                let (mx, my) = pts
-                    .iter()
-                    .fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
-                let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
-                    / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+                let slope = crate::analysis::convergence::slope(&pts);
                 assert!(
                     (slope - k as f64).abs() < 0.2,
                     "{} {k}: slope {slope:.3} ({pts:?})",

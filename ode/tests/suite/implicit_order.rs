@@ -94,14 +94,7 @@ fn slope(hs: &[f64], errs: &[f64], floor: f64) -> f64 {
         "only {} usable step sizes: {errs:?}",
         pts.len()
     );
-    let pts = &pts[pts.len().saturating_sub(4)..];
-    let n = pts.len() as f64;
-    let (mx, my) = pts
-        .iter()
-        .fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
-    let num: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let den: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    num / den
+    ode::analysis::convergence::slope(&pts[pts.len().saturating_sub(4)..])
 }
 
 /// The order a method shows with a fixed step: its own, except BDF and NDF, which

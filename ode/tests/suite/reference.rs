@@ -153,12 +153,7 @@ fn every_adaptive_method_is_tolerance_proportional() {
                 (rtol.ln(), p.error(&s.y[0]).unwrap().ln())
             })
             .collect();
-        let n = pts.len() as f64;
-        let (mx, my) = pts
-            .iter()
-            .fold((0.0, 0.0), |a, q| (a.0 + q.0 / n, a.1 + q.1 / n));
-        let slope = pts.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum::<f64>()
-            / pts.iter().map(|q| (q.0 - mx).powi(2)).sum::<f64>();
+        let slope = ode::analysis::convergence::slope(&pts);
         let want = predicted_slope(m);
         assert!(
             (slope - want).abs() <= 0.2,
