@@ -808,8 +808,12 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
                 acceleration,
             } => {
                 let vars = ["x", "y", "z", "t"];
-                let e = [("force.fx", fx), ("force.fy", fy), ("force.fz", fz)]
-                    .map(|(k, src)| expr(text, key_span(text, fs.span(), &k[6..]), k, src, &vars));
+                let e = [
+                    ("fx", "force.fx", fx),
+                    ("fy", "force.fy", fy),
+                    ("fz", "force.fz", fz),
+                ]
+                .map(|(name, k, src)| expr(text, key_span(text, fs.span(), name), k, src, &vars));
                 let [ex, ey, ez] = e;
                 let (ex, ey, ez) = (ex?, ey?, ez?);
                 sys.add_force(Field {

@@ -21,6 +21,7 @@ fn manufactured(t: f64, y: &Vec<f64>, dy: &mut Vec<f64>) {
 /// y' = M(y − u(t)) + u'(t) with M = [[−1, 8], [−8, −1]] (a damped rotation) and the
 /// u above as exact solution; with its exact Jacobian M, Newton's first update solves
 /// each stage to round-off, so a tight tolerance costs no extra updates.
+#[derive(Clone, Copy)]
 struct Rotation;
 const M: [[f64; 2]; 2] = [[-1.0, 8.0], [-8.0, -1.0]];
 impl System<f64, Vec<f64>> for Rotation {
@@ -114,6 +115,29 @@ fn show(errs: &[f64]) -> String {
         .join(" ")
 }
 
+/// Measures `m`'s max error at each h (Newton to `tol`) and asserts that the slope
+/// above `floor` is within 0.2 of `want`.
+fn assert_slope<F: System<f64, Vec<f64>> + Clone>(
+    m: Method,
+    f: F,
+    y0: &[f64],
+    exact: &dyn Fn(f64) -> Vec<f64>,
+    (hs, tol, floor): (&[f64], f64, f64),
+    want: f64,
+) {
+    let errs: Vec<f64> = hs
+        .iter()
+        .map(|&h| max_error(m, f.clone(), y0.to_vec(), exact, h, tol))
+        .collect();
+    let s = slope(hs, &errs, floor);
+    assert!(
+        (s - want).abs() <= 0.2,
+        "{}: slope {s:.3}, expected {want} ({})",
+        m.name(),
+        show(&errs)
+    );
+}
+
 fn implicit_methods() -> Vec<Method> {
     Method::all()
         .into_iter()
@@ -130,16 +154,14 @@ fn every_implicit_method_converges_at_its_order() {
     let ex = |t: f64| exact(t).to_vec();
     let hs: Vec<f64> = (2..=11).map(|k| 0.5f64.powi(k)).collect();
     for m in implicit_methods() {
-        let errs: Vec<f64> = hs
-            .iter()
-            .map(|&h| max_error(m, Rotation, exact(0.0).to_vec(), &ex, h, 1e-13))
-            .collect();
-        let (s, p) = (slope(&hs, &errs, 1e-11), fixed_step_order(m));
-        assert!(
-            (s - p).abs() <= 0.2,
-            "{}: slope {s:.3}, order {p} ({})",
-            m.name(),
-            show(&errs)
+        let y0 = exact(0.0);
+        assert_slope(
+            m,
+            Rotation,
+            &y0,
+            &ex,
+            (&hs, 1e-13, 1e-11),
+            fixed_step_order(m),
         );
     }
 }
@@ -166,20 +188,11 @@ fn implicit_methods_converge_at_their_order_on_a_nonlinear_problem() {
             4
         };
         let hs: Vec<f64> = (k0..k0 + 8).map(|k| 0.5f64.powi(k)).collect();
-        let errs: Vec<f64> = hs
-            .iter()
-            .map(|&h| max_error(m, manufactured, exact(0.0).to_vec(), &ex, h, 1e-10))
-            .collect();
         // The Rosenbrock methods step with the finite-difference Jacobian here, whose
         // error (about 1e-8 relative) enters their error below about 1e-10.
         let floor = if rosenbrock { 1e-10 } else { 1e-8 };
-        let (s, p) = (slope(&hs, &errs, floor), fixed_step_order(m));
-        assert!(
-            (s - p).abs() <= 0.2,
-            "{}: slope {s:.3}, order {p} ({})",
-            m.name(),
-            show(&errs)
-        );
+        let want = fixed_step_order(m);
+        assert_slope(m, manufactured, &exact(0.0), &ex, (&hs, 1e-10, floor), want);
     }
 }
 
@@ -217,15 +230,6 @@ fn order_reduction_in_the_stiff_regime_is_the_theorys() {
     let ex = |t: f64| vec![t.sin()];
     for (name, q) in expected {
         let m = Method::by_name(name).unwrap();
-        let errs: Vec<f64> = hs
-            .iter()
-            .map(|&h| max_error(m, prothero_robinson, vec![0.0], &ex, h, 1e-13))
-            .collect();
-        let s = slope(&hs, &errs, 1e-13);
-        assert!(
-            (s - q).abs() <= 0.2,
-            "{name}: slope {s:.3}, expected {q} ({})",
-            show(&errs)
-        );
+        assert_slope(m, prothero_robinson, &[0.0], &ex, (&hs, 1e-13, 1e-13), q);
     }
 }
