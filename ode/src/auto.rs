@@ -189,10 +189,10 @@ impl<T: Real, S: State<T>> Auto<T, S> {
     }
 
     pub(crate) fn stats(&self) -> Stats {
-        let mut s = self.explicit.stats;
+        let mut s = self.explicit.clock.stats;
         s.rhs_evals += self.probe_evals;
         if let Some(st) = &self.stiff {
-            let b = st.base.stats;
+            let b = st.base.clock.stats;
             s.rhs_evals += b.rhs_evals;
             s.jac_evals += b.jac_evals;
             s.lu_decomps += b.lu_decomps;
@@ -209,17 +209,16 @@ impl<T: Real, S: State<T>> Auto<T, S> {
 
     pub(crate) fn set_step(&mut self, h: T) {
         match (&mut self.stiff, self.stiff_active) {
-            (Some(s), true) => s.base.h = s.base.dir * h.abs(),
-            _ => self.explicit.set_step(h),
+            (Some(s), true) => s.base.clock.set_step(h),
+            _ => self.explicit.clock.set_step(h),
         }
     }
 
     pub(crate) fn set_end(&mut self, t1: T) {
         self.tend = t1;
-        self.explicit.set_end(t1);
+        self.explicit.clock.set_end(t1);
         if let Some(s) = &mut self.stiff {
-            s.base.tend = t1;
-            s.base.finished = (t1 - s.base.t) * s.base.dir <= T::zero();
+            s.base.clock.set_end(t1);
         }
     }
 
@@ -241,11 +240,11 @@ impl<T: Real, S: State<T>> Auto<T, S> {
                 .stiff
                 .as_ref()
                 .expect("stiff engine exists while active");
-            let (t, h) = (st.base.t, st.base.h);
+            let (t, h) = (st.base.clock.t, st.base.clock.h);
             self.handover.copy_from(&st.base.y);
-            self.explicit.set_end(self.tend);
+            self.explicit.clock.set_end(self.tend);
             self.explicit.restart(sys, t, &self.handover)?;
-            self.explicit.set_step(h);
+            self.explicit.clock.set_step(h);
             // The last estimate is stale (the stiff phase ended because h·ρ fell): probe
             // again at the first explicit step, from the direction kept.
             self.lambda = T::zero();
@@ -253,13 +252,13 @@ impl<T: Real, S: State<T>> Auto<T, S> {
             self.stiff_active = false;
             self.switches.push((t, "dopri5"));
         } else {
-            let (t, h) = (self.explicit.t, self.explicit.h);
+            let (t, h) = (self.explicit.clock.t, self.explicit.clock.h);
             match &mut self.stiff {
                 Some(st) => {
                     self.handover.copy_from(&self.explicit.y);
-                    st.base.tend = self.tend;
+                    st.base.clock.set_end(self.tend);
                     st.restart(sys, t, &self.handover)?;
-                    st.base.h = h;
+                    st.base.clock.set_step(h);
                 }
                 None => {
                     let mut o = self.opts.clone();
@@ -291,12 +290,12 @@ impl<T: Real, S: State<T>> Auto<T, S> {
                 .as_mut()
                 .expect("stiff engine exists while active");
             let t = st.step(sys)?;
-            let h = st.base.h.abs().as_f64();
+            let h = st.base.clock.h.abs().as_f64();
             // Only h·ρ < 1 matters: stop the power iteration once ρ is clearly above.
             let hrho = h * st.base.spectral_radius(&mut self.rho_buf, 10.0 / h);
             if hrho < 1.0 {
                 self.calm += 1;
-                if self.calm >= NONSTIFF_STEPS_TO_SWITCH && !st.base.finished {
+                if self.calm >= NONSTIFF_STEPS_TO_SWITCH && !st.base.clock.finished {
                     self.pending = true;
                 }
             } else {
@@ -306,7 +305,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
         } else {
             let t = self.explicit.step(sys)?;
             self.since_probe += 1;
-            if self.since_probe >= PROBE_EVERY && !self.explicit.finished {
+            if self.since_probe >= PROBE_EVERY && !self.explicit.clock.finished {
                 self.since_probe = 0;
                 let e = &self.explicit;
                 let lambda = power_step(
@@ -322,10 +321,10 @@ impl<T: Real, S: State<T>> Auto<T, S> {
                 );
                 self.lambda = lambda.unwrap_or(T::zero());
             }
-            let power = self.explicit.hlast.abs() * self.lambda;
+            let power = self.explicit.clock.hlast.abs() * self.lambda;
             if power.as_f64() > POWER_BOUNDARY {
                 self.power_run += 1;
-                if self.power_run >= STIFF_STEPS_TO_SWITCH && !self.explicit.finished {
+                if self.power_run >= STIFF_STEPS_TO_SWITCH && !self.explicit.clock.finished {
                     self.pending = true;
                 }
             } else {
@@ -335,7 +334,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
                 if hrho.as_f64() > BOUNDARY {
                     self.nonsti = 0;
                     self.iasti += 1;
-                    if self.iasti >= STIFF_STEPS_TO_SWITCH && !self.explicit.finished {
+                    if self.iasti >= STIFF_STEPS_TO_SWITCH && !self.explicit.clock.finished {
                         self.pending = true;
                     }
                 } else {

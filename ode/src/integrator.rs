@@ -3,6 +3,7 @@
 //! so can any caller that wants to own the time loop.
 
 use crate::control::{ControlState, Controller, Options};
+use crate::driver::{self, Attempt, Clock, Engine, Next};
 use crate::erk::{self, Coeffs};
 use crate::implicit::Implicit;
 use crate::methods::Method;
@@ -19,35 +20,23 @@ pub(crate) struct Explicit<T: Real, S: State<T>> {
     ynew: S,
     pub(crate) y: S,
     yprev: S,
-    pub(crate) t: T,
-    pub(crate) tprev: T,
-    /// Step to try next (signed).
-    pub(crate) h: T,
-    /// Size of the last accepted step (signed).
-    pub(crate) hlast: T,
-    pub(crate) tend: T,
-    dir: T,
+    /// Time, step sizes, end point, counters: what the driver owns.
+    pub(crate) clock: Clock<T>,
     opts: Options<T>,
     atol: Vec<T>,
-    adaptive: bool,
     /// Order of the error estimate + 1, the controller's exponent base.
     k_exp: T,
     ctl: ControlState<T>,
     /// The options' controller, or the method's own.
     controller: Controller,
-    last_rejected: bool,
     /// f(t, y) sits in the extended slot `fnew`, not yet moved to `k[0]`.
     k0_pending: bool,
     extras_ready: bool,
-    pub(crate) stats: Stats,
-    pub(crate) finished: bool,
     /// Error norm of the last attempted step.
     last_err: T,
     /// The symplectic scheme, when the method is one (its dense output and end-of-step
     /// evaluation come from the Hermite continuation of `tableau` = Euler's).
     pub(crate) symplectic: Option<Kind>,
-    /// Smallest |t| scale of the step-underflow test (sqrt of the least positive value).
-    t_floor: T,
     /// Component that was not finite in the last rejected attempt, if any.
     nan_index: Option<usize>,
     /// Tile scratch of blockwise systems under fixed-step symplectic methods (empty
@@ -72,8 +61,8 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         opts: &Options<T>,
     ) -> Result<Self, SolveError> {
         let atol = crate::control::validate_start(t0, &y0, t1, opts)?;
-        let adaptive = opts.h.is_none() && opts.substeps.is_none();
-        if adaptive && !tableau.is_embedded() {
+        let mut clock = Clock::new(t0, t1, opts);
+        if clock.adaptive && !tableau.is_embedded() {
             return Err(SolveError::Unsupported {
                 method: tableau.name,
                 reason: "has no error estimate, so it needs a fixed step (set h)",
@@ -81,16 +70,14 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         }
         let co = Coeffs::new(tableau);
         let mut k: Vec<S> = (0..co.ext_len).map(|_| y0.zeros_like()).collect();
-        let mut stats = Stats::default();
         sys.rhs(t0, &y0, &mut k[0]);
-        stats.rhs_evals += 1;
+        clock.stats.rhs_evals += 1;
         if let Some(i) = k[0].first_non_finite() {
             return Err(SolveError::NonFiniteDerivative {
                 t: t0.as_f64(),
                 index: i,
             });
         }
-        let dir = if t1 >= t0 { T::one() } else { -T::one() };
         let k_exp = T::lit(match (tableau.btilde_low, tableau.embedded_order) {
             (Some(_), _) => tableau.order as f64,
             (None, Some(q)) => q as f64 + 1.0,
@@ -106,27 +93,17 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             yprev: y0.zeros_like(),
             k: Vec::new(),
             y: y0,
-            t: t0,
-            tprev: t0,
-            h: T::zero(),
-            hlast: T::zero(),
-            tend: t1,
-            dir,
+            clock,
             opts: opts.clone(),
             atol,
-            adaptive,
             k_exp,
             ctl: ControlState::new(),
             controller: opts.controller.unwrap_or(Controller::PI {
                 beta: tableau.pi_beta,
             }),
-            last_rejected: false,
             k0_pending: false,
             extras_ready: false,
-            stats,
-            finished: t0 == t1,
             last_err: T::zero(),
-            t_floor: T::min_positive_value().sqrt(),
             symplectic: None,
             nan_index: None,
             tile: Vec::new(),
@@ -135,11 +112,9 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             schedule: Vec::new(),
         };
         std::mem::swap(&mut it.k, &mut k);
-        it.h = match (opts.h, opts.h0) {
-            (Some(h), _) => dir * h,
-            (None, Some(h0)) => dir * h0,
-            (None, None) if !adaptive => t1 - t0,
-            (None, None) => dir * it.initial_step(sys),
+        it.clock.h = match it.clock.given_first_step(opts) {
+            Some(h) => h,
+            None => it.clock.dir * it.initial_step(sys),
         };
         Ok(it)
     }
@@ -189,16 +164,16 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     fn initial_step<F: System<T, S>>(&mut self, sys: &mut F) -> T {
         crate::control::initial_step(
             sys,
-            self.t,
+            self.clock.t,
             &self.y,
             &self.k[0],
-            self.tend,
+            self.clock.tend,
             &self.atol,
             &self.opts,
             self.tableau.order,
             &mut self.ytmp,
             &mut self.ynew,
-            &mut self.stats.rhs_evals,
+            &mut self.clock.stats.rhs_evals,
         )
     }
 
@@ -230,13 +205,13 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         if !tab.fsal
             || s < 3
             || tab.c[s - 2] != 1.0
-            || self.hlast == T::zero()
+            || self.clock.hlast == T::zero()
             || self.symplectic.is_some()
         {
             return None;
         }
         let (mut num, mut den) = (T::zero(), T::zero());
-        let h = self.hlast;
+        let h = self.clock.hlast;
         for i in 0..self.y.dim() {
             let dk = self.k[s - 1].as_slice()[i] - self.k[s - 2].as_slice()[i];
             let mut dy = T::zero();
@@ -257,17 +232,6 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         }
     }
 
-    /// Sets the size of the next step (in fixed-step mode: of every step).
-    pub fn set_step(&mut self, h: T) {
-        self.h = self.dir * h.abs();
-    }
-
-    /// Moves the end of the span (same direction, not behind the current time).
-    pub fn set_end(&mut self, t1: T) {
-        self.tend = t1;
-        self.finished = (t1 - self.t) * self.dir <= T::zero();
-    }
-
     /// The span from (t0, *y) to the end point in one go, when the method is fixed-step
     /// symplectic Euler or Verlet and the system blockwise: the steps
     /// [`Explicit::step`] would take (same sizes, same checks, same bits) run tile by
@@ -283,23 +247,23 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         post: Option<&mut crate::BlockMap<'_, T>>,
     ) -> bool {
         let kind = match self.symplectic {
-            Some(k) if k != Kind::Yoshida4 && !self.tile.is_empty() && !self.adaptive => k,
+            Some(k) if k != Kind::Yoshida4 && !self.tile.is_empty() && !self.clock.adaptive => k,
             _ => return false,
         };
-        if y.dim() != self.y.dim() || (self.tend - t0) * self.dir <= T::zero() {
+        if y.dim() != self.y.dim() || (self.clock.tend - t0) * self.clock.dir <= T::zero() {
             return false;
         }
         self.schedule.clear();
-        let (mut t, mut steps) = (t0, self.stats.steps);
+        let (mut t, mut steps) = (t0, self.clock.stats.steps);
         loop {
-            if steps >= self.opts.max_steps {
+            if !self.clock.budget_left(steps) {
                 return false;
             }
-            let (h, last, too_small) = self.next_attempt(t);
+            let (h, last, too_small) = self.clock.next_attempt(t);
             if too_small {
                 return false;
             }
-            let t_new = if last { self.tend } else { t + h };
+            let t_new = if last { self.clock.tend } else { t + h };
             self.schedule.push((t, h, t_new));
             steps += 1;
             if last {
@@ -316,7 +280,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         if !symplectic::advance_tiled(
             kind,
             sys,
-            self.tend,
+            self.clock.tend,
             &self.schedule,
             y,
             &mut self.ynew,
@@ -328,16 +292,16 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         std::mem::swap(y, &mut self.ynew);
         let k = self.schedule.len();
         // No dense output is kept over the span: the stepper stands at its end.
-        self.t = self.tend;
-        self.tprev = self.t;
-        self.hlast = T::zero();
-        self.stats.steps += k;
-        self.stats.accepted += k;
+        self.clock.t = self.clock.tend;
+        self.clock.tprev = self.clock.t;
+        self.clock.hlast = T::zero();
+        self.clock.stats.steps += k;
+        self.clock.stats.accepted += k;
         // As the restart and the steps would have counted them.
-        self.stats.rhs_evals += 1 + k * if kind == Kind::Euler { 1 } else { 2 };
+        self.clock.stats.rhs_evals += 1 + k * if kind == Kind::Euler { 1 } else { 2 };
         self.k0_pending = false;
         self.extras_ready = false;
-        self.finished = true;
+        self.clock.finished = true;
         true
     }
 
@@ -348,7 +312,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             return Err(SolveError::NonFiniteState {
                 t: t.as_f64(),
                 index: i,
-                h: self.h.as_f64(),
+                h: self.clock.h.as_f64(),
             });
         }
         self.y.copy_from(y);
@@ -365,221 +329,44 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             return Err(SolveError::NonFiniteState {
                 t: t.as_f64(),
                 index: i,
-                h: self.h.as_f64(),
+                h: self.clock.h.as_f64(),
             });
         }
-        self.t = t;
-        self.tprev = t;
-        self.hlast = T::zero();
+        self.clock.reset_at(t);
         self.k0_pending = false;
         self.extras_ready = false;
         sys.rhs(t, &self.y, &mut self.k[0]);
-        self.stats.rhs_evals += 1;
+        self.clock.stats.rhs_evals += 1;
         if let Some(i) = self.k[0].first_non_finite() {
             return Err(SolveError::NonFiniteDerivative {
                 t: t.as_f64(),
                 index: i,
             });
         }
-        self.finished = (self.tend - t) * self.dir <= T::zero();
         Ok(())
     }
 
-    /// The step to attempt from t: the current size within h_max, shortened to land on
-    /// the end point when within 1% of it (`last`); `too_small` when it is not the last
-    /// and below h_min or 16 ulps of t (the step has underflowed).
-    fn next_attempt(&self, t: T) -> (T, bool, bool) {
-        let mut h = self.h;
-        if let Some(hm) = self.opts.h_max {
-            if h.abs() > hm {
-                h = self.dir * hm;
-            }
-        }
-        let remaining = self.tend - t;
-        let last = (h * T::lit(1.01) - remaining) * self.dir >= T::zero();
-        if last {
-            h = remaining;
-        }
-        let tiny = T::lit(16.0) * T::epsilon() * t.abs().max(self.t_floor);
-        let too_small = !last && (h.abs() <= tiny || h.abs() < self.opts.h_min);
-        (h, last, too_small)
-    }
-
-    /// Takes one accepted step (retrying rejected attempts) towards the end point, never
-    /// past it. Returns the new time.
+    /// Takes one accepted step (see [`driver::step`]). Returns the new time.
     pub fn step<F: System<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
-        if self.finished {
-            return Ok(self.t);
-        }
-        if self.k0_pending {
-            self.k.swap(0, self.co.fnew);
-            self.k0_pending = false;
-        }
-        loop {
-            if self.stats.steps >= self.opts.max_steps {
-                return Err(SolveError::MaxSteps {
-                    t: self.t.as_f64(),
-                    h: self.h.as_f64(),
-                    steps: self.opts.max_steps,
-                });
-            }
-            let (h, last, too_small) = self.next_attempt(self.t);
-            if too_small {
-                if let Some(index) = self.nan_index {
-                    return Err(SolveError::NonFiniteDerivative {
-                        t: self.t.as_f64(),
-                        index,
-                    });
-                }
-                return Err(SolveError::StepSizeUnderflow {
-                    t: self.t.as_f64(),
-                    h: h.as_f64(),
-                    max_abs: self.y.max_abs().as_f64(),
-                });
-            }
-            let err = match self.symplectic {
-                Some(kind) if !self.tile.is_empty() => {
-                    let (k0, rest) = self.k.split_at_mut(1);
-                    let check = symplectic::step_tiled(
-                        kind,
-                        sys,
-                        self.t,
-                        h,
-                        if last { self.tend } else { self.t + h },
-                        &self.y,
-                        &k0[0],
-                        &mut self.ynew,
-                        &mut rest[self.co.fnew - 1],
-                        &mut self.tile,
-                        &mut self.stats.rhs_evals,
-                    );
-                    if let Some(i) = check.state {
-                        return Err(SolveError::NonFiniteState {
-                            t: (self.t + h).as_f64(),
-                            index: i,
-                            h: h.abs().as_f64(),
-                        });
-                    }
-                    self.fnew_done = Some(check.deriv);
-                    T::zero()
-                }
-                Some(kind) => {
-                    // k = [f(t, y), scratch]: the scratch slot is where accept() writes
-                    // f(t + h, y_new) afterwards.
-                    let (k0, rest) = self.k.split_at_mut(1);
-                    symplectic::step(
-                        kind,
-                        sys,
-                        self.t,
-                        h,
-                        &self.y,
-                        &k0[0],
-                        &mut self.ynew,
-                        &mut rest[0],
-                        &mut self.ytmp,
-                        &mut self.stats.rhs_evals,
-                    );
-                    if kind == Kind::Verlet
-                        && !self.adaptive
-                        && self.co.fnew == 1
-                        && sys.acceleration_ignores_velocity()
-                    {
-                        // The scratch holds f(t + h, [x₁, v_pred]) = [v_pred, a(x₁)]: with
-                        // velocity-free accelerations only the first half changes.
-                        let (bad_y, bad_f) =
-                            symplectic::finish_velocity_free(sys, &self.ynew, &mut rest[0]);
-                        if let Some(i) = bad_y {
-                            return Err(SolveError::NonFiniteState {
-                                t: (self.t + h).as_f64(),
-                                index: i,
-                                h: h.abs().as_f64(),
-                            });
-                        }
-                        self.fnew_done = Some(bad_f);
-                    }
-                    T::zero()
-                }
-                None => erk::step(
-                    &self.co,
-                    sys,
-                    self.t,
-                    h,
-                    &self.y,
-                    &mut self.ynew,
-                    &mut self.k,
-                    &mut self.ytmp,
-                    &self.atol,
-                    self.opts.rtol,
-                    &mut self.stats.rhs_evals,
-                ),
-            };
-            self.stats.steps += 1;
-            self.last_err = err;
-            self.nan_index = if err.is_nan() {
-                self.ynew.first_non_finite().or(Some(0))
-            } else {
-                None
-            };
-            if !self.adaptive {
-                // A tiled step has checked the new state already.
-                let bad = match self.fnew_done {
-                    Some(_) => None,
-                    None => self.ynew.first_non_finite(),
-                };
-                if let Some(i) = bad {
-                    return Err(SolveError::NonFiniteState {
-                        t: (self.t + h).as_f64(),
-                        index: i,
-                        h: h.abs().as_f64(),
-                    });
-                }
-                // In fixed-step mode an overflowing derivative means the step is beyond
-                // the method's stability limit: say so.
-                self.accept(sys, h, last).map_err(|e| match e {
-                    SolveError::NonFiniteDerivative { t, index } => SolveError::NonFiniteState {
-                        t,
-                        index,
-                        h: h.abs().as_f64(),
-                    },
-                    e => e,
-                })?;
-                return Ok(self.t);
-            }
-            if err <= T::one() {
-                let fac = self
-                    .ctl
-                    .accept(self.controller, self.k_exp, err, &self.opts);
-                let mut hnew = h * fac;
-                if self.last_rejected && hnew.abs() > h.abs() {
-                    hnew = h;
-                }
-                self.last_rejected = false;
-                self.accept(sys, h, last)?;
-                // A step shortened to hit the end point says little about the next one.
-                if !last || hnew.abs() > self.h.abs() {
-                    self.h = hnew;
-                }
-                return Ok(self.t);
-            }
-            self.stats.rejected += 1;
-            self.last_rejected = true;
-            self.h = h * ControlState::reject(self.k_exp, err, &self.opts);
-        }
+        driver::step(self, sys)
     }
 
-    fn accept<F: System<T, S>>(&mut self, sys: &mut F, h: T, last: bool) -> Result<(), SolveError> {
-        self.stats.accepted += 1;
+    /// Moves to the accepted point and evaluates f there (FSAL methods have it already).
+    fn move_to<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        h: T,
+        last: bool,
+    ) -> Result<(), SolveError> {
         std::mem::swap(&mut self.yprev, &mut self.y);
         std::mem::swap(&mut self.y, &mut self.ynew);
-        self.tprev = self.t;
-        self.t = if last { self.tend } else { self.t + h };
-        self.hlast = self.t - self.tprev;
+        self.clock.advance(h, last);
         self.extras_ready = false;
         // A tiled step has evaluated (and checked) f at the new point already.
         let done = self.fnew_done.take();
         if !self.co.fsal && done.is_none() {
-            sys.rhs(self.t, &self.y, &mut self.k[self.co.fnew]);
-            self.stats.rhs_evals += 1;
+            sys.rhs(self.clock.t, &self.y, &mut self.k[self.co.fnew]);
+            self.clock.stats.rhs_evals += 1;
         }
         self.k0_pending = true;
         let bad = match done {
@@ -588,12 +375,9 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         };
         if let Some(i) = bad {
             return Err(SolveError::NonFiniteDerivative {
-                t: self.t.as_f64(),
+                t: self.clock.t.as_f64(),
                 index: i,
             });
-        }
-        if last {
-            self.finished = true;
         }
         Ok(())
     }
@@ -604,11 +388,11 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     /// Before any step, or for t outside the last step, the result is the
     /// extrapolation of the same polynomial.
     pub fn dense<F: System<T, S>>(&mut self, sys: &mut F, t: T, out: &mut S) {
-        if self.hlast == T::zero() {
+        if self.clock.hlast == T::zero() {
             out.copy_from(&self.y);
             return;
         }
-        if t == self.t {
+        if t == self.clock.t {
             out.copy_from(&self.y);
             return;
         }
@@ -616,25 +400,189 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             erk::extra_stages(
                 &self.co,
                 sys,
-                self.tprev,
-                self.hlast,
+                self.clock.tprev,
+                self.clock.hlast,
                 &self.yprev,
                 &mut self.k,
                 &mut self.ytmp,
-                &mut self.stats.rhs_evals,
+                &mut self.clock.stats.rhs_evals,
             );
         }
         self.extras_ready = true;
-        let theta = (t - self.tprev) / self.hlast;
+        let theta = (t - self.clock.tprev) / self.clock.hlast;
         erk::dense(
             &self.co,
             theta,
-            self.hlast,
+            self.clock.hlast,
             &self.yprev,
             &self.y,
             &self.k,
             out,
         );
+    }
+}
+
+impl<T: Real, S: State<T>> Engine<T, S> for Explicit<T, S> {
+    fn clock(&self) -> &Clock<T> {
+        &self.clock
+    }
+    fn clock_mut(&mut self) -> &mut Clock<T> {
+        &mut self.clock
+    }
+
+    fn begin<F: System<T, S>>(&mut self, _sys: &mut F) -> Result<(), SolveError> {
+        if self.k0_pending {
+            self.k.swap(0, self.co.fnew);
+            self.k0_pending = false;
+        }
+        Ok(())
+    }
+
+    fn attempt<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        h: T,
+        last: bool,
+    ) -> Result<Attempt<T>, SolveError> {
+        let err = match self.symplectic {
+            Some(kind) if !self.tile.is_empty() => {
+                let (k0, rest) = self.k.split_at_mut(1);
+                let check = symplectic::step_tiled(
+                    kind,
+                    sys,
+                    self.clock.t,
+                    h,
+                    if last {
+                        self.clock.tend
+                    } else {
+                        self.clock.t + h
+                    },
+                    &self.y,
+                    &k0[0],
+                    &mut self.ynew,
+                    &mut rest[self.co.fnew - 1],
+                    &mut self.tile,
+                    &mut self.clock.stats.rhs_evals,
+                );
+                if let Some(i) = check.state {
+                    return Err(SolveError::NonFiniteState {
+                        t: (self.clock.t + h).as_f64(),
+                        index: i,
+                        h: h.abs().as_f64(),
+                    });
+                }
+                self.fnew_done = Some(check.deriv);
+                T::zero()
+            }
+            Some(kind) => {
+                // k = [f(t, y), scratch]: the scratch slot is where accept() writes
+                // f(t + h, y_new) afterwards.
+                let (k0, rest) = self.k.split_at_mut(1);
+                symplectic::step(
+                    kind,
+                    sys,
+                    self.clock.t,
+                    h,
+                    &self.y,
+                    &k0[0],
+                    &mut self.ynew,
+                    &mut rest[0],
+                    &mut self.ytmp,
+                    &mut self.clock.stats.rhs_evals,
+                );
+                if kind == Kind::Verlet
+                    && !self.clock.adaptive
+                    && self.co.fnew == 1
+                    && sys.acceleration_ignores_velocity()
+                {
+                    // The scratch holds f(t + h, [x₁, v_pred]) = [v_pred, a(x₁)]: with
+                    // velocity-free accelerations only the first half changes.
+                    let (bad_y, bad_f) =
+                        symplectic::finish_velocity_free(sys, &self.ynew, &mut rest[0]);
+                    if let Some(i) = bad_y {
+                        return Err(SolveError::NonFiniteState {
+                            t: (self.clock.t + h).as_f64(),
+                            index: i,
+                            h: h.abs().as_f64(),
+                        });
+                    }
+                    self.fnew_done = Some(bad_f);
+                }
+                T::zero()
+            }
+            None => erk::step(
+                &self.co,
+                sys,
+                self.clock.t,
+                h,
+                &self.y,
+                &mut self.ynew,
+                &mut self.k,
+                &mut self.ytmp,
+                &self.atol,
+                self.opts.rtol,
+                &mut self.clock.stats.rhs_evals,
+            ),
+        };
+        self.last_err = err;
+        self.nan_index = if err.is_nan() {
+            self.ynew.first_non_finite().or(Some(0))
+        } else {
+            None
+        };
+        if !self.clock.adaptive {
+            // A tiled step has checked the new state already.
+            let bad = match self.fnew_done {
+                Some(_) => None,
+                None => self.ynew.first_non_finite(),
+            };
+            if let Some(i) = bad {
+                return Err(SolveError::NonFiniteState {
+                    t: (self.clock.t + h).as_f64(),
+                    index: i,
+                    h: h.abs().as_f64(),
+                });
+            }
+        }
+        Ok(Attempt::Done(err))
+    }
+
+    fn accept<F: System<T, S>>(&mut self, sys: &mut F, h: T, last: bool) -> Result<(), SolveError> {
+        let r = self.move_to(sys, h, last);
+        if self.clock.adaptive {
+            return r;
+        }
+        // In fixed-step mode an overflowing derivative means the step is beyond the
+        // method's stability limit: say so.
+        r.map_err(|e| match e {
+            SolveError::NonFiniteDerivative { t, index } => SolveError::NonFiniteState {
+                t,
+                index,
+                h: h.abs().as_f64(),
+            },
+            e => e,
+        })
+    }
+
+    fn propose(&mut self, h: T, err: T, _last: bool) -> Next<T> {
+        let fac = self
+            .ctl
+            .accept(self.controller, self.k_exp, err, &self.opts);
+        Next::Propose(self.clock.capped(h * fac, h))
+    }
+
+    fn reject(&mut self, h: T, err: T) -> T {
+        h * ControlState::reject(self.k_exp, err, &self.opts)
+    }
+
+    fn failure(&self, h: T) -> SolveError {
+        match self.nan_index {
+            Some(index) => SolveError::NonFiniteDerivative {
+                t: self.clock.t.as_f64(),
+                index,
+            },
+            None => self.clock.underflow(h, &self.y),
+        }
     }
 }
 
@@ -739,15 +687,15 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
 
     /// Whether the end of the span has been reached.
     pub fn finished(&self) -> bool {
-        each!(self, e => e.finished)
+        each!(self, e => e.clock.finished)
     }
     /// Current time.
     pub fn t(&self) -> T {
-        each!(self, e => e.t)
+        each!(self, e => e.clock.t)
     }
     /// Start of the last accepted step.
     pub fn t_prev(&self) -> T {
-        each!(self, e => e.tprev)
+        each!(self, e => e.clock.tprev)
     }
     /// Current state.
     pub fn y(&self) -> &S {
@@ -768,7 +716,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     }
     /// The step the integrator will try next (signed).
     pub fn next_step(&self) -> T {
-        each!(self, e => e.h)
+        each!(self, e => e.clock.h)
     }
     /// Error norm of the last attempted step (weighted RMS of the method's estimate;
     /// 0 for methods without one, NaN if a stage was not finite).
@@ -782,8 +730,8 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     /// Counters so far.
     pub fn stats(&self) -> Stats {
         match &self.core {
-            Core::Explicit(e) => e.stats,
-            Core::Implicit(i) => i.base.stats,
+            Core::Explicit(e) => e.clock.stats,
+            Core::Implicit(i) => i.base.clock.stats,
             Core::Auto(a) => a.stats(),
         }
     }
@@ -814,14 +762,14 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     }
     /// The end of the span.
     pub fn t_end(&self) -> T {
-        each!(self, e => e.tend)
+        each!(self, e => e.clock.tend)
     }
 
     /// Sets the size of the next step (in fixed-step mode: of every step).
     pub fn set_step(&mut self, h: T) {
         match &mut self.core {
-            Core::Explicit(e) => e.set_step(h),
-            Core::Implicit(i) => i.base.h = i.base.dir * h.abs(),
+            Core::Explicit(e) => e.clock.set_step(h),
+            Core::Implicit(i) => i.base.clock.set_step(h),
             Core::Auto(a) => a.set_step(h),
         }
     }
@@ -829,12 +777,8 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     /// Moves the end of the span (same direction, not behind the current time).
     pub fn set_end(&mut self, t1: T) {
         match &mut self.core {
-            Core::Explicit(e) => e.set_end(t1),
-            Core::Implicit(i) => {
-                let b = &mut i.base;
-                b.tend = t1;
-                b.finished = (t1 - b.t) * b.dir <= T::zero();
-            }
+            Core::Explicit(e) => e.clock.set_end(t1),
+            Core::Implicit(i) => i.base.clock.set_end(t1),
             Core::Auto(a) => a.set_end(t1),
         }
     }

@@ -29,6 +29,7 @@
 pub mod analysis;
 mod auto;
 mod control;
+mod driver;
 pub mod erk;
 mod error;
 pub mod implicit;

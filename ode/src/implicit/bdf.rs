@@ -13,7 +13,8 @@
 //! and h are unchanged usually converges on one update (as CVODE and diffsol do).
 
 use super::{Base, Cause};
-use crate::{Real, SolveError, State, System};
+use crate::driver::{Attempt, Next};
+use crate::{Real, State, System};
 
 const MAX_ORDER: usize = 5;
 const NEWTON_MAXITER: usize = 4;
@@ -44,6 +45,11 @@ pub(crate) struct Bdf<T: Real, S: State<T>> {
     faccon: T,
     h_last_newton: T,
     started: bool,
+    /// This step's Jacobian was evaluated at its start point (a Newton failure then
+    /// shrinks h instead of refreshing it).
+    current_jac: bool,
+    /// Newton iterations of the last attempt (the step controller's safety factor).
+    iters: usize,
     pub(crate) last_err: T,
 }
 
@@ -121,7 +127,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             dtmp: vec![vec![T::zero(); n]; MAX_ORDER + 1],
             order: 1,
             n_equal: 0,
-            hd: base.h,
+            hd: base.clock.h,
             alpha,
             gamma,
             err_const,
@@ -137,6 +143,8 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             faccon: T::lit(FACCON_RESET),
             h_last_newton: T::zero(),
             started: false,
+            current_jac: false,
+            iters: 0,
             last_err: T::zero(),
         };
         me.restart(base);
@@ -146,10 +154,10 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
     pub(crate) fn restart(&mut self, base: &Base<T, S>) {
         self.order = 1;
         self.n_equal = 0;
-        self.hd = base.h;
+        self.hd = base.clock.h;
         self.d[0].copy_from_slice(base.y.as_slice());
         for (d, &f) in self.d[1].iter_mut().zip(base.fy.as_slice()) {
-            *d = base.h * f;
+            *d = base.clock.h * f;
         }
         self.started = true;
     }
@@ -201,8 +209,8 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             .powf(T::lit(0.8));
         for k in 0..NEWTON_MAXITER {
             sys.rhs(tnew, &self.ynew, &mut self.fz);
-            base.stats.rhs_evals += 1;
-            base.stats.newton_iters += 1;
+            base.clock.stats.rhs_evals += 1;
+            base.clock.stats.newton_iters += 1;
             if self.fz.first_non_finite().is_some() {
                 return Err(Cause::NonFiniteStage);
             }
@@ -260,183 +268,189 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
         Err(Cause::Diverged)
     }
 
-    pub(crate) fn step<F: System<T, S>>(
+    pub(crate) fn begin(&mut self) {
+        self.current_jac = false;
+    }
+
+    pub(crate) fn attempt<F: System<T, S>>(
         &mut self,
         base: &mut Base<T, S>,
         sys: &mut F,
-    ) -> Result<(), SolveError> {
-        let mut current_jac = false;
-        loop {
-            let (h, last) = base.next_h()?;
-            if h != self.hd {
-                self.change_d(h / self.hd);
-                self.hd = h;
-                self.n_equal = 0;
-            }
-            let k = self.order;
-            let tnew = if last { base.tend } else { base.t + h };
-            // Predictor and ψ.
-            {
-                let yp = self.ypred.as_mut_slice();
-                yp.copy_from_slice(&self.d[0]);
-                for j in 1..=k {
-                    for (y, &dj) in yp.iter_mut().zip(&self.d[j]) {
-                        *y = *y + dj;
-                    }
-                }
-                self.psi.iter_mut().for_each(|v| *v = T::zero());
-                for j in 1..=k {
-                    let g = self.gamma[j] / self.alpha[k];
-                    for (p, &dj) in self.psi.iter_mut().zip(&self.d[j]) {
-                        *p = *p + g * dj;
-                    }
-                }
-            }
-            let c = h / self.alpha[k];
-            // The Jacobian is taken at the last accepted point, where f is known and
-            // finite differences are well scaled (the predictor can be far off on stiff
-            // components).
-            if !base.jac_valid {
-                let ok = base.eval_jac_current(sys);
-                current_jac = true;
-                if !ok {
-                    base.stats.steps += 1;
-                    base.stats.rejected += 1;
-                    base.h = h * T::lit(0.5);
-                    continue;
-                }
-            }
-            base.stats.steps += 1;
-            // Reuse the factorisation while c has moved by less than 30% (CVODE's
-            // DGMAX rule); the corrector scales its right-hand side to the old c.
-            let reuse = {
-                let q = c.as_f64() * base.lu_shift;
-                q.is_finite() && (q - 1.0).abs() < 0.3
-            };
-            if !reuse {
-                self.faccon = T::lit(FACCON_RESET);
-            } else if h != self.h_last_newton {
-                self.faccon = self.faccon.max(T::lit(FACCON_NEW_H));
-            }
-            self.h_last_newton = h;
-            let res = if reuse || base.factor((T::one() / c).as_f64()) {
-                self.corrector(base, sys, tnew, c)
-            } else {
-                Err(Cause::Singular)
-            };
-            let iters = match res {
-                Ok(it) => it,
-                Err(cause) => {
-                    base.stats.newton_failures += 1;
-                    base.cause = Some(cause);
-                    if !current_jac {
-                        // Retry the same step with a fresh Jacobian.
-                        base.stats.steps -= 1;
-                        base.eval_jac_current(sys);
-                        current_jac = true;
-                        base.h = h;
-                        continue;
-                    }
-                    base.stats.rejected += 1;
-                    if !base.adaptive {
-                        return Err(SolveError::ImplicitSolveFailed {
-                            t: base.t.as_f64(),
-                            h: h.as_f64(),
-                            cause: cause.text(),
-                        });
-                    }
-                    base.h = h * T::lit(0.5);
-                    continue;
-                }
-            };
-            let safety = T::lit(
-                0.9 * (2.0 * NEWTON_MAXITER as f64 + 1.0)
-                    / (2.0 * NEWTON_MAXITER as f64 + iters as f64),
-            );
-            for (s, &dc) in self.scratch.iter_mut().zip(&self.dcorr) {
-                *s = self.err_const[k] * dc;
-            }
-            let err = if base.adaptive {
-                base.norm(&self.scratch, self.ynew.as_slice(), self.ynew.as_slice())
-            } else {
-                T::zero()
-            };
-            self.last_err = err;
-            if err > T::one() {
-                base.stats.rejected += 1;
-                let factor = base
-                    .opts
-                    .fac_min
-                    .max(safety * err.powf(-T::one() / T::lit(k as f64 + 1.0)));
-                base.h = h * factor;
-                continue;
-            }
-            // Accepted: update the differences (D^{j+1} y_n = D^j y_n − D^j y_{n−1}).
-            self.n_equal += 1;
-            {
-                let (lo, hi) = self.d.split_at_mut(k + 2);
-                let dk1 = &mut lo[k + 1];
-                let dk2 = &mut hi[0];
-                for i in 0..dk1.len() {
-                    dk2[i] = self.dcorr[i] - dk1[i];
-                    dk1[i] = self.dcorr[i];
-                }
-            }
-            for i in (0..=k).rev() {
-                let (lo, hi) = self.d.split_at_mut(i + 1);
-                for (a, &b) in lo[i].iter_mut().zip(&hi[0]) {
-                    *a = *a + b;
-                }
-            }
-            base.advance(h, last, &mut self.ynew);
-            // BDF itself never needs f(t_new, y_new); the last corrector evaluation
-            // (within the Newton tolerance of it) stands in for dydt().
-            base.fy.copy_from(&self.fz);
-            if !base.adaptive || self.n_equal < k + 1 {
-                base.h = h;
-                return Ok(());
-            }
-            let norm_of =
-                |me: &Self, base: &Base<T, S>, row: usize, order: usize, buf: &mut Vec<T>| {
-                    for (s, &v) in buf.iter_mut().zip(&me.d[row]) {
-                        *s = me.err_const[order] * v;
-                    }
-                    base.norm(buf, base.y.as_slice(), base.y.as_slice())
-                };
-            let mut buf = std::mem::take(&mut self.scratch);
-            let em = if k > 1 {
-                norm_of(self, base, k, k - 1, &mut buf)
-            } else {
-                T::infinity()
-            };
-            let ep = if k < MAX_ORDER {
-                norm_of(self, base, k + 2, k + 1, &mut buf)
-            } else {
-                T::infinity()
-            };
-            self.scratch = buf;
-            let f = |e: T, q: usize| {
-                if e == T::zero() {
-                    T::infinity()
-                } else {
-                    e.powf(-T::one() / T::lit(q as f64))
-                }
-            };
-            let facs = [f(em, k), f(err, k + 1), f(ep, k + 2)];
-            let mut best = 1;
-            for i in [0, 2] {
-                if facs[i] > facs[best] {
-                    best = i;
-                }
-            }
-            self.order = (k as isize + best as isize - 1) as usize;
-            let factor = base.opts.fac_max.min(safety * facs[best]);
-            base.h = h * factor;
-            self.change_d(factor);
-            self.hd = base.h;
+        h: T,
+        last: bool,
+    ) -> Attempt<T> {
+        if h != self.hd {
+            self.change_d(h / self.hd);
+            self.hd = h;
             self.n_equal = 0;
-            return Ok(());
         }
+        let k = self.order;
+        let tnew = if last {
+            base.clock.tend
+        } else {
+            base.clock.t + h
+        };
+        // Predictor and ψ.
+        {
+            let yp = self.ypred.as_mut_slice();
+            yp.copy_from_slice(&self.d[0]);
+            for j in 1..=k {
+                for (y, &dj) in yp.iter_mut().zip(&self.d[j]) {
+                    *y = *y + dj;
+                }
+            }
+            self.psi.iter_mut().for_each(|v| *v = T::zero());
+            for j in 1..=k {
+                let g = self.gamma[j] / self.alpha[k];
+                for (p, &dj) in self.psi.iter_mut().zip(&self.d[j]) {
+                    *p = *p + g * dj;
+                }
+            }
+        }
+        let c = h / self.alpha[k];
+        let half = Attempt::Failed {
+            shrink: T::lit(0.5),
+        };
+        // The Jacobian is taken at the last accepted point, where f is known and
+        // finite differences are well scaled (the predictor can be far off on stiff
+        // components).
+        if !base.jac_valid {
+            let ok = base.eval_jac_current(sys);
+            self.current_jac = true;
+            if !ok {
+                return half;
+            }
+        }
+        // Reuse the factorisation while c has moved by less than 30% (CVODE's
+        // DGMAX rule); the corrector scales its right-hand side to the old c.
+        let reuse = {
+            let q = c.as_f64() * base.lu_shift;
+            q.is_finite() && (q - 1.0).abs() < 0.3
+        };
+        if !reuse {
+            self.faccon = T::lit(FACCON_RESET);
+        } else if h != self.h_last_newton {
+            self.faccon = self.faccon.max(T::lit(FACCON_NEW_H));
+        }
+        self.h_last_newton = h;
+        let res = if reuse || base.factor((T::one() / c).as_f64()) {
+            self.corrector(base, sys, tnew, c)
+        } else {
+            Err(Cause::Singular)
+        };
+        self.iters = match res {
+            Ok(it) => it,
+            Err(cause) => {
+                base.clock.stats.newton_failures += 1;
+                base.cause = Some(cause);
+                if !self.current_jac {
+                    // Retry the same step with a fresh Jacobian (not counted as a step).
+                    base.eval_jac_current(sys);
+                    self.current_jac = true;
+                    return Attempt::Again { counted: false };
+                }
+                return half;
+            }
+        };
+        for (s, &dc) in self.scratch.iter_mut().zip(&self.dcorr) {
+            *s = self.err_const[k] * dc;
+        }
+        let err = if base.clock.adaptive {
+            base.norm(&self.scratch, self.ynew.as_slice(), self.ynew.as_slice())
+        } else {
+            T::zero()
+        };
+        self.last_err = err;
+        Attempt::Done(err)
+    }
+
+    /// The step-size safety factor, lower the more Newton iterations the step took.
+    fn safety(&self) -> T {
+        T::lit(
+            0.9 * (2.0 * NEWTON_MAXITER as f64 + 1.0)
+                / (2.0 * NEWTON_MAXITER as f64 + self.iters as f64),
+        )
+    }
+
+    pub(crate) fn reject(&mut self, base: &Base<T, S>, h: T, err: T) -> T {
+        let k = self.order;
+        let factor = base
+            .opts
+            .fac_min
+            .max(self.safety() * err.powf(-T::one() / T::lit(k as f64 + 1.0)));
+        h * factor
+    }
+
+    pub(crate) fn accept(&mut self, base: &mut Base<T, S>, h: T, last: bool) {
+        let k = self.order;
+        // D^{j+1} y_n = D^j y_n − D^j y_{n−1}.
+        self.n_equal += 1;
+        {
+            let (lo, hi) = self.d.split_at_mut(k + 2);
+            let dk1 = &mut lo[k + 1];
+            let dk2 = &mut hi[0];
+            for i in 0..dk1.len() {
+                dk2[i] = self.dcorr[i] - dk1[i];
+                dk1[i] = self.dcorr[i];
+            }
+        }
+        for i in (0..=k).rev() {
+            let (lo, hi) = self.d.split_at_mut(i + 1);
+            for (a, &b) in lo[i].iter_mut().zip(&hi[0]) {
+                *a = *a + b;
+            }
+        }
+        base.advance(h, last, &mut self.ynew);
+        // BDF itself never needs f(t_new, y_new); the last corrector evaluation
+        // (within the Newton tolerance of it) stands in for dydt().
+        base.fy.copy_from(&self.fz);
+    }
+
+    /// After k + 1 steps of one size: the order among k − 1, k, k + 1 that allows the
+    /// largest step, and the history rescaled to it.
+    pub(crate) fn propose(&mut self, base: &Base<T, S>, h: T, err: T) -> Next<T> {
+        let k = self.order;
+        if self.n_equal < k + 1 {
+            return Next::Hold;
+        }
+        let norm_of = |me: &Self, base: &Base<T, S>, row: usize, order: usize, buf: &mut Vec<T>| {
+            for (s, &v) in buf.iter_mut().zip(&me.d[row]) {
+                *s = me.err_const[order] * v;
+            }
+            base.norm(buf, base.y.as_slice(), base.y.as_slice())
+        };
+        let mut buf = std::mem::take(&mut self.scratch);
+        let em = if k > 1 {
+            norm_of(self, base, k, k - 1, &mut buf)
+        } else {
+            T::infinity()
+        };
+        let ep = if k < MAX_ORDER {
+            norm_of(self, base, k + 2, k + 1, &mut buf)
+        } else {
+            T::infinity()
+        };
+        self.scratch = buf;
+        let f = |e: T, q: usize| {
+            if e == T::zero() {
+                T::infinity()
+            } else {
+                e.powf(-T::one() / T::lit(q as f64))
+            }
+        };
+        let facs = [f(em, k), f(err, k + 1), f(ep, k + 2)];
+        let mut best = 1;
+        for i in [0, 2] {
+            if facs[i] > facs[best] {
+                best = i;
+            }
+        }
+        self.order = (k as isize + best as isize - 1) as usize;
+        let factor = base.opts.fac_max.min(self.safety() * facs[best]);
+        self.change_d(factor);
+        self.hd = h * factor;
+        self.n_equal = 0;
+        Next::Set(self.hd)
     }
 
     pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
@@ -445,7 +459,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
         o.copy_from_slice(&self.d[0]);
         let mut p = T::one();
         for j in 1..=self.order {
-            let shift = base.t - h * T::lit((j - 1) as f64);
+            let shift = base.clock.t - h * T::lit((j - 1) as f64);
             p = p * (t - shift) / (h * T::lit(j as f64));
             for (x, &dj) in o.iter_mut().zip(&self.d[j]) {
                 *x = *x + p * dj;
@@ -578,8 +592,16 @@ mod tests {
         o.rtol = 1e-13;
         o.atol = crate::Atol::Scalar(1e-13);
         let mut sys = forced;
-        let mut base = Base::new("bdf", 5, true, &mut sys, 0.0, vec![0.0], 1.0, &o).unwrap();
-        let mut e = Bdf::new(&base, ndf);
+        let scheme = if ndf {
+            &super::super::NDF
+        } else {
+            &super::super::BDF
+        };
+        let mut it =
+            super::super::Implicit::new(scheme, &mut sys, 0.0, vec![0.0], 1.0, &o).unwrap();
+        let super::super::Family::Bdf(e) = &mut it.family else {
+            unreachable!("a BDF scheme makes a BDF engine")
+        };
         e.order = k;
         for j in 0..=k {
             let d: f64 = nabla(j)
@@ -590,10 +612,13 @@ mod tests {
             e.d[j] = vec![d];
         }
         let mut worst = 0.0f64;
-        while !base.finished {
-            e.step(&mut base, &mut sys).unwrap();
+        while !it.base.clock.finished {
+            it.step(&mut sys).unwrap();
+            let super::super::Family::Bdf(e) = &it.family else {
+                unreachable!("the engine stays BDF")
+            };
             assert_eq!(e.order, k);
-            worst = worst.max((base.y[0] - base.t.sin()).abs());
+            worst = worst.max((it.base.y[0] - it.base.clock.t.sin()).abs());
         }
         worst
     }

@@ -3,6 +3,7 @@
 //! with the shared iteration matrix `(1/(hγ))·I − J`.
 
 use super::{Base, Cause, Predictive};
+use crate::driver::{Attempt, Next};
 use crate::{Real, SolveError, State, System};
 
 /// A diagonally implicit Runge–Kutta method as data.
@@ -222,7 +223,8 @@ pub(crate) struct Dirk<T: Real, S: State<T>> {
     theta_max: T,
     /// Gustafsson's controller, as RADAU5, RODAS and Hairer's SDIRK4 use.
     ctl: Predictive<T>,
-    last_rejected: bool,
+    /// This step has already retried with a fresh Jacobian.
+    fresh_tried: bool,
     pub(crate) last_err: T,
 }
 
@@ -259,7 +261,7 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
             k_exp: T::lit(q as f64 + 1.0),
             theta_max: T::zero(),
             ctl: Predictive::new(),
-            last_rejected: false,
+            fresh_tried: false,
             last_err: T::zero(),
         }
     }
@@ -323,14 +325,14 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
                     z[m] = psi[m] + hg * kp[m];
                 }
             }
-            let ti = base.t + self.c[i] * h;
+            let ti = base.clock.t + self.c[i] * h;
             let mut old = T::zero();
             let mut converged = false;
             let mut eta = self.eta.max(T::epsilon()).powf(T::lit(0.8));
             for it in 0..10i32 {
                 sys.rhs(ti, &self.z, &mut self.fz);
-                base.stats.rhs_evals += 1;
-                base.stats.newton_iters += 1;
+                base.clock.stats.rhs_evals += 1;
+                base.clock.stats.newton_iters += 1;
                 if self.fz.first_non_finite().is_some() {
                     return Err(Cause::NonFiniteStage);
                 }
@@ -429,94 +431,84 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
         base.norm(&self.err, base.y.as_slice(), self.ynew.as_slice())
     }
 
-    pub(crate) fn step<F: System<T, S>>(
+    pub(crate) fn begin(&mut self) {
+        self.fresh_tried = false;
+    }
+
+    pub(crate) fn attempt<F: System<T, S>>(
         &mut self,
         base: &mut Base<T, S>,
         sys: &mut F,
-    ) -> Result<(), SolveError> {
-        let mut fresh_tried = false;
-        loop {
-            let (h, last) = base.next_h()?;
-            // A fresh Jacobian when the last attempt's Newton contracted slowly (as
-            // RADAU5's THET): a stale one costs more updates per stage than it saves.
-            let refresh =
-                !base.jac_valid || (self.theta_max > T::lit(JAC_THET) && !base.jac_current);
-            self.theta_max = T::zero();
-            if refresh && !base.eval_jac_current(sys) {
-                if !base.adaptive {
-                    return Err(base.underflow(h));
-                }
-                base.h = h * T::lit(0.25);
-                base.stats.steps += 1;
-                base.stats.rejected += 1;
-                continue;
-            }
-            base.stats.steps += 1;
-            if let Err(cause) = self.stages(base, sys, h) {
-                {
-                    base.stats.newton_failures += 1;
-                    base.stats.rejected += 1;
-                    base.cause = Some(cause);
-                    self.eta = T::one();
-                    if !base.jac_current && !fresh_tried {
-                        // A stale Jacobian is the usual culprit: refresh it at y_n.
-                        base.eval_jac_current(sys);
-                        fresh_tried = true;
-                        continue;
-                    }
-                    if !base.adaptive {
-                        return Err(SolveError::ImplicitSolveFailed {
-                            t: base.t.as_f64(),
-                            h: h.as_f64(),
-                            cause: cause.text(),
-                        });
-                    }
-                    base.h = h * T::lit(0.25);
-                    self.last_rejected = true;
-                    continue;
-                }
-            }
-            let err = if base.adaptive {
-                self.error(base, h)
-            } else {
-                T::zero()
+        h: T,
+    ) -> Attempt<T> {
+        // A fresh Jacobian when the last attempt's Newton contracted slowly (as
+        // RADAU5's THET): a stale one costs more updates per stage than it saves.
+        let refresh = !base.jac_valid || (self.theta_max > T::lit(JAC_THET) && !base.jac_current);
+        self.theta_max = T::zero();
+        if refresh && !base.eval_jac_current(sys) {
+            return Attempt::Failed {
+                shrink: T::lit(0.25),
             };
-            self.last_err = err;
-            if !base.adaptive || err <= T::one() {
-                let mut hnew = if base.adaptive {
-                    self.ctl.accept(&base.opts, h, err, self.k_exp)
-                } else {
-                    h
-                };
-                if self.last_rejected && hnew.abs() > h.abs() {
-                    hnew = h;
-                }
-                self.last_rejected = false;
-                self.f0.copy_from(&base.fy);
-                base.advance(h, last, &mut self.ynew);
-                if self.tab.stiffly_accurate() && self.tab.explicit_first() {
-                    base.fy.copy_from(&self.k[self.b.len() - 1]);
-                    base.check_fy()?;
-                } else {
-                    base.eval_fy(sys)?;
-                }
-                self.f1.copy_from(&base.fy);
-                if base.adaptive {
-                    // Keep h (and the factorisation) when the change would be small.
-                    let q = hnew / h;
-                    if !(q >= T::one() && q <= T::lit(1.2)) && (!last || hnew.abs() > base.h.abs())
-                    {
-                        base.h = hnew;
-                    } else if !last {
-                        base.h = h;
-                    }
-                }
-                return Ok(());
-            }
-            base.stats.rejected += 1;
-            self.last_rejected = true;
-            base.h = self.ctl.reject(&base.opts, h, err, self.k_exp);
         }
+        if let Err(cause) = self.stages(base, sys, h) {
+            base.clock.stats.newton_failures += 1;
+            base.cause = Some(cause);
+            self.eta = T::one();
+            if !base.jac_current && !self.fresh_tried {
+                // A stale Jacobian is the usual culprit: refresh it at y_n.
+                base.eval_jac_current(sys);
+                self.fresh_tried = true;
+                return Attempt::Again { counted: true };
+            }
+            return Attempt::Failed {
+                shrink: T::lit(0.25),
+            };
+        }
+        let err = if base.clock.adaptive {
+            self.error(base, h)
+        } else {
+            T::zero()
+        };
+        self.last_err = err;
+        Attempt::Done(err)
+    }
+
+    pub(crate) fn accept<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+        h: T,
+        last: bool,
+    ) -> Result<(), SolveError> {
+        self.f0.copy_from(&base.fy);
+        base.advance(h, last, &mut self.ynew);
+        if self.tab.stiffly_accurate() && self.tab.explicit_first() {
+            base.fy.copy_from(&self.k[self.b.len() - 1]);
+            base.check_fy()?;
+        } else {
+            base.eval_fy(sys)?;
+        }
+        self.f1.copy_from(&base.fy);
+        Ok(())
+    }
+
+    pub(crate) fn propose(&mut self, base: &Base<T, S>, h: T, err: T, last: bool) -> Next<T> {
+        let hnew = base
+            .clock
+            .capped(self.ctl.accept(&base.opts, h, err, self.k_exp), h);
+        // Keep h (and the factorisation) when the change would be small.
+        let q = hnew / h;
+        if !(q >= T::one() && q <= T::lit(1.2)) {
+            Next::Propose(hnew)
+        } else if !last {
+            Next::Hold
+        } else {
+            Next::Keep
+        }
+    }
+
+    pub(crate) fn reject(&mut self, base: &Base<T, S>, h: T, err: T) -> T {
+        self.ctl.reject(&base.opts, h, err, self.k_exp)
     }
 
     pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
@@ -532,8 +524,8 @@ const JAC_THET: f64 = 0.03;
 
 /// Cubic Hermite interpolation over the last step from y, f at both ends.
 pub(crate) fn hermite<T: Real, S: State<T>>(base: &Base<T, S>, f0: &S, f1: &S, t: T, out: &mut S) {
-    let h = base.hlast;
-    let th = (t - base.tprev) / h;
+    let h = base.clock.hlast;
+    let th = (t - base.clock.tprev) / h;
     let th1 = T::one() - th;
     let (y0, y1) = (base.yprev.as_slice(), base.y.as_slice());
     let (f0, f1) = (f0.as_slice(), f1.as_slice());

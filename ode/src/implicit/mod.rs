@@ -20,6 +20,7 @@ pub use radau::radau_iia5_matrix;
 pub use rosenbrock::{RosenbrockStandard, RosenbrockTableau, RODAS4, RODAS5P};
 
 use crate::control::Options;
+use crate::driver::{Attempt, Clock, Engine, Next};
 use crate::linalg::{JacStore, LinearSolver, Lu};
 use crate::{Real, SolveError, State, Stats, System};
 
@@ -240,24 +241,15 @@ impl Cause {
 /// tolerances and the counters.
 pub(crate) struct Base<T: Real, S: State<T>> {
     pub(crate) n: usize,
-    pub(crate) t: T,
-    pub(crate) tprev: T,
+    /// Time, step sizes, end point, counters: what the driver owns.
+    pub(crate) clock: Clock<T>,
     pub(crate) y: S,
     pub(crate) yprev: S,
     /// f(t, y).
     pub(crate) fy: S,
-    /// Step to try next (signed).
-    pub(crate) h: T,
-    /// Last accepted step (signed).
-    pub(crate) hlast: T,
-    pub(crate) tend: T,
-    pub(crate) dir: T,
     pub(crate) opts: Options<T>,
     pub(crate) atol: Vec<T>,
     pub(crate) rtol: T,
-    pub(crate) stats: Stats,
-    pub(crate) finished: bool,
-    pub(crate) adaptive: bool,
     pub(crate) jac: JacStore,
     /// The Jacobian was evaluated at the current accepted point.
     pub(crate) jac_current: bool,
@@ -273,7 +265,6 @@ pub(crate) struct Base<T: Real, S: State<T>> {
     analytic: bool,
     analytic_sparse: bool,
     jac_t: Vec<T>,
-    t_floor: T,
     pub(crate) xbuf: Vec<f64>,
     pub(crate) cause: Option<Cause>,
 }
@@ -291,8 +282,8 @@ impl<T: Real, S: State<T>> Base<T, S> {
     ) -> Result<Self, SolveError> {
         let n = y0.dim();
         let atol = crate::control::validate_start(t0, &y0, t1, opts)?;
-        let adaptive = opts.h.is_none() && opts.substeps.is_none();
-        if adaptive && !adaptive_capable {
+        let mut clock = Clock::new(t0, t1, opts);
+        if clock.adaptive && !adaptive_capable {
             return Err(SolveError::Unsupported {
                 method: name,
                 reason: "has no error estimate, so it needs a fixed step (set h)",
@@ -313,10 +304,9 @@ impl<T: Real, S: State<T>> Base<T, S> {
             LinearSolver::Sparse => true,
             LinearSolver::Auto => pattern.is_some() && n >= 200,
         };
-        let mut stats = Stats::default();
         let mut fy = y0.zeros_like();
         sys.rhs(t0, &y0, &mut fy);
-        stats.rhs_evals += 1;
+        clock.stats.rhs_evals += 1;
         if let Some(i) = fy.first_non_finite() {
             return Err(SolveError::NonFiniteDerivative {
                 t: t0.as_f64(),
@@ -328,7 +318,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
         let (jac, colours) = if sparse {
             let p = match pattern {
                 Some(p) => p,
-                None => detect_pattern(sys, t0, &y0, &fy, &mut stats)?,
+                None => detect_pattern(sys, t0, &y0, &fy, &mut clock.stats)?,
             };
             let col = if analytic_sparse {
                 None
@@ -357,26 +347,17 @@ impl<T: Real, S: State<T>> Base<T, S> {
             JacStore::Dense { a, .. } => a.len(),
             JacStore::Sparse { vals, .. } => vals.len(),
         };
-        let dir = if t1 >= t0 { T::one() } else { -T::one() };
         let mut b = Self {
             n,
-            t: t0,
-            tprev: t0,
+            clock,
             yprev: y0.clone(),
             fd_y: y0.zeros_like(),
             fd_f: y0.zeros_like(),
             y: y0,
             fy,
-            h: T::zero(),
-            hlast: T::zero(),
-            tend: t1,
-            dir,
             opts: opts.clone(),
             atol,
             rtol: opts.rtol,
-            stats,
-            finished: t0 == t1,
-            adaptive,
             jac,
             jac_current: false,
             jac_valid: false,
@@ -394,29 +375,27 @@ impl<T: Real, S: State<T>> Base<T, S> {
                     0
                 }
             ],
-            t_floor: T::min_positive_value().sqrt(),
             xbuf: vec![0.0; n],
             cause: None,
         };
-        b.h = match (opts.h, opts.h0) {
-            (Some(h), _) => dir * h,
-            (None, Some(h0)) => dir * h0,
-            (None, None) if !adaptive => t1 - t0,
-            (None, None) => {
+        b.clock.h = match b.clock.given_first_step(opts) {
+            Some(h) => h,
+            None => {
                 let (mut a, mut c) = (b.y.zeros_like(), b.y.zeros_like());
-                dir * crate::control::initial_step(
-                    sys,
-                    t0,
-                    &b.y,
-                    &b.fy,
-                    t1,
-                    &b.atol,
-                    opts,
-                    order,
-                    &mut a,
-                    &mut c,
-                    &mut b.stats.rhs_evals,
-                )
+                b.clock.dir
+                    * crate::control::initial_step(
+                        sys,
+                        t0,
+                        &b.y,
+                        &b.fy,
+                        t1,
+                        &b.atol,
+                        opts,
+                        order,
+                        &mut a,
+                        &mut c,
+                        &mut b.clock.stats.rhs_evals,
+                    )
             }
         };
         Ok(b)
@@ -425,11 +404,11 @@ impl<T: Real, S: State<T>> Base<T, S> {
     /// Evaluates ∂f/∂x at the current accepted point into `self.jac`; false (and the
     /// cause recorded) if an entry is not finite.
     pub(crate) fn eval_jac_current<F: System<T, S>>(&mut self, sys: &mut F) -> bool {
-        self.stats.jac_evals += 1;
+        self.clock.stats.jac_evals += 1;
         self.lu_shift = f64::NAN;
         jacobian_into(
             sys,
-            self.t,
+            self.clock.t,
             &self.y,
             &self.fy,
             &mut self.jac,
@@ -439,7 +418,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
             self.colours.as_ref(),
             &mut self.fd_y,
             &mut self.fd_f,
-            &mut self.stats.rhs_evals,
+            &mut self.clock.stats.rhs_evals,
         );
         self.jac_current = true;
         self.jac_checked()
@@ -460,7 +439,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
         if shift == self.lu_shift {
             return true;
         }
-        self.stats.lu_decomps += 1;
+        self.clock.stats.lu_decomps += 1;
         if self.lu.factor(shift, &self.jac) {
             self.lu_shift = shift;
             true
@@ -498,40 +477,12 @@ impl<T: Real, S: State<T>> Base<T, S> {
             out.fill(T::zero());
             return;
         }
-        let dt = (T::epsilon() * self.t.abs().max(T::one())).sqrt();
-        sys.rhs(self.t + dt, &self.y, out);
-        self.stats.rhs_evals += 1;
+        let dt = (T::epsilon() * self.clock.t.abs().max(T::one())).sqrt();
+        sys.rhs(self.clock.t + dt, &self.y, out);
+        self.clock.stats.rhs_evals += 1;
         for (o, &f) in out.as_mut_slice().iter_mut().zip(self.fy.as_slice()) {
             *o = (*o - f) / dt;
         }
-    }
-
-    /// The step to attempt now: clipped to h_max and to the end point, checked against
-    /// the step budget and floating-point underflow. Returns (h, is_last).
-    pub(crate) fn next_h(&mut self) -> Result<(T, bool), SolveError> {
-        if self.stats.steps >= self.opts.max_steps {
-            return Err(SolveError::MaxSteps {
-                t: self.t.as_f64(),
-                h: self.h.as_f64(),
-                steps: self.opts.max_steps,
-            });
-        }
-        let mut h = self.h;
-        if let Some(hm) = self.opts.h_max {
-            if h.abs() > hm {
-                h = self.dir * hm;
-            }
-        }
-        let remaining = self.tend - self.t;
-        let last = (h * T::lit(1.01) - remaining) * self.dir >= T::zero();
-        if last {
-            h = remaining;
-        }
-        let tiny = T::lit(16.0) * T::epsilon() * self.t.abs().max(self.t_floor);
-        if !last && (h.abs() <= tiny || h.abs() < self.opts.h_min) {
-            return Err(self.underflow(h));
-        }
-        Ok((h, last))
     }
 
     /// The error for a step that can no longer shrink: the cause of the failures if
@@ -539,49 +490,39 @@ impl<T: Real, S: State<T>> Base<T, S> {
     pub(crate) fn underflow(&self, h: T) -> SolveError {
         match self.cause {
             Some(Cause::NonFiniteJacobian(row, col)) => SolveError::NonFiniteJacobian {
-                t: self.t.as_f64(),
+                t: self.clock.t.as_f64(),
                 row,
                 col,
             },
             Some(c) => SolveError::ImplicitSolveFailed {
-                t: self.t.as_f64(),
+                t: self.clock.t.as_f64(),
                 h: h.as_f64(),
                 cause: c.text(),
             },
-            None => SolveError::StepSizeUnderflow {
-                t: self.t.as_f64(),
-                h: h.as_f64(),
-                max_abs: self.y.max_abs().as_f64(),
-            },
+            None => self.clock.underflow(h, &self.y),
         }
     }
 
     /// Moves to the accepted point (t + h, `ynew`); `ynew` receives the old state.
     pub(crate) fn advance(&mut self, h: T, last: bool, ynew: &mut S) {
-        self.stats.accepted += 1;
         std::mem::swap(&mut self.yprev, &mut self.y);
         std::mem::swap(&mut self.y, ynew);
-        self.tprev = self.t;
-        self.t = if last { self.tend } else { self.t + h };
-        self.hlast = self.t - self.tprev;
+        self.clock.advance(h, last);
         self.jac_current = false;
         self.cause = None;
-        if last {
-            self.finished = true;
-        }
     }
 
     /// f at the new point into `fy`, checked.
     pub(crate) fn eval_fy<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
-        sys.rhs(self.t, &self.y, &mut self.fy);
-        self.stats.rhs_evals += 1;
+        sys.rhs(self.clock.t, &self.y, &mut self.fy);
+        self.clock.stats.rhs_evals += 1;
         self.check_fy()
     }
 
     pub(crate) fn check_fy(&self) -> Result<(), SolveError> {
         match self.fy.first_non_finite() {
             Some(i) => Err(SolveError::NonFiniteDerivative {
-                t: self.t.as_f64(),
+                t: self.clock.t.as_f64(),
                 index: i,
             }),
             None => Ok(()),
@@ -599,18 +540,14 @@ impl<T: Real, S: State<T>> Base<T, S> {
             return Err(SolveError::NonFiniteState {
                 t: t.as_f64(),
                 index: i,
-                h: self.h.as_f64(),
+                h: self.clock.h.as_f64(),
             });
         }
         self.y.copy_from(y);
         self.yprev.copy_from(y);
-        self.t = t;
-        self.tprev = t;
-        self.hlast = T::zero();
+        self.clock.reset_at(t);
         self.jac_current = false;
-        self.eval_fy(sys)?;
-        self.finished = (self.tend - t) * self.dir <= T::zero();
-        Ok(())
+        self.eval_fy(sys)
     }
 
     /// A Jacobian-vector estimate of the spectral radius of J by power iteration
@@ -769,11 +706,12 @@ fn detect_pattern<T: Real, S: State<T>, F: System<T, S>>(
 /// An implicit integrator: the shared core plus the method's own state.
 pub(crate) struct Implicit<T: Real, S: State<T>> {
     pub(crate) base: Base<T, S>,
-    engine: Engine<T, S>,
+    family: Family<T, S>,
     pub(crate) scheme: &'static ImplicitScheme,
 }
 
-enum Engine<T: Real, S: State<T>> {
+/// The family's own stages, error estimate, controller and dense output.
+enum Family<T: Real, S: State<T>> {
     Dirk(Box<dirk::Dirk<T, S>>),
     Radau(Box<radau::Radau<T, S>>),
     Bdf(Box<bdf::Bdf<T, S>>),
@@ -795,45 +733,36 @@ impl<T: Real, S: State<T>> Implicit<T, S> {
             _ => scheme.order,
         };
         let mut base = Base::new(scheme.name, order, scheme.adaptive(), sys, t0, y0, t1, opts)?;
-        let engine = match scheme.kind {
-            Kind::Dirk(t) => Engine::Dirk(Box::new(dirk::Dirk::new(t, &base))),
-            Kind::Radau5 => Engine::Radau(Box::new(radau::Radau::new(&mut base))),
-            Kind::Bdf { ndf } => Engine::Bdf(Box::new(bdf::Bdf::new(&base, ndf))),
-            Kind::Rosenbrock23 => Engine::Ros23(Box::new(rosenbrock::Ros23::new(&base))),
-            Kind::Rosenbrock(t) => Engine::Ros(Box::new(rosenbrock::Ros::new(t, &base))),
+        let family = match scheme.kind {
+            Kind::Dirk(t) => Family::Dirk(Box::new(dirk::Dirk::new(t, &base))),
+            Kind::Radau5 => Family::Radau(Box::new(radau::Radau::new(&mut base))),
+            Kind::Bdf { ndf } => Family::Bdf(Box::new(bdf::Bdf::new(&base, ndf))),
+            Kind::Rosenbrock23 => Family::Ros23(Box::new(rosenbrock::Ros23::new(&base))),
+            Kind::Rosenbrock(t) => Family::Ros(Box::new(rosenbrock::Ros::new(t, &base))),
         };
         Ok(Self {
             base,
-            engine,
+            family,
             scheme,
         })
     }
 
+    /// Takes one accepted step (see [`crate::driver::step`]). Returns the new time.
     pub(crate) fn step<F: System<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
-        if self.base.finished {
-            return Ok(self.base.t);
-        }
-        match &mut self.engine {
-            Engine::Dirk(e) => e.step(&mut self.base, sys)?,
-            Engine::Radau(e) => e.step(&mut self.base, sys)?,
-            Engine::Bdf(e) => e.step(&mut self.base, sys)?,
-            Engine::Ros23(e) => e.step(&mut self.base, sys)?,
-            Engine::Ros(e) => e.step(&mut self.base, sys)?,
-        }
-        Ok(self.base.t)
+        crate::driver::step(self, sys)
     }
 
     pub(crate) fn dense(&mut self, t: T, out: &mut S) {
-        if self.base.hlast == T::zero() || t == self.base.t {
+        if self.base.clock.hlast == T::zero() || t == self.base.clock.t {
             out.copy_from(&self.base.y);
             return;
         }
-        match &mut self.engine {
-            Engine::Dirk(e) => e.dense(&self.base, t, out),
-            Engine::Radau(e) => e.dense(&self.base, t, out),
-            Engine::Bdf(e) => e.dense(&self.base, t, out),
-            Engine::Ros23(e) => e.dense(&self.base, t, out),
-            Engine::Ros(e) => e.dense(&self.base, t, out),
+        match &mut self.family {
+            Family::Dirk(e) => e.dense(&self.base, t, out),
+            Family::Radau(e) => e.dense(&self.base, t, out),
+            Family::Bdf(e) => e.dense(&self.base, t, out),
+            Family::Ros23(e) => e.dense(&self.base, t, out),
+            Family::Ros(e) => e.dense(&self.base, t, out),
         }
     }
 
@@ -844,24 +773,101 @@ impl<T: Real, S: State<T>> Implicit<T, S> {
         y: &S,
     ) -> Result<(), SolveError> {
         self.base.restart(sys, t, y)?;
-        match &mut self.engine {
-            Engine::Dirk(e) => e.restart(&self.base),
-            Engine::Radau(e) => e.restart(),
-            Engine::Bdf(e) => e.restart(&self.base),
-            Engine::Ros23(_) | Engine::Ros(_) => {}
+        match &mut self.family {
+            Family::Dirk(e) => e.restart(&self.base),
+            Family::Radau(e) => e.restart(),
+            Family::Bdf(e) => e.restart(&self.base),
+            Family::Ros23(_) | Family::Ros(_) => {}
         }
         Ok(())
     }
 
     /// Error norm of the last attempt.
     pub(crate) fn error_estimate(&self) -> T {
-        match &self.engine {
-            Engine::Dirk(e) => e.last_err,
-            Engine::Radau(e) => e.last_err,
-            Engine::Bdf(e) => e.last_err,
-            Engine::Ros23(e) => e.last_err,
-            Engine::Ros(e) => e.last_err,
+        match &self.family {
+            Family::Dirk(e) => e.last_err,
+            Family::Radau(e) => e.last_err,
+            Family::Bdf(e) => e.last_err,
+            Family::Ros23(e) => e.last_err,
+            Family::Ros(e) => e.last_err,
         }
+    }
+}
+
+impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
+    fn clock(&self) -> &Clock<T> {
+        &self.base.clock
+    }
+    fn clock_mut(&mut self) -> &mut Clock<T> {
+        &mut self.base.clock
+    }
+
+    fn begin<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
+        let b = &mut self.base;
+        match &mut self.family {
+            Family::Dirk(e) => e.begin(),
+            Family::Bdf(e) => e.begin(),
+            Family::Radau(_) => {}
+            Family::Ros23(e) => e.begin(b, sys)?,
+            Family::Ros(e) => e.begin(b, sys)?,
+        }
+        Ok(())
+    }
+
+    fn attempt<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        h: T,
+        last: bool,
+    ) -> Result<Attempt<T>, SolveError> {
+        let b = &mut self.base;
+        Ok(match &mut self.family {
+            Family::Dirk(e) => e.attempt(b, sys, h),
+            Family::Radau(e) => e.attempt(b, sys, h),
+            Family::Bdf(e) => e.attempt(b, sys, h, last),
+            Family::Ros23(e) => e.attempt(b, sys, h),
+            Family::Ros(e) => e.attempt(b, sys, h),
+        })
+    }
+
+    fn accept<F: System<T, S>>(&mut self, sys: &mut F, h: T, last: bool) -> Result<(), SolveError> {
+        let b = &mut self.base;
+        match &mut self.family {
+            Family::Dirk(e) => e.accept(b, sys, h, last),
+            Family::Radau(e) => e.accept(b, sys, h, last),
+            Family::Bdf(e) => {
+                e.accept(b, h, last);
+                Ok(())
+            }
+            Family::Ros23(e) => e.accept(b, h, last),
+            Family::Ros(e) => e.accept(b, sys, h, last),
+        }
+    }
+
+    fn propose(&mut self, h: T, err: T, last: bool) -> Next<T> {
+        let b = &self.base;
+        match &mut self.family {
+            Family::Dirk(e) => e.propose(b, h, err, last),
+            Family::Radau(e) => e.propose(b, h, err),
+            Family::Bdf(e) => e.propose(b, h, err),
+            Family::Ros23(e) => e.propose(b, h, err),
+            Family::Ros(e) => e.propose(b, h, err),
+        }
+    }
+
+    fn reject(&mut self, h: T, err: T) -> T {
+        let b = &self.base;
+        match &mut self.family {
+            Family::Dirk(e) => e.reject(b, h, err),
+            Family::Radau(e) => e.reject(b, h, err),
+            Family::Bdf(e) => e.reject(b, h, err),
+            Family::Ros23(e) => e.reject(b, h, err),
+            Family::Ros(e) => e.reject(b, h, err),
+        }
+    }
+
+    fn failure(&self, h: T) -> SolveError {
+        self.base.underflow(h)
     }
 }
 

@@ -7,6 +7,7 @@
 //! output is the collocation polynomial.
 
 use super::{Base, Cause};
+use crate::driver::{Attempt, Next};
 use crate::linalg::Lu;
 use crate::{Real, SolveError, State, System};
 use faer::c64;
@@ -89,8 +90,9 @@ pub(crate) struct Radau<T: Real, S: State<T>> {
     theta: T,
     hold: T,
     first: bool,
-    reject: bool,
     need_jac: bool,
+    /// Newton iterations of the last attempt (the step controller reads them).
+    newt: usize,
     hacc: T,
     erracc: T,
     accepted: usize,
@@ -130,8 +132,8 @@ impl<T: Real, S: State<T>> Radau<T, S> {
             theta: T::one(),
             hold: T::zero(),
             first: true,
-            reject: false,
             need_jac: true,
+            newt: 0,
             hacc: T::zero(),
             erracc: T::one(),
             accepted: 0,
@@ -149,7 +151,7 @@ impl<T: Real, S: State<T>> Radau<T, S> {
         if !base.factor(self.gamma / hf) {
             return false;
         }
-        let key = (hf, base.stats.jac_evals);
+        let key = (hf, base.clock.stats.jac_evals);
         if key != self.lu2_key {
             if !self
                 .lu2
@@ -225,15 +227,15 @@ impl<T: Real, S: State<T>> Radau<T, S> {
                 {
                     *u = y + z;
                 }
-                sys.rhs(base.t + cs[k] * h, &self.u, &mut self.fu);
+                sys.rhs(base.clock.t + cs[k] * h, &self.u, &mut self.fu);
                 if self.fu.first_non_finite().is_some() {
-                    base.stats.rhs_evals += k + 1;
+                    base.clock.stats.rhs_evals += k + 1;
                     return Err((l(0.5), Cause::NonFiniteStage));
                 }
                 self.z[k].copy_from_slice(self.fu.as_slice());
             }
-            base.stats.rhs_evals += 3;
-            base.stats.newton_iters += 1;
+            base.clock.stats.rhs_evals += 3;
+            base.clock.stats.newton_iters += 1;
             for i in 0..n {
                 let (a1, a2, a3) = (self.z[0][i], self.z[1][i], self.z[2][i]);
                 let (s1, s2, s3) = (
@@ -321,12 +323,12 @@ impl<T: Real, S: State<T>> Radau<T, S> {
         base.solve(&mut self.e);
         let y = base.y.as_slice();
         let mut err = base.norm(&self.e, y, y).max(T::lit(1e-10));
-        if err >= T::one() && (self.first || self.reject) {
+        if err >= T::one() && (self.first || base.clock.last_rejected) {
             for (u, (&yi, &ei)) in self.u.as_mut_slice().iter_mut().zip(y.iter().zip(&self.e)) {
                 *u = yi + ei;
             }
-            sys.rhs(base.t, &self.u, &mut self.fu);
-            base.stats.rhs_evals += 1;
+            sys.rhs(base.clock.t, &self.u, &mut self.fu);
+            base.clock.stats.rhs_evals += 1;
             for i in 0..n {
                 self.e[i] = self.fu.as_slice()[i] + self.f[1][i];
             }
@@ -342,115 +344,117 @@ impl<T: Real, S: State<T>> Radau<T, S> {
         }
     }
 
-    pub(crate) fn step<F: System<T, S>>(
+    pub(crate) fn attempt<F: System<T, S>>(
         &mut self,
         base: &mut Base<T, S>,
         sys: &mut F,
+        h: T,
+    ) -> Attempt<T> {
+        let half = Attempt::Failed {
+            shrink: T::lit(0.5),
+        };
+        if self.need_jac || !base.jac_valid {
+            if !base.eval_jac_current(sys) {
+                return half;
+            }
+            self.need_jac = false;
+        }
+        if !self.factor(base, h) {
+            return half;
+        }
+        self.newt = match self.newton(base, sys, h) {
+            Ok(k) => k,
+            Err((shrink, cause)) => {
+                base.clock.stats.newton_failures += 1;
+                base.cause = Some(cause);
+                if !base.jac_current {
+                    self.need_jac = true;
+                }
+                return Attempt::Failed { shrink };
+            }
+        };
+        let err = if base.clock.adaptive {
+            self.error(base, sys, h)
+        } else {
+            T::zero()
+        };
+        self.last_err = err;
+        Attempt::Done(err)
+    }
+
+    /// RADAU5's step quotient h/h_new from the error and the Newton iterations.
+    fn quot(&self, base: &Base<T, S>, err: T) -> T {
+        let (l, o) = (T::lit, &base.opts);
+        let cfac = o.safety * l(1.0 + 2.0 * NIT as f64);
+        let fac = o.safety.min(cfac / l((self.newt + 2 * NIT) as f64));
+        let (facl, facr) = (o.fac_min.recip(), o.fac_max.recip());
+        facr.max(facl.min(err.sqrt().sqrt() / fac))
+    }
+
+    pub(crate) fn accept<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+        h: T,
+        last: bool,
     ) -> Result<(), SolveError> {
         let l = T::lit;
-        loop {
-            let (h, last) = base.next_h()?;
-            if self.need_jac || !base.jac_valid {
-                if !base.eval_jac_current(sys) {
-                    base.stats.steps += 1;
-                    base.stats.rejected += 1;
-                    base.h = h * l(0.5);
-                    continue;
-                }
-                self.need_jac = false;
-            }
-            if !self.factor(base, h) {
-                base.stats.steps += 1;
-                base.stats.rejected += 1;
-                base.h = h * l(0.5);
-                continue;
-            }
-            base.stats.steps += 1;
-            let newt = match self.newton(base, sys, h) {
-                Ok(k) => k,
-                Err((fac, cause)) => {
-                    base.stats.newton_failures += 1;
-                    base.stats.rejected += 1;
-                    base.cause = Some(cause);
-                    self.reject = true;
-                    if !base.adaptive {
-                        return Err(SolveError::ImplicitSolveFailed {
-                            t: base.t.as_f64(),
-                            h: h.as_f64(),
-                            cause: cause.text(),
-                        });
-                    }
-                    base.h = h * fac;
-                    if !base.jac_current {
-                        self.need_jac = true;
-                    }
-                    continue;
-                }
-            };
-            let err = if base.adaptive {
-                self.error(base, sys, h)
-            } else {
-                T::zero()
-            };
-            self.last_err = err;
-            let o = &base.opts;
-            let cfac = o.safety * l(1.0 + 2.0 * NIT as f64);
-            let fac = o.safety.min(cfac / l((newt + 2 * NIT) as f64));
-            let (facl, facr) = (o.fac_min.recip(), o.fac_max.recip());
-            let mut quot = facr.max(facl.min(err.sqrt().sqrt() / fac));
-            if err < T::one() {
-                if self.accepted > 0 {
-                    let g = (self.hacc / h) * (err * err / self.erracc).sqrt().sqrt() / o.safety;
-                    quot = quot.max(facr.max(facl.min(g)));
-                }
-                let mut hnew = h / quot;
-                self.accepted += 1;
-                self.hacc = h;
-                self.erracc = err.max(l(1e-2));
-                self.first = false;
-                self.hold = h;
-                // New point and the collocation polynomial for dense output.
-                for i in 0..base.n {
-                    let (z1, z2, z3) = (self.z[0][i], self.z[1][i], self.z[2][i]);
-                    self.ynew.as_mut_slice()[i] = base.y.as_slice()[i] + z3;
-                    let c1 = (z2 - z3) / l(C2M1);
-                    let ak = (z1 - z2) / l(C1MC2);
-                    let acont3 = (ak - z1 / l(C1)) / l(C2);
-                    let c2 = (ak - c1) / l(C1M1);
-                    self.cont[0][i] = c1;
-                    self.cont[1][i] = c2;
-                    self.cont[2][i] = c2 - acont3;
-                }
-                if self.reject && hnew.abs() > h.abs() {
-                    hnew = h;
-                }
-                self.reject = false;
-                base.advance(h, last, &mut self.ynew);
-                base.eval_fy(sys)?;
-                if !base.adaptive {
-                    return Ok(());
-                }
-                let qt = hnew / h;
-                if self.theta <= l(THET) && qt >= T::one() && qt <= l(1.2) {
-                    // Keep h, the Jacobian and both factorisations.
-                    base.h = h;
-                } else if !last || hnew.abs() > base.h.abs() {
-                    base.h = hnew;
-                }
-                self.need_jac = self.theta > l(THET);
-                return Ok(());
-            }
-            base.stats.rejected += 1;
-            self.reject = true;
-            base.h = if self.first { h * l(0.1) } else { h / quot };
-            if !base.jac_current {
-                self.need_jac = true;
-            }
+        self.first = false;
+        self.hold = h;
+        // New point and the collocation polynomial for dense output.
+        for i in 0..base.n {
+            let (z1, z2, z3) = (self.z[0][i], self.z[1][i], self.z[2][i]);
+            self.ynew.as_mut_slice()[i] = base.y.as_slice()[i] + z3;
+            let c1 = (z2 - z3) / l(C2M1);
+            let ak = (z1 - z2) / l(C1MC2);
+            let acont3 = (ak - z1 / l(C1)) / l(C2);
+            let c2 = (ak - c1) / l(C1M1);
+            self.cont[0][i] = c1;
+            self.cont[1][i] = c2;
+            self.cont[2][i] = c2 - acont3;
+        }
+        base.advance(h, last, &mut self.ynew);
+        base.eval_fy(sys)
+    }
+
+    /// Gustafsson's predictive controller over RADAU5's quotient; h, the Jacobian and
+    /// both factorisations are kept when the change is small and Newton was fast.
+    pub(crate) fn propose(&mut self, base: &Base<T, S>, h: T, err: T) -> Next<T> {
+        let l = T::lit;
+        let o = &base.opts;
+        let (facl, facr) = (o.fac_min.recip(), o.fac_max.recip());
+        let mut quot = self.quot(base, err);
+        if self.accepted > 0 {
+            let g = (self.hacc / h) * (err * err / self.erracc).sqrt().sqrt() / o.safety;
+            quot = quot.max(facr.max(facl.min(g)));
+        }
+        self.accepted += 1;
+        self.hacc = h;
+        self.erracc = err.max(l(1e-2));
+        let hnew = base.clock.capped(h / quot, h);
+        let qt = hnew / h;
+        let keep = self.theta <= l(THET) && qt >= T::one() && qt <= l(1.2);
+        self.need_jac = self.theta > l(THET);
+        if keep {
+            Next::Hold
+        } else {
+            Next::Propose(hnew)
+        }
+    }
+
+    pub(crate) fn reject(&mut self, base: &Base<T, S>, h: T, err: T) -> T {
+        if !base.jac_current {
+            self.need_jac = true;
+        }
+        if self.first {
+            h * T::lit(0.1)
+        } else {
+            h / self.quot(base, err)
         }
     }
 
     pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
-        let s = (t - base.t) / self.hold;
+        let s = (t - base.clock.t) / self.hold;
         let l = T::lit;
         let y = base.y.as_slice();
         for (i, o) in out.as_mut_slice().iter_mut().enumerate() {

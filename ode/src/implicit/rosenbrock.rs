@@ -9,6 +9,7 @@
 //! and `y_new = y + Σ b_i k_i`, `err = Σ b̃_i k_i`.
 
 use super::{Base, Cause, Predictive};
+use crate::driver::{Attempt, Next};
 use crate::{Real, SolveError, State, System};
 
 /// A Rosenbrock method in transformed form, as data.
@@ -284,7 +285,6 @@ pub(crate) struct Ros<T: Real, S: State<T>> {
     /// Dense-output coefficient vectors of the last step.
     kd: Vec<Vec<T>>,
     ctl: Predictive<T>,
-    last_rejected: bool,
     pub(crate) last_err: T,
 }
 
@@ -313,7 +313,6 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             err: vec![T::zero(); base.n],
             kd: vec![vec![T::zero(); base.n]; tab.dense.len()],
             ctl: Predictive::new(),
-            last_rejected: false,
             last_err: T::zero(),
         }
     }
@@ -344,8 +343,8 @@ impl<T: Real, S: State<T>> Ros<T, S> {
                         }
                     }
                 }
-                sys.rhs(base.t + self.c[i] * h, &self.u, &mut self.fu);
-                base.stats.rhs_evals += 1;
+                sys.rhs(base.clock.t + self.c[i] * h, &self.u, &mut self.fu);
+                base.clock.stats.rhs_evals += 1;
                 &self.fu
             };
             let di = self.d[i] * h;
@@ -381,73 +380,57 @@ impl<T: Real, S: State<T>> Ros<T, S> {
         Ok(())
     }
 
-    pub(crate) fn step<F: System<T, S>>(
+    /// J and ∂f/∂t at the current point, once per step (kept across rejections).
+    pub(crate) fn begin<F: System<T, S>>(
         &mut self,
         base: &mut Base<T, S>,
         sys: &mut F,
     ) -> Result<(), SolveError> {
-        let kexp = T::lit(self.tab.embedded_order as f64 + 1.0);
-        // J and ∂f/∂t at the current point, once per step (kept across rejections).
-        if !base.jac_current && !base.eval_jac_current(sys) {
-            return Err(base.underflow(base.h));
-        }
-        base.time_derivative(sys, &mut self.ft);
-        loop {
-            let (h, last) = base.next_h()?;
-            base.stats.steps += 1;
-            let res = self.stages(base, sys, h);
-            let err = match res {
-                Ok(()) if base.adaptive => {
-                    base.norm(&self.err, base.y.as_slice(), self.ynew.as_slice())
+        begin(base, sys, &mut self.ft)
+    }
+
+    pub(crate) fn attempt<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+        h: T,
+    ) -> Attempt<T> {
+        let res = self.stages(base, sys, h);
+        finish_attempt(base, res, &self.err, &self.ynew, &mut self.last_err)
+    }
+
+    pub(crate) fn accept<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+        h: T,
+        last: bool,
+    ) -> Result<(), SolveError> {
+        for (m, row) in self.hd.iter().enumerate() {
+            let kd = &mut self.kd[m];
+            kd.iter_mut().for_each(|v| *v = T::zero());
+            for (j, &w) in row.iter().enumerate() {
+                for (x, &kj) in kd.iter_mut().zip(self.k[j].as_slice()) {
+                    *x = *x + w * kj;
                 }
-                Ok(()) => T::zero(),
-                Err(c) => {
-                    base.cause = Some(c);
-                    T::infinity()
-                }
-            };
-            self.last_err = if err.is_finite() { err } else { T::nan() };
-            if err.is_finite() && err <= T::one() {
-                let mut hnew = if base.adaptive {
-                    self.ctl.accept(&base.opts, h, err, kexp)
-                } else {
-                    h
-                };
-                if self.last_rejected && hnew.abs() > h.abs() {
-                    hnew = h;
-                }
-                self.last_rejected = false;
-                for (m, row) in self.hd.iter().enumerate() {
-                    let kd = &mut self.kd[m];
-                    kd.iter_mut().for_each(|v| *v = T::zero());
-                    for (j, &w) in row.iter().enumerate() {
-                        for (x, &kj) in kd.iter_mut().zip(self.k[j].as_slice()) {
-                            *x = *x + w * kj;
-                        }
-                    }
-                }
-                base.advance(h, last, &mut self.ynew);
-                base.eval_fy(sys)?;
-                if base.adaptive && (!last || hnew.abs() > base.h.abs()) {
-                    base.h = hnew;
-                }
-                return Ok(());
             }
-            if !base.adaptive {
-                return Err(SolveError::ImplicitSolveFailed {
-                    t: base.t.as_f64(),
-                    h: h.as_f64(),
-                    cause: base.cause.unwrap_or(Cause::NonFiniteStage).text(),
-                });
-            }
-            base.stats.rejected += 1;
-            self.last_rejected = true;
-            base.h = self.ctl.reject(&base.opts, h, err, kexp);
         }
+        base.advance(h, last, &mut self.ynew);
+        base.eval_fy(sys)
+    }
+
+    pub(crate) fn propose(&mut self, base: &Base<T, S>, h: T, err: T) -> Next<T> {
+        let k = T::lit(self.tab.embedded_order as f64 + 1.0);
+        Next::Propose(base.clock.capped(self.ctl.accept(&base.opts, h, err, k), h))
+    }
+
+    pub(crate) fn reject(&mut self, base: &Base<T, S>, h: T, err: T) -> T {
+        let k = T::lit(self.tab.embedded_order as f64 + 1.0);
+        self.ctl.reject(&base.opts, h, err, k)
     }
 
     pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
-        let th = (t - base.tprev) / base.hlast;
+        let th = (t - base.clock.tprev) / base.clock.hlast;
         let th1 = T::one() - th;
         let (y0, y1) = (base.yprev.as_slice(), base.y.as_slice());
         let o = out.as_mut_slice();
@@ -470,7 +453,6 @@ pub(crate) struct Ros23<T: Real, S: State<T>> {
     fnew: S,
     err: Vec<T>,
     ctl: Predictive<T>,
-    last_rejected: bool,
     pub(crate) last_err: T,
 }
 
@@ -489,13 +471,12 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
             ynew: z.clone(),
             fnew: z,
             ctl: Predictive::new(),
-            last_rejected: false,
             last_err: T::zero(),
         }
     }
 
     /// One attempt; Err if a stage is not finite or the matrix singular.
-    fn attempt<F: System<T, S>>(
+    fn stages<F: System<T, S>>(
         &mut self,
         base: &mut Base<T, S>,
         sys: &mut F,
@@ -523,8 +504,8 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
         {
             *u = y + half * k;
         }
-        sys.rhs(base.t + half, &self.u, &mut self.f1);
-        base.stats.rhs_evals += 1;
+        sys.rhs(base.clock.t + half, &self.u, &mut self.f1);
+        base.clock.stats.rhs_evals += 1;
         let f1 = self.f1.as_slice();
         for m in 0..n {
             self.k2[m] = (f1[m] - self.k1[m]) / hd;
@@ -544,8 +525,8 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
         if self.ynew.first_non_finite().is_some() {
             return Err(Cause::NonFiniteStage);
         }
-        sys.rhs(base.t + h, &self.ynew, &mut self.fnew);
-        base.stats.rhs_evals += 1;
+        sys.rhs(base.clock.t + h, &self.ynew, &mut self.fnew);
+        base.clock.stats.rhs_evals += 1;
         let (f2, f1, f0, ft) = (
             self.fnew.as_slice(),
             self.f1.as_slice(),
@@ -568,72 +549,101 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
         Ok(())
     }
 
-    pub(crate) fn step<F: System<T, S>>(
+    pub(crate) fn begin<F: System<T, S>>(
         &mut self,
         base: &mut Base<T, S>,
         sys: &mut F,
     ) -> Result<(), SolveError> {
-        let kexp = T::lit(3.0);
-        if !base.jac_current && !base.eval_jac_current(sys) {
-            return Err(base.underflow(base.h));
-        }
-        base.time_derivative(sys, &mut self.ft);
-        loop {
-            let (h, last) = base.next_h()?;
-            base.stats.steps += 1;
-            let err = match self.attempt(base, sys, h) {
-                Ok(()) if base.adaptive => {
-                    base.norm(&self.err, base.y.as_slice(), self.ynew.as_slice())
-                }
-                Ok(()) => T::zero(),
-                Err(c) => {
-                    base.cause = Some(c);
-                    T::infinity()
-                }
-            };
-            self.last_err = if err.is_finite() { err } else { T::nan() };
-            if err.is_finite() && err <= T::one() {
-                let mut hnew = if base.adaptive {
-                    self.ctl.accept(&base.opts, h, err, kexp)
-                } else {
-                    h
-                };
-                if self.last_rejected && hnew.abs() > h.abs() {
-                    hnew = h;
-                }
-                self.last_rejected = false;
-                base.advance(h, last, &mut self.ynew);
-                // FSAL: f(t+h, y_new) was the third stage's.
-                base.fy.copy_from(&self.fnew);
-                base.check_fy()?;
-                if base.adaptive && (!last || hnew.abs() > base.h.abs()) {
-                    base.h = hnew;
-                }
-                return Ok(());
-            }
-            if !base.adaptive {
-                return Err(SolveError::ImplicitSolveFailed {
-                    t: base.t.as_f64(),
-                    h: h.as_f64(),
-                    cause: base.cause.unwrap_or(Cause::NonFiniteStage).text(),
-                });
-            }
-            base.stats.rejected += 1;
-            self.last_rejected = true;
-            base.h = self.ctl.reject(&base.opts, h, err, kexp);
-        }
+        begin(base, sys, &mut self.ft)
+    }
+
+    pub(crate) fn attempt<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+        h: T,
+    ) -> Attempt<T> {
+        let res = self.stages(base, sys, h);
+        finish_attempt(base, res, &self.err, &self.ynew, &mut self.last_err)
+    }
+
+    pub(crate) fn accept(
+        &mut self,
+        base: &mut Base<T, S>,
+        h: T,
+        last: bool,
+    ) -> Result<(), SolveError> {
+        base.advance(h, last, &mut self.ynew);
+        // FSAL: f(t+h, y_new) was the third stage's.
+        base.fy.copy_from(&self.fnew);
+        base.check_fy()
+    }
+
+    pub(crate) fn propose(&mut self, base: &Base<T, S>, h: T, err: T) -> Next<T> {
+        Next::Propose(
+            base.clock
+                .capped(self.ctl.accept(&base.opts, h, err, T::lit(3.0)), h),
+        )
+    }
+
+    pub(crate) fn reject(&mut self, base: &Base<T, S>, h: T, err: T) -> T {
+        self.ctl.reject(&base.opts, h, err, T::lit(3.0))
     }
 
     pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
         let d = T::one() / (T::lit(2.0) + T::lit(2.0).sqrt());
-        let h = base.hlast;
-        let th = (t - base.tprev) / h;
+        let h = base.clock.hlast;
+        let th = (t - base.clock.tprev) / h;
         let den = T::one() - T::lit(2.0) * d;
         let w1 = th * (T::one() - th) / den;
         let w2 = th * (th - T::lit(2.0) * d) / den;
         let y0 = base.yprev.as_slice();
         for (i, o) in out.as_mut_slice().iter_mut().enumerate() {
             *o = y0[i] + h * (w1 * self.k1[i] + w2 * self.k2[i]);
+        }
+    }
+}
+
+/// What both Rosenbrock engines do before the attempts of a step: J and ∂f/∂t at the
+/// current point (kept across rejections: the point has not moved).
+fn begin<T: Real, S: State<T>, F: System<T, S>>(
+    base: &mut Base<T, S>,
+    sys: &mut F,
+    ft: &mut S,
+) -> Result<(), SolveError> {
+    if !base.jac_current && !base.eval_jac_current(sys) {
+        return Err(base.underflow(base.clock.h));
+    }
+    base.time_derivative(sys, ft);
+    Ok(())
+}
+
+/// The attempt's outcome from its stages: the error norm of the embedded estimate, or
+/// a failure (a tenth of the step next, as Hairer's codes retreat from a non-finite
+/// stage) with its cause kept.
+fn finish_attempt<T: Real, S: State<T>>(
+    base: &mut Base<T, S>,
+    res: Result<(), Cause>,
+    err: &[T],
+    ynew: &S,
+    last_err: &mut T,
+) -> Attempt<T> {
+    match res {
+        Ok(()) => {
+            let e = if base.clock.adaptive {
+                base.norm(err, base.y.as_slice(), ynew.as_slice())
+            } else {
+                T::zero()
+            };
+            *last_err = if e.is_finite() { e } else { T::nan() };
+            Attempt::Done(e)
+        }
+        Err(c) => {
+            base.cause = Some(c);
+            *last_err = T::nan();
+            Attempt::Failed {
+                shrink: T::lit(0.1),
+            }
         }
     }
 }
