@@ -14,18 +14,22 @@ mod common;
 use common::{measure, per_solver, summary, Out, Row, Run, Solver};
 use criterion::Criterion;
 use diffsol::{NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
-use ode::problems::{self, Problem};
-use ode::{Method, Options, Output};
+use ode::problems::{self, Reference};
+use ode::{Method, Options};
 
 struct Tangent(Method);
 
-fn tangent_run<const N: usize>(m: Method, p: &Problem, rtol: f64, atol: f64) -> Run {
+fn tangent_run<const N: usize>(m: Method, p: &Reference, rtol: f64, atol: f64) -> Run {
     let mut y0 = [0.0; N];
     y0.copy_from_slice(&p.y0);
     let rhs = p.rhs;
     let f = move |t: f64, y: &[f64; N], dy: &mut [f64; N]| rhs(t, y, dy);
-    let sol = ode::solve(m, f, p.t0, y0, p.t1, &Options::tol(rtol, atol), Output::End)
-        .map_err(|e| e.error.to_string())?;
+    let sol = ode::solve(
+        &mut ode::Problem::from_system(f, p.t0, p.t1, y0),
+        m,
+        &Options::tol(rtol, atol),
+    )
+    .map_err(|e| e.error.to_string())?;
     Ok(Out {
         y: sol.y[0].to_vec(),
         rhs: sol.stats.rhs_evals,
@@ -38,7 +42,7 @@ impl Solver for Tangent {
     fn name(&self) -> String {
         format!("tangent-{}", self.0.name())
     }
-    fn run(&self, p: &Problem, rtol: f64, atol: f64) -> Run {
+    fn run(&self, p: &Reference, rtol: f64, atol: f64) -> Run {
         match p.dim() {
             4 => tangent_run::<4>(self.0, p, rtol, atol),
             28 => tangent_run::<28>(self.0, p, rtol, atol),
@@ -59,7 +63,7 @@ impl<const N: usize> ode_solvers::System<f64, nalgebra::SVector<f64, N>> for Sys
     }
 }
 
-fn ode_solvers_run<const N: usize>(dop853: bool, p: &Problem, rtol: f64, atol: f64) -> Run {
+fn ode_solvers_run<const N: usize>(dop853: bool, p: &Reference, rtol: f64, atol: f64) -> Run {
     use ode_solvers::{Dop853, Dopri5, OutputType};
     let y0 = nalgebra::SVector::<f64, N>::from_row_slice(&p.y0);
     let sys = Sys::<N>(p.rhs);
@@ -91,7 +95,7 @@ impl Solver for OdeSolvers {
             "ode_solvers-dopri5".into()
         }
     }
-    fn run(&self, p: &Problem, rtol: f64, atol: f64) -> Run {
+    fn run(&self, p: &Reference, rtol: f64, atol: f64) -> Run {
         match p.dim() {
             4 => ode_solvers_run::<4>(self.dop853, p, rtol, atol),
             28 => ode_solvers_run::<28>(self.dop853, p, rtol, atol),
@@ -106,7 +110,7 @@ impl Solver for DiffsolTsit45 {
     fn name(&self) -> String {
         "diffsol-tsit45".into()
     }
-    fn run(&self, p: &Problem, rtol: f64, atol: f64) -> Run {
+    fn run(&self, p: &Reference, rtol: f64, atol: f64) -> Run {
         let nf = std::cell::Cell::new(0usize);
         let rhs = p.rhs;
         let y0 = p.y0.clone();

@@ -25,10 +25,7 @@ fn rhs(_t: f64, x: &Vec<f64>, d: &mut Vec<f64>) {
 fn tangent(n: usize, steps: usize) -> (f64, f64) {
     let mut it = Integrator::new(
         &DOPRI5,
-        rhs,
-        0.0,
-        vec![1.0; n],
-        H * steps as f64,
+        ode::Problem::from_system(rhs, 0.0, H * steps as f64, vec![1.0; n]),
         &Options::fixed(H),
     )
     .unwrap();

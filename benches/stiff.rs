@@ -23,8 +23,8 @@ use diffsol::{
     FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations,
     OdeSolverMethod, OdeSolverStopReason, Op, Vector,
 };
-use ode::problems::{self, Problem};
-use ode::{LinearSolver, Method, Options, Output};
+use ode::problems::{self, Reference};
+use ode::{LinearSolver, Method, Options};
 use std::cell::{Cell, RefCell};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -42,18 +42,14 @@ impl Solver for Tangent {
             _ => format!("tangent-{}", self.method.name()),
         }
     }
-    fn run(&self, p: &Problem, rtol: f64, atol: f64) -> Run {
+    fn run(&self, p: &Reference, rtol: f64, atol: f64) -> Run {
         let mut o = Options::tol(rtol, atol);
         o.linear = self.linear.clone();
         o.max_steps = 100_000_000;
         let s = ode::solve(
+            &mut ode::Problem::from_system(p.full_system(), p.t0, p.t1, p.y0.clone()),
             self.method,
-            p.full_system(),
-            p.t0,
-            p.y0.clone(),
-            p.t1,
             &o,
-            Output::End,
         )
         .map_err(|f| f.error.to_string())?;
         Ok(Out {
@@ -73,7 +69,7 @@ struct Jvp {
 }
 
 impl Jvp {
-    fn new(p: &Problem) -> Self {
+    fn new(p: &Reference) -> Self {
         let n = p.dim();
         Jvp {
             dense: RefCell::new(if p.jac.is_some() {
@@ -88,7 +84,7 @@ impl Jvp {
             }),
         }
     }
-    fn apply(&self, p: &Problem, t: f64, x: &[f64], v: &[f64], y: &mut [f64]) {
+    fn apply(&self, p: &Reference, t: f64, x: &[f64], v: &[f64], y: &mut [f64]) {
         let n = x.len();
         y.iter_mut().for_each(|e| *e = 0.0);
         if let Some(j) = p.jac {
@@ -134,7 +130,7 @@ struct Diffsol {
 
 macro_rules! diffsol_run {
     ($M:ty, $LS:ty, $p:expr, $method:expr, $rtol:expr, $atol:expr) => {{
-        let p: &Problem = $p;
+        let p: &Reference = $p;
         let nf = Cell::new(0usize);
         let jvp = Jvp::new(p);
         let y0 = p.y0.clone();
@@ -185,7 +181,7 @@ impl Solver for Diffsol {
             if self.sparse { "-sparse" } else { "" }
         )
     }
-    fn run(&self, p: &Problem, rtol: f64, atol: f64) -> Run {
+    fn run(&self, p: &Reference, rtol: f64, atol: f64) -> Run {
         if self.sparse {
             diffsol_run!(
                 FaerSparseMat<f64>,
@@ -304,7 +300,7 @@ fn build_cvode() -> Result<PathBuf, String> {
 
 /// Runs the harness (it applies the same protocol itself) and turns its JSON lines
 /// into rows, with the error computed here against our reference.
-fn cvode_rows(bin: &Path, solver: &str, p: &Problem, rtols: &[f64]) -> Vec<Row> {
+fn cvode_rows(bin: &Path, solver: &str, p: &Reference, rtols: &[f64]) -> Vec<Row> {
     let pname = p.name.to_uppercase();
     let list: Vec<String> = rtols.iter().map(|r| format!("{r:e}")).collect();
     let out = Command::new(bin)

@@ -281,16 +281,13 @@ impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
             *d = e.eval(&self.slots);
         }
     }
-    fn has_jacobian(&self) -> bool {
-        true
-    }
-    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) {
+    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
         self.load(t, x);
         let n = x.len();
-        jac.iter_mut().for_each(|v| *v = 0.0);
         for (&(i, j), d) in self.entries.iter().zip(&self.dexprs) {
             jac[j * n + i] = d.eval(&self.slots);
         }
+        true
     }
     fn is_autonomous(&self) -> bool {
         self.autonomous
@@ -298,16 +295,17 @@ impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
     fn sparsity(&self) -> Option<ode::Sparsity> {
         self.pattern.clone()
     }
-    fn has_sparse_jacobian(&self) -> bool {
-        self.pattern.is_some()
-    }
-    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) {
+    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
+        if self.pattern.is_none() {
+            return false;
+        }
         // `entries` is column by column with rows increasing within a column (the loop
         // order above), which is the pattern's own order.
         self.load(t, x);
         for (v, d) in values.iter_mut().zip(&self.dexprs) {
             *v = d.eval(&self.slots);
         }
+        true
     }
 }
 
@@ -405,7 +403,11 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
             let t1 = t1_in.unwrap_or(p.t1);
             let output = output_spec(&a, t0, t1)?;
             let start = Instant::now();
-            let res = ode::solve(method, p.full_system(), t0, p.y0.clone(), t1, &opts, output);
+            let res = ode::solve(
+                &mut ode::Problem::from_system(p.full_system(), t0, t1, p.y0.clone()),
+                method,
+                &opts.clone().with_output(output),
+            );
             finish(&a, &p.names, method.name(), res, start)
         }
         (None, false) => {
@@ -415,7 +417,11 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
             let t1 = t1_in.ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
             let output = output_spec(&a, t0, t1)?;
             let start = Instant::now();
-            let res = ode::solve(method, typed.jacobian_system(), t0, y0, t1, &opts, output);
+            let res = ode::solve(
+                &mut ode::Problem::from_system(typed.jacobian_system(), t0, t1, y0),
+                method,
+                &opts.clone().with_output(output),
+            );
             finish(&a, &typed.names, method.name(), res, start)
         }
     }

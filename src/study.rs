@@ -172,7 +172,7 @@ struct Resolved {
 }
 
 enum Kind {
-    Builtin(ode::problems::Problem),
+    Builtin(ode::problems::Reference),
     Typed(crate::solve_cmd::Typed),
 }
 
@@ -240,10 +240,7 @@ impl ode::System<f64, Vec<f64>> for DynSys<'_> {
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
         self.0.rhs(t, x, dx)
     }
-    fn has_jacobian(&self) -> bool {
-        self.0.has_jacobian()
-    }
-    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) {
+    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
         self.0.jacobian(t, x, jac)
     }
     fn is_autonomous(&self) -> bool {
@@ -252,10 +249,7 @@ impl ode::System<f64, Vec<f64>> for DynSys<'_> {
     fn sparsity(&self) -> Option<ode::Sparsity> {
         self.0.sparsity()
     }
-    fn has_sparse_jacobian(&self) -> bool {
-        self.0.has_sparse_jacobian()
-    }
-    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) {
+    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
         self.0.sparse_jacobian(t, x, values)
     }
 }
@@ -417,8 +411,12 @@ fn trajectory(
     } else {
         ode::Output::Steps
     };
-    ode::solve(m, f, 0.0, y0.to_vec(), t1, &opts, out)
-        .map_err(|e| Outcome::of(&e.error, e.error.to_string()))
+    ode::solve(
+        &mut ode::Problem::from_system(f, 0.0, t1, y0.to_vec()),
+        m,
+        &opts.clone().with_output(out),
+    )
+    .map_err(|e| Outcome::of(&e.error, e.error.to_string()))
 }
 
 /// A lecture figure: title, axis labels, named series, legend position.

@@ -5,7 +5,7 @@
 //! extrapolated.
 #![allow(dead_code)]
 
-use ode::problems::Problem;
+use ode::problems::Reference;
 use std::time::Instant;
 
 /// What one complete solve returns.
@@ -23,7 +23,7 @@ pub type Run = Result<Out, String>;
 /// A solver under test: one complete solve from scratch per call.
 pub trait Solver {
     fn name(&self) -> String;
-    fn run(&self, p: &Problem, rtol: f64, atol: f64) -> Run;
+    fn run(&self, p: &Reference, rtol: f64, atol: f64) -> Run;
 }
 
 #[derive(Clone, Debug)]
@@ -62,7 +62,7 @@ pub fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Runs the protocol for one solver, problem and rtol (atol = η·rtol).
-pub fn measure(s: &dyn Solver, p: &Problem, rtol: f64) -> Row {
+pub fn measure(s: &dyn Solver, p: &Reference, rtol: f64) -> Row {
     let atol = p.eta * rtol;
     let mut row = Row {
         solver: s.name(),

@@ -1,6 +1,6 @@
 //! Error at rtol 1e-8 of radau5, bdf, rodas5p and rodas4 for several atols:
 //! `cargo run --release -p ode --example atol_scan -- orego`.
-use ode::{problems, solve, Method, Options, Output};
+use ode::{problems, solve, Method, Options};
 
 fn main() {
     let name = std::env::args().nth(1).unwrap_or_else(|| "orego".into());
@@ -9,13 +9,9 @@ fn main() {
         let mut line = format!("{name} atol {atol:.0e}:");
         for m in ["radau5", "bdf", "ndf", "rodas5p", "rodas4"] {
             let r = solve(
+                &mut ode::Problem::from_system(p.full_system(), p.t0, p.t1, p.y0.clone()),
                 Method::by_name(m).unwrap(),
-                p.full_system(),
-                p.t0,
-                p.y0.clone(),
-                p.t1,
                 &Options::tol(1e-8, atol),
-                Output::End,
             );
             match r {
                 Ok(s) => line += &format!(" {m} {:.2e}", p.error(&s.y[0]).unwrap()),

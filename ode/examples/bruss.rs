@@ -1,5 +1,5 @@
 //! BRUSS2D with the sparse path: `cargo run --release -p ode --example bruss [N] [rtol] [method] [dense|sparse]`.
-use ode::{problems, solve, LinearSolver, Method, Options, Output};
+use ode::{problems, solve, LinearSolver, Method, Options};
 use std::time::Instant;
 
 fn main() {
@@ -24,13 +24,9 @@ fn main() {
     for _ in 0..reps.max(1) {
         let t0 = Instant::now();
         let r = solve(
+            &mut ode::Problem::from_system(p.full_system(), 0.0, 1.0, p.y0.clone()),
             Method::by_name(m).unwrap(),
-            p.full_system(),
-            0.0,
-            p.y0.clone(),
-            1.0,
             &o,
-            Output::End,
         )
         .map_err(|f| f.error)
         .unwrap();

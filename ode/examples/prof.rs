@@ -1,4 +1,4 @@
-use ode::{problems, solve, Method, Options, Output};
+use ode::{problems, solve, Method, Options};
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let p = problems::by_name(&a[1]).unwrap();
@@ -9,13 +9,9 @@ fn main() {
     let mut e = 0.0;
     for _ in 0..reps {
         let s = solve(
+            &mut ode::Problem::from_system(p.full_system(), 0.0, p.t1, p.y0.clone()),
             m,
-            p.full_system(),
-            0.0,
-            p.y0.clone(),
-            p.t1,
             &Options::tol(rtol, rtol * p.eta),
-            Output::End,
         )
         .unwrap();
         e = p.error(&s.y[0]).unwrap();

@@ -1,6 +1,6 @@
 //! Prints error, work and time of every stiff method on the stiff reference problems:
 //! `cargo run --release -p ode --example stiff_table [rtol ...]`.
-use ode::{problems, solve, Method, Options, Output};
+use ode::{problems, solve, Method, Options};
 use std::time::Instant;
 
 fn main() {
@@ -52,13 +52,14 @@ fn main() {
                 let timed = || {
                     let t0 = Instant::now();
                     let r = solve(
+                        &mut ode::Problem::from_system(
+                            prob.full_system(),
+                            prob.t0,
+                            prob.t1,
+                            prob.y0.clone(),
+                        ),
                         Method::by_name(m).unwrap(),
-                        prob.full_system(),
-                        prob.t0,
-                        prob.y0.clone(),
-                        prob.t1,
                         &opts,
-                        Output::End,
                     );
                     (r, t0.elapsed().as_secs_f64() * 1e3)
                 };

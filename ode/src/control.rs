@@ -1,6 +1,6 @@
 //! Options, the error norm's tolerances, step-size controllers and Hairer's initial step.
 
-use crate::{LinearSolver, Real, SolveError, State, System};
+use crate::{LinearSolver, Output, Real, SolveError, State, System};
 
 /// Absolute tolerance: one value for every component, or one per component.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,6 +89,8 @@ pub struct Options<T> {
     /// Linear algebra of the implicit methods (dense or sparse LU). Default: dense
     /// unless the system declares a sparsity pattern and has 200 or more unknowns.
     pub linear: LinearSolver,
+    /// Which points [`crate::solve`] returns. Default: the end point only.
+    pub output: Output<T>,
 }
 
 impl<T: Real> Default for Options<T> {
@@ -109,6 +111,7 @@ impl<T: Real> Default for Options<T> {
             event_samples: 8,
             event_tol: T::lit(1e-12),
             linear: LinearSolver::Auto,
+            output: Output::End,
         }
     }
 }
@@ -117,12 +120,11 @@ impl<T: Real> Options<T> {
     /// Adaptive stepping with scalar tolerances.
     ///
     /// ```
-    /// use ode::{solve, Method, Options, Output};
+    /// use ode::{solve, Method, Options, Problem};
     /// // x' = −x to t = 1: the end error is below the tolerances asked for.
     /// let o = Options::<f64>::tol(1e-8, 1e-10);
-    /// let f = |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = -x[0];
-    /// let sol = solve(Method::by_name("dopri5")?, f, 0.0, vec![1.0], 1.0, &o, Output::End)
-    ///     .map_err(|f| f.error)?;
+    /// let mut p = Problem::new(|_t, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = -x[0], 0.0, 1.0, vec![1.0]);
+    /// let sol = solve(&mut p, Method::by_name("dopri5")?, &o).map_err(|f| f.error)?;
     /// assert!((sol.y[0][0] - (-1f64).exp()).abs() < 1e-8);
     /// # Ok::<(), ode::SolveError>(())
     /// ```
@@ -147,6 +149,32 @@ impl<T: Real> Options<T> {
         Self {
             substeps: Some(n),
             ..Self::default()
+        }
+    }
+
+    /// Sets the points [`crate::solve`] returns.
+    ///
+    /// ```
+    /// use ode::{solve, Options, Output, Problem, erk::DOPRI5};
+    /// let mut p = Problem::new(|_t, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = -x[0], 0.0, 1.0, vec![1.0]);
+    /// let o = Options::tol(1e-8, 1e-10).with_output(Output::every(0.0, 1.0, 0.25)?);
+    /// let sol = solve(&mut p, &DOPRI5, &o).map_err(|f| f.error)?;
+    /// assert_eq!(sol.t, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+    /// # Ok::<(), ode::SolveError>(())
+    /// ```
+    pub fn with_output(mut self, output: Output<T>) -> Self {
+        self.output = output;
+        self
+    }
+
+    /// The options an engine keeps: these without the output times (a solve reads
+    /// those; an engine never does, and need not copy them).
+    pub(crate) fn for_engine(&self) -> Self {
+        Self {
+            atol: self.atol.clone(),
+            output: Output::End,
+            linear: self.linear.clone(),
+            ..*self
         }
     }
 

@@ -1,6 +1,7 @@
 //! Reference problems shared by tests, benches and studies, with published end values
 //! (Hairer–Nørsett–Wanner; the Bari "Test Set for IVP Solvers").
 
+use crate::problem::FirstOrder;
 use crate::{Sparsity, System};
 
 /// A right-hand side (or Jacobian) over slices.
@@ -11,7 +12,7 @@ pub type InvariantFn = fn(&[f64]) -> Vec<(&'static str, f64)>;
 
 /// A standard initial-value problem.
 #[derive(Debug, Clone)]
-pub struct Problem {
+pub struct Reference {
     /// Registry name (`aren`, `plei`, …).
     pub name: &'static str,
     /// One line on what it is.
@@ -46,7 +47,7 @@ pub struct Problem {
     pub autonomous: bool,
 }
 
-impl Problem {
+impl Reference {
     /// f(t, y) into `dy`.
     #[inline]
     pub fn f(&self, t: f64, y: &[f64], dy: &mut [f64]) {
@@ -71,10 +72,16 @@ impl Problem {
         self.y0.len()
     }
 
+    /// The problem to solve: [`Reference::full_system`] over the span and initial
+    /// state.
+    pub fn problem(&self) -> crate::Problem<'static, f64, Vec<f64>, FirstOrder<ReferenceSystem>> {
+        crate::Problem::from_system(self.full_system(), self.t0, self.t1, self.y0.clone())
+    }
+
     /// The problem as a [`System`] that also hands its analytic Jacobian (dense or
     /// sparse), sparsity pattern and autonomy to the implicit methods.
-    pub fn full_system(&self) -> ProblemSystem {
-        ProblemSystem {
+    pub fn full_system(&self) -> ReferenceSystem {
+        ReferenceSystem {
             rhs: self.rhs,
             jac: self.jac,
             sparsity: self.sparsity,
@@ -84,9 +91,9 @@ impl Problem {
     }
 }
 
-/// A [`Problem`] as a [`System`] over `Vec<f64>`, with its Jacobian hooks.
+/// A [`Reference`] as a [`System`] over `Vec<f64>`, with its Jacobian hooks.
 #[derive(Debug, Clone, Copy)]
-pub struct ProblemSystem {
+pub struct ReferenceSystem {
     rhs: RhsFn,
     jac: Option<RhsFn>,
     sparsity: Option<fn() -> Sparsity>,
@@ -94,17 +101,18 @@ pub struct ProblemSystem {
     autonomous: bool,
 }
 
-impl System<f64, Vec<f64>> for ProblemSystem {
+impl System<f64, Vec<f64>> for ReferenceSystem {
     #[inline]
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dxdt: &mut Vec<f64>) {
         (self.rhs)(t, x, dxdt)
     }
-    fn has_jacobian(&self) -> bool {
-        self.jac.is_some()
-    }
-    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) {
-        if let Some(j) = self.jac {
-            j(t, x, jac)
+    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
+        match self.jac {
+            Some(j) => {
+                j(t, x, jac);
+                true
+            }
+            None => false,
         }
     }
     fn is_autonomous(&self) -> bool {
@@ -113,12 +121,13 @@ impl System<f64, Vec<f64>> for ProblemSystem {
     fn sparsity(&self) -> Option<Sparsity> {
         self.sparsity.map(|f| f())
     }
-    fn has_sparse_jacobian(&self) -> bool {
-        self.sparse_jac.is_some()
-    }
-    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) {
-        if let Some(j) = self.sparse_jac {
-            j(t, x, values)
+    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
+        match self.sparse_jac {
+            Some(j) => {
+                j(t, x, values);
+                true
+            }
+            None => false,
         }
     }
 }
@@ -171,8 +180,8 @@ fn aren(_t: f64, y: &[f64], dy: &mut [f64]) {
 
 /// AREN: the Arenstorf orbit of the restricted three-body problem over one period,
 /// after which the exact solution returns to y(0).
-pub fn aren_problem() -> Problem {
-    Problem {
+pub fn aren_problem() -> Reference {
+    Reference {
         name: "aren",
         description: "Arenstorf orbit (restricted three-body problem), one period",
         t0: 0.0,
@@ -222,7 +231,7 @@ fn plei(_t: f64, y: &[f64], dy: &mut [f64]) {
 }
 
 /// PLEI: the Pleiades, seven bodies in the plane (28 equations) on [0, 3].
-pub fn plei_problem() -> Problem {
+pub fn plei_problem() -> Reference {
     let mut y0 = vec![3.0, 3.0, -1.0, -3.0, 2.0, -2.0, 2.0];
     y0.extend([3.0, -3.0, 2.0, 0.0, 0.0, -4.0, 4.0]);
     y0.extend([0.0, 0.0, 0.0, 0.0, 0.0, 1.75, -1.5]);
@@ -233,7 +242,7 @@ pub fn plei_problem() -> Problem {
             names.push(format!("{p}{i}"));
         }
     }
-    Problem {
+    Reference {
         name: "plei",
         description: "Pleiades: seven bodies in the plane, 28 equations",
         t0: 0.0,
@@ -287,8 +296,8 @@ fn decay(_t: f64, y: &[f64], dy: &mut [f64]) {
 }
 
 /// The lecture's x' = −x on [0, 1] (exact solution e^{−t}).
-pub fn decay_problem() -> Problem {
-    Problem {
+pub fn decay_problem() -> Reference {
+    Reference {
         name: "decay",
         description: "x' = -x, x(0) = 1 on [0, 1] (exact e^-t)",
         t0: 0.0,
@@ -314,8 +323,8 @@ fn rotation(_t: f64, y: &[f64], dy: &mut [f64]) {
 }
 
 /// The lecture's rotation field f(x, y) = (−y, x) over one turn: exact solution a circle.
-pub fn rotation_problem() -> Problem {
-    Problem {
+pub fn rotation_problem() -> Reference {
+    Reference {
         name: "rotation",
         description: "rotation field (x, y)' = (-y, x) over one turn (exact: the unit circle)",
         t0: 0.0,
@@ -342,7 +351,7 @@ fn oscillator(_t: f64, y: &[f64], dy: &mut [f64]) {
 }
 
 /// A damped oscillator x'' + 0.2x' + 4x = 0, x(0) = 1, x'(0) = 0 on [0, 10].
-pub fn oscillator_problem() -> Problem {
+pub fn oscillator_problem() -> Reference {
     let (alpha, beta) = (-0.1f64, (4.0f64 - 0.01).sqrt());
     let t = 10.0f64;
     // x = e^{αt}(cos βt − (α/β) sin βt), v = x'.
@@ -350,7 +359,7 @@ pub fn oscillator_problem() -> Problem {
     let e = (alpha * t).exp();
     let x = e * (c1 * (beta * t).cos() + c2 * (beta * t).sin());
     let v = alpha * x + e * beta * (-c1 * (beta * t).sin() + c2 * (beta * t).cos());
-    Problem {
+    Reference {
         name: "oscillator",
         description: "damped oscillator x'' + 0.2 x' + 4 x = 0 on [0, 10] (closed form)",
         t0: 0.0,
@@ -393,10 +402,10 @@ fn kepler_invariants(y: &[f64]) -> Vec<(&'static str, f64)> {
 /// KEPLER: the two-body problem q'' = −q/|q|³ with eccentricity 0.5, one period (2π),
 /// after which the exact solution returns to y(0); energy and angular momentum are
 /// conserved.
-pub fn kepler_problem() -> Problem {
+pub fn kepler_problem() -> Reference {
     let e = KEPLER_E;
     let y0 = vec![1.0 - e, 0.0, 0.0, ((1.0 + e) / (1.0 - e)).sqrt()];
-    Problem {
+    Reference {
         name: "kepler",
         description: "Kepler two-body orbit, eccentricity 0.5, one period 2π (exact return)",
         t0: 0.0,
@@ -446,8 +455,8 @@ fn mass_balance(y: &[f64]) -> Vec<(&'static str, f64)> {
 
 /// ROBER: Robertson's chemical kinetics to t = 1e11 (eigenvalues from −0.04 to about
 /// −1e4·y3 − 6e7·y2; y2 ~ 1e-13 at the end, so η = 1e-6 compares it absolutely).
-pub fn rober_problem() -> Problem {
-    Problem {
+pub fn rober_problem() -> Reference {
+    Reference {
         name: "rober",
         description: "Robertson chemical kinetics, t = 1e11 (stiff)",
         t0: 0.0,
@@ -472,8 +481,8 @@ pub fn rober_problem() -> Problem {
 }
 
 /// ROBER40: the same to t = 40 (the usual short run).
-pub fn rober40_problem() -> Problem {
-    Problem {
+pub fn rober40_problem() -> Reference {
+    Reference {
         name: "rober40",
         description: "Robertson chemical kinetics, t = 40 (stiff)",
         t1: 40.0,
@@ -498,8 +507,8 @@ fn vdpol_jac(_t: f64, y: &[f64], j: &mut [f64]) {
 }
 
 /// VDPOL: the van der Pol oscillator in its scaled form, ε = 1e-6, to t = 2.
-pub fn vdpol_problem() -> Problem {
-    Problem {
+pub fn vdpol_problem() -> Reference {
+    Reference {
         name: "vdpol",
         description: "van der Pol oscillator, scaled form eps = 1e-6, t = 2 (stiff)",
         t0: 0.0,
@@ -565,8 +574,8 @@ fn hires_invariants(y: &[f64]) -> Vec<(&'static str, f64)> {
 }
 
 /// HIRES: Schäfer's plant-physiology model (8 species) to t = 321.8122.
-pub fn hires_problem() -> Problem {
-    Problem {
+pub fn hires_problem() -> Reference {
+    Reference {
         name: "hires",
         description: "HIRES plant physiology (8 equations), t = 321.8122 (stiff)",
         t0: 0.0,
@@ -614,8 +623,8 @@ fn orego_jac(_t: f64, y: &[f64], j: &mut [f64]) {
 }
 
 /// OREGO: the Oregonator (Belousov–Zhabotinsky reaction) to t = 360.
-pub fn orego_problem() -> Problem {
-    Problem {
+pub fn orego_problem() -> Reference {
+    Reference {
         name: "orego",
         description: "Oregonator (Belousov-Zhabotinsky), t = 360 (stiff)",
         t0: 0.0,
@@ -749,7 +758,7 @@ fn parse_reference(text: &str) -> Vec<f64> {
 /// sparse, 6 Jacobian entries per column, |λ| up to about 80(N−1)². N is 16, 32, 64
 /// or 128; the reference (SciPy Radau at rtol 1e-13, agreeing with CVODE to 3e-11) is
 /// stored for 16, 32 and 64.
-pub fn bruss2d_problem(n: usize) -> Option<Problem> {
+pub fn bruss2d_problem(n: usize) -> Option<Reference> {
     let (rhs, sparsity, jac, reference): (RhsFn, fn() -> Sparsity, RhsFn, Option<&str>) = match n {
         16 => (
             bruss2d::<16>,
@@ -784,7 +793,7 @@ pub fn bruss2d_problem(n: usize) -> Option<Problem> {
         _ => "bruss2d_128",
     };
     let nn = n * n;
-    Some(Problem {
+    Some(Reference {
         name,
         description: "2-D Brusselator reaction-diffusion, periodic N×N grid, t = 1 (stiff, sparse)",
         t0: 0.0,
@@ -814,7 +823,7 @@ pub fn bruss2d_problem(n: usize) -> Option<Problem> {
 }
 
 /// Every built-in problem.
-pub fn all() -> Vec<Problem> {
+pub fn all() -> Vec<Reference> {
     vec![
         kepler_problem(),
         aren_problem(),
@@ -831,7 +840,7 @@ pub fn all() -> Vec<Problem> {
 }
 
 /// Looks a problem up by name (case-insensitive).
-pub fn by_name(name: &str) -> Option<Problem> {
+pub fn by_name(name: &str) -> Option<Reference> {
     let lower = name.to_ascii_lowercase();
     if let Some(n) = lower.strip_prefix("bruss2d_").and_then(|n| n.parse().ok()) {
         return bruss2d_problem(n);

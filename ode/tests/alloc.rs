@@ -48,8 +48,12 @@ fn count_steps<S: State<f64>>(y0: S) -> usize {
     };
     let mut total = 0;
     for tab in erk::ALL.iter().filter(|t| t.is_embedded()) {
-        let mut it =
-            Integrator::new(tab, f, 0.0, y0.clone(), p.t1, &Options::tol(1e-8, 1e-8)).unwrap();
+        let mut it = Integrator::new(
+            *tab,
+            ode::Problem::from_system(f, 0.0, p.t1, y0.clone()),
+            &Options::tol(1e-8, 1e-8),
+        )
+        .unwrap();
         let mut out = y0.clone();
         let before = ALLOCS.load(Ordering::SeqCst);
         while !it.finished() {
@@ -104,12 +108,9 @@ fn no_allocation_in_implicit_steps() {
         for (label, allocs) in [
             ("hires", {
                 let p = problems::hires_problem();
-                let mut it = Integrator::with_method(
+                let mut it = Integrator::new(
                     m,
-                    p.full_system(),
-                    0.0,
-                    p.y0.clone(),
-                    p.t1,
+                    ode::Problem::from_system(p.full_system(), 0.0, p.t1, p.y0.clone()),
                     &Options::tol(1e-6, 1e-10),
                 )
                 .unwrap();
@@ -123,12 +124,9 @@ fn no_allocation_in_implicit_steps() {
             }),
             ("vdpol (finite differences)", {
                 let p = problems::vdpol_problem();
-                let mut it = Integrator::with_method(
+                let mut it = Integrator::new(
                     m,
-                    p.system(),
-                    0.0,
-                    p.y0.clone(),
-                    0.5,
+                    ode::Problem::from_system(p.system(), 0.0, 0.5, p.y0.clone()),
                     &Options::tol(1e-5, 1e-5),
                 )
                 .unwrap();
@@ -139,12 +137,9 @@ fn no_allocation_in_implicit_steps() {
                 ALLOCS.load(Ordering::SeqCst) - before
             }),
             ("chain n = 20 (faer LU)", {
-                let mut it = Integrator::with_method(
+                let mut it = Integrator::new(
                     m,
-                    chain,
-                    0.0,
-                    vec![0.0; 20],
-                    1.0,
+                    ode::Problem::from_system(chain, 0.0, 1.0, vec![0.0; 20]),
                     &Options::tol(1e-5, 1e-8),
                 )
                 .unwrap();
@@ -161,12 +156,9 @@ fn no_allocation_in_implicit_steps() {
     // auto allocates its stiff engine at the first switch, then nothing: not at later
     // switches (VDPOL switches 5 times over [0, 2]) nor in its stiffness checks.
     let p = problems::vdpol_problem();
-    let mut it = Integrator::with_method(
+    let mut it = Integrator::new(
         Method::by_name("auto").unwrap(),
-        p.full_system(),
-        0.0,
-        p.y0.clone(),
-        2.0,
+        ode::Problem::from_system(p.full_system(), 0.0, 2.0, p.y0.clone()),
         &Options::tol(1e-6, 1e-6),
     )
     .unwrap();

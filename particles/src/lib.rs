@@ -39,7 +39,7 @@ pub mod view;
 use collide::Collider;
 use emit::{Birth, Emitter, Rng};
 use forces::Force;
-use ode::{Method, Options, Output, SolveError, Stepper, System};
+use ode::{Method, Options, SecondOrder, SolveError, Stepper, System};
 
 /// Numbers per particle in the state handed to `ode`: x, y, z, vx, vy, vz.
 pub const STATE_PER_PARTICLE: usize = 6;
@@ -451,6 +451,9 @@ impl System<f64, Vec<f64>> for Deriv<'_> {
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
         self.eval(t, 0, x, dx);
     }
+}
+
+impl SecondOrder<f64, Vec<f64>> for Deriv<'_> {
     fn second_order_block(&self) -> Option<usize> {
         Some(6)
     }
@@ -792,7 +795,7 @@ impl Simulation {
         };
         let st = match &mut self.stepper {
             Some(st) if st.y().len() == state.len() => st,
-            slot => slot.insert(Stepper::with_method(
+            slot => slot.insert(Stepper::second_order(
                 self.method,
                 &mut deriv,
                 t0,
@@ -875,18 +878,9 @@ impl Simulation {
                     );
                 }
             }
-            let sol = ode::solve_with_events(
-                self.method,
-                deriv,
-                t0,
-                y0,
-                t1,
-                &self.opts,
-                Output::End,
-                &mut events,
-            )
-            .map_err(|f| f.error)?;
-            drop(events);
+            let mut problem = ode::Problem::second_order(deriv, t0, t1, y0).events(events);
+            let sol = ode::solve(&mut problem, self.method, &self.opts).map_err(|f| f.error)?;
+            drop(problem);
             self.hits += hits.get();
             let y = sol.y.into_iter().next_back().unwrap_or_default();
             if let Some(i) = y.iter().position(|v| !v.is_finite()) {

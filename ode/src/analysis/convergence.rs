@@ -8,7 +8,7 @@
 
 use crate::methods::Method;
 use crate::problems::relative_error;
-use crate::{solve, Options, Output, SolveError, System};
+use crate::{solve, Options, Problem, SolveError, System};
 
 /// One run of a convergence study.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,13 +68,9 @@ pub fn convergence<F: System<f64, Vec<f64>>>(
     for &n in steps {
         let h = (t1 - t0).abs() / n.max(1) as f64;
         let sol = solve(
+            &mut Problem::from_system(make(), t0, t1, y0.to_vec()),
             method,
-            make(),
-            t0,
-            y0.to_vec(),
-            t1,
             &Options::fixed(h),
-            Output::End,
         )
         .map_err(|f| f.error)?;
         runs.push((h, sol.y[0].clone(), sol.stats.rhs_evals));

@@ -3,7 +3,7 @@
 
 use crate::methods::Method;
 use crate::problems::InvariantFn;
-use crate::{solve, Options, Output, SolveError, System};
+use crate::{solve, Options, Output, Problem, SolveError, System};
 
 /// The drift record of one method.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,13 +37,9 @@ pub fn drift<F: System<f64, Vec<f64>>>(
     })?;
     let i0 = invariants(y0);
     let (sol, status) = match solve(
+        &mut Problem::from_system(sys, t0, t1, y0.to_vec()),
         method,
-        sys,
-        t0,
-        y0.to_vec(),
-        t1,
-        opts,
-        Output::At(times.to_vec()),
+        &(*opts).clone().with_output(Output::At(times.to_vec())),
     ) {
         Ok(s) => (s, "ok".to_string()),
         Err(f) => {

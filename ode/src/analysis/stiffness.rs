@@ -12,7 +12,7 @@
 use crate::analysis::stability::real_interval;
 use crate::methods::Method;
 use crate::power::{power_step, start_direction};
-use crate::{Integrator, Options, SolveError, State, System};
+use crate::{Integrator, Options, Problem, SolveError, State, System};
 
 /// One accepted step of the profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,7 +66,7 @@ pub fn profile<F: System<f64, Vec<f64>>, G: System<f64, Vec<f64>>>(
         reason: "has no tableau, so no stability boundary to compare with",
     })?;
     let boundary = real_interval(tab).map_or(0.0, f64::abs);
-    let mut it = Integrator::new(tab, sys, t0, y0, t1, opts)?;
+    let mut it = Integrator::new(tab, Problem::from_system(sys, t0, t1, y0), opts)?;
     let n = it.y().dim();
     let mut v = vec![0.0; n];
     start_direction(&mut v);

@@ -9,7 +9,7 @@
 
 use crate::methods::Method;
 use crate::problems::relative_error;
-use crate::{solve, Options, Output, System};
+use crate::{solve, Options, Output, Problem, System};
 use std::time::Instant;
 
 /// Where the reference came from, named in the study's output.
@@ -90,13 +90,11 @@ pub fn reference<F: System<f64, Vec<f64>>>(
 ) -> Result<Reference, crate::SolveError> {
     let times: Vec<f64> = (0..100).map(|i| t0 + (t1 - t0) * i as f64 / 99.0).collect();
     let sol = solve(
+        &mut Problem::from_system(make(), t0, t1, y0.to_vec()),
         how.method,
-        make(),
-        t0,
-        y0.to_vec(),
-        t1,
-        &Options::tol(how.rtol, how.atol),
-        Output::At(times.clone()),
+        &Options::tol(how.rtol, how.atol)
+            .clone()
+            .with_output(Output::At(times.clone())),
     )
     .map_err(|f| f.error)?;
     let by = format!(
@@ -158,13 +156,11 @@ pub fn measure<F: System<f64, Vec<f64>>>(
     };
     let once = || {
         solve(
+            &mut Problem::from_system(make(), t0, t1, y0.to_vec()),
             method,
-            make(),
-            t0,
-            y0.to_vec(),
-            t1,
-            opts,
-            Output::At(reference.times.clone()),
+            &(*opts)
+                .clone()
+                .with_output(Output::At(reference.times.clone())),
         )
         .map_err(|f| f.error)
     };

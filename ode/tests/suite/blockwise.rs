@@ -1,7 +1,7 @@
 //! Blockwise systems: the tiled fixed-step symplectic path must give the same bits as
 //! the whole-state path, and the borrowed-system `Stepper` the same as `Integrator`.
 
-use ode::{Method, Options, Stepper, System};
+use ode::{Method, Options, SecondOrder, Stepper, System};
 
 /// Damped oscillators with a time-dependent push, one per block of `block` numbers
 /// (positions then velocities in each block); `tiled` says whether to offer the tiled
@@ -32,6 +32,9 @@ impl System<f64, Vec<f64>> for Osc {
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
         self.eval(t, 0, x, dx);
     }
+}
+
+impl SecondOrder<f64, Vec<f64>> for Osc {
     fn second_order_block(&self) -> Option<usize> {
         Some(self.block)
     }
@@ -50,9 +53,9 @@ fn run(method: &str, block: usize, blocks: usize, tiled: bool) -> (Vec<f64>, usi
     let mut sys = Osc { block, tiled };
     let m = Method::by_name(method).unwrap();
     // h does not divide the span: the last step is shortened and ends exactly at t1.
-    let mut st = Stepper::with_method(m, &mut sys, 0.0, y0, 1.234, &Options::fixed(0.01)).unwrap();
+    let mut st = Stepper::second_order(m, &mut sys, 0.0, y0, 1.234, &Options::fixed(0.01)).unwrap();
     while !st.finished() {
-        st.step(&mut sys).unwrap();
+        st.step_second_order(&mut sys).unwrap();
     }
     (st.y().clone(), st.stats().steps)
 }
@@ -88,15 +91,17 @@ fn stepper_restart_swap_and_take_state_round_trip() {
     let y0: Vec<f64> = (0..60).map(|i| i as f64 / 60.0).collect();
     let opts = Options::fixed(0.01);
     // Reference: one stepper straight through 0 → 0.5 → 1.
-    let mut reference = ode::Integrator::with_method(
+    let mut reference = ode::Integrator::new(
         m,
-        Osc {
-            block: 6,
-            tiled: false,
-        },
-        0.0,
-        y0.clone(),
-        1.0,
+        ode::Problem::second_order(
+            Osc {
+                block: 6,
+                tiled: false,
+            },
+            0.0,
+            1.0,
+            y0.clone(),
+        ),
         &opts,
     )
     .unwrap();
@@ -111,22 +116,22 @@ fn stepper_restart_swap_and_take_state_round_trip() {
         reference.step().unwrap();
     }
     // The same through take_state / restart_swap, the caller holding the state between.
-    let mut st = Stepper::with_method(m, &mut sys, 0.0, y0.clone(), 0.5, &opts).unwrap();
+    let mut st = Stepper::second_order(m, &mut sys, 0.0, y0.clone(), 0.5, &opts).unwrap();
     while !st.finished() {
-        st.step(&mut sys).unwrap();
+        st.step_second_order(&mut sys).unwrap();
     }
     let mut held = vec![0.0; 60];
     st.take_state(&mut held).unwrap();
     assert_eq!(held, mid);
     // Stepping without a restart is refused, not silently wrong.
     assert!(matches!(
-        st.step(&mut sys),
+        st.step_second_order(&mut sys),
         Err(ode::SolveError::Unsupported { .. })
     ));
     st.set_end(1.0);
     st.restart_swap(&mut sys, 0.5, &mut held).unwrap();
     while !st.finished() {
-        st.step(&mut sys).unwrap();
+        st.step_second_order(&mut sys).unwrap();
     }
     assert_eq!(st.y(), reference.y());
     // A restart with the wrong dimension is a typed error.
@@ -148,6 +153,9 @@ impl System<f64, Vec<f64>> for Blowup {
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
         self.rhs_blocks(t, 0, x, dx);
     }
+}
+
+impl SecondOrder<f64, Vec<f64>> for Blowup {
     fn second_order_block(&self) -> Option<usize> {
         Some(6)
     }
@@ -178,13 +186,9 @@ fn overflow_in_a_tiled_or_velocity_free_step_is_a_typed_error() {
         y0[300] = 1.0;
         let m = Method::by_name(method).unwrap();
         let r = ode::solve(
+            &mut ode::Problem::second_order(Blowup(tiled), 0.0, 1.0, y0),
             m,
-            Blowup(tiled),
-            0.0,
-            y0,
-            1.0,
             &Options::fixed(0.1),
-            ode::Output::End,
         );
         let e = r.err().map(|f| f.error);
         assert!(
@@ -199,24 +203,24 @@ const SPANS: [(f64, f64); 4] = [(0.0, 0.5), (0.5, 0.53), (0.53, 0.54), (0.54, 1.
 
 /// Integrates over `SPANS` with one stepper: one step at a time, restarting between
 /// spans (`whole` false), or a span at a time through `Stepper::integrate_swap`.
-fn over_spans<F: System<f64, Vec<f64>>>(
+fn over_spans<F: SecondOrder<f64, Vec<f64>>>(
     whole: bool,
     m: Method,
     sys: &mut F,
     y0: &[f64],
 ) -> (Vec<f64>, Result<(), ode::SolveError>, f64, ode::Stats) {
     let opts = Options::fixed(0.01);
-    let mut st = Stepper::with_method(m, sys, 0.0, y0.to_vec(), 0.5, &opts).unwrap();
+    let mut st = Stepper::second_order(m, sys, 0.0, y0.to_vec(), 0.5, &opts).unwrap();
     let mut result = Ok(());
     let mut y = y0.to_vec();
     for (a, b) in SPANS {
         if whole {
-            result = st.integrate_swap(sys, a, &mut y, b);
+            result = st.integrate_swap_then(sys, a, &mut y, b, None);
         } else {
             st.set_end(b);
             st.restart(sys, a, &y).unwrap();
             while result.is_ok() && !st.finished() {
-                result = st.step(sys).map(|_| ());
+                result = st.step_second_order(sys).map(|_| ());
             }
             st.take_state(&mut y).unwrap();
         }

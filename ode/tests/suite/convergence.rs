@@ -57,7 +57,12 @@ fn max_error(
     h: f64,
 ) -> f64 {
     let (a, b) = exact(d(0.0));
-    let mut it = Integrator::new(tab, f, d(0.0), vec![a, b], d(t1), &Options::fixed(d(h))).unwrap();
+    let mut it = Integrator::new(
+        tab,
+        ode::Problem::from_system(f, d(0.0), d(t1), vec![a, b]),
+        &Options::fixed(d(h)),
+    )
+    .unwrap();
     let mut err = 0.0f64;
     while !it.finished() {
         it.step().unwrap();
@@ -144,7 +149,12 @@ fn embedded_estimates_have_their_order() {
             o.rtol = d(1e-30);
             o.atol = Atol::Scalar(d(1.0));
             let (a, b) = exact(d(0.0));
-            let mut it = Integrator::new(tab, f, d(0.0), vec![a, b], d(1.0), &o).unwrap();
+            let mut it = Integrator::new(
+                *tab,
+                ode::Problem::from_system(f, d(0.0), d(1.0), vec![a, b]),
+                &o,
+            )
+            .unwrap();
             it.step().unwrap();
             pts.push((h.ln(), f64::from(it.error_estimate()).ln()));
         }
@@ -170,8 +180,12 @@ fn dense_output_converges_at_its_order() {
         for k in 0..=16 {
             let h = 0.5f64.powi(k);
             let (a, b) = exact(d(0.0));
-            let mut it =
-                Integrator::new(tab, f, d(0.0), vec![a, b], d(1.0), &Options::fixed(d(h))).unwrap();
+            let mut it = Integrator::new(
+                *tab,
+                ode::Problem::from_system(f, d(0.0), d(1.0), vec![a, b]),
+                &Options::fixed(d(h)),
+            )
+            .unwrap();
             it.step().unwrap();
             let mut out = vec![d(0.0); 2];
             let tq = d(0.37 * h);
@@ -195,13 +209,9 @@ fn dense_output_converges_at_its_order() {
 fn f32_states_work() {
     let g = |_t: f32, y: &Vec<f32>, dy: &mut Vec<f32>| dy[0] = -y[0];
     let sol = ode::solve(
+        &mut ode::Problem::from_system(g, 0.0f32, 1.0, vec![1.0f32]),
         ode::Method::by_name("tsit5").unwrap(),
-        g,
-        0.0f32,
-        vec![1.0f32],
-        1.0,
         &Options::tol(1e-5, 1e-7),
-        ode::Output::End,
     )
     .unwrap();
     assert!((sol.y[0][0] - (-1.0f32).exp()).abs() < 1e-5);
@@ -268,7 +278,12 @@ fn vern9_converges_at_order_9_with_its_exact_coefficients() {
         let mut o = Options::fixed(d(h));
         o.rtol = d(1e-30);
         o.atol = Atol::Scalar(d(1.0));
-        let mut one = Integrator::new(tab, f_rational, d(0.0), vec![a, b], d(1.0), &o).unwrap();
+        let mut one = Integrator::new(
+            tab,
+            ode::Problem::from_system(f_rational, d(0.0), d(1.0), vec![a, b]),
+            &o,
+        )
+        .unwrap();
         one.step().unwrap();
         estimate.push((h.ln(), f64::from(one.error_estimate()).ln()));
     }

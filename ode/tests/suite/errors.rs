@@ -9,13 +9,9 @@ fn run(
     o: Options<f64>,
 ) -> SolveError {
     solve(
+        &mut ode::Problem::from_system(f, 0.0, t1, y0),
         Method::by_name("dopri5").unwrap(),
-        f,
-        0.0,
-        y0,
-        t1,
         &o,
-        Output::End,
     )
     .unwrap_err()
     .error
@@ -24,13 +20,9 @@ fn run(
 /// The error of solving x' = -x, x(0) = 1 on [0, 1] with `method`.
 fn decay_error(method: &str, o: Options<f64>, out: Output<f64>) -> SolveError {
     solve(
+        &mut ode::Problem::from_system(decay, 0.0, 1.0, vec![1.0]),
         Method::by_name(method).unwrap(),
-        decay,
-        0.0,
-        vec![1.0],
-        1.0,
-        &o,
-        out,
+        &o.clone().with_output(out),
     )
     .unwrap_err()
     .error
@@ -103,13 +95,9 @@ fn bad_inputs_have_typed_errors() {
             ),
         ] {
             let e = solve(
+                &mut ode::Problem::from_system(decay, 1.0, 2.0, vec![1.0]),
                 Method::by_name(m).unwrap(),
-                decay,
-                1.0,
-                vec![1.0],
-                2.0,
                 &Options::fixed(h),
-                Output::End,
             )
             .unwrap_err()
             .error;
@@ -129,13 +117,9 @@ fn bad_inputs_have_typed_errors() {
     let mut o = Options::fixed(1e-7);
     o.max_steps = 10_000_000;
     assert!(solve(
+        &mut ode::Problem::from_system(decay, 0.0, 1.0, vec![1.0]),
         Method::by_name("euler").unwrap(),
-        decay,
-        0.0,
-        vec![1.0],
-        1.0,
-        &o,
-        Output::End
+        &o
     )
     .is_ok());
     let e = decay_error("rk4", Options::default(), Output::End);
@@ -195,16 +179,14 @@ const STEPS_BOUND: usize = 1000;
 #[test]
 fn finite_time_blow_up_ends_near_the_singularity() {
     // x' = x², x(0) = 1 blows up at t = 1.
-    let fail = solve(
-        Method::by_name("dopri5").unwrap(),
+    let mut p = ode::Problem::new(
         |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = x[0] * x[0],
         0.0,
-        vec![1.0],
         2.0,
-        &Options::default(),
-        Output::Steps,
-    )
-    .unwrap_err();
+        vec![1.0],
+    );
+    let o = Options::default().with_output(Output::Steps);
+    let fail = solve(&mut p, Method::by_name("dopri5").unwrap(), &o).unwrap_err();
     match fail.error {
         SolveError::StepSizeUnderflow { t, max_abs, .. } => {
             assert!((t - 1.0).abs() < 1e-6, "t = {t}");
@@ -228,13 +210,9 @@ fn max_steps_is_reported() {
     o.max_steps = 10;
     let p = ode::problems::aren_problem();
     let e = solve(
+        &mut ode::Problem::from_system(p.system(), 0.0, p.t1, p.y0.clone()),
         Method::by_name("dopri5").unwrap(),
-        p.system(),
-        0.0,
-        p.y0.clone(),
-        p.t1,
         &o,
-        Output::End,
     )
     .unwrap_err()
     .error;
@@ -253,13 +231,9 @@ fn max_steps_is_reported() {
 fn fixed_step_instability_is_a_typed_error() {
     let f = |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = -1e3 * x[0];
     let e = solve(
+        &mut ode::Problem::from_system(f, 0.0, 1000.0, vec![1.0]),
         Method::by_name("euler").unwrap(),
-        f,
-        0.0,
-        vec![1.0],
-        1000.0,
         &Options::fixed(1.0),
-        Output::End,
     )
     .unwrap_err()
     .error;

@@ -1,7 +1,7 @@
 //! Event location: the bouncing ball against its closed form, roots closer together
 //! than a step, terminal events.
 
-use ode::{solve_with_events, Direction, Event, EventAction, Method, Options, Output};
+use ode::{solve, Direction, Event, EventAction, Method, Options, Output, Problem};
 
 #[test]
 fn bouncing_ball_event_times_match_the_closed_form() {
@@ -11,7 +11,7 @@ fn bouncing_ball_event_times_match_the_closed_form() {
         dx[0] = x[1];
         dx[1] = -g;
     };
-    let mut events = [Event::new(|_t, x: &[f64; 2]| x[0])
+    let events = [Event::new(|_t, x: &[f64; 2]| x[0])
         .direction(Direction::Falling)
         .action(move |_t, x: &mut [f64; 2]| {
             x[0] = 0.0;
@@ -29,15 +29,11 @@ fn bouncing_ball_event_times_match_the_closed_form() {
         t += 2.0 * v / g;
     }
     let t_end = expect[19] + 1e-3;
-    let sol = solve_with_events(
+    let mut p = Problem::new(f, 0.0, t_end, [h0, 0.0]).events(events);
+    let sol = solve(
+        &mut p,
         Method::by_name("dopri5").unwrap(),
-        f,
-        0.0,
-        [h0, 0.0],
-        t_end,
         &Options::tol(1e-10, 1e-12),
-        Output::End,
-        &mut events,
     )
     .unwrap();
     assert_eq!(sol.events.len(), 20);
@@ -54,20 +50,11 @@ fn two_roots_inside_one_step_are_both_found() {
         let f = |_t: f64, _x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = 0.0;
         let mut o = Options::tol(1e-8, 1e-8);
         o.h0 = Some(1.0);
-        let mut events = [Event::new(move |t: f64, _x: &Vec<f64>| {
+        let events = [Event::new(move |t: f64, _x: &Vec<f64>| {
             (t - 0.3) * (t - 0.3 - delta)
         })];
-        let sol = solve_with_events(
-            Method::by_name("dopri5").unwrap(),
-            f,
-            0.0,
-            vec![1.0],
-            1.0,
-            &o,
-            Output::End,
-            &mut events,
-        )
-        .unwrap();
+        let mut p = Problem::new(f, 0.0, 1.0, vec![1.0]).events(events);
+        let sol = solve(&mut p, Method::by_name("dopri5").unwrap(), &o).unwrap();
         assert_eq!(sol.stats.accepted, 1, "the test needs a single step");
         let ts: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
         assert_eq!(ts.len(), 2, "δ = {delta}: found {ts:?}");
@@ -82,18 +69,10 @@ fn two_roots_inside_one_step_are_both_found() {
 fn terminal_event_ends_the_solve_at_the_root() {
     // x' = 1 from 0: stop when x = 0.75.
     let f = |_t: f64, _x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = 1.0;
-    let mut events = [Event::new(|_t, x: &Vec<f64>| x[0] - 0.75).terminal()];
-    let sol = solve_with_events(
-        Method::by_name("tsit5").unwrap(),
-        f,
-        0.0,
-        vec![0.0],
-        2.0,
-        &Options::default(),
-        Output::Steps,
-        &mut events,
-    )
-    .unwrap();
+    let events = [Event::new(|_t, x: &Vec<f64>| x[0] - 0.75).terminal()];
+    let mut p = Problem::new(f, 0.0, 2.0, vec![0.0]).events(events);
+    let o = Options::default().with_output(Output::Steps);
+    let sol = solve(&mut p, Method::by_name("tsit5").unwrap(), &o).unwrap();
     assert!((sol.events[0].t - 0.75).abs() < 1e-12);
     assert!(*sol.t.last().unwrap() <= 0.75 + 1e-12);
 }

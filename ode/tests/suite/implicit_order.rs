@@ -32,12 +32,10 @@ impl System<f64, Vec<f64>> for Rotation {
             dy[i] = M[i][0] * (y[0] - u[0]) + M[i][1] * (y[1] - u[1]) + du[i];
         }
     }
-    fn has_jacobian(&self) -> bool {
-        true
-    }
-    fn jacobian(&mut self, _t: f64, _y: &Vec<f64>, j: &mut [f64]) {
+    fn jacobian(&mut self, _t: f64, _y: &Vec<f64>, j: &mut [f64]) -> bool {
         // Column-major.
         j.copy_from_slice(&[M[0][0], M[1][0], M[0][1], M[1][1]]);
+        true
     }
 }
 
@@ -64,7 +62,12 @@ fn max_error<F: System<f64, Vec<f64>>>(
     h: f64,
     tol: f64,
 ) -> f64 {
-    let mut it = Integrator::with_method(m, f, 0.0, y0, 1.0, &options(h, tol)).unwrap();
+    let mut it = Integrator::new(
+        m,
+        ode::Problem::from_system(f, 0.0, 1.0, y0),
+        &options(h, tol),
+    )
+    .unwrap();
     let mut worst = 0.0f64;
     while !it.finished() {
         it.step()

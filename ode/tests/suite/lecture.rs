@@ -6,10 +6,7 @@ fn euler_run(k: f64, h: f64, steps: usize) -> Vec<f64> {
     let f = move |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -k * x[0];
     let mut it = Integrator::new(
         &erk::EULER,
-        f,
-        0.0,
-        vec![1.0],
-        h * steps as f64,
+        ode::Problem::from_system(f, 0.0, h * steps as f64, vec![1.0]),
         &Options::fixed(h),
     )
     .unwrap();
@@ -28,13 +25,11 @@ fn decay_matches_its_exponential() {
     let ts: Vec<f64> = (0..=20).map(|i| i as f64 * 0.1).collect();
     for name in ["dopri5", "tsit5", "vern7", "dop853", "bs3"] {
         let sol = solve(
+            &mut ode::Problem::from_system(f, 0.0, 2.0, vec![1.0]),
             Method::by_name(name).unwrap(),
-            f,
-            0.0,
-            vec![1.0],
-            2.0,
-            &Options::tol(1e-10, 1e-12),
-            Output::At(ts.clone()),
+            &Options::tol(1e-10, 1e-12)
+                .clone()
+                .with_output(Output::At(ts.clone())),
         )
         .unwrap();
         for (t, y) in sol.t.iter().zip(&sol.y) {
@@ -70,10 +65,7 @@ fn euler_spirals_out_on_the_rotation_field() {
     for h in [0.01, 0.1, 0.5, 1.0] {
         let mut it = Integrator::new(
             &erk::EULER,
-            f,
-            0.0,
-            vec![1.0, 0.0],
-            50.0 * h,
+            ode::Problem::from_system(f, 0.0, 50.0 * h, vec![1.0, 0.0]),
             &Options::fixed(h),
         )
         .unwrap();
@@ -118,13 +110,11 @@ fn damped_oscillator_regimes_match_closed_forms() {
         };
         let ts: Vec<f64> = (0..=50).map(|i| i as f64 * 0.2).collect();
         let sol = solve(
+            &mut ode::Problem::from_system(f, 0.0, 10.0, [1.0, 0.0]),
             Method::by_name("dop853").unwrap(),
-            f,
-            0.0,
-            [1.0, 0.0],
-            10.0,
-            &Options::tol(1e-12, 1e-14),
-            Output::At(ts),
+            &Options::tol(1e-12, 1e-14)
+                .clone()
+                .with_output(Output::At(ts)),
         )
         .unwrap();
         for (t, y) in sol.t.iter().zip(&sol.y) {
@@ -144,23 +134,15 @@ fn backward_integration_retraces_forward() {
     let p = ode::problems::oscillator_problem();
     let m = Method::by_name("vern9").unwrap();
     let fwd = solve(
+        &mut ode::Problem::from_system(p.system(), 0.0, 10.0, p.y0.clone()),
         m,
-        p.system(),
-        0.0,
-        p.y0.clone(),
-        10.0,
         &Options::tol(1e-12, 1e-14),
-        Output::End,
     )
     .unwrap();
     let back = solve(
+        &mut ode::Problem::from_system(p.system(), 10.0, 0.0, fwd.y[0].clone()),
         m,
-        p.system(),
-        10.0,
-        fwd.y[0].clone(),
-        0.0,
         &Options::tol(1e-12, 1e-14),
-        Output::End,
     )
     .unwrap();
     assert_eq!(back.t[0], 0.0);
@@ -173,13 +155,11 @@ fn substeps_land_on_the_output_grid() {
     let f = |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -x[0];
     let frames: Vec<f64> = (0..=10).map(|i| i as f64 * 0.1).collect();
     let sol = solve(
+        &mut ode::Problem::from_system(f, 0.0, 1.0, vec![1.0]),
         Method::by_name("rk4").unwrap(),
-        f,
-        0.0,
-        vec![1.0],
-        1.0,
-        &Options::substeps(4),
-        Output::At(frames.clone()),
+        &Options::substeps(4)
+            .clone()
+            .with_output(Output::At(frames.clone())),
     )
     .unwrap();
     assert_eq!(sol.t, frames);

@@ -1,19 +1,15 @@
 //! AREN (one period) and PLEI reach their published end values at rtol = atol = 1e-12.
 
-use ode::{problems, solve, Method, Options, Output};
+use ode::{problems, solve, Method, Options};
 
 #[test]
 fn aren_and_plei_reach_their_reference_values() {
     for p in [problems::aren_problem(), problems::plei_problem()] {
         for name in ["dopri5", "tsit5", "vern7", "vern9", "dop853"] {
             let sol = solve(
+                &mut ode::Problem::from_system(p.system(), p.t0, p.t1, p.y0.clone()),
                 Method::by_name(name).unwrap(),
-                p.system(),
-                p.t0,
-                p.y0.clone(),
-                p.t1,
                 &Options::tol(1e-12, 1e-12),
-                Output::End,
             )
             .unwrap();
             let err = p.error(&sol.y[0]).unwrap();
@@ -56,13 +52,9 @@ fn every_adaptive_explicit_method_reaches_its_measured_accuracy_on_aren() {
     let p = problems::aren_problem();
     for (name, tol, bound) in table {
         let sol = solve(
+            &mut ode::Problem::from_system(p.system(), p.t0, p.t1, p.y0.clone()),
             Method::by_name(name).unwrap(),
-            p.system(),
-            p.t0,
-            p.y0.clone(),
-            p.t1,
             &Options::tol(tol, tol),
-            Output::End,
         )
         .unwrap();
         let err = p.error(&sol.y[0]).unwrap();
@@ -82,13 +74,9 @@ fn every_controller_reaches_the_reference() {
         let mut o = Options::tol(1e-10, 1e-10);
         o.controller = Some(ctl);
         let sol = solve(
+            &mut ode::Problem::from_system(p.system(), p.t0, p.t1, p.y0.clone()),
             Method::by_name("dopri5").unwrap(),
-            p.system(),
-            p.t0,
-            p.y0.clone(),
-            p.t1,
             &o,
-            Output::End,
         )
         .unwrap();
         let err = p.error(&sol.y[0]).unwrap();
@@ -141,13 +129,9 @@ fn every_adaptive_method_is_tolerance_proportional() {
             .map(|k| {
                 let rtol = 10f64.powi(-k);
                 let s = solve(
+                    &mut ode::Problem::from_system(p.system(), p.t0, p.t1, p.y0.clone()),
                     m,
-                    p.system(),
-                    p.t0,
-                    p.y0.clone(),
-                    p.t1,
                     &Options::tol(rtol, rtol * 1e-2),
-                    Output::End,
                 )
                 .unwrap_or_else(|f| panic!("{} at rtol {rtol:e}: {}", m.name(), f.error));
                 (rtol.ln(), p.error(&s.y[0]).unwrap().ln())

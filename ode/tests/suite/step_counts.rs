@@ -5,7 +5,7 @@
 //! that extracted them. A changed controller constant, safety factor, initial step or
 //! tableau coefficient moves these counts; end accuracy alone would not show it.
 
-use ode::{problems, solve, Method, Options, Output};
+use ode::{problems, solve, Method, Options};
 
 struct Row {
     solver: String,
@@ -46,13 +46,9 @@ fn ours(method: &str, problem: &str, rtol: f64) -> (usize, usize, usize) {
         _ => unreachable!(),
     };
     let s = solve(
+        &mut ode::Problem::from_system(p.system(), p.t0, p.t1, p.y0.clone()),
         Method::by_name(method).unwrap(),
-        p.system(),
-        p.t0,
-        p.y0.clone(),
-        p.t1,
         &Options::tol(rtol, rtol),
-        Output::End,
     )
     .unwrap();
     (s.stats.accepted, s.stats.rejected, s.stats.rhs_evals)

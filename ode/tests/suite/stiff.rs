@@ -1,23 +1,19 @@
 //! The stiff methods against the reference problems, the unconditional-stability facts,
 //! `auto`'s switching, and every bad input of the implicit machinery.
 
-use ode::problems::{self, Problem};
+use ode::problems::{self, Reference};
 use ode::{solve, Integrator, Method, Options, Output, SolveError, System};
 
 fn run(
     m: &str,
-    p: &Problem,
+    p: &Reference,
     rtol: f64,
     atol: f64,
 ) -> Result<ode::Solution<f64, Vec<f64>>, SolveError> {
     solve(
+        &mut ode::Problem::from_system(p.full_system(), p.t0, p.t1, p.y0.clone()),
         Method::by_name(m).unwrap(),
-        p.full_system(),
-        p.t0,
-        p.y0.clone(),
-        p.t1,
         &Options::tol(rtol, atol),
-        Output::End,
     )
     .map_err(|f| f.error)
 }
@@ -25,7 +21,7 @@ fn run(
 /// (problem, atol at rtol 1e-8): η·rtol for VDPOL and OREGO (η = 1); tighter for
 /// ROBER (y2 ~ 1e-5, whose relative error needs an absolute floor far below it) and
 /// HIRES (y ~ 1e-3..1e-6 late on).
-fn stiff_set() -> Vec<(Problem, f64)> {
+fn stiff_set() -> Vec<(Reference, f64)> {
     vec![
         (problems::rober_problem(), 1e-14),
         (problems::vdpol_problem(), 1e-8),
@@ -137,11 +133,9 @@ impl System<f64, Vec<f64>> for Decay {
     fn rhs(&mut self, _t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
         dx[0] = -self.0 * x[0];
     }
-    fn has_jacobian(&self) -> bool {
-        true
-    }
-    fn jacobian(&mut self, _t: f64, _x: &Vec<f64>, j: &mut [f64]) {
+    fn jacobian(&mut self, _t: f64, _x: &Vec<f64>, j: &mut [f64]) -> bool {
         j[0] = -self.0;
+        true
     }
     fn is_autonomous(&self) -> bool {
         true
@@ -152,20 +146,14 @@ impl System<f64, Vec<f64>> for Decay {
 fn stiff_decay(m: &str) -> Vec<f64> {
     let f = Decay(1e8);
     let times: Vec<f64> = (1..=20).map(|i| i as f64).collect();
+    // atol far below every value: the Newton iterations converge relatively, so that
+    // even 1e-100 is resolved (with the default atol it would be noise below 1e-9).
+    let mut o = Options::fixed(1.0).with_output(Output::At(times));
+    o.atol = ode::Atol::Scalar(1e-300);
     let s = solve(
+        &mut ode::Problem::from_system(f, 0.0, 20.0, vec![1.0]),
         Method::by_name(m).unwrap(),
-        f,
-        0.0,
-        vec![1.0],
-        20.0,
-        // atol far below every value: the Newton iterations converge relatively, so that
-        // even 1e-100 is resolved (with the default atol it would be noise below 1e-9).
-        &{
-            let mut o = Options::fixed(1.0);
-            o.atol = ode::Atol::Scalar(1e-300);
-            o
-        },
-        Output::At(times),
+        &o,
     )
     .unwrap_or_else(|e| panic!("{m}: {}", e.error));
     s.y.iter().map(|y| y[0]).collect()
@@ -216,7 +204,7 @@ fn rosenbrock_and_tr_bdf2_damp_hk_1e8_but_alternate_in_sign() {
     // d = 1/(2 + √2); its R is written out below with w = 1/(1 − dz).
     let z = -1e8;
     let rodas5p = {
-        let f = ode::implicit::RODAS5P.standard_form();
+        let f = ode::implicit::RODAS5P_TABLEAU.standard_form();
         let b: Vec<Vec<f64>> = (0..f.b.len())
             .map(|i| {
                 (0..f.b.len())
@@ -227,7 +215,7 @@ fn rosenbrock_and_tr_bdf2_damp_hk_1e8_but_alternate_in_sign() {
         stability_lower(&b, &f.b, z)
     };
     let tr_bdf2 = {
-        let (a, b) = ode::implicit::TR_BDF2_SCHEME.runge_kutta().unwrap();
+        let (a, b) = ode::implicit::TR_BDF2.runge_kutta().unwrap();
         stability_lower(&a, &b, z)
     };
     let ros23 = {
@@ -262,7 +250,7 @@ fn rosenbrock_and_tr_bdf2_damp_hk_1e8_but_alternate_in_sign() {
     }
     // Stepping and the tableau's stability function agree (at z = −10, where R is
     // computed without cancellation).
-    let (a, b) = ode::implicit::TR_BDF2_SCHEME.runge_kutta().unwrap();
+    let (a, b) = ode::implicit::TR_BDF2.runge_kutta().unwrap();
     let rz = ode::analysis::stability::stability_function_ab(
         &a,
         &b,
@@ -270,13 +258,9 @@ fn rosenbrock_and_tr_bdf2_damp_hk_1e8_but_alternate_in_sign() {
     )
     .re;
     let s = solve(
+        &mut ode::Problem::from_system(Decay(10.0), 0.0, 1.0, vec![1.0]),
         Method::by_name("tr-bdf2").unwrap(),
-        Decay(10.0),
-        0.0,
-        vec![1.0],
-        1.0,
         &Options::fixed(1.0),
-        Output::End,
     )
     .unwrap();
     assert!(
@@ -316,12 +300,10 @@ impl System<f64, Vec<f64>> for Oscillator {
         dy[0] = y[1];
         dy[1] = -y[0];
     }
-    fn has_jacobian(&self) -> bool {
-        true
-    }
-    fn jacobian(&mut self, _t: f64, _y: &Vec<f64>, j: &mut [f64]) {
+    fn jacobian(&mut self, _t: f64, _y: &Vec<f64>, j: &mut [f64]) -> bool {
         // Column-major 2 × 2.
         j.copy_from_slice(&[0.0, -1.0, 1.0, 0.0]);
+        true
     }
     fn is_autonomous(&self) -> bool {
         true
@@ -334,13 +316,9 @@ fn implicit_midpoint_with_a_fixed_step_is_the_cayley_map() {
     // |R| = 1 (the energy is kept) and the phase advances by 2·atan(h/2) per step.
     let (h, n) = (0.1, 1000);
     let s = solve(
+        &mut ode::Problem::from_system(Oscillator, 0.0, h * n as f64, vec![1.0, 0.0]),
         Method::by_name("implicit-midpoint").unwrap(),
-        Oscillator,
-        0.0,
-        vec![1.0, 0.0],
-        h * n as f64,
         &Options::fixed(h),
-        Output::End,
     )
     .unwrap();
     let y = &s.y[0];
@@ -414,12 +392,9 @@ fn auto_finds_hires_stiff_early_with_its_power_iteration() {
 #[test]
 fn auto_records_where_it_switched() {
     let p = problems::rober_problem();
-    let mut it = Integrator::with_method(
+    let mut it = Integrator::new(
         Method::Auto,
-        p.full_system(),
-        0.0,
-        p.y0.clone(),
-        p.t1,
+        ode::Problem::from_system(p.full_system(), 0.0, p.t1, p.y0.clone()),
         &Options::tol(1e-6, 1e-12),
     )
     .unwrap();
@@ -454,13 +429,11 @@ fn dense_output_of_stiff_methods_matches_the_solution() {
         "tr-bdf2",
     ] {
         let s = solve(
+            &mut ode::Problem::from_system(f, 0.0, 2.0, vec![0.0]),
             Method::by_name(m).unwrap(),
-            f,
-            0.0,
-            vec![0.0],
-            2.0,
-            &Options::tol(1e-8, 1e-10),
-            Output::At(ts.clone()),
+            &Options::tol(1e-8, 1e-10)
+                .clone()
+                .with_output(Output::At(ts.clone())),
         )
         .unwrap();
         let worst =
@@ -486,13 +459,9 @@ fn sparse_path_solves_bruss2d_and_agrees_with_dense() {
         let mut o = Options::tol(1e-6, 1e-6);
         o.linear = linear;
         solve(
+            &mut ode::Problem::from_system(p.full_system(), 0.0, 1.0, p.y0.clone()),
             Method::by_name(m).unwrap(),
-            p.full_system(),
-            0.0,
-            p.y0.clone(),
-            1.0,
             &o,
-            Output::End,
         )
         .unwrap()
     };
@@ -521,7 +490,7 @@ fn sparse_path_solves_bruss2d_and_agrees_with_dense() {
 /// evaluation per colour, not one per column.
 #[test]
 fn coloured_finite_differences_cost_one_evaluation_per_colour() {
-    struct NoJac(Problem);
+    struct NoJac(Reference);
     impl System<f64, Vec<f64>> for NoJac {
         fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
             self.0.f(t, x, dx)
@@ -541,13 +510,9 @@ fn coloured_finite_differences_cost_one_evaluation_per_colour() {
     o.linear = ode::LinearSolver::Sparse;
     let y0 = p.y0.clone();
     let s = solve(
+        &mut ode::Problem::from_system(NoJac(p.clone()), 0.0, 1.0, y0),
         Method::by_name("bdf").unwrap(),
-        NoJac(p.clone()),
-        0.0,
-        y0,
-        1.0,
         &o,
-        Output::End,
     )
     .unwrap();
     assert!(p.error(&s.y[0]).unwrap() < 1e-5);
@@ -568,11 +533,9 @@ impl<F: FnMut(f64, &Vec<f64>, &mut Vec<f64>), J: FnMut(&mut [f64])> System<f64, 
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
         (self.0)(t, x, dx)
     }
-    fn has_jacobian(&self) -> bool {
+    fn jacobian(&mut self, _t: f64, _x: &Vec<f64>, jac: &mut [f64]) -> bool {
+        (self.1)(jac);
         true
-    }
-    fn jacobian(&mut self, _t: f64, _x: &Vec<f64>, jac: &mut [f64]) {
-        (self.1)(jac)
     }
 }
 
@@ -588,13 +551,9 @@ fn nan_jacobian_ends_with_a_typed_error_naming_t() {
             j.iter_mut().for_each(|v| *v = f64::NAN)
         });
         let e = solve(
+            &mut ode::Problem::from_system(sys, 0.0, 1.0, vec![1.0, 1.0]),
             Method::by_name(m).unwrap(),
-            sys,
-            0.0,
-            vec![1.0, 1.0],
-            1.0,
             &Options::default(),
-            Output::End,
         )
         .unwrap_err();
         match e.error {
@@ -619,13 +578,9 @@ fn singular_iteration_matrix_ends_with_a_typed_error() {
             j.iter_mut().for_each(|v| *v = 1e300)
         });
         let e = solve(
+            &mut ode::Problem::from_system(sys, 0.0, 1.0, vec![1.0, 1.0]),
             Method::by_name(m).unwrap(),
-            sys,
-            0.0,
-            vec![1.0, 1.0],
-            1.0,
             &Options::default(),
-            Output::End,
         )
         .unwrap_err();
         match &e.error {
@@ -647,13 +602,9 @@ fn newton_without_a_solution_ends_with_a_typed_error() {
         // atol far below any iterate: "converged" must mean relatively converged.
         let o = Options::tol(1e-6, 1e-300);
         let e = solve(
+            &mut ode::Problem::from_system(f, 0.0, 1.0, vec![0.0]),
             Method::by_name(m).unwrap(),
-            f,
-            0.0,
-            vec![0.0],
-            1.0,
             &o,
-            Output::End,
         )
         .unwrap_err();
         match &e.error {
@@ -674,13 +625,9 @@ fn implicit_methods_reject_bad_setups() {
     let m = Method::by_name("radau5").unwrap();
     assert!(matches!(
         solve(
+            &mut ode::Problem::from_system(decay2, 0.0, 1.0, vec![]),
             m,
-            decay2,
-            0.0,
-            vec![],
-            1.0,
-            &Options::default(),
-            Output::End
+            &Options::default()
         )
         .unwrap_err()
         .error,
@@ -688,13 +635,9 @@ fn implicit_methods_reject_bad_setups() {
     ));
     assert!(matches!(
         solve(
+            &mut ode::Problem::from_system(decay2, 0.0, 1.0, vec![f64::NAN, 1.0]),
             m,
-            decay2,
-            0.0,
-            vec![f64::NAN, 1.0],
-            1.0,
-            &Options::default(),
-            Output::End
+            &Options::default()
         )
         .unwrap_err()
         .error,
@@ -702,13 +645,9 @@ fn implicit_methods_reject_bad_setups() {
     ));
     assert!(matches!(
         solve(
+            &mut ode::Problem::from_system(decay2, 0.0, 1.0, vec![1.0, 1.0]),
             m,
-            decay2,
-            0.0,
-            vec![1.0, 1.0],
-            1.0,
-            &Options::tol(-1.0, 1e-6),
-            Output::End
+            &Options::tol(-1.0, 1e-6)
         )
         .unwrap_err()
         .error,
@@ -716,13 +655,9 @@ fn implicit_methods_reject_bad_setups() {
     ));
     assert!(matches!(
         solve(
+            &mut ode::Problem::from_system(decay2, 0.0, 1.0, vec![1.0, 1.0]),
             Method::Auto,
-            decay2,
-            0.0,
-            vec![1.0, 1.0],
-            1.0,
-            &Options::fixed(0.1),
-            Output::End
+            &Options::fixed(0.1)
         )
         .unwrap_err()
         .error,
@@ -740,13 +675,9 @@ fn implicit_methods_reject_bad_setups() {
     }
     assert!(matches!(
         solve(
+            &mut ode::Problem::from_system(Bad, 0.0, 1.0, vec![1.0, 1.0]),
             m,
-            Bad,
-            0.0,
-            vec![1.0, 1.0],
-            1.0,
-            &Options::default(),
-            Output::End
+            &Options::default()
         )
         .unwrap_err()
         .error,

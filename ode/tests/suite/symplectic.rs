@@ -3,7 +3,7 @@
 
 use ode::analysis::convergence::{convergence, halving_steps};
 use ode::analysis::drift::drift;
-use ode::{problems, solve, Method, Options, Output, SolveError};
+use ode::{problems, solve, Method, Options, SolveError};
 
 #[test]
 fn symplectic_methods_converge_at_their_order() {
@@ -11,13 +11,9 @@ fn symplectic_methods_converge_at_their_order() {
     let p = problems::kepler_problem();
     let t1 = 4.0;
     let r = solve(
+        &mut ode::Problem::from_system(p.system(), 0.0, t1, p.y0.clone()),
         Method::by_name("vern9").unwrap(),
-        p.system(),
-        0.0,
-        p.y0.clone(),
-        t1,
         &Options::tol(1e-14, 1e-14),
-        Output::End,
     )
     .unwrap()
     .y[0]
@@ -117,13 +113,9 @@ fn second_order_inputs_are_checked() {
     let f = |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| d.copy_from_slice(x);
     let m = Method::by_name("velocity-verlet").unwrap();
     let e = solve(
+        &mut ode::Problem::from_system(f, 0.0, 1.0, vec![1.0, 2.0, 3.0]),
         m,
-        f,
-        0.0,
-        vec![1.0, 2.0, 3.0],
-        1.0,
         &Options::fixed(0.1),
-        Output::End,
     )
     .unwrap_err()
     .error;
@@ -136,13 +128,9 @@ fn second_order_inputs_are_checked() {
     );
     assert!(e.to_string().contains("positions then velocities"));
     let e = solve(
+        &mut ode::Problem::from_system(f, 0.0, 1.0, vec![1.0, 2.0]),
         m,
-        f,
-        0.0,
-        vec![1.0, 2.0],
-        1.0,
         &Options::default(),
-        Output::End,
     )
     .unwrap_err()
     .error;

@@ -8,8 +8,11 @@
 //! estimate, and nothing about when a step counts, when it is final or how a
 //! failure is reported.
 
+pub(crate) mod solve;
+pub(crate) mod stepper;
+
 use crate::control::Options;
-use crate::{Real, SolveError, State, Stats, System};
+use crate::{Real, SecondOrder, SolveError, State, Stats};
 
 /// Where an integration stands: what the driver owns for every engine.
 #[derive(Debug, Clone)]
@@ -189,12 +192,12 @@ pub(crate) trait Engine<T: Real, S: State<T>> {
     fn clock_mut(&mut self) -> &mut Clock<T>;
     /// Work shared by the attempts of one step, before the first (a Rosenbrock
     /// method's Jacobian and ∂f/∂t at the current point).
-    fn begin<F: System<T, S>>(&mut self, _sys: &mut F) -> Result<(), SolveError> {
+    fn begin<F: SecondOrder<T, S>>(&mut self, _sys: &mut F) -> Result<(), SolveError> {
         Ok(())
     }
     /// One attempt of size h from the current point (`last`: it ends the span). Its
     /// errors end the solve.
-    fn attempt<F: System<T, S>>(
+    fn attempt<F: SecondOrder<T, S>>(
         &mut self,
         sys: &mut F,
         h: T,
@@ -202,7 +205,12 @@ pub(crate) trait Engine<T: Real, S: State<T>> {
     ) -> Result<Attempt<T>, SolveError>;
     /// Moves to the accepted point (through [`Clock::advance`]) and evaluates what the
     /// next step needs there.
-    fn accept<F: System<T, S>>(&mut self, sys: &mut F, h: T, last: bool) -> Result<(), SolveError>;
+    fn accept<F: SecondOrder<T, S>>(
+        &mut self,
+        sys: &mut F,
+        h: T,
+        last: bool,
+    ) -> Result<(), SolveError>;
     /// The controller after an accepted, error-controlled step.
     fn propose(&mut self, h: T, err: T, last: bool) -> Next<T>;
     /// The next size after a rejection with error norm `err` (> 1 or NaN).
@@ -219,7 +227,7 @@ where
     T: Real,
     S: State<T>,
     E: Engine<T, S>,
-    F: System<T, S>,
+    F: SecondOrder<T, S>,
 {
     if e.clock().finished {
         return Ok(e.clock().t);

@@ -3,9 +3,9 @@
 //! statistics — or, on failure, the error together with everything computed before it.
 
 use crate::control::Options;
-use crate::integrator::Integrator;
+use crate::driver::stepper::Stepper;
 use crate::methods::Method;
-use crate::{Real, SolveError, State, Stats, System};
+use crate::{Problem, Real, SecondOrder, SolveError, State, Stats};
 
 /// Which points a solve returns.
 #[derive(Debug, Clone, PartialEq)]
@@ -161,41 +161,30 @@ pub struct Failure<T, S> {
     pub partial: Solution<T, S>,
 }
 
-/// Integrates `sys` from (t0, y0) to t1 with `method`.
+/// Integrates `problem` with `method` (a registry [`Method`], an explicit tableau, or
+/// an implicit or symplectic scheme): output at the times `opts.output` asks for, the
+/// problem's events located and acted on, the statistics counted. On failure, the
+/// error comes with everything computed before it.
 ///
 /// ```
-/// use ode::{solve, Method, Options, Output};
+/// use ode::{solve, Options, Output, Problem, erk::DOPRI5};
 /// let f = |_t: f64, x: &[f64; 2], dx: &mut [f64; 2]| { dx[0] = x[1]; dx[1] = -x[0]; };
-/// let m = Method::by_name("dopri5").unwrap();
-/// let sol = solve(m, f, 0.0, [1.0, 0.0], 1.0, &Options::tol(1e-10, 1e-12), Output::End).unwrap();
+/// let mut p = Problem::new(f, 0.0, 1.0, [1.0, 0.0]);
+/// let sol = solve(&mut p, &DOPRI5, &Options::tol(1e-10, 1e-12)).unwrap();
 /// assert!((sol.y[0][0] - 1f64.cos()).abs() < 1e-9);
 /// ```
 // The failure carries the partial solution by design; it is returned once per solve.
 #[allow(clippy::result_large_err)]
-pub fn solve<T: Real, S: State<T>, F: System<T, S>>(
-    method: Method,
-    sys: F,
-    t0: T,
-    y0: S,
-    t1: T,
+pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
+    problem: &mut Problem<'_, T, S, W>,
+    method: impl Into<Method>,
     opts: &Options<T>,
-    output: Output<T>,
 ) -> Result<Solution<T, S>, Failure<T, S>> {
-    solve_with_events(method, sys, t0, y0, t1, opts, output, &mut [])
-}
-
-/// [`solve`] with events.
-#[allow(clippy::result_large_err)]
-pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
-    method: Method,
-    sys: F,
-    t0: T,
-    y0: S,
-    t1: T,
-    opts: &Options<T>,
-    output: Output<T>,
-    events: &mut [Event<'_, T, S>],
-) -> Result<Solution<T, S>, Failure<T, S>> {
+    let method = method.into();
+    let (t0, t1, y0) = (problem.t0, problem.t1, problem.x0.clone());
+    let events = &mut problem.events[..];
+    let sys = &mut problem.sys;
+    let output = &opts.output;
     let name = method.name();
     let mut sol = Solution {
         t: Vec::new(),
@@ -217,8 +206,8 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
     if let Err(e) = check_times(times, t0, t1, dir) {
         return Err(fail(e, sol));
     }
-    let mut it = match Integrator::with_method(method, sys, t0, y0, t1, opts) {
-        Ok(it) => it,
+    let mut it = match Stepper::second_order(method, sys, t0, y0, t1, opts) {
+        Ok(st) => Lent { st, sys },
         Err(e) => return Err(fail(e, sol)),
     };
     let mut buf = it.y().clone();
@@ -336,6 +325,48 @@ pub fn solve_with_events<T: Real, S: State<T>, F: System<T, S>>(
     Ok(sol)
 }
 
+/// A stepper with the system it is lent, called as an integrator.
+struct Lent<'s, T: Real, S: State<T>, F> {
+    st: Stepper<T, S>,
+    sys: &'s mut F,
+}
+
+impl<T: Real, S: State<T>, F: SecondOrder<T, S>> Lent<'_, T, S, F> {
+    fn y(&self) -> &S {
+        self.st.y()
+    }
+    fn t(&self) -> T {
+        self.st.t()
+    }
+    fn t_prev(&self) -> T {
+        self.st.t_prev()
+    }
+    fn finished(&self) -> bool {
+        self.st.finished()
+    }
+    fn stats(&self) -> Stats {
+        self.st.stats()
+    }
+    fn switches(&self) -> &[(T, &'static str)] {
+        self.st.switches()
+    }
+    fn set_end(&mut self, t1: T) {
+        self.st.set_end(t1)
+    }
+    fn set_step(&mut self, h: T) {
+        self.st.set_step(h)
+    }
+    fn step(&mut self) -> Result<T, SolveError> {
+        self.st.step_second_order(self.sys)
+    }
+    fn dense(&mut self, t: T, out: &mut S) {
+        self.st.dense(self.sys, t, out)
+    }
+    fn restart(&mut self, t: T, y: &S) -> Result<(), SolveError> {
+        self.st.restart(self.sys, t, y)
+    }
+}
+
 fn check_times<T: Real>(times: &[T], t0: T, t1: T, dir: T) -> Result<(), SolveError> {
     let mut prev = t0;
     for &t in times {
@@ -383,8 +414,8 @@ fn crosses<T: Real>(dir: Direction, ga: T, gb: T) -> bool {
 }
 
 /// Evaluates event `ev` at time `t` on the last step's dense output.
-fn g_at<T: Real, S: State<T>, F: System<T, S>>(
-    it: &mut Integrator<T, S, F>,
+fn g_at<T: Real, S: State<T>, F: SecondOrder<T, S>>(
+    it: &mut Lent<'_, T, S, F>,
     ev: &mut Event<'_, T, S>,
     index: usize,
     t: T,
@@ -407,8 +438,8 @@ fn g_at<T: Real, S: State<T>, F: System<T, S>>(
 /// extremum between decides whether g dips through zero (two roots) or not. This is
 /// what catches pairs of roots closer together than the sampling (SciPy misses them).
 #[allow(clippy::too_many_arguments)]
-fn dip_brackets<T: Real, S: State<T>, F: System<T, S>>(
-    it: &mut Integrator<T, S, F>,
+fn dip_brackets<T: Real, S: State<T>, F: SecondOrder<T, S>>(
+    it: &mut Lent<'_, T, S, F>,
     ev: &mut Event<'_, T, S>,
     index: usize,
     a: T,
@@ -472,8 +503,8 @@ fn dip_brackets<T: Real, S: State<T>, F: System<T, S>>(
 /// them in time order: recording-only events are logged; the first event with an
 /// action or a terminal flag ends the scan (restarting or stopping the integration).
 #[allow(clippy::too_many_arguments)]
-fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
-    it: &mut Integrator<T, S, F>,
+fn scan_events<T: Real, S: State<T>, F: SecondOrder<T, S>>(
+    it: &mut Lent<'_, T, S, F>,
     events: &mut [Event<'_, T, S>],
     gvals: &mut [T],
     ta: T,
@@ -581,8 +612,8 @@ fn scan_events<T: Real, S: State<T>, F: System<T, S>>(
 /// Illinois (modified regula falsi) on g(t, dense(t)) over a bracket, to `event_tol`.
 /// Returns the end of the final bracket on the far side of the crossing.
 #[allow(clippy::too_many_arguments)]
-fn locate<T: Real, S: State<T>, F: System<T, S>>(
-    it: &mut Integrator<T, S, F>,
+fn locate<T: Real, S: State<T>, F: SecondOrder<T, S>>(
+    it: &mut Lent<'_, T, S, F>,
     ev: &mut Event<'_, T, S>,
     index: usize,
     mut a: T,

@@ -23,10 +23,10 @@
 //! (`RADAU5_AT_OR_BELOW`), BDF above 50.
 
 use crate::control::Options;
-use crate::implicit::{Implicit, ImplicitScheme, BDF, RADAU5, RODAS5P_SCHEME};
-use crate::integrator::Explicit;
+use crate::implicit::{Implicit, ImplicitScheme, BDF, RADAU5, RODAS5P};
+use crate::methods::explicit::Explicit;
 use crate::power::{power_step, start_direction};
-use crate::{Real, SolveError, State, Stats, System};
+use crate::{Real, SecondOrder, SolveError, State, Stats, System};
 
 /// The h·ρ above which a DOPRI5 step counts as stiff. Hairer's DOPRI5 uses 3.25, just
 /// below the real stability boundary (3.31); but a PI-controlled step that stability
@@ -110,7 +110,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
         } else if opts.rtol.as_f64() <= RADAU5_AT_OR_BELOW {
             &RADAU5
         } else {
-            &RODAS5P_SCHEME
+            &RODAS5P
         };
         let handover = y0.clone();
         let (probe_y, probe_f) = (y0.zeros_like(), y0.zeros_like());
@@ -121,7 +121,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
             explicit,
             stiff: None,
             scheme,
-            opts: opts.clone(),
+            opts: opts.for_engine(),
             tend: t1,
             stiff_active: false,
             pending: false,
@@ -277,7 +277,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
         Ok(())
     }
 
-    pub(crate) fn step<F: System<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
+    pub(crate) fn step<F: SecondOrder<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
         if self.pending {
             // Switch only now, so that dense output of the previous step still came
             // from the method that took it.

@@ -613,7 +613,7 @@ mod tests {
         }
         let mut worst = 0.0f64;
         while !it.base.clock.finished {
-            it.step(&mut sys).unwrap();
+            it.step(&mut crate::problem::Plain(&mut sys)).unwrap();
             let super::super::Family::Bdf(e) = &it.family else {
                 unreachable!("the engine stays BDF")
             };

@@ -55,7 +55,7 @@ impl DirkTableau {
 
 /// Backward (implicit) Euler, written as a 2-stage ESDIRK so that its first-order error
 /// estimate `h/2·(f(t+h, y1) − f(t, y0))` falls out of the stages.
-pub static BACKWARD_EULER: DirkTableau = DirkTableau {
+pub static BACKWARD_EULER_TABLEAU: DirkTableau = DirkTableau {
     name: "backward-euler",
     order: 1,
     embedded_order: Some(2),
@@ -69,7 +69,7 @@ pub static BACKWARD_EULER: DirkTableau = DirkTableau {
 };
 
 /// The trapezoidal rule (Crank–Nicolson): A-stable, not L-stable.
-pub static TRAPEZOID: DirkTableau = DirkTableau {
+pub static TRAPEZOID_TABLEAU: DirkTableau = DirkTableau {
     name: "trapezoid",
     order: 2,
     embedded_order: Some(1),
@@ -97,7 +97,7 @@ pub static TRAPEZOID: DirkTableau = DirkTableau {
 /// 1e-4 on VDPOL, HIRES and OREGO. (Filtering the trapezoid rule's estimate instead let
 /// ROBER blow up.) With a fixed step the method keeps its geometric properties;
 /// adaptive steps trade them for error control.
-pub static IMPLICIT_MIDPOINT: DirkTableau = DirkTableau {
+pub static IMPLICIT_MIDPOINT_TABLEAU: DirkTableau = DirkTableau {
     name: "implicit-midpoint",
     order: 2,
     embedded_order: Some(1),
@@ -111,7 +111,7 @@ pub static IMPLICIT_MIDPOINT: DirkTableau = DirkTableau {
 };
 
 /// TR-BDF2 as an ESDIRK (γ = 2 − √2): a trapezoid stage to t + γh, then BDF2.
-pub static TR_BDF2: DirkTableau = DirkTableau {
+pub static TR_BDF2_TABLEAU: DirkTableau = DirkTableau {
     name: "tr-bdf2",
     order: 2,
     embedded_order: Some(3),
@@ -130,7 +130,7 @@ pub static TR_BDF2: DirkTableau = DirkTableau {
 };
 
 /// Hairer & Wanner's L-stable SDIRK 4(3), 5 stages, stiffly accurate, γ = 1/4.
-pub static SDIRK4: DirkTableau = DirkTableau {
+pub static SDIRK4_TABLEAU: DirkTableau = DirkTableau {
     name: "sdirk4",
     order: 4,
     embedded_order: Some(3),
@@ -158,7 +158,7 @@ pub static SDIRK4: DirkTableau = DirkTableau {
 
 /// Kværnø's ESDIRK 4(3), 5 stages, stiffly accurate: A-stable, not L-stable
 /// (|R(−∞)| ≈ 0.72, as SUNDIALS' table of its KVAERNO_5_3_4 also states).
-pub static KVAERNO4: DirkTableau = DirkTableau {
+pub static KVAERNO4_TABLEAU: DirkTableau = DirkTableau {
     name: "kvaerno4",
     order: 4,
     embedded_order: Some(3),
@@ -604,12 +604,12 @@ mod tests {
 
     #[test]
     fn dirk_tableaux_have_their_orders() {
-        check(&BACKWARD_EULER, 1, Some(2), 1e-14);
-        check(&TRAPEZOID, 2, Some(1), 1e-14);
-        check(&IMPLICIT_MIDPOINT, 2, Some(1), 1e-14);
-        check(&TR_BDF2, 2, Some(3), 1e-14);
+        check(&BACKWARD_EULER_TABLEAU, 1, Some(2), 1e-14);
+        check(&TRAPEZOID_TABLEAU, 2, Some(1), 1e-14);
+        check(&IMPLICIT_MIDPOINT_TABLEAU, 2, Some(1), 1e-14);
+        check(&TR_BDF2_TABLEAU, 2, Some(3), 1e-14);
         // Kværnø's coefficients are published to 10-15 digits (γ to 10).
-        check(&KVAERNO4, 4, Some(3), 1e-9);
-        check(&SDIRK4, 4, Some(3), 1e-14);
+        check(&KVAERNO4_TABLEAU, 4, Some(3), 1e-9);
+        check(&SDIRK4_TABLEAU, 4, Some(3), 1e-14);
     }
 }

@@ -14,15 +14,16 @@ mod radau;
 mod rosenbrock;
 
 pub use dirk::{
-    DirkTableau, BACKWARD_EULER, IMPLICIT_MIDPOINT, KVAERNO4, SDIRK4, TRAPEZOID, TR_BDF2,
+    DirkTableau, BACKWARD_EULER_TABLEAU, IMPLICIT_MIDPOINT_TABLEAU, KVAERNO4_TABLEAU,
+    SDIRK4_TABLEAU, TRAPEZOID_TABLEAU, TR_BDF2_TABLEAU,
 };
 pub use radau::radau_iia5_matrix;
-pub use rosenbrock::{RosenbrockStandard, RosenbrockTableau, RODAS4, RODAS5P};
+pub use rosenbrock::{RosenbrockStandard, RosenbrockTableau, RODAS4_TABLEAU, RODAS5P_TABLEAU};
 
 use crate::control::Options;
 use crate::driver::{Attempt, Clock, Engine, Next};
 use crate::linalg::{JacStore, LinearSolver, Lu};
-use crate::{Real, SolveError, State, Stats, System};
+use crate::{Real, SecondOrder, SolveError, State, Stats, System};
 
 /// What an implicit scheme is, for the registry and `tangent methods`.
 #[derive(Debug)]
@@ -90,17 +91,17 @@ impl ImplicitScheme {
 }
 
 /// Backward Euler (ESDIRK form with its first-order error estimate).
-pub static BACKWARD_EULER_SCHEME: ImplicitScheme = dirk_scheme(&BACKWARD_EULER, true, true);
+pub static BACKWARD_EULER: ImplicitScheme = dirk_scheme(&BACKWARD_EULER_TABLEAU, true, true);
 /// Trapezoidal rule (Crank–Nicolson).
-pub static TRAPEZOID_SCHEME: ImplicitScheme = dirk_scheme(&TRAPEZOID, true, false);
+pub static TRAPEZOID: ImplicitScheme = dirk_scheme(&TRAPEZOID_TABLEAU, true, false);
 /// Implicit midpoint rule (symplectic with a fixed step; adaptive against explicit Euler).
-pub static IMPLICIT_MIDPOINT_SCHEME: ImplicitScheme = dirk_scheme(&IMPLICIT_MIDPOINT, true, false);
+pub static IMPLICIT_MIDPOINT: ImplicitScheme = dirk_scheme(&IMPLICIT_MIDPOINT_TABLEAU, true, false);
 /// TR-BDF2 (Hosea & Shampine).
-pub static TR_BDF2_SCHEME: ImplicitScheme = dirk_scheme(&TR_BDF2, true, true);
+pub static TR_BDF2: ImplicitScheme = dirk_scheme(&TR_BDF2_TABLEAU, true, true);
 /// Kværnø's ESDIRK 4(3) (A-stable only).
-pub static KVAERNO4_SCHEME: ImplicitScheme = dirk_scheme(&KVAERNO4, true, false);
+pub static KVAERNO4: ImplicitScheme = dirk_scheme(&KVAERNO4_TABLEAU, true, false);
 /// Hairer & Wanner's SDIRK4 (L-stable).
-pub static SDIRK4_SCHEME: ImplicitScheme = dirk_scheme(&SDIRK4, true, true);
+pub static SDIRK4: ImplicitScheme = dirk_scheme(&SDIRK4_TABLEAU, true, true);
 
 const fn dirk_scheme(t: &'static DirkTableau, a: bool, l: bool) -> ImplicitScheme {
     ImplicitScheme {
@@ -174,7 +175,7 @@ pub static ROSENBROCK23: ImplicitScheme = ImplicitScheme {
 };
 
 /// Rodas5P (Steinebach 2023).
-pub static RODAS5P_SCHEME: ImplicitScheme = ImplicitScheme {
+pub static RODAS5P: ImplicitScheme = ImplicitScheme {
     name: "rodas5p",
     family: "Rosenbrock (linearly implicit, stiffly accurate)",
     order: 5,
@@ -183,12 +184,12 @@ pub static RODAS5P_SCHEME: ImplicitScheme = ImplicitScheme {
     dense_order: 4,
     a_stable: true,
     l_stable: true,
-    source: RODAS5P.source,
-    kind: Kind::Rosenbrock(&RODAS5P),
+    source: RODAS5P_TABLEAU.source,
+    kind: Kind::Rosenbrock(&RODAS5P_TABLEAU),
 };
 
 /// RODAS (Hairer & Wanner), order 4(3).
-pub static RODAS4_SCHEME: ImplicitScheme = ImplicitScheme {
+pub static RODAS4: ImplicitScheme = ImplicitScheme {
     name: "rodas4",
     family: "Rosenbrock (linearly implicit, stiffly accurate)",
     order: 4,
@@ -197,24 +198,24 @@ pub static RODAS4_SCHEME: ImplicitScheme = ImplicitScheme {
     dense_order: 3,
     a_stable: true,
     l_stable: true,
-    source: RODAS4.source,
-    kind: Kind::Rosenbrock(&RODAS4),
+    source: RODAS4_TABLEAU.source,
+    kind: Kind::Rosenbrock(&RODAS4_TABLEAU),
 };
 
 /// Every implicit scheme, in listing order.
 pub static ALL: [&ImplicitScheme; 12] = [
-    &BACKWARD_EULER_SCHEME,
-    &TRAPEZOID_SCHEME,
-    &IMPLICIT_MIDPOINT_SCHEME,
-    &TR_BDF2_SCHEME,
-    &SDIRK4_SCHEME,
-    &KVAERNO4_SCHEME,
+    &BACKWARD_EULER,
+    &TRAPEZOID,
+    &IMPLICIT_MIDPOINT,
+    &TR_BDF2,
+    &SDIRK4,
+    &KVAERNO4,
     &RADAU5,
     &BDF,
     &NDF,
     &ROSENBROCK23,
-    &RODAS4_SCHEME,
-    &RODAS5P_SCHEME,
+    &RODAS4,
+    &RODAS5P,
 ];
 
 /// Why an implicit step attempt failed (kept to name the cause if the step underflows).
@@ -262,8 +263,8 @@ pub(crate) struct Base<T: Real, S: State<T>> {
     fd_y: S,
     fd_f: S,
     pub(crate) autonomous: bool,
-    analytic: bool,
-    analytic_sparse: bool,
+    /// Whether to ask the system for its Jacobian (until it says it has none).
+    analytic: Analytic,
     jac_t: Vec<T>,
     pub(crate) xbuf: Vec<f64>,
     pub(crate) cause: Option<Cause>,
@@ -313,18 +314,21 @@ impl<T: Real, S: State<T>> Base<T, S> {
                 index: i,
             });
         }
-        let analytic_sparse = sparse && pattern.is_some() && sys.has_sparse_jacobian();
-        let analytic = sys.has_jacobian();
+        // An analytic Jacobian is asked for in the storage the LU uses: a sparse one
+        // in the order of the system's own pattern, a dense one otherwise. Whether the
+        // system has it is known at its first evaluation (finite differences after a
+        // `false`).
+        let analytic = if sparse {
+            Analytic::Sparse(pattern.is_some())
+        } else {
+            Analytic::Dense(true)
+        };
         let (jac, colours) = if sparse {
             let p = match pattern {
                 Some(p) => p,
                 None => detect_pattern(sys, t0, &y0, &fy, &mut clock.stats)?,
             };
-            let col = if analytic_sparse {
-                None
-            } else {
-                Some(p.colouring())
-            };
+            let col = Some(p.colouring());
             let nnz = p.nnz();
             (
                 JacStore::Sparse {
@@ -355,7 +359,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
             fd_f: y0.zeros_like(),
             y: y0,
             fy,
-            opts: opts.clone(),
+            opts: opts.for_engine(),
             atol,
             rtol: opts.rtol,
             jac,
@@ -365,14 +369,15 @@ impl<T: Real, S: State<T>> Base<T, S> {
             lu_shift: f64::NAN,
             colours,
             autonomous: sys.is_autonomous(),
-            analytic: analytic && !sparse,
-            analytic_sparse,
+            analytic,
+            // f64 Jacobians are written straight into the store; other scalars through
+            // this buffer.
             jac_t: vec![
                 T::zero();
-                if analytic || analytic_sparse {
-                    jac_len
-                } else {
+                if std::any::TypeId::of::<T>() == std::any::TypeId::of::<f64>() {
                     0
+                } else {
+                    jac_len
                 }
             ],
             xbuf: vec![0.0; n],
@@ -412,8 +417,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
             &self.y,
             &self.fy,
             &mut self.jac,
-            self.analytic,
-            self.analytic_sparse,
+            &mut self.analytic,
             &mut self.jac_t,
             self.colours.as_ref(),
             &mut self.fd_y,
@@ -580,6 +584,13 @@ impl<T: Real, S: State<T>> Base<T, S> {
     }
 }
 
+/// Which analytic Jacobian the system is asked for (`false`: it said it has none).
+#[derive(Debug, Clone, Copy)]
+enum Analytic {
+    Dense(bool),
+    Sparse(bool),
+}
+
 /// ∂f/∂x at (t, x) into `jac`: analytic (dense or sparse) when the system has it,
 /// otherwise forward differences with RADAU5's increments δ_j = sqrt(u·max(1e-5, |x_j|)),
 /// one column per evaluation (dense) or one colour per evaluation (sparse).
@@ -589,30 +600,46 @@ fn jacobian_into<T: Real, S: State<T>, F: System<T, S>>(
     x: &S,
     fx: &S,
     jac: &mut JacStore,
-    analytic: bool,
-    analytic_sparse: bool,
-    jac_t: &mut [T],
+    analytic: &mut Analytic,
+    jac_t: &mut Vec<T>,
     colours: Option<&(Vec<usize>, usize)>,
     fd_y: &mut S,
     fd_f: &mut S,
     rhs_evals: &mut usize,
 ) {
     let n = x.dim();
-    if analytic || analytic_sparse {
-        jac_t.iter_mut().for_each(|v| *v = T::zero());
-        if analytic {
-            sys.jacobian(t, x, jac_t);
-        } else {
-            sys.sparse_jacobian(t, x, jac_t);
-        }
+    if let Analytic::Dense(true) | Analytic::Sparse(true) = *analytic {
+        let sparse = matches!(analytic, Analytic::Sparse(_));
         let dst = match jac {
             JacStore::Dense { a, .. } => a,
             JacStore::Sparse { vals, .. } => vals,
         };
-        for (d, s) in dst.iter_mut().zip(jac_t.iter()) {
-            *d = s.as_f64();
+        let mut call = |buf: &mut [T]| {
+            buf.iter_mut().for_each(|v| *v = T::zero());
+            if sparse {
+                sys.sparse_jacobian(t, x, buf)
+            } else {
+                sys.jacobian(t, x, buf)
+            }
+        };
+        let wrote = match (dst as &mut dyn std::any::Any).downcast_mut::<Vec<T>>() {
+            Some(direct) => call(direct),
+            None => {
+                let w = call(jac_t);
+                for (d, s) in dst.iter_mut().zip(jac_t.iter()) {
+                    *d = s.as_f64();
+                }
+                w
+            }
+        };
+        if wrote {
+            return;
         }
-        return;
+        *analytic = if sparse {
+            Analytic::Sparse(false)
+        } else {
+            Analytic::Dense(false)
+        };
     }
     let u = T::epsilon();
     let inc = |xj: T| (u * xj.abs().max(T::lit(1e-5))).sqrt();
@@ -748,7 +775,7 @@ impl<T: Real, S: State<T>> Implicit<T, S> {
     }
 
     /// Takes one accepted step (see [`crate::driver::step`]). Returns the new time.
-    pub(crate) fn step<F: System<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
+    pub(crate) fn step<F: SecondOrder<T, S>>(&mut self, sys: &mut F) -> Result<T, SolveError> {
         crate::driver::step(self, sys)
     }
 
@@ -802,7 +829,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
         &mut self.base.clock
     }
 
-    fn begin<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
+    fn begin<F: SecondOrder<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
         let b = &mut self.base;
         match &mut self.family {
             Family::Dirk(e) => e.begin(),
@@ -814,7 +841,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
         Ok(())
     }
 
-    fn attempt<F: System<T, S>>(
+    fn attempt<F: SecondOrder<T, S>>(
         &mut self,
         sys: &mut F,
         h: T,
@@ -830,7 +857,12 @@ impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
         })
     }
 
-    fn accept<F: System<T, S>>(&mut self, sys: &mut F, h: T, last: bool) -> Result<(), SolveError> {
+    fn accept<F: SecondOrder<T, S>>(
+        &mut self,
+        sys: &mut F,
+        h: T,
+        last: bool,
+    ) -> Result<(), SolveError> {
         let b = &mut self.base;
         match &mut self.family {
             Family::Dirk(e) => e.accept(b, sys, h, last),

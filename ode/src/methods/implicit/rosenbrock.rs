@@ -107,7 +107,7 @@ const R65: f64 = 0.030198172008377946;
 
 /// Rodas5P: 8 stages, order 5 with an order-4 estimate, stiffly accurate, with a
 /// stiff-aware order-4 dense output.
-pub static RODAS5P: RosenbrockTableau = RosenbrockTableau {
+pub static RODAS5P_TABLEAU: RosenbrockTableau = RosenbrockTableau {
     name: "rodas5p",
     order: 5,
     embedded_order: 4,
@@ -213,7 +213,7 @@ const A54: f64 = -0.6878860361058950;
 /// accurate, with its order-3 dense output. Its stability function stays positive far
 /// out on the negative axis (R(−10⁸) = 8.8e-8, where Rodas5P's is −1.25e-7): very
 /// stiff components decay without changing sign.
-pub static RODAS4: RosenbrockTableau = RosenbrockTableau {
+pub static RODAS4_TABLEAU: RosenbrockTableau = RosenbrockTableau {
     name: "rodas4",
     order: 4,
     embedded_order: 3,
@@ -722,19 +722,19 @@ mod tests {
     fn rosenbrock_tableaux_satisfy_their_order_conditions() {
         // The coefficients are tabulated to 16 digits; every defect through each order
         // is below 1e-13 for both (measured 2026-12-17), and above 1e-4 one order up.
-        check(&RODAS4, 1e-12);
-        check(&RODAS5P, 1e-12);
+        check(&RODAS4_TABLEAU, 1e-12);
+        check(&RODAS5P_TABLEAU, 1e-12);
     }
 
     #[test]
     fn order_condition_weights_reproduce_known_sums() {
         // For the tree [•] the weight is α_i + γ_i (Hairer & Wanner's β_i): the
         // condition Σ b_i β_i = 1/2 is theirs, Σ b_i β'_i = 1/2 − γ with β'_i = β_i − γ.
-        let f = RODAS4.standard_form();
+        let f = RODAS4_TABLEAU.standard_form();
         let t = Tree(vec![Tree(vec![])]);
         let w = weights(&t, &f);
         for i in 0..w.len() {
-            assert!((w[i] - (RODAS4.c[i] + RODAS4.d[i])).abs() < 1e-12);
+            assert!((w[i] - (RODAS4_TABLEAU.c[i] + RODAS4_TABLEAU.d[i])).abs() < 1e-12);
         }
     }
 }

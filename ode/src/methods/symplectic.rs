@@ -70,11 +70,11 @@ pub const YOSHIDA4: SymplecticScheme = SymplecticScheme {
 /// Every symplectic scheme, in listing order.
 pub const ALL: &[&SymplecticScheme] = &[&SYMPLECTIC_EULER, &VELOCITY_VERLET, &YOSHIDA4];
 
-use crate::{BlockSink, Real, State, System};
+use crate::{BlockSink, Real, SecondOrder, State, System};
 
 /// Where positions and velocities sit: the state is a sequence of blocks of `block`
 /// numbers, positions in the first half of each block and velocities in the second
-/// ([`System::second_order_block`]; one block = the whole state by default).
+/// ([`crate::SecondOrder::second_order_block`]; one block = the whole state by default).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Layout {
     block: usize,
@@ -82,8 +82,7 @@ pub(crate) struct Layout {
 }
 
 impl Layout {
-    pub(crate) fn of<T: Real, S: State<T>, F: System<T, S>>(sys: &F, n: usize) -> Self {
-        let block = sys.second_order_block().unwrap_or(n);
+    pub(crate) fn of(block: usize) -> Self {
         Self {
             block,
             split: block / 2,
@@ -104,10 +103,11 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
     ynew: &mut S,
     scratch: &mut S,
     ytmp: &mut S,
+    block: usize,
     evals: &mut usize,
 ) {
     let two = T::one() + T::one();
-    let lay = Layout::of(sys, y.dim());
+    let lay = Layout::of(block);
     match kind {
         Kind::Euler => euler_blocks(
             h,
@@ -214,7 +214,7 @@ pub(crate) struct TileCheck {
 /// kernel, so that they give the same bits.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn tile_step<T: Real, S: State<T>, F: System<T, S>>(
+fn tile_step<T: Real, S: State<T>, F: SecondOrder<T, S>>(
     kind: Kind,
     sys: &mut F,
     block: usize,
@@ -243,14 +243,14 @@ fn tile_step<T: Real, S: State<T>, F: System<T, S>>(
 }
 
 /// One fixed symplectic Euler or Verlet step of a blockwise system
-/// ([`System::is_blockwise`]), a tile of blocks at a time: from y and k0 = f(t, y),
+/// ([`SecondOrder::is_blockwise`]), a tile of blocks at a time: from y and k0 = f(t, y),
 /// y(t + h) goes to `ynew` and f(t + h, ynew) to `fnew`, each written once while the
 /// tile is in cache. Bit for bit the arithmetic of
 /// [`step`] followed by the end-of-step evaluation; `tile` is scratch of at least
 /// 2 · TILE_BLOCKS · block numbers; `t_new` is the time the step ends at (t + h, or
 /// the end point itself on the last step).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn step_tiled<T: Real, S: State<T>, F: System<T, S>>(
+pub(crate) fn step_tiled<T: Real, S: State<T>, F: SecondOrder<T, S>>(
     kind: Kind,
     sys: &mut F,
     t: T,
@@ -261,10 +261,10 @@ pub(crate) fn step_tiled<T: Real, S: State<T>, F: System<T, S>>(
     ynew: &mut S,
     fnew: &mut S,
     tile: &mut [T],
+    block: usize,
     evals: &mut usize,
 ) -> TileCheck {
     let n = y.dim();
-    let block = sys.second_order_block().unwrap_or(n);
     let len = (TILE_BLOCKS * block).min(n);
     let (tmp, a1) = tile.split_at_mut(len);
     let mut check = TileCheck::default();
@@ -313,7 +313,7 @@ pub(crate) const SPAN_TILE_BLOCKS: usize = 128;
 /// `out` in its first step (temporal blocking: one pass over memory for the span
 /// instead of about four per step; measured, meeting the two streams of memory in the
 /// same step is worth 15% over writing `out` in the last). Inside a tile each evaluation of f is fused with the update that
-/// uses it ([`System::rhs_blocks_each`]): symplectic Euler is one loop over the blocks
+/// uses it ([`SecondOrder::rhs_blocks_each`]): symplectic Euler is one loop over the blocks
 /// per step, Verlet two. The arithmetic is that of [`step_tiled`] step after step, so
 /// the states are the same to the bit: f(t_j, y_j) is evaluated at the start of step j
 /// instead of at the end of step j − 1, with the same time and state. `tile` is scratch
@@ -329,18 +329,18 @@ pub(crate) const SPAN_TILE_BLOCKS: usize = 128;
 /// `post(first block, tile)` is then applied to each checked end tile while it is
 /// still in cache (see [`crate::Stepper::integrate_swap_then`]).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn advance_tiled<T: Real, S: State<T>, F: System<T, S>>(
+pub(crate) fn advance_tiled<T: Real, S: State<T>, F: SecondOrder<T, S>>(
     kind: Kind,
     sys: &mut F,
     t_end: T,
     schedule: &[(T, T, T)],
+    block: usize,
     y: &S,
     out: &mut S,
     tile: &mut [T],
     mut post: Option<&mut crate::BlockMap<'_, T>>,
 ) -> bool {
     let n = y.dim();
-    let block = sys.second_order_block().unwrap_or(n);
     let len = (SPAN_TILE_BLOCKS * block).min(n);
     let (sa, rest) = tile.split_at_mut(len);
     let (tmp, rest) = rest.split_at_mut(len);
@@ -387,7 +387,7 @@ pub(crate) fn advance_tiled<T: Real, S: State<T>, F: System<T, S>>(
 /// `yt` at t to `ot` at t + h. `tmp` and `scratch` are of the tile's length.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn span_step<T: Real, S: State<T>, F: System<T, S>>(
+fn span_step<T: Real, S: State<T>, F: SecondOrder<T, S>>(
     kind: Kind,
     sys: &mut F,
     block: usize,
@@ -612,13 +612,11 @@ fn drift_blocks<T: Real>(hh: T, split: usize, tmp: &[T], a: &[T], out: &mut [T])
 /// the acceleration ignores velocities; and, in the same pass, checks that y and the
 /// resulting f are finite: the first non-finite entries of each (looked for only when
 /// the pass finds one).
-pub(crate) fn finish_velocity_free<T: Real, S: State<T>, F: System<T, S>>(
-    sys: &F,
+pub(crate) fn finish_velocity_free<T: Real, S: State<T>>(
     y: &S,
     f: &mut S,
+    block: usize,
 ) -> (Option<usize>, Option<usize>) {
-    let n = y.dim();
-    let block = sys.second_order_block().unwrap_or(n);
     let split = block / 2;
     let (mut zy, mut zf) = ([T::zero(); 2], [T::zero(); 2]);
     for (yb, fb) in y

@@ -1,11 +1,16 @@
 //! The method registry: every method is a value looked up by its literature name, so
 //! the command line, scenes and studies never match on strings themselves.
 
-use crate::erk;
-use crate::implicit::{self, ImplicitScheme};
-use crate::symplectic::{self, SymplecticScheme};
+pub(crate) mod auto;
+pub mod erk;
+pub(crate) mod explicit;
+pub mod implicit;
+pub mod symplectic;
+
 use crate::tableau::{ButcherTableau, DenseKind};
 use crate::SolveError;
+use implicit::ImplicitScheme;
+use symplectic::SymplecticScheme;
 
 /// A method the solvers can run.
 #[derive(Debug, Clone, Copy)]
@@ -20,6 +25,24 @@ pub enum Method {
     /// DOPRI5 with automatic switching to a stiff method (and back) by stiffness
     /// detection.
     Auto,
+}
+
+impl From<&'static ButcherTableau> for Method {
+    fn from(t: &'static ButcherTableau) -> Self {
+        Method::Explicit(t)
+    }
+}
+
+impl From<&'static ImplicitScheme> for Method {
+    fn from(s: &'static ImplicitScheme) -> Self {
+        Method::Implicit(s)
+    }
+}
+
+impl From<&'static SymplecticScheme> for Method {
+    fn from(s: &'static SymplecticScheme) -> Self {
+        Method::Symplectic(s)
+    }
 }
 
 /// What `tangent methods` prints about a method.
