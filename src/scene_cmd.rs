@@ -273,8 +273,11 @@ fn write_ply(path: &Path, st: &[f64]) -> std::io::Result<()> {
 
 /// For an error that names a state component: which particle and which of its six
 /// numbers that is, since "component 651" means nothing in a scene.
-fn culprit(e: &ode::SolveError, sys: &particles::ParticleSystem) -> String {
+fn culprit(e: &particles::ParticleError, sys: &particles::ParticleSystem) -> String {
     use ode::SolveError::*;
+    let particles::ParticleError::Solve(e) = e else {
+        return String::new();
+    };
     let index = match e {
         NonFiniteDerivative { index, .. }
         | NonFiniteState { index, .. }

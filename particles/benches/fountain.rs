@@ -42,7 +42,7 @@ fn simulation(n: usize) -> Simulation {
     sys.add_force(Drag { k: K });
     let method = ode::Method::by_name("symplectic-euler").expect("registered");
     let mut sim = Simulation::new(sys, method, 1.0 / (FPS * SUB as f64)).expect("valid step");
-    sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], EPS, 0.0));
+    sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], EPS, 0.0).unwrap());
     sim
 }
 

@@ -2,6 +2,8 @@
 //! their unions and intersections), with the lecture's response v ← v_t − ε v_n and
 //! Coulomb friction on v_t.
 
+use crate::error::{self, ParticleError};
+
 /// An implicit surface.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
@@ -164,14 +166,77 @@ pub struct Collider {
 }
 
 impl Collider {
-    /// A plane collider through `point` with outward `normal` (normalised here).
-    pub fn plane(point: [f64; 3], normal: [f64; 3], restitution: f64, friction: f64) -> Self {
-        Self {
-            shape: Shape::Plane {
-                point,
-                // A zero normal has no direction: NaN, as 0/0 gives (scenes refuse it).
-                normal: crate::unit(normal).unwrap_or([f64::NAN; 3]),
+    /// A plane collider through `point` with outward `normal` (normalised here; a zero
+    /// normal is refused), bouncing with restitution ε and friction μ.
+    pub fn plane(
+        point: [f64; 3],
+        normal: [f64; 3],
+        restitution: f64,
+        friction: f64,
+    ) -> Result<Self, ParticleError> {
+        let normal = error::direction(normal, "collider normal")?;
+        Ok(Self::with_shape(
+            Shape::Plane { point, normal },
+            restitution,
+            friction,
+        ))
+    }
+
+    /// A sphere of `radius` (> 0) about `center`; `inside`: particles are kept inside it.
+    pub fn sphere(
+        center: [f64; 3],
+        radius: f64,
+        inside: bool,
+        restitution: f64,
+        friction: f64,
+    ) -> Result<Self, ParticleError> {
+        let radius = error::positive(radius, "collider radius")?;
+        Ok(Self::with_shape(
+            Shape::Sphere {
+                center,
+                radius,
+                inside,
             },
+            restitution,
+            friction,
+        ))
+    }
+
+    /// An axis-aligned box of edge lengths `size` (each > 0) about `center`; `inside`:
+    /// particles are kept inside it.
+    pub fn cuboid(
+        center: [f64; 3],
+        size: [f64; 3],
+        inside: bool,
+        restitution: f64,
+        friction: f64,
+    ) -> Result<Self, ParticleError> {
+        if size.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(ParticleError::invalid(
+                "collider size",
+                format!("box edge lengths must be > 0 (got {size:?})"),
+            ));
+        }
+        Ok(Self::with_shape(
+            Shape::Box {
+                center,
+                half: size.map(|v| v / 2.0),
+                inside,
+            },
+            restitution,
+            friction,
+        ))
+    }
+
+    /// What happens to a particle that hits it (default: it bounces).
+    pub fn on_hit(mut self, on_hit: OnHit) -> Self {
+        self.on_hit = on_hit;
+        self
+    }
+
+    fn with_shape(shape: Shape, restitution: f64, friction: f64) -> Self {
+        Self {
+            shape,
             restitution,
             friction,
             on_hit: OnHit::Bounce,

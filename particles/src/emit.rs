@@ -2,6 +2,8 @@
 //! direction cone and lifetime each drawn as mean ± variance, from a seeded generator
 //! so that the same seed gives the same particles.
 
+use crate::error::{self, ParticleError};
+
 /// A value drawn as `mean + u·variance`, u uniform in [−1, 1] (Reeves' convention).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Spread {
@@ -115,6 +117,56 @@ impl Emitter {
             size: None,
             carry: 0.0,
         }
+    }
+
+    /// Births on `shape` instead of at the centre.
+    pub fn shape(mut self, shape: EmitShape) -> Self {
+        self.shape = shape;
+        self
+    }
+
+    /// Uniform spreads (half-widths) of the rate, the speed and the lifetime.
+    pub fn variance(mut self, rate: f64, speed: f64, lifetime: f64) -> Self {
+        self.rate.variance = rate;
+        self.speed.variance = speed;
+        self.lifetime.variance = lifetime;
+        self
+    }
+
+    /// Directions drawn uniformly in a cone of this half-angle about `direction`.
+    pub fn spread_degrees(mut self, degrees: f64) -> Self {
+        self.spread_degrees = degrees;
+        self
+    }
+
+    /// Checks what the frame loop relies on: a non-zero direction, a rate ≥ 0, a
+    /// lifetime > 0, shape sizes ≥ 0 and a size > 0. [`crate::Simulation::add_emitter`]
+    /// calls it, so an emitter built in code is held to what a scene file is.
+    pub fn validate(&self) -> Result<(), ParticleError> {
+        error::direction(self.direction, "emitter direction")?;
+        let sizes_ok = match self.shape {
+            EmitShape::Point => true,
+            EmitShape::Sphere { radius } | EmitShape::Disc { radius } => radius >= 0.0,
+            EmitShape::Box { half } => half.iter().all(|v| *v >= 0.0),
+        };
+        if !sizes_ok {
+            return Err(ParticleError::invalid(
+                "emitter radius / extent",
+                format!("radius and extent must be >= 0 (got {:?})", self.shape),
+            ));
+        }
+        let l = self.lifetime.mean;
+        error::check(l, !(l.is_nan() || l <= 0.0), "emitter lifetime", "> 0")?;
+        let r = self.rate.mean;
+        if !(r.is_finite() && r >= 0.0) {
+            return Err(ParticleError::invalid("emitter rate", "must be >= 0"));
+        }
+        if let Some((sz, _)) = self.size {
+            if !(sz.mean.is_finite() && sz.mean > 0.0) {
+                return Err(ParticleError::invalid("emitter size", "must be > 0"));
+            }
+        }
+        Ok(())
     }
 
     /// Appends the births of the frame [t, t + dt) to `out` and returns how many: the

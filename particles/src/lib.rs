@@ -5,26 +5,58 @@
 //! from force objects (clear the accumulators, let each force add its part, divide by
 //! mass), and any `ode` method to integrate it, explicit, implicit or symplectic (the
 //! state tells the symplectic methods where positions and velocities sit through
-//! [`ode::System::second_order_block`]).
+//! [`ode::SecondOrder::second_order_block`]).
 //!
 //! A system carries only what it uses: the state and the forces; mass is one number
 //! unless a column of masses is given; colliders add a pass only when present.
+//!
+//! A ball under gravity, one frame of a second:
 //!
 //! ```
 //! use particles::{forces::Gravity, ParticleSystem, Simulation};
 //! let mut sys = ParticleSystem::new(vec![0.0, 10.0, 0.0, 1.0, 0.0, 0.0]);
 //! sys.add_force(Gravity { g: [0.0, -9.81, 0.0] });
 //! let mut sim = Simulation::new(sys, ode::Method::by_name("velocity-verlet")?, 1e-3)?;
-//! sim.advance(1.0)?;
+//! sim.frame(1.0)?;
 //! let y = sim.system().state()[1];
 //! assert!((y - (10.0 - 0.5 * 9.81)).abs() < 1e-9);
-//! # Ok::<(), ode::SolveError>(())
+//! # Ok::<(), particles::ParticleError>(())
+//! ```
+//!
+//! The fountain scene built in code (`examples/fountain.rs`; the same particles, to the
+//! bit, as `scenes/fountain.toml`): an emitter, gravity, drag and a ground plane, and
+//! [`Simulation::frame`] doing everything a frame does (emit, integrate, collide, age,
+//! kill):
+//!
+//! ```
+//! use particles::{collide::Collider, emit::{EmitShape, Emitter}, forces::{Drag, Gravity}};
+//! use particles::{ParticleSystem, Simulation};
+//! let mut sys = ParticleSystem::new(Vec::new());
+//! sys.add_force(Gravity { g: [0.0, -9.81, 0.0] });
+//! sys.add_force(Drag { k: 0.05 });
+//! let euler = ode::Method::by_name("symplectic-euler")?;
+//! let mut sim = Simulation::new(sys, euler, 1.0 / 120.0)?
+//!     .seed(1)
+//!     .bounds([-10.0, -1.0, -10.0], [10.0, 20.0, 10.0]);
+//! sim.add_emitter(
+//!     Emitter::point([0.0; 3], 300.0, 8.0, [0.0, 1.0, 0.0], 3.0)
+//!         .shape(EmitShape::Disc { radius: 0.1 })
+//!         .variance(30.0, 1.0, 0.5)
+//!         .spread_degrees(15.0),
+//! )?;
+//! sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.2)?);
+//! for _ in 0..30 {
+//!     sim.frame(1.0 / 30.0)?;
+//! }
+//! assert!(sim.system().len() > 250);
+//! # Ok::<(), particles::ParticleError>(())
 //! ```
 #![deny(missing_docs)]
 
 pub mod barnes_hut;
 pub mod collide;
 pub mod emit;
+pub mod error;
 pub mod flock;
 pub mod forces;
 pub mod init;
@@ -35,6 +67,8 @@ pub mod render;
 #[cfg(feature = "scene")]
 pub mod scene;
 pub mod view;
+
+pub use error::ParticleError;
 
 use collide::Collider;
 use emit::{Birth, Emitter, Rng};
@@ -563,26 +597,22 @@ impl Simulation {
     /// Checks what the frame loop would otherwise trip over: a state of whole
     /// particles, one positive finite mass per particle, and forces that name only
     /// particles that exist.
-    pub fn new(sys: ParticleSystem, method: Method, h: f64) -> Result<Self, SolveError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(SolveError::InvalidOption {
-                name: "h",
-                value: h,
-                reason: "the step must be finite and > 0",
-            });
-        }
+    pub fn new(sys: ParticleSystem, method: Method, h: f64) -> Result<Self, ParticleError> {
+        error::check(h, h.is_finite() && h > 0.0, "step h", "finite and > 0")?;
         if sys.state.len() % 6 != 0 {
-            return Err(SolveError::InvalidOption {
-                name: "state length",
-                value: sys.state.len() as f64,
-                reason: "must be a multiple of 6 (x, y, z, vx, vy, vz a particle)",
-            });
+            return Err(ParticleError::invalid(
+                "state length",
+                format!(
+                    "must be a multiple of 6 (x, y, z, vx, vy, vz a particle; got {})",
+                    sys.state.len()
+                ),
+            ));
         }
         let n = sys.len();
         let masses: &[f64] = match &sys.mass {
             Mass::Uniform(m) => std::slice::from_ref(m),
             Mass::PerParticle(v) if v.len() != n => {
-                return Err(SolveError::DimensionMismatch {
+                return Err(ParticleError::DimensionMismatch {
                     what: "the mass column",
                     expected: n,
                     found: v.len(),
@@ -591,19 +621,14 @@ impl Simulation {
             Mass::PerParticle(v) => v,
         };
         if let Some(&m) = masses.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
-            return Err(SolveError::InvalidOption {
-                name: "mass",
-                value: m,
-                reason: "every mass must be finite and > 0",
-            });
+            error::positive(m, "mass")?;
         }
         for f in &sys.forces {
             if let Some(i) = f.max_index().filter(|&i| i >= n) {
-                return Err(SolveError::InvalidOption {
-                    name: f.name(),
-                    value: i as f64,
-                    reason: "names a particle index beyond the state",
-                });
+                return Err(ParticleError::invalid(
+                    f.name(),
+                    format!("names particle {i}, beyond the {n} of the state"),
+                ));
             }
         }
         let mut opts = if method.is_adaptive() {
@@ -632,8 +657,10 @@ impl Simulation {
             stepper: None,
         })
     }
-    /// Adds an emitter (the system then has id, age and lifetime columns).
-    pub fn add_emitter(&mut self, e: Emitter) {
+    /// Adds an emitter (the system then has id, age and lifetime columns), after
+    /// [`Emitter::validate`].
+    pub fn add_emitter(&mut self, e: Emitter) -> Result<(), ParticleError> {
+        e.validate()?;
         self.sys.ensure_life_columns();
         // The columns a scene declares exist from the start (so output headers do).
         if e.colour.is_some() && self.sys.colour.is_none() {
@@ -643,6 +670,7 @@ impl Simulation {
             self.sys.size = Some(vec![[1.0; 3]; self.sys.len()]);
         }
         self.emitters.push(e);
+        Ok(())
     }
     /// The most particles the emitters may bring the system to (default
     /// [`DEFAULT_MAX_PARTICLES`]); a frame whose births would pass it fails with
@@ -662,9 +690,17 @@ impl Simulation {
         self
     }
 
-    /// One frame of the lecture's loop: births, integration over dt (the solver is
-    /// restarted on the new state), ageing, deaths by age or by leaving the bounds.
-    pub fn frame(&mut self, dt: f64) -> Result<(), SolveError> {
+    /// One frame of the lecture's loop, the one way a simulation moves: births,
+    /// integration over dt with the contacts (the solver is restarted on the new
+    /// state), ageing, deaths by age or by leaving the bounds. A non-finite state ends
+    /// with a typed error; the state is then the last finite one.
+    pub fn frame(&mut self, dt: f64) -> Result<(), ParticleError> {
+        error::check(
+            dt,
+            dt.is_finite() && dt >= 0.0,
+            "frame interval dt",
+            "finite and >= 0",
+        )?;
         if !self.emitters.is_empty() {
             self.passes.emission += 1;
             self.births.clear();
@@ -677,7 +713,8 @@ impl Simulation {
                             name: "max_particles",
                             value: self.sys.len() as f64 + (self.births.len() as f64 + n),
                             reason: "this frame's births would take the particle count past it (Simulation::with_max_particles raises it)",
-                        })
+                        }
+                        .into())
                     }
                 }
             }
@@ -821,9 +858,10 @@ impl Simulation {
         (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt() * dt.abs()
     }
 
-    /// Integrates over `dt` (one frame). A non-finite state ends with a typed error; the
-    /// state is then the last finite one (with contact events: the frame's start).
-    pub fn advance(&mut self, dt: f64) -> Result<(), SolveError> {
+    /// Integrates over `dt` with the contacts (the middle of [`Simulation::frame`]). A
+    /// non-finite state ends with a typed error; the state is then the last finite one
+    /// (with contact events: the frame's start).
+    fn advance(&mut self, dt: f64) -> Result<(), SolveError> {
         if self.sys.is_empty() || dt == 0.0 {
             self.t += dt;
             return Ok(());

@@ -25,7 +25,7 @@ fn projectile_under_gravity_is_exact_for_second_order_methods() {
         sys.add_force(Gravity { g: [0.0, -G, 0.0] });
         let mut sim = Simulation::new(sys, m(name), h).unwrap();
         for _ in 0..30 {
-            sim.advance(1.0 / 30.0).unwrap();
+            sim.frame(1.0 / 30.0).unwrap();
         }
         let t = sim.t();
         let s = sim.system().state();
@@ -61,7 +61,7 @@ fn linear_drag_decays_to_the_terminal_velocity() {
         .with_tolerances(1e-11, 1e-12);
     let vt = -mass * G / k;
     for frame in 1..=100 {
-        sim.advance(0.2).unwrap();
+        sim.frame(0.2).unwrap();
         let t = 0.2 * frame as f64;
         let s = sim.system().state();
         let decay = (-k * t / mass).exp();
@@ -72,7 +72,7 @@ fn linear_drag_decays_to_the_terminal_velocity() {
         );
     }
     // 200 s later (50 time constants) the speed is terminal.
-    sim.advance(200.0).unwrap();
+    sim.frame(200.0).unwrap();
     assert!((sim.system().state()[4] - vt).abs() < 1e-8);
 }
 
@@ -108,7 +108,7 @@ fn spring_pair_oscillates_with_the_reduced_mass_period() {
         .with_tolerances(1e-12, 1e-13);
     let stretch = |s: &[f64]| s[6] - s[0] - rest;
     for q in 1..=8 {
-        sim.advance(period / 4.0).unwrap();
+        sim.frame(period / 4.0).unwrap();
         let t = q as f64 * period / 4.0;
         let want = s0 * (omega * t).cos();
         assert!(
@@ -134,7 +134,7 @@ fn vortex_moves_a_particle_on_a_circle() {
         .unwrap()
         .with_tolerances(1e-12, 1e-13);
     for frame in 1..=40 {
-        sim.advance(0.25).unwrap();
+        sim.frame(0.25).unwrap();
         let t = 0.25 * frame as f64;
         let s = sim.system().state();
         assert!(
@@ -153,17 +153,17 @@ fn bounces_lose_eps_squared_of_apex_height_with_exact_contacts() {
     let mut sim = Simulation::new(sys, m("velocity-verlet"), 1e-3)
         .unwrap()
         .contacts(Contacts::Exact);
-    let mut plane = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], eps, 0.0);
+    let mut plane = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], eps, 0.0).unwrap();
     plane.rest_speed = 0.0;
     sim.add_collider(plane);
     // The apex height y + vy²/(2g) is constant between bounces: record it per bounce.
     let mut apex: Vec<f64> = vec![1.0];
     let mut last_hits = 0;
     while apex.len() < 6 {
-        sim.advance(1.0 / 240.0).unwrap();
+        sim.frame(1.0 / 240.0).unwrap();
         if sim.hits() > last_hits {
             last_hits = sim.hits();
-            sim.advance(1e-3).unwrap(); // clear of the contact
+            sim.frame(1e-3).unwrap(); // clear of the contact
             let s = sim.system().state();
             apex.push(s[1] + s[4] * s[4] / (2.0 * G));
         }
@@ -182,9 +182,9 @@ fn resting_contact_neither_jitters_nor_sinks() {
     let mut sys = ParticleSystem::new(vec![0.3, 0.0, 0.0, 0.0, 0.0, 0.0]);
     sys.add_force(Gravity { g: [0.0, -G, 0.0] });
     let mut sim = Simulation::new(sys, m("symplectic-euler"), 1.0 / 120.0).unwrap();
-    sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.0));
+    sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.0).unwrap());
     for _ in 0..1200 {
-        sim.advance(1.0 / 120.0).unwrap();
+        sim.frame(1.0 / 120.0).unwrap();
         let s = sim.system().state();
         assert!(
             s[1].abs() < 1e-9 && s[4].abs() < 1e-9,
@@ -219,7 +219,7 @@ fn energy_errors(method: &str, periods: usize, steps_per_period: usize) -> Vec<f
         .map(|_| {
             let mut worst = 0.0f64;
             for _ in 0..steps_per_period {
-                sim.advance(h).unwrap();
+                sim.frame(h).unwrap();
                 worst = worst.max(((e(sim.system()) - e0) / e0).abs());
             }
             worst
@@ -271,12 +271,7 @@ fn a_scene_carries_only_what_it_declares() {
     assert_eq!(sim.passes(), Passes::default());
     // A collider adds its pass and no column.
     let mut sim = plain();
-    sim.add_collider(Collider::plane(
-        [0.0, -100.0, 0.0],
-        [0.0, 1.0, 0.0],
-        0.5,
-        0.0,
-    ));
+    sim.add_collider(Collider::plane([0.0, -100.0, 0.0], [0.0, 1.0, 0.0], 0.5, 0.0).unwrap());
     for _ in 0..10 {
         sim.frame(0.1).unwrap();
     }
@@ -290,7 +285,8 @@ fn a_scene_carries_only_what_it_declares() {
     );
     // An emitter adds id, age and lifetime columns and the emission, ageing, death passes.
     let mut sim = plain();
-    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 5.0));
+    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 5.0))
+        .unwrap();
     for _ in 0..10 {
         sim.frame(0.1).unwrap();
     }
@@ -335,7 +331,10 @@ fn a_non_finite_state_ends_the_frame_with_a_typed_error() {
     assert!(
         matches!(
             e,
-            ode::SolveError::NonFiniteState { .. } | ode::SolveError::NonFiniteDerivative { .. }
+            particles::ParticleError::Solve(
+                ode::SolveError::NonFiniteState { .. }
+                    | ode::SolveError::NonFiniteDerivative { .. }
+            )
         ),
         "{e:?}"
     );
@@ -361,7 +360,7 @@ fn emitter_count_matches_rate_and_the_seed_fixes_every_byte() {
             variance: 1.0,
         };
         e.spread_degrees = 15.0;
-        sim.add_emitter(e);
+        sim.add_emitter(e).unwrap();
         for _ in 0..3000 {
             sim.frame(1.0 / 30.0).unwrap();
         }
@@ -391,7 +390,8 @@ fn particles_die_by_age_and_by_leaving_the_bounds_with_stable_ids() {
         .bounds([-1.0; 3], [1.0, 2.5, 1.0]);
     // 10 per second upwards at 1 m/s, lifetime 2.05 s (off the 0.1 s frame grid, so
     // rounding of the summed ages cannot decide): the bounds (y ≤ 2.5) are not reached.
-    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 2.05));
+    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 2.05))
+        .unwrap();
     for _ in 0..50 {
         sim.frame(0.1).unwrap();
     }
@@ -404,7 +404,8 @@ fn particles_die_by_age_and_by_leaving_the_bounds_with_stable_ids() {
     let mut sim = Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1)
         .unwrap()
         .bounds([-1.0; 3], [1.0, 2.5, 1.0]);
-    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 3.0, [0.0, 1.0, 0.0], 10.0));
+    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 3.0, [0.0, 1.0, 0.0], 10.0))
+        .unwrap();
     for _ in 0..50 {
         sim.frame(0.1).unwrap();
     }
@@ -421,8 +422,12 @@ fn particles_die_by_age_and_by_leaving_the_bounds_with_stable_ids() {
 fn emitters_stop_at_the_particle_cap_with_a_typed_error() {
     use particles::emit::Emitter;
     use particles::DEFAULT_MAX_PARTICLES;
-    let cap_error = |r: Result<(), ode::SolveError>| match r {
-        Err(ode::SolveError::InvalidOption { name, value, .. }) => {
+    let cap_error = |r: Result<(), particles::ParticleError>| match r {
+        Err(particles::ParticleError::Solve(ode::SolveError::InvalidOption {
+            name,
+            value,
+            ..
+        })) => {
             assert_eq!(name, "max_particles");
             value
         }
@@ -433,7 +438,8 @@ fn emitters_stop_at_the_particle_cap_with_a_typed_error() {
     let mut sim = Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1)
         .unwrap()
         .with_max_particles(25);
-    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 100.0));
+    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 100.0))
+        .unwrap();
     for _ in 0..25 {
         sim.frame(0.1).unwrap();
     }
@@ -441,16 +447,24 @@ fn emitters_stop_at_the_particle_cap_with_a_typed_error() {
     assert_eq!(before.len(), 6 * 25);
     assert_eq!(cap_error(sim.frame(0.1)), 26.0);
     assert_eq!(sim.system().state(), &before[..]);
-    // An infinite or absurd rate is refused before anything is allocated (it used to
-    // loop pushing births until the memory ran out), under the default cap.
-    for rate in [f64::INFINITY, 1e12] {
-        let mut sim =
-            Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1).unwrap();
-        sim.add_emitter(Emitter::point([0.0; 3], rate, 1.0, [0.0, 1.0, 0.0], 1.0));
-        let n = cap_error(sim.frame(0.1));
-        assert!(n > DEFAULT_MAX_PARTICLES as f64, "{rate}: {n}");
-        assert_eq!(sim.system().len(), 0);
-    }
+    // An absurd rate is refused before anything is allocated (it used to loop pushing
+    // births until the memory ran out), under the default cap; an infinite one is
+    // refused by the emitter's own check.
+    let mut sim =
+        Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1).unwrap();
+    sim.add_emitter(Emitter::point([0.0; 3], 1e12, 1.0, [0.0, 1.0, 0.0], 1.0))
+        .unwrap();
+    let n = cap_error(sim.frame(0.1));
+    assert!(n > DEFAULT_MAX_PARTICLES as f64, "{n}");
+    assert_eq!(sim.system().len(), 0);
+    let infinite = Emitter::point([0.0; 3], f64::INFINITY, 1.0, [0.0, 1.0, 0.0], 1.0);
+    assert_eq!(
+        sim.add_emitter(infinite),
+        Err(particles::ParticleError::invalid(
+            "emitter rate",
+            "must be >= 0"
+        ))
+    );
 }
 
 #[test]
@@ -460,7 +474,7 @@ fn colour_ramps_over_each_particles_life() {
         Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1).unwrap();
     let mut e = Emitter::point([0.0; 3], 10.0, 0.0, [0.0, 1.0, 0.0], 1.0);
     e.colour = Some(([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]));
-    sim.add_emitter(e);
+    sim.add_emitter(e).unwrap();
     assert_eq!(
         sim.system().columns(),
         vec!["id", "age", "lifetime", "r", "g", "b"]
@@ -497,7 +511,7 @@ fn on_hit_kill_removes_the_particles_that_touch() {
     ]);
     sys.add_force(Gravity { g: [0.0, -G, 0.0] });
     let mut sim = Simulation::new(sys, m("velocity-verlet"), 0.01).unwrap();
-    let mut floor = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.0);
+    let mut floor = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.0).unwrap();
     floor.on_hit = OnHit::Kill;
     sim.add_collider(floor);
     for _ in 0..10 {
@@ -553,12 +567,12 @@ fn one_pass_closed_forms_and_force_accumulators_agree_bit_for_bit() {
             sys.add_force(Opaque);
         }
         let mut sim = Simulation::new(sys, m(method), 1.0 / 240.0).unwrap();
-        sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.2));
+        sim.add_collider(Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.2).unwrap());
         // A wall that removes what reaches it, and a second ground without friction.
-        let mut wall = Collider::plane([1.4, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.0);
+        let mut wall = Collider::plane([1.4, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.0).unwrap();
         wall.on_hit = particles::collide::OnHit::Kill;
         sim.add_collider(wall);
-        sim.add_collider(Collider::plane([0.0, -0.5, 0.0], [0.0, 1.0, 0.0], 0.8, 0.0));
+        sim.add_collider(Collider::plane([0.0, -0.5, 0.0], [0.0, 1.0, 0.0], 0.8, 0.0).unwrap());
         for _ in 0..20 {
             sim.frame(1.0 / 60.0).unwrap();
         }

@@ -137,16 +137,15 @@ fn a_spring_whose_end_dies_breaks_and_the_others_follow_their_particles() {
 
 #[test]
 fn a_simulation_refuses_systems_its_frames_would_trip_over() {
-    use ode::SolveError;
-    use particles::Mass;
+    use particles::{Mass, ParticleError};
     let start = |sys: ParticleSystem| Simulation::new(sys, m("velocity-verlet"), 0.01).err();
     // Seven numbers are not whole particles.
     let e = start(ParticleSystem::new(vec![0.0; 7])).expect("7 numbers accepted");
     assert!(
         matches!(
             e,
-            SolveError::InvalidOption {
-                name: "state length",
+            ParticleError::Invalid {
+                what: "state length",
                 ..
             }
         ),
@@ -158,7 +157,7 @@ fn a_simulation_refuses_systems_its_frames_would_trip_over() {
     assert!(
         matches!(
             e,
-            SolveError::DimensionMismatch {
+            ParticleError::DimensionMismatch {
                 expected: 2,
                 found: 3,
                 ..
@@ -169,7 +168,7 @@ fn a_simulation_refuses_systems_its_frames_would_trip_over() {
     for bad in [0.0, f64::NAN] {
         let e = start(two().with_mass(Mass::PerParticle(vec![1.0, bad]))).expect("bad mass");
         assert!(
-            matches!(e, SolveError::InvalidOption { name: "mass", .. }),
+            matches!(e, ParticleError::Invalid { what: "mass", .. }),
             "{e}"
         );
     }
@@ -185,11 +184,7 @@ fn a_simulation_refuses_systems_its_frames_would_trip_over() {
     let e = start(sys).expect("spring to a missing particle");
     assert_eq!(
         e,
-        SolveError::InvalidOption {
-            name: "spring",
-            value: 2.0,
-            reason: "names a particle index beyond the state"
-        }
+        ParticleError::invalid("spring", "names particle 2, beyond the 2 of the state")
     );
 }
 
@@ -206,7 +201,7 @@ fn kill_on_contact_with_exact_contact_times_removes_the_particle() {
     let mut sim = Simulation::new(sys, m("velocity-verlet"), 0.01)
         .unwrap()
         .contacts(Contacts::Exact);
-    let mut c = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.0);
+    let mut c = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], 0.5, 0.0).unwrap();
     c.on_hit = OnHit::Kill;
     sim.add_collider(c);
     let mut alive = Vec::new();
@@ -459,4 +454,58 @@ fn directions_of_any_finite_length_are_normalised() {
     for n in [1e200, 1e-300] {
         assert_eq!(run(n), one, "length {n:e}");
     }
+}
+
+#[test]
+fn colliders_and_emitters_built_in_code_get_the_checks_a_scene_gets() {
+    use particles::collide::Collider;
+    use particles::emit::Emitter;
+    use particles::ParticleError;
+    let zero = Collider::plane([0.0; 3], [0.0; 3], 0.5, 0.0);
+    assert_eq!(
+        zero,
+        Err(ParticleError::invalid(
+            "collider normal",
+            "must not be zero"
+        ))
+    );
+    // The normal is normalised.
+    let Ok(p) = Collider::plane([0.0; 3], [0.0, 2.0, 0.0], 0.5, 0.0) else {
+        panic!("a plane with normal (0, 2, 0)")
+    };
+    assert_eq!(p.h([0.0, 3.0, 0.0]), 3.0);
+    assert_eq!(
+        Collider::sphere([0.0; 3], -1.0, false, 0.5, 0.0).err(),
+        Some(ParticleError::invalid(
+            "collider radius",
+            "must be > 0 (got -1)"
+        ))
+    );
+    assert!(Collider::cuboid([0.0; 3], [1.0, 0.0, 1.0], true, 0.5, 0.0).is_err());
+    let mut sim = Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1)
+        .expect("an empty system");
+    let nowhere = Emitter::point([0.0; 3], 10.0, 1.0, [0.0; 3], 1.0);
+    assert_eq!(
+        sim.add_emitter(nowhere),
+        Err(ParticleError::invalid(
+            "emitter direction",
+            "must not be zero"
+        ))
+    );
+    let dead = Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 0.0);
+    assert_eq!(
+        sim.add_emitter(dead).map_err(|e| e.to_string()),
+        Err("emitter lifetime: must be > 0 (got 0)".to_string())
+    );
+    // Nothing was added: a frame emits nothing.
+    sim.frame(0.1).expect("a frame of an empty simulation");
+    assert_eq!(sim.system().len(), 0);
+    // A frame interval that is not a finite non-negative number is refused.
+    assert!(matches!(
+        sim.frame(-1.0),
+        Err(ParticleError::Invalid {
+            what: "frame interval dt",
+            ..
+        })
+    ));
 }

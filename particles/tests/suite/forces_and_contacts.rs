@@ -42,7 +42,7 @@ fn quadratic_drag_follows_the_tanh_and_tan_solutions() {
         let apex = tau * (v0 / vt).atan();
         let mut checked = 0;
         for frame in 1..=40 {
-            sim.advance(0.05).unwrap();
+            sim.frame(0.05).unwrap();
             let t = 0.05 * frame as f64;
             let v = sim.system().state()[4];
             let want = if v0 == 0.0 {
@@ -71,7 +71,7 @@ fn wind_drags_towards_the_air_velocity() {
         .unwrap()
         .with_tolerances(1e-12, 1e-13);
     for frame in 1..=30 {
-        sim.advance(0.1).unwrap();
+        sim.frame(0.1).unwrap();
         let t = 0.1 * frame as f64;
         let e = (-k * t / mass).exp();
         let s = sim.system().state();
@@ -103,7 +103,7 @@ fn an_attractor_holds_a_circular_orbit_at_the_speed_of_its_law() {
         .with_tolerances(1e-12, 1e-13);
     let frames = 200;
     for _ in 0..frames {
-        sim.advance(period / frames as f64).unwrap();
+        sim.frame(period / frames as f64).unwrap();
         let p = sim.system().state();
         let d = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt();
         let speed = (p[3] * p[3] + p[4] * p[4] + p[5] * p[5]).sqrt();
@@ -128,12 +128,12 @@ fn slide(n: [f64; 3], v0: [f64; 3], mu: f64, h: f64, steps: usize) -> Vec<[f64; 
     let mut sys = ParticleSystem::new(vec![0.0, 0.0, 0.0, v0[0], v0[1], v0[2]]);
     sys.add_force(Gravity { g: [0.0, -G, 0.0] });
     let mut sim = Simulation::new(sys, m("symplectic-euler"), h).unwrap();
-    let mut floor = Collider::plane([0.0; 3], n, 0.0, mu);
+    let mut floor = Collider::plane([0.0; 3], n, 0.0, mu).unwrap();
     floor.rest_speed = 1e-3;
     sim.add_collider(floor);
     (0..steps)
         .map(|_| {
-            sim.advance(h).unwrap();
+            sim.frame(h).unwrap();
             let s = sim.system().state();
             [s[0], s[1], s[2], s[3], s[4], s[5]]
         })
@@ -230,14 +230,14 @@ fn projection_contacts_bounce_with_the_restitution() {
     sys.add_force(Gravity { g: [0.0, -G, 0.0] });
     let h = 1e-4;
     let mut sim = Simulation::new(sys, m("velocity-verlet"), h).unwrap();
-    let mut floor = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], eps, 0.0);
+    let mut floor = Collider::plane([0.0; 3], [0.0, 1.0, 0.0], eps, 0.0).unwrap();
     floor.rest_speed = 0.0;
     sim.add_collider(floor);
     let mut apexes = vec![1.0];
     let mut rising = false;
     let mut top = 0.0f64;
     while apexes.len() < 5 {
-        sim.advance(h).unwrap();
+        sim.frame(h).unwrap();
         let s = sim.system().state();
         assert!(s[1] >= 0.0, "below the floor at t = {}", sim.t());
         if s[4] > 0.0 {
@@ -285,7 +285,7 @@ fn a_sphere_reflects_by_its_normal_at_the_contact_point() {
         .unwrap()
         .contacts(Contacts::Exact);
     sim.add_collider(sphere([0.0; 3], 1.0, false, 1.0));
-    sim.advance(2.0).unwrap();
+    sim.frame(2.0).unwrap();
     let vn = xc[0]; // v·n with v = (1, 0, 0)
     let v1 = [1.0 - 2.0 * vn * xc[0], -2.0 * vn * xc[1], 0.0];
     let s = sim.system().state();
@@ -311,7 +311,7 @@ fn a_spherical_container_keeps_its_particle_in_with_elastic_walls() {
     let mut sim = Simulation::new(sys, m("velocity-verlet"), 1e-3).unwrap();
     sim.add_collider(sphere([0.0; 3], 2.0, true, 1.0));
     for _ in 0..5000 {
-        sim.advance(1e-3).unwrap();
+        sim.frame(1e-3).unwrap();
         let s = sim.system().state();
         let r = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
         assert!(r <= 2.0 + 1e-12, "left the container: r = {r}");

@@ -1,0 +1,646 @@
+//! Scene files (TOML, `shared/spec/scene.md`) mapped onto the particle API. Unknown keys,
+//! wrong types and bad values are errors that name the key and its line.
+
+use crate::view::RenderSettings;
+use crate::{Contacts, Simulation};
+use serde::Deserialize;
+use tangent_expr::Expr;
+use toml::Spanned;
+
+mod build;
+use build::{colliders, emitters, forces, particles, procedural, render};
+
+/// A scene error: what is wrong, and where (line in the file, when known).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct SceneError {
+    /// The message, naming the key and line.
+    pub message: String,
+}
+
+/// Where `key = …` is written inside the section at `section`, or the section itself
+/// when the key is not written there. Force sections are read through serde's tagged
+/// enums, which keep no spans of their own fields; this finds them in the text.
+fn key_span(text: &str, section: std::ops::Range<usize>, key: &str) -> std::ops::Range<usize> {
+    let body = &text[section.start.min(text.len())..section.end.min(text.len())];
+    let mut at = section.start;
+    for line in body.split_inclusive('\n') {
+        let t = line.trim_start();
+        if let Some(rest) = t.strip_prefix(key) {
+            if rest.trim_start().starts_with('=') {
+                let start = at + (line.len() - t.len());
+                return start..start + key.len();
+            }
+        }
+        at += line.len();
+    }
+    section
+}
+
+fn err(text: &str, span: std::ops::Range<usize>, key: &str, what: String) -> SceneError {
+    let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+    SceneError {
+        message: format!("line {line}, key '{key}': {what}"),
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    simulation: Sim,
+    #[serde(default)]
+    particle: Vec<ParticleSec>,
+    #[serde(default)]
+    emitter: Vec<EmitterSec>,
+    #[serde(default)]
+    force: Vec<Spanned<ForceSec>>,
+    #[serde(default)]
+    collider: Vec<ColliderSec>,
+    #[serde(default)]
+    procedural: Vec<ProceduralSec>,
+    #[serde(default)]
+    lattice: Vec<LatticeSec>,
+    #[serde(default)]
+    cluster: Vec<ClusterSec>,
+    #[serde(default)]
+    render: Option<RenderSec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LatticeSec {
+    #[serde(default = "fcc")]
+    kind: Spanned<String>,
+    cells: Spanned<[usize; 3]>,
+    density: Spanned<f64>,
+    #[serde(default)]
+    origin: [f64; 3],
+    #[serde(default)]
+    temperature: f64,
+    #[serde(default = "one")]
+    mass: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ClusterSec {
+    n: Spanned<usize>,
+    #[serde(default)]
+    center: [f64; 3],
+    #[serde(default)]
+    velocity: [f64; 3],
+    radius: Spanned<f64>,
+    mass: Spanned<f64>,
+    #[serde(default = "one", rename = "G")]
+    g: f64,
+}
+
+fn fcc() -> Spanned<String> {
+    Spanned::new(0..0, "fcc".to_string())
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProceduralSec {
+    position: Spanned<[String; 3]>,
+    #[serde(default)]
+    colour: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RenderSec {
+    #[serde(default)]
+    view: Option<Spanned<String>>,
+    #[serde(default)]
+    eye: Option<[f64; 3]>,
+    #[serde(default)]
+    target: Option<[f64; 3]>,
+    #[serde(default)]
+    fov_degrees: Option<f64>,
+    #[serde(default)]
+    point_size: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Sim {
+    duration: Spanned<f64>,
+    fps: Spanned<f64>,
+    #[serde(default)]
+    substeps: Option<Spanned<i64>>,
+    #[serde(default)]
+    integrator: Option<Spanned<String>>,
+    #[serde(default)]
+    rtol: Option<Spanned<f64>>,
+    #[serde(default)]
+    seed: Option<u64>,
+    #[serde(default)]
+    bounds: Option<[[f64; 3]; 2]>,
+    #[serde(default)]
+    exact_contacts: Option<bool>,
+    #[serde(default)]
+    max_particles: Option<Spanned<i64>>,
+}
+
+pub use crate::DEFAULT_MAX_PARTICLES;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParticleSec {
+    position: [f64; 3],
+    #[serde(default)]
+    velocity: [f64; 3],
+    #[serde(default)]
+    mass: Option<Spanned<f64>>,
+    #[serde(default)]
+    pinned: bool,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EmitterSec {
+    #[serde(default = "point")]
+    shape: Spanned<String>,
+    #[serde(default)]
+    center: [f64; 3],
+    #[serde(default)]
+    radius: Option<f64>,
+    #[serde(default)]
+    extent: Option<[f64; 3]>,
+    rate: Spanned<f64>,
+    #[serde(default)]
+    rate_variance: f64,
+    #[serde(default)]
+    bursts: Vec<(f64, usize)>,
+    #[serde(default)]
+    speed: f64,
+    #[serde(default)]
+    speed_variance: f64,
+    #[serde(default = "up_spanned")]
+    direction: Spanned<[f64; 3]>,
+    #[serde(default)]
+    spread_degrees: f64,
+    #[serde(default = "forever")]
+    lifetime: Spanned<f64>,
+    #[serde(default)]
+    lifetime_variance: f64,
+    #[serde(default)]
+    colour: Option<[f64; 3]>,
+    #[serde(default)]
+    colour_end: Option<[f64; 3]>,
+    #[serde(default)]
+    colour_variance: f64,
+    #[serde(default)]
+    size: Option<Spanned<f64>>,
+    #[serde(default)]
+    size_variance: f64,
+    #[serde(default)]
+    size_end: Option<f64>,
+}
+
+fn point() -> Spanned<String> {
+    Spanned::new(0..0, "point".to_string())
+}
+fn up() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+/// A default has no place in the file: its span is empty (and it is valid, so no
+/// error points at it).
+fn up_spanned() -> Spanned<[f64; 3]> {
+    Spanned::new(0..0, up())
+}
+fn one() -> f64 {
+    1.0
+}
+fn lj_cutoff() -> f64 {
+    2.5
+}
+fn lj_skin() -> f64 {
+    0.3
+}
+fn view() -> f64 {
+    135.0
+}
+fn zero() -> String {
+    "0".into()
+}
+fn forever() -> Spanned<f64> {
+    Spanned::new(0..0, f64::INFINITY)
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+enum ForceSec {
+    Gravity {
+        g: [f64; 3],
+    },
+    Drag {
+        k: f64,
+    },
+    QuadraticDrag {
+        k: f64,
+    },
+    Wind {
+        velocity: [f64; 3],
+        k: f64,
+    },
+    Attractor {
+        center: [f64; 3],
+        strength: f64,
+        #[serde(default)]
+        softening: f64,
+    },
+    Vortex {
+        #[serde(default = "up")]
+        axis: [f64; 3],
+        strength: f64,
+    },
+    Spring {
+        a: usize,
+        b: usize,
+        k: f64,
+        rest: f64,
+        #[serde(default)]
+        damping: f64,
+    },
+    Field {
+        #[serde(default = "zero")]
+        fx: String,
+        #[serde(default = "zero")]
+        fy: String,
+        #[serde(default = "zero")]
+        fz: String,
+        #[serde(default)]
+        acceleration: bool,
+    },
+    LennardJones {
+        #[serde(default = "one")]
+        epsilon: f64,
+        #[serde(default = "one")]
+        sigma: f64,
+        #[serde(default = "lj_cutoff")]
+        cutoff: f64,
+        #[serde(default = "lj_skin")]
+        skin: f64,
+        #[serde(default, rename = "box")]
+        period: Option<[f64; 3]>,
+    },
+    Flock {
+        radius: f64,
+        #[serde(default = "view")]
+        view_degrees: f64,
+        #[serde(default)]
+        separation: f64,
+        #[serde(default)]
+        alignment: f64,
+        #[serde(default)]
+        cohesion: f64,
+        #[serde(default)]
+        speed: f64,
+    },
+    Nbody {
+        #[serde(rename = "G")]
+        g: f64,
+        #[serde(default)]
+        softening: f64,
+        #[serde(default)]
+        method: Option<String>,
+        #[serde(default)]
+        theta: Option<f64>,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ColliderSec {
+    kind: Spanned<String>,
+    #[serde(default)]
+    point: [f64; 3],
+    #[serde(default = "up_spanned")]
+    normal: Spanned<[f64; 3]>,
+    #[serde(default)]
+    center: [f64; 3],
+    #[serde(default)]
+    radius: Option<Spanned<f64>>,
+    #[serde(default)]
+    inside: bool,
+    #[serde(default)]
+    size: Option<Spanned<[f64; 3]>>,
+    #[serde(default)]
+    restitution: f64,
+    #[serde(default)]
+    friction: f64,
+    #[serde(default)]
+    on_hit: Option<Spanned<String>>,
+}
+
+/// A parsed, validated scene.
+pub struct Scene {
+    /// Simulated seconds.
+    pub duration: f64,
+    /// Frames per second.
+    pub fps: f64,
+    /// The simulation, at t = 0.
+    pub sim: Simulation,
+    /// The integrator's name.
+    pub integrator: String,
+    /// What the scene contains, for `tangent scene check`.
+    pub summary: Vec<String>,
+    /// Particles moved by formulas of t instead of integrated (the lecture's
+    /// procedural animation), drawn and written next to the simulated ones.
+    pub procedural: Vec<Procedural>,
+    /// How frames are drawn.
+    pub render: RenderSettings,
+}
+
+/// A particle whose position is a formula of t (velocity: its exact derivative).
+pub struct Procedural {
+    /// Output id (after the file's explicit particles).
+    pub id: u64,
+    pos: [Expr; 3],
+    vel: [Expr; 3],
+    /// Colour, if given.
+    pub colour: Option<[f64; 3]>,
+}
+
+impl Procedural {
+    /// x, y, z, vx, vy, vz at time t.
+    pub fn state(&self, t: f64) -> [f64; 6] {
+        let v = [t];
+        [
+            self.pos[0].eval(&v),
+            self.pos[1].eval(&v),
+            self.pos[2].eval(&v),
+            self.vel[0].eval(&v),
+            self.vel[1].eval(&v),
+            self.vel[2].eval(&v),
+        ]
+    }
+}
+
+/// Parses an expression of `vars`, naming the key and line on failure.
+fn expr(
+    text: &str,
+    span: std::ops::Range<usize>,
+    key: &str,
+    src: &str,
+    vars: &[&str],
+) -> Result<Expr, SceneError> {
+    Expr::parse(src, vars).map_err(|e| {
+        err(
+            text,
+            span,
+            key,
+            format!("cannot parse '{src}': {} (at '{}')", e.message, e.token),
+        )
+    })
+}
+
+/// The first `nan` or `inf` written as a TOML value, as an error naming its line and
+/// key. TOML accepts them as floats; in a scene they would only surface later as a
+/// non-finite state at frame 1, or pass quietly where nothing reads them (a force on no
+/// particles). `lifetime = inf` is allowed: it means "forever", the default. The walk
+/// is over toml_edit's document, the parser `toml` itself uses, for its spans.
+fn non_finite_literal(text: &str) -> Option<SceneError> {
+    use toml_edit::{Item, Value};
+    fn value(text: &str, key: &str, v: &Value) -> Option<SceneError> {
+        match v {
+            Value::Float(f) if !f.value().is_finite() => {
+                let forever = key.ends_with(".lifetime") && *f.value() == f64::INFINITY;
+                (!forever).then(|| {
+                    err(
+                        text,
+                        v.span().unwrap_or(0..0),
+                        key,
+                        format!(
+                            "{} is not a finite number (only lifetime may be inf, meaning forever)",
+                            f.value()
+                        ),
+                    )
+                })
+            }
+            Value::Array(a) => a.iter().find_map(|x| value(text, key, x)),
+            Value::InlineTable(t) => t
+                .iter()
+                .find_map(|(k, x)| value(text, &format!("{key}.{k}"), x)),
+            _ => None,
+        }
+    }
+    fn item(text: &str, key: &str, it: &Item) -> Option<SceneError> {
+        let sub = |k: &str| {
+            if key.is_empty() {
+                k.to_string()
+            } else {
+                format!("{key}.{k}")
+            }
+        };
+        match it {
+            Item::Value(v) => value(text, key, v),
+            Item::Table(t) => t.iter().find_map(|(k, x)| item(text, &sub(k), x)),
+            Item::ArrayOfTables(a) => a
+                .iter()
+                .find_map(|t| t.iter().find_map(|(k, x)| item(text, &sub(k), x))),
+            Item::None => None,
+        }
+    }
+    // A document that does not parse is reported by the typed parse that follows.
+    let doc = toml_edit::ImDocument::parse(text).ok()?;
+    item(text, "", doc.as_item())
+}
+
+/// A count key (at least 1), or `default` when absent.
+fn count_key(
+    text: &str,
+    v: &Option<Spanned<i64>>,
+    key: &str,
+    default: usize,
+) -> Result<usize, SceneError> {
+    match v {
+        Some(v) if *v.get_ref() < 1 => Err(err(
+            text,
+            v.span(),
+            key,
+            format!("must be at least 1 (got {})", v.get_ref()),
+        )),
+        Some(v) => Ok(*v.get_ref() as usize),
+        None => Ok(default),
+    }
+}
+
+/// Refuses a scene that could come to hold more than `simulation.max_particles`
+/// particles, before any is allocated: an emitter's rate of 1e12 per second would
+/// otherwise fill the memory in its first frame. The bound counts explicit, lattice and
+/// cluster particles, and for each emitter its bursts plus its highest rate times the
+/// longest any of its particles can live (or the duration, if shorter) and one frame.
+///
+/// Returns the limit, which the simulation then enforces frame by frame as well.
+fn check_particle_budget(text: &str, f: &File) -> Result<usize, SceneError> {
+    let s = &f.simulation;
+    let max = count_key(
+        text,
+        &s.max_particles,
+        "simulation.max_particles",
+        DEFAULT_MAX_PARTICLES,
+    )?;
+    let (duration, frame) = (*s.duration.get_ref(), 1.0 / s.fps.get_ref());
+    let mut n = f.particle.len() as f64;
+    // The largest single source, which the error points at.
+    let mut worst: Option<(f64, std::ops::Range<usize>, &str, String)> = None;
+    let mut count = |m: f64, span, key, what: String| {
+        n += m;
+        if worst.as_ref().is_none_or(|w| m > w.0) {
+            worst = Some((m, span, key, what));
+        }
+    };
+    for (k, l) in f.lattice.iter().enumerate() {
+        let m = 4.0 * l.cells.get_ref().iter().map(|&c| c as f64).product::<f64>();
+        count(
+            m,
+            l.cells.span(),
+            "lattice.cells",
+            format!("lattice {}", k + 1),
+        );
+    }
+    for (k, c) in f.cluster.iter().enumerate() {
+        count(
+            *c.n.get_ref() as f64,
+            c.n.span(),
+            "cluster.n",
+            format!("cluster {}", k + 1),
+        );
+    }
+    for (k, e) in f.emitter.iter().enumerate() {
+        let rate = e.rate.get_ref() + e.rate_variance.abs();
+        let life = (*e.lifetime.get_ref() + e.lifetime_variance.abs()).min(duration);
+        // A frame's births are all allocated before any of them can die.
+        let m = rate * (life + frame) + 1.0 + e.bursts.iter().map(|b| b.1 as f64).sum::<f64>();
+        count(
+            m,
+            e.rate.span(),
+            "emitter.rate",
+            format!("emitter {}", k + 1),
+        );
+    }
+    if n > max as f64 {
+        let (span, key, what) = match worst {
+            Some((m, sp, key, who)) => (sp, key, format!(" ({who} alone up to {m:.3e})")),
+            None => (s.duration.span(), "simulation.max_particles", String::new()),
+        };
+        return Err(err(
+            text,
+            span,
+            key,
+            format!(
+                "the scene could hold up to {n:.3e} particles{what}, more than simulation.max_particles = {max}; raise it if that is meant"
+            ),
+        ));
+    }
+    Ok(max)
+}
+
+/// Parses and validates a scene; `integrator` and `seed` override the file's.
+pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<Scene, SceneError> {
+    let f: File = toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
+            .map_or(String::new(), |l| format!("line {l}: "));
+        SceneError {
+            message: format!("{line}{}", e.message()),
+        }
+    })?;
+    if let Some(e) = non_finite_literal(text) {
+        return Err(e);
+    }
+    let s = &f.simulation;
+    if !(s.duration.get_ref().is_finite() && *s.duration.get_ref() > 0.0) {
+        return Err(err(
+            text,
+            s.duration.span(),
+            "simulation.duration",
+            "must be a positive number of seconds".into(),
+        ));
+    }
+    if !(s.fps.get_ref().is_finite() && *s.fps.get_ref() > 0.0) {
+        return Err(err(
+            text,
+            s.fps.span(),
+            "simulation.fps",
+            format!("must be > 0 (got {})", s.fps.get_ref()),
+        ));
+    }
+    // Before any particle is built: a lattice or emitter may ask for more than fits.
+    let max_particles = check_particle_budget(text, &f)?;
+    let name = integrator
+        .map(str::to_string)
+        .or_else(|| s.integrator.as_ref().map(|i| i.get_ref().clone()))
+        .unwrap_or_else(|| "velocity-verlet".into());
+    // "verlet" is the scene format's short name for velocity Verlet.
+    let lookup = if name == "verlet" {
+        "velocity-verlet"
+    } else {
+        name.as_str()
+    };
+    let method = ode::Method::by_name(lookup).map_err(|e| match &s.integrator {
+        Some(i) if integrator.is_none() => {
+            err(text, i.span(), "simulation.integrator", e.to_string())
+        }
+        _ => SceneError {
+            message: format!("--integrator: {e}"),
+        },
+    })?;
+    let substeps = count_key(text, &s.substeps, "simulation.substeps", 1)? as f64;
+    let dt = 1.0 / s.fps.get_ref();
+    let (sys, n) = particles(text, &f, seed)?;
+    let mut sys = sys;
+    let mut summary = vec![format!("{n} particles")];
+    forces(text, &f, &mut sys, n)?;
+    summary.push(format!(
+        "forces: {}",
+        if sys.force_names().is_empty() {
+            "none".into()
+        } else {
+            sys.force_names().join(", ")
+        }
+    ));
+    let h = dt / substeps;
+    let mut sim = Simulation::new(sys, method, h).map_err(|e| SceneError {
+        message: e.to_string(),
+    })?;
+    if let Some(r) = &s.rtol {
+        if !(r.get_ref().is_finite() && *r.get_ref() > 0.0) {
+            return Err(err(text, r.span(), "simulation.rtol", "must be > 0".into()));
+        }
+        sim = sim.with_tolerances(*r.get_ref(), *r.get_ref() * 1e-3);
+    }
+    sim = sim
+        .seed(seed.or(s.seed).unwrap_or(1))
+        .with_max_particles(max_particles);
+    if let Some([lo, hi]) = s.bounds {
+        sim = sim.bounds(lo, hi);
+        summary.push(format!("bounds {lo:?} .. {hi:?}"));
+    }
+    if s.exact_contacts == Some(true) {
+        sim = sim.contacts(Contacts::Exact);
+    }
+    emitters(text, &f, &mut sim, &mut summary)?;
+    colliders(text, &f, &mut sim, &mut summary)?;
+    summary.push(format!(
+        "integrator {name}, {} substeps per frame, {} fps, {} s",
+        substeps,
+        s.fps.get_ref(),
+        s.duration.get_ref()
+    ));
+    let procedural = procedural(text, &f, n, &mut sim, &mut summary)?;
+    let render = render(text, &f, &mut summary)?;
+    Ok(Scene {
+        duration: *s.duration.get_ref(),
+        fps: *s.fps.get_ref(),
+        sim,
+        integrator: name,
+        summary,
+        procedural,
+        render,
+    })
+}
