@@ -232,38 +232,56 @@ impl ProblemArgs {
     }
 }
 
-/// A system of either kind, boxed so that one study code path serves both; it forwards
+/// A system of either kind: one study code path serves both, dispatched by a match
+/// (not a boxed trait object) so that f costs what the system itself costs; it forwards
 /// the Jacobian hooks, so implicit methods get the analytic (or symbolic) Jacobian.
-pub(crate) struct DynSys<'a>(Box<dyn ode::System<f64, Vec<f64>> + 'a>);
+pub(crate) enum Sys<'a> {
+    Builtin(ode::problems::ReferenceSystem),
+    Typed(crate::solve_cmd::TypedSystem<'a>),
+}
 
-impl ode::System<f64, Vec<f64>> for DynSys<'_> {
+impl ode::System<f64, Vec<f64>> for Sys<'_> {
+    #[inline]
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
-        self.0.rhs(t, x, dx)
+        match self {
+            Sys::Builtin(s) => s.rhs(t, x, dx),
+            Sys::Typed(s) => s.rhs(t, x, dx),
+        }
     }
     fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
-        self.0.jacobian(t, x, jac)
+        match self {
+            Sys::Builtin(s) => s.jacobian(t, x, jac),
+            Sys::Typed(s) => s.jacobian(t, x, jac),
+        }
     }
     fn is_autonomous(&self) -> bool {
-        self.0.is_autonomous()
+        match self {
+            Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::is_autonomous(s),
+            Sys::Typed(s) => s.is_autonomous(),
+        }
     }
     fn sparsity(&self) -> Option<ode::Sparsity> {
-        self.0.sparsity()
+        match self {
+            Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::sparsity(s),
+            Sys::Typed(s) => s.sparsity(),
+        }
     }
     fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
-        self.0.sparse_jacobian(t, x, values)
+        match self {
+            Sys::Builtin(s) => s.sparse_jacobian(t, x, values),
+            Sys::Typed(s) => s.sparse_jacobian(t, x, values),
+        }
     }
 }
 
 impl Resolved {
-    fn system(&self) -> DynSys<'_> {
+    fn system(&self) -> Sys<'_> {
         match &self.kind {
-            Kind::Builtin(p) => DynSys(Box::new(p.full_system())),
-            Kind::Typed(t) => DynSys(Box::new(t.jacobian_system())),
+            Kind::Builtin(p) => Sys::Builtin(p.full_system()),
+            Kind::Typed(t) => Sys::Typed(t.jacobian_system()),
         }
     }
 
-    /// How to compute the reference trajectory: radau5 for the stiff built-in problems,
-    /// vern9 otherwise (typed equations fall back to radau5 if vern9 fails).
     fn reference(&self) -> Result<ode::analysis::work_precision::Reference, ode::SolveError> {
         use ode::analysis::work_precision::{reference, ReferenceMethod};
         let stiff = matches!(&self.kind, Kind::Builtin(p) if p.stiff);
@@ -706,19 +724,50 @@ fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     let no_ref = |e: ode::SolveError| Outcome::of(&e, format!("reference solution: {e}"));
     let r = a.input.resolve()?;
     let refr = r.reference().map_err(no_ref)?;
-    let runs = study(
-        &methods,
-        || r.system(),
-        r.t0,
-        &r.y0,
-        r.t1,
-        r.eta,
-        &a.rtols,
-        &a.steps,
-        &refr,
-        a.budget,
-        tick,
-    );
+    // The non-stiff built-ins of 4 and 28 unknowns (AREN, KEPLER, PLEI) run on static
+    // arrays, as the library's own benches do: on a Vec, and through the dispatch over
+    // typed equations, an f evaluation of AREN cost 75 ns against 45.
+    let runs = match (&r.kind, r.y0.len()) {
+        (Kind::Builtin(p), 4) => study(
+            &methods,
+            || p.full_system(),
+            r.t0,
+            &fixed::<4>(&r.y0),
+            r.t1,
+            r.eta,
+            &a.rtols,
+            &a.steps,
+            &refr,
+            a.budget,
+            tick,
+        ),
+        (Kind::Builtin(p), 28) => study(
+            &methods,
+            || p.full_system(),
+            r.t0,
+            &fixed::<28>(&r.y0),
+            r.t1,
+            r.eta,
+            &a.rtols,
+            &a.steps,
+            &refr,
+            a.budget,
+            tick,
+        ),
+        _ => study(
+            &methods,
+            || r.system(),
+            r.t0,
+            &r.y0,
+            r.t1,
+            r.eta,
+            &a.rtols,
+            &a.steps,
+            &refr,
+            a.budget,
+            tick,
+        ),
+    };
     let (name, source) = (r.name.clone(), refr.source);
     bar.finish_and_clear();
     if a.format == "none" {
@@ -795,6 +844,13 @@ fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
         .map_err(Outcome::BadInput)?;
     }
     Ok(())
+}
+
+/// A state of N numbers as a static array.
+fn fixed<const N: usize>(y: &[f64]) -> [f64; N] {
+    let mut a = [0.0; N];
+    a.copy_from_slice(y);
+    a
 }
 
 fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {

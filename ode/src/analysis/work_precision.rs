@@ -9,7 +9,7 @@
 
 use crate::methods::Method;
 use crate::problems::relative_error;
-use crate::{solve, Options, Output, Problem, System};
+use crate::{solve, Options, Output, Problem, State, System};
 use std::time::Instant;
 
 /// Where the reference came from, named in the study's output.
@@ -118,22 +118,26 @@ pub fn reference<F: System<f64, Vec<f64>>>(
     })
 }
 
-fn l2(ys: &[Vec<f64>], refs: &[Vec<f64>], eta: f64) -> f64 {
+fn l2<S: State<f64>>(ys: &[S], refs: &[Vec<f64>], eta: f64) -> f64 {
     let mut acc = 0.0;
     for (y, r) in ys.iter().zip(refs) {
-        let e = relative_error(y, r, eta);
+        let e = relative_error(y.as_slice(), r, eta);
         acc += e * e;
     }
     (acc / ys.len().max(1) as f64).sqrt()
 }
 
-/// Measures one configuration: a warm-up solve, then the median of complete solves
-/// repeated until `budget` seconds are spent (at least 3, at most 100).
-pub fn measure<F: System<f64, Vec<f64>>>(
+/// Measures one configuration: a first solve with output at the reference's times
+/// (its end error, its trajectory error and its f evaluations are reported), then the
+/// median time of the same solve without those output times (the solve a user would
+/// time, and the one the benches time), repeated until `budget` seconds are spent (at
+/// least 3, at most 100). Any state type serves: a static array for a small system
+/// costs what the library costs with it.
+pub fn measure<S: State<f64>, F: System<f64, S>>(
     method: Method,
     make: &impl Fn() -> F,
     t0: f64,
-    y0: &[f64],
+    y0: &S,
     t1: f64,
     opts: &Options<f64>,
     reference: &Reference,
@@ -154,30 +158,32 @@ pub fn measure<F: System<f64, Vec<f64>>>(
         rhs_evals: 0,
         status: "ok".into(),
     };
-    let once = || {
+    let sampled = (*opts)
+        .clone()
+        .with_output(Output::At(reference.times.clone()));
+    let once = |o: &Options<f64>| {
         solve(
-            &mut Problem::from_system(make(), t0, t1, y0.to_vec()),
+            &mut Problem::from_system(make(), t0, t1, y0.clone()),
             method,
-            &(*opts)
-                .clone()
-                .with_output(Output::At(reference.times.clone())),
+            o,
         )
         .map_err(|f| f.error)
     };
+    let first = once(&sampled);
     let start = Instant::now();
-    let first = once();
+    let plain = once(opts);
     let t_warm = start.elapsed().as_secs_f64();
-    match first {
+    match first.and_then(|s| plain.map(|_| s)) {
         Err(e) => run.status = format!("failed: {e}"),
         Ok(sol) => {
-            run.error = relative_error(&sol.y[sol.y.len() - 1], &reference.end, eta);
+            run.error = relative_error(sol.y[sol.y.len() - 1].as_slice(), &reference.end, eta);
             run.error_l2 = l2(&sol.y, &reference.trajectory, eta);
             run.rhs_evals = sol.stats.rhs_evals;
             let reps = ((budget / t_warm.max(1e-9)) as usize).clamp(3, 100);
             let mut ts: Vec<f64> = (0..reps)
                 .map(|_| {
                     let s = Instant::now();
-                    let r = once();
+                    let r = once(opts);
                     let dt = s.elapsed().as_secs_f64();
                     std::hint::black_box(r.is_ok());
                     dt
@@ -192,11 +198,11 @@ pub fn measure<F: System<f64, Vec<f64>>>(
 
 /// The sweep: adaptive methods over `rtols` (atol = eta·rtol, as the peer protocol),
 /// fixed-step methods over `steps` equal steps.
-pub fn study<F: System<f64, Vec<f64>>>(
+pub fn study<S: State<f64>, F: System<f64, S>>(
     methods: &[Method],
     make: impl Fn() -> F,
     t0: f64,
-    y0: &[f64],
+    y0: &S,
     t1: f64,
     eta: f64,
     rtols: &[f64],

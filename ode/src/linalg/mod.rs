@@ -1,0 +1,413 @@
+//! Jacobians and the linear solves of the implicit methods.
+//!
+//! Every implicit method here solves systems with a *shifted* iteration matrix
+//! `M = c·I − J`: `c = 1/(hγ)` for SDIRK, Rosenbrock and BDF, and for Radau IIA one real
+//! shift and one complex one (Hairer's transformation). One small trait,
+//! [`ShiftedSolver`], covers both scalar kinds and both storage kinds:
+//! faer's dense partial-pivoting LU, and a sparse LU whose pivots faer chooses once
+//! (AMD ordering) and which later matrices reuse, as KLU's refactorisation does
+//! (faer's supernodal LU for the largest systems).
+//!
+//! The Jacobian is kept in f64 whatever the state's scalar type: Newton's method only
+//! needs an approximate iteration matrix, while residuals and updates stay in the
+//! state's precision (so a double-double integration still converges to double-double).
+
+mod dense;
+pub(crate) mod jacobian;
+mod small;
+mod sparse;
+mod sparsity;
+mod store;
+mod supernodal;
+
+pub use sparsity::Sparsity;
+pub(crate) use store::JacStore;
+
+use crate::SolveError;
+use dense::DenseLu;
+use faer::c64;
+use small::SmallLu;
+pub(crate) use small::SMALL;
+use sparse::SparseLu;
+use supernodal::SupernodalLu;
+
+/// How the implicit methods store the Jacobian and solve with the iteration matrix.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum LinearSolver {
+    /// Dense unless the system declares a sparsity pattern and has at least 200
+    /// unknowns.
+    #[default]
+    Auto,
+    /// faer's dense LU with partial pivoting.
+    Dense,
+    /// Sparse LU over the system's declared pattern (or, if it declares none, a
+    /// pattern detected from finite differences at the initial point): pivots from
+    /// faer's partial-pivoting LU, reused by a numeric refactorisation while they
+    /// stay good.
+    Sparse,
+}
+
+/// Scalars of the iteration matrix: f64, and c64 for Radau's complex pair.
+pub(crate) trait Elem:
+    faer::traits::ComplexField
+    + Copy
+    + From<f64>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Neg<Output = Self>
+    + std::ops::Add<Output = Self>
+    + std::ops::AddAssign
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::SubAssign
+    + std::ops::DivAssign
+{
+    fn mag(self) -> f64;
+}
+impl Elem for f64 {
+    fn mag(self) -> f64 {
+        self.abs()
+    }
+}
+impl Elem for c64 {
+    /// |re| + |im|: LAPACK's cabs1, enough to choose pivots and far cheaper than hypot.
+    fn mag(self) -> f64 {
+        self.re.abs() + self.im.abs()
+    }
+}
+
+/// Factors c·I − J and solves with it.
+pub(crate) trait ShiftedSolver<E: Elem> {
+    /// Factors `shift·I − J`; false if the matrix is singular (a zero or non-finite
+    /// pivot).
+    fn factor(&mut self, shift: E, jac: &JacStore) -> bool;
+    /// Overwrites `b` with M⁻¹ b.
+    fn solve(&mut self, b: &mut [E]);
+}
+
+/// Either storage, behind one type (no dynamic dispatch in the hot loop).
+pub(crate) enum Lu<E: Elem> {
+    Small(SmallLu<E>),
+    Dense(DenseLu<E>),
+    Sparse(Box<SparseLu<E>>),
+    Supernodal(Box<SupernodalLu<E>>),
+}
+
+/// Largest sparse system factored by [`SparseLu`]; above it, [`SupernodalLu`].
+/// BRUSS2D was measured at n = 8192 and 32768 (see [`SupernodalLu`]); the limit
+/// sits between them.
+pub(crate) const REFACTOR_MAX: usize = 1 << 14;
+
+impl<E: Elem> Lu<E> {
+    pub(crate) fn for_jacobian(jac: &JacStore) -> Result<Self, SolveError> {
+        Ok(match jac {
+            JacStore::Dense { n, .. } if *n <= SMALL => Lu::Small(SmallLu::new(*n)),
+            JacStore::Dense { n, .. } => Lu::Dense(DenseLu::new(*n)),
+            JacStore::Sparse { pattern, .. } if pattern.n() <= REFACTOR_MAX => {
+                Lu::Sparse(Box::new(SparseLu::new(pattern)?))
+            }
+            JacStore::Sparse { pattern, .. } => {
+                Lu::Supernodal(Box::new(SupernodalLu::new(pattern)?))
+            }
+        })
+    }
+    pub(crate) fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
+        match self {
+            Lu::Small(d) => d.factor(shift, jac),
+            Lu::Dense(d) => d.factor(shift, jac),
+            Lu::Sparse(s) => s.factor(shift, jac),
+            Lu::Supernodal(s) => s.factor(shift, jac),
+        }
+    }
+    pub(crate) fn solve(&mut self, b: &mut [E]) {
+        match self {
+            Lu::Small(d) => d.solve(b),
+            Lu::Dense(d) => d.solve(b),
+            Lu::Sparse(s) => s.solve(b),
+            Lu::Supernodal(s) => s.solve(b),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn jac3() -> JacStore {
+        // J = [[1, 2, 0], [0, 3, 4], [5, 0, 6]] column-major.
+        JacStore::Dense {
+            n: 3,
+            a: vec![1.0, 0.0, 5.0, 2.0, 3.0, 0.0, 0.0, 4.0, 6.0],
+        }
+    }
+
+    fn residual(shift: f64, x: &[f64], b: &[f64]) -> f64 {
+        let JacStore::Dense { a, .. } = jac3() else {
+            unreachable!()
+        };
+        (0..3)
+            .map(|i| {
+                let mx: f64 = (0..3)
+                    .map(|j| (if i == j { shift } else { 0.0 } - a[j * 3 + i]) * x[j])
+                    .sum();
+                (mx - b[i]).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn dense_and_sparse_solve_the_shifted_system() {
+        let b = [1.0, -2.0, 0.5];
+        let mut d = DenseLu::<f64>::new(3);
+        assert!(d.factor(10.0, &jac3()));
+        let mut x = b;
+        d.solve(&mut x);
+        assert!(residual(10.0, &x, &b) < 1e-14);
+
+        let pat =
+            Sparsity::from_entries(3, &[(0, 0), (2, 0), (0, 1), (1, 1), (1, 2), (2, 2)]).unwrap();
+        let JacStore::Dense { a, .. } = jac3() else {
+            unreachable!()
+        };
+        let mut vals = Vec::new();
+        for j in 0..3 {
+            for k in pat.col_ptr[j]..pat.col_ptr[j + 1] {
+                vals.push(a[j * 3 + pat.row_idx[k]]);
+            }
+        }
+        let js = JacStore::Sparse {
+            pattern: pat.clone(),
+            vals,
+        };
+        let mut s = SparseLu::<f64>::new(&pat).unwrap();
+        assert!(s.factor(10.0, &js));
+        let mut y = b;
+        s.solve(&mut y);
+        assert!(residual(10.0, &y, &b) < 1e-14);
+    }
+
+    /// A BRUSS2D-like pattern: a periodic k × k grid with two unknowns per point,
+    /// each coupled to its partner and to its four neighbours of the same kind;
+    /// values from a fixed LCG, so some pivots go bad at small shifts.
+    fn grid_jacobian(k: usize) -> (JacStore, JacStore) {
+        let n = 2 * k * k;
+        let idx = |x: usize, y: usize, c: usize| 2 * ((y % k) * k + (x % k)) + c;
+        let mut e = Vec::new();
+        for y in 0..k {
+            for x in 0..k {
+                for c in 0..2 {
+                    let i = idx(x, y, c);
+                    e.push((i, idx(x, y, 1 - c)));
+                    e.push((i, i));
+                    for (dx, dy) in [(1, 0), (k - 1, 0), (0, 1), (0, k - 1)] {
+                        e.push((i, idx(x + dx, y + dy, c)));
+                    }
+                }
+            }
+        }
+        let pattern = Sparsity::from_entries(n, &e).unwrap();
+        let mut seed = 12345u64;
+        let vals: Vec<f64> = (0..pattern.nnz())
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((seed >> 11) as f64 / (1u64 << 53) as f64) * 8.0 - 4.0
+            })
+            .collect();
+        let mut a = vec![0.0; n * n];
+        for j in 0..n {
+            for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                a[j * n + pattern.row_idx[p]] = vals[p];
+            }
+        }
+        (JacStore::Sparse { pattern, vals }, JacStore::Dense { n, a })
+    }
+
+    #[test]
+    fn sparse_refactor_agrees_with_dense_across_shifts_and_repivots() {
+        let (js, jd) = grid_jacobian(6);
+        let JacStore::Sparse { pattern, .. } = &js else {
+            unreachable!()
+        };
+        let n = pattern.n();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut s = SparseLu::<f64>::new(pattern).unwrap();
+        let mut sn = SupernodalLu::<f64>::new(pattern).unwrap();
+        let mut d = DenseLu::<f64>::new(n);
+        // Large shifts keep the first pivots; small ones break some of them.
+        for shift in [60.0, 40.0, 25.0, 0.3, 1e-2, -3.0, 90.0, 2.0] {
+            assert!(s.factor(shift, &js) && sn.factor(shift, &js) && d.factor(shift, &jd));
+            let (mut x, mut y, mut z) = (b.clone(), b.clone(), b.clone());
+            s.solve(&mut x);
+            sn.solve(&mut y);
+            d.solve(&mut z);
+            let scale = z.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                assert!(
+                    (x[i] - z[i]).abs() < 1e-10 * scale,
+                    "shift {shift}, {i}: {} vs {}",
+                    x[i],
+                    z[i]
+                );
+                assert!(
+                    (y[i] - z[i]).abs() < 1e-10 * scale,
+                    "shift {shift}, {i}: {} vs {}",
+                    y[i],
+                    z[i]
+                );
+            }
+        }
+        // The refactorisation's pivot test fired and faer chose new pivots, and the
+        // factors have supernodes wider than one column.
+        assert!(
+            s.pivotings > 1 && s.pivotings < 8,
+            "pivotings {}",
+            s.pivotings
+        );
+        let widest = s.snodes.iter().map(|sn| sn.width()).max().unwrap();
+        assert!(widest >= 4, "widest supernode {widest}");
+
+        // Radau's complex shifts.
+        let mut s = SparseLu::<c64>::new(pattern).unwrap();
+        let mut d = DenseLu::<c64>::new(n);
+        for shift in [
+            c64::new(30.0, 12.0),
+            c64::new(0.5, -2.0),
+            c64::new(45.0, 20.0),
+        ] {
+            assert!(s.factor(shift, &js) && d.factor(shift, &jd));
+            let mut x: Vec<c64> = b.iter().map(|&v| c64::new(v, 1.0 - v)).collect();
+            let mut z = x.clone();
+            s.solve(&mut x);
+            d.solve(&mut z);
+            for i in 0..n {
+                assert!(
+                    (x[i] - z[i]).norm() < 1e-10 * (1.0 + z[i].norm()),
+                    "{shift}, {i}"
+                );
+            }
+        }
+
+        // M with a zero column is singular, whichever path factors it.
+        let JacStore::Sparse { pattern, mut vals } = js else {
+            unreachable!()
+        };
+        let mut s = SparseLu::<f64>::new(&pattern).unwrap();
+        assert!(s.factor(
+            50.0,
+            &JacStore::Sparse {
+                pattern: pattern.clone(),
+                vals: vals.clone()
+            }
+        ));
+        vals[pattern.col_ptr[5]..pattern.col_ptr[6]]
+            .iter_mut()
+            .for_each(|v| *v = 0.0);
+        let zcol = JacStore::Sparse { pattern, vals };
+        assert!(!s.factor(0.0, &zcol));
+        let mut x = b.clone();
+        s.solve(&mut x);
+        assert!(x.iter().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn small_lu_agrees_with_faer() {
+        // Matrices needing row exchanges, real and complex shifts; every size with its
+        // own unrolled solve (2..=8) and two without.
+        for n in [2, 3, 4, 5, 6, 7, 8, 9, 16] {
+            small_lu_agrees_with_faer_at(n);
+        }
+        let zero = JacStore::Dense {
+            n: 2,
+            a: vec![0.0; 4],
+        };
+        assert!(!SmallLu::<f64>::new(2).factor(0.0, &zero));
+    }
+
+    fn small_lu_agrees_with_faer_at(n: usize) {
+        let a: Vec<f64> = (0..n * n)
+            .map(|k| ((k * 37 % 11) as f64 - 5.0) * if k % 3 == 0 { 10.0 } else { 1.0 })
+            .collect();
+        let jac = JacStore::Dense { n, a };
+        let b: Vec<f64> = (0..n).map(|i| i as f64 - 2.5).collect();
+        let (mut s, mut d) = (SmallLu::<f64>::new(n), DenseLu::<f64>::new(n));
+        assert!(s.factor(0.5, &jac) && d.factor(0.5, &jac));
+        let (mut x, mut y) = (b.clone(), b.clone());
+        s.solve(&mut x);
+        d.solve(&mut y);
+        for i in 0..n {
+            assert!(
+                (x[i] - y[i]).abs() < 1e-12 * (1.0 + y[i].abs()),
+                "n {n}, {i}: {} vs {}",
+                x[i],
+                y[i]
+            );
+        }
+        let (mut s, mut d) = (SmallLu::<c64>::new(n), DenseLu::<c64>::new(n));
+        let sh = c64::new(1.0, -2.0);
+        assert!(s.factor(sh, &jac) && d.factor(sh, &jac));
+        let (mut x, mut y): (Vec<c64>, Vec<c64>) = (
+            b.iter().map(|&v| c64::new(v, 1.0)).collect(),
+            b.iter().map(|&v| c64::new(v, 1.0)).collect(),
+        );
+        s.solve(&mut x);
+        d.solve(&mut y);
+        for i in 0..n {
+            assert!(
+                (x[i] - y[i]).norm() < 1e-12 * (1.0 + y[i].norm()),
+                "n {n}, {i}"
+            );
+        }
+    }
+
+    #[test]
+    fn complex_shift_and_singular_detection() {
+        let mut d = DenseLu::<c64>::new(3);
+        assert!(d.factor(c64::new(2.0, 3.0), &jac3()));
+        let mut x = [c64::new(1.0, 0.0); 3];
+        d.solve(&mut x);
+        // (shift − J) x = 1 checked row by row.
+        let JacStore::Dense { a, .. } = jac3() else {
+            unreachable!()
+        };
+        for i in 0..3 {
+            let mut r = c64::new(0.0, 0.0);
+            for j in 0..3 {
+                let m = if i == j {
+                    c64::new(2.0, 3.0)
+                } else {
+                    c64::new(0.0, 0.0)
+                } - a[j * 3 + i];
+                r += m * x[j];
+            }
+            assert!((r - c64::new(1.0, 0.0)).norm() < 1e-14);
+        }
+        let zero = JacStore::Dense {
+            n: 2,
+            a: vec![0.0; 4],
+        };
+        assert!(!DenseLu::<f64>::new(2).factor(0.0, &zero));
+    }
+
+    #[test]
+    fn colouring_separates_columns_sharing_a_row() {
+        // Tridiagonal 10×10 needs exactly 3 colours.
+        let mut e = Vec::new();
+        for i in 0..10usize {
+            for j in i.saturating_sub(1)..(i + 2).min(10) {
+                e.push((i, j));
+            }
+        }
+        let p = Sparsity::from_entries(10, &e).unwrap();
+        let (col, k) = p.colouring();
+        assert_eq!(k, 3);
+        for i in 0..10 {
+            let cols: Vec<usize> = (0..10).filter(|&j| p.position(i, j).is_some()).collect();
+            for a in 0..cols.len() {
+                for b in a + 1..cols.len() {
+                    assert_ne!(col[cols[a]], col[cols[b]]);
+                }
+            }
+        }
+    }
+}

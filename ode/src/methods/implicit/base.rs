@@ -1,0 +1,374 @@
+//! What every implicit method shares: the point, f there, the Jacobian and the
+//! factorised iteration matrix, the error norm, and the clock the driver reads.
+
+use crate::control::Options;
+use crate::driver::Clock;
+use crate::linalg::jacobian::{detect_pattern, jacobian_into, Analytic};
+use crate::linalg::{JacStore, LinearSolver, Lu};
+use crate::{Real, SolveError, State, System};
+
+/// Why an implicit step attempt failed (kept to name the cause if the step underflows).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Cause {
+    Singular,
+    Diverged,
+    NonFiniteJacobian(usize, usize),
+    NonFiniteStage,
+}
+
+impl Cause {
+    fn text(self) -> &'static str {
+        match self {
+            Cause::Singular => "the iteration matrix is singular",
+            Cause::Diverged => "the Newton iteration does not converge",
+            Cause::NonFiniteJacobian(..) => "the Jacobian is not finite",
+            Cause::NonFiniteStage => "a stage value or derivative is not finite",
+        }
+    }
+}
+
+/// What every implicit method shares: the point, the Jacobian, the factorisation, the
+/// tolerances and the counters.
+pub(crate) struct Base<T: Real, S: State<T>> {
+    pub(crate) n: usize,
+    /// Time, step sizes, end point, counters: what the driver owns.
+    pub(crate) clock: Clock<T>,
+    pub(crate) y: S,
+    pub(crate) yprev: S,
+    /// f(t, y).
+    pub(crate) fy: S,
+    pub(crate) opts: Options<T>,
+    pub(crate) atol: Vec<T>,
+    pub(crate) rtol: T,
+    pub(crate) jac: JacStore,
+    /// The Jacobian was evaluated at the current accepted point.
+    pub(crate) jac_current: bool,
+    /// A Jacobian has been evaluated at all.
+    pub(crate) jac_valid: bool,
+    pub(crate) lu: Lu<f64>,
+    /// The shift the LU currently holds (NaN: none).
+    pub(crate) lu_shift: f64,
+    colours: Option<(Vec<usize>, usize)>,
+    fd_y: S,
+    fd_f: S,
+    pub(crate) autonomous: bool,
+    /// Whether to ask the system for its Jacobian (until it says it has none).
+    analytic: Analytic,
+    jac_t: Vec<T>,
+    pub(crate) xbuf: Vec<f64>,
+    pub(crate) cause: Option<Cause>,
+}
+
+impl<T: Real, S: State<T>> Base<T, S> {
+    pub(crate) fn new<F: System<T, S>>(
+        name: &'static str,
+        order: u32,
+        adaptive_capable: bool,
+        sys: &mut F,
+        t0: T,
+        y0: S,
+        t1: T,
+        opts: &Options<T>,
+    ) -> Result<Self, SolveError> {
+        let n = y0.dim();
+        let atol = crate::control::validate_start(t0, &y0, t1, opts)?;
+        let mut clock = Clock::new(t0, t1, opts);
+        if clock.adaptive && !adaptive_capable {
+            return Err(SolveError::Unsupported {
+                method: name,
+                reason: "has no error estimate, so it needs a fixed step (set h)",
+            });
+        }
+        let pattern = sys.sparsity();
+        if let Some(p) = &pattern {
+            if p.n() != n {
+                return Err(SolveError::DimensionMismatch {
+                    what: "Jacobian sparsity pattern",
+                    expected: n,
+                    found: p.n(),
+                });
+            }
+        }
+        let sparse = match opts.linear {
+            LinearSolver::Dense => false,
+            LinearSolver::Sparse => true,
+            LinearSolver::Auto => pattern.is_some() && n >= 200,
+        };
+        let mut fy = y0.zeros_like();
+        sys.rhs(t0, &y0, &mut fy);
+        clock.stats.rhs_evals += 1;
+        if let Some(i) = fy.first_non_finite() {
+            return Err(SolveError::NonFiniteDerivative {
+                t: t0.as_f64(),
+                index: i,
+            });
+        }
+        // An analytic Jacobian is asked for in the storage the LU uses: a sparse one
+        // in the order of the system's own pattern, a dense one otherwise. Whether the
+        // system has it is known at its first evaluation (finite differences after a
+        // `false`).
+        let analytic = if sparse {
+            Analytic::Sparse(pattern.is_some())
+        } else {
+            Analytic::Dense(true)
+        };
+        let (jac, colours) = if sparse {
+            let p = match pattern {
+                Some(p) => p,
+                None => detect_pattern(sys, t0, &y0, &fy, &mut clock.stats)?,
+            };
+            let col = Some(p.colouring());
+            let nnz = p.nnz();
+            (
+                JacStore::Sparse {
+                    pattern: p,
+                    vals: vec![0.0; nnz],
+                },
+                col,
+            )
+        } else {
+            (
+                JacStore::Dense {
+                    n,
+                    a: vec![0.0; n * n],
+                },
+                None,
+            )
+        };
+        let lu = Lu::for_jacobian(&jac)?;
+        let jac_len = match &jac {
+            JacStore::Dense { a, .. } => a.len(),
+            JacStore::Sparse { vals, .. } => vals.len(),
+        };
+        let mut b = Self {
+            n,
+            clock,
+            yprev: y0.clone(),
+            fd_y: y0.zeros_like(),
+            fd_f: y0.zeros_like(),
+            y: y0,
+            fy,
+            opts: opts.for_engine(),
+            atol,
+            rtol: opts.rtol,
+            jac,
+            jac_current: false,
+            jac_valid: false,
+            lu,
+            lu_shift: f64::NAN,
+            colours,
+            autonomous: sys.is_autonomous(),
+            analytic,
+            // f64 Jacobians are written straight into the store; other scalars through
+            // this buffer.
+            jac_t: vec![
+                T::zero();
+                if std::any::TypeId::of::<T>() == std::any::TypeId::of::<f64>() {
+                    0
+                } else {
+                    jac_len
+                }
+            ],
+            xbuf: vec![0.0; n],
+            cause: None,
+        };
+        b.clock.h = match b.clock.given_first_step(opts) {
+            Some(h) => h,
+            None => {
+                let (mut a, mut c) = (b.y.zeros_like(), b.y.zeros_like());
+                b.clock.dir
+                    * crate::control::initial_step(
+                        sys,
+                        t0,
+                        &b.y,
+                        &b.fy,
+                        t1,
+                        &b.atol,
+                        opts,
+                        order,
+                        &mut a,
+                        &mut c,
+                        &mut b.clock.stats.rhs_evals,
+                    )
+            }
+        };
+        Ok(b)
+    }
+
+    /// Evaluates ∂f/∂x at the current accepted point into `self.jac`; false (and the
+    /// cause recorded) if an entry is not finite.
+    pub(crate) fn eval_jac_current<F: System<T, S>>(&mut self, sys: &mut F) -> bool {
+        self.clock.stats.jac_evals += 1;
+        self.lu_shift = f64::NAN;
+        jacobian_into(
+            sys,
+            self.clock.t,
+            &self.y,
+            &self.fy,
+            &mut self.jac,
+            &mut self.analytic,
+            &mut self.jac_t,
+            self.colours.as_ref(),
+            &mut self.fd_y,
+            &mut self.fd_f,
+            &mut self.clock.stats.rhs_evals,
+        );
+        self.jac_current = true;
+        self.jac_checked()
+    }
+
+    fn jac_checked(&mut self) -> bool {
+        if let Some((r, c)) = self.jac.first_non_finite() {
+            self.cause = Some(Cause::NonFiniteJacobian(r, c));
+            self.jac_valid = false;
+            return false;
+        }
+        self.jac_valid = true;
+        true
+    }
+
+    /// Factors `shift·I − J` unless it already holds that shift.
+    pub(crate) fn factor(&mut self, shift: f64) -> bool {
+        if shift == self.lu_shift {
+            return true;
+        }
+        self.clock.stats.lu_decomps += 1;
+        if self.lu.factor(shift, &self.jac) {
+            self.lu_shift = shift;
+            true
+        } else {
+            self.lu_shift = f64::NAN;
+            self.cause = Some(Cause::Singular);
+            false
+        }
+    }
+
+    /// `b ← (shift·I − J)⁻¹ b` in f64, whatever T is.
+    pub(crate) fn solve(&mut self, b: &mut [T]) {
+        for (x, v) in self.xbuf.iter_mut().zip(b.iter()) {
+            *x = v.as_f64();
+        }
+        self.lu.solve(&mut self.xbuf);
+        for (v, x) in b.iter_mut().zip(&self.xbuf) {
+            *v = T::lit(*x);
+        }
+    }
+
+    /// Weighted RMS norm of `v` with scales `atol + rtol·max(|a|, |b|)`.
+    pub(crate) fn norm(&self, v: &[T], a: &[T], b: &[T]) -> T {
+        let mut s = T::zero();
+        for i in 0..v.len() {
+            let sc = self.atol[i] + self.rtol * a[i].abs().max(b[i].abs());
+            s = s + (v[i] / sc).powi(2);
+        }
+        (s / T::lit(v.len() as f64)).sqrt()
+    }
+
+    /// ∂f/∂t at (t, y) by a forward difference (zero for autonomous systems).
+    pub(crate) fn time_derivative<F: System<T, S>>(&mut self, sys: &mut F, out: &mut S) {
+        if self.autonomous {
+            out.fill(T::zero());
+            return;
+        }
+        let dt = (T::epsilon() * self.clock.t.abs().max(T::one())).sqrt();
+        sys.rhs(self.clock.t + dt, &self.y, out);
+        self.clock.stats.rhs_evals += 1;
+        for (o, &f) in out.as_mut_slice().iter_mut().zip(self.fy.as_slice()) {
+            *o = (*o - f) / dt;
+        }
+    }
+
+    /// The error for a step that can no longer shrink: the cause of the failures if
+    /// there was one, otherwise plain step-size underflow.
+    pub(crate) fn underflow(&self, h: T) -> SolveError {
+        match self.cause {
+            Some(Cause::NonFiniteJacobian(row, col)) => SolveError::NonFiniteJacobian {
+                t: self.clock.t.as_f64(),
+                row,
+                col,
+            },
+            Some(c) => SolveError::ImplicitSolveFailed {
+                t: self.clock.t.as_f64(),
+                h: h.as_f64(),
+                cause: c.text(),
+            },
+            None => self.clock.underflow(h, &self.y),
+        }
+    }
+
+    /// Moves to the accepted point (t + h, `ynew`); `ynew` receives the old state.
+    pub(crate) fn advance(&mut self, h: T, last: bool, ynew: &mut S) {
+        std::mem::swap(&mut self.yprev, &mut self.y);
+        std::mem::swap(&mut self.y, ynew);
+        self.clock.advance(h, last);
+        self.jac_current = false;
+        self.cause = None;
+    }
+
+    /// f at the new point into `fy`, checked.
+    pub(crate) fn eval_fy<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
+        sys.rhs(self.clock.t, &self.y, &mut self.fy);
+        self.clock.stats.rhs_evals += 1;
+        self.check_fy()
+    }
+
+    pub(crate) fn check_fy(&self) -> Result<(), SolveError> {
+        match self.fy.first_non_finite() {
+            Some(i) => Err(SolveError::NonFiniteDerivative {
+                t: self.clock.t.as_f64(),
+                index: i,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Resets to (t, y) after an event changed the state.
+    pub(crate) fn restart<F: System<T, S>>(
+        &mut self,
+        sys: &mut F,
+        t: T,
+        y: &S,
+    ) -> Result<(), SolveError> {
+        if let Some(i) = y.first_non_finite() {
+            return Err(SolveError::NonFiniteState {
+                t: t.as_f64(),
+                index: i,
+                h: self.clock.h.as_f64(),
+            });
+        }
+        self.y.copy_from(y);
+        self.yprev.copy_from(y);
+        self.clock.reset_at(t);
+        self.jac_current = false;
+        self.eval_fy(sys)
+    }
+
+    /// A Jacobian-vector estimate of the spectral radius of J by power iteration
+    /// (a few products with the stored Jacobian; used by `auto` to decide when to
+    /// switch back to an explicit method).
+    ///
+    /// `buf` holds the two vectors (2n long, so that a step allocates nothing). Up to 12
+    /// products; after the third, it stops once the estimate exceeds `enough`. `auto`
+    /// only asks whether h·ρ < 1, and on a stiff stretch the answer is clear early:
+    /// the full 12 products took a third of auto's time on ROBER at rtol 1e-8.
+    pub(crate) fn spectral_radius(&self, buf: &mut [f64], enough: f64) -> f64 {
+        let n = self.n;
+        let (mut x, mut y) = buf[..2 * n].split_at_mut(n);
+        crate::power::start_direction(x);
+        let mut rho = 0.0;
+        for k in 0..12 {
+            let nx = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if nx == 0.0 || !nx.is_finite() {
+                return rho;
+            }
+            x.iter_mut().for_each(|v| *v /= nx);
+            self.jac.mul(x, y);
+            rho = y.iter().map(|v| v * v).sum::<f64>().sqrt();
+            std::mem::swap(&mut x, &mut y);
+            if k >= 2 && rho > enough {
+                break;
+            }
+        }
+        rho
+    }
+}

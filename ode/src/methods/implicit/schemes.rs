@@ -1,0 +1,202 @@
+//! The implicit schemes as registry entries: what `tangent methods` prints, and which
+//! engine runs each.
+
+use super::dirk::{
+    DirkTableau, BACKWARD_EULER_TABLEAU, IMPLICIT_MIDPOINT_TABLEAU, KVAERNO4_TABLEAU,
+    SDIRK4_TABLEAU, TRAPEZOID_TABLEAU, TR_BDF2_TABLEAU,
+};
+use super::radau::radau_iia5_matrix;
+use super::rosenbrock::{RosenbrockTableau, RODAS4_TABLEAU, RODAS5P_TABLEAU};
+
+/// What an implicit scheme is, for the registry and `tangent methods`.
+#[derive(Debug)]
+pub struct ImplicitScheme {
+    /// Registry name.
+    pub name: &'static str,
+    /// Family shown by `tangent methods`.
+    pub family: &'static str,
+    /// Order of the propagated solution.
+    pub order: u32,
+    /// Order of the error estimator.
+    pub embedded_order: Option<u32>,
+    /// Stages (implicit stage equations or linear solves per step).
+    pub stages: usize,
+    /// Order of the dense output.
+    pub dense_order: u32,
+    /// A-stable (BDF3–5: A(α)-stable only, see `alpha_degrees`).
+    pub a_stable: bool,
+    /// L-stable.
+    pub l_stable: bool,
+    /// Where the method and its coefficients come from.
+    pub source: &'static str,
+    pub(crate) kind: Kind,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Kind {
+    Dirk(&'static DirkTableau),
+    Radau5,
+    /// `ndf`: use the NDF κ of Shampine & Reichelt (ode15s) instead of plain BDF.
+    Bdf {
+        ndf: bool,
+    },
+    Rosenbrock23,
+    Rosenbrock(&'static RosenbrockTableau),
+}
+
+impl ImplicitScheme {
+    /// The Runge–Kutta matrix A and weights b, for the stability analysis (None for BDF
+    /// and Rosenbrock, which are not Runge–Kutta methods in this sense).
+    pub fn runge_kutta(&self) -> Option<(Vec<Vec<f64>>, Vec<f64>)> {
+        match self.kind {
+            Kind::Dirk(t) => Some((t.a_matrix(), t.b.to_vec())),
+            Kind::Radau5 => {
+                let a = radau_iia5_matrix();
+                let b = a[2].clone();
+                Some((a, b))
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether the scheme adapts its step.
+    pub fn adaptive(&self) -> bool {
+        match self.kind {
+            Kind::Dirk(t) => t.btilde.is_some(),
+            _ => true,
+        }
+    }
+
+    /// The BDF variant's maximal order, if this is BDF/NDF.
+    pub fn is_multistep(&self) -> bool {
+        matches!(self.kind, Kind::Bdf { .. })
+    }
+}
+
+/// Backward Euler (ESDIRK form with its first-order error estimate).
+pub static BACKWARD_EULER: ImplicitScheme = dirk_scheme(&BACKWARD_EULER_TABLEAU, true, true);
+/// Trapezoidal rule (Crank–Nicolson).
+pub static TRAPEZOID: ImplicitScheme = dirk_scheme(&TRAPEZOID_TABLEAU, true, false);
+/// Implicit midpoint rule (symplectic with a fixed step; adaptive against explicit Euler).
+pub static IMPLICIT_MIDPOINT: ImplicitScheme = dirk_scheme(&IMPLICIT_MIDPOINT_TABLEAU, true, false);
+/// TR-BDF2 (Hosea & Shampine).
+pub static TR_BDF2: ImplicitScheme = dirk_scheme(&TR_BDF2_TABLEAU, true, true);
+/// Kværnø's ESDIRK 4(3) (A-stable only).
+pub static KVAERNO4: ImplicitScheme = dirk_scheme(&KVAERNO4_TABLEAU, true, false);
+/// Hairer & Wanner's SDIRK4 (L-stable).
+pub static SDIRK4: ImplicitScheme = dirk_scheme(&SDIRK4_TABLEAU, true, true);
+
+const fn dirk_scheme(t: &'static DirkTableau, a: bool, l: bool) -> ImplicitScheme {
+    ImplicitScheme {
+        name: t.name,
+        family: "diagonally implicit Runge-Kutta (SDIRK/ESDIRK)",
+        order: t.order,
+        embedded_order: t.embedded_order,
+        stages: t.b.len(),
+        dense_order: t.dense_order,
+        a_stable: a,
+        l_stable: l,
+        source: t.source,
+        kind: Kind::Dirk(t),
+    }
+}
+
+/// Radau IIA, 3 stages, order 5 (Hairer & Wanner's RADAU5).
+pub static RADAU5: ImplicitScheme = ImplicitScheme {
+    name: "radau5",
+    family: "fully implicit Runge-Kutta (Radau IIA collocation)",
+    order: 5,
+    embedded_order: Some(3),
+    stages: 3,
+    dense_order: 3,
+    a_stable: true,
+    l_stable: true,
+    source: "Hairer & Wanner, Solving ODEs II, §IV.8 and their RADAU5 code (1996): Radau IIA c = (4∓√6)/10, 1; transformation T, T⁻¹ and eigenvalues of A⁻¹ as in radau5.f",
+    kind: Kind::Radau5,
+};
+
+/// Variable-order (1–5), quasi-constant-step BDF.
+pub static BDF: ImplicitScheme = ImplicitScheme {
+    name: "bdf",
+    family: "backward differentiation formulas (multistep, orders 1-5)",
+    order: 5,
+    embedded_order: None,
+    stages: 1,
+    dense_order: 5,
+    a_stable: false,
+    l_stable: false,
+    source: "Shampine & Reichelt, The MATLAB ODE Suite, SIAM J. Sci. Comput. 18 (1997): quasi-constant step size BDF in backward-difference form with κ = 0 (as SciPy's BDF)",
+    kind: Kind::Bdf { ndf: false },
+};
+
+/// Variable-order (1–5) numerical differentiation formulas (ode15s).
+pub static NDF: ImplicitScheme = ImplicitScheme {
+    name: "ndf",
+    family: "numerical differentiation formulas (multistep, orders 1-5)",
+    order: 5,
+    embedded_order: None,
+    stages: 1,
+    dense_order: 5,
+    a_stable: false,
+    l_stable: false,
+    source: "Shampine & Reichelt, The MATLAB ODE Suite, SIAM J. Sci. Comput. 18 (1997): NDF with κ = (−0.1850, −1/9, −0.0823, −0.0415, 0)",
+    kind: Kind::Bdf { ndf: true },
+};
+
+/// Shampine & Reichelt's Rosenbrock 2(3) (MATLAB's ode23s).
+pub static ROSENBROCK23: ImplicitScheme = ImplicitScheme {
+    name: "rosenbrock23",
+    family: "Rosenbrock (linearly implicit)",
+    order: 2,
+    embedded_order: Some(3),
+    stages: 3,
+    dense_order: 2,
+    a_stable: true,
+    l_stable: true,
+    source: "Shampine & Reichelt, The MATLAB ODE Suite, SIAM J. Sci. Comput. 18 (1997), §3: d = 1/(2+√2), e32 = 6+√2",
+    kind: Kind::Rosenbrock23,
+};
+
+/// Rodas5P (Steinebach 2023).
+pub static RODAS5P: ImplicitScheme = ImplicitScheme {
+    name: "rodas5p",
+    family: "Rosenbrock (linearly implicit, stiffly accurate)",
+    order: 5,
+    embedded_order: Some(4),
+    stages: 8,
+    dense_order: 4,
+    a_stable: true,
+    l_stable: true,
+    source: RODAS5P_TABLEAU.source,
+    kind: Kind::Rosenbrock(&RODAS5P_TABLEAU),
+};
+
+/// RODAS (Hairer & Wanner), order 4(3).
+pub static RODAS4: ImplicitScheme = ImplicitScheme {
+    name: "rodas4",
+    family: "Rosenbrock (linearly implicit, stiffly accurate)",
+    order: 4,
+    embedded_order: Some(3),
+    stages: 6,
+    dense_order: 3,
+    a_stable: true,
+    l_stable: true,
+    source: RODAS4_TABLEAU.source,
+    kind: Kind::Rosenbrock(&RODAS4_TABLEAU),
+};
+
+/// Every implicit scheme, in listing order.
+pub static ALL: [&ImplicitScheme; 12] = [
+    &BACKWARD_EULER,
+    &TRAPEZOID,
+    &IMPLICIT_MIDPOINT,
+    &TR_BDF2,
+    &SDIRK4,
+    &KVAERNO4,
+    &RADAU5,
+    &BDF,
+    &NDF,
+    &ROSENBROCK23,
+    &RODAS4,
+    &RODAS5P,
+];
