@@ -1,9 +1,8 @@
 //! `tangent`: the command line over the `ode` library (see `shared/spec/cli.md`).
 
 mod plot;
-mod scene_cmd;
-mod solve_cmd;
-mod study;
+
+mod cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -19,16 +18,16 @@ struct Cli {
 #[derive(Subcommand)]
 enum Cmd {
     /// Integrate an ODE typed as text, a built-in problem, or a problem file.
-    Solve(Box<solve_cmd::SolveArgs>),
+    Solve(Box<cmd::solve::SolveArgs>),
     /// Error, cost and stability studies.
     #[command(subcommand)]
-    Study(study::Study),
+    Study(cmd::study::Study),
     /// The main job on built-in defaults: the fountain scene to out/demo.gif, a
     /// work-precision and a stability-region plot into out/, and a short report.
     Demo,
     /// Particle scenes: run or check a scene file.
     #[command(subcommand)]
-    Scene(scene_cmd::SceneCmd),
+    Scene(cmd::scene::SceneCmd),
     /// List every method with its family, order, stages and source.
     Methods {
         /// Output format.
@@ -65,10 +64,10 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.cmd {
-        Cmd::Solve(a) => solve_cmd::run(*a),
+        Cmd::Solve(a) => cmd::solve::run(*a),
         Cmd::Methods { format } => methods(&format),
-        Cmd::Study(s) => study::run(s),
-        Cmd::Scene(s) => scene_cmd::run(s),
+        Cmd::Study(s) => cmd::study::run(s),
+        Cmd::Scene(s) => cmd::scene::run(s),
         Cmd::Demo => demo(),
     };
     match result {
@@ -97,8 +96,8 @@ fn demo() -> Result<(), Outcome> {
         let t = Instant::now();
         let cli = Cli::try_parse_from(args).map_err(|e| Outcome::BadInput(e.to_string()))?;
         match cli.cmd {
-            Cmd::Scene(s) => scene_cmd::run(s)?,
-            Cmd::Study(s) => study::run(s)?,
+            Cmd::Scene(s) => cmd::scene::run(s)?,
+            Cmd::Study(s) => cmd::study::run(s)?,
             _ => {}
         }
         Ok(t.elapsed().as_secs_f64())

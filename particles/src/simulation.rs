@@ -1,0 +1,433 @@
+//! The frame loop: births, integration with contacts, ageing and deaths.
+
+use crate::collide::{self, Collider};
+use crate::deriv::Deriv;
+use crate::emit::{Birth, Emitter, Rng};
+use crate::error;
+use crate::{Mass, ParticleError, ParticleSystem, DEFAULT_MAX_PARTICLES};
+use ode::{Method, Options, SolveError, Stepper};
+
+/// How collisions are found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Contacts {
+    /// After each integration interval, particles found inside a collider are projected
+    /// back to its surface and their velocity responds (cheap, O(h) in the contact time).
+    Projection,
+    /// Contact times located exactly by `ode`'s event search (one event per particle and
+    /// collider), the state changed there and the integration restarted.
+    Exact,
+}
+
+/// How many times each optional pass ran (the "only what it needs" check).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Passes {
+    /// Emission passes (frames with at least one emitter).
+    pub emission: usize,
+    /// Ageing passes (frames of a system with lifetimes).
+    pub ageing: usize,
+    /// Death passes (age or bounds).
+    pub death: usize,
+    /// Collision passes (projection passes, or intervals searched for contact events).
+    pub collision: usize,
+}
+
+/// A particle system, a method, colliders and the time: the lecture's frame loop.
+pub struct Simulation {
+    sys: ParticleSystem,
+    colliders: Vec<Collider>,
+    method: Method,
+    opts: Options<f64>,
+    h: f64,
+    t: f64,
+    contacts: Contacts,
+    hits: usize,
+    emitters: Vec<Emitter>,
+    rng: Rng,
+    bounds: Option<([f64; 3], [f64; 3])>,
+    births: Vec<Birth>,
+    passes: Passes,
+    /// The most particles emitters may bring the system to.
+    max_particles: usize,
+    /// The integrator, kept across frames while the particle count stays (restarted on
+    /// the state the frame loop changed), so that a frame allocates nothing.
+    stepper: Option<Stepper<f64, Vec<f64>>>,
+}
+
+impl Simulation {
+    /// A simulation stepping with `method`, fixed step `h` for fixed-step methods (the
+    /// first step of adaptive ones).
+    ///
+    /// Checks what the frame loop would otherwise trip over: a state of whole
+    /// particles, one positive finite mass per particle, and forces that name only
+    /// particles that exist.
+    pub fn new(sys: ParticleSystem, method: Method, h: f64) -> Result<Self, ParticleError> {
+        error::check(h, h.is_finite() && h > 0.0, "step h", "finite and > 0")?;
+        if sys.state.len() % 6 != 0 {
+            return Err(ParticleError::invalid(
+                "state length",
+                format!(
+                    "must be a multiple of 6 (x, y, z, vx, vy, vz a particle; got {})",
+                    sys.state.len()
+                ),
+            ));
+        }
+        let n = sys.len();
+        let masses: &[f64] = match &sys.mass {
+            Mass::Uniform(m) => std::slice::from_ref(m),
+            Mass::PerParticle(v) if v.len() != n => {
+                return Err(ParticleError::DimensionMismatch {
+                    what: "the mass column",
+                    expected: n,
+                    found: v.len(),
+                })
+            }
+            Mass::PerParticle(v) => v,
+        };
+        if let Some(&m) = masses.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
+            error::positive(m, "mass")?;
+        }
+        for f in &sys.forces {
+            if let Some(i) = f.max_index().filter(|&i| i >= n) {
+                return Err(ParticleError::invalid(
+                    f.name(),
+                    format!("names particle {i}, beyond the {n} of the state"),
+                ));
+            }
+        }
+        let mut opts = if method.is_adaptive() {
+            let mut o = Options::tol(1e-8, 1e-10);
+            o.h0 = Some(h);
+            o
+        } else {
+            Options::fixed(h)
+        };
+        opts.event_tol = 1e-14;
+        Ok(Self {
+            sys,
+            colliders: Vec::new(),
+            method,
+            opts,
+            h,
+            t: 0.0,
+            contacts: Contacts::Projection,
+            hits: 0,
+            emitters: Vec::new(),
+            rng: Rng::new(1),
+            bounds: None,
+            births: Vec::new(),
+            passes: Passes::default(),
+            max_particles: DEFAULT_MAX_PARTICLES,
+            stepper: None,
+        })
+    }
+    /// Adds an emitter (the system then has id, age and lifetime columns), after
+    /// [`Emitter::validate`].
+    pub fn add_emitter(&mut self, e: Emitter) -> Result<(), ParticleError> {
+        e.validate()?;
+        self.sys.ensure_life_columns();
+        // The columns a scene declares exist from the start (so output headers do).
+        if e.colour.is_some() && self.sys.colour.is_none() {
+            self.sys.colour = Some(vec![[1.0; 9]; self.sys.len()]);
+        }
+        if e.size.is_some() && self.sys.size.is_none() {
+            self.sys.size = Some(vec![[1.0; 3]; self.sys.len()]);
+        }
+        self.emitters.push(e);
+        Ok(())
+    }
+    /// The most particles the emitters may bring the system to (default
+    /// [`DEFAULT_MAX_PARTICLES`]); a frame whose births would pass it fails with
+    /// `InvalidOption { name: "max_particles" }` before any is allocated.
+    pub fn with_max_particles(mut self, n: usize) -> Self {
+        self.max_particles = n;
+        self
+    }
+    /// Seeds every random draw.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.rng = Rng::new(seed);
+        self
+    }
+    /// Particles leaving this box die.
+    pub fn bounds(mut self, lo: [f64; 3], hi: [f64; 3]) -> Self {
+        self.bounds = Some((lo, hi));
+        self
+    }
+
+    /// One frame of the lecture's loop, the one way a simulation moves: births,
+    /// integration over dt with the contacts (the solver is restarted on the new
+    /// state), ageing, deaths by age or by leaving the bounds. A non-finite state ends
+    /// with a typed error; the state is then the last finite one.
+    pub fn frame(&mut self, dt: f64) -> Result<(), ParticleError> {
+        error::check(
+            dt,
+            dt.is_finite() && dt >= 0.0,
+            "frame interval dt",
+            "finite and >= 0",
+        )?;
+        if !self.emitters.is_empty() {
+            self.passes.emission += 1;
+            self.births.clear();
+            let mut room = self.max_particles.saturating_sub(self.sys.len());
+            for e in &mut self.emitters {
+                match e.emit(self.t, dt, &mut self.rng, &mut self.births, room) {
+                    Ok(n) => room -= n,
+                    Err(n) => {
+                        return Err(SolveError::InvalidOption {
+                            name: "max_particles",
+                            value: self.sys.len() as f64 + (self.births.len() as f64 + n),
+                            reason: "this frame's births would take the particle count past it (Simulation::with_max_particles raises it)",
+                        }
+                        .into())
+                    }
+                }
+            }
+            for b in &self.births {
+                self.sys.spawn(b);
+            }
+        }
+        self.advance(dt)?;
+        if let Some(a) = &mut self.sys.age {
+            self.passes.ageing += 1;
+            a.iter_mut().for_each(|x| *x += dt);
+            // Colour and size ramps follow the age.
+            let frac = |age: f64, life: f64| {
+                if life.is_finite() && life > 0.0 {
+                    (age / life).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            };
+            if let (Some(c), Some(l)) = (&mut self.sys.colour, &self.sys.lifetime) {
+                for ((c, &age), &life) in c.iter_mut().zip(a.iter()).zip(l.iter()) {
+                    let f = frac(age, life);
+                    for k in 0..3 {
+                        c[k] = c[3 + k] + f * (c[6 + k] - c[3 + k]);
+                    }
+                }
+            }
+            if let (Some(s), Some(l)) = (&mut self.sys.size, &self.sys.lifetime) {
+                for ((s, &age), &life) in s.iter_mut().zip(a.iter()).zip(l.iter()) {
+                    s[0] = s[1] + frac(age, life) * (s[2] - s[1]);
+                }
+            }
+        }
+        if self.sys.age.is_some() || self.bounds.is_some() {
+            self.passes.death += 1;
+            let bounds = self.bounds;
+            self.sys.retain(|s, i| {
+                let alive = match (s.age.as_ref(), s.lifetime.as_ref()) {
+                    (Some(a), Some(l)) => a[i] < l[i],
+                    _ => true,
+                };
+                let inside = bounds.is_none_or(|(lo, hi)| {
+                    (0..3).all(|k| s.state[6 * i + k] >= lo[k] && s.state[6 * i + k] <= hi[k])
+                });
+                alive && inside
+            });
+        }
+        Ok(())
+    }
+    /// Adaptive tolerances (for adaptive methods).
+    pub fn with_tolerances(mut self, rtol: f64, atol: f64) -> Self {
+        self.opts.rtol = rtol;
+        self.opts.atol = ode::Atol::Scalar(atol);
+        self
+    }
+    /// Adds a collider.
+    pub fn add_collider(&mut self, c: Collider) {
+        self.colliders.push(c);
+    }
+    /// Chooses how contacts are found.
+    pub fn contacts(mut self, c: Contacts) -> Self {
+        self.contacts = c;
+        self
+    }
+    /// The particles.
+    pub fn system(&self) -> &ParticleSystem {
+        &self.sys
+    }
+    /// The particles, mutably.
+    pub fn system_mut(&mut self) -> &mut ParticleSystem {
+        &mut self.sys
+    }
+    /// Simulated time.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    /// How often each optional pass has run.
+    pub fn passes(&self) -> Passes {
+        self.passes
+    }
+    /// Collisions handled so far.
+    pub fn hits(&self) -> usize {
+        self.hits
+    }
+    /// The fixed step.
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+
+    /// Integrates from t0 to t1 with the kept stepper (made on first use, or anew when
+    /// births or deaths changed the particle count). The state moves into the stepper
+    /// and back without a copy. On failure the state is the last finite one reached and
+    /// `t` its time. `post` is handed to [`Stepper::integrate_swap_then`].
+    fn integrate(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        post: Option<&mut ode::BlockMap<'_, f64>>,
+    ) -> Result<(), SolveError> {
+        let ParticleSystem {
+            forces,
+            closed,
+            mass,
+            acc,
+            state,
+            pinned,
+            ..
+        } = &mut self.sys;
+        let mut deriv = Deriv {
+            forces,
+            pinned,
+            closed,
+            mass,
+            acc,
+        };
+        let st = match &mut self.stepper {
+            Some(st) if st.y().len() == state.len() => st,
+            slot => slot.insert(Stepper::second_order(
+                self.method,
+                &mut deriv,
+                t0,
+                state.clone(),
+                t1,
+                &self.opts,
+            )?),
+        };
+        let result = st.integrate_swap_then(&mut deriv, t0, state, t1, post);
+        self.t = st.t();
+        result
+    }
+
+    /// The speed a particle resting on a surface gains over an interval dt, about
+    /// |g|·dt: a bounce slower than twice that is resting contact, not a bounce.
+    fn resting_gain(&self, dt: f64) -> f64 {
+        let mut a = [0.0; 3];
+        for f in &self.sys.forces {
+            if let Some(g) = f.uniform_acceleration() {
+                (0..3).for_each(|k| a[k] += g[k]);
+            }
+        }
+        (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt() * dt.abs()
+    }
+
+    /// Integrates over `dt` with the contacts (the middle of [`Simulation::frame`]). A
+    /// non-finite state ends with a typed error; the state is then the last finite one
+    /// (with contact events: the frame's start).
+    fn advance(&mut self, dt: f64) -> Result<(), SolveError> {
+        if self.sys.is_empty() || dt == 0.0 {
+            self.t += dt;
+            return Ok(());
+        }
+        let t0 = self.t;
+        let t1 = t0 + dt;
+        let exact = self.contacts == Contacts::Exact && !self.colliders.is_empty();
+        if !exact && self.colliders.is_empty() {
+            self.integrate(t0, t1, None)?;
+        }
+        if exact {
+            let y0 = self.sys.state.clone();
+            let ParticleSystem {
+                forces,
+                closed,
+                mass,
+                acc,
+                pinned,
+                ..
+            } = &mut self.sys;
+            let deriv = Deriv {
+                forces,
+                pinned,
+                closed,
+                mass,
+                acc,
+            };
+            self.passes.collision += 1;
+            let n = y0.len() / 6;
+            let cols = &self.colliders;
+            let hits = std::cell::Cell::new(0usize);
+            // Particles that touched a `kill` collider: removed once the interval ends.
+            let killed = std::cell::RefCell::new(Vec::new());
+            let mut events: Vec<ode::Event<'_, f64, Vec<f64>>> = Vec::new();
+            for (ci, c) in cols.iter().enumerate() {
+                for i in 0..n {
+                    let (hits, killed) = (&hits, &killed);
+                    events.push(
+                        ode::Event::new(move |_t, x: &Vec<f64>| {
+                            c.h([x[6 * i], x[6 * i + 1], x[6 * i + 2]])
+                        })
+                        .direction(ode::Direction::Falling)
+                        .action(move |_t, x: &mut Vec<f64>| {
+                            hits.set(hits.get() + 1);
+                            if cols[ci].on_hit == collide::OnHit::Kill {
+                                killed.borrow_mut().push(i);
+                            } else {
+                                cols[ci].respond(&mut x[6 * i..6 * i + 6]);
+                            }
+                            ode::EventAction::Continue
+                        }),
+                    );
+                }
+            }
+            let mut problem = ode::Problem::second_order(deriv, t0, t1, y0).events(events);
+            let sol = ode::solve(&mut problem, self.method, &self.opts).map_err(|f| f.error)?;
+            drop(problem);
+            self.hits += hits.get();
+            let y = sol.y.into_iter().next_back().unwrap_or_default();
+            if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+                return Err(SolveError::NonFiniteState {
+                    t: t1,
+                    index: i,
+                    h: self.h,
+                });
+            }
+            self.sys.state = y;
+            let mut killed = killed.into_inner();
+            if !killed.is_empty() {
+                killed.sort_unstable();
+                self.sys.retain(|_, i| killed.binary_search(&i).is_err());
+            }
+        }
+        if !exact && !self.colliders.is_empty() {
+            // Projection contacts, applied to the end state of the interval a tile at a
+            // time as the integration hands the tiles over.
+            let gain = self.resting_gain(dt);
+            let cols = std::mem::take(&mut self.colliders);
+            let (mut hits, mut killed) = (0, Vec::new());
+            let mut pass = |first: usize, tile: &mut [f64]| {
+                for c in &cols {
+                    let kill = c.on_hit == collide::OnHit::Kill;
+                    let rest = c.rest_speed.max(2.0 * gain);
+                    hits += c.resolve_all(tile, rest, |i| {
+                        if kill {
+                            killed.push(first + i);
+                        }
+                    });
+                }
+            };
+            let r = self.integrate(t0, t1, Some(&mut pass));
+            self.colliders = cols;
+            r?;
+            self.passes.collision += 1;
+            self.hits += hits;
+            if !killed.is_empty() {
+                // Several colliders, or tiles, may list a particle out of order or twice.
+                killed.sort_unstable();
+                killed.dedup();
+                self.sys.retain(|_, i| killed.binary_search(&i).is_err());
+            }
+        }
+        self.t = t1;
+        Ok(())
+    }
+}

@@ -1,0 +1,105 @@
+//! `tangent study convergence`: error against step size, the observed order.
+
+#[allow(unused_imports)]
+use super::*;
+
+/// Arguments of `tangent study convergence`.
+#[derive(Args, Debug)]
+pub struct ConvergenceArgs {
+    /// The problem: built-in or typed equations.
+    #[command(flatten)]
+    pub input: ProblemArgs,
+    /// Methods, comma-separated (any method runs with fixed steps here).
+    #[arg(long, value_delimiter = ',', default_values_t = ["euler".to_string(), "heun".to_string(), "rk4".to_string()])]
+    pub method: Vec<String>,
+    /// Halvings of the step: runs with 8·2^k steps for k = 0..levels.
+    #[arg(long, default_value_t = 12)]
+    pub levels: usize,
+    /// Output format.
+    #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
+    pub format: String,
+    /// Plot error against h (log-log) into FILE.png or FILE.svg.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+pub(super) fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
+    use crate::cmd::solve::bad;
+    use ode::analysis::convergence::{convergence, halving_steps};
+    if !(2..=20).contains(&a.levels) {
+        return Err(bad(format!("--levels {}: must lie in 2..=20", a.levels)));
+    }
+    let methods: Vec<ode::Method> = a
+        .method
+        .iter()
+        .map(|n| ode::Method::by_name(n.trim()).map_err(|e| bad(e.to_string())))
+        .collect::<Result<_, _>>()?;
+    let steps = halving_steps(a.levels);
+    let failed =
+        |m: &ode::Method, e: ode::SolveError| Outcome::of(&e, format!("{}: {e}", m.name()));
+    let r = a.input.resolve()?;
+    let reference = r.reference.as_ref().map(|(v, eta)| (v.as_slice(), *eta));
+    let mut results = Vec::new();
+    for m in &methods {
+        results.push(
+            convergence(*m, || r.system(), r.t0, &r.y0, r.t1, reference, &steps)
+                .map_err(|e| failed(m, e))?,
+        );
+    }
+    let title = format!("convergence on {}", r.name);
+    let source = if reference.is_some() {
+        "reference"
+    } else {
+        "richardson"
+    };
+    if a.format == "json" {
+        let v: Vec<serde_json::Value> = results
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "method": c.method, "claimed_order": c.claimed_order,
+                    "observed_order": if c.observed_order.is_finite() { Some(c.observed_order) } else { None },
+                    "fitted_points": c.fitted_points, "error_source": source,
+                    "h": c.points.iter().map(|p| p.h).collect::<Vec<_>>(),
+                    "error": c.points.iter().map(|p| p.error).collect::<Vec<_>>(),
+                    "rhs_evals": c.points.iter().map(|p| p.rhs_evals).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    } else {
+        println!("method,h,error,rhs_evals,observed_order");
+        for c in &results {
+            for p in &c.points {
+                println!(
+                    "{},{},{},{},{}",
+                    c.method, p.h, p.error, p.rhs_evals, c.observed_order
+                );
+            }
+        }
+    }
+    if let Some(path) = &a.plot {
+        let series: Vec<(String, Vec<(f64, f64)>)> = results
+            .iter()
+            .map(|c| {
+                (
+                    format!(
+                        "{} (observed {:.2}, claimed {})",
+                        c.method, c.observed_order, c.claimed_order
+                    ),
+                    c.points.iter().map(|p| (p.h, p.error)).collect(),
+                )
+            })
+            .collect();
+        crate::plot::loglog(
+            path,
+            &format!("{title}: error against step size ({source})"),
+            "step size h",
+            "error",
+            &series,
+            SeriesLabelPosition::LowerRight,
+        )
+        .map_err(Outcome::BadInput)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,294 @@
+//! `tangent study stability`: regions, axis intervals, A-/L-stability, BDF's A(α).
+
+#[allow(unused_imports)]
+use super::*;
+
+/// Arguments of `tangent study stability`.
+#[derive(Args, Debug)]
+pub struct StabilityArgs {
+    /// Methods, comma-separated: any Runge–Kutta method of `tangent methods`, or bdf1..bdf6.
+    #[arg(long, value_delimiter = ',', default_values_t = ["euler".to_string(), "heun".to_string(), "rk3".to_string(), "rk4".to_string(), "dopri5".to_string()])]
+    pub method: Vec<String>,
+    /// Output format (`none`: only the plot).
+    #[arg(long, default_value = "json", value_parser = ["json", "csv", "none"])]
+    pub format: String,
+    /// Plot the stability regions into FILE.png or FILE.svg.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+enum Subject {
+    /// A Runge–Kutta method, explicit or implicit: (A, b, order).
+    Rk(Vec<Vec<f64>>, Vec<f64>, u32),
+    Bdf(usize),
+}
+
+/// One method's stability facts, as the spec's JSON row.
+struct Row {
+    name: String,
+    order: u32,
+    stages: usize,
+    real: Option<f64>,
+    imag: Option<f64>,
+    a_stable: bool,
+    l_stable: bool,
+    alpha: Option<f64>,
+}
+
+fn subject(name: &str) -> Result<Subject, Outcome> {
+    if let Some(k) = name
+        .strip_prefix("bdf")
+        .and_then(|k| k.parse::<usize>().ok())
+    {
+        if (1..=6).contains(&k) {
+            return Ok(Subject::Bdf(k));
+        }
+        return Err(Outcome::BadInput(format!(
+            "--method {name}: BDF is zero-stable only for orders 1..6"
+        )));
+    }
+    let m = ode::Method::by_name(name).map_err(|e| Outcome::BadInput(e.to_string()))?;
+    match m {
+        ode::Method::Explicit(t) => Ok(Subject::Rk(t.a_matrix(), t.b.to_vec(), t.order)),
+        ode::Method::Implicit(s) => s
+            .runge_kutta()
+            .map(|(a, b)| Subject::Rk(a, b, s.order))
+            .ok_or_else(|| {
+                Outcome::BadInput(format!(
+                    "--method {name}: not a Runge-Kutta method (for the BDF family ask for bdf1..bdf6; `bdf` expands to bdf1..bdf5)"
+                ))
+            }),
+        _ => Err(Outcome::BadInput(format!("--method {name}: not a Runge-Kutta method"))),
+    }
+}
+
+fn analyse(name: &str, s: &Subject) -> Row {
+    match s {
+        Subject::Rk(a, b, order) => {
+            let st = stiffness(a, b);
+            Row {
+                name: name.to_string(),
+                order: *order,
+                stages: b.len(),
+                real: if st.a_stable {
+                    None
+                } else {
+                    real_interval_ab(a, b)
+                },
+                imag: if st.a_stable {
+                    None
+                } else {
+                    imag_interval_ab(a, b)
+                },
+                a_stable: st.a_stable,
+                l_stable: st.l_stable,
+                alpha: None,
+            }
+        }
+        Subject::Bdf(k) => {
+            let alpha = bdf_alpha_degrees(*k);
+            let a_stable = alpha.is_some_and(|a| (a - 90.0).abs() < 1e-6);
+            Row {
+                name: name.to_string(),
+                order: *k as u32,
+                stages: 1,
+                real: None,
+                imag: None,
+                a_stable,
+                // BDF's R(∞) is 0 (the locus never reaches ∞): L-stable where A-stable.
+                l_stable: a_stable,
+                alpha,
+            }
+        }
+    }
+}
+
+pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
+    // `bdf` (the variable-order method) stands for the formulas it uses, BDF1..BDF5.
+    let names: Vec<String> = a
+        .method
+        .iter()
+        .flat_map(|n| match n.trim() {
+            "bdf" => (1..=5).map(|k| format!("bdf{k}")).collect::<Vec<_>>(),
+            other => vec![other.to_string()],
+        })
+        .collect();
+    let subjects: Vec<(String, Subject)> = names
+        .iter()
+        .map(|n| subject(n).map(|s| (n.clone(), s)))
+        .collect::<Result<_, _>>()?;
+    let rows: Vec<Row> = subjects.iter().map(|(n, s)| analyse(n, s)).collect();
+    if a.format == "none" {
+        // Plot only (tangent demo).
+    } else if a.format == "json" {
+        let v: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|r| {
+                let mut o = serde_json::json!({
+                    "name": r.name, "order": r.order, "stages": r.stages,
+                    "real_interval": r.real, "imag_interval": r.imag,
+                    "a_stable": r.a_stable, "l_stable": r.l_stable,
+                });
+                if let Some(al) = r.alpha {
+                    o["alpha_degrees"] = al.into();
+                }
+                o
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    } else {
+        println!("name,order,stages,real_interval,imag_interval,a_stable,l_stable,alpha_degrees");
+        let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
+        for r in &rows {
+            println!(
+                "{},{},{},{},{},{},{},{}",
+                r.name,
+                r.order,
+                r.stages,
+                f(r.real),
+                f(r.imag),
+                r.a_stable,
+                r.l_stable,
+                f(r.alpha)
+            );
+        }
+    }
+    if let Some(p) = &a.plot {
+        plot_regions(p, &subjects, &rows).map_err(Outcome::BadInput)?;
+    }
+    Ok(())
+}
+
+fn plot_regions(
+    path: &std::path::Path,
+    subjects: &[(String, Subject)],
+    rows: &[Row],
+) -> Result<(), String> {
+    crate::plot::render!(path, (1000, 800), |root| draw(root, subjects, rows))
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    subjects: &[(String, Subject)],
+    rows: &[Row],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    // Frame the most negative real interval (or a BDF locus) with some margin.
+    let left = rows
+        .iter()
+        .filter_map(|r| r.real)
+        .filter(|x| x.is_finite())
+        .fold(-3.0f64, f64::min)
+        - 1.0;
+    // With only A-stable methods the interesting part (where they are unstable) lies to
+    // the right: widen the frame there.
+    let all_a = rows.iter().all(|r| r.a_stable && r.alpha.is_none());
+    let (x0, x1, y0, y1) = if all_a {
+        (-4.0, 12.0, -8.0, 8.0)
+    } else {
+        (left.max(-12.0), 3.0, -4.5, 4.5)
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Stability regions |R(z)| ≤ 1 (BDF: outside its boundary locus)",
+            ("sans-serif", 24),
+        )
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("Re z = Re hλ")
+        .y_desc("Im z")
+        .label_style(("sans-serif", 18))
+        .draw()
+        .map_err(|x| e(&x))?;
+    let (nx, ny) = (400usize, 360usize);
+    let (dx, dy) = ((x1 - x0) / nx as f64, (y1 - y0) / ny as f64);
+    for (k, ((name, s), row)) in subjects.iter().zip(rows).enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        match s {
+            Subject::Rk(a, b, _) => {
+                // Boundary |R| = 1: cells where |R| − 1 changes sign against a neighbour.
+                let inside =
+                    |x: f64, y: f64| stability_function_ab(a, b, C::new(x, y)).norm() <= 1.0;
+                let mut pts = Vec::new();
+                for i in 0..nx {
+                    for j in 0..ny {
+                        let (x, y) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
+                        let here = inside(x, y);
+                        if here != inside(x + dx, y) || here != inside(x, y + dy) {
+                            pts.push((x + 0.5 * dx, y + 0.5 * dy));
+                        }
+                    }
+                }
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 1, color.filled())))
+                    .map_err(|x| e(&x))?
+                    .label(label(name, row))
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + 18, y + 5)], color.filled())
+                    });
+                if let Some(r) = row.real.filter(|r| r.is_finite()) {
+                    chart
+                        .draw_series([Cross::new((r, 0.0), 6, color.stroke_width(2))])
+                        .map_err(|x| e(&x))?;
+                }
+                if let Some(im) = row.imag {
+                    chart
+                        .draw_series([
+                            TriangleMarker::new((0.0, im), 6, color.filled()),
+                            TriangleMarker::new((0.0, -im), 6, color.filled()),
+                        ])
+                        .map_err(|x| e(&x))?;
+                }
+            }
+            Subject::Bdf(k) => {
+                let locus: Vec<(f64, f64)> = (0..=2000)
+                    .map(|i| bdf_boundary(*k, std::f64::consts::TAU * i as f64 / 2000.0))
+                    .map(|z| (z.re, z.im))
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(locus, color.stroke_width(2)))
+                    .map_err(|x| e(&x))?
+                    .label(label(name, row))
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + 18, y + 5)], color.filled())
+                    });
+            }
+        }
+    }
+    chart
+        .draw_series(LineSeries::new([(x0, 0.0), (x1, 0.0)], BLACK.mix(0.4)))
+        .map_err(|x| e(&x))?;
+    chart
+        .draw_series(LineSeries::new([(0.0, y0), (0.0, y1)], BLACK.mix(0.4)))
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 17))
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
+
+fn label(name: &str, r: &Row) -> String {
+    match (r.alpha, r.real, r.imag) {
+        (Some(a), _, _) => format!("{name}: A({a:.2}°)"),
+        (None, Some(x), Some(y)) => format!("{name}: real {x:.4}, imag ±{y:.4}"),
+        (None, Some(x), None) => format!("{name}: real {x:.4}"),
+        _ if r.l_stable => format!("{name}: A- and L-stable"),
+        _ if r.a_stable => format!("{name}: A-stable, not L-stable"),
+        _ => name.to_string(),
+    }
+}
