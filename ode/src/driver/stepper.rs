@@ -251,7 +251,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     /// Integrates from (t0, *y) to t1 and hands the end state back in *y: in one call,
     /// what [`Stepper::set_end`], [`Stepper::restart_swap`], [`Stepper::step`] until
     /// finished and [`Stepper::take_state`] do. Where the method and system allow it
-    /// (fixed-step symplectic Euler or Verlet on a [blockwise](System::is_blockwise)
+    /// (fixed-step symplectic Euler or Verlet on a [blockwise](SecondOrder::is_blockwise)
     /// system) each tile of blocks is taken through every step of the span while it is
     /// in cache: two passes over memory for the whole span instead of several per
     /// step, with the same bits, statistics and errors as the steps.
@@ -270,7 +270,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     }
 
     /// [`Stepper::integrate_swap`], then `post(first, blocks)` on the end state: a map
-    /// that acts on each block of [`System::second_order_block`] on its own (a
+    /// that acts on each block of [`SecondOrder::second_order_block`] on its own (a
     /// particle's collision response), given the blocks `first..` it is handed. Where
     /// the span runs tile by tile it is applied to each tile while that is still in
     /// cache, which saves a pass over memory; otherwise once to the whole state

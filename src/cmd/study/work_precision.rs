@@ -31,7 +31,7 @@ pub struct WorkPrecisionArgs {
 
 pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     use crate::cmd::solve::bad;
-    use ode::analysis::work_precision::study;
+
     if a.rtols.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
         return Err(bad("--rtols: every tolerance must be finite and > 0"));
     }
@@ -68,46 +68,16 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     // The non-stiff built-ins of 4 and 28 unknowns (AREN, KEPLER, PLEI) run on static
     // arrays, as the library's own benches do: on a Vec, and through the dispatch over
     // typed equations, an f evaluation of AREN cost 75 ns against 45.
+    let sweep = Sweep {
+        a: &a,
+        methods: &methods,
+        r: &r,
+        refr: &refr,
+    };
     let runs = match (&r.kind, r.y0.len()) {
-        (Kind::Builtin(p), 4) => study(
-            &methods,
-            || p.full_system(),
-            r.t0,
-            &fixed::<4>(&r.y0),
-            r.t1,
-            r.eta,
-            &a.rtols,
-            &a.steps,
-            &refr,
-            a.budget,
-            tick,
-        ),
-        (Kind::Builtin(p), 28) => study(
-            &methods,
-            || p.full_system(),
-            r.t0,
-            &fixed::<28>(&r.y0),
-            r.t1,
-            r.eta,
-            &a.rtols,
-            &a.steps,
-            &refr,
-            a.budget,
-            tick,
-        ),
-        _ => study(
-            &methods,
-            || r.system(),
-            r.t0,
-            &r.y0,
-            r.t1,
-            r.eta,
-            &a.rtols,
-            &a.steps,
-            &refr,
-            a.budget,
-            tick,
-        ),
+        (Kind::Builtin(p), 4) => sweep.run(|| p.full_system(), &fixed::<4>(&r.y0), tick),
+        (Kind::Builtin(p), 28) => sweep.run(|| p.full_system(), &fixed::<28>(&r.y0), tick),
+        _ => sweep.run(|| r.system(), &r.y0, tick),
     };
     let (name, source) = (r.name.clone(), refr.source);
     bar.finish_and_clear();
@@ -185,6 +155,38 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
         .map_err(Outcome::BadInput)?;
     }
     Ok(())
+}
+
+/// What every run of a work-precision sweep shares, whatever the state type.
+struct Sweep<'a> {
+    a: &'a WorkPrecisionArgs,
+    methods: &'a [ode::Method],
+    r: &'a Resolved,
+    refr: &'a ode::analysis::work_precision::Reference,
+}
+
+impl Sweep<'_> {
+    fn run<S: ode::State<f64>, F: ode::System<f64, S>>(
+        &self,
+        make: impl Fn() -> F,
+        y0: &S,
+        tick: impl FnMut(usize, usize),
+    ) -> Vec<ode::analysis::work_precision::Run> {
+        let (a, r) = (self.a, self.r);
+        ode::analysis::work_precision::study(
+            self.methods,
+            make,
+            r.t0,
+            y0,
+            r.t1,
+            r.eta,
+            &a.rtols,
+            &a.steps,
+            self.refr,
+            a.budget,
+            tick,
+        )
+    }
 }
 
 /// A state of N numbers as a static array.

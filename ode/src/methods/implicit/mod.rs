@@ -114,8 +114,8 @@ impl<T: Real, S: State<T>> Implicit<T, S> {
             Family::Dirk(e) => e.last_err,
             Family::Radau(e) => e.last_err,
             Family::Bdf(e) => e.last_err,
-            Family::Ros23(e) => e.last_err,
-            Family::Ros(e) => e.last_err,
+            Family::Ros23(e) => e.sh.last_err,
+            Family::Ros(e) => e.sh.last_err,
         }
     }
 }
@@ -134,8 +134,8 @@ impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
             Family::Dirk(e) => e.begin(),
             Family::Bdf(e) => e.begin(),
             Family::Radau(_) => {}
-            Family::Ros23(e) => e.begin(b, sys)?,
-            Family::Ros(e) => e.begin(b, sys)?,
+            Family::Ros23(e) => e.sh.begin(b, sys)?,
+            Family::Ros(e) => e.sh.begin(b, sys)?,
         }
         Ok(())
     }
@@ -151,8 +151,14 @@ impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
             Family::Dirk(e) => e.attempt(b, sys, h),
             Family::Radau(e) => e.attempt(b, sys, h),
             Family::Bdf(e) => e.attempt(b, sys, h, last),
-            Family::Ros23(e) => e.attempt(b, sys, h),
-            Family::Ros(e) => e.attempt(b, sys, h),
+            Family::Ros23(e) => {
+                let r = e.stages(b, sys, h);
+                e.sh.finish(b, r)
+            }
+            Family::Ros(e) => {
+                let r = e.stages(b, sys, h);
+                e.sh.finish(b, r)
+            }
         })
     }
 
@@ -181,8 +187,8 @@ impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
             Family::Dirk(e) => e.propose(b, h, err, last),
             Family::Radau(e) => e.propose(b, h, err),
             Family::Bdf(e) => e.propose(b, h, err),
-            Family::Ros23(e) => e.propose(b, h, err),
-            Family::Ros(e) => e.propose(b, h, err),
+            Family::Ros23(e) => e.sh.propose(b, h, err),
+            Family::Ros(e) => e.sh.propose(b, h, err),
         }
     }
 
@@ -192,8 +198,8 @@ impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
             Family::Dirk(e) => e.reject(b, h, err),
             Family::Radau(e) => e.reject(b, h, err),
             Family::Bdf(e) => e.reject(b, h, err),
-            Family::Ros23(e) => e.reject(b, h, err),
-            Family::Ros(e) => e.reject(b, h, err),
+            Family::Ros23(e) => e.sh.reject(b, h, err),
+            Family::Ros(e) => e.sh.reject(b, h, err),
         }
     }
 

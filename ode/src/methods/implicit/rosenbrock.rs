@@ -278,14 +278,10 @@ pub(crate) struct Ros<T: Real, S: State<T>> {
     k: Vec<S>,
     u: S,
     fu: S,
-    ft: S,
     rhs: Vec<T>,
-    ynew: S,
-    err: Vec<T>,
     /// Dense-output coefficient vectors of the last step.
     kd: Vec<Vec<T>>,
-    ctl: Predictive<T>,
-    pub(crate) last_err: T,
+    pub(crate) sh: Shared<T, S>,
 }
 
 fn lits<T: Real>(v: &[f64]) -> Vec<T> {
@@ -306,18 +302,14 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             hd: tab.dense.iter().map(|r| lits(r)).collect(),
             k: (0..tab.b.len()).map(|_| z.clone()).collect(),
             u: z.clone(),
-            fu: z.clone(),
-            ft: z.clone(),
-            ynew: z,
+            fu: z,
             rhs: vec![T::zero(); base.n],
-            err: vec![T::zero(); base.n],
             kd: vec![vec![T::zero(); base.n]; tab.dense.len()],
-            ctl: Predictive::new(),
-            last_err: T::zero(),
+            sh: Shared::new(base, tab.embedded_order as f64 + 1.0),
         }
     }
 
-    fn stages<F: System<T, S>>(
+    pub(crate) fn stages<F: System<T, S>>(
         &mut self,
         base: &mut Base<T, S>,
         sys: &mut F,
@@ -348,7 +340,7 @@ impl<T: Real, S: State<T>> Ros<T, S> {
                 &self.fu
             };
             let di = self.d[i] * h;
-            let (r, fu, ft) = (&mut self.rhs, fu.as_slice(), self.ft.as_slice());
+            let (r, fu, ft) = (&mut self.rhs, fu.as_slice(), self.sh.ft.as_slice());
             for m in 0..r.len() {
                 r[m] = fu[m] + di * ft[m];
             }
@@ -366,37 +358,18 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             }
             self.k[i].as_mut_slice().copy_from_slice(&self.rhs);
         }
-        let yn = self.ynew.as_mut_slice();
+        let yn = self.sh.ynew.as_mut_slice();
         yn.copy_from_slice(base.y.as_slice());
-        self.err.iter_mut().for_each(|e| *e = T::zero());
+        self.sh.err.iter_mut().for_each(|e| *e = T::zero());
         for j in 0..s {
             let (wb, we) = (self.b[j], self.bt[j]);
             let kj = self.k[j].as_slice();
             for m in 0..yn.len() {
                 yn[m] = yn[m] + wb * kj[m];
-                self.err[m] = self.err[m] + we * kj[m];
+                self.sh.err[m] = self.sh.err[m] + we * kj[m];
             }
         }
         Ok(())
-    }
-
-    /// J and ∂f/∂t at the current point, once per step (kept across rejections).
-    pub(crate) fn begin<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-    ) -> Result<(), SolveError> {
-        begin(base, sys, &mut self.ft)
-    }
-
-    pub(crate) fn attempt<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
-    ) -> Attempt<T> {
-        let res = self.stages(base, sys, h);
-        finish_attempt(base, res, &self.err, &self.ynew, &mut self.last_err)
     }
 
     pub(crate) fn accept<F: System<T, S>>(
@@ -415,18 +388,8 @@ impl<T: Real, S: State<T>> Ros<T, S> {
                 }
             }
         }
-        base.advance(h, last, &mut self.ynew);
+        base.advance(h, last, &mut self.sh.ynew);
         base.eval_fy(sys)
-    }
-
-    pub(crate) fn propose(&mut self, base: &Base<T, S>, h: T, err: T) -> Next<T> {
-        let k = T::lit(self.tab.embedded_order as f64 + 1.0);
-        Next::Propose(base.clock.capped(self.ctl.accept(&base.opts, h, err, k), h))
-    }
-
-    pub(crate) fn reject(&mut self, base: &Base<T, S>, h: T, err: T) -> T {
-        let k = T::lit(self.tab.embedded_order as f64 + 1.0);
-        self.ctl.reject(&base.opts, h, err, k)
     }
 
     pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
@@ -448,12 +411,8 @@ pub(crate) struct Ros23<T: Real, S: State<T>> {
     k3: Vec<T>,
     u: S,
     f1: S,
-    ft: S,
-    ynew: S,
     fnew: S,
-    err: Vec<T>,
-    ctl: Predictive<T>,
-    pub(crate) last_err: T,
+    pub(crate) sh: Shared<T, S>,
 }
 
 impl<T: Real, S: State<T>> Ros23<T, S> {
@@ -463,20 +422,16 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
         Self {
             k1: v.clone(),
             k2: v.clone(),
-            k3: v.clone(),
-            err: v,
+            k3: v,
             u: z.clone(),
             f1: z.clone(),
-            ft: z.clone(),
-            ynew: z.clone(),
             fnew: z,
-            ctl: Predictive::new(),
-            last_err: T::zero(),
+            sh: Shared::new(base, 3.0),
         }
     }
 
     /// One attempt; Err if a stage is not finite or the matrix singular.
-    fn stages<F: System<T, S>>(
+    pub(crate) fn stages<F: System<T, S>>(
         &mut self,
         base: &mut Base<T, S>,
         sys: &mut F,
@@ -489,7 +444,7 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
             return Err(Cause::Singular);
         }
         let n = base.n;
-        let (f0, ft) = (base.fy.as_slice(), self.ft.as_slice());
+        let (f0, ft) = (base.fy.as_slice(), self.sh.ft.as_slice());
         // W⁻¹ v = M⁻¹ v / (hd) with M = I/(hd) − J.
         for m in 0..n {
             self.k1[m] = (f0[m] + hd * ft[m]) / hd;
@@ -515,6 +470,7 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
             self.k2[m] = self.k2[m] + self.k1[m];
         }
         for (u, (&y, &k)) in self
+            .sh
             .ynew
             .as_mut_slice()
             .iter_mut()
@@ -522,16 +478,16 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
         {
             *u = y + h * k;
         }
-        if self.ynew.first_non_finite().is_some() {
+        if self.sh.ynew.first_non_finite().is_some() {
             return Err(Cause::NonFiniteStage);
         }
-        sys.rhs(base.clock.t + h, &self.ynew, &mut self.fnew);
+        sys.rhs(base.clock.t + h, &self.sh.ynew, &mut self.fnew);
         base.clock.stats.rhs_evals += 1;
         let (f2, f1, f0, ft) = (
             self.fnew.as_slice(),
             self.f1.as_slice(),
             base.fy.as_slice(),
-            self.ft.as_slice(),
+            self.sh.ft.as_slice(),
         );
         let two = T::lit(2.0);
         for m in 0..n {
@@ -541,30 +497,12 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
         base.solve(&mut self.k3);
         let h6 = h / T::lit(6.0);
         for m in 0..n {
-            self.err[m] = h6 * (self.k1[m] - two * self.k2[m] + self.k3[m]);
+            self.sh.err[m] = h6 * (self.k1[m] - two * self.k2[m] + self.k3[m]);
         }
-        if self.err.iter().any(|v| !v.is_finite()) {
+        if self.sh.err.iter().any(|v| !v.is_finite()) {
             return Err(Cause::NonFiniteStage);
         }
         Ok(())
-    }
-
-    pub(crate) fn begin<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-    ) -> Result<(), SolveError> {
-        begin(base, sys, &mut self.ft)
-    }
-
-    pub(crate) fn attempt<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
-    ) -> Attempt<T> {
-        let res = self.stages(base, sys, h);
-        finish_attempt(base, res, &self.err, &self.ynew, &mut self.last_err)
     }
 
     pub(crate) fn accept(
@@ -573,21 +511,10 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
         h: T,
         last: bool,
     ) -> Result<(), SolveError> {
-        base.advance(h, last, &mut self.ynew);
+        base.advance(h, last, &mut self.sh.ynew);
         // FSAL: f(t+h, y_new) was the third stage's.
         base.fy.copy_from(&self.fnew);
         base.check_fy()
-    }
-
-    pub(crate) fn propose(&mut self, base: &Base<T, S>, h: T, err: T) -> Next<T> {
-        Next::Propose(
-            base.clock
-                .capped(self.ctl.accept(&base.opts, h, err, T::lit(3.0)), h),
-        )
-    }
-
-    pub(crate) fn reject(&mut self, base: &Base<T, S>, h: T, err: T) -> T {
-        self.ctl.reject(&base.opts, h, err, T::lit(3.0))
     }
 
     pub(crate) fn dense(&mut self, base: &Base<T, S>, t: T, out: &mut S) {
@@ -604,47 +531,75 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
     }
 }
 
-/// What both Rosenbrock engines do before the attempts of a step: J and ∂f/∂t at the
-/// current point (kept across rejections: the point has not moved).
-fn begin<T: Real, S: State<T>, F: System<T, S>>(
-    base: &mut Base<T, S>,
-    sys: &mut F,
-    ft: &mut S,
-) -> Result<(), SolveError> {
-    if !base.jac_current && !base.eval_jac_current(sys) {
-        return Err(base.underflow(base.clock.h));
-    }
-    base.time_derivative(sys, ft);
-    Ok(())
+/// What the two Rosenbrock engines share around their stages: ∂f/∂t, the new point and
+/// the embedded error, Gustafsson's controller and the last error norm.
+pub(crate) struct Shared<T: Real, S: State<T>> {
+    ft: S,
+    ynew: S,
+    err: Vec<T>,
+    ctl: Predictive<T>,
+    /// Order of the error estimate + 1.
+    k_exp: T,
+    pub(crate) last_err: T,
 }
 
-/// The attempt's outcome from its stages: the error norm of the embedded estimate, or
-/// a failure (a tenth of the step next, as Hairer's codes retreat from a non-finite
-/// stage) with its cause kept.
-fn finish_attempt<T: Real, S: State<T>>(
-    base: &mut Base<T, S>,
-    res: Result<(), Cause>,
-    err: &[T],
-    ynew: &S,
-    last_err: &mut T,
-) -> Attempt<T> {
-    match res {
-        Ok(()) => {
-            let e = if base.clock.adaptive {
-                base.norm(err, base.y.as_slice(), ynew.as_slice())
-            } else {
-                T::zero()
-            };
-            *last_err = if e.is_finite() { e } else { T::nan() };
-            Attempt::Done(e)
+impl<T: Real, S: State<T>> Shared<T, S> {
+    fn new(base: &Base<T, S>, k_exp: f64) -> Self {
+        Self {
+            ft: base.y.zeros_like(),
+            ynew: base.y.zeros_like(),
+            err: vec![T::zero(); base.n],
+            ctl: Predictive::new(),
+            k_exp: T::lit(k_exp),
+            last_err: T::zero(),
         }
-        Err(c) => {
-            base.cause = Some(c);
-            *last_err = T::nan();
-            Attempt::Failed {
-                shrink: T::lit(0.1),
+    }
+
+    /// J and ∂f/∂t at the current point, once per step (kept across rejections: the
+    /// point has not moved).
+    pub(crate) fn begin<F: System<T, S>>(
+        &mut self,
+        base: &mut Base<T, S>,
+        sys: &mut F,
+    ) -> Result<(), SolveError> {
+        if !base.jac_current && !base.eval_jac_current(sys) {
+            return Err(base.underflow(base.clock.h));
+        }
+        base.time_derivative(sys, &mut self.ft);
+        Ok(())
+    }
+
+    /// The attempt's outcome from its stages: the error norm of the embedded estimate,
+    /// or a failure (a tenth of the step next, as Hairer's codes retreat from a
+    /// non-finite stage) with its cause kept.
+    pub(crate) fn finish(&mut self, base: &mut Base<T, S>, res: Result<(), Cause>) -> Attempt<T> {
+        match res {
+            Ok(()) => {
+                let e = if base.clock.adaptive {
+                    base.norm(&self.err, base.y.as_slice(), self.ynew.as_slice())
+                } else {
+                    T::zero()
+                };
+                self.last_err = if e.is_finite() { e } else { T::nan() };
+                Attempt::Done(e)
+            }
+            Err(c) => {
+                base.cause = Some(c);
+                self.last_err = T::nan();
+                Attempt::Failed {
+                    shrink: T::lit(0.1),
+                }
             }
         }
+    }
+
+    pub(crate) fn propose(&mut self, base: &Base<T, S>, h: T, err: T) -> Next<T> {
+        let hnew = self.ctl.accept(&base.opts, h, err, self.k_exp);
+        Next::Propose(base.clock.capped(hnew, h))
+    }
+
+    pub(crate) fn reject(&mut self, base: &Base<T, S>, h: T, err: T) -> T {
+        self.ctl.reject(&base.opts, h, err, self.k_exp)
     }
 }
 
