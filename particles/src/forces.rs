@@ -11,8 +11,11 @@ pub trait Force: Send {
     /// Adds this force to `f` (fx, fy, fz per particle) for the state `x` (x, y, z, vx,
     /// vy, vz per particle) at time t. `x` and `f` hold the particles `first`,
     /// `first + 1`, …: a tile of the system for local forces, the whole system (first
-    /// = 0) otherwise.
-    fn add(&mut self, t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]);
+    /// = 0) otherwise. The default adds the [`Force::closed_form`]: a force without one
+    /// must implement this.
+    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        add_own(self, first, x, mass, f);
+    }
     /// Whether the force on a particle depends on that particle alone (gravity, drag,
     /// fields), so that the system can be evaluated a tile of particles at a time.
     fn is_local(&self) -> bool {
@@ -369,9 +372,6 @@ impl Force for Gravity {
     fn uses_velocity(&self) -> bool {
         false
     }
-    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_own(self, first, x, mass, f);
-    }
     fn closed_form(&self) -> Option<Closed> {
         Some(Closed::Gravity(self.g))
     }
@@ -398,9 +398,6 @@ impl Force for Drag {
     fn name(&self) -> &'static str {
         "drag"
     }
-    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_own(self, first, x, mass, f);
-    }
     fn closed_form(&self) -> Option<Closed> {
         Some(Closed::Drag(self.k))
     }
@@ -416,9 +413,6 @@ pub struct QuadraticDrag {
 impl Force for QuadraticDrag {
     fn name(&self) -> &'static str {
         "quadratic-drag"
-    }
-    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
         Some(Closed::QuadraticDrag(self.k))
@@ -437,9 +431,6 @@ pub struct Wind {
 impl Force for Wind {
     fn name(&self) -> &'static str {
         "wind"
-    }
-    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
         Some(Closed::Wind {
@@ -467,9 +458,6 @@ impl Force for Attractor {
     }
     fn uses_velocity(&self) -> bool {
         false
-    }
-    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
         Some(Closed::Attractor {
@@ -510,9 +498,6 @@ pub struct Vortex {
 impl Force for Vortex {
     fn name(&self) -> &'static str {
         "vortex"
-    }
-    fn add(&mut self, _t: f64, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        add_own(self, first, x, mass, f);
     }
     fn closed_form(&self) -> Option<Closed> {
         Some(Closed::Vortex {

@@ -197,6 +197,37 @@ pub fn stiffness(a: &[Vec<f64>], b: &[f64]) -> Stiffness {
     }
 }
 
+/// The boundary |R(z)| = 1 of a Runge–Kutta method's stability region, sampled on a
+/// grid of `nx` × `ny` cells over [x0, x1] × [y0, y1]: the centres of the cells where
+/// "inside" (|R| ≤ 1) changes against the right or upper neighbour.
+///
+/// ```
+/// use ode::analysis::stability::boundary_cells;
+/// // Explicit Euler: the unit circle about −1.
+/// let pts = boundary_cells(&[vec![0.0]], &[1.0], (-2.5, 0.5, 300), (-1.5, 1.5, 300));
+/// assert!(pts.iter().all(|(x, y)| (((x + 1.0).powi(2) + y * y).sqrt() - 1.0).abs() < 0.02));
+/// ```
+pub fn boundary_cells(
+    a: &[Vec<f64>],
+    b: &[f64],
+    (x0, x1, nx): (f64, f64, usize),
+    (y0, y1, ny): (f64, f64, usize),
+) -> Vec<(f64, f64)> {
+    let (dx, dy) = ((x1 - x0) / nx as f64, (y1 - y0) / ny as f64);
+    let inside = |x: f64, y: f64| stability_function_ab(a, b, C::new(x, y)).norm() <= 1.0;
+    let mut pts = Vec::new();
+    for i in 0..nx {
+        for j in 0..ny {
+            let (x, y) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
+            let here = inside(x, y);
+            if here != inside(x + dx, y) || here != inside(x, y + dy) {
+                pts.push((x + 0.5 * dx, y + 0.5 * dy));
+            }
+        }
+    }
+    pts
+}
+
 /// The boundary locus of the k-step BDF method: z(θ) = Σ_{j=1}^{k} (1 − e^{−iθ})^j / j,
 /// the image of the unit circle under ρ(ζ)/σ(ζ) (Hairer & Wanner II, §V.1).
 pub fn bdf_boundary(k: usize, theta: f64) -> C {

@@ -14,6 +14,15 @@ pub(crate) mod stepper;
 use crate::control::Options;
 use crate::{Real, SecondOrder, SolveError, State, Stats};
 
+/// Where an integration starts: the span, the initial state and the options, as every
+/// engine's constructor takes them.
+pub(crate) struct Start<'o, T, S> {
+    pub(crate) t0: T,
+    pub(crate) y0: S,
+    pub(crate) t1: T,
+    pub(crate) opts: &'o Options<T>,
+}
+
 /// Where an integration stands: what the driver owns for every engine.
 #[derive(Debug, Clone)]
 pub(crate) struct Clock<T> {
@@ -148,6 +157,19 @@ impl<T: Real> Clock<T> {
             h: h.as_f64(),
             max_abs: y.max_abs().as_f64(),
         }
+    }
+}
+
+/// `Err(NonFiniteState)` naming the first entry of `y` that is not finite, as found at
+/// time t with step h.
+pub(crate) fn finite_state<T: Real, S: State<T>>(y: &S, t: T, h: T) -> Result<(), SolveError> {
+    match y.first_non_finite() {
+        Some(index) => Err(SolveError::NonFiniteState {
+            t: t.as_f64(),
+            index,
+            h: h.as_f64(),
+        }),
+        None => Ok(()),
     }
 }
 

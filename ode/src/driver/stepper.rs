@@ -3,7 +3,9 @@
 //! [`crate::driver::step`] and give dense output over the last step.
 
 use crate::control::Options;
+use crate::driver::Start;
 use crate::implicit::Implicit;
+use crate::methods::auto::Auto;
 use crate::methods::explicit::Explicit;
 use crate::methods::Method;
 use crate::problem::Plain;
@@ -56,7 +58,7 @@ pub struct Stepper<T: Real, S: State<T>> {
 pub(crate) enum Core<T: Real, S: State<T>> {
     Explicit(Box<Explicit<T, S>>),
     Implicit(Box<Implicit<T, S>>),
-    Auto(Box<crate::methods::auto::Auto<T, S>>),
+    Auto(Box<Auto<T, S>>),
 }
 
 /// Forwards a call to whichever engine is running.
@@ -99,16 +101,13 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
         opts: &Options<T>,
     ) -> Result<Self, SolveError> {
         let method = method.into();
+        let start = Start { t0, y0, t1, opts };
         let core = match method {
-            Method::Explicit(_) | Method::Symplectic(_) => Core::Explicit(Box::new(
-                Explicit::with_method(method, sys, t0, y0, t1, opts)?,
-            )),
-            Method::Implicit(s) => {
-                Core::Implicit(Box::new(Implicit::new(s, sys, t0, y0, t1, opts)?))
+            Method::Explicit(_) | Method::Symplectic(_) => {
+                Core::Explicit(Box::new(Explicit::with_method(method, sys, start)?))
             }
-            Method::Auto => Core::Auto(Box::new(crate::methods::auto::Auto::new(
-                sys, t0, y0, t1, opts,
-            )?)),
+            Method::Implicit(s) => Core::Implicit(Box::new(Implicit::new(s, sys, start)?)),
+            Method::Auto => Core::Auto(Box::new(Auto::new(sys, start)?)),
         };
         Ok(Self { core, taken: false })
     }

@@ -23,6 +23,7 @@
 //! (`RADAU5_AT_OR_BELOW`), BDF above 50.
 
 use crate::control::Options;
+use crate::driver::Start;
 use crate::implicit::{Implicit, ImplicitScheme, BDF, RADAU5, RODAS5P};
 use crate::methods::explicit::Explicit;
 use crate::power::{power_step, start_direction};
@@ -90,18 +91,16 @@ pub(crate) struct Auto<T: Real, S: State<T>> {
 impl<T: Real, S: State<T>> Auto<T, S> {
     pub(crate) fn new<F: System<T, S>>(
         sys: &mut F,
-        t0: T,
-        y0: S,
-        t1: T,
-        opts: &Options<T>,
+        start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
+        let (opts, tend) = (start.opts, start.t1);
         if opts.h.is_some() || opts.substeps.is_some() {
             return Err(SolveError::Unsupported {
                 method: "auto",
                 reason: "switches between adaptive methods: it cannot take fixed steps (leave h and substeps unset)",
             });
         }
-        let n = y0.dim();
+        let n = start.y0.dim();
         // Small systems: Rodas5P (one LU per step, no Newton), Radau5 at tight
         // tolerances. Large ones: BDF, whose Jacobian and factorisation live for many
         // steps.
@@ -112,17 +111,17 @@ impl<T: Real, S: State<T>> Auto<T, S> {
         } else {
             &RODAS5P
         };
-        let handover = y0.clone();
-        let (probe_y, probe_f) = (y0.zeros_like(), y0.zeros_like());
-        let mut probe_v = y0.zeros_like();
+        let handover = start.y0.clone();
+        let (probe_y, probe_f) = (start.y0.zeros_like(), start.y0.zeros_like());
+        let mut probe_v = start.y0.zeros_like();
         start_direction(probe_v.as_mut_slice());
-        let explicit = Explicit::new(&crate::erk::DOPRI5, sys, t0, y0, t1, opts)?;
+        let explicit = Explicit::new(&crate::erk::DOPRI5, sys, start)?;
         Ok(Self {
             explicit,
             stiff: None,
             scheme,
             opts: opts.for_engine(),
-            tend: t1,
+            tend,
             stiff_active: false,
             pending: false,
             iasti: 0,
@@ -263,8 +262,13 @@ impl<T: Real, S: State<T>> Auto<T, S> {
                 None => {
                     let mut o = self.opts.clone();
                     o.h0 = Some(h.abs());
-                    let y = self.explicit.y.clone();
-                    self.stiff = Some(Implicit::new(self.scheme, sys, t, y, self.tend, &o)?);
+                    let start = Start {
+                        t0: t,
+                        y0: self.explicit.y.clone(),
+                        t1: self.tend,
+                        opts: &o,
+                    };
+                    self.stiff = Some(Implicit::new(self.scheme, sys, start)?);
                 }
             }
             self.stiff_active = true;

@@ -3,7 +3,7 @@
 //! its Hermite dense output. The step loop is the driver's ([`crate::driver::step`]).
 
 use crate::control::{ControlState, Controller, Options};
-use crate::driver::{self, Attempt, Clock, Engine, Next};
+use crate::driver::{self, Attempt, Clock, Engine, Next, Start};
 use crate::erk::{self, Coeffs};
 use crate::methods::Method;
 use crate::symplectic::{self, Kind};
@@ -58,11 +58,9 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     pub(crate) fn new<F: System<T, S>>(
         tableau: &'static ButcherTableau,
         sys: &mut F,
-        t0: T,
-        y0: S,
-        t1: T,
-        opts: &Options<T>,
+        start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
+        let Start { t0, y0, t1, opts } = start;
         let atol = crate::control::validate_start(t0, &y0, t1, opts)?;
         let mut clock = Clock::new(t0, t1, opts);
         if clock.adaptive && !tableau.is_embedded() {
@@ -128,19 +126,16 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     pub(crate) fn with_method<F: SecondOrder<T, S>>(
         method: Method,
         sys: &mut F,
-        t0: T,
-        y0: S,
-        t1: T,
-        opts: &Options<T>,
+        start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
         match method {
-            Method::Explicit(tab) => Self::new(tab, sys, t0, y0, t1, opts),
+            Method::Explicit(tab) => Self::new(tab, sys, start),
             Method::Implicit(_) | Method::Auto => Err(SolveError::Unsupported {
                 method: method.name(),
                 reason: "is not an explicit method",
             }),
             Method::Symplectic(s) => {
-                let n = y0.dim();
+                let n = start.y0.dim();
                 let block = sys.second_order_block().unwrap_or(n);
                 if n == 0 || n % 2 != 0 || block == 0 || block % 2 != 0 || n % block != 0 {
                     return Err(if n == 0 {
@@ -149,13 +144,13 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
                         SolveError::NotSecondOrder { method: s.name, n }
                     });
                 }
-                if opts.h.is_none() && opts.substeps.is_none() {
+                if start.opts.h.is_none() && start.opts.substeps.is_none() {
                     return Err(SolveError::Unsupported {
                         method: s.name,
                         reason: "has fixed steps: set h (or substeps)",
                     });
                 }
-                let mut it = Self::new(&erk::EULER, sys, t0, y0, t1, opts)?;
+                let mut it = Self::new(&erk::EULER, sys, start)?;
                 it.symplectic = Some(s.kind);
                 it.block = block;
                 if sys.is_blockwise() && s.kind != Kind::Yoshida4 {
@@ -321,13 +316,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     /// Restarts at (t, y), e.g. after an event changed the state: f is re-evaluated, the
     /// step size and controller history are kept.
     pub fn restart<F: System<T, S>>(&mut self, sys: &mut F, t: T, y: &S) -> Result<(), SolveError> {
-        if let Some(i) = y.first_non_finite() {
-            return Err(SolveError::NonFiniteState {
-                t: t.as_f64(),
-                index: i,
-                h: self.clock.h.as_f64(),
-            });
-        }
+        crate::driver::finite_state(y, t, self.clock.h)?;
         self.y.copy_from(y);
         self.restart_current(sys, t)
     }
@@ -338,13 +327,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         sys: &mut F,
         t: T,
     ) -> Result<(), SolveError> {
-        if let Some(i) = self.y.first_non_finite() {
-            return Err(SolveError::NonFiniteState {
-                t: t.as_f64(),
-                index: i,
-                h: self.clock.h.as_f64(),
-            });
-        }
+        crate::driver::finite_state(&self.y, t, self.clock.h)?;
         self.clock.reset_at(t);
         self.k0_pending = false;
         self.extras_ready = false;

@@ -24,10 +24,8 @@ pub use work_precision::WorkPrecisionArgs;
 use crate::Outcome;
 use clap::{Args, Subcommand};
 use ode::analysis::stability::{
-    bdf_alpha_degrees, bdf_boundary, imag_interval_ab, real_interval_ab, stability_function_ab,
-    stiffness,
+    bdf_alpha_degrees, bdf_boundary, imag_interval_ab, real_interval_ab, stiffness,
 };
-use ode::analysis::Complex64 as C;
 use plotters::prelude::*;
 use std::path::PathBuf;
 

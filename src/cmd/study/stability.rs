@@ -2,6 +2,7 @@
 
 #[allow(unused_imports)]
 use super::*;
+use ode::analysis::stability::boundary_cells;
 
 /// Arguments of `tangent study stability`.
 #[derive(Args, Debug)]
@@ -210,24 +211,11 @@ where
         .draw()
         .map_err(|x| e(&x))?;
     let (nx, ny) = (400usize, 360usize);
-    let (dx, dy) = ((x1 - x0) / nx as f64, (y1 - y0) / ny as f64);
     for (k, ((name, s), row)) in subjects.iter().zip(rows).enumerate() {
         let color = Palette99::pick(k).to_rgba();
         match s {
             Subject::Rk(a, b, _) => {
-                // Boundary |R| = 1: cells where |R| − 1 changes sign against a neighbour.
-                let inside =
-                    |x: f64, y: f64| stability_function_ab(a, b, C::new(x, y)).norm() <= 1.0;
-                let mut pts = Vec::new();
-                for i in 0..nx {
-                    for j in 0..ny {
-                        let (x, y) = (x0 + i as f64 * dx, y0 + j as f64 * dy);
-                        let here = inside(x, y);
-                        if here != inside(x + dx, y) || here != inside(x, y + dy) {
-                            pts.push((x + 0.5 * dx, y + 0.5 * dy));
-                        }
-                    }
-                }
+                let pts = boundary_cells(a, b, (x0, x1, nx), (y0, y1, ny));
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 1, color.filled())))
                     .map_err(|x| e(&x))?

@@ -2,7 +2,7 @@
 //! factorised iteration matrix, the error norm, and the clock the driver reads.
 
 use crate::control::Options;
-use crate::driver::Clock;
+use crate::driver::{Clock, Start};
 use crate::linalg::jacobian::{detect_pattern, jacobian_into, Analytic};
 use crate::linalg::{JacStore, LinearSolver, Lu};
 use crate::{Real, SolveError, State, System};
@@ -65,11 +65,9 @@ impl<T: Real, S: State<T>> Base<T, S> {
         order: u32,
         adaptive_capable: bool,
         sys: &mut F,
-        t0: T,
-        y0: S,
-        t1: T,
-        opts: &Options<T>,
+        start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
+        let Start { t0, y0, t1, opts } = start;
         let n = y0.dim();
         let atol = crate::control::validate_start(t0, &y0, t1, opts)?;
         let mut clock = Clock::new(t0, t1, opts);
@@ -329,13 +327,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
         t: T,
         y: &S,
     ) -> Result<(), SolveError> {
-        if let Some(i) = y.first_non_finite() {
-            return Err(SolveError::NonFiniteState {
-                t: t.as_f64(),
-                index: i,
-                h: self.clock.h.as_f64(),
-            });
-        }
+        crate::driver::finite_state(y, t, self.clock.h)?;
         self.y.copy_from(y);
         self.yprev.copy_from(y);
         self.clock.reset_at(t);

@@ -597,8 +597,15 @@ mod tests {
         } else {
             &super::super::BDF
         };
-        let mut it =
-            super::super::Implicit::new(scheme, &mut sys, 0.0, vec![0.0], 1.0, &o).unwrap();
+        let mut it = {
+            let start = crate::driver::Start {
+                t0: 0.0,
+                y0: vec![0.0],
+                t1: 1.0,
+                opts: &o,
+            };
+            super::super::Implicit::new(scheme, &mut sys, start).unwrap()
+        };
         let super::super::Family::Bdf(e) = &mut it.family else {
             unreachable!("a BDF scheme makes a BDF engine")
         };

@@ -26,7 +26,7 @@ pub use radau::radau_iia5_matrix;
 pub use rosenbrock::{RosenbrockStandard, RosenbrockTableau, RODAS4_TABLEAU, RODAS5P_TABLEAU};
 
 use crate::control::Options;
-use crate::driver::{Attempt, Clock, Engine, Next};
+use crate::driver::{Attempt, Clock, Engine, Next, Start};
 use crate::{Real, SecondOrder, SolveError, State, System};
 
 /// An implicit integrator: the shared core plus the method's own state.
@@ -49,16 +49,13 @@ impl<T: Real, S: State<T>> Implicit<T, S> {
     pub(crate) fn new<F: System<T, S>>(
         scheme: &'static ImplicitScheme,
         sys: &mut F,
-        t0: T,
-        y0: S,
-        t1: T,
-        opts: &Options<T>,
+        start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
         let order = match scheme.kind {
             Kind::Bdf { .. } => 1,
             _ => scheme.order,
         };
-        let mut base = Base::new(scheme.name, order, scheme.adaptive(), sys, t0, y0, t1, opts)?;
+        let mut base = Base::new(scheme.name, order, scheme.adaptive(), sys, start)?;
         let family = match scheme.kind {
             Kind::Dirk(t) => Family::Dirk(Box::new(dirk::Dirk::new(t, &base))),
             Kind::Radau5 => Family::Radau(Box::new(radau::Radau::new(&mut base))),
