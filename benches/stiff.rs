@@ -45,7 +45,7 @@ impl Solver for Tangent {
     fn run(&self, p: &Reference, rtol: f64, atol: f64) -> Run {
         let mut o = Options::tol(rtol, atol);
         o.linear = self.linear.clone();
-        o.max_steps = 100_000_000;
+        o.steps.max_steps = 100_000_000;
         let s = ode::solve(
             &mut ode::Problem::from_system(p.full_system(), p.t0, p.t1, p.y0.clone()),
             self.method,

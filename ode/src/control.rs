@@ -49,14 +49,41 @@ impl Controller {
     };
 }
 
-/// Tunables of a solve, with the literature's defaults (Hairer's DOPRI5 and DOP853).
+/// Tunables of a solve, with the literature's defaults (Hairer's DOPRI5 and DOP853), in
+/// four groups: tolerances, step limits, step-size control and event location.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct Options<T> {
+    /// What the error control asks for.
+    pub tol: Tolerances<T>,
+    /// Fixed steps, the first step, and the bounds on steps and their number.
+    pub steps: StepLimits<T>,
+    /// The step-size controller and its factors.
+    pub control: StepControl<T>,
+    /// How events are looked for.
+    pub events: EventSettings<T>,
+    /// Linear algebra of the implicit methods (dense or sparse LU). Default: dense
+    /// unless the system declares a sparsity pattern and has 200 or more unknowns.
+    pub linear: LinearSolver,
+    /// Which points [`crate::solve`] returns. Default: the end point only.
+    pub output: Output<T>,
+}
+
+/// The error control's tolerances: a step is accepted when its weighted RMS error,
+/// with weights atol + rtol·|y|, is at most 1.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Tolerances<T> {
     /// Relative tolerance (scalar). Default 1e-6.
     pub rtol: T,
     /// Absolute tolerance. Default 1e-9.
     pub atol: Atol<T>,
+}
+
+/// Steps: fixed or adaptive, and their bounds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct StepLimits<T> {
     /// Fixed step size: when set, the method takes steps of exactly this size (the last
     /// one shortened to land on the end point), without error control.
     pub h: Option<T>,
@@ -71,6 +98,13 @@ pub struct Options<T> {
     pub substeps: Option<usize>,
     /// Attempted steps before the solve fails. Default 1,000,000.
     pub max_steps: usize,
+}
+
+/// The step-size controller: the next step is h·clamp(safety·(controller's factor),
+/// fac_min, fac_max).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct StepControl<T> {
     /// Step-size controller of the explicit pairs. Default (`None`): the method's own,
     /// PI with the tableau's `pi_beta` (Hairer's 0.04 for DOPRI5, 0 for DOP853). The
     /// implicit methods keep their codes' own controllers.
@@ -81,35 +115,44 @@ pub struct Options<T> {
     pub fac_min: T,
     /// Largest step ratio. Default 10.
     pub fac_max: T,
+}
+
+/// Event location.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct EventSettings<T> {
     /// Sub-intervals each accepted step is sampled at when looking for event sign
     /// changes (roots closer together than h/samples may be missed). Default 8.
-    pub event_samples: usize,
+    pub samples: usize,
     /// Absolute tolerance in t of located events. Default 1e-12·max(1, |t|).
-    pub event_tol: T,
-    /// Linear algebra of the implicit methods (dense or sparse LU). Default: dense
-    /// unless the system declares a sparsity pattern and has 200 or more unknowns.
-    pub linear: LinearSolver,
-    /// Which points [`crate::solve`] returns. Default: the end point only.
-    pub output: Output<T>,
+    pub tol: T,
 }
 
 impl<T: Real> Default for Options<T> {
     fn default() -> Self {
         Self {
-            rtol: T::lit(1e-6),
-            atol: Atol::Scalar(T::lit(1e-9)),
-            h: None,
-            h0: None,
-            h_min: T::zero(),
-            h_max: None,
-            substeps: None,
-            max_steps: 1_000_000,
-            controller: None,
-            safety: T::lit(0.9),
-            fac_min: T::lit(0.2),
-            fac_max: T::lit(10.0),
-            event_samples: 8,
-            event_tol: T::lit(1e-12),
+            tol: Tolerances {
+                rtol: T::lit(1e-6),
+                atol: Atol::Scalar(T::lit(1e-9)),
+            },
+            steps: StepLimits {
+                h: None,
+                h0: None,
+                h_min: T::zero(),
+                h_max: None,
+                substeps: None,
+                max_steps: 1_000_000,
+            },
+            control: StepControl {
+                controller: None,
+                safety: T::lit(0.9),
+                fac_min: T::lit(0.2),
+                fac_max: T::lit(10.0),
+            },
+            events: EventSettings {
+                samples: 8,
+                tol: T::lit(1e-12),
+            },
             linear: LinearSolver::Auto,
             output: Output::End,
         }
@@ -130,26 +173,26 @@ impl<T: Real> Options<T> {
     /// ```
     pub fn tol(rtol: T, atol: T) -> Self {
         Self {
-            rtol,
-            atol: Atol::Scalar(atol),
+            tol: Tolerances {
+                rtol,
+                atol: Atol::Scalar(atol),
+            },
             ..Self::default()
         }
     }
 
     /// Fixed steps of size `h`.
     pub fn fixed(h: T) -> Self {
-        Self {
-            h: Some(h),
-            ..Self::default()
-        }
+        let mut o = Self::default();
+        o.steps.h = Some(h);
+        o
     }
 
     /// Fixed steps, `n` per output interval.
     pub fn substeps(n: usize) -> Self {
-        Self {
-            substeps: Some(n),
-            ..Self::default()
-        }
+        let mut o = Self::default();
+        o.steps.substeps = Some(n);
+        o
     }
 
     /// Sets the points [`crate::solve`] returns.
@@ -171,16 +214,18 @@ impl<T: Real> Options<T> {
     /// those; an engine never does, and need not copy them).
     pub(crate) fn for_engine(&self) -> Self {
         Self {
-            atol: self.atol.clone(),
-            output: Output::End,
+            tol: self.tol.clone(),
+            steps: self.steps,
+            control: self.control,
+            events: self.events,
             linear: self.linear.clone(),
-            ..*self
+            output: Output::End,
         }
     }
 
     /// Sets per-component absolute tolerances.
     pub fn with_atol_vec(mut self, atol: Vec<T>) -> Self {
-        self.atol = Atol::PerComponent(atol);
+        self.tol.atol = Atol::PerComponent(atol);
         self
     }
 
@@ -191,43 +236,43 @@ impl<T: Real> Options<T> {
             value: v.as_f64(),
             reason,
         };
-        if self.substeps == Some(0) {
+        if self.steps.substeps == Some(0) {
             return Err(SolveError::InvalidOption {
                 name: "substeps",
                 value: 0.0,
                 reason: "must be at least 1",
             });
         }
-        if let Some(h) = self.h {
+        if let Some(h) = self.steps.h {
             if !(h.is_finite() && h > T::zero()) {
                 return Err(bad("h", h, "the step must be finite and > 0"));
             }
-        } else if self.substeps.is_none() {
-            if !(self.rtol.is_finite() && self.rtol > T::zero()) {
-                return Err(bad("rtol", self.rtol, "must be finite and > 0"));
+        } else if self.steps.substeps.is_none() {
+            if !(self.tol.rtol.is_finite() && self.tol.rtol > T::zero()) {
+                return Err(bad("rtol", self.tol.rtol, "must be finite and > 0"));
             }
-            if self.rtol < T::epsilon() {
+            if self.tol.rtol < T::epsilon() {
                 return Err(bad(
                     "rtol",
-                    self.rtol,
+                    self.tol.rtol,
                     "must be at least the machine epsilon",
                 ));
             }
         }
-        if let Some(h0) = self.h0 {
+        if let Some(h0) = self.steps.h0 {
             if !(h0.is_finite() && h0 > T::zero()) {
                 return Err(bad("h0", h0, "the first step must be finite and > 0"));
             }
         }
-        if !(self.h_min.is_finite() && self.h_min >= T::zero()) {
-            return Err(bad("h_min", self.h_min, "must be finite and >= 0"));
+        if !(self.steps.h_min.is_finite() && self.steps.h_min >= T::zero()) {
+            return Err(bad("h_min", self.steps.h_min, "must be finite and >= 0"));
         }
-        if let Some(hm) = self.h_max {
+        if let Some(hm) = self.steps.h_max {
             if hm.is_nan() || hm <= T::zero() {
                 return Err(bad("h_max", hm, "must be > 0"));
             }
         }
-        if self.max_steps == 0 {
+        if self.steps.max_steps == 0 {
             return Err(SolveError::InvalidOption {
                 name: "max_steps",
                 value: 0.0,
@@ -241,15 +286,19 @@ impl<T: Real> Options<T> {
                 Err(bad(name, v, "must lie in (0, 1)"))
             }
         };
-        unit("safety", self.safety)?;
-        unit("fac_min", self.fac_min)?;
-        if !(self.fac_max.is_finite() && self.fac_max > T::one()) {
-            return Err(bad("fac_max", self.fac_max, "must be finite and > 1"));
+        unit("safety", self.control.safety)?;
+        unit("fac_min", self.control.fac_min)?;
+        if !(self.control.fac_max.is_finite() && self.control.fac_max > T::one()) {
+            return Err(bad(
+                "fac_max",
+                self.control.fac_max,
+                "must be finite and > 1",
+            ));
         }
-        if !(self.event_tol.is_finite() && self.event_tol > T::zero()) {
-            return Err(bad("event_tol", self.event_tol, "must be finite and > 0"));
+        if !(self.events.tol.is_finite() && self.events.tol > T::zero()) {
+            return Err(bad("event_tol", self.events.tol, "must be finite and > 0"));
         }
-        let atol = match &self.atol {
+        let atol = match &self.tol.atol {
             Atol::Scalar(a) => vec![*a; n],
             Atol::PerComponent(v) => {
                 if v.len() != n {
@@ -262,13 +311,13 @@ impl<T: Real> Options<T> {
                 v.clone()
             }
         };
-        if self.h.is_none() && self.substeps.is_none() {
+        if self.steps.h.is_none() && self.steps.substeps.is_none() {
             for &a in &atol {
                 if !(a.is_finite() && a >= T::zero()) {
                     return Err(bad("atol", a, "must be finite and >= 0"));
                 }
             }
-            if self.rtol <= T::zero() && atol.iter().any(|&a| a == T::zero()) {
+            if self.tol.rtol <= T::zero() && atol.iter().any(|&a| a == T::zero()) {
                 return Err(bad("atol", T::zero(), "rtol and atol cannot both be 0"));
             }
         }
@@ -296,17 +345,17 @@ impl<T: Real> ControlState<T> {
     pub(crate) fn accept(&mut self, ctl: Controller, k: T, err: T, o: &Options<T>) -> T {
         let e = err.max(T::lit(1e-10));
         let fac = match ctl {
-            Controller::I => o.safety * e.powf(-k.recip()),
+            Controller::I => o.control.safety * e.powf(-k.recip()),
             Controller::PI { beta } => {
                 let beta = T::lit(beta);
-                o.safety * e.powf(-(k.recip() - T::lit(0.75) * beta)) * self.e1.powf(beta)
+                o.control.safety * e.powf(-(k.recip() - T::lit(0.75) * beta)) * self.e1.powf(beta)
             }
             Controller::PID {
                 beta1,
                 beta2,
                 beta3,
             } => {
-                o.safety
+                o.control.safety
                     * e.powf(-T::lit(beta1) / k)
                     * self.e1.powf(-T::lit(beta2) / k)
                     * self.e2.powf(-T::lit(beta3) / k)
@@ -314,18 +363,18 @@ impl<T: Real> ControlState<T> {
         };
         self.e2 = self.e1;
         self.e1 = e;
-        fac.max(o.fac_min).min(o.fac_max)
+        fac.max(o.control.fac_min).min(o.control.fac_max)
     }
 
     /// Step ratio after a rejected step (never an increase).
     pub(crate) fn reject(k: T, err: T, o: &Options<T>) -> T {
         if err.is_finite() {
-            (o.safety * err.powf(-k.recip()))
-                .max(o.fac_min)
+            (o.control.safety * err.powf(-k.recip()))
+                .max(o.control.fac_min)
                 .min(T::one())
         } else {
             // Non-finite stages: retreat hard, the solution is leaving floating point.
-            o.fac_min * o.fac_min
+            o.control.fac_min * o.control.fac_min
         }
     }
 }
@@ -348,7 +397,7 @@ pub(crate) fn initial_step<T: Real, S: State<T>, F: System<T, S>>(
     let dir = if tend >= t { T::one() } else { -T::one() };
     let n = T::lit(y0.dim() as f64);
     let (y, f) = (y0.as_slice(), f0.as_slice());
-    let sk = |i: usize| atol[i] + opts.rtol * y[i].abs();
+    let sk = |i: usize| atol[i] + opts.tol.rtol * y[i].abs();
     let mut d0 = T::zero();
     let mut d1 = T::zero();
     for i in 0..y.len() {
@@ -357,7 +406,7 @@ pub(crate) fn initial_step<T: Real, S: State<T>, F: System<T, S>>(
     }
     let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
     let span = (tend - t).abs();
-    let hmax = opts.h_max.unwrap_or(span).min(span);
+    let hmax = opts.steps.h_max.unwrap_or(span).min(span);
     let small = T::lit(1e-5);
     let mut h0 = if d0 < small || d1 < small {
         T::lit(1e-6)
@@ -419,7 +468,7 @@ pub(crate) fn validate_start<T: Real, S: State<T>>(
     let atol = opts.validate(n)?;
     // A fixed step that cannot move t, or that needs more steps than allowed, is known
     // before the first step: say so now rather than after max_steps of them.
-    if let (Some(h), true) = (opts.h, t1 != t0) {
+    if let (Some(h), true) = (opts.steps.h, t1 != t0) {
         if t0 + h == t0 || t0 - h == t0 {
             return Err(SolveError::InvalidOption {
                 name: "h",
@@ -428,11 +477,11 @@ pub(crate) fn validate_start<T: Real, S: State<T>>(
             });
         }
         let needed = ((t1 - t0).abs() / h).as_f64().ceil();
-        if needed > opts.max_steps as f64 {
+        if needed > opts.steps.max_steps as f64 {
             return Err(SolveError::TooManyFixedSteps {
                 h: h.as_f64(),
                 needed,
-                max_steps: opts.max_steps,
+                max_steps: opts.steps.max_steps,
             });
         }
     }
@@ -452,15 +501,18 @@ mod tests {
         // DOPRI5's defaults (Hairer, Nørsett & Wanner I, §II.4 and dopri5.f): safety
         // 0.9, step ratio in [0.2, 10], PI control with β = 0.04.
         let o = Options::<f64>::default();
-        assert_eq!((o.safety, o.fac_min, o.fac_max), (0.9, 0.2, 10.0));
-        assert_eq!(o.controller, None);
+        assert_eq!(
+            (o.control.safety, o.control.fac_min, o.control.fac_max),
+            (0.9, 0.2, 10.0)
+        );
+        assert_eq!(o.control.controller, None);
         assert_eq!(Controller::default(), Controller::PI { beta: 0.04 });
         assert_eq!(
             (crate::erk::DOPRI5.pi_beta, crate::erk::DOP853.pi_beta),
             (0.04, 0.0)
         );
         assert_eq!(
-            (o.rtol, o.atol.clone(), o.max_steps),
+            (o.tol.rtol, o.tol.atol.clone(), o.steps.max_steps),
             (1e-6, Atol::Scalar(1e-9), 1_000_000)
         );
     }
@@ -476,7 +528,7 @@ mod tests {
         assert_eq!(c.accept(Controller::I, 5.0, 1e-30, &o), 10.0);
         assert_eq!(c.accept(Controller::I, 5.0, 1e6, &o), 0.2);
         let mut o2 = o.clone();
-        o2.fac_max = 1e9;
+        o2.control.fac_max = 1e9;
         let a = c.accept(Controller::I, 5.0, 1e-30, &o2);
         assert!(close(a, 0.9 * 1e-10f64.powf(-0.2)), "{a}");
     }
@@ -519,7 +571,7 @@ mod tests {
         // An error just above 1 would give 0.9·err^(−1/k) < 1 anyway; the cap at 1
         // holds for a safety factor above 1.
         let mut o2 = o.clone();
-        o2.safety = 2.0;
+        o2.control.safety = 2.0;
         assert_eq!(ControlState::reject(5.0, 1.01, &o2), 1.0);
         assert!(close(ControlState::reject(5.0, f64::NAN, &o), 0.04));
         assert!(close(ControlState::reject(5.0, f64::INFINITY, &o), 0.04));
@@ -562,7 +614,7 @@ mod tests {
         let lam = -50.0;
         let mut f = move |_t: f64, y: &Vec<f64>, dy: &mut Vec<f64>| dy[0] = lam * y[0];
         let mut o = Options::<f64>::tol(1e-3, 1e-6);
-        o.h_max = None;
+        o.steps.h_max = None;
         let (y0, f0) = (vec![1.0], vec![lam]);
         let (mut a, mut b, mut evals) = (vec![0.0], vec![0.0], 0);
         let p = 4;
@@ -588,7 +640,7 @@ mod tests {
         assert!(close(h, want), "{h} vs {want}");
         assert_eq!(evals, 1);
         // Bounded by h_max and by the span.
-        o.h_max = Some(1e-5);
+        o.steps.h_max = Some(1e-5);
         let h = initial_step(
             &mut f,
             0.0,
@@ -603,7 +655,7 @@ mod tests {
             &mut evals,
         );
         assert_eq!(h, 1e-5);
-        o.h_max = None;
+        o.steps.h_max = None;
         let h = initial_step(
             &mut f,
             0.0,

@@ -75,7 +75,7 @@ mod state;
 mod stats;
 pub mod tableau;
 
-pub use control::{Atol, Controller, Options};
+pub use control::{Atol, Controller, EventSettings, Options, StepControl, StepLimits, Tolerances};
 pub use driver::solve::{
     solve, ActionFn, Direction, Event, EventAction, EventFn, EventHit, Failure, Output, Solution,
 };

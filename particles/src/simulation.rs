@@ -96,12 +96,12 @@ impl Simulation {
         }
         let mut opts = if method.is_adaptive() {
             let mut o = Options::tol(1e-8, 1e-10);
-            o.h0 = Some(h);
+            o.steps.h0 = Some(h);
             o
         } else {
             Options::fixed(h)
         };
-        opts.event_tol = 1e-14;
+        opts.events.tol = 1e-14;
         Ok(Self {
             sys,
             colliders: Vec::new(),
@@ -229,8 +229,8 @@ impl Simulation {
     }
     /// Adaptive tolerances (for adaptive methods).
     pub fn with_tolerances(mut self, rtol: f64, atol: f64) -> Self {
-        self.opts.rtol = rtol;
-        self.opts.atol = ode::Atol::Scalar(atol);
+        self.opts.tol.rtol = rtol;
+        self.opts.tol.atol = ode::Atol::Scalar(atol);
         self
     }
     /// Adds a collider.

@@ -361,20 +361,20 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
 
     let mut opts = Options::<f64>::default();
     if let Some(r) = a.rtol {
-        opts.rtol = r;
+        opts.tol.rtol = r;
     }
     if let Some(at) = a.atol {
-        opts.atol = ode::Atol::Scalar(at);
+        opts.tol.atol = ode::Atol::Scalar(at);
     }
     if let Some(n) = a.max_steps {
-        opts.max_steps = n;
+        opts.steps.max_steps = n;
     }
-    opts.h_max = a.max_step;
+    opts.steps.h_max = a.max_step;
     if let Some(h) = a.h {
         if method.is_adaptive() {
-            opts.h0 = Some(h);
+            opts.steps.h0 = Some(h);
         } else {
-            opts.h = Some(h);
+            opts.steps.h = Some(h);
         }
     } else if !method.is_adaptive() {
         return Err(bad(format!(

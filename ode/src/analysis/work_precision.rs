@@ -146,12 +146,12 @@ pub fn measure<S: State<f64>, F: System<f64, S>>(
 ) -> Run {
     let mut run = Run {
         method: method.name(),
-        rtol: opts.h.is_none().then_some(opts.rtol),
-        atol: match (&opts.atol, opts.h) {
+        rtol: opts.steps.h.is_none().then_some(opts.tol.rtol),
+        atol: match (&opts.tol.atol, opts.steps.h) {
             (crate::Atol::Scalar(a), None) => Some(*a),
             _ => None,
         },
-        h: opts.h,
+        h: opts.steps.h,
         error: f64::NAN,
         error_l2: f64::NAN,
         wall_seconds: f64::NAN,
@@ -305,7 +305,7 @@ mod tests {
         }
         // A run that cannot finish is recorded as failed, not dropped.
         let mut o = Options::tol(1e-10, 1e-10);
-        o.max_steps = 5;
+        o.steps.max_steps = 5;
         let failed = measure(ms[0], &|| p.system(), p.t0, &p.y0, p.t1, &o, &r, 1.0, 0.0);
         assert!(
             failed.status.starts_with("failed: maximum number of steps"),

@@ -63,12 +63,12 @@ impl<T: Real> Clock<T> {
             tend: t1,
             dir: if t1 >= t0 { T::one() } else { -T::one() },
             finished: t0 == t1,
-            adaptive: opts.h.is_none() && opts.substeps.is_none(),
+            adaptive: opts.steps.h.is_none() && opts.steps.substeps.is_none(),
             stats: Stats::default(),
             last_rejected: false,
-            max_steps: opts.max_steps,
-            h_min: opts.h_min,
-            h_max: opts.h_max,
+            max_steps: opts.steps.max_steps,
+            h_min: opts.steps.h_min,
+            h_max: opts.steps.h_max,
             t_floor: T::min_positive_value().sqrt(),
         }
     }
@@ -77,7 +77,7 @@ impl<T: Real> Clock<T> {
     /// h0, or the whole span for fixed-step methods without h. None: the engine
     /// estimates it (Hairer's starting step) and sets it through [`Clock::set_step`].
     pub(crate) fn given_first_step(&self, opts: &Options<T>) -> Option<T> {
-        match (opts.h, opts.h0) {
+        match (opts.steps.h, opts.steps.h0) {
             (Some(h), _) => Some(self.dir * h),
             (None, Some(h0)) => Some(self.dir * h0),
             (None, None) if !self.adaptive => Some(self.tend - self.t),

@@ -238,7 +238,7 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
     }
     // Reused by every event scan, so that scanning a step allocates nothing new.
     let mut roots: Vec<(T, usize)> = Vec::with_capacity(4 * events.len());
-    let substeps = opts.substeps;
+    let substeps = opts.steps.substeps;
     let mut fresh_interval = true;
     loop {
         if let Some(m) = substeps {
@@ -517,9 +517,9 @@ fn scan_events<T: Real, S: State<T>, F: SecondOrder<T, S>>(
     dir: T,
     roots: &mut Vec<(T, usize)>,
 ) -> Result<EventOutcome, SolveError> {
-    let m = opts.event_samples.max(1);
+    let m = opts.events.samples.max(1);
     let h = tb - ta;
-    let tol = opts.event_tol * T::one().max(ta.abs().max(tb.abs()));
+    let tol = opts.events.tol * T::one().max(ta.abs().max(tb.abs()));
     roots.clear();
     for (e, ev) in events.iter_mut().enumerate() {
         let mut t_lo = ta;
@@ -623,7 +623,7 @@ fn locate<T: Real, S: State<T>, F: SecondOrder<T, S>>(
     opts: &Options<T>,
     buf: &mut S,
 ) -> Result<T, SolveError> {
-    let tol = opts.event_tol * T::one().max(a.abs().max(b.abs()));
+    let tol = opts.events.tol * T::one().max(a.abs().max(b.abs()));
     let mut side = 0i8;
     for _ in 0..200 {
         if (b - a).abs() <= tol || gb == T::zero() {

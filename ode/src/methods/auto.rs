@@ -94,7 +94,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
         start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
         let (opts, tend) = (start.opts, start.t1);
-        if opts.h.is_some() || opts.substeps.is_some() {
+        if opts.steps.h.is_some() || opts.steps.substeps.is_some() {
             return Err(SolveError::Unsupported {
                 method: "auto",
                 reason: "switches between adaptive methods: it cannot take fixed steps (leave h and substeps unset)",
@@ -106,7 +106,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
         // steps.
         let scheme = if n > 50 {
             &BDF
-        } else if opts.rtol.as_f64() <= RADAU5_AT_OR_BELOW {
+        } else if opts.tol.rtol.as_f64() <= RADAU5_AT_OR_BELOW {
             &RADAU5
         } else {
             &RODAS5P
@@ -261,7 +261,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
                 }
                 None => {
                     let mut o = self.opts.clone();
-                    o.h0 = Some(h.abs());
+                    o.steps.h0 = Some(h.abs());
                     let start = Start {
                         t0: t,
                         y0: self.explicit.y.clone(),

@@ -100,7 +100,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             atol,
             k_exp,
             ctl: ControlState::new(),
-            controller: opts.controller.unwrap_or(Controller::PI {
+            controller: opts.control.controller.unwrap_or(Controller::PI {
                 beta: tableau.pi_beta,
             }),
             k0_pending: false,
@@ -144,7 +144,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
                         SolveError::NotSecondOrder { method: s.name, n }
                     });
                 }
-                if start.opts.h.is_none() && start.opts.substeps.is_none() {
+                if start.opts.steps.h.is_none() && start.opts.steps.substeps.is_none() {
                     return Err(SolveError::Unsupported {
                         method: s.name,
                         reason: "has fixed steps: set h (or substeps)",
@@ -518,7 +518,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Explicit<T, S> {
                 &mut self.k,
                 &mut self.ytmp,
                 &self.atol,
-                self.opts.rtol,
+                self.opts.tol.rtol,
                 &mut self.clock.stats.rhs_evals,
             ),
         };

@@ -146,8 +146,8 @@ fn embedded_estimates_have_their_order() {
         for k in 0..=16 {
             let h = 0.5f64.powi(k);
             let mut o = Options::fixed(d(h));
-            o.rtol = d(1e-30);
-            o.atol = Atol::Scalar(d(1.0));
+            o.tol.rtol = d(1e-30);
+            o.tol.atol = Atol::Scalar(d(1.0));
             let (a, b) = exact(d(0.0));
             let mut it = Integrator::new(
                 *tab,
@@ -276,8 +276,8 @@ fn vern9_converges_at_order_9_with_its_exact_coefficients() {
         let err = max_error(tab, f_rational, exact_rational, 2.0, h);
         global.push((h.ln(), err.ln()));
         let mut o = Options::fixed(d(h));
-        o.rtol = d(1e-30);
-        o.atol = Atol::Scalar(d(1.0));
+        o.tol.rtol = d(1e-30);
+        o.tol.atol = Atol::Scalar(d(1.0));
         let mut one = Integrator::new(
             tab,
             ode::Problem::from_system(f_rational, d(0.0), d(1.0), vec![a, b]),

@@ -72,7 +72,7 @@ fn bad_inputs_have_typed_errors() {
     let e = run(decay, vec![1.0], 1.0, Options::tol(1e-6, -1.0));
     assert!(matches!(e, SolveError::InvalidOption { name: "atol", .. }));
     let mut o = Options::default();
-    o.atol = Atol::PerComponent(vec![f64::NAN]);
+    o.tol.atol = Atol::PerComponent(vec![f64::NAN]);
     assert!(matches!(
         run(decay, vec![1.0], 1.0, o),
         SolveError::InvalidOption { name: "atol", .. }
@@ -115,7 +115,7 @@ fn bad_inputs_have_typed_errors() {
         }
     }
     let mut o = Options::fixed(1e-7);
-    o.max_steps = 10_000_000;
+    o.steps.max_steps = 10_000_000;
     assert!(solve(
         &mut ode::Problem::from_system(decay, 0.0, 1.0, vec![1.0]),
         Method::by_name("euler").unwrap(),
@@ -207,7 +207,7 @@ fn finite_time_blow_up_ends_near_the_singularity() {
 #[test]
 fn max_steps_is_reported() {
     let mut o = Options::tol(1e-10, 1e-10);
-    o.max_steps = 10;
+    o.steps.max_steps = 10;
     let p = ode::problems::aren_problem();
     let e = solve(
         &mut ode::Problem::from_system(p.system(), 0.0, p.t1, p.y0.clone()),

@@ -49,7 +49,7 @@ fn two_roots_inside_one_step_are_both_found() {
     for delta in [0.05, 1e-3, 1e-6] {
         let f = |_t: f64, _x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = 0.0;
         let mut o = Options::tol(1e-8, 1e-8);
-        o.h0 = Some(1.0);
+        o.steps.h0 = Some(1.0);
         let events = [Event::new(move |t: f64, _x: &Vec<f64>| {
             (t - 0.3) * (t - 0.3 - delta)
         })];

@@ -49,8 +49,8 @@ fn prothero_robinson(t: f64, y: &Vec<f64>, dy: &mut Vec<f64>) {
 /// below the discretisation error.
 fn options(h: f64, tol: f64) -> Options<f64> {
     let mut o = Options::fixed(h);
-    o.rtol = tol;
-    o.atol = Atol::Scalar(tol);
+    o.tol.rtol = tol;
+    o.tol.atol = Atol::Scalar(tol);
     o
 }
 

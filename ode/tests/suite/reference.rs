@@ -72,7 +72,7 @@ fn every_controller_reaches_the_reference() {
         ode::Controller::H312,
     ] {
         let mut o = Options::tol(1e-10, 1e-10);
-        o.controller = Some(ctl);
+        o.control.controller = Some(ctl);
         let sol = solve(
             &mut ode::Problem::from_system(p.system(), p.t0, p.t1, p.y0.clone()),
             Method::by_name("dopri5").unwrap(),

@@ -149,7 +149,7 @@ fn stiff_decay(m: &str) -> Vec<f64> {
     // atol far below every value: the Newton iterations converge relatively, so that
     // even 1e-100 is resolved (with the default atol it would be noise below 1e-9).
     let mut o = Options::fixed(1.0).with_output(Output::At(times));
-    o.atol = ode::Atol::Scalar(1e-300);
+    o.tol.atol = ode::Atol::Scalar(1e-300);
     let s = solve(
         &mut ode::Problem::from_system(f, 0.0, 20.0, vec![1.0]),
         Method::by_name(m).unwrap(),

@@ -52,7 +52,7 @@ fn energy_stays_bounded_over_ten_thousand_orbits() {
     // whose accumulation over millions of steps would otherwise look like a trend.
     let h = period / 100.0;
     let mut o = Options::fixed(h);
-    o.max_steps = 100_000_000;
+    o.steps.max_steps = 100_000_000;
     let energy = |name: &str| {
         let d = drift(
             Method::by_name(name).unwrap(),
@@ -89,7 +89,7 @@ fn energy_stays_bounded_over_ten_thousand_orbits() {
     // At a 20× finer step it stays on a (wrong, widening) orbit longer: over the first
     // 20 orbits its energy error grows orbit after orbit.
     let mut fine = Options::fixed(h / 20.0);
-    fine.max_steps = 100_000_000;
+    fine.steps.max_steps = 100_000_000;
     let first20: Vec<f64> = (1..=20).map(|k| k as f64 * period).collect();
     let d = drift(
         Method::by_name("euler").unwrap(),

@@ -148,7 +148,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
             fy,
             opts: opts.for_engine(),
             atol,
-            rtol: opts.rtol,
+            rtol: opts.tol.rtol,
             jac,
             jac_current: false,
             jac_valid: false,

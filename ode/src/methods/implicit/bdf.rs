@@ -376,6 +376,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
         let k = self.order;
         let factor = base
             .opts
+            .control
             .fac_min
             .max(self.safety() * err.powf(-T::one() / T::lit(k as f64 + 1.0)));
         h * factor
@@ -446,7 +447,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             }
         }
         self.order = (k as isize + best as isize - 1) as usize;
-        let factor = base.opts.fac_max.min(self.safety() * facs[best]);
+        let factor = base.opts.control.fac_max.min(self.safety() * facs[best]);
         self.change_d(factor);
         self.hd = h * factor;
         self.n_equal = 0;
@@ -589,8 +590,8 @@ mod tests {
     /// started from the exact history y(−jh).
     fn max_error(k: usize, ndf: bool, h: f64) -> f64 {
         let mut o = Options::fixed(h);
-        o.rtol = 1e-13;
-        o.atol = crate::Atol::Scalar(1e-13);
+        o.tol.rtol = 1e-13;
+        o.tol.atol = crate::Atol::Scalar(1e-13);
         let mut sys = forced;
         let scheme = if ndf {
             &super::super::NDF

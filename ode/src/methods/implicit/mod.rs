@@ -229,12 +229,12 @@ impl<T: Real> Predictive<T> {
     /// estimate's order + 1.
     pub(crate) fn accept(&mut self, o: &Options<T>, h: T, err: T, k: T) -> T {
         let err = err.max(T::lit(1e-10));
-        let (lo, hi) = (o.fac_min, o.fac_max);
-        let mut fac = (err.powf(k.recip()) / o.safety)
+        let (lo, hi) = (o.control.fac_min, o.control.fac_max);
+        let mut fac = (err.powf(k.recip()) / o.control.safety)
             .max(hi.recip())
             .min(lo.recip());
         if self.accepted > 0 {
-            let g = (self.hacc / h) * (err * err / self.erracc).powf(k.recip()) / o.safety;
+            let g = (self.hacc / h) * (err * err / self.erracc).powf(k.recip()) / o.control.safety;
             let g = g.max(hi.recip()).min(lo.recip());
             fac = fac.max(g);
         }
@@ -249,8 +249,8 @@ impl<T: Real> Predictive<T> {
         if !err.is_finite() {
             return h * T::lit(0.1);
         }
-        let fac = (err.powf(k.recip()) / o.safety)
-            .min(o.fac_min.recip())
+        let fac = (err.powf(k.recip()) / o.control.safety)
+            .min(o.control.fac_min.recip())
             .max(T::one());
         if self.accepted == 0 {
             // Rejected first step: the initial guess was far off.

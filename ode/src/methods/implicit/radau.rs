@@ -385,9 +385,9 @@ impl<T: Real, S: State<T>> Radau<T, S> {
     /// RADAU5's step quotient h/h_new from the error and the Newton iterations.
     fn quot(&self, base: &Base<T, S>, err: T) -> T {
         let (l, o) = (T::lit, &base.opts);
-        let cfac = o.safety * l(1.0 + 2.0 * NIT as f64);
-        let fac = o.safety.min(cfac / l((self.newt + 2 * NIT) as f64));
-        let (facl, facr) = (o.fac_min.recip(), o.fac_max.recip());
+        let cfac = o.control.safety * l(1.0 + 2.0 * NIT as f64);
+        let fac = o.control.safety.min(cfac / l((self.newt + 2 * NIT) as f64));
+        let (facl, facr) = (o.control.fac_min.recip(), o.control.fac_max.recip());
         facr.max(facl.min(err.sqrt().sqrt() / fac))
     }
 
@@ -422,10 +422,10 @@ impl<T: Real, S: State<T>> Radau<T, S> {
     pub(crate) fn propose(&mut self, base: &Base<T, S>, h: T, err: T) -> Next<T> {
         let l = T::lit;
         let o = &base.opts;
-        let (facl, facr) = (o.fac_min.recip(), o.fac_max.recip());
+        let (facl, facr) = (o.control.fac_min.recip(), o.control.fac_max.recip());
         let mut quot = self.quot(base, err);
         if self.accepted > 0 {
-            let g = (self.hacc / h) * (err * err / self.erracc).sqrt().sqrt() / o.safety;
+            let g = (self.hacc / h) * (err * err / self.erracc).sqrt().sqrt() / o.control.safety;
             quot = quot.max(facr.max(facl.min(g)));
         }
         self.accepted += 1;
