@@ -99,9 +99,7 @@ pub(crate) fn positive(v: f64, what: &'static str) -> Result<f64, ParticleError>
     check(v, v.is_finite() && v > 0.0, what, "> 0")
 }
 
-/// A non-zero, finite direction, normalised.
+/// A non-zero, finite direction, normalised ([`crate::unit`] refuses the others).
 pub(crate) fn direction(v: [f64; 3], what: &'static str) -> Result<[f64; 3], ParticleError> {
-    crate::unit(v)
-        .filter(|u| u.iter().all(|c| c.is_finite()))
-        .ok_or_else(|| ParticleError::invalid(what, "must not be zero"))
+    crate::unit(v).ok_or_else(|| ParticleError::invalid(what, "must not be zero"))
 }

@@ -199,7 +199,7 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
         partial: sol,
     };
     let dir = if t1 >= t0 { T::one() } else { -T::one() };
-    let times: &[T] = match &output {
+    let times: &[T] = match output {
         Output::At(ts) => ts,
         _ => &[],
     };
