@@ -7,8 +7,7 @@ use std::path::Path;
 /// renamed at the end, so that a plot is either complete or absent. `draw` receives
 /// the temporary path and the extension.
 pub fn render_with(
-    path: &Path,
-    draw: impl FnOnce(&Path, &str) -> Result<(), String>,
+    path: &Path, draw: impl FnOnce(&Path, &str) -> Result<(), String>,
 ) -> Result<(), String> {
     let ext = path
         .extension()
@@ -50,10 +49,7 @@ pub(crate) use render;
 /// Draws `series` (name, values) against `t` — or, with `phase = Some((i, j))`, series
 /// j against series i — into a PNG or SVG file chosen by the extension.
 pub fn plot(
-    path: &Path,
-    title: &str,
-    t: &[f64],
-    series: &[(String, Vec<f64>)],
+    path: &Path, title: &str, t: &[f64], series: &[(String, Vec<f64>)],
     phase: Option<(usize, usize)>,
 ) -> Result<(), String> {
     let (xlabel, ylabel, pts): (String, String, Vec<Named>) = match phase {
@@ -117,11 +113,7 @@ pub type Panel<'a> = (&'a str, &'a Series);
 /// A log-log chart of several (x, y) series with markers and lines, e.g. error against
 /// step size or against run time. Non-positive points are left out.
 pub fn loglog(
-    path: &Path,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[(String, Vec<(f64, f64)>)],
+    path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[(String, Vec<(f64, f64)>)],
     legend: SeriesLabelPosition,
 ) -> Result<(), String> {
     render!(path, (1000, 700), |root| single(
@@ -131,12 +123,8 @@ pub fn loglog(
 
 /// One log-log chart on a whole drawing area.
 fn single<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[(String, Vec<(f64, f64)>)],
-    legend: SeriesLabelPosition,
+    root: DrawingArea<DB, plotters::coord::Shift>, title: &str, xlabel: &str, ylabel: &str,
+    series: &[(String, Vec<(f64, f64)>)], legend: SeriesLabelPosition,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -147,12 +135,8 @@ where
 }
 
 fn draw_loglog<DB: DrawingBackend>(
-    root: &DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[(String, Vec<(f64, f64)>)],
-    legend: SeriesLabelPosition,
+    root: &DrawingArea<DB, plotters::coord::Shift>, title: &str, xlabel: &str, ylabel: &str,
+    series: &[(String, Vec<(f64, f64)>)], legend: SeriesLabelPosition,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -222,11 +206,7 @@ where
 /// Two log-log panels side by side sharing the y quantity (work-precision: error
 /// against run time, and against rhs evaluations).
 pub fn loglog_pair(
-    path: &Path,
-    title: &str,
-    left: Panel<'_>,
-    right: Panel<'_>,
-    ylabel: &str,
+    path: &Path, title: &str, left: Panel<'_>, right: Panel<'_>, ylabel: &str,
 ) -> Result<(), String> {
     render!(path, (1600, 700), |root| both(
         root, title, left, right, ylabel
@@ -235,10 +215,7 @@ pub fn loglog_pair(
 
 /// The two panels of [`loglog_pair`].
 fn both<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    left: Panel<'_>,
-    right: Panel<'_>,
+    root: DrawingArea<DB, plotters::coord::Shift>, title: &str, left: Panel<'_>, right: Panel<'_>,
     ylabel: &str,
 ) -> Result<(), String>
 where
@@ -271,11 +248,7 @@ where
 /// One series on a linear-x, log-y chart with a horizontal reference level (the
 /// stiffness profile against the stability boundary).
 pub fn semilogy_with_level(
-    path: &Path,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: (&str, &[(f64, f64)]),
+    path: &Path, title: &str, xlabel: &str, ylabel: &str, series: (&str, &[(f64, f64)]),
     level: (&str, f64),
 ) -> Result<(), String> {
     render!(path, (1000, 600), |root| draw_level(
@@ -284,12 +257,8 @@ pub fn semilogy_with_level(
 }
 
 fn draw_level<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: (&str, &[(f64, f64)]),
-    level: (&str, f64),
+    root: DrawingArea<DB, plotters::coord::Shift>, title: &str, xlabel: &str, ylabel: &str,
+    series: (&str, &[(f64, f64)]), level: (&str, f64),
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -359,11 +328,7 @@ where
 
 /// Several named (x, y) series on linear axes, lines with markers at the data points.
 pub fn lines(
-    path: &Path,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &Series,
+    path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &Series,
     legend: SeriesLabelPosition,
 ) -> Result<(), String> {
     render!(path, (1000, 750), |root| draw_lines(
@@ -372,12 +337,8 @@ pub fn lines(
 }
 
 fn draw_lines<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &Series,
-    legend: SeriesLabelPosition,
+    root: DrawingArea<DB, plotters::coord::Shift>, title: &str, xlabel: &str, ylabel: &str,
+    series: &Series, legend: SeriesLabelPosition,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,

@@ -138,11 +138,7 @@ pub fn time_at(rows: &[&Row], target: f64) -> Option<(f64, bool)> {
 /// For each problem and target error: the best of `ours` against the best of `peers`;
 /// printed, and returned as JSON rows.
 pub fn summary(
-    rows: &[Row],
-    problems: &[&str],
-    targets: &[f64],
-    ours: &[String],
-    peers: &[String],
+    rows: &[Row], problems: &[&str], targets: &[f64], ours: &[String], peers: &[String],
 ) -> Vec<serde_json::Value> {
     let mut out = Vec::new();
     println!(

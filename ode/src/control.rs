@@ -382,17 +382,8 @@ impl<T: Real> ControlState<T> {
 /// Hairer's starting step (HNW I, §II.4): balance ‖y0‖ against ‖f0‖ and a difference
 /// estimate of the second derivative; one extra f evaluation. `order` is the method's.
 pub(crate) fn initial_step<T: Real, S: State<T>, F: System<T, S>>(
-    sys: &mut F,
-    t: T,
-    y0: &S,
-    f0: &S,
-    tend: T,
-    atol: &[T],
-    opts: &Options<T>,
-    order: u32,
-    ytmp: &mut S,
-    fnew: &mut S,
-    rhs_evals: &mut usize,
+    sys: &mut F, t: T, y0: &S, f0: &S, tend: T, atol: &[T], opts: &Options<T>, order: u32,
+    ytmp: &mut S, fnew: &mut S, rhs_evals: &mut usize,
 ) -> T {
     let dir = if tend >= t { T::one() } else { -T::one() };
     let n = T::lit(y0.dim() as f64);
@@ -444,10 +435,7 @@ pub(crate) fn initial_step<T: Real, S: State<T>, F: System<T, S>>(
 /// The checks every engine makes before its first step: a non-empty, finite initial
 /// state, a finite span and sensible options. Returns the per-component atol.
 pub(crate) fn validate_start<T: Real, S: State<T>>(
-    t0: T,
-    y0: &S,
-    t1: T,
-    opts: &Options<T>,
+    t0: T, y0: &S, t1: T, opts: &Options<T>,
 ) -> Result<Vec<T>, SolveError> {
     let n = y0.dim();
     if n == 0 {
@@ -618,19 +606,22 @@ mod tests {
         let (y0, f0) = (vec![1.0], vec![lam]);
         let (mut a, mut b, mut evals) = (vec![0.0], vec![0.0], 0);
         let p = 4;
-        let h = initial_step(
-            &mut f,
-            0.0,
-            &y0,
-            &f0,
-            10.0,
-            &[1e-6],
-            &o,
-            p,
-            &mut a,
-            &mut b,
-            &mut evals,
-        );
+        let mut first = |o: &Options<f64>, tend: f64, evals: &mut usize| {
+            initial_step(
+                &mut f,
+                0.0,
+                &y0,
+                &f0,
+                tend,
+                &[1e-6],
+                o,
+                p,
+                &mut a,
+                &mut b,
+                evals,
+            )
+        };
+        let h = first(&o, 10.0, &mut evals);
         let sk = 1e-6 + 1e-3;
         let (d0, d1) = (1.0 / sk, 50.0 / sk);
         let h0 = 0.01 * d0 / d1;
@@ -641,34 +632,10 @@ mod tests {
         assert_eq!(evals, 1);
         // Bounded by h_max and by the span.
         o.steps.h_max = Some(1e-5);
-        let h = initial_step(
-            &mut f,
-            0.0,
-            &y0,
-            &f0,
-            10.0,
-            &[1e-6],
-            &o,
-            p,
-            &mut a,
-            &mut b,
-            &mut evals,
-        );
+        let h = first(&o, 10.0, &mut evals);
         assert_eq!(h, 1e-5);
         o.steps.h_max = None;
-        let h = initial_step(
-            &mut f,
-            0.0,
-            &y0,
-            &f0,
-            1e-9,
-            &[1e-6],
-            &o,
-            p,
-            &mut a,
-            &mut b,
-            &mut evals,
-        );
+        let h = first(&o, 1e-9, &mut evals);
         assert_eq!(h, 1e-9);
     }
 }

@@ -19,12 +19,7 @@ pub(crate) fn start_direction<T: Real>(v: &mut [T]) {
 /// `yp`. Returns |λ|, or None, with the direction started afresh, where f is constant
 /// along v or not finite there.
 pub(crate) fn power_step<T: Real, S: State<T>>(
-    y: &S,
-    fy: &S,
-    v: &mut S,
-    yp: &mut S,
-    fp: &mut S,
-    rhs: impl FnOnce(&S, &mut S),
+    y: &S, fy: &S, v: &mut S, yp: &mut S, fp: &mut S, rhs: impl FnOnce(&S, &mut S),
 ) -> Option<T> {
     let sq = |v: &[T]| v.iter().fold(T::zero(), |a, &x| a + x * x).sqrt();
     let (ynorm, vnorm) = (sq(y.as_slice()), sq(v.as_slice()));

@@ -87,6 +87,27 @@ pub struct Refinement {
 }
 
 impl ButcherTableau {
+    /// The defaults a tableau literal completes itself from (`..ButcherTableau::BASE`):
+    /// no embedded pair, no FSAL, Hermite dense output, β = 0.04, no refinement. The
+    /// coefficients and names are left empty and must be given.
+    pub const BASE: ButcherTableau = ButcherTableau {
+        name: "",
+        order: 0,
+        embedded_order: None,
+        c: &[],
+        a: &[],
+        b: &[],
+        btilde: None,
+        btilde_low: None,
+        fsal: false,
+        extra: &[],
+        dense: DenseKind::Hermite,
+        dense_order: 0,
+        source: "",
+        pi_beta: 0.04,
+        lo: None,
+    };
+
     /// Number of stages of one step (without dense-output extras).
     pub fn stages(&self) -> usize {
         self.b.len()
@@ -158,12 +179,8 @@ pub fn trees_of_order(n: usize) -> Vec<Tree> {
 
 /// Enumerates non-increasing sequences of subtrees (by (order, tree)) summing to `left`.
 fn forests(
-    left: usize,
-    max_order: usize,
-    max_tree: Option<&Tree>,
-    memo: &[Vec<Tree>],
-    cur: &mut Vec<Tree>,
-    out: &mut Vec<Tree>,
+    left: usize, max_order: usize, max_tree: Option<&Tree>, memo: &[Vec<Tree>],
+    cur: &mut Vec<Tree>, out: &mut Vec<Tree>,
 ) {
     if left == 0 {
         let mut kids = cur.clone();

@@ -187,12 +187,7 @@ impl Tree {
     /// its centre of mass to the group's bounding box (so for every particle of the
     /// group), and is outside that box; leaves that are not are summed directly.
     fn group_accel(
-        &self,
-        g: usize,
-        theta2: f64,
-        eps2: f64,
-        lists: &mut Lists,
-        out: &mut [[f64; 3]],
+        &self, g: usize, theta2: f64, eps2: f64, lists: &mut Lists, out: &mut [[f64; 3]],
     ) {
         let grp = self.nodes[g];
         let (a, b) = (grp.first as usize, grp.last as usize);
@@ -247,13 +242,7 @@ impl Tree {
     /// The accelerations of the Morton-ordered particles base..base + m (m ≤ GROUP) from
     /// the near leaves (direct) and far cells (multipoles) of their group.
     fn block_accel(
-        &self,
-        base: usize,
-        m: usize,
-        near: &[u32],
-        far: &[u32],
-        eps2: f64,
-        out: &mut [[f64; 3]],
+        &self, base: usize, m: usize, near: &[u32], far: &[u32], eps2: f64, out: &mut [[f64; 3]],
     ) {
         let a = base;
         let (mut px, mut py, mut pz) = ([0.0; GROUP], [0.0; GROUP], [0.0; GROUP]);
@@ -312,8 +301,7 @@ impl Tree {
 /// side: the quadrupoles moved to the common centre by the parallel-axis theorem, the
 /// reach bounded by the cell's corners.
 fn moments(
-    parts: impl Iterator<Item = (f64, [f64; 3], [f64; 6], f64)> + Clone,
-    centre: [f64; 3],
+    parts: impl Iterator<Item = (f64, [f64; 3], [f64; 6], f64)> + Clone, centre: [f64; 3],
     half: f64,
 ) -> (f64, [f64; 3], [f64; 6], f64) {
     let (mut m, mut cm) = (0.0, [0.0; 3]);

@@ -169,10 +169,7 @@ impl Collider {
     /// A plane collider through `point` with outward `normal` (normalised here; a zero
     /// normal is refused), bouncing with restitution ε and friction μ.
     pub fn plane(
-        point: [f64; 3],
-        normal: [f64; 3],
-        restitution: f64,
-        friction: f64,
+        point: [f64; 3], normal: [f64; 3], restitution: f64, friction: f64,
     ) -> Result<Self, ParticleError> {
         let normal = error::direction(normal, "collider normal")?;
         Ok(Self::with_shape(
@@ -184,11 +181,7 @@ impl Collider {
 
     /// A sphere of `radius` (> 0) about `center`; `inside`: particles are kept inside it.
     pub fn sphere(
-        center: [f64; 3],
-        radius: f64,
-        inside: bool,
-        restitution: f64,
-        friction: f64,
+        center: [f64; 3], radius: f64, inside: bool, restitution: f64, friction: f64,
     ) -> Result<Self, ParticleError> {
         let radius = error::positive(radius, "collider radius")?;
         Ok(Self::with_shape(
@@ -205,11 +198,7 @@ impl Collider {
     /// An axis-aligned box of edge lengths `size` (each > 0) about `center`; `inside`:
     /// particles are kept inside it.
     pub fn cuboid(
-        center: [f64; 3],
-        size: [f64; 3],
-        inside: bool,
-        restitution: f64,
-        friction: f64,
+        center: [f64; 3], size: [f64; 3], inside: bool, restitution: f64, friction: f64,
     ) -> Result<Self, ParticleError> {
         if size.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
             return Err(ParticleError::invalid(
@@ -314,10 +303,7 @@ impl Collider {
     /// is tested in a straight loop, with the very H of [`Shape::h`]; other shapes
     /// particle by particle.
     pub fn resolve_all(
-        &self,
-        state: &mut [f64],
-        rest_speed: f64,
-        mut hit: impl FnMut(usize),
+        &self, state: &mut [f64], rest_speed: f64, mut hit: impl FnMut(usize),
     ) -> usize {
         let mut hits = 0;
         let particles = state.chunks_exact_mut(6).enumerate();

@@ -92,12 +92,7 @@ impl SecondOrder<f64, Vec<f64>> for Deriv<'_> {
         self.eval(t, first, x, dx);
     }
     fn rhs_blocks_each<G: ode::BlockSink<f64>>(
-        &mut self,
-        t: f64,
-        first: usize,
-        x: &[f64],
-        scratch: &mut [f64],
-        mut each: G,
+        &mut self, t: f64, first: usize, x: &[f64], scratch: &mut [f64], mut each: G,
     ) {
         match self.closed {
             // The last force's loop hands each particle's derivative straight to `each`,

@@ -97,11 +97,7 @@ pub struct Birth {
 impl Emitter {
     /// A point emitter with the given rate, speed, direction and lifetime (no spreads).
     pub fn point(
-        center: [f64; 3],
-        rate: f64,
-        speed: f64,
-        direction: [f64; 3],
-        lifetime: f64,
+        center: [f64; 3], rate: f64, speed: f64, direction: [f64; 3], lifetime: f64,
     ) -> Self {
         Self {
             shape: EmitShape::Point,
@@ -177,12 +173,7 @@ impl Emitter {
     /// count is more than `room` (`f64::INFINITY` for an infinite or NaN rate): a rate
     /// of 1e12 per second would otherwise fill the memory in one frame.
     pub fn emit(
-        &mut self,
-        t: f64,
-        dt: f64,
-        rng: &mut Rng,
-        out: &mut Vec<Birth>,
-        room: usize,
+        &mut self, t: f64, dt: f64, rng: &mut Rng, out: &mut Vec<Birth>, room: usize,
     ) -> Result<usize, f64> {
         let expected = self.rate.draw(rng).max(0.0) * dt + self.carry;
         let bursts = self

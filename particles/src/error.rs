@@ -79,10 +79,7 @@ impl From<SolveError> for ParticleError {
 
 /// `Ok(v)` when `ok(v)`, else the error "`what`: must be `rule` (got v)".
 pub(crate) fn check(
-    v: f64,
-    ok: bool,
-    what: &'static str,
-    rule: &str,
+    v: f64, ok: bool, what: &'static str, rule: &str,
 ) -> Result<f64, ParticleError> {
     if ok {
         Ok(v)

@@ -30,12 +30,7 @@ pub struct Flock {
 impl Flock {
     /// A flock force with these weights (see the fields).
     pub fn new(
-        radius: f64,
-        view_degrees: f64,
-        separation: f64,
-        alignment: f64,
-        cohesion: f64,
-        speed: f64,
+        radius: f64, view_degrees: f64, separation: f64, alignment: f64, cohesion: f64, speed: f64,
     ) -> Self {
         Self {
             radius,

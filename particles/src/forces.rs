@@ -174,12 +174,7 @@ fn add_closed(c: &Closed, first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
 /// - the last is added particle by particle in the loop that hands the derivative over,
 ///   so that the caller's use of it (an integrator's update) is fused into that loop.
 pub(crate) fn closed_each<S: BlockSink<f64>>(
-    forces: &[Closed],
-    first: usize,
-    x: &[f64],
-    mass: &Mass,
-    pinned: Option<&[bool]>,
-    sink: &mut S,
+    forces: &[Closed], first: usize, x: &[f64], mass: &Mass, pinned: Option<&[bool]>, sink: &mut S,
 ) {
     let pinned = pinned.map(|p| &p[first..]);
     match mass {
@@ -215,13 +210,8 @@ const CHUNK: usize = 64;
 
 #[inline(always)]
 fn closed_chunks<S: BlockSink<f64>>(
-    forces: &[Closed],
-    base: [f64; 3],
-    x: &[f64],
-    pinned: Option<&[bool]>,
-    sink: &mut S,
-    mass: impl Fn(usize) -> f64,
-    inv: impl Fn(usize) -> f64,
+    forces: &[Closed], base: [f64; 3], x: &[f64], pinned: Option<&[bool]>, sink: &mut S,
+    mass: impl Fn(usize) -> f64, inv: impl Fn(usize) -> f64,
 ) {
     let Some((last, mid)) = forces.split_last() else {
         // No force: the zero accumulators divided by mass, as the accumulator path.
@@ -285,19 +275,11 @@ macro_rules! by_kind {
 /// One force's pass over a chunk into the accumulators; FIRST: they start from `base`.
 #[inline(always)]
 fn closed_pass<const FIRST: bool>(
-    c: &Closed,
-    x: &[f64],
-    acc: &mut [f64],
-    base: [f64; 3],
-    mass: &impl Fn(usize) -> f64,
+    c: &Closed, x: &[f64], acc: &mut [f64], base: [f64; 3], mass: &impl Fn(usize) -> f64,
 ) {
     #[inline(always)]
     fn each<const FIRST: bool>(
-        c: &Closed,
-        x: &[f64],
-        acc: &mut [f64],
-        base: [f64; 3],
-        mass: &impl Fn(usize) -> f64,
+        c: &Closed, x: &[f64], acc: &mut [f64], base: [f64; 3], mass: &impl Fn(usize) -> f64,
     ) {
         for (i, (a, p)) in acc.chunks_exact_mut(3).zip(x.chunks_exact(6)).enumerate() {
             let f = c.force(mass(i), p);
@@ -314,28 +296,14 @@ fn closed_pass<const FIRST: bool>(
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn last_pass<const ACC: bool, S: BlockSink<f64>>(
-    c: &Closed,
-    x: &[f64],
-    acc: &[f64],
-    base: [f64; 3],
-    i0: usize,
-    pinned: Option<&[bool]>,
-    sink: &mut S,
-    mass: &impl Fn(usize) -> f64,
-    inv: &impl Fn(usize) -> f64,
+    c: &Closed, x: &[f64], acc: &[f64], base: [f64; 3], i0: usize, pinned: Option<&[bool]>,
+    sink: &mut S, mass: &impl Fn(usize) -> f64, inv: &impl Fn(usize) -> f64,
 ) {
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn each<const ACC: bool, S: BlockSink<f64>>(
-        c: &Closed,
-        x: &[f64],
-        acc: &[f64],
-        base: [f64; 3],
-        i0: usize,
-        pinned: Option<&[bool]>,
-        sink: &mut S,
-        mass: &impl Fn(usize) -> f64,
-        inv: &impl Fn(usize) -> f64,
+        c: &Closed, x: &[f64], acc: &[f64], base: [f64; 3], i0: usize, pinned: Option<&[bool]>,
+        sink: &mut S, mass: &impl Fn(usize) -> f64, inv: &impl Fn(usize) -> f64,
     ) {
         for (i, p) in x.chunks_exact(6).enumerate() {
             let f = c.force(mass(i), p);

@@ -67,11 +67,7 @@ impl Grid {
 
     /// [`Grid::rebuild`] over the n positions `pos(i)`.
     pub(crate) fn rebuild_from(
-        &mut self,
-        n: usize,
-        pos: impl Fn(usize) -> [f64; 3],
-        reach: f64,
-        period: Option<[f64; 3]>,
+        &mut self, n: usize, pos: impl Fn(usize) -> [f64; 3], reach: f64, period: Option<[f64; 3]>,
     ) {
         let (lo, ext, periodic) = match period {
             Some(l) => ([0.0; 3], l, true),
@@ -214,10 +210,7 @@ impl Grid {
     /// cut at the faces of an open one. At most two segments.
     #[inline]
     pub(crate) fn row_segments(
-        &self,
-        x0: i64,
-        x1: i64,
-        nx: i64,
+        &self, x0: i64, x1: i64, nx: i64,
     ) -> impl Iterator<Item = (usize, usize, i64)> {
         // Below the box (seen as image −1), inside, above (image 1).
         let zones = [
@@ -607,11 +600,7 @@ impl LennardJones {
     /// ε, σ, the cutoff in units of σ, the skin (absolute) and an optional periodic box
     /// [0, L]³ (minimum image; each L must be at least twice cutoff + skin).
     pub fn new(
-        epsilon: f64,
-        sigma: f64,
-        cutoff: f64,
-        skin: f64,
-        period: Option<[f64; 3]>,
+        epsilon: f64, sigma: f64, cutoff: f64, skin: f64, period: Option<[f64; 3]>,
     ) -> Result<Self, String> {
         let ok = |v: f64| v.is_finite() && v > 0.0;
         if !ok(epsilon) || !ok(sigma) || !ok(cutoff) {

@@ -69,10 +69,7 @@ impl Painter {
 
     /// Draws one frame.
     pub fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, plotters::coord::Shift>,
-        dots: &[Dot],
-        t: f64,
+        &self, root: &DrawingArea<DB, plotters::coord::Shift>, dots: &[Dot], t: f64,
     ) -> Result<(), String>
     where
         DB::ErrorType: 'static,
@@ -191,10 +188,7 @@ pub fn png(path: &Path, settings: &RenderSettings, dots: &[Dot], t: f64) -> Resu
 /// All frames as an animated GIF with a fixed camera, written to a temporary file and
 /// renamed when complete.
 pub fn gif(
-    path: &Path,
-    settings: &RenderSettings,
-    frames: &[Vec<Dot>],
-    dt: f64,
+    path: &Path, settings: &RenderSettings, frames: &[Vec<Dot>], dt: f64,
 ) -> Result<(), String> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {

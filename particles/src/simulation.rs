@@ -272,10 +272,7 @@ impl Simulation {
     /// and back without a copy. On failure the state is the last finite one reached and
     /// `t` its time. `post` is handed to [`Stepper::integrate_swap_then`].
     fn integrate(
-        &mut self,
-        t0: f64,
-        t1: f64,
-        post: Option<&mut ode::BlockMap<'_, f64>>,
+        &mut self, t0: f64, t1: f64, post: Option<&mut ode::BlockMap<'_, f64>>,
     ) -> Result<(), SolveError> {
         let ParticleSystem {
             forces,

@@ -96,9 +96,7 @@ pub(crate) fn bad(m: impl Into<String>) -> Outcome {
 
 /// Parses `NAME=VALUE,NAME=VALUE` lists, refusing duplicates.
 pub(crate) fn assignments(
-    items: &[String],
-    what: &str,
-    into: &mut Vec<(String, f64)>,
+    items: &[String], what: &str, into: &mut Vec<(String, f64)>,
 ) -> Result<(), Outcome> {
     for item in items {
         for part in item.split(',').map(str::trim).filter(|p| !p.is_empty()) {
@@ -453,11 +451,8 @@ fn output_spec(a: &SolveArgs, t0: f64, t1: f64) -> Result<Output<f64>, Outcome> 
 }
 
 fn finish(
-    a: &SolveArgs,
-    names: &[String],
-    method: &str,
-    res: Result<Solution<f64, Vec<f64>>, ode::Failure<f64, Vec<f64>>>,
-    start: Instant,
+    a: &SolveArgs, names: &[String], method: &str,
+    res: Result<Solution<f64, Vec<f64>>, ode::Failure<f64, Vec<f64>>>, start: Instant,
 ) -> Result<(), Outcome> {
     let wall = start.elapsed().as_secs_f64();
     let (sol, err) = match res {

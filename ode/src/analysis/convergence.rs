@@ -56,13 +56,8 @@ pub fn slope(points: &[(f64, f64)]) -> f64 {
 /// run k is estimated as ‖y_k − y_{k+1}‖ (the Richardson difference, which converges
 /// at the same order), so the last run only serves as a reference.
 pub fn convergence<F: System<f64, Vec<f64>>>(
-    method: Method,
-    make: impl Fn() -> F,
-    t0: f64,
-    y0: &[f64],
-    t1: f64,
-    reference: Option<(&[f64], f64)>,
-    steps: &[usize],
+    method: Method, make: impl Fn() -> F, t0: f64, y0: &[f64], t1: f64,
+    reference: Option<(&[f64], f64)>, steps: &[usize],
 ) -> Result<Convergence, SolveError> {
     let mut runs = Vec::new();
     for &n in steps {

@@ -22,12 +22,7 @@ pub struct Drift {
 
 /// Integrates with `opts` and samples the invariants at `times`.
 pub fn drift<F: System<f64, Vec<f64>>>(
-    method: Method,
-    sys: F,
-    t0: f64,
-    y0: &[f64],
-    times: &[f64],
-    invariants: InvariantFn,
+    method: Method, sys: F, t0: f64, y0: &[f64], times: &[f64], invariants: InvariantFn,
     opts: &Options<f64>,
 ) -> Result<Drift, SolveError> {
     let t1 = *times.last().ok_or(SolveError::InvalidOption {

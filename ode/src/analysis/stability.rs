@@ -208,10 +208,7 @@ pub fn stiffness(a: &[Vec<f64>], b: &[f64]) -> Stiffness {
 /// assert!(pts.iter().all(|(x, y)| (((x + 1.0).powi(2) + y * y).sqrt() - 1.0).abs() < 0.02));
 /// ```
 pub fn boundary_cells(
-    a: &[Vec<f64>],
-    b: &[f64],
-    (x0, x1, nx): (f64, f64, usize),
-    (y0, y1, ny): (f64, f64, usize),
+    a: &[Vec<f64>], b: &[f64], (x0, x1, nx): (f64, f64, usize), (y0, y1, ny): (f64, f64, usize),
 ) -> Vec<(f64, f64)> {
     let (dx, dy) = ((x1 - x0) / nx as f64, (y1 - y0) / ny as f64);
     let inside = |x: f64, y: f64| stability_function_ab(a, b, C::new(x, y)).norm() <= 1.0;

@@ -53,13 +53,7 @@ impl Profile {
 /// Integrates with the explicit, adaptive `method` and records h·|λ| per step.
 /// `probe` is a second instance of the system used for the extra evaluations.
 pub fn profile<F: System<f64, Vec<f64>>, G: System<f64, Vec<f64>>>(
-    method: Method,
-    sys: F,
-    mut probe: G,
-    t0: f64,
-    y0: Vec<f64>,
-    t1: f64,
-    opts: &Options<f64>,
+    method: Method, sys: F, mut probe: G, t0: f64, y0: Vec<f64>, t1: f64, opts: &Options<f64>,
 ) -> Result<Profile, SolveError> {
     let tab = method.tableau().ok_or(SolveError::Unsupported {
         method: method.name(),

@@ -81,11 +81,7 @@ impl ReferenceMethod {
 /// Computes the reference: the stored end value if given, otherwise the end of the
 /// reference trajectory, which `how` computes at 100 uniform times.
 pub fn reference<F: System<f64, Vec<f64>>>(
-    make: impl Fn() -> F,
-    t0: f64,
-    y0: &[f64],
-    t1: f64,
-    stored: Option<&[f64]>,
+    make: impl Fn() -> F, t0: f64, y0: &[f64], t1: f64, stored: Option<&[f64]>,
     how: ReferenceMethod,
 ) -> Result<Reference, crate::SolveError> {
     let times: Vec<f64> = (0..100).map(|i| t0 + (t1 - t0) * i as f64 / 99.0).collect();
@@ -134,15 +130,8 @@ fn l2<S: State<f64>>(ys: &[S], refs: &[Vec<f64>], eta: f64) -> f64 {
 /// least 3, at most 100). Any state type serves: a static array for a small system
 /// costs what the library costs with it.
 pub fn measure<S: State<f64>, F: System<f64, S>>(
-    method: Method,
-    make: &impl Fn() -> F,
-    t0: f64,
-    y0: &S,
-    t1: f64,
-    opts: &Options<f64>,
-    reference: &Reference,
-    eta: f64,
-    budget: f64,
+    method: Method, make: &impl Fn() -> F, t0: f64, y0: &S, t1: f64, opts: &Options<f64>,
+    reference: &Reference, eta: f64, budget: f64,
 ) -> Run {
     let mut run = Run {
         method: method.name(),
@@ -199,17 +188,8 @@ pub fn measure<S: State<f64>, F: System<f64, S>>(
 /// The sweep: adaptive methods over `rtols` (atol = eta·rtol, as the peer protocol),
 /// fixed-step methods over `steps` equal steps.
 pub fn study<S: State<f64>, F: System<f64, S>>(
-    methods: &[Method],
-    make: impl Fn() -> F,
-    t0: f64,
-    y0: &S,
-    t1: f64,
-    eta: f64,
-    rtols: &[f64],
-    steps: &[usize],
-    reference: &Reference,
-    budget: f64,
-    mut progress: impl FnMut(usize, usize),
+    methods: &[Method], make: impl Fn() -> F, t0: f64, y0: &S, t1: f64, eta: f64, rtols: &[f64],
+    steps: &[usize], reference: &Reference, budget: f64, mut progress: impl FnMut(usize, usize),
 ) -> Vec<Run> {
     let total: usize = methods
         .iter()

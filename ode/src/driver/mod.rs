@@ -220,18 +220,12 @@ pub(crate) trait Engine<T: Real, S: State<T>> {
     /// One attempt of size h from the current point (`last`: it ends the span). Its
     /// errors end the solve.
     fn attempt<F: SecondOrder<T, S>>(
-        &mut self,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, sys: &mut F, h: T, last: bool,
     ) -> Result<Attempt<T>, SolveError>;
     /// Moves to the accepted point (through [`Clock::advance`]) and evaluates what the
     /// next step needs there.
     fn accept<F: SecondOrder<T, S>>(
-        &mut self,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, sys: &mut F, h: T, last: bool,
     ) -> Result<(), SolveError>;
     /// The controller after an accepted, error-controlled step.
     fn propose(&mut self, h: T, err: T, last: bool) -> Next<T>;

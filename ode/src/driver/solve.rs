@@ -176,9 +176,7 @@ pub struct Failure<T, S> {
 // The failure carries the partial solution by design; it is returned once per solve.
 #[allow(clippy::result_large_err)]
 pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
-    problem: &mut Problem<'_, T, S, W>,
-    method: impl Into<Method>,
-    opts: &Options<T>,
+    problem: &mut Problem<'_, T, S, W>, method: impl Into<Method>, opts: &Options<T>,
 ) -> Result<Solution<T, S>, Failure<T, S>> {
     let method = method.into();
     let (t0, t1, y0) = (problem.t0, problem.t1, problem.x0.clone());
@@ -415,11 +413,7 @@ fn crosses<T: Real>(dir: Direction, ga: T, gb: T) -> bool {
 
 /// Evaluates event `ev` at time `t` on the last step's dense output.
 fn g_at<T: Real, S: State<T>, F: SecondOrder<T, S>>(
-    it: &mut Lent<'_, T, S, F>,
-    ev: &mut Event<'_, T, S>,
-    index: usize,
-    t: T,
-    buf: &mut S,
+    it: &mut Lent<'_, T, S, F>, ev: &mut Event<'_, T, S>, index: usize, t: T, buf: &mut S,
 ) -> Result<T, SolveError> {
     it.dense(t, buf);
     let g = (ev.g)(t, buf);
@@ -439,15 +433,8 @@ fn g_at<T: Real, S: State<T>, F: SecondOrder<T, S>>(
 /// what catches pairs of roots closer together than the sampling (SciPy misses them).
 #[allow(clippy::too_many_arguments)]
 fn dip_brackets<T: Real, S: State<T>, F: SecondOrder<T, S>>(
-    it: &mut Lent<'_, T, S, F>,
-    ev: &mut Event<'_, T, S>,
-    index: usize,
-    a: T,
-    ga: T,
-    b: T,
-    gb: T,
-    tol: T,
-    buf: &mut S,
+    it: &mut Lent<'_, T, S, F>, ev: &mut Event<'_, T, S>, index: usize, a: T, ga: T, b: T, gb: T,
+    tol: T, buf: &mut S,
 ) -> Result<Option<(T, T, T)>, SolveError> {
     if ga == T::zero() || gb == T::zero() || (ga > T::zero()) != (gb > T::zero()) {
         return Ok(None);
@@ -504,18 +491,9 @@ fn dip_brackets<T: Real, S: State<T>, F: SecondOrder<T, S>>(
 /// action or a terminal flag ends the scan (restarting or stopping the integration).
 #[allow(clippy::too_many_arguments)]
 fn scan_events<T: Real, S: State<T>, F: SecondOrder<T, S>>(
-    it: &mut Lent<'_, T, S, F>,
-    events: &mut [Event<'_, T, S>],
-    gvals: &mut [T],
-    ta: T,
-    tb: T,
-    opts: &Options<T>,
-    buf: &mut S,
-    sol: &mut Solution<T, S>,
-    times: &[T],
-    next_out: &mut usize,
-    dir: T,
-    roots: &mut Vec<(T, usize)>,
+    it: &mut Lent<'_, T, S, F>, events: &mut [Event<'_, T, S>], gvals: &mut [T], ta: T, tb: T,
+    opts: &Options<T>, buf: &mut S, sol: &mut Solution<T, S>, times: &[T], next_out: &mut usize,
+    dir: T, roots: &mut Vec<(T, usize)>,
 ) -> Result<EventOutcome, SolveError> {
     let m = opts.events.samples.max(1);
     let h = tb - ta;
@@ -613,15 +591,8 @@ fn scan_events<T: Real, S: State<T>, F: SecondOrder<T, S>>(
 /// Returns the end of the final bracket on the far side of the crossing.
 #[allow(clippy::too_many_arguments)]
 fn locate<T: Real, S: State<T>, F: SecondOrder<T, S>>(
-    it: &mut Lent<'_, T, S, F>,
-    ev: &mut Event<'_, T, S>,
-    index: usize,
-    mut a: T,
-    mut ga: T,
-    mut b: T,
-    mut gb: T,
-    opts: &Options<T>,
-    buf: &mut S,
+    it: &mut Lent<'_, T, S, F>, ev: &mut Event<'_, T, S>, index: usize, mut a: T, mut ga: T,
+    mut b: T, mut gb: T, opts: &Options<T>, buf: &mut S,
 ) -> Result<T, SolveError> {
     let tol = opts.events.tol * T::one().max(a.abs().max(b.abs()));
     let mut side = 0i8;

@@ -79,12 +79,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     /// A stepper for any method: a registry [`Method`], an explicit tableau
     /// (`&erk::DOPRI5`), or an implicit or symplectic scheme.
     pub fn new<F: System<T, S>>(
-        method: impl Into<Method>,
-        sys: &mut F,
-        t0: T,
-        y0: S,
-        t1: T,
-        opts: &Options<T>,
+        method: impl Into<Method>, sys: &mut F, t0: T, y0: S, t1: T, opts: &Options<T>,
     ) -> Result<Self, SolveError> {
         Self::second_order(method, &mut Plain(sys), t0, y0, t1, opts)
     }
@@ -93,12 +88,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     /// block layout (read here, once), and fixed-step symplectic Euler and Verlet
     /// evaluate a blockwise system a tile at a time.
     pub fn second_order<F: SecondOrder<T, S>>(
-        method: impl Into<Method>,
-        sys: &mut F,
-        t0: T,
-        y0: S,
-        t1: T,
-        opts: &Options<T>,
+        method: impl Into<Method>, sys: &mut F, t0: T, y0: S, t1: T, opts: &Options<T>,
     ) -> Result<Self, SolveError> {
         let method = method.into();
         let start = Start { t0, y0, t1, opts };
@@ -226,10 +216,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     /// (explicit and symplectic methods swap buffers): afterwards *y holds a buffer of
     /// the same dimension with unspecified contents.
     pub fn restart_swap<F: System<T, S>>(
-        &mut self,
-        sys: &mut F,
-        t: T,
-        y: &mut S,
+        &mut self, sys: &mut F, t: T, y: &mut S,
     ) -> Result<(), SolveError> {
         match &mut self.core {
             Core::Explicit(e) if y.dim() == e.y.dim() => {
@@ -259,11 +246,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     /// time. Either way the stepper must be restarted before it steps again; its dense
     /// output is not kept.
     pub fn integrate_swap<F: System<T, S>>(
-        &mut self,
-        sys: &mut F,
-        t0: T,
-        y: &mut S,
-        t1: T,
+        &mut self, sys: &mut F, t0: T, y: &mut S, t1: T,
     ) -> Result<(), SolveError> {
         self.integrate_swap_then(&mut Plain(sys), t0, y, t1, None)
     }
@@ -277,11 +260,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     /// have seen some tiles of the failed span: effects other than on the tiles should
     /// be kept only when the call succeeds.
     pub fn integrate_swap_then<F: SecondOrder<T, S>>(
-        &mut self,
-        sys: &mut F,
-        t0: T,
-        y: &mut S,
-        t1: T,
+        &mut self, sys: &mut F, t0: T, y: &mut S, t1: T,
         mut post: Option<&mut crate::BlockMap<'_, T>>,
     ) -> Result<(), SolveError> {
         self.same_dim("the state", y)?;
@@ -342,8 +321,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
 
     /// [`Stepper::step`] for a [`SecondOrder`] system (with its block fast paths).
     pub fn step_second_order<F: SecondOrder<T, S>>(
-        &mut self,
-        sys: &mut F,
+        &mut self, sys: &mut F,
     ) -> Result<T, SolveError> {
         self.step_with(sys)
     }
@@ -380,9 +358,7 @@ impl<'a, T: Real, S: State<T>, W: SecondOrder<T, S>> Integrator<'a, T, S, W> {
     /// An integrator for `problem` with any method: a registry [`Method`], an explicit
     /// tableau (`&erk::DOPRI5`), or an implicit or symplectic scheme.
     pub fn new(
-        method: impl Into<Method>,
-        mut problem: Problem<'a, T, S, W>,
-        opts: &Options<T>,
+        method: impl Into<Method>, mut problem: Problem<'a, T, S, W>, opts: &Options<T>,
     ) -> Result<Self, SolveError> {
         let (t0, t1, x0) = (problem.t0, problem.t1, problem.x0.clone());
         let st = Stepper::second_order(method, &mut problem.sys, t0, x0, t1, opts)?;

@@ -17,16 +17,8 @@ pub(crate) enum Analytic {
 /// otherwise forward differences with RADAU5's increments δ_j = sqrt(u·max(1e-5, |x_j|)),
 /// one column per evaluation (dense) or one colour per evaluation (sparse).
 pub(crate) fn jacobian_into<T: Real, S: State<T>, F: System<T, S>>(
-    sys: &mut F,
-    t: T,
-    x: &S,
-    fx: &S,
-    jac: &mut JacStore,
-    analytic: &mut Analytic,
-    jac_t: &mut Vec<T>,
-    colours: Option<&(Vec<usize>, usize)>,
-    fd_y: &mut S,
-    fd_f: &mut S,
+    sys: &mut F, t: T, x: &S, fx: &S, jac: &mut JacStore, analytic: &mut Analytic,
+    jac_t: &mut Vec<T>, colours: Option<&(Vec<usize>, usize)>, fd_y: &mut S, fd_f: &mut S,
     rhs_evals: &mut usize,
 ) {
     let n = x.dim();
@@ -116,11 +108,7 @@ pub(crate) fn jacobian_into<T: Real, S: State<T>, F: System<T, S>>(
 /// Finds the Jacobian's pattern by dense finite differences at the initial point and at
 /// a perturbed point (so entries that vanish by accident at x0 are still found).
 pub(crate) fn detect_pattern<T: Real, S: State<T>, F: System<T, S>>(
-    sys: &mut F,
-    t: T,
-    x0: &S,
-    f0: &S,
-    stats: &mut Stats,
+    sys: &mut F, t: T, x0: &S, f0: &S, stats: &mut Stats,
 ) -> Result<crate::Sparsity, SolveError> {
     let n = x0.dim();
     let mut entries = Vec::new();

@@ -393,13 +393,7 @@ fn sub_product<E: Elem>(y: &mut [E], panel: &[E], ld: usize, off: usize, u: &[E]
 /// the supernode's rows up to `s1`: blocks of four columns, each solved by hand
 /// and then applied to the rows below it with [`sub_product`].
 fn triangular_run<E: Elem>(
-    x: &mut [E],
-    sp: &[E],
-    ld: usize,
-    s0: usize,
-    s1: usize,
-    k0: usize,
-    e: usize,
+    x: &mut [E], sp: &[E], ld: usize, s0: usize, s1: usize, k0: usize, e: usize,
 ) {
     let mut b = k0;
     while b < e {

@@ -90,8 +90,7 @@ pub(crate) struct Auto<T: Real, S: State<T>> {
 
 impl<T: Real, S: State<T>> Auto<T, S> {
     pub(crate) fn new<F: System<T, S>>(
-        sys: &mut F,
-        start: Start<'_, T, S>,
+        sys: &mut F, start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
         let (opts, tend) = (start.opts, start.t1);
         if opts.steps.h.is_some() || opts.steps.substeps.is_some() {
@@ -144,8 +143,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
     /// Runs `e` on the explicit engine or `b` on the stiff one's core, whichever took
     /// the last step.
     pub(crate) fn with_active<R>(
-        &self,
-        e: impl FnOnce(&Explicit<T, S>) -> R,
+        &self, e: impl FnOnce(&Explicit<T, S>) -> R,
         b: impl FnOnce(&crate::implicit::Base<T, S>) -> R,
     ) -> R {
         match (&self.stiff, self.stiff_active) {
@@ -222,10 +220,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
     }
 
     pub(crate) fn restart<F: System<T, S>>(
-        &mut self,
-        sys: &mut F,
-        t: T,
-        y: &S,
+        &mut self, sys: &mut F, t: T, y: &S,
     ) -> Result<(), SolveError> {
         match (&mut self.stiff, self.stiff_active) {
             (Some(s), true) => s.restart(sys, t, y),

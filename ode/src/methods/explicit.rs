@@ -56,9 +56,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     /// Validates the inputs, allocates every buffer, evaluates f(t0, y0) and picks the
     /// first step.
     pub(crate) fn new<F: System<T, S>>(
-        tableau: &'static ButcherTableau,
-        sys: &mut F,
-        start: Start<'_, T, S>,
+        tableau: &'static ButcherTableau, sys: &mut F, start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
         let Start { t0, y0, t1, opts } = start;
         let atol = crate::control::validate_start(t0, &y0, t1, opts)?;
@@ -124,9 +122,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
 
     /// An explicit or symplectic engine for a registry method.
     pub(crate) fn with_method<F: SecondOrder<T, S>>(
-        method: Method,
-        sys: &mut F,
-        start: Start<'_, T, S>,
+        method: Method, sys: &mut F, start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
         match method {
             Method::Explicit(tab) => Self::new(tab, sys, start),
@@ -241,11 +237,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     /// method does not allow it or a step would fail (too many steps, step underflow,
     /// a value not finite): the caller then steps one step at a time, which reports it.
     pub(crate) fn span_blockwise<F: SecondOrder<T, S>>(
-        &mut self,
-        sys: &mut F,
-        t0: T,
-        y: &mut S,
-        post: Option<&mut crate::BlockMap<'_, T>>,
+        &mut self, sys: &mut F, t0: T, y: &mut S, post: Option<&mut crate::BlockMap<'_, T>>,
     ) -> bool {
         let kind = match self.symplectic {
             Some(k)
@@ -323,9 +315,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
 
     /// Restarts at (t, the current y), which the caller has changed in place.
     pub(crate) fn restart_current<F: System<T, S>>(
-        &mut self,
-        sys: &mut F,
-        t: T,
+        &mut self, sys: &mut F, t: T,
     ) -> Result<(), SolveError> {
         crate::driver::finite_state(&self.y, t, self.clock.h)?;
         self.clock.reset_at(t);
@@ -349,10 +339,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
 
     /// Moves to the accepted point and evaluates f there (FSAL methods have it already).
     fn move_to<F: System<T, S>>(
-        &mut self,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, sys: &mut F, h: T, last: bool,
     ) -> Result<(), SolveError> {
         std::mem::swap(&mut self.yprev, &mut self.y);
         std::mem::swap(&mut self.y, &mut self.ynew);
@@ -435,10 +422,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Explicit<T, S> {
     }
 
     fn attempt<F: SecondOrder<T, S>>(
-        &mut self,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, sys: &mut F, h: T, last: bool,
     ) -> Result<Attempt<T>, SolveError> {
         let err = match self.symplectic {
             Some(kind) if !self.tile.is_empty() && sys.is_blockwise() => {
@@ -546,10 +530,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Explicit<T, S> {
     }
 
     fn accept<F: SecondOrder<T, S>>(
-        &mut self,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, sys: &mut F, h: T, last: bool,
     ) -> Result<(), SolveError> {
         let r = self.move_to(sys, h, last);
         if self.clock.adaptive {

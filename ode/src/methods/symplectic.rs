@@ -94,17 +94,8 @@ impl Layout {
 /// receives intermediate f values and `ytmp` intermediate states.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
-    kind: Kind,
-    sys: &mut F,
-    t: T,
-    h: T,
-    y: &S,
-    k0: &S,
-    ynew: &mut S,
-    scratch: &mut S,
-    ytmp: &mut S,
-    block: usize,
-    evals: &mut usize,
+    kind: Kind, sys: &mut F, t: T, h: T, y: &S, k0: &S, ynew: &mut S, scratch: &mut S,
+    ytmp: &mut S, block: usize, evals: &mut usize,
 ) {
     let two = T::one() + T::one();
     let lay = Layout::of(block);
@@ -159,14 +150,7 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
 /// entry; with `refresh`, `a` holds f(t + h, y_new) on exit.
 #[allow(clippy::too_many_arguments)]
 fn verlet<T: Real, S: State<T>, F: System<T, S>>(
-    sys: &mut F,
-    t: T,
-    h: T,
-    y: &mut S,
-    a: &mut S,
-    ytmp: &mut S,
-    refresh: bool,
-    evals: &mut usize,
+    sys: &mut F, t: T, h: T, y: &mut S, a: &mut S, ytmp: &mut S, refresh: bool, evals: &mut usize,
     lay: Layout,
 ) {
     let hh = h / (T::one() + T::one());
@@ -215,17 +199,8 @@ pub(crate) struct TileCheck {
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn tile_step<T: Real, S: State<T>, F: SecondOrder<T, S>>(
-    kind: Kind,
-    sys: &mut F,
-    block: usize,
-    (t, h, t_new): (T, T, T),
-    first: usize,
-    yt: &[T],
-    kt: &[T],
-    ot: &mut [T],
-    ft: &mut [T],
-    tmp: &mut [T],
-    a1: &mut [T],
+    kind: Kind, sys: &mut F, block: usize, (t, h, t_new): (T, T, T), first: usize, yt: &[T],
+    kt: &[T], ot: &mut [T], ft: &mut [T], tmp: &mut [T], a1: &mut [T],
 ) {
     let split = block / 2;
     let hh = h / (T::one() + T::one());
@@ -251,18 +226,8 @@ fn tile_step<T: Real, S: State<T>, F: SecondOrder<T, S>>(
 /// the end point itself on the last step).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step_tiled<T: Real, S: State<T>, F: SecondOrder<T, S>>(
-    kind: Kind,
-    sys: &mut F,
-    t: T,
-    h: T,
-    t_new: T,
-    y: &S,
-    k0: &S,
-    ynew: &mut S,
-    fnew: &mut S,
-    tile: &mut [T],
-    block: usize,
-    evals: &mut usize,
+    kind: Kind, sys: &mut F, t: T, h: T, t_new: T, y: &S, k0: &S, ynew: &mut S, fnew: &mut S,
+    tile: &mut [T], block: usize, evals: &mut usize,
 ) -> TileCheck {
     let n = y.dim();
     let len = (TILE_BLOCKS * block).min(n);
@@ -330,15 +295,8 @@ pub(crate) const SPAN_TILE_BLOCKS: usize = 128;
 /// still in cache (see [`crate::Stepper::integrate_swap_then`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn advance_tiled<T: Real, S: State<T>, F: SecondOrder<T, S>>(
-    kind: Kind,
-    sys: &mut F,
-    t_end: T,
-    schedule: &[(T, T, T)],
-    block: usize,
-    y: &S,
-    out: &mut S,
-    tile: &mut [T],
-    mut post: Option<&mut crate::BlockMap<'_, T>>,
+    kind: Kind, sys: &mut F, t_end: T, schedule: &[(T, T, T)], block: usize, y: &S, out: &mut S,
+    tile: &mut [T], mut post: Option<&mut crate::BlockMap<'_, T>>,
 ) -> bool {
     let n = y.dim();
     let len = (SPAN_TILE_BLOCKS * block).min(n);
@@ -388,15 +346,8 @@ pub(crate) fn advance_tiled<T: Real, S: State<T>, F: SecondOrder<T, S>>(
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn span_step<T: Real, S: State<T>, F: SecondOrder<T, S>>(
-    kind: Kind,
-    sys: &mut F,
-    block: usize,
-    (t, h, _t_new): (T, T, T),
-    first: usize,
-    yt: &[T],
-    ot: &mut [T],
-    tmp: &mut [T],
-    scratch: &mut [T],
+    kind: Kind, sys: &mut F, block: usize, (t, h, _t_new): (T, T, T), first: usize, yt: &[T],
+    ot: &mut [T], tmp: &mut [T], scratch: &mut [T],
 ) {
     let (split, hh) = (block / 2, h / (T::one() + T::one()));
     match kind {
@@ -613,9 +564,7 @@ fn drift_blocks<T: Real>(hh: T, split: usize, tmp: &[T], a: &[T], out: &mut [T])
 /// resulting f are finite: the first non-finite entries of each (looked for only when
 /// the pass finds one).
 pub(crate) fn finish_velocity_free<T: Real, S: State<T>>(
-    y: &S,
-    f: &mut S,
-    block: usize,
+    y: &S, f: &mut S, block: usize,
 ) -> (Option<usize>, Option<usize>) {
     let split = block / 2;
     let (mut zy, mut zf) = ([T::zero(); 2], [T::zero(); 2]);

@@ -202,8 +202,7 @@ impl<'a, T: Real, S: State<T>, F, J> Problem<'a, T, S, Closures<F, J>> {
     /// (`jac[col·n + row]`, zeroed before each call). The implicit methods use it
     /// instead of finite differences.
     pub fn jacobian<G: FnMut(T, &S, &mut [T])>(
-        self,
-        j: G,
+        self, j: G,
     ) -> Problem<'a, T, S, Closures<F, DenseJacobian<G>>> {
         let sparsity = self.sys.sparsity.clone();
         self.with_jac(DenseJacobian(j), sparsity)
@@ -213,9 +212,7 @@ impl<'a, T: Real, S: State<T>, F, J> Problem<'a, T, S, Closures<F, J>> {
     /// column by column (zeroed before each call). Large problems then factor with a
     /// sparse LU.
     pub fn sparse_jacobian<G: FnMut(T, &S, &mut [T])>(
-        self,
-        pattern: Sparsity,
-        j: G,
+        self, pattern: Sparsity, j: G,
     ) -> Problem<'a, T, S, Closures<F, SparseJacobian<G>>> {
         self.with_jac(SparseJacobian(j), Some(pattern))
     }

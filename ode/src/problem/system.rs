@@ -107,12 +107,7 @@ pub trait SecondOrder<T: Real, S: State<T>>: System<T, S> {
     /// the bit. The default evaluates `rhs_blocks` into `scratch` (at least as long as
     /// `x`) and then hands over its blocks in turn.
     fn rhs_blocks_each<G: BlockSink<T>>(
-        &mut self,
-        t: T,
-        first: usize,
-        x: &[T],
-        scratch: &mut [T],
-        mut each: G,
+        &mut self, t: T, first: usize, x: &[T], scratch: &mut [T], mut each: G,
     ) where
         Self: Sized,
     {

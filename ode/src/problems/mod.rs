@@ -54,6 +54,30 @@ pub struct Reference {
 }
 
 impl Reference {
+    /// The problem x' = rhs(t, x) with nothing else known yet: no name, span, state,
+    /// reference, Jacobian or invariants; non-stiff and autonomous. The problems of this
+    /// module are literals completed from it (`..Reference::of(rhs)`).
+    pub const fn of(rhs: RhsFn) -> Reference {
+        Reference {
+            name: "",
+            description: "",
+            t0: 0.0,
+            t1: 0.0,
+            y0: Vec::new(),
+            names: Vec::new(),
+            reference: None,
+            eta: 1.0,
+            rhs,
+            source: "",
+            invariants: None,
+            jac: None,
+            sparsity: None,
+            sparse_jac: None,
+            stiff: false,
+            autonomous: true,
+        }
+    }
+
     /// f(t, y) into `dy`.
     #[inline]
     pub fn f(&self, t: f64, y: &[f64], dy: &mut [f64]) {

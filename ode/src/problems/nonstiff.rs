@@ -45,14 +45,8 @@ pub fn aren_problem() -> Reference {
             .collect(),
         reference: Some(AREN_Y0.to_vec()),
         eta: 1.0,
-        rhs: aren,
         source: "Hairer, Nørsett & Wanner I, §II.0 (periodic orbit, exact return)",
-        invariants: None,
-        jac: None,
-        sparsity: None,
-        sparse_jac: None,
-        stiff: false,
-        autonomous: true,
+        ..Reference::of(aren)
     }
 }
 
@@ -132,14 +126,8 @@ pub fn plei_problem() -> Reference {
             -1.947020434263292,
         ]),
         eta: 1.0,
-        rhs: plei,
         source: "Hairer, Nørsett & Wanner I, §II.10; Test Set for IVP Solvers (Bari), plei.f",
-        invariants: None,
-        jac: None,
-        sparsity: None,
-        sparse_jac: None,
-        stiff: false,
-        autonomous: true,
+        ..Reference::of(plei)
     }
 }
 
@@ -158,14 +146,8 @@ pub fn decay_problem() -> Reference {
         names: vec!["x".into()],
         reference: Some(vec![(-1.0f64).exp()]),
         eta: 1e-12,
-        rhs: decay,
         source: "lecture: exponential decay",
-        invariants: None,
-        jac: None,
-        sparsity: None,
-        sparse_jac: None,
-        stiff: false,
-        autonomous: true,
+        ..Reference::of(decay)
     }
 }
 
@@ -185,14 +167,8 @@ pub fn rotation_problem() -> Reference {
         names: vec!["x".into(), "y".into()],
         reference: Some(vec![1.0, 0.0]),
         eta: 1.0,
-        rhs: rotation,
         source: "lecture: the rotation field",
-        invariants: None,
-        jac: None,
-        sparsity: None,
-        sparse_jac: None,
-        stiff: false,
-        autonomous: true,
+        ..Reference::of(rotation)
     }
 }
 
@@ -220,14 +196,8 @@ pub fn oscillator_problem() -> Reference {
         names: vec!["x".into(), "v".into()],
         reference: Some(vec![x, v]),
         eta: 1.0,
-        rhs: oscillator,
         source: "lecture: the damped oscillator (underdamped regime)",
-        invariants: None,
-        jac: None,
-        sparsity: None,
-        sparse_jac: None,
-        stiff: false,
-        autonomous: true,
+        ..Reference::of(oscillator)
     }
 }
 
@@ -269,13 +239,8 @@ pub fn kepler_problem() -> Reference {
             .collect(),
         reference: Some(y0),
         eta: 1.0,
-        rhs: kepler,
         source: "Hairer, Lubich & Wanner, Geometric Numerical Integration, §I.2",
         invariants: Some(kepler_invariants),
-        jac: None,
-        sparsity: None,
-        sparse_jac: None,
-        stiff: false,
-        autonomous: true,
+        ..Reference::of(kepler)
     }
 }

@@ -43,14 +43,11 @@ pub fn rober_problem() -> Reference {
             0.9999999791665050,
         ]),
         eta: 1e-6,
-        rhs: rober,
         source: "Robertson (1966); reference: Test Set for IVP Solvers (Bari), ROBER",
         invariants: Some(mass_balance),
         jac: Some(rober_jac),
-        sparsity: None,
-        sparse_jac: None,
         stiff: true,
-        autonomous: true,
+        ..Reference::of(rober)
     }
 }
 
@@ -91,14 +88,10 @@ pub fn vdpol_problem() -> Reference {
         names: ["y1", "y2"].iter().map(|s| s.to_string()).collect(),
         reference: Some(vec![0.1706167732170483e1, -0.8928097010247975e0]),
         eta: 1.0,
-        rhs: vdpol,
         source: "Hairer & Wanner II, §IV.1; reference: Test Set for IVP Solvers (Bari), VDPOL",
-        invariants: None,
         jac: Some(vdpol_jac),
-        sparsity: None,
-        sparse_jac: None,
         stiff: true,
-        autonomous: true,
+        ..Reference::of(vdpol)
     }
 }
 
@@ -167,14 +160,11 @@ pub fn hires_problem() -> Reference {
             0.2850001604814231e-2,
         ]),
         eta: 1e-4,
-        rhs: hires,
         source: "Schäfer (1975), Hairer & Wanner II, §IV.10; reference: Test Set for IVP Solvers (Bari), HIRES",
         invariants: Some(hires_invariants),
         jac: Some(hires_jac),
-        sparsity: None,
-        sparse_jac: None,
         stiff: true,
-        autonomous: true,
+        ..Reference::of(hires)
     }
 }
 
@@ -207,14 +197,10 @@ pub fn orego_problem() -> Reference {
         names: ["y1", "y2", "y3"].iter().map(|s| s.to_string()).collect(),
         reference: Some(vec![0.1000814870318523e1, 0.1228178521549917e4, 0.1320554942846706e3]),
         eta: 1.0,
-        rhs: orego,
         source: "Field & Noyes (1974), Hairer & Wanner II, §IV.10; reference: Hairer's OREGO driver, agreeing with SciPy Radau at rtol 1e-13 to 1.5e-13",
-        invariants: None,
         jac: Some(orego_jac),
-        sparsity: None,
-        sparse_jac: None,
         stiff: true,
-        autonomous: true,
+        ..Reference::of(orego)
     }
 }
 
@@ -384,14 +370,12 @@ pub fn bruss2d_problem(n: usize) -> Option<Reference> {
             .collect(),
         reference: reference.map(parse_reference),
         eta: 1.0,
-        rhs,
         source:
             "Hairer & Wanner II, §IV.10; SciMLBenchmarks' 2-D Brusselator (A = 3.4, B = 1, α = 10)",
-        invariants: None,
-        jac: None,
         sparsity: Some(sparsity),
         sparse_jac: Some(jac),
         stiff: true,
         autonomous: false,
+        ..Reference::of(rhs)
     })
 }

@@ -204,10 +204,7 @@ const SPANS: [(f64, f64); 4] = [(0.0, 0.5), (0.5, 0.53), (0.53, 0.54), (0.54, 1.
 /// Integrates over `SPANS` with one stepper: one step at a time, restarting between
 /// spans (`whole` false), or a span at a time through `Stepper::integrate_swap`.
 fn over_spans<F: SecondOrder<f64, Vec<f64>>>(
-    whole: bool,
-    m: Method,
-    sys: &mut F,
-    y0: &[f64],
+    whole: bool, m: Method, sys: &mut F, y0: &[f64],
 ) -> (Vec<f64>, Result<(), ode::SolveError>, f64, ode::Stats) {
     let opts = Options::fixed(0.01);
     let mut st = Stepper::second_order(m, sys, 0.0, y0.to_vec(), 0.5, &opts).unwrap();

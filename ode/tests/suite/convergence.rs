@@ -50,11 +50,8 @@ fn dist(y: &[D], e: (D, D)) -> f64 {
 /// The largest error over a fixed-step run on [0, t1]: an end-point error can cancel by
 /// accident and mimic a higher order.
 fn max_error(
-    tab: &'static ode::tableau::ButcherTableau,
-    f: fn(D, &Vec<D>, &mut Vec<D>),
-    exact: impl Fn(D) -> (D, D),
-    t1: f64,
-    h: f64,
+    tab: &'static ode::tableau::ButcherTableau, f: fn(D, &Vec<D>, &mut Vec<D>),
+    exact: impl Fn(D) -> (D, D), t1: f64, h: f64,
 ) -> f64 {
     let (a, b) = exact(d(0.0));
     let mut it = Integrator::new(

@@ -3,10 +3,7 @@
 use ode::{solve, Atol, Method, Options, Output, SolveError};
 
 fn run(
-    f: impl FnMut(f64, &Vec<f64>, &mut Vec<f64>),
-    y0: Vec<f64>,
-    t1: f64,
-    o: Options<f64>,
+    f: impl FnMut(f64, &Vec<f64>, &mut Vec<f64>), y0: Vec<f64>, t1: f64, o: Options<f64>,
 ) -> SolveError {
     solve(
         &mut ode::Problem::from_system(f, 0.0, t1, y0),

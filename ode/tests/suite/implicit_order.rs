@@ -55,12 +55,7 @@ fn options(h: f64, tol: f64) -> Options<f64> {
 }
 
 fn max_error<F: System<f64, Vec<f64>>>(
-    m: Method,
-    f: F,
-    y0: Vec<f64>,
-    exact: &dyn Fn(f64) -> Vec<f64>,
-    h: f64,
-    tol: f64,
+    m: Method, f: F, y0: Vec<f64>, exact: &dyn Fn(f64) -> Vec<f64>, h: f64, tol: f64,
 ) -> f64 {
     let mut it = Integrator::new(
         m,
@@ -121,12 +116,8 @@ fn show(errs: &[f64]) -> String {
 /// Measures `m`'s max error at each h (Newton to `tol`) and asserts that the slope
 /// above `floor` is within 0.2 of `want`.
 fn assert_slope<F: System<f64, Vec<f64>> + Clone>(
-    m: Method,
-    f: F,
-    y0: &[f64],
-    exact: &dyn Fn(f64) -> Vec<f64>,
-    (hs, tol, floor): (&[f64], f64, f64),
-    want: f64,
+    m: Method, f: F, y0: &[f64], exact: &dyn Fn(f64) -> Vec<f64>,
+    (hs, tol, floor): (&[f64], f64, f64), want: f64,
 ) {
     let errs: Vec<f64> = hs
         .iter()

@@ -5,10 +5,7 @@ use ode::problems::{self, Reference};
 use ode::{solve, Integrator, Method, Options, Output, SolveError, System};
 
 fn run(
-    m: &str,
-    p: &Reference,
-    rtol: f64,
-    atol: f64,
+    m: &str, p: &Reference, rtol: f64, atol: f64,
 ) -> Result<ode::Solution<f64, Vec<f64>>, SolveError> {
     solve(
         &mut ode::Problem::from_system(p.full_system(), p.t0, p.t1, p.y0.clone()),

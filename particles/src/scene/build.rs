@@ -23,9 +23,7 @@ fn at(text: &str, span: std::ops::Range<usize>, key: &str, e: ParticleError) -> 
 
 /// `[[particle]]`, `[[lattice]]` and `[[cluster]]`: the initial state and masses.
 pub(super) fn particles(
-    text: &str,
-    f: &File,
-    seed: Option<u64>,
+    text: &str, f: &File, seed: Option<u64>,
 ) -> Result<(ParticleSystem, usize), SceneError> {
     let s = &f.simulation;
     let mut state = Vec::with_capacity(6 * f.particle.len());
@@ -132,10 +130,7 @@ pub(super) fn particles(
 
 /// `[[force]]`.
 pub(super) fn forces(
-    text: &str,
-    f: &File,
-    sys: &mut ParticleSystem,
-    n: usize,
+    text: &str, f: &File, sys: &mut ParticleSystem, n: usize,
 ) -> Result<(), SceneError> {
     for fs in &f.force {
         let what = fs.get_ref();
@@ -304,10 +299,7 @@ pub(super) fn forces(
 
 /// `[[emitter]]`.
 pub(super) fn emitters(
-    text: &str,
-    f: &File,
-    sim: &mut Simulation,
-    summary: &mut Vec<String>,
+    text: &str, f: &File, sim: &mut Simulation, summary: &mut Vec<String>,
 ) -> Result<(), SceneError> {
     for e in &f.emitter {
         if crate::unit(*e.direction.get_ref()).is_none() {
@@ -422,10 +414,7 @@ pub(super) fn emitters(
 
 /// `[[collider]]`.
 pub(super) fn colliders(
-    text: &str,
-    f: &File,
-    sim: &mut Simulation,
-    summary: &mut Vec<String>,
+    text: &str, f: &File, sim: &mut Simulation, summary: &mut Vec<String>,
 ) -> Result<(), SceneError> {
     for c in &f.collider {
         let (e, mu) = (c.restitution, c.friction);
@@ -480,11 +469,7 @@ pub(super) fn colliders(
 
 /// `[[procedural]]`: particles moved by expressions of t, not integrated.
 pub(super) fn procedural(
-    text: &str,
-    f: &File,
-    n: usize,
-    sim: &mut Simulation,
-    summary: &mut Vec<String>,
+    text: &str, f: &File, n: usize, sim: &mut Simulation, summary: &mut Vec<String>,
 ) -> Result<Vec<Procedural>, SceneError> {
     let mut procedural = Vec::new();
     for (k, p) in f.procedural.iter().enumerate() {
@@ -517,9 +502,7 @@ pub(super) fn procedural(
 
 /// `[render]`.
 pub(super) fn render(
-    text: &str,
-    f: &File,
-    summary: &mut Vec<String>,
+    text: &str, f: &File, summary: &mut Vec<String>,
 ) -> Result<RenderSettings, SceneError> {
     let mut render = RenderSettings::default();
     if let Some(r) = &f.render {

@@ -381,11 +381,7 @@ impl Procedural {
 
 /// Parses an expression of `vars`, naming the key and line on failure.
 fn expr(
-    text: &str,
-    span: std::ops::Range<usize>,
-    key: &str,
-    src: &str,
-    vars: &[&str],
+    text: &str, span: std::ops::Range<usize>, key: &str, src: &str, vars: &[&str],
 ) -> Result<Expr, SceneError> {
     Expr::parse(src, vars).map_err(|e| {
         err(
@@ -451,10 +447,7 @@ fn non_finite_literal(text: &str) -> Option<SceneError> {
 
 /// A count key (at least 1), or `default` when absent.
 fn count_key(
-    text: &str,
-    v: &Option<Spanned<i64>>,
-    key: &str,
-    default: usize,
+    text: &str, v: &Option<Spanned<i64>>, key: &str, default: usize,
 ) -> Result<usize, SceneError> {
     match v {
         Some(v) if *v.get_ref() < 1 => Err(err(

@@ -16,11 +16,7 @@ pub struct LectureArgs {
 
 /// Fixed-step trajectory of `f` with `method` at every step.
 fn trajectory(
-    method: &str,
-    f: fn(f64, &Vec<f64>, &mut Vec<f64>),
-    y0: &[f64],
-    t1: f64,
-    h: f64,
+    method: &str, f: fn(f64, &Vec<f64>, &mut Vec<f64>), y0: &[f64], t1: f64, h: f64,
 ) -> Result<ode::Solution<f64, Vec<f64>>, Outcome> {
     let m = ode::Method::by_name(method).map_err(|e| Outcome::BadInput(e.to_string()))?;
     let opts = if m.is_adaptive() {

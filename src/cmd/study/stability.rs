@@ -161,17 +161,13 @@ pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
 }
 
 fn plot_regions(
-    path: &std::path::Path,
-    subjects: &[(String, Subject)],
-    rows: &[Row],
+    path: &std::path::Path, subjects: &[(String, Subject)], rows: &[Row],
 ) -> Result<(), String> {
     crate::plot::render!(path, (1000, 800), |root| draw(root, subjects, rows))
 }
 
 fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    subjects: &[(String, Subject)],
-    rows: &[Row],
+    root: DrawingArea<DB, plotters::coord::Shift>, subjects: &[(String, Subject)], rows: &[Row],
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,

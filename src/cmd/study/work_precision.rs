@@ -167,10 +167,7 @@ struct Sweep<'a> {
 
 impl Sweep<'_> {
     fn run<S: ode::State<f64>, F: ode::System<f64, S>>(
-        &self,
-        make: impl Fn() -> F,
-        y0: &S,
-        tick: impl FnMut(usize, usize),
+        &self, make: impl Fn() -> F, y0: &S, tick: impl FnMut(usize, usize),
     ) -> Vec<ode::analysis::work_precision::Run> {
         let (a, r) = (self.a, self.r);
         ode::analysis::work_precision::study(

@@ -2,139 +2,90 @@
 //!
 //! Coefficients are exact rationals, written as such.
 
-use crate::tableau::{ButcherTableau, DenseKind};
+use crate::tableau::ButcherTableau;
 
 /// Forward Euler: y₁ = y₀ + h f(t₀, y₀).
 pub const EULER: ButcherTableau = ButcherTableau {
     name: "euler",
     order: 1,
-    embedded_order: None,
     c: &[0.0],
     a: &[&[]],
     b: &[1.0],
-    btilde: None,
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 1,
     source: "L. Euler, Institutionum calculi integralis (1768); Hairer, Nørsett & Wanner, Solving ODEs I, §I.7",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// Explicit midpoint rule (Runge 1895).
 pub const MIDPOINT: ButcherTableau = ButcherTableau {
     name: "midpoint",
     order: 2,
-    embedded_order: None,
     c: &[0.0, 0.5],
     a: &[&[], &[0.5]],
     b: &[0.0, 1.0],
-    btilde: None,
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 2,
     source: "C. Runge, Math. Ann. 46 (1895) 167-178; Hairer, Nørsett & Wanner I, Table II.1.1",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// Heun's method: the lecture's "trapezoid / improved Euler".
 pub const HEUN: ButcherTableau = ButcherTableau {
     name: "heun",
     order: 2,
-    embedded_order: None,
     c: &[0.0, 1.0],
     a: &[&[], &[1.0]],
     b: &[0.5, 0.5],
-    btilde: None,
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 2,
     source: "K. Heun, Z. Math. Phys. 45 (1900) 23-38",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// Ralston's second-order method (minimum error bound).
 pub const RALSTON: ButcherTableau = ButcherTableau {
     name: "ralston",
     order: 2,
-    embedded_order: None,
     c: &[0.0, 2.0 / 3.0],
     a: &[&[], &[2.0 / 3.0]],
     b: &[0.25, 0.75],
-    btilde: None,
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 2,
     source: "A. Ralston, Math. Comp. 16 (1962) 431-437",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// Kutta's third-order method.
 pub const RK3: ButcherTableau = ButcherTableau {
     name: "rk3",
     order: 3,
-    embedded_order: None,
     c: &[0.0, 0.5, 1.0],
     a: &[&[], &[0.5], &[-1.0, 2.0]],
     b: &[1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
-    btilde: None,
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 3,
     source: "W. Kutta, Z. Math. Phys. 46 (1901) 435-453",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// The classical fourth-order Runge–Kutta method.
 pub const RK4: ButcherTableau = ButcherTableau {
     name: "rk4",
     order: 4,
-    embedded_order: None,
     c: &[0.0, 0.5, 0.5, 1.0],
     a: &[&[], &[0.5], &[0.0, 0.5], &[0.0, 0.0, 1.0]],
     b: &[1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
-    btilde: None,
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 3,
     source: "W. Kutta, Z. Math. Phys. 46 (1901) 435-453",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// Kutta's 3/8 rule, fourth order.
 pub const RK38: ButcherTableau = ButcherTableau {
     name: "rk38",
     order: 4,
-    embedded_order: None,
     c: &[0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0],
     a: &[&[], &[1.0 / 3.0], &[-1.0 / 3.0, 1.0], &[1.0, -1.0, 1.0]],
     b: &[0.125, 0.375, 0.375, 0.125],
-    btilde: None,
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 3,
     source: "W. Kutta, Z. Math. Phys. 46 (1901) 435-453 (the 3/8 rule)",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// Heun's method with forward Euler embedded: the simplest adaptive pair, 2(1).
@@ -146,14 +97,9 @@ pub const HEUN_EULER: ButcherTableau = ButcherTableau {
     a: &[&[], &[1.0]],
     b: &[0.5, 0.5],
     btilde: Some(&[0.5 - 1.0, 0.5]),
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 2,
     source: "Heun (1900) with an embedded Euler step; Hairer, Nørsett & Wanner I, §II.4",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// Bogacki–Shampine 3(2), FSAL; its free continuous extension is the cubic Hermite
@@ -176,14 +122,10 @@ pub const BS3: ButcherTableau = ButcherTableau {
         4.0 / 9.0 - 1.0 / 3.0,
         -0.125,
     ]),
-    btilde_low: None,
     fsal: true,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 3,
     source: "P. Bogacki & L. F. Shampine, Appl. Math. Lett. 2 (1989) 321-325",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// Runge–Kutta–Fehlberg 4(5), propagating the fifth-order solution (local extrapolation).
@@ -222,14 +164,9 @@ pub const RKF45: ButcherTableau = ButcherTableau {
         -9.0 / 50.0 + 0.2,
         2.0 / 55.0,
     ]),
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 3,
     source: "E. Fehlberg, NASA Technical Report R-315 (1969)",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 /// Cash–Karp 5(4), propagating the fifth-order solution.
@@ -268,12 +205,7 @@ pub const CASH_KARP: ButcherTableau = ButcherTableau {
         -277.0 / 14336.0,
         512.0 / 1771.0 - 0.25,
     ]),
-    btilde_low: None,
-    fsal: false,
-    extra: &[],
-    dense: DenseKind::Hermite,
     dense_order: 3,
     source: "J. R. Cash & A. H. Karp, ACM Trans. Math. Software 16 (1990) 201-222",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };

@@ -2,6 +2,17 @@
 
 use crate::tableau::{ButcherTableau, DenseKind};
 
+/// The weights b of DOPRI5, which are also its last row of A: the pair is FSAL.
+const DOPRI5_B: &[f64] = &[
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+    0.0,
+];
+
 /// Dormand–Prince 5(4), FSAL, with the fourth-order dense output of `contd5`.
 pub const DOPRI5: ButcherTableau = ButcherTableau {
     name: "dopri5",
@@ -21,24 +32,9 @@ pub const DOPRI5: ButcherTableau = ButcherTableau {
             49.0 / 176.0,
             -5103.0 / 18656.0,
         ],
-        &[
-            35.0 / 384.0,
-            0.0,
-            500.0 / 1113.0,
-            125.0 / 192.0,
-            -2187.0 / 6784.0,
-            11.0 / 84.0,
-        ],
+        DOPRI5_B.split_at(6).0,
     ],
-    b: &[
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-        0.0,
-    ],
+    b: DOPRI5_B,
     btilde: Some(&[
         71.0 / 57600.0,
         0.0,
@@ -48,9 +44,7 @@ pub const DOPRI5: ButcherTableau = ButcherTableau {
         22.0 / 525.0,
         -1.0 / 40.0,
     ]),
-    btilde_low: None,
     fsal: true,
-    extra: &[],
     dense: DenseKind::Hairer {
         rows: &[&[
             -12715105075.0 / 11282082432.0,
@@ -64,8 +58,7 @@ pub const DOPRI5: ButcherTableau = ButcherTableau {
     },
     dense_order: 4,
     source: "J. R. Dormand & P. J. Prince, J. Comput. Appl. Math. 6 (1980) 19-26; dense output: Hairer, Nørsett & Wanner I, §II.6 (DOPRI5 contd5)",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };
 
 const DOP853_B: [f64; 12] = [
@@ -215,7 +208,6 @@ pub const DOP853: ButcherTableau = ButcherTableau {
         DOP853_B[10],
         DOP853_B[11] - 0.220588235294117647058823529412e-1,
     ]),
-    fsal: false,
     extra: &[
         (
             0.1,
@@ -354,5 +346,5 @@ pub const DOP853: ButcherTableau = ButcherTableau {
     dense_order: 7,
     source: "P. J. Prince & J. R. Dormand, J. Comput. Appl. Math. 7 (1981) 67-75; Hairer, Nørsett & Wanner I, §II.10 (DOP853, its error estimate and contd8)",
     pi_beta: 0.0,
-    lo: None,
+    ..ButcherTableau::BASE
 };

@@ -142,11 +142,7 @@ impl<T: Real> Coeffs<T> {
 /// the loop costs nothing beyond the arithmetic.
 #[inline]
 pub(crate) fn combine<T: Real, S: State<T>>(
-    out: &mut [T],
-    base: &[T],
-    h: T,
-    terms: &[(usize, T)],
-    k: &[S],
+    out: &mut [T], base: &[T], h: T, terms: &[(usize, T)], k: &[S],
 ) {
     let n = out.len();
     let mut start = 0;
@@ -167,13 +163,7 @@ pub(crate) fn combine<T: Real, S: State<T>>(
 /// Sum of squares of `(h Σ_j e_j K_j)_i / sc_i`, with `sc_i = atol_i + rtol·max(|y_i|, |ỹ_i|)`.
 #[inline]
 fn weighted_sq<T: Real, S: State<T>>(
-    h: T,
-    terms: &[(usize, T)],
-    k: &[S],
-    y: &[T],
-    ynew: &[T],
-    atol: &[T],
-    rtol: T,
+    h: T, terms: &[(usize, T)], k: &[S], y: &[T], ynew: &[T], atol: &[T], rtol: T,
 ) -> T {
     let n = y.len();
     let mut acc = T::zero();
@@ -204,17 +194,8 @@ fn weighted_sq<T: Real, S: State<T>>(
 /// in `k[0]`), writes the propagated solution into `ynew` and returns the error norm
 /// (weighted RMS; NaN if any stage was not finite; 0 for methods without an estimate).
 pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
-    co: &Coeffs<T>,
-    sys: &mut F,
-    t: T,
-    h: T,
-    y: &S,
-    ynew: &mut S,
-    k: &mut [S],
-    ytmp: &mut S,
-    atol: &[T],
-    rtol: T,
-    evals: &mut usize,
+    co: &Coeffs<T>, sys: &mut F, t: T, h: T, y: &S, ynew: &mut S, k: &mut [S], ytmp: &mut S,
+    atol: &[T], rtol: T, evals: &mut usize,
 ) -> T {
     let s = co.stages;
     for i in 1..s {
@@ -260,14 +241,7 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
 
 /// Evaluates the extra dense-output stages of the last step (`y0` at `t0`, size `h`).
 pub(crate) fn extra_stages<T: Real, S: State<T>, F: System<T, S>>(
-    co: &Coeffs<T>,
-    sys: &mut F,
-    t0: T,
-    h: T,
-    y0: &S,
-    k: &mut [S],
-    ytmp: &mut S,
-    evals: &mut usize,
+    co: &Coeffs<T>, sys: &mut F, t0: T, h: T, y0: &S, k: &mut [S], ytmp: &mut S, evals: &mut usize,
 ) {
     let first = co.fnew + 1;
     for (e, (c, row)) in co.extra.iter().enumerate() {
@@ -280,13 +254,7 @@ pub(crate) fn extra_stages<T: Real, S: State<T>, F: System<T, S>>(
 
 /// The continuous extension at `θ ∈ [0, 1]` of the last step into `out`.
 pub(crate) fn dense<T: Real, S: State<T>>(
-    co: &Coeffs<T>,
-    theta: T,
-    h: T,
-    y0: &S,
-    y1: &S,
-    k: &[S],
-    out: &mut S,
+    co: &Coeffs<T>, theta: T, h: T, y0: &S, y1: &S, k: &[S], out: &mut S,
 ) {
     let (y0s, y1s, o) = (y0.as_slice(), y1.as_slice(), out.as_mut_slice());
     let one = T::one();

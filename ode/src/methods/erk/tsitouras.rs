@@ -2,6 +2,17 @@
 
 use crate::tableau::{ButcherTableau, DenseKind};
 
+/// The weights b of TSIT5, which are also its last row of A: the pair is FSAL.
+const TSIT5_B: &[f64] = &[
+    0.09646076681806523,
+    0.01,
+    0.4798896504144996,
+    1.379008574103742,
+    -3.290069515436081,
+    2.324710524099774,
+    0.0,
+];
+
 /// Tsit5: Ch. Tsitouras' 5(4) pair satisfying only the first column simplifying
 /// assumption; coefficients as tabulated in the paper (16-digit decimals).
 pub const TSIT5: ButcherTableau = ButcherTableau {
@@ -27,24 +38,9 @@ pub const TSIT5: ButcherTableau = ButcherTableau {
             -0.071584973281401,
             -0.028269050394068383,
         ],
-        &[
-            0.09646076681806523,
-            0.01,
-            0.4798896504144996,
-            1.379008574103742,
-            -3.290069515436081,
-            2.324710524099774,
-        ],
+        TSIT5_B.split_at(6).0,
     ],
-    b: &[
-        0.09646076681806523,
-        0.01,
-        0.4798896504144996,
-        1.379008574103742,
-        -3.290069515436081,
-        2.324710524099774,
-        0.0,
-    ],
+    b: TSIT5_B,
     btilde: Some(&[
         -0.00178001105222577714,
         -0.0008164344596567469,
@@ -54,9 +50,7 @@ pub const TSIT5: ButcherTableau = ButcherTableau {
         -0.45808210592918697,
         1.0 / 66.0,
     ]),
-    btilde_low: None,
     fsal: true,
-    extra: &[],
     dense: DenseKind::Polynomial {
         r: &[
             &[
@@ -90,6 +84,5 @@ pub const TSIT5: ButcherTableau = ButcherTableau {
     },
     dense_order: 4,
     source: "Ch. Tsitouras, Comput. Math. Appl. 62 (2011) 770-775",
-    pi_beta: 0.04,
-    lo: None,
+    ..ButcherTableau::BASE
 };

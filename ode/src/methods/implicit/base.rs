@@ -61,11 +61,7 @@ pub(crate) struct Base<T: Real, S: State<T>> {
 
 impl<T: Real, S: State<T>> Base<T, S> {
     pub(crate) fn new<F: System<T, S>>(
-        name: &'static str,
-        order: u32,
-        adaptive_capable: bool,
-        sys: &mut F,
-        start: Start<'_, T, S>,
+        name: &'static str, order: u32, adaptive_capable: bool, sys: &mut F, start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
         let Start { t0, y0, t1, opts } = start;
         let n = y0.dim();
@@ -322,10 +318,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
 
     /// Resets to (t, y) after an event changed the state.
     pub(crate) fn restart<F: System<T, S>>(
-        &mut self,
-        sys: &mut F,
-        t: T,
-        y: &S,
+        &mut self, sys: &mut F, t: T, y: &S,
     ) -> Result<(), SolveError> {
         crate::driver::finite_state(y, t, self.clock.h)?;
         self.y.copy_from(y);

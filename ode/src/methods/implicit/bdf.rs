@@ -193,11 +193,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
 
     /// Newton on the corrector; Ok(iterations) when converged.
     fn corrector<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        tnew: T,
-        c: T,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, tnew: T, c: T,
     ) -> Result<usize, Cause> {
         self.dcorr.iter_mut().for_each(|v| *v = T::zero());
         self.ynew.copy_from(&self.ypred);
@@ -273,11 +269,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
     }
 
     pub(crate) fn attempt<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T, last: bool,
     ) -> Attempt<T> {
         if h != self.hd {
             self.change_d(h / self.hd);

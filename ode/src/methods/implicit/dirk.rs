@@ -274,10 +274,7 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
 
     /// Solves every stage at step h. Err(cause) if Newton fails.
     fn stages<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T,
     ) -> Result<(), Cause> {
         let s = self.b.len();
         let first = if self.tab.explicit_first() {
@@ -436,10 +433,7 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
     }
 
     pub(crate) fn attempt<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T,
     ) -> Attempt<T> {
         // A fresh Jacobian when the last attempt's Newton contracted slowly (as
         // RADAU5's THET): a stale one costs more updates per stage than it saves.
@@ -474,11 +468,7 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
     }
 
     pub(crate) fn accept<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T, last: bool,
     ) -> Result<(), SolveError> {
         self.f0.copy_from(&base.fy);
         base.advance(h, last, &mut self.ynew);

@@ -47,9 +47,7 @@ enum Family<T: Real, S: State<T>> {
 
 impl<T: Real, S: State<T>> Implicit<T, S> {
     pub(crate) fn new<F: System<T, S>>(
-        scheme: &'static ImplicitScheme,
-        sys: &mut F,
-        start: Start<'_, T, S>,
+        scheme: &'static ImplicitScheme, sys: &mut F, start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {
         let order = match scheme.kind {
             Kind::Bdf { .. } => 1,
@@ -90,10 +88,7 @@ impl<T: Real, S: State<T>> Implicit<T, S> {
     }
 
     pub(crate) fn restart<F: System<T, S>>(
-        &mut self,
-        sys: &mut F,
-        t: T,
-        y: &S,
+        &mut self, sys: &mut F, t: T, y: &S,
     ) -> Result<(), SolveError> {
         self.base.restart(sys, t, y)?;
         match &mut self.family {
@@ -138,10 +133,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
     }
 
     fn attempt<F: SecondOrder<T, S>>(
-        &mut self,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, sys: &mut F, h: T, last: bool,
     ) -> Result<Attempt<T>, SolveError> {
         let b = &mut self.base;
         Ok(match &mut self.family {
@@ -160,10 +152,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Implicit<T, S> {
     }
 
     fn accept<F: SecondOrder<T, S>>(
-        &mut self,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, sys: &mut F, h: T, last: bool,
     ) -> Result<(), SolveError> {
         let b = &mut self.base;
         match &mut self.family {

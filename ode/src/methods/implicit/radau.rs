@@ -179,10 +179,7 @@ impl<T: Real, S: State<T>> Radau<T, S> {
 
     /// The simplified Newton iteration. Ok(iterations) or Err(step factor, cause).
     fn newton<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T,
     ) -> Result<usize, (T, Cause)> {
         let n = base.n;
         let l = T::lit;
@@ -345,10 +342,7 @@ impl<T: Real, S: State<T>> Radau<T, S> {
     }
 
     pub(crate) fn attempt<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T,
     ) -> Attempt<T> {
         let half = Attempt::Failed {
             shrink: T::lit(0.5),
@@ -392,11 +386,7 @@ impl<T: Real, S: State<T>> Radau<T, S> {
     }
 
     pub(crate) fn accept<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T, last: bool,
     ) -> Result<(), SolveError> {
         let l = T::lit;
         self.first = false;

@@ -310,10 +310,7 @@ impl<T: Real, S: State<T>> Ros<T, S> {
     }
 
     pub(crate) fn stages<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T,
     ) -> Result<(), Cause> {
         let g = T::lit(self.tab.gamma);
         if !base.factor((T::one() / (h * g)).as_f64()) {
@@ -373,11 +370,7 @@ impl<T: Real, S: State<T>> Ros<T, S> {
     }
 
     pub(crate) fn accept<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
-        last: bool,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T, last: bool,
     ) -> Result<(), SolveError> {
         for (m, row) in self.hd.iter().enumerate() {
             let kd = &mut self.kd[m];
@@ -432,10 +425,7 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
 
     /// One attempt; Err if a stage is not finite or the matrix singular.
     pub(crate) fn stages<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
-        h: T,
+        &mut self, base: &mut Base<T, S>, sys: &mut F, h: T,
     ) -> Result<(), Cause> {
         let d = T::one() / (T::lit(2.0) + T::lit(2.0).sqrt());
         let e32 = T::lit(6.0) + T::lit(2.0).sqrt();
@@ -506,10 +496,7 @@ impl<T: Real, S: State<T>> Ros23<T, S> {
     }
 
     pub(crate) fn accept(
-        &mut self,
-        base: &mut Base<T, S>,
-        h: T,
-        last: bool,
+        &mut self, base: &mut Base<T, S>, h: T, last: bool,
     ) -> Result<(), SolveError> {
         base.advance(h, last, &mut self.sh.ynew);
         // FSAL: f(t+h, y_new) was the third stage's.
@@ -558,9 +545,7 @@ impl<T: Real, S: State<T>> Shared<T, S> {
     /// J and ∂f/∂t at the current point, once per step (kept across rejections: the
     /// point has not moved).
     pub(crate) fn begin<F: System<T, S>>(
-        &mut self,
-        base: &mut Base<T, S>,
-        sys: &mut F,
+        &mut self, base: &mut Base<T, S>, sys: &mut F,
     ) -> Result<(), SolveError> {
         if !base.jac_current && !base.eval_jac_current(sys) {
             return Err(base.underflow(base.clock.h));

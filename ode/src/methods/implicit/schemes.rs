@@ -116,32 +116,34 @@ pub static RADAU5: ImplicitScheme = ImplicitScheme {
 };
 
 /// Variable-order (1–5), quasi-constant-step BDF.
-pub static BDF: ImplicitScheme = ImplicitScheme {
-    name: "bdf",
-    family: "backward differentiation formulas (multistep, orders 1-5)",
-    order: 5,
-    embedded_order: None,
-    stages: 1,
-    dense_order: 5,
-    a_stable: false,
-    l_stable: false,
-    source: "Shampine & Reichelt, The MATLAB ODE Suite, SIAM J. Sci. Comput. 18 (1997): quasi-constant step size BDF in backward-difference form with κ = 0 (as SciPy's BDF)",
-    kind: Kind::Bdf { ndf: false },
-};
+pub static BDF: ImplicitScheme = multistep_scheme(
+    false,
+    "backward differentiation formulas (multistep, orders 1-5)",
+    "Shampine & Reichelt, The MATLAB ODE Suite, SIAM J. Sci. Comput. 18 (1997): quasi-constant step size BDF in backward-difference form with κ = 0 (as SciPy's BDF)",
+);
 
 /// Variable-order (1–5) numerical differentiation formulas (ode15s).
-pub static NDF: ImplicitScheme = ImplicitScheme {
-    name: "ndf",
-    family: "numerical differentiation formulas (multistep, orders 1-5)",
-    order: 5,
-    embedded_order: None,
-    stages: 1,
-    dense_order: 5,
-    a_stable: false,
-    l_stable: false,
-    source: "Shampine & Reichelt, The MATLAB ODE Suite, SIAM J. Sci. Comput. 18 (1997): NDF with κ = (−0.1850, −1/9, −0.0823, −0.0415, 0)",
-    kind: Kind::Bdf { ndf: true },
-};
+pub static NDF: ImplicitScheme = multistep_scheme(
+    true,
+    "numerical differentiation formulas (multistep, orders 1-5)",
+    "Shampine & Reichelt, The MATLAB ODE Suite, SIAM J. Sci. Comput. 18 (1997): NDF with κ = (−0.1850, −1/9, −0.0823, −0.0415, 0)",
+);
+
+/// BDF (κ = 0) or NDF: one stage equation a step, orders 1 to 5, A(α)-stable only.
+const fn multistep_scheme(ndf: bool, family: &'static str, source: &'static str) -> ImplicitScheme {
+    ImplicitScheme {
+        name: if ndf { "ndf" } else { "bdf" },
+        family,
+        order: 5,
+        embedded_order: None,
+        stages: 1,
+        dense_order: 5,
+        a_stable: false,
+        l_stable: false,
+        source,
+        kind: Kind::Bdf { ndf },
+    }
+}
 
 /// Shampine & Reichelt's Rosenbrock 2(3) (MATLAB's ode23s).
 pub static ROSENBROCK23: ImplicitScheme = ImplicitScheme {
@@ -158,32 +160,27 @@ pub static ROSENBROCK23: ImplicitScheme = ImplicitScheme {
 };
 
 /// Rodas5P (Steinebach 2023).
-pub static RODAS5P: ImplicitScheme = ImplicitScheme {
-    name: "rodas5p",
-    family: "Rosenbrock (linearly implicit, stiffly accurate)",
-    order: 5,
-    embedded_order: Some(4),
-    stages: 8,
-    dense_order: 4,
-    a_stable: true,
-    l_stable: true,
-    source: RODAS5P_TABLEAU.source,
-    kind: Kind::Rosenbrock(&RODAS5P_TABLEAU),
-};
+pub static RODAS5P: ImplicitScheme = rosenbrock_scheme(&RODAS5P_TABLEAU);
 
 /// RODAS (Hairer & Wanner), order 4(3).
-pub static RODAS4: ImplicitScheme = ImplicitScheme {
-    name: "rodas4",
-    family: "Rosenbrock (linearly implicit, stiffly accurate)",
-    order: 4,
-    embedded_order: Some(3),
-    stages: 6,
-    dense_order: 3,
-    a_stable: true,
-    l_stable: true,
-    source: RODAS4_TABLEAU.source,
-    kind: Kind::Rosenbrock(&RODAS4_TABLEAU),
-};
+pub static RODAS4: ImplicitScheme = rosenbrock_scheme(&RODAS4_TABLEAU);
+
+/// A stiffly accurate Rosenbrock tableau's entry: everything but the stability facts
+/// (both are L-stable) read off the tableau; its dense output is of the embedded order.
+const fn rosenbrock_scheme(t: &'static RosenbrockTableau) -> ImplicitScheme {
+    ImplicitScheme {
+        name: t.name,
+        family: "Rosenbrock (linearly implicit, stiffly accurate)",
+        order: t.order,
+        embedded_order: Some(t.embedded_order),
+        stages: t.b.len(),
+        dense_order: t.embedded_order,
+        a_stable: true,
+        l_stable: true,
+        source: t.source,
+        kind: Kind::Rosenbrock(t),
+    }
+}
 
 /// Every implicit scheme, in listing order.
 pub static ALL: [&ImplicitScheme; 12] = [
