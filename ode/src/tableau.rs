@@ -206,7 +206,7 @@ fn forests(
 }
 
 /// Stage vector Φ_i(t) for every stage i.
-fn stage_weights(t: &Tree, a: &[Vec<f64>]) -> Vec<f64> {
+pub(crate) fn stage_weights(t: &Tree, a: &[Vec<f64>]) -> Vec<f64> {
     let s = a.len();
     let mut phi = vec![1.0; s];
     for child in &t.0 {

@@ -121,6 +121,13 @@ mod tests {
     use super::*;
     use crate::problems;
 
+    /// `m`'s convergence on the damped oscillator over 12 halvings of the step.
+    fn on_oscillator(m: Method, reference: Option<(&[f64], f64)>) -> Convergence {
+        let p = problems::oscillator_problem();
+        let steps = halving_steps(12);
+        convergence(m, || p.system(), p.t0, &p.y0, p.t1, reference, &steps).unwrap()
+    }
+
     #[test]
     fn fixed_step_methods_show_their_order_on_the_oscillator() {
         let p = problems::oscillator_problem();
@@ -131,16 +138,7 @@ mod tests {
             .into_iter()
             .filter(|m| !m.is_adaptive() && m.tableau().is_some())
         {
-            let c = convergence(
-                m,
-                || p.system(),
-                p.t0,
-                &p.y0,
-                p.t1,
-                Some((&r, p.eta)),
-                &halving_steps(12),
-            )
-            .unwrap();
+            let c = on_oscillator(m, Some((&r, p.eta)));
             assert!(
                 (c.observed_order - c.claimed_order as f64).abs() <= 0.2,
                 "{}: observed {:.3}, claimed {}",
@@ -153,19 +151,9 @@ mod tests {
 
     #[test]
     fn richardson_estimate_gives_the_same_order() {
-        let p = problems::oscillator_problem();
         for name in ["heun", "rk3", "rk4"] {
             let m = Method::by_name(name).unwrap();
-            let c = convergence(
-                m,
-                || p.system(),
-                p.t0,
-                &p.y0,
-                p.t1,
-                None,
-                &halving_steps(12),
-            )
-            .unwrap();
+            let c = on_oscillator(m, None);
             assert_eq!(c.error_source, "richardson");
             assert!(
                 (c.observed_order - m.info().order as f64).abs() <= 0.2,

@@ -78,17 +78,10 @@ mod tests {
         let p = problems::kepler_problem();
         let inv = p.invariants.unwrap();
         let times: Vec<f64> = (1..=50).map(|k| k as f64 * p.t1).collect();
+        let o = Options::fixed(1e-3);
         let run = |name: &str| {
-            drift(
-                Method::by_name(name).unwrap(),
-                p.system(),
-                0.0,
-                &p.y0,
-                &times,
-                inv,
-                &Options::fixed(1e-3),
-            )
-            .unwrap()
+            let m = Method::by_name(name).unwrap();
+            drift(m, p.system(), 0.0, &p.y0, &times, inv, &o).unwrap()
         };
         let (eu, rk) = (run("euler"), run("rk4"));
         let energy = |d: &Drift| d.drift[0].1.clone();

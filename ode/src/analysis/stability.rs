@@ -321,21 +321,8 @@ mod tests {
         assert!((trap.r_at_infinity - 1.0).abs() < 1e-6);
         let mid = stiffness(&[vec![0.5]], &[1.0]);
         assert!(mid.a_stable && !mid.l_stable, "{mid:?}");
-        let r6 = 6f64.sqrt();
-        let radau = [
-            vec![
-                (88.0 - 7.0 * r6) / 360.0,
-                (296.0 - 169.0 * r6) / 1800.0,
-                (-2.0 + 3.0 * r6) / 225.0,
-            ],
-            vec![
-                (296.0 + 169.0 * r6) / 1800.0,
-                (88.0 + 7.0 * r6) / 360.0,
-                (-2.0 - 3.0 * r6) / 225.0,
-            ],
-            vec![(16.0 - r6) / 36.0, (16.0 + r6) / 36.0, 1.0 / 9.0],
-        ];
-        let b = [(16.0 - r6) / 36.0, (16.0 + r6) / 36.0, 1.0 / 9.0];
+        let radau = crate::methods::implicit::radau_iia5_matrix();
+        let b = radau[2].clone();
         let st = stiffness(&radau, &b);
         assert!(st.a_stable && st.l_stable, "{st:?}");
         // Its R(z) is the (2,3) Padé approximant of e^z.

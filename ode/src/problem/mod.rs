@@ -4,6 +4,7 @@
 
 mod system;
 
+use system::forward_system;
 pub(crate) use system::Plain;
 pub use system::{BlockMap, BlockSink, SecondOrder, System};
 
@@ -126,38 +127,14 @@ where
     }
 }
 
-impl<T, S, F, J> SecondOrder<T, S> for Closures<F, J>
-where
-    T: Real,
-    S: State<T>,
-    F: FnMut(T, &S, &mut S),
-    J: JacobianClosure<T, S>,
-{
-}
+impl<T: Real, S: State<T>, F, J> SecondOrder<T, S> for Closures<F, J> where Self: System<T, S> {}
 
 /// A user's [`System`] without second-order structure, owned by a [`Problem`]
 /// ([`Problem::from_system`]).
 pub struct FirstOrder<G>(pub G);
 
 impl<T: Real, S: State<T>, G: System<T, S>> System<T, S> for FirstOrder<G> {
-    #[inline]
-    fn rhs(&mut self, t: T, x: &S, dxdt: &mut S) {
-        self.0.rhs(t, x, dxdt)
-    }
-    #[inline]
-    fn jacobian(&mut self, t: T, x: &S, jac: &mut [T]) -> bool {
-        self.0.jacobian(t, x, jac)
-    }
-    fn is_autonomous(&self) -> bool {
-        self.0.is_autonomous()
-    }
-    fn sparsity(&self) -> Option<Sparsity> {
-        self.0.sparsity()
-    }
-    #[inline]
-    fn sparse_jacobian(&mut self, t: T, x: &S, values: &mut [T]) -> bool {
-        self.0.sparse_jacobian(t, x, values)
-    }
+    forward_system!();
 }
 
 impl<T: Real, S: State<T>, G: System<T, S>> SecondOrder<T, S> for FirstOrder<G> {}

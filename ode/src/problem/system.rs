@@ -136,30 +136,39 @@ impl<T: Real, S: State<T>, F: FnMut(T, &S, &mut S)> System<T, S> for F {
     }
 }
 
+/// The body of a [`System`] impl for a wrapper `W(inner)` that hands every call to
+/// the inner system: the wrappers that give a plain system [`SecondOrder`]'s defaults.
+macro_rules! forward_system {
+    () => {
+        #[inline]
+        fn rhs(&mut self, t: T, x: &S, dxdt: &mut S) {
+            self.0.rhs(t, x, dxdt)
+        }
+        #[inline]
+        fn jacobian(&mut self, t: T, x: &S, jac: &mut [T]) -> bool {
+            self.0.jacobian(t, x, jac)
+        }
+        fn is_autonomous(&self) -> bool {
+            self.0.is_autonomous()
+        }
+        fn sparsity(&self) -> Option<crate::Sparsity> {
+            self.0.sparsity()
+        }
+        #[inline]
+        fn sparse_jacobian(&mut self, t: T, x: &S, values: &mut [T]) -> bool {
+            self.0.sparse_jacobian(t, x, values)
+        }
+    };
+}
+pub(crate) use forward_system;
+
 /// A plain [`System`] seen by the engines, which all take [`SecondOrder`] systems: no
 /// block structure (one block of positions then velocities, as the symplectic methods
 /// expect of a first-order system).
 pub(crate) struct Plain<'a, F>(pub(crate) &'a mut F);
 
 impl<T: Real, S: State<T>, F: System<T, S>> System<T, S> for Plain<'_, F> {
-    #[inline]
-    fn rhs(&mut self, t: T, x: &S, dxdt: &mut S) {
-        self.0.rhs(t, x, dxdt)
-    }
-    #[inline]
-    fn jacobian(&mut self, t: T, x: &S, jac: &mut [T]) -> bool {
-        self.0.jacobian(t, x, jac)
-    }
-    fn is_autonomous(&self) -> bool {
-        self.0.is_autonomous()
-    }
-    fn sparsity(&self) -> Option<crate::Sparsity> {
-        self.0.sparsity()
-    }
-    #[inline]
-    fn sparse_jacobian(&mut self, t: T, x: &S, values: &mut [T]) -> bool {
-        self.0.sparse_jacobian(t, x, values)
-    }
+    forward_system!();
 }
 
 impl<T: Real, S: State<T>, F: System<T, S>> SecondOrder<T, S> for Plain<'_, F> {}

@@ -309,7 +309,7 @@ pub(crate) fn dense<T: Real, S: State<T>>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tableau::{achieved_order, order_defect, trees_of_order, Tree};
+    use crate::tableau::{achieved_order, order_defect, stage_weights, trees_of_order};
 
     /// The extended A matrix (stages, f(y_new), extras) as dense rows.
     fn extended_a(tab: &ButcherTableau) -> Vec<Vec<f64>> {
@@ -517,7 +517,7 @@ mod tests {
                 let w = dense_weights(tab, theta, len);
                 for n in 1..=tab.dense_order as usize {
                     for t in trees_of_order(n) {
-                        let phi = stage_phi(&t, &a);
+                        let phi = stage_weights(&t, &a);
                         let lhs: f64 = w.iter().zip(&phi).map(|(w, p)| w * p).sum();
                         let rhs = theta.powi(n as i32) / t.gamma();
                         assert!(
@@ -539,17 +539,5 @@ mod tests {
                 );
             }
         }
-    }
-
-    fn stage_phi(t: &Tree, a: &[Vec<f64>]) -> Vec<f64> {
-        let s = a.len();
-        let mut phi = vec![1.0; s];
-        for child in &t.0 {
-            let g = stage_phi(child, a);
-            for i in 0..s {
-                phi[i] *= (0..s).map(|j| a[i][j] * g[j]).sum::<f64>();
-            }
-        }
-        phi
     }
 }

@@ -642,20 +642,19 @@ mod tests {
             );
             assert!((f.gamma[i][i] - tab.gamma).abs() < 1e-15, "{} γ", tab.name);
         }
-        let p = tab.order as usize;
-        for n in 1..=p {
-            let d = defect(&f, &f.b, n);
-            assert!(d < tol, "{}: order-{n} defect {d:e}", tab.name);
+        // Both solutions meet every condition through their order and miss the next.
+        for (weights, order, which) in [
+            (&f.b, tab.order, "solution"),
+            (&f.bhat, tab.embedded_order, "embedded"),
+        ] {
+            let p = order as usize;
+            for n in 1..=p {
+                let d = defect(&f, weights, n);
+                assert!(d < tol, "{} {which}: order-{n} defect {d:e}", tab.name);
+            }
+            let d = defect(&f, weights, p + 1);
+            assert!(d > 1e-4, "{} {which} beats its order {p}: {d:e}", tab.name);
         }
-        let d = defect(&f, &f.b, p + 1);
-        assert!(d > 1e-4, "{} beats its order {p}: defect {d:e}", tab.name);
-        let q = tab.embedded_order as usize;
-        for n in 1..=q {
-            let d = defect(&f, &f.bhat, n);
-            assert!(d < tol, "{} embedded: order-{n} defect {d:e}", tab.name);
-        }
-        let d = defect(&f, &f.bhat, q + 1);
-        assert!(d > 1e-4, "{} embedded beats its order {q}: {d:e}", tab.name);
     }
 
     #[test]
