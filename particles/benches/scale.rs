@@ -98,7 +98,7 @@ fn bh_time(n: usize, threads: usize, reps: usize) -> f64 {
         .collect();
     let mass = Mass::Uniform(1.0 / n as f64);
     let mut f = vec![0.0; 3 * n];
-    let mut bh = BarnesHut::new(1.0, 1e-3, 0.5);
+    let mut bh = BarnesHut::new(1.0, 1e-3, 0.5).unwrap();
     pool(threads).install(|| {
         (0..reps)
             .map(|_| {

@@ -5,7 +5,7 @@
 //! opened, and leaves are summed directly. Softening as in direct summation.
 
 use crate::forces::Force;
-use crate::Mass;
+use crate::{error, Mass, ParticleError};
 
 /// Particles per leaf at most.
 const LEAF: usize = 16;
@@ -341,26 +341,32 @@ fn add_quad(q: &mut [f64; 6], m: f64, d: [f64; 3]) {
 
 /// N-body gravity by Barnes–Hut (scene `kind = "nbody"`, `method = "barnes-hut"`).
 pub struct BarnesHut {
-    /// Gravitational constant G.
-    pub g: f64,
-    /// Softening ε.
-    pub softening: f64,
-    /// Opening angle θ.
-    pub theta: f64,
+    /// Gravitational constant G, softening ε, opening angle θ.
+    g: f64,
+    softening: f64,
+    theta: f64,
     tree: Tree,
     acc: Vec<[f64; 3]>,
 }
 
 impl BarnesHut {
-    /// G, softening and opening angle θ (> 0; 0.5 is the usual choice).
-    pub fn new(g: f64, softening: f64, theta: f64) -> Self {
-        Self {
-            g,
-            softening,
+    /// G, softening ε (finite, ≥ 0) and opening angle θ (in (0, 1.5); 0.5 is the usual
+    /// choice: larger angles open too few cells for the multipole error to stay small).
+    pub fn new(g: f64, softening: f64, theta: f64) -> Result<Self, ParticleError> {
+        if !(theta.is_finite() && theta > 0.0 && theta < 1.5) {
+            return Err(ParticleError::invalid(
+                "barnes-hut.theta",
+                format!("the opening angle must be in (0, 1.5) (got {theta})"),
+            ));
+        }
+        let ok = softening.is_finite() && softening >= 0.0;
+        Ok(Self {
+            g: error::check(g, g.is_finite(), "barnes-hut.G", "finite")?,
+            softening: error::check(softening, ok, "barnes-hut.softening", "finite and >= 0")?,
             theta,
             tree: Tree::default(),
             acc: Vec::new(),
-        }
+        })
     }
 
     /// Accelerations of every particle of `x` (original order), from a fresh tree.

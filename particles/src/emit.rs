@@ -273,17 +273,8 @@ fn basis(d: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     } else {
         [0.0, 1.0, 0.0]
     };
-    let u = normalise([
-        d[1] * a[2] - d[2] * a[1],
-        d[2] * a[0] - d[0] * a[2],
-        d[0] * a[1] - d[1] * a[0],
-    ]);
-    let w = [
-        d[1] * u[2] - d[2] * u[1],
-        d[2] * u[0] - d[0] * u[2],
-        d[0] * u[1] - d[1] * u[0],
-    ];
-    (u, w)
+    let u = normalise(crate::vec3::cross(d, a));
+    (u, crate::vec3::cross(d, u))
 }
 
 /// A small seeded generator (SplitMix64): written here so that a seed gives the same

@@ -5,42 +5,59 @@
 
 use crate::forces::Force;
 use crate::pair::{diff, Grid};
-use crate::Mass;
+use crate::{error, Mass, ParticleError};
 
-/// The flocking force (scene `kind = "flock"`).
+/// The flocking force (scene `kind = "flock"`): `Flock::new(radius)?` with the rules'
+/// weights set by [`Flock::view_degrees`], [`Flock::weights`] and [`Flock::speed`].
 #[derive(Debug, Clone)]
 pub struct Flock {
-    /// View radius.
-    pub radius: f64,
+    radius: f64,
     /// Half-angle of the field of view about the heading, degrees (180: all around).
-    pub view_degrees: f64,
+    view_degrees: f64,
     /// Weight of separation: Σ −d/|d|² over neighbours (d from the boid to them).
-    pub separation: f64,
+    separation: f64,
     /// Weight of alignment: mean neighbour velocity − own velocity.
-    pub alignment: f64,
+    alignment: f64,
     /// Weight of cohesion: neighbours' centre − own position.
-    pub cohesion: f64,
+    cohesion: f64,
     /// Cruise speed (0: none): each boid accelerates by (speed − |v|) v̂ towards it, so
     /// that alignment turns headings instead of stopping the boids.
-    pub speed: f64,
+    speed: f64,
     /// The cell grid, rebuilt in place on every evaluation.
     grid: Grid,
 }
 
 impl Flock {
-    /// A flock force with these weights (see the fields).
-    pub fn new(
-        radius: f64, view_degrees: f64, separation: f64, alignment: f64, cohesion: f64, speed: f64,
-    ) -> Self {
-        Self {
-            radius,
-            view_degrees,
-            separation,
-            alignment,
-            cohesion,
-            speed,
+    /// Boids that see neighbours within `radius` (finite, > 0) all around, with every
+    /// rule's weight 0 and no cruise speed.
+    pub fn new(radius: f64) -> Result<Self, ParticleError> {
+        Ok(Self {
+            radius: error::positive(radius, "flock.radius")?,
+            view_degrees: 180.0,
+            separation: 0.0,
+            alignment: 0.0,
+            cohesion: 0.0,
+            speed: 0.0,
             grid: Grid::default(),
-        }
+        })
+    }
+    /// Half-angle of the field of view about the heading, in degrees (180: all around).
+    pub fn view_degrees(mut self, degrees: f64) -> Self {
+        self.view_degrees = degrees;
+        self
+    }
+    /// The weights of separation (Σ −d/|d|² over the neighbours, d from the boid to
+    /// them), alignment (their mean velocity − own) and cohesion (their centre − own
+    /// position).
+    pub fn weights(mut self, separation: f64, alignment: f64, cohesion: f64) -> Self {
+        (self.separation, self.alignment, self.cohesion) = (separation, alignment, cohesion);
+        self
+    }
+    /// Cruise speed (0: none): each boid accelerates by (speed − |v|) v̂ towards it, so
+    /// that alignment turns headings instead of stopping the boids.
+    pub fn speed(mut self, speed: f64) -> Self {
+        self.speed = speed;
+        self
     }
 }
 

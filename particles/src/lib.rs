@@ -71,6 +71,7 @@ pub mod view;
 mod deriv;
 mod simulation;
 mod system;
+mod vec3;
 
 pub use error::ParticleError;
 pub use simulation::{Contacts, Passes, Simulation};

@@ -2,6 +2,8 @@
 //! Plain geometry, compiled without the `render` feature so that scene files can carry
 //! their view settings either way.
 
+use crate::vec3::{cross, dot, sub};
+
 /// Which way the camera looks.
 #[derive(Debug, Clone, PartialEq)]
 pub enum View {
@@ -41,19 +43,6 @@ impl Default for RenderSettings {
     }
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
 fn unit(a: [f64; 3]) -> [f64; 3] {
     let l = dot(a, a).sqrt().max(1e-300);
     [a[0] / l, a[1] / l, a[2] / l]

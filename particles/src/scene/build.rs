@@ -133,6 +133,20 @@ pub(super) fn forces(
     text: &str, f: &File, sys: &mut ParticleSystem, n: usize,
 ) -> Result<(), SceneError> {
     for fs in &f.force {
+        // A constructor's error names its parameter `object.key`: found as `key` in
+        // the section, reported as `force.key`.
+        let on_force = |x: ParticleError| match &x {
+            ParticleError::Invalid { what, .. } => {
+                let key = what.rsplit('.').next().unwrap_or(what);
+                at(
+                    text,
+                    key_span(text, fs.span(), key),
+                    &format!("force.{key}"),
+                    x,
+                )
+            }
+            _ => at(text, fs.span(), "force", x),
+        };
         let what = fs.get_ref();
         match what {
             ForceSec::Gravity { g } => sys.add_force(Gravity { g: *g }),
@@ -152,18 +166,7 @@ pub(super) fn forces(
                 softening: *softening,
             }),
             ForceSec::Vortex { axis, strength } => {
-                let Some(unit_axis) = crate::unit(*axis) else {
-                    return Err(err(
-                        text,
-                        key_span(text, fs.span(), "axis"),
-                        "force.axis",
-                        "must not be zero".into(),
-                    ));
-                };
-                sys.add_force(Vortex {
-                    axis: unit_axis,
-                    strength: *strength,
-                })
+                sys.add_force(Vortex::new(*axis, *strength).map_err(on_force)?)
             }
             ForceSec::Spring {
                 a,
@@ -172,35 +175,21 @@ pub(super) fn forces(
                 rest,
                 damping,
             } => {
-                let (ia, ib) = (*a, *b);
-                for (v, end, key) in [(ia, "a", "force.a"), (ib, "b", "force.b")] {
+                for (v, key) in [(*a, "a"), (*b, "b")] {
                     if v >= n {
                         return Err(err(
                             text,
-                            key_span(text, fs.span(), end),
-                            key,
+                            key_span(text, fs.span(), key),
+                            &format!("force.{key}"),
                             format!("a spring end must be a particle id below {n} (got {v})"),
                         ));
                     }
                 }
-                if ia == ib {
-                    return Err(err(
-                        text,
-                        key_span(text, fs.span(), "b"),
-                        "force.b",
-                        format!("a spring joins two distinct particles (both ends are {ia})"),
-                    ));
-                }
+                let spring = Spring::new(*a, *b, *k, *rest, *damping).map_err(on_force)?;
                 if !f.emitter.is_empty() {
                     return Err(err(text, key_span(text, fs.span(), "kind"), "force.kind", "springs join particles by id and cannot be combined with emitters (births and deaths renumber the state)".into()));
                 }
-                sys.add_force(Spring {
-                    a: ia,
-                    b: ib,
-                    k: *k,
-                    rest: *rest,
-                    damping: *damping,
-                })
+                sys.add_force(spring)
             }
             ForceSec::LennardJones {
                 epsilon,
@@ -221,22 +210,13 @@ pub(super) fn forces(
                 cohesion,
                 speed,
             } => {
-                if !(radius.is_finite() && *radius > 0.0) {
-                    return Err(err(
-                        text,
-                        key_span(text, fs.span(), "radius"),
-                        "force.radius",
-                        "must be > 0".into(),
-                    ));
-                }
-                sys.add_force(Flock::new(
-                    *radius,
-                    *view_degrees,
-                    *separation,
-                    *alignment,
-                    *cohesion,
-                    *speed,
-                ))
+                let flock = Flock::new(*radius).map_err(on_force)?;
+                sys.add_force(
+                    flock
+                        .view_degrees(*view_degrees)
+                        .weights(*separation, *alignment, *cohesion)
+                        .speed(*speed),
+                )
             }
             ForceSec::Field {
                 fx,
@@ -273,15 +253,7 @@ pub(super) fn forces(
                 }),
                 Some("barnes-hut") => {
                     let th = theta.unwrap_or(0.5);
-                    if !(th.is_finite() && th > 0.0 && th < 1.5) {
-                        return Err(err(
-                            text,
-                            key_span(text, fs.span(), "theta"),
-                            "force.theta",
-                            format!("the opening angle must be in (0, 1.5) (got {th})"),
-                        ));
-                    }
-                    sys.add_force(BarnesHut::new(*g, *softening, th))
+                    sys.add_force(BarnesHut::new(*g, *softening, th).map_err(on_force)?)
                 }
                 Some(m) => {
                     return Err(err(

@@ -94,13 +94,7 @@ fn spring_pair_oscillates_with_the_reduced_mass_period() {
         0.0,
         0.0,
     ]);
-    sys.add_force(Spring {
-        a: 0,
-        b: 1,
-        k,
-        rest,
-        damping: 0.0,
-    });
+    sys.add_force(Spring::new(0, 1, k, rest, 0.0).unwrap());
     let omega = (2.0 * k / 1.0f64).sqrt();
     let period = std::f64::consts::TAU / omega;
     let mut sim = Simulation::new(sys, m("dop853"), 1e-3)
@@ -126,10 +120,7 @@ fn vortex_moves_a_particle_on_a_circle() {
     // a = ω (ẑ × v): from (R, 0, 0) with v = (0, ωR, 0) the particle circles the z axis.
     let (r, w) = (2.0, 1.5);
     let mut sys = ParticleSystem::new(vec![r, 0.0, 0.7, 0.0, w * r, 0.0]);
-    sys.add_force(Vortex {
-        axis: [0.0, 0.0, 1.0],
-        strength: w,
-    });
+    sys.add_force(Vortex::new([0.0, 0.0, 1.0], w).unwrap());
     let mut sim = Simulation::new(sys, m("dop853"), 1e-3)
         .unwrap()
         .with_tolerances(1e-12, 1e-13);
@@ -203,13 +194,7 @@ fn energy_errors(method: &str, periods: usize, steps_per_period: usize) -> Vec<f
     let mut sys = ParticleSystem::new(vec![
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.3, 0.0, 0.0, 0.0, 0.0, 0.0,
     ]);
-    sys.add_force(Spring {
-        a: 0,
-        b: 1,
-        k: 8.0,
-        rest: 1.0,
-        damping: 0.0,
-    });
+    sys.add_force(Spring::new(0, 1, 8.0, 1.0, 0.0).unwrap());
     let period = std::f64::consts::TAU / 4.0;
     let h = period / steps_per_period as f64;
     let mut sim = Simulation::new(sys, m(method), h).unwrap();
@@ -312,13 +297,7 @@ fn a_non_finite_state_ends_the_frame_with_a_typed_error() {
     let mut sys = ParticleSystem::new(vec![
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.1, 0.0, 0.0, 0.0, 0.0, 0.0,
     ]);
-    sys.add_force(Spring {
-        a: 0,
-        b: 1,
-        k: 1e6,
-        rest: 1.0,
-        damping: 0.0,
-    });
+    sys.add_force(Spring::new(0, 1, 1e6, 1.0, 0.0).unwrap());
     let mut sim = Simulation::new(sys, m("euler"), 0.05).unwrap();
     let mut failed = None;
     for _ in 0..400 {
@@ -559,10 +538,7 @@ fn one_pass_closed_forms_and_force_accumulators_agree_bit_for_bit() {
             strength: 3.0,
             softening: 0.1,
         });
-        sys.add_force(Vortex {
-            axis: [0.0, 1.0, 0.0],
-            strength: 0.7,
-        });
+        sys.add_force(Vortex::new([0.0, 1.0, 0.0], 0.7).unwrap());
         if opaque {
             sys.add_force(Opaque);
         }

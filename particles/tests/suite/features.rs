@@ -107,13 +107,7 @@ fn a_spring_whose_end_dies_breaks_and_the_others_follow_their_particles() {
         2.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ]);
     for (a, b, k, rest) in [(0, 1, 1e-6, 1.0), (1, 2, 1.0, 0.5)] {
-        sys.add_force(Spring {
-            a,
-            b,
-            k,
-            rest,
-            damping: 0.0,
-        });
+        sys.add_force(Spring::new(a, b, k, rest, 0.0).unwrap());
     }
     let mut sim = Simulation::new(sys, m("velocity-verlet"), 0.001)
         .unwrap()
@@ -174,13 +168,7 @@ fn a_simulation_refuses_systems_its_frames_would_trip_over() {
     }
     // A spring to particle 2 of two.
     let mut sys = two();
-    sys.add_force(Spring {
-        a: 0,
-        b: 2,
-        k: 1.0,
-        rest: 1.0,
-        damping: 0.0,
-    });
+    sys.add_force(Spring::new(0, 2, 1.0, 1.0, 0.0).unwrap());
     let e = start(sys).expect("spring to a missing particle");
     assert_eq!(
         e,

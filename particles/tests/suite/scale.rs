@@ -35,7 +35,9 @@ fn barnes_hut_force_error_against_direct_summation_falls_with_theta() {
     let mut medians = Vec::new();
     for theta in [1.0, 0.7, 0.5, 0.3] {
         let mut f = vec![0.0; 3 * n];
-        BarnesHut::new(1.0, 1e-3, theta).add(0.0, 0, &x, &mass, &mut f);
+        BarnesHut::new(1.0, 1e-3, theta)
+            .unwrap()
+            .add(0.0, 0, &x, &mass, &mut f);
         let rel: Vec<f64> = (0..n)
             .map(|i| {
                 let e: f64 = (0..3)
@@ -234,9 +236,8 @@ fn a_flock_aligns_its_velocities() {
     let before = order(&state);
     let run = |alignment: f64| {
         let mut sys = ParticleSystem::new(state.clone());
-        sys.add_force(particles::flock::Flock::new(
-            1.5, 180.0, 0.05, alignment, 0.3, 1.0,
-        ));
+        let flock = particles::flock::Flock::new(1.5).unwrap();
+        sys.add_force(flock.weights(0.05, alignment, 0.3).speed(1.0));
         let mut sim = Simulation::new(sys, ode::Method::by_name("rk4").unwrap(), 0.01).unwrap();
         for _ in 0..150 {
             sim.frame(0.1).unwrap();
@@ -261,7 +262,7 @@ fn forces_are_identical_to_the_bit_on_one_and_two_threads() {
         pool.install(|| {
             let mut sys =
                 ParticleSystem::new(plummer_state(5000, 8)).with_mass(Mass::Uniform(2e-4));
-            sys.add_force(BarnesHut::new(1.0, 1e-2, 0.5));
+            sys.add_force(BarnesHut::new(1.0, 1e-2, 0.5).unwrap());
             let mut sim =
                 Simulation::new(sys, ode::Method::by_name("velocity-verlet").unwrap(), 1e-3)
                     .unwrap();
@@ -295,7 +296,9 @@ fn barnes_hut_handles_coincident_particles_and_tiny_systems() {
     }
     let m = Mass::Uniform(1.0);
     let (mut a, mut b) = (vec![0.0; x.len() / 2], vec![0.0; x.len() / 2]);
-    BarnesHut::new(1.0, 0.1, 0.5).add(0.0, 0, &x, &m, &mut a);
+    BarnesHut::new(1.0, 0.1, 0.5)
+        .unwrap()
+        .add(0.0, 0, &x, &m, &mut a);
     NBody {
         g: 1.0,
         softening: 0.1,
@@ -304,6 +307,8 @@ fn barnes_hut_handles_coincident_particles_and_tiny_systems() {
     assert!(a.iter().all(|v| v.is_finite()));
     assert!(max_rel(&a, &b) < 1e-3, "{}", max_rel(&a, &b));
     let mut one = vec![0.0; 3];
-    BarnesHut::new(1.0, 0.0, 0.5).add(0.0, 0, &x[..6], &m, &mut one);
+    BarnesHut::new(1.0, 0.0, 0.5)
+        .unwrap()
+        .add(0.0, 0, &x[..6], &m, &mut one);
     assert_eq!(one, vec![0.0; 3]);
 }

@@ -1,0 +1,147 @@
+//! Forces between particles named by index (springs) or between all pairs (direct-sum
+//! N-body gravity).
+
+use super::{pos, Force};
+use crate::vec3::dot;
+use crate::{error, Mass, ParticleError};
+
+#[inline]
+fn vel(x: &[f64], i: usize) -> [f64; 3] {
+    [x[6 * i + 3], x[6 * i + 4], x[6 * i + 5]]
+}
+
+/// A damped spring between particles a and b: f_a = −(k(|d| − rest) + c (v_a − v_b)·d̂) d̂
+/// with d = x_a − x_b, and f_b = −f_a; V = ½ k (|d| − rest)².
+#[derive(Debug, Clone)]
+pub struct Spring {
+    a: usize,
+    b: usize,
+    k: f64,
+    rest: f64,
+    damping: f64,
+}
+
+impl Spring {
+    /// A spring of stiffness k and rest length `rest` between the particles `a` and `b`
+    /// (their indices in the state, distinct; checked against the state when the
+    /// simulation starts), with damping c along it. k, rest and c are finite and ≥ 0.
+    pub fn new(a: usize, b: usize, k: f64, rest: f64, damping: f64) -> Result<Self, ParticleError> {
+        if a == b {
+            return Err(ParticleError::invalid(
+                "spring.b",
+                format!("a spring joins two distinct particles (both ends are {a})"),
+            ));
+        }
+        let non_negative =
+            |v: f64, what| error::check(v, v.is_finite() && v >= 0.0, what, "finite and >= 0");
+        Ok(Self {
+            a,
+            b,
+            k: non_negative(k, "spring.k")?,
+            rest: non_negative(rest, "spring.rest")?,
+            damping: non_negative(damping, "spring.damping")?,
+        })
+    }
+    /// The particles it joins.
+    pub fn ends(&self) -> (usize, usize) {
+        (self.a, self.b)
+    }
+}
+
+impl Force for Spring {
+    fn name(&self) -> &'static str {
+        "spring"
+    }
+    /// A spring whose end died breaks: it is dropped, as a constraint on a dead point is
+    /// in Houdini. Before, its index ran past the state and the next frame panicked.
+    fn max_index(&self) -> Option<usize> {
+        Some(self.a.max(self.b))
+    }
+    fn reindex(&mut self, new_index: &[usize]) -> bool {
+        match (new_index.get(self.a), new_index.get(self.b)) {
+            (Some(&a), Some(&b)) if a != usize::MAX && b != usize::MAX => {
+                (self.a, self.b) = (a, b);
+                true
+            }
+            _ => false,
+        }
+    }
+    fn uses_velocity(&self) -> bool {
+        self.damping != 0.0
+    }
+    fn add(&mut self, _t: f64, _first: usize, x: &[f64], _mass: &Mass, f: &mut [f64]) {
+        let (pa, pb, va, vb) = (
+            pos(x, self.a),
+            pos(x, self.b),
+            vel(x, self.a),
+            vel(x, self.b),
+        );
+        let d = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
+        let len = dot(d, d).sqrt();
+        if len == 0.0 {
+            return;
+        }
+        let u = [d[0] / len, d[1] / len, d[2] / len];
+        let vrel = [va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]];
+        let mag = self.k * (len - self.rest) + self.damping * dot(vrel, u);
+        for k in 0..3 {
+            f[3 * self.a + k] -= mag * u[k];
+            f[3 * self.b + k] += mag * u[k];
+        }
+    }
+    fn potential(&self, x: &[f64], _mass: &Mass) -> Option<f64> {
+        let (pa, pb) = (pos(x, self.a), pos(x, self.b));
+        let d = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
+        let s = dot(d, d).sqrt() - self.rest;
+        Some(0.5 * self.k * s * s)
+    }
+}
+
+/// N-body gravity by direct summation with softening:
+/// F_ij = G m_i m_j r_ij / (|r_ij|² + ε²)^{3/2}, V = −Σ_{i<j} G m_i m_j / sqrt(r² + ε²).
+#[derive(Debug, Clone)]
+pub struct NBody {
+    /// Gravitational constant G.
+    pub g: f64,
+    /// Softening ε.
+    pub softening: f64,
+}
+
+impl Force for NBody {
+    fn name(&self) -> &'static str {
+        "nbody"
+    }
+    fn uses_velocity(&self) -> bool {
+        false
+    }
+    fn add(&mut self, _t: f64, _first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        let n = x.len() / 6;
+        let e2 = self.softening * self.softening;
+        for i in 0..n {
+            let pi = pos(x, i);
+            for j in i + 1..n {
+                let pj = pos(x, j);
+                let d = [pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]];
+                let r2 = dot(d, d) + e2;
+                let w = self.g * mass.of(i) * mass.of(j) / (r2 * r2.sqrt());
+                for k in 0..3 {
+                    f[3 * i + k] += w * d[k];
+                    f[3 * j + k] -= w * d[k];
+                }
+            }
+        }
+    }
+    fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
+        let n = x.len() / 6;
+        let e2 = self.softening * self.softening;
+        let mut v = 0.0;
+        for i in 0..n {
+            for j in i + 1..n {
+                let (pi, pj) = (pos(x, i), pos(x, j));
+                let d = [pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]];
+                v -= self.g * mass.of(i) * mass.of(j) / (dot(d, d) + e2).sqrt();
+            }
+        }
+        Some(v)
+    }
+}
