@@ -1,5 +1,6 @@
 //! `tangent`: the command line over the `ode` library (see `shared/spec/cli.md`).
 
+mod output;
 mod plot;
 
 mod cmd;

@@ -185,27 +185,19 @@ pub fn png(path: &Path, settings: &RenderSettings, dots: &[Dot], t: f64) -> Resu
     p.draw(&root, dots, t)
 }
 
-/// All frames as an animated GIF with a fixed camera, written to a temporary file and
-/// renamed when complete.
+/// All frames as an animated GIF with a fixed camera, written to `path` (callers that
+/// want the file to appear only when complete write a temporary and rename it, as the
+/// command line does).
 pub fn gif(
     path: &Path, settings: &RenderSettings, frames: &[Vec<Dot>], dt: f64,
 ) -> Result<(), String> {
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir)
-                .map_err(|x| format!("cannot create {}: {x}", dir.display()))?;
-        }
-    }
     let p = Painter::fit(settings, frames);
-    let tmp = path.with_extension("partial.gif");
     let delay = ((dt * 1000.0).round() as u32).max(20);
-    {
-        let root = BitMapBackend::gif(&tmp, (480, 480), delay)
-            .map_err(e)?
-            .into_drawing_area();
-        for (k, f) in frames.iter().enumerate() {
-            p.draw(&root, f, k as f64 * dt)?;
-        }
+    let root = BitMapBackend::gif(path, (480, 480), delay)
+        .map_err(e)?
+        .into_drawing_area();
+    for (k, f) in frames.iter().enumerate() {
+        p.draw(&root, f, k as f64 * dt)?;
     }
-    std::fs::rename(&tmp, path).map_err(|x| format!("writing {}: {x}", path.display()))
+    Ok(())
 }

@@ -1,5 +1,6 @@
 //! One module a command.
 
+pub mod problem;
 pub mod scene;
 pub mod solve;
 pub mod study;

@@ -1,5 +1,6 @@
 //! `tangent scene run|check`: particle scenes to CSV, PLY, PNG and GIF.
 
+use crate::output::{self, Stream};
 use crate::Outcome;
 use clap::{Args, Subcommand};
 use particles::render::{self, Dot};
@@ -66,31 +67,6 @@ pub fn run(cmd: SceneCmd) -> Result<(), Outcome> {
     }
 }
 
-/// A file written under a temporary name and renamed when finished (also after a
-/// failure, so that every frame already written is kept under its real name).
-struct Out {
-    tmp: PathBuf,
-    path: PathBuf,
-    w: std::io::BufWriter<std::fs::File>,
-}
-
-impl Out {
-    fn create(path: PathBuf) -> Result<Self, Outcome> {
-        let tmp = path.with_extension("part");
-        let f = std::fs::File::create(&tmp)
-            .map_err(|e| Outcome::BadInput(format!("{}: {e}", tmp.display())))?;
-        Ok(Self {
-            tmp,
-            path,
-            w: std::io::BufWriter::new(f),
-        })
-    }
-    fn finish(mut self) -> std::io::Result<()> {
-        self.w.flush()?;
-        std::fs::rename(&self.tmp, &self.path)
-    }
-}
-
 fn io(e: std::io::Error) -> Outcome {
     Outcome::SolverFailed(format!("writing output: {e}"))
 }
@@ -104,9 +80,9 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         std::fs::create_dir_all(&frames_dir)
             .map_err(|e| Outcome::BadInput(format!("{}: {e}", frames_dir.display())))?;
     }
-    let mut pc = Out::create(a.out.join("particles.csv"))?;
-    let mut dc = Out::create(a.out.join("diagnostics.csv"))?;
-    writeln!(dc.w, "frame,t,count,kinetic,potential,total,px,py,pz").map_err(io)?;
+    let mut pc = Stream::create(a.out.join("particles.csv")).map_err(Outcome::BadInput)?;
+    let mut dc = Stream::create(a.out.join("diagnostics.csv")).map_err(Outcome::BadInput)?;
+    writeln!(dc, "frame,t,count,kinetic,potential,total,px,py,pz").map_err(io)?;
     let nframes = (sc.duration * sc.fps).round() as usize;
     let dt = 1.0 / sc.fps;
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -129,11 +105,11 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         let cols = s.columns();
         let extra: Vec<&str> = cols.iter().copied().filter(|c| *c != "id").collect();
         if !header_written {
-            write!(pc.w, "frame,t,id,x,y,z,vx,vy,vz").map_err(io)?;
+            write!(pc, "frame,t,id,x,y,z,vx,vy,vz").map_err(io)?;
             for c in &extra {
-                write!(pc.w, ",{c}").map_err(io)?;
+                write!(pc, ",{c}").map_err(io)?;
             }
-            writeln!(pc.w).map_err(io)?;
+            writeln!(pc).map_err(io)?;
             header_written = true;
         }
         let t = sc.sim.t();
@@ -141,7 +117,7 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         for i in 0..s.len() {
             let p = &st[6 * i..6 * i + 6];
             write!(
-                pc.w,
+                pc,
                 "{frame},{t},{},{},{},{},{},{},{}",
                 s.id(i),
                 p[0],
@@ -165,15 +141,15 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
                     "pinned" => f64::from(u8::from(s.is_pinned(i))),
                     _ => 0.0,
                 };
-                write!(pc.w, ",{v}").map_err(io)?;
+                write!(pc, ",{v}").map_err(io)?;
             }
-            writeln!(pc.w).map_err(io)?;
+            writeln!(pc).map_err(io)?;
         }
         // Procedural particles: their formula's state; attributes they lack are 0.
         for p in &sc.procedural {
             let q = p.state(t);
             write!(
-                pc.w,
+                pc,
                 "{frame},{t},{},{},{},{},{},{},{}",
                 p.id, q[0], q[1], q[2], q[3], q[4], q[5]
             )
@@ -187,15 +163,15 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
                     "b" => col[2],
                     _ => 0.0,
                 };
-                write!(pc.w, ",{v}").map_err(io)?;
+                write!(pc, ",{v}").map_err(io)?;
             }
-            writeln!(pc.w).map_err(io)?;
+            writeln!(pc).map_err(io)?;
         }
         // `+ 0.0`: an empty sum is −0, printed as "-0".
         let (k, u) = (s.kinetic() + 0.0, s.potential() + 0.0);
         let pm = s.momentum();
         writeln!(
-            dc.w,
+            dc,
             "{frame},{t},{},{k},{u},{},{},{},{}",
             s.len(),
             k + u,
@@ -205,7 +181,9 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         )
         .map_err(io)?;
         if a.ply {
-            write_ply(&frames_dir.join(format!("frame_{frame:05}.ply")), st).map_err(io)?;
+            let ply = frames_dir.join(format!("frame_{frame:05}.ply"));
+            output::publish(&ply, |tmp| write_ply(tmp, st).map_err(|e| e.to_string()))
+                .map_err(Outcome::SolverFailed)?;
         }
         if a.gif.is_some() || a.png {
             let mut pts: Vec<Dot> = st
@@ -228,13 +206,9 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
                 }
             }));
             if a.png {
-                render::png(
-                    &frames_dir.join(format!("frame_{frame:05}.png")),
-                    &sc.render,
-                    &pts,
-                    t,
-                )
-                .map_err(Outcome::SolverFailed)?;
+                let png = frames_dir.join(format!("frame_{frame:05}.png"));
+                output::publish(&png, |tmp| render::png(tmp, &sc.render, &pts, t))
+                    .map_err(Outcome::SolverFailed)?;
             }
             if a.gif.is_some() {
                 gif_frames.push(pts);
@@ -246,7 +220,8 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
     pc.finish().map_err(io)?;
     dc.finish().map_err(io)?;
     if let Some(g) = &a.gif {
-        render::gif(g, &sc.render, &gif_frames, dt).map_err(Outcome::SolverFailed)?;
+        output::publish(g, |tmp| render::gif(tmp, &sc.render, &gif_frames, dt))
+            .map_err(Outcome::SolverFailed)?;
     }
     match failure {
         Some(f) => Err(Outcome::SolverFailed(f)),

@@ -24,7 +24,7 @@ pub struct ConvergenceArgs {
 }
 
 pub(super) fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
-    use crate::cmd::solve::bad;
+    use crate::cmd::problem::bad;
     use ode::analysis::convergence::{convergence, halving_steps};
     if !(2..=20).contains(&a.levels) {
         return Err(bad(format!("--levels {}: must lie in 2..=20", a.levels)));
@@ -37,7 +37,7 @@ pub(super) fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
     let steps = halving_steps(a.levels);
     let failed =
         |m: &ode::Method, e: ode::SolveError| Outcome::of(&e, format!("{}: {e}", m.name()));
-    let r = a.input.resolve()?;
+    let r = a.input.resolve("study")?;
     let reference = r.reference.as_ref().map(|(v, eta)| (v.as_slice(), *eta));
     let mut results = Vec::new();
     for m in &methods {

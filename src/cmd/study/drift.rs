@@ -31,7 +31,7 @@ pub struct DriftArgs {
 }
 
 pub(super) fn drift_study(a: DriftArgs) -> Result<(), Outcome> {
-    use crate::cmd::solve::bad;
+    use crate::cmd::problem::bad;
     use ode::analysis::drift::drift;
     let p = ode::problems::by_name(&a.problem)
         .ok_or_else(|| bad(format!("unknown problem '{}'", a.problem)))?;

@@ -2,7 +2,6 @@
 
 #[allow(unused_imports)]
 use super::*;
-use ode::analysis::stability::boundary_cells;
 
 /// Arguments of `tangent study stability`.
 #[derive(Args, Debug)]
@@ -163,107 +162,28 @@ pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
 fn plot_regions(
     path: &std::path::Path, subjects: &[(String, Subject)], rows: &[Row],
 ) -> Result<(), String> {
-    crate::plot::render!(path, (1000, 800), |root| draw(root, subjects, rows))
-}
-
-fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>, subjects: &[(String, Subject)], rows: &[Row],
-) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    let e = |x: &dyn std::fmt::Display| x.to_string();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    // Frame the most negative real interval (or a BDF locus) with some margin.
-    let left = rows
+    use crate::plot::{Region, RegionShape};
+    let regions: Vec<Region> = subjects
         .iter()
-        .filter_map(|r| r.real)
-        .filter(|x| x.is_finite())
-        .fold(-3.0f64, f64::min)
-        - 1.0;
-    // With only A-stable methods the interesting part (where they are unstable) lies to
-    // the right: widen the frame there.
-    let all_a = rows.iter().all(|r| r.a_stable && r.alpha.is_none());
-    let (x0, x1, y0, y1) = if all_a {
-        (-4.0, 12.0, -8.0, 8.0)
-    } else {
-        (left.max(-12.0), 3.0, -4.5, 4.5)
-    };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Stability regions |R(z)| ≤ 1 (BDF: outside its boundary locus)",
-            ("sans-serif", 24),
-        )
-        .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc("Re z = Re hλ")
-        .y_desc("Im z")
-        .label_style(("sans-serif", 18))
-        .draw()
-        .map_err(|x| e(&x))?;
-    let (nx, ny) = (400usize, 360usize);
-    for (k, ((name, s), row)) in subjects.iter().zip(rows).enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        match s {
-            Subject::Rk(a, b, _) => {
-                let pts = boundary_cells(a, b, (x0, x1, nx), (y0, y1, ny));
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 1, color.filled())))
-                    .map_err(|x| e(&x))?
-                    .label(label(name, row))
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 18, y + 5)], color.filled())
-                    });
-                if let Some(r) = row.real.filter(|r| r.is_finite()) {
-                    chart
-                        .draw_series([Cross::new((r, 0.0), 6, color.stroke_width(2))])
-                        .map_err(|x| e(&x))?;
-                }
-                if let Some(im) = row.imag {
-                    chart
-                        .draw_series([
-                            TriangleMarker::new((0.0, im), 6, color.filled()),
-                            TriangleMarker::new((0.0, -im), 6, color.filled()),
-                        ])
-                        .map_err(|x| e(&x))?;
-                }
-            }
-            Subject::Bdf(k) => {
-                let locus: Vec<(f64, f64)> = (0..=2000)
-                    .map(|i| bdf_boundary(*k, std::f64::consts::TAU * i as f64 / 2000.0))
-                    .map(|z| (z.re, z.im))
-                    .collect();
-                chart
-                    .draw_series(LineSeries::new(locus, color.stroke_width(2)))
-                    .map_err(|x| e(&x))?
-                    .label(label(name, row))
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 18, y + 5)], color.filled())
-                    });
-            }
-        }
-    }
-    chart
-        .draw_series(LineSeries::new([(x0, 0.0), (x1, 0.0)], BLACK.mix(0.4)))
-        .map_err(|x| e(&x))?;
-    chart
-        .draw_series(LineSeries::new([(0.0, y0), (0.0, y1)], BLACK.mix(0.4)))
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 17))
-        .draw()
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
+        .zip(rows)
+        .map(|((name, s), row)| Region {
+            label: label(name, row),
+            shape: match s {
+                Subject::Rk(a, b, _) => RegionShape::RungeKutta { a, b },
+                Subject::Bdf(k) => RegionShape::Locus(
+                    (0..=2000)
+                        .map(|i| bdf_boundary(*k, std::f64::consts::TAU * i as f64 / 2000.0))
+                        .map(|z| (z.re, z.im))
+                        .collect(),
+                ),
+            },
+            real: row.real,
+            imag: row.imag,
+            a_stable: row.a_stable && row.alpha.is_none(),
+        })
+        .collect();
+    let title = "Stability regions |R(z)| ≤ 1 (BDF: outside its boundary locus)";
+    crate::plot::regions(path, title, &regions)
 }
 
 fn label(name: &str, r: &Row) -> String {

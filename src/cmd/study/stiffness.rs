@@ -27,7 +27,7 @@ pub struct StiffnessArgs {
 }
 
 pub(super) fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
-    use crate::cmd::solve::bad;
+    use crate::cmd::problem::bad;
     use ode::analysis::stiffness::profile;
     let m = ode::Method::by_name(&a.method).map_err(|e| bad(e.to_string()))?;
     if !m.is_adaptive() {
@@ -38,7 +38,7 @@ pub(super) fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
     }
     let opts = ode::Options::tol(a.rtol, a.atol);
     let failed = |e: ode::SolveError| Outcome::of(&e, e.to_string());
-    let r = a.input.resolve()?;
+    let r = a.input.resolve("study")?;
     let name = r.name.clone();
     let prof =
         profile(m, r.system(), r.system(), r.t0, r.y0.clone(), r.t1, &opts).map_err(failed)?;

@@ -30,7 +30,7 @@ pub struct WorkPrecisionArgs {
 }
 
 pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
-    use crate::cmd::solve::bad;
+    use crate::cmd::problem::bad;
 
     if a.rtols.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
         return Err(bad("--rtols: every tolerance must be finite and > 0"));
@@ -63,7 +63,7 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     );
     let tick = |d: usize, _t: usize| bar.set_position(d as u64);
     let no_ref = |e: ode::SolveError| Outcome::of(&e, format!("reference solution: {e}"));
-    let r = a.input.resolve()?;
+    let r = a.input.resolve("study")?;
     let refr = r.reference().map_err(no_ref)?;
     // The non-stiff built-ins of 4 and 28 unknowns (AREN, KEPLER, PLEI) run on static
     // arrays, as the library's own benches do: on a Vec, and through the dispatch over

@@ -1,0 +1,391 @@
+//! The problem a command works on, resolved in one place for `solve` and every study:
+//! a built-in reference problem (`--problem NAME`) or equations typed as text (`--eq`
+//! with `--init` and `--param`), over `--t0`..`--t1`.
+
+use crate::Outcome;
+use clap::Args;
+use tangent_expr::Expr;
+
+/// The problem of a command: `--problem NAME`, or `--eq` with `--init`/`--param`.
+#[derive(Args, Debug, Default, Clone)]
+pub struct ProblemArgs {
+    /// A built-in reference problem: aren, plei, rober, hires, vdpol, orego, … (an
+    /// unknown name lists them all); studies use its stored reference where it has one.
+    #[arg(long)]
+    pub problem: Option<String>,
+    /// An equation "NAME' = EXPR" (repeatable; their order is the state order).
+    #[arg(long = "eq")]
+    pub eq: Vec<String>,
+    /// Initial values NAME=VALUE[,NAME=VALUE...] (repeatable).
+    #[arg(long)]
+    pub init: Vec<String>,
+    /// Named constants NAME=VALUE[,...] (repeatable).
+    #[arg(long)]
+    pub param: Vec<String>,
+    /// Start time (default 0, or the problem's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub t0: Option<f64>,
+    /// End time (required with --eq; default the problem's); t1 < t0 integrates backward.
+    #[arg(long, allow_hyphen_values = true)]
+    pub t1: Option<f64>,
+}
+
+/// A resolved problem.
+pub(crate) struct Resolved {
+    pub(crate) name: String,
+    /// Component names, in state order.
+    pub(crate) names: Vec<String>,
+    pub(crate) t0: f64,
+    pub(crate) t1: f64,
+    pub(crate) y0: Vec<f64>,
+    /// The stored end value and error floor, when the span is the problem's own.
+    pub(crate) reference: Option<(Vec<f64>, f64)>,
+    pub(crate) eta: f64,
+    pub(crate) kind: Kind,
+}
+
+pub(crate) enum Kind {
+    Builtin(ode::problems::Reference),
+    Typed(Typed),
+}
+
+impl ProblemArgs {
+    /// The problem, for the command `verb` (named in the errors).
+    pub(crate) fn resolve(&self, verb: &str) -> Result<Resolved, Outcome> {
+        self.resolve_with(verb, Vec::new(), Vec::new())
+    }
+
+    /// The problem, with initial values and parameters given before the flags' (a
+    /// problem file's); a flag may not repeat one of them.
+    pub(crate) fn resolve_with(
+        &self, verb: &str, mut init: Vec<(String, f64)>, mut params: Vec<(String, f64)>,
+    ) -> Result<Resolved, Outcome> {
+        assignments(&self.init, "init", &mut init)?;
+        assignments(&self.param, "param", &mut params)?;
+        match (&self.problem, self.eq.is_empty()) {
+            (Some(_), false) => Err(bad("give either --problem or equations, not both")),
+            (None, true) => Err(bad(format!(
+                "nothing to {verb}: give --eq \"x' = ...\"{} or --problem NAME",
+                if verb == "solve" {
+                    ", a problem file"
+                } else {
+                    ""
+                }
+            ))),
+            (Some(name), true) => {
+                let p = ode::problems::by_name(name).ok_or_else(|| {
+                    let known: Vec<&str> = ode::problems::all().iter().map(|p| p.name).collect();
+                    bad(format!(
+                        "unknown problem '{name}' (known: {})",
+                        known.join(", ")
+                    ))
+                })?;
+                if !init.is_empty() || !params.is_empty() {
+                    return Err(bad("--init and --param do not apply to a built-in problem"));
+                }
+                let (t0, t1) = (self.t0.unwrap_or(p.t0), self.t1.unwrap_or(p.t1));
+                // The stored reference holds only for the problem's own span.
+                let reference = (t0 == p.t0 && t1 == p.t1)
+                    .then(|| p.reference.clone().map(|r| (r, p.eta)))
+                    .flatten();
+                Ok(Resolved {
+                    name: p.name.to_string(),
+                    names: p.names.clone(),
+                    t0,
+                    t1,
+                    y0: p.y0.clone(),
+                    reference,
+                    eta: p.eta,
+                    kind: Kind::Builtin(p),
+                })
+            }
+            (None, false) => {
+                let typed = Typed::new(&self.eq, &params)?;
+                let y0 = typed.initial_state(&init)?;
+                let t1 = self
+                    .t1
+                    .ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
+                Ok(Resolved {
+                    name: "equations".into(),
+                    names: typed.names.clone(),
+                    t0: self.t0.unwrap_or(0.0),
+                    t1,
+                    y0,
+                    reference: None,
+                    eta: 1.0,
+                    kind: Kind::Typed(typed),
+                })
+            }
+        }
+    }
+}
+
+/// A system of either kind: one study code path serves both, dispatched by a match
+/// (not a boxed trait object) so that f costs what the system itself costs; it forwards
+/// the Jacobian hooks, so implicit methods get the analytic (or symbolic) Jacobian.
+pub(crate) enum Sys<'a> {
+    Builtin(ode::problems::ReferenceSystem),
+    Typed(TypedSystem<'a>),
+}
+
+impl ode::System<f64, Vec<f64>> for Sys<'_> {
+    #[inline]
+    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+        match self {
+            Sys::Builtin(s) => s.rhs(t, x, dx),
+            Sys::Typed(s) => s.rhs(t, x, dx),
+        }
+    }
+    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
+        match self {
+            Sys::Builtin(s) => s.jacobian(t, x, jac),
+            Sys::Typed(s) => s.jacobian(t, x, jac),
+        }
+    }
+    fn is_autonomous(&self) -> bool {
+        match self {
+            Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::is_autonomous(s),
+            Sys::Typed(s) => s.is_autonomous(),
+        }
+    }
+    fn sparsity(&self) -> Option<ode::Sparsity> {
+        match self {
+            Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::sparsity(s),
+            Sys::Typed(s) => s.sparsity(),
+        }
+    }
+    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
+        match self {
+            Sys::Builtin(s) => s.sparse_jacobian(t, x, values),
+            Sys::Typed(s) => s.sparse_jacobian(t, x, values),
+        }
+    }
+}
+
+impl Resolved {
+    /// The problem's system: a built-in problem with its analytic Jacobian, typed
+    /// equations with their symbolic one.
+    pub(crate) fn system(&self) -> Sys<'_> {
+        match &self.kind {
+            Kind::Builtin(p) => Sys::Builtin(p.full_system()),
+            Kind::Typed(t) => Sys::Typed(t.jacobian_system()),
+        }
+    }
+}
+
+pub(crate) fn bad(m: impl Into<String>) -> Outcome {
+    Outcome::BadInput(m.into())
+}
+
+/// Parses `NAME=VALUE,NAME=VALUE` lists, refusing duplicates.
+pub(crate) fn assignments(
+    items: &[String], what: &str, into: &mut Vec<(String, f64)>,
+) -> Result<(), Outcome> {
+    for item in items {
+        for part in item.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let (name, value) = part
+                .split_once('=')
+                .ok_or_else(|| bad(format!("--{what} '{part}': expected NAME=VALUE")))?;
+            let name = name.trim().to_string();
+            let v: f64 = value.trim().parse().map_err(|_| {
+                bad(format!(
+                    "--{what} {name}: '{}' is not a number",
+                    value.trim()
+                ))
+            })?;
+            if !v.is_finite() {
+                return Err(bad(format!("--{what} {name} = {v} is not finite")));
+            }
+            if into.iter().any(|(n, _)| *n == name) {
+                return Err(bad(format!("--{what}: {name} is given twice")));
+            }
+            into.push((name, v));
+        }
+    }
+    Ok(())
+}
+
+/// Equations compiled against the symbol table [state..., params..., t].
+pub(crate) struct Typed {
+    pub(crate) names: Vec<String>,
+    exprs: Vec<Expr>,
+    params: Vec<f64>,
+}
+
+impl Typed {
+    pub(crate) fn new(eqs: &[String], params: &[(String, f64)]) -> Result<Self, Outcome> {
+        let mut names = Vec::new();
+        let mut rhs = Vec::new();
+        for (k, eq) in eqs.iter().enumerate() {
+            let (lhs, r) = eq.split_once('=').ok_or_else(|| {
+                bad(format!(
+                    "equation {} \"{eq}\": expected NAME' = EXPR",
+                    k + 1
+                ))
+            })?;
+            let lhs = lhs.trim();
+            let name = lhs.strip_suffix('\'').map(str::trim).unwrap_or("");
+            if name.is_empty()
+                || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                || name.starts_with(|c: char| c.is_ascii_digit())
+            {
+                return Err(bad(format!(
+                    "equation {} \"{eq}\": the left side must be NAME' (got '{lhs}')",
+                    k + 1
+                )));
+            }
+            if names.iter().any(|n| n == name) {
+                return Err(bad(format!(
+                    "equation {} \"{eq}\": {name}' is defined twice",
+                    k + 1
+                )));
+            }
+            if name == "t" || name == "pi" {
+                return Err(bad(format!(
+                    "equation {} \"{eq}\": '{name}' is reserved",
+                    k + 1
+                )));
+            }
+            names.push(name.to_string());
+            rhs.push((eq.clone(), r.to_string(), lhs.len() + 1));
+        }
+        for (p, _) in params {
+            if names.iter().any(|n| n == p) {
+                return Err(bad(format!("--param {p}: {p} is also a state variable")));
+            }
+        }
+        let mut table: Vec<&str> = names.iter().map(String::as_str).collect();
+        table.extend(params.iter().map(|(n, _)| n.as_str()));
+        table.push("t");
+        let mut exprs = Vec::new();
+        for (k, (eq, r, offset)) in rhs.iter().enumerate() {
+            let e = Expr::parse(r, &table).map_err(|e| {
+                bad(format!(
+                    "equation {} \"{eq}\": {} at column {} (token '{}')",
+                    k + 1,
+                    e.message,
+                    e.position + offset + 1,
+                    e.token
+                ))
+            })?;
+            exprs.push(e);
+        }
+        Ok(Self {
+            names,
+            exprs,
+            params: params.iter().map(|p| p.1).collect(),
+        })
+    }
+
+    /// The initial state from NAME=VALUE pairs: every state variable needs one, and
+    /// every name must be a state variable.
+    pub(crate) fn initial_state(&self, init: &[(String, f64)]) -> Result<Vec<f64>, Outcome> {
+        for (n, _) in init {
+            if !self.names.contains(n) {
+                return Err(bad(format!(
+                    "--init {n}: '{n}' is not a state variable (have: {})",
+                    self.names.join(", ")
+                )));
+            }
+        }
+        self.names
+            .iter()
+            .map(|n| {
+                init.iter()
+                    .find(|(k, _)| k == n)
+                    .map(|(_, v)| *v)
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "missing initial value for '{n}' (add --init {n}=VALUE)"
+                        ))
+                    })
+            })
+            .collect()
+    }
+
+    /// The equations as an [`ode::System`] with their symbolic Jacobian (each ∂fᵢ/∂xⱼ
+    /// differentiated and simplified once; entries that vanish identically form the
+    /// sparsity pattern), and autonomy read off whether `t` occurs.
+    pub(crate) fn jacobian_system(&self) -> TypedSystem<'_> {
+        let n = self.names.len();
+        let tslot = n + self.params.len();
+        let mut entries = Vec::new();
+        let mut dexprs = Vec::new();
+        for j in 0..n {
+            for (i, e) in self.exprs.iter().enumerate() {
+                if e.uses(j) {
+                    let d = e.derivative(j);
+                    if !matches!(d, Expr::Num(v) if v == 0.0) {
+                        entries.push((i, j));
+                        dexprs.push(d);
+                    }
+                }
+            }
+        }
+        let mut slots = vec![0.0; tslot + 1];
+        slots[n..tslot].copy_from_slice(&self.params);
+        TypedSystem {
+            typed: self,
+            pattern: ode::Sparsity::from_entries(n, &entries).ok(),
+            entries,
+            dexprs,
+            slots,
+            autonomous: !self.exprs.iter().any(|e| e.uses(tslot)),
+        }
+    }
+}
+
+/// Typed equations with their symbolic Jacobian, for the implicit methods.
+pub(crate) struct TypedSystem<'a> {
+    typed: &'a Typed,
+    /// (row, col) of each non-zero entry, column by column (the pattern's order).
+    entries: Vec<(usize, usize)>,
+    dexprs: Vec<Expr>,
+    pattern: Option<ode::Sparsity>,
+    slots: Vec<f64>,
+    autonomous: bool,
+}
+
+impl TypedSystem<'_> {
+    fn load(&mut self, t: f64, x: &[f64]) {
+        let n = x.len();
+        self.slots[..n].copy_from_slice(x);
+        let last = self.slots.len() - 1;
+        self.slots[last] = t;
+    }
+}
+
+impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
+    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+        self.load(t, x);
+        for (d, e) in dx.iter_mut().zip(&self.typed.exprs) {
+            *d = e.eval(&self.slots);
+        }
+    }
+    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
+        self.load(t, x);
+        let n = x.len();
+        for (&(i, j), d) in self.entries.iter().zip(&self.dexprs) {
+            jac[j * n + i] = d.eval(&self.slots);
+        }
+        true
+    }
+    fn is_autonomous(&self) -> bool {
+        self.autonomous
+    }
+    fn sparsity(&self) -> Option<ode::Sparsity> {
+        self.pattern.clone()
+    }
+    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
+        if self.pattern.is_none() {
+            return false;
+        }
+        // `entries` is column by column with rows increasing within a column (the loop
+        // order above), which is the pattern's own order.
+        self.load(t, x);
+        for (v, d) in values.iter_mut().zip(&self.dexprs) {
+            *v = d.eval(&self.slots);
+        }
+        true
+    }
+}
