@@ -11,7 +11,7 @@
 
 mod common;
 
-use common::{measure, per_solver, summary, Out, Row, Run, Solver};
+use common::{measure, per_solver, summary, write_report, Out, Row, Run, Solver};
 use criterion::Criterion;
 use diffsol::{NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use ode::problems::{self, Reference};
@@ -192,12 +192,7 @@ fn main() {
         "summary": summary,
         "runs": rows.iter().map(Row::json).collect::<Vec<_>>(),
     });
-    let _ = std::fs::create_dir_all("target");
-    let _ = std::fs::write(
-        "target/nonstiff.json",
-        serde_json::to_string_pretty(&json).unwrap_or_default(),
-    );
-    println!("\nwrote target/nonstiff.json");
+    write_report("nonstiff", &json);
 
     // Criterion, at each solver's run nearest to error 1e-6 on each problem.
     let mut c = Criterion::default()

@@ -18,7 +18,7 @@
 
 mod common;
 
-use common::{measure, median, per_solver, summary, time_at, Out, Row, Run, Solver};
+use common::{measure, median, per_solver, summary, time_at, write_report, Out, Row, Run, Solver};
 use diffsol::{
     FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations,
     OdeSolverMethod, OdeSolverStopReason, Op, Vector,
@@ -407,26 +407,21 @@ fn main() {
         println!("CVODE not run: {e}");
     }
 
-    let tangent_dense: Vec<Box<dyn Solver>> = [
-        "radau5",
-        "bdf",
-        "ndf",
-        "rodas5p",
-        "rodas4",
-        "sdirk4",
-        "kvaerno4",
-        "tr-bdf2",
-        "rosenbrock23",
-        "auto",
-    ]
-    .iter()
-    .map(|m| {
-        Box::new(Tangent {
-            method: Method::by_name(m).unwrap(),
-            linear: LinearSolver::Dense,
-        }) as Box<dyn Solver>
-    })
-    .collect();
+    let tangent_dense = ours(
+        &[
+            "radau5",
+            "bdf",
+            "ndf",
+            "rodas5p",
+            "rodas4",
+            "sdirk4",
+            "kvaerno4",
+            "tr-bdf2",
+            "rosenbrock23",
+            "auto",
+        ],
+        LinearSolver::Dense,
+    );
     let diffsol_dense: Vec<Box<dyn Solver>> = ["bdf", "esdirk34", "tr_bdf2"]
         .iter()
         .map(|m| {
@@ -436,15 +431,7 @@ fn main() {
             }) as Box<dyn Solver>
         })
         .collect();
-    let tangent_sparse: Vec<Box<dyn Solver>> = ["bdf", "radau5", "sdirk4"]
-        .iter()
-        .map(|m| {
-            Box::new(Tangent {
-                method: Method::by_name(m).unwrap(),
-                linear: LinearSolver::Sparse,
-            }) as Box<dyn Solver>
-        })
-        .collect();
+    let tangent_sparse = ours(&["bdf", "radau5", "sdirk4"], LinearSolver::Sparse);
     let diffsol_sparse: Vec<Box<dyn Solver>> = ["bdf", "esdirk34"]
         .iter()
         .map(|m| {
@@ -633,11 +620,7 @@ fn main() {
             .filter_map(|l| Some(((l["n"].as_f64()?).ln(), l["sparse"].as_f64()?.ln())))
             .collect();
         if pts.len() >= 2 {
-            let m = pts.len() as f64;
-            let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
-            let (mx, my) = (sx / m, sy / m);
-            let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
-                / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+            let slope = ode::analysis::convergence::slope(&pts);
             println!("  sparse: time grows as n^{slope:.2}");
         }
     }
@@ -650,10 +633,17 @@ fn main() {
         "bruss2d_scaling": scale,
         "runs": rows.iter().map(Row::json).collect::<Vec<_>>(),
     });
-    let _ = std::fs::create_dir_all("target");
-    let _ = std::fs::write(
-        "target/stiff.json",
-        serde_json::to_string_pretty(&json).unwrap_or_default(),
-    );
-    println!("\nwrote target/stiff.json");
+    write_report("stiff", &json);
+}
+
+/// Tangent's solvers for these method names, with this linear solver.
+fn ours(methods: &[&str], linear: LinearSolver) -> Vec<Box<dyn Solver>> {
+    methods
+        .iter()
+        .map(|m| {
+            let method = Method::by_name(m).unwrap();
+            let linear = linear.clone();
+            Box::new(Tangent { method, linear }) as Box<dyn Solver>
+        })
+        .collect()
 }

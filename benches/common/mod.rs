@@ -217,3 +217,14 @@ pub fn per_solver(rows: &[Row], problems: &[&str], names: &[String], target: f64
         }
     }
 }
+
+/// Writes a bench's report to `target/NAME.json` and says so.
+pub fn write_report(name: &str, json: &serde_json::Value) {
+    let path = format!("target/{name}.json");
+    let _ = std::fs::create_dir_all("target");
+    let _ = std::fs::write(
+        &path,
+        serde_json::to_string_pretty(json).unwrap_or_default(),
+    );
+    println!("\nwrote {path}");
+}

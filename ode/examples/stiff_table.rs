@@ -18,21 +18,12 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(1);
-    let all = [
-        "backward-euler",
-        "trapezoid",
-        "tr-bdf2",
-        "sdirk4",
-        "kvaerno4",
-        "radau5",
-        "bdf",
-        "ndf",
-        "rosenbrock23",
-        "rodas5p",
-        "rodas4",
-        "implicit-midpoint",
-        "auto",
-    ];
+    // Every implicit method of the registry, and auto.
+    let all: Vec<&str> = ode::implicit::ALL
+        .iter()
+        .map(|m| m.name)
+        .chain(["auto"])
+        .collect();
     // TANGENT_METHODS=radau5,bdf narrows the methods.
     let pick = std::env::var("TANGENT_METHODS").unwrap_or_default();
     let methods: Vec<&str> = all

@@ -97,33 +97,28 @@ pub trait State<T: Real>: Clone {
     }
 }
 
-impl<T: Real> State<T> for Vec<T> {
-    #[inline]
-    fn as_slice(&self) -> &[T] {
-        self
-    }
-    #[inline]
-    fn as_mut_slice(&mut self) -> &mut [T] {
-        self
-    }
-    fn zeros_like(&self) -> Self {
-        vec![T::zero(); self.len()]
-    }
+/// `State` for a container that derefs to its slice, with `zeros_like` built by `$zeros`.
+macro_rules! slice_state {
+    ([$($generics:tt)*] $ty:ty, |$v:ident| $zeros:expr) => {
+        impl<$($generics)*> State<T> for $ty {
+            #[inline]
+            fn as_slice(&self) -> &[T] {
+                self
+            }
+            #[inline]
+            fn as_mut_slice(&mut self) -> &mut [T] {
+                self
+            }
+            fn zeros_like(&self) -> Self {
+                let $v = self;
+                $zeros
+            }
+        }
+    };
 }
 
-impl<T: Real, const N: usize> State<T> for [T; N] {
-    #[inline]
-    fn as_slice(&self) -> &[T] {
-        self
-    }
-    #[inline]
-    fn as_mut_slice(&mut self) -> &mut [T] {
-        self
-    }
-    fn zeros_like(&self) -> Self {
-        [T::zero(); N]
-    }
-}
+slice_state!([T: Real] Vec<T>, |v| vec![T::zero(); v.len()]);
+slice_state!([T: Real, const N: usize] [T; N], |_v| [T::zero(); N]);
 
 #[cfg(feature = "nalgebra")]
 mod nalgebra_impls {

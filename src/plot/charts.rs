@@ -1,6 +1,6 @@
 //! Log-log, paired log-log, semi-log and line charts of named (x, y) series.
 
-use super::{bounds, e, frame, legend, render, Panel, Series};
+use super::{bounds, coloured, e, frame, legend, render, Panel, Series};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -65,20 +65,14 @@ where
         .label_style(("sans-serif", 18))
         .draw()
         .map_err(e)?;
-    for (k, (name, pts)) in series.iter().enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        let pts: Vec<(f64, f64)> = pts
-            .iter()
-            .copied()
-            .filter(|p| pos(p.0) && pos(p.1))
-            .collect();
+    for (color, name, pts) in coloured(series, |x, y| pos(x) && pos(y)) {
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
             .map_err(e)?;
         chart
             .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
             .map_err(e)?
-            .label(name.clone())
+            .label(name)
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
     }
     legend(&mut chart, at)?;
@@ -223,17 +217,12 @@ where
         .label_style(("sans-serif", 18))
         .draw()
         .map_err(e)?;
-    for (k, (name, pts)) in series.iter().enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        let pts: Vec<(f64, f64)> = pts
-            .iter()
-            .copied()
-            .filter(|p| p.0.is_finite() && p.1.is_finite())
-            .collect();
+    let finite = |x: f64, y: f64| x.is_finite() && y.is_finite();
+    for (k, (color, name, pts)) in coloured(series, finite).enumerate() {
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
             .map_err(e)?
-            .label(name.clone())
+            .label(name)
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
             });

@@ -70,6 +70,17 @@ fn frame<'a, 'b, DB: DrawingBackend>(
     b
 }
 
+/// Each series with its palette colour and the points `keep` accepts (a log axis
+/// takes positive values only, a linear one finite values).
+fn coloured<'s>(
+    series: &'s Series, keep: impl Fn(f64, f64) -> bool + 's,
+) -> impl Iterator<Item = (RGBAColor, &'s str, Vec<(f64, f64)>)> + 's {
+    series.iter().enumerate().map(move |(k, (name, pts))| {
+        let kept = pts.iter().copied().filter(|p| keep(p.0, p.1)).collect();
+        (Palette99::pick(k).to_rgba(), name.as_str(), kept)
+    })
+}
+
 /// Draws the series' legend at `at` in the shared style.
 fn legend<'a, 'b, DB: DrawingBackend + 'a, CT: CoordTranslate>(
     chart: &'b mut ChartContext<'a, DB, CT>, at: SeriesLabelPosition,

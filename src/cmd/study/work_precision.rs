@@ -118,33 +118,24 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     if let Some(path) = &a.plot {
         let mut names: Vec<&str> = runs.iter().map(|r| r.method).collect();
         names.dedup();
-        let ok = |r: &&ode::analysis::work_precision::Run| r.status == "ok";
-        let by_time: Vec<(String, Vec<(f64, f64)>)> = names
-            .iter()
-            .map(|n| {
-                (
-                    n.to_string(),
-                    runs.iter()
-                        .filter(|r| r.method == *n)
-                        .filter(ok)
-                        .map(|r| (r.wall_seconds, r.error))
-                        .collect(),
-                )
-            })
-            .collect();
-        let by_evals: Vec<(String, Vec<(f64, f64)>)> = names
-            .iter()
-            .map(|n| {
-                (
-                    n.to_string(),
-                    runs.iter()
-                        .filter(|r| r.method == *n)
-                        .filter(ok)
-                        .map(|r| (r.rhs_evals as f64, r.error))
-                        .collect(),
-                )
-            })
-            .collect();
+        // One series a method over its successful runs, x chosen by `x`.
+        let series =
+            |x: fn(&ode::analysis::work_precision::Run) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
+                names
+                    .iter()
+                    .map(|n| {
+                        (
+                            n.to_string(),
+                            runs.iter()
+                                .filter(|r| r.method == *n && r.status == "ok")
+                                .map(|r| (x(r), r.error))
+                                .collect(),
+                        )
+                    })
+                    .collect()
+            };
+        let by_time = series(|r| r.wall_seconds);
+        let by_evals = series(|r| r.rhs_evals as f64);
         crate::plot::loglog_pair(
             path,
             &format!("work-precision on {name} (reference: {source})"),
