@@ -113,7 +113,8 @@ impl Solver for DiffsolTsit45 {
     fn run(&self, p: &Reference, rtol: f64, atol: f64) -> Run {
         let nf = std::cell::Cell::new(0usize);
         let rhs = p.rhs;
-        let y0 = p.y0.clone();
+        let (y0, n) = (p.y0.clone(), p.dim());
+        let init = move |_q: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y0);
         let mut problem = OdeBuilder::<NalgebraMat<f64>>::new()
             .rtol(rtol)
             .atol([atol])
@@ -121,10 +122,7 @@ impl Solver for DiffsolTsit45 {
                 nf.set(nf.get() + 1);
                 rhs(t, x, y)
             })
-            .init(
-                |_q: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y0),
-                p.dim(),
-            )
+            .init(init, n)
             .build()
             .map_err(|e| e.to_string())?;
         problem.ode_options.max_number_timesteps = 100_000_000;

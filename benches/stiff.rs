@@ -133,7 +133,8 @@ macro_rules! diffsol_run {
         let p: &Reference = $p;
         let nf = Cell::new(0usize);
         let jvp = Jvp::new(p);
-        let y0 = p.y0.clone();
+        let (y0, n) = (p.y0.clone(), p.dim());
+        let init = move |_q: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y0);
         let mut problem = OdeBuilder::<$M>::new()
             .rtol($rtol)
             .atol([$atol])
@@ -144,10 +145,7 @@ macro_rules! diffsol_run {
                 },
                 |x: &[f64], _q: &[f64], t: f64, v: &[f64], y: &mut [f64]| jvp.apply(p, t, x, v, y),
             )
-            .init(
-                |_q: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y0),
-                p.dim(),
-            )
+            .init(init, n)
             .build()
             .map_err(|e| e.to_string())?;
         problem.ode_options.max_number_timesteps = 100_000_000;
@@ -473,14 +471,7 @@ fn main() {
                 }
                 let r = measure(*s, p, rtol);
                 too_slow[i] = r.seconds > 8.0;
-                eprintln!(
-                    "{:<10} {:<24} rtol {rtol:.0e}: err {:.2e} {:.4} ms {}",
-                    p.name,
-                    r.solver,
-                    r.error,
-                    r.seconds * 1e3,
-                    r.status
-                );
+                r.log();
                 by_solver[i].push(r);
             }
         }
@@ -507,14 +498,7 @@ fn main() {
                 }
                 let r = measure(s.as_ref(), &p, rtol);
                 too_slow = r.seconds > 8.0;
-                eprintln!(
-                    "{:<10} {:<24} rtol {rtol:.0e}: err {:.2e} {:.4} ms {}",
-                    p.name,
-                    r.solver,
-                    r.error,
-                    r.seconds * 1e3,
-                    r.status
-                );
+                r.log();
                 rows.push(r);
             }
         }

@@ -38,6 +38,19 @@ pub struct Row {
 }
 
 impl Row {
+    /// One progress line on stderr.
+    pub fn log(&self) {
+        eprintln!(
+            "{:<10} {:<24} rtol {:.0e}: err {:.2e} {:.4} ms {}",
+            self.problem,
+            self.solver,
+            self.rtol,
+            self.error,
+            self.seconds * 1e3,
+            self.status
+        );
+    }
+
     pub fn json(&self) -> serde_json::Value {
         serde_json::json!({
             "solver": self.solver, "problem": self.problem, "rtol": self.rtol,

@@ -97,17 +97,18 @@ pub trait State<T: Real>: Clone {
     }
 }
 
-/// `State` for a container that derefs to its slice, with `zeros_like` built by `$zeros`.
+/// `State` for a contiguous container: its slices through `$slice` and `$slice_mut`,
+/// `zeros_like` built by `$zeros`.
 macro_rules! slice_state {
-    ([$($generics:tt)*] $ty:ty, |$v:ident| $zeros:expr) => {
+    ([$($generics:tt)*] $ty:ty, $slice:path, $slice_mut:path, |$v:ident| $zeros:expr) => {
         impl<$($generics)*> State<T> for $ty {
             #[inline]
             fn as_slice(&self) -> &[T] {
-                self
+                $slice(self)
             }
             #[inline]
             fn as_mut_slice(&mut self) -> &mut [T] {
-                self
+                $slice_mut(self)
             }
             fn zeros_like(&self) -> Self {
                 let $v = self;
@@ -117,42 +118,27 @@ macro_rules! slice_state {
     };
 }
 
-slice_state!([T: Real] Vec<T>, |v| vec![T::zero(); v.len()]);
-slice_state!([T: Real, const N: usize] [T; N], |_v| [T::zero(); N]);
+slice_state!([T: Real] Vec<T>, AsRef::as_ref, AsMut::as_mut, |v| vec![T::zero(); v.len()]);
+slice_state!([T: Real, const N: usize] [T; N], AsRef::as_ref, AsMut::as_mut, |_v| [T::zero(); N]);
 
 #[cfg(feature = "nalgebra")]
 mod nalgebra_impls {
     use super::State;
     use crate::Real;
-    use nalgebra::{DVector, SVector};
+    use nalgebra::{DVector, Matrix, SVector};
 
-    impl<T: Real + nalgebra::Scalar> State<T> for DVector<T> {
-        #[inline]
-        fn as_slice(&self) -> &[T] {
-            nalgebra::Matrix::as_slice(self)
-        }
-        #[inline]
-        fn as_mut_slice(&mut self) -> &mut [T] {
-            nalgebra::Matrix::as_mut_slice(self)
-        }
-        fn zeros_like(&self) -> Self {
-            DVector::from_element(self.len(), T::zero())
-        }
-    }
-
-    impl<T: Real + nalgebra::Scalar, const N: usize> State<T> for SVector<T, N> {
-        #[inline]
-        fn as_slice(&self) -> &[T] {
-            nalgebra::Matrix::as_slice(self)
-        }
-        #[inline]
-        fn as_mut_slice(&mut self) -> &mut [T] {
-            nalgebra::Matrix::as_mut_slice(self)
-        }
-        fn zeros_like(&self) -> Self {
-            SVector::from_element(T::zero())
-        }
-    }
+    slice_state!(
+        [T: Real + nalgebra::Scalar] DVector<T>,
+        Matrix::as_slice,
+        Matrix::as_mut_slice,
+        |v| DVector::from_element(v.len(), T::zero())
+    );
+    slice_state!(
+        [T: Real + nalgebra::Scalar, const N: usize] SVector<T, N>,
+        Matrix::as_slice,
+        Matrix::as_mut_slice,
+        |_v| SVector::from_element(T::zero())
+    );
 }
 
 mod faer_impls {

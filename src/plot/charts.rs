@@ -1,6 +1,6 @@
 //! Log-log, paired log-log, semi-log and line charts of named (x, y) series.
 
-use super::{bounds, coloured, e, frame, legend, render, Panel, Series};
+use super::{axes, bounds, coloured, e, frame, legend, render, Panel, Series};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -56,15 +56,7 @@ where
             (y0 / 3.0..y1 * 3.0).log_scale(),
         )
         .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
-        .x_label_formatter(&|v| format!("{v:.0e}"))
-        .y_label_formatter(&|v| format!("{v:.0e}"))
-        .label_style(("sans-serif", 18))
-        .draw()
-        .map_err(e)?;
+    axes(&mut chart, xlabel, ylabel, [true, true])?;
     for (color, name, pts) in coloured(series, |x, y| pos(x) && pos(y)) {
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
@@ -161,14 +153,7 @@ where
             (y0 / 3.0..y1 * 3.0).log_scale(),
         )
         .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
-        .y_label_formatter(&|v| format!("{v:.0e}"))
-        .label_style(("sans-serif", 18))
-        .draw()
-        .map_err(e)?;
+    axes(&mut chart, xlabel, ylabel, [false, true])?;
     let c0 = Palette99::pick(0).to_rgba();
     let c1 = Palette99::pick(1).to_rgba();
     chart
@@ -210,13 +195,7 @@ where
     let mut chart = frame(&root, title, 70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
-        .label_style(("sans-serif", 18))
-        .draw()
-        .map_err(e)?;
+    axes(&mut chart, xlabel, ylabel, [false, false])?;
     let finite = |x: f64, y: f64| x.is_finite() && y.is_finite();
     for (k, (color, name, pts)) in coloured(series, finite).enumerate() {
         chart

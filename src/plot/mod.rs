@@ -13,6 +13,7 @@ mod regions;
 pub use charts::{lines, loglog, loglog_pair, semilogy_with_level};
 pub use regions::{regions, Region, RegionShape};
 
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::SizeDesc;
@@ -68,6 +69,30 @@ fn frame<'a, 'b, DB: DrawingBackend>(
         .x_label_area_size(50)
         .y_label_area_size(y_area);
     b
+}
+
+/// Draws the grid, tick labels and axis descriptions; `log` axes (x, y) get their ticks
+/// in scientific notation.
+fn axes<DB: DrawingBackend, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>, xlabel: &str, ylabel: &str, log: [bool; 2],
+) -> Result<(), String>
+where
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    DB::ErrorType: 'static,
+{
+    let sci = |v: &f64| format!("{v:.0e}");
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(xlabel)
+        .y_desc(ylabel)
+        .label_style(("sans-serif", 18));
+    if log[0] {
+        mesh.x_label_formatter(&sci);
+    }
+    if log[1] {
+        mesh.y_label_formatter(&sci);
+    }
+    mesh.draw().map_err(e)
 }
 
 /// Each series with its palette colour and the points `keep` accepts (a log axis

@@ -2,7 +2,7 @@
 //! |R(z)| = 1 traced cell by cell, a BDF method's boundary locus, the axis intervals
 //! marked.
 
-use super::{e, frame, legend, render};
+use super::{axes, e, frame, legend, render};
 use ode::analysis::stability::boundary_cells;
 use plotters::prelude::*;
 use std::path::Path;
@@ -66,13 +66,7 @@ where
     let mut chart = frame(&root, title, 60)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("Re z = Re hλ")
-        .y_desc("Im z")
-        .label_style(("sans-serif", 18))
-        .draw()
-        .map_err(e)?;
+    axes(&mut chart, "Re z = Re hλ", "Im z", [false, false])?;
     for (k, r) in regions.iter().enumerate() {
         let color = Palette99::pick(k).to_rgba();
         let key =
