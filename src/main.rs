@@ -93,8 +93,10 @@ fn demo() -> Result<(), Outcome> {
     let scene = out.join("demo-fountain.toml");
     std::fs::write(&scene, include_str!("../scenes/fountain.toml"))
         .map_err(|e| Outcome::BadInput(format!("{}: {e}", scene.display())))?;
-    let run = |args: &[&str]| -> Result<f64, Outcome> {
+    // Each step as its command line (no argument holds a space).
+    let run = |line: &str| -> Result<f64, Outcome> {
         let t = Instant::now();
+        let args = std::iter::once("tangent").chain(line.split_whitespace());
         let cli = Cli::try_parse_from(args).map_err(|e| Outcome::BadInput(e.to_string()))?;
         match cli.cmd {
             Cmd::Scene(s) => cmd::scene::run(s)?,
@@ -103,41 +105,10 @@ fn demo() -> Result<(), Outcome> {
         }
         Ok(t.elapsed().as_secs_f64())
     };
-    let s = scene.to_string_lossy().to_string();
-    let t1 = run(&[
-        "tangent",
-        "scene",
-        "run",
-        &s,
-        "--out",
-        "out/demo",
-        "--gif",
-        "out/demo.gif",
-    ])?;
-    let t2 = run(&[
-        "tangent",
-        "study",
-        "work-precision",
-        "--problem",
-        "aren",
-        "--methods",
-        "dopri5,tsit5,vern7,dop853,rk4",
-        "--format",
-        "none",
-        "--plot",
-        "out/demo-work-precision.png",
-    ])?;
-    let t3 = run(&[
-        "tangent",
-        "study",
-        "stability",
-        "--method",
-        "euler,heun,rk3,rk4,dopri5,bdf3",
-        "--format",
-        "none",
-        "--plot",
-        "out/demo-stability.png",
-    ])?;
+    let s = scene.to_string_lossy();
+    let t1 = run(&format!("scene run {s} --out out/demo --gif out/demo.gif"))?;
+    let t2 = run("study work-precision --problem aren --methods dopri5,tsit5,vern7,dop853,rk4 --format none --plot out/demo-work-precision.png")?;
+    let t3 = run("study stability --method euler,heun,rk3,rk4,dopri5,bdf3 --format none --plot out/demo-stability.png")?;
     println!("tangent demo:");
     println!("  out/demo.gif                  the fountain scene (scenes/fountain.toml), 4 s at 30 fps ({t1:.1} s)");
     println!("  out/demo/particles.csv        every particle of every frame; out/demo/diagnostics.csv: count, energies, momentum");

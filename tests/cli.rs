@@ -1,15 +1,18 @@
 //! The command line, end to end: output formats, exit codes and error messages.
 
+mod common;
+
+use common::{scratch, words};
 use std::process::Command;
 
 /// Runs a command that must succeed with JSON output, and parses it.
-fn json_ok(args: &[&str]) -> serde_json::Value {
+fn json_ok<S: AsRef<std::ffi::OsStr> + std::fmt::Debug>(args: &[S]) -> serde_json::Value {
     let (code, out, err) = tangent(args);
     assert_eq!(code, 0, "{args:?}: {err}");
     serde_json::from_str(&out).unwrap()
 }
 
-fn tangent(args: &[&str]) -> (i32, String, String) {
+fn tangent<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_tangent"))
         .args(args)
         .output()
@@ -23,27 +26,9 @@ fn tangent(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn solve_json_matches_the_closed_form() {
-    let v = json_ok(&[
-        "solve",
-        "--eq",
-        "x' = v",
-        "--eq",
-        "v' = -k*x",
-        "--init",
-        "x=1,v=0",
-        "--param",
-        "k=4",
-        "--t1",
-        "1",
-        "--method",
-        "dopri5",
-        "--rtol",
-        "1e-10",
-        "--atol",
-        "1e-12",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words(
+        r#"solve --eq "x' = v" --eq "v' = -k*x" --init x=1,v=0 --param k=4 --t1 1 --method dopri5 --rtol 1e-10 --atol 1e-12 --format json"#,
+    ));
     assert_eq!(v["status"], "ok");
     let x = v["y"]["x"][0].as_f64().unwrap();
     assert!((x - 2f64.cos()).abs() < 1e-8, "x = {x}");
@@ -52,10 +37,9 @@ fn solve_json_matches_the_closed_form() {
 
 #[test]
 fn solve_csv_at_requested_times() {
-    let (code, out, _) = tangent(&[
-        "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--at", "0,0.5,1", "--rtol",
-        "1e-10", "--atol", "1e-12",
-    ]);
+    let (code, out, _) = tangent(&words(
+        r#"solve --eq "x' = -x" --init x=1 --t1 1 --at 0,0.5,1 --rtol 1e-10 --atol 1e-12"#,
+    ));
     assert_eq!(code, 0);
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines[0], "t,x");
@@ -66,24 +50,13 @@ fn solve_csv_at_requested_times() {
 
 #[test]
 fn built_in_problem_and_backward_integration() {
-    let v = json_ok(&[
-        "solve",
-        "--problem",
-        "aren",
-        "--method",
-        "dop853",
-        "--rtol",
-        "1e-12",
-        "--atol",
-        "1e-12",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words(
+        "solve --problem aren --method dop853 --rtol 1e-12 --atol 1e-12 --format json",
+    ));
     assert!((v["y"]["y1"][0].as_f64().unwrap() - 0.994).abs() < 1e-7);
-    let (code, out, _) = tangent(&[
-        "solve", "--eq", "x' = x", "--init", "x=1", "--t0", "1", "--t1", "0", "--rtol", "1e-10",
-        "--atol", "1e-12",
-    ]);
+    let (code, out, _) = tangent(&words(
+        r#"solve --eq "x' = x" --init x=1 --t0 1 --t1 0 --rtol 1e-10 --atol 1e-12"#,
+    ));
     assert_eq!(code, 0);
     let last: Vec<f64> = out
         .lines()
@@ -98,52 +71,38 @@ fn built_in_problem_and_backward_integration() {
 
 #[test]
 fn bad_input_exits_2_with_a_message_naming_the_problem() {
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(Vec<String>, &str); 7] = [
         (
-            &[
-                "solve",
-                "--eq",
-                "x' = x + * 2",
-                "--init",
-                "x=1",
-                "--t1",
-                "1",
-            ],
+            words(r#"solve --eq "x' = x + * 2" --init x=1 --t1 1"#),
             "token '*'",
         ),
         (
-            &["solve", "--eq", "x' = y", "--init", "x=1", "--t1", "1"],
+            words(r#"solve --eq "x' = y" --init x=1 --t1 1"#),
             "unknown variable 'y'",
         ),
         (
-            &[
-                "solve", "--eq", "x' = -x", "--eq", "y' = x", "--init", "x=1", "--t1", "1",
-            ],
+            words(r#"solve --eq "x' = -x" --eq "y' = x" --init x=1 --t1 1"#),
             "missing initial value for 'y'",
         ),
         (
-            &["solve", "--eq", "x' = -x", "--init", "x=1,x=2", "--t1", "1"],
+            words(r#"solve --eq "x' = -x" --init x=1,x=2 --t1 1"#),
             "x is given twice",
         ),
         (
-            &[
-                "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--rtol", "-1",
-            ],
+            words(r#"solve --eq "x' = -x" --init x=1 --t1 1 --rtol -1"#),
             "rtol",
         ),
         (
-            &[
-                "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--method", "nope",
-            ],
+            words(r#"solve --eq "x' = -x" --init x=1 --t1 1 --method nope"#),
             "unknown method 'nope'",
         ),
         (
-            &["solve", "--eq", "x' = -x", "--init", "z=1", "--t1", "1"],
+            words(r#"solve --eq "x' = -x" --init z=1 --t1 1"#),
             "'z' is not a state variable",
         ),
     ];
     for (args, needle) in cases {
-        let (code, _, err) = tangent(args);
+        let (code, _, err) = tangent(&args);
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"));
@@ -152,9 +111,9 @@ fn bad_input_exits_2_with_a_message_naming_the_problem() {
 
 #[test]
 fn solver_failure_exits_3_and_keeps_the_output() {
-    let (code, out, err) = tangent(&[
-        "solve", "--eq", "x' = x^2", "--init", "x=1", "--t1", "2", "--steps", "--format", "json",
-    ]);
+    let (code, out, err) = tangent(&words(
+        r#"solve --eq "x' = x^2" --init x=1 --t1 2 --steps --format json"#,
+    ));
     assert_eq!(code, 3, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "error");
@@ -165,7 +124,7 @@ fn solver_failure_exits_3_and_keeps_the_output() {
 
 #[test]
 fn methods_json_lists_every_method() {
-    let (code, out, _) = tangent(&["methods", "--format", "json"]);
+    let (code, out, _) = tangent(&words("methods --format json"));
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let names: Vec<&str> = v
@@ -229,7 +188,7 @@ fn methods_json_lists_every_method() {
 
 #[test]
 fn plot_is_written() {
-    let dir = std::env::temp_dir().join(format!("tangent-plot-{}", std::process::id()));
+    let dir = scratch("plot");
     let png = dir.join("x.png");
     let (code, _, err) = tangent(&[
         "solve",
@@ -248,8 +207,7 @@ fn plot_is_written() {
 
 #[test]
 fn problem_file_and_more_bad_inputs() {
-    let dir = std::env::temp_dir().join(format!("tangent-file-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("file");
     let file = dir.join("osc.toml");
     std::fs::write(
         &file,
@@ -277,46 +235,22 @@ fn problem_file_and_more_bad_inputs() {
     assert_eq!(code, 2);
     assert!(err.contains("bogus"), "{err}");
     let _ = std::fs::remove_dir_all(dir);
-    let cases: [(&[&str], &str); 3] = [
+    let cases: [(Vec<String>, &str); 3] = [
         (
-            &[
-                "solve",
-                "--eq",
-                "x' = -k*x",
-                "--init",
-                "x=1",
-                "--param",
-                "k=nan",
-                "--t1",
-                "1",
-            ],
+            words(r#"solve --eq "x' = -k*x" --init x=1 --param k=nan --t1 1"#),
             "k = NaN is not finite",
         ),
         (
-            &[
-                "solve", "--eq", "x' = -x", "--eq", "x' = 1", "--init", "x=1", "--t1", "1",
-            ],
+            words(r#"solve --eq "x' = -x" --eq "x' = 1" --init x=1 --t1 1"#),
             "x' is defined twice",
         ),
         (
-            &[
-                "solve",
-                "--eq",
-                "x' = -x",
-                "--init",
-                "x=1",
-                "--t1",
-                "1",
-                "--plot",
-                "/tmp/p.png",
-                "--phase",
-                "x,q",
-            ],
+            words(r#"solve --eq "x' = -x" --init x=1 --t1 1 --plot /tmp/p.png --phase x,q"#),
             "'q' is not a state variable",
         ),
     ];
     for (args, needle) in cases {
-        let (code, _, err) = tangent(args);
+        let (code, _, err) = tangent(&args);
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
     }
@@ -324,14 +258,7 @@ fn problem_file_and_more_bad_inputs() {
 
 #[test]
 fn study_stability_reproduces_the_reference_table() {
-    let v = json_ok(&[
-        "study",
-        "stability",
-        "--method",
-        "euler,midpoint,heun,rk3,rk4,dopri5,tsit5,bdf1,bdf2,bdf3,bdf4,bdf5,backward-euler,radau5,trapezoid,implicit-midpoint,sdirk4,kvaerno4",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words("study stability --method euler,midpoint,heun,rk3,rk4,dopri5,tsit5,bdf1,bdf2,bdf3,bdf4,bdf5,backward-euler,radau5,trapezoid,implicit-midpoint,sdirk4,kvaerno4 --format json"));
     let rows = v.as_array().unwrap();
     let get = |name: &str| rows.iter().find(|r| r["name"] == name).unwrap().clone();
     for (name, real) in [
@@ -372,23 +299,14 @@ fn study_stability_reproduces_the_reference_table() {
             "{k}"
         );
     }
-    let (code, _, err) = tangent(&["study", "stability", "--method", "bdf7"]);
+    let (code, _, err) = tangent(&words("study stability --method bdf7"));
     assert_eq!(code, 2);
     assert!(err.contains("orders 1..6"), "{err}");
 }
 
 #[test]
 fn study_convergence_reports_observed_orders() {
-    let v = json_ok(&[
-        "study",
-        "convergence",
-        "--problem",
-        "oscillator",
-        "--method",
-        "euler,midpoint,heun,ralston,rk3,rk4,rk38",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words("study convergence --problem oscillator --method euler,midpoint,heun,ralston,rk3,rk4,rk38 --format json"));
     let rows = v.as_array().unwrap();
     assert_eq!(rows.len(), 7, "one row per method");
     for r in rows {
@@ -403,44 +321,16 @@ fn study_convergence_reports_observed_orders() {
         );
         assert_eq!(r["error_source"], "reference");
     }
-    let v = json_ok(&[
-        "study",
-        "convergence",
-        "--eq",
-        "x' = v",
-        "--eq",
-        "v' = -x",
-        "--init",
-        "x=1,v=0",
-        "--t1",
-        "3",
-        "--method",
-        "rk3",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words(
+        r#"study convergence --eq "x' = v" --eq "v' = -x" --init x=1,v=0 --t1 3 --method rk3 --format json"#,
+    ));
     assert_eq!(v[0]["error_source"], "richardson");
     assert!((v[0]["observed_order"].as_f64().unwrap() - 3.0).abs() <= 0.2);
 }
 
 #[test]
 fn study_work_precision_on_aren() {
-    let v = json_ok(&[
-        "study",
-        "work-precision",
-        "--problem",
-        "aren",
-        "--methods",
-        "dopri5,dop853,rk4",
-        "--rtols",
-        "1e-6,1e-8,1e-10,1e-12",
-        "--steps",
-        "3000,10000,30000",
-        "--budget",
-        "0",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words("study work-precision --problem aren --methods dopri5,dop853,rk4 --rtols 1e-6,1e-8,1e-10,1e-12 --steps 3000,10000,30000 --budget 0 --format json"));
     assert!(v["reference"]
         .as_str()
         .unwrap()
@@ -471,51 +361,26 @@ fn study_work_precision_on_aren() {
 
 #[test]
 fn study_stiffness_marks_stability_limited_steps() {
-    let v = json_ok(&[
-        "study",
-        "stiffness",
-        "--eq",
-        "y' = -1000*(y - cos(t))",
-        "--init",
-        "y=0",
-        "--t1",
-        "3",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words(
+        r#"study stiffness --eq "y' = -1000*(y - cos(t))" --init y=0 --t1 3 --format json"#,
+    ));
     assert!((v["stability_boundary"].as_f64().unwrap() - 3.306568).abs() < 1e-5);
     assert!(v["stiff_fraction"].as_f64().unwrap() > 0.8);
     let lam = v["lambda"].as_array().unwrap();
     assert!((lam[lam.len() / 2].as_f64().unwrap() - 1000.0).abs() < 1.0);
-    let v = json_ok(&[
-        "study",
-        "stiffness",
-        "--problem",
-        "aren",
-        "--rtol",
-        "1e-8",
-        "--atol",
-        "1e-8",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words(
+        "study stiffness --problem aren --rtol 1e-8 --atol 1e-8 --format json",
+    ));
     assert!(v["stiff_fraction"].as_f64().unwrap() < 0.1);
-    let (code, _, err) = tangent(&["study", "stiffness", "--problem", "aren", "--method", "rk4"]);
+    let (code, _, err) = tangent(&words("study stiffness --problem aren --method rk4"));
     assert_eq!(code, 2, "{err}");
 }
 
 #[test]
 fn study_drift_on_kepler() {
-    let v = json_ok(&[
-        "study",
-        "drift",
-        "--periods",
-        "200",
-        "--methods",
-        "euler,rk4",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words(
+        "study drift --periods 200 --methods euler,rk4 --format json",
+    ));
     let runs = v["runs"].as_array().unwrap();
     let final_energy = |m: &str| {
         runs.iter().find(|r| r["method"] == m).unwrap()["energy_final"]
@@ -529,14 +394,14 @@ fn study_drift_on_kepler() {
     );
     assert!(final_energy("rk4") < 1e-5, "rk4 {}", final_energy("rk4"));
     assert_eq!(runs[0]["t"].as_array().unwrap().len(), 200);
-    let (code, _, err) = tangent(&["study", "drift", "--problem", "aren"]);
+    let (code, _, err) = tangent(&words("study drift --problem aren"));
     assert_eq!(code, 2);
     assert!(err.contains("no invariants"), "{err}");
 }
 
 #[test]
 fn lecture_figures_are_written() {
-    let dir = std::env::temp_dir().join(format!("tangent-lecture-{}", std::process::id()));
+    let dir = scratch("lecture");
     for fig in ["spiral", "decay", "midpoint-heun"] {
         let out = dir.join(format!("{fig}.svg"));
         let (code, _, err) = tangent(&[
@@ -558,21 +423,9 @@ fn lecture_figures_are_written() {
 fn solve_defaults_to_auto_which_switches_on_a_stiff_equation() {
     // x' = −1000 (x − cos t): stiff after a short transient; the exact solution is
     // x = (1e6 cos t + 1e3 sin t)/(1e6 + 1) − 1e6/(1e6 + 1)·e^{−1000t}.
-    let v = json_ok(&[
-        "solve",
-        "--eq",
-        "x' = -1000*(x - cos(t))",
-        "--init",
-        "x=0",
-        "--t1",
-        "10",
-        "--rtol",
-        "1e-8",
-        "--atol",
-        "1e-10",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words(
+        r#"solve --eq "x' = -1000*(x - cos(t))" --init x=0 --t1 10 --rtol 1e-8 --atol 1e-10 --format json"#,
+    ));
     assert_eq!(v["method"], "auto");
     let x = v["y"]["x"][0].as_f64().unwrap();
     let exact = (1e6 * 10f64.cos() + 1e3 * 10f64.sin()) / (1e6 + 1.0);
@@ -593,27 +446,9 @@ fn solve_defaults_to_auto_which_switches_on_a_stiff_equation() {
 fn typed_equations_get_their_symbolic_jacobian() {
     // ROBER typed in: radau5 with the symbolic Jacobian needs no finite-difference
     // columns, so rhs evaluations stay at (1 + 3·Newton iterations + error checks).
-    let v = json_ok(&[
-        "solve",
-        "--eq",
-        "y1' = -0.04*y1 + 1e4*y2*y3",
-        "--eq",
-        "y2' = 0.04*y1 - 1e4*y2*y3 - 3e7*y2^2",
-        "--eq",
-        "y3' = 3e7*y2^2",
-        "--init",
-        "y1=1,y2=0,y3=0",
-        "--t1",
-        "40",
-        "--method",
-        "radau5",
-        "--rtol",
-        "1e-8",
-        "--atol",
-        "1e-14",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words(
+        r#"solve --eq "y1' = -0.04*y1 + 1e4*y2*y3" --eq "y2' = 0.04*y1 - 1e4*y2*y3 - 3e7*y2^2" --eq "y3' = 3e7*y2^2" --init y1=1,y2=0,y3=0 --t1 40 --method radau5 --rtol 1e-8 --atol 1e-14 --format json"#,
+    ));
     let st = &v["stats"];
     let (rhs, newton, jac) = (
         st["rhs_evals"].as_u64().unwrap(),
@@ -634,19 +469,9 @@ fn typed_equations_get_their_symbolic_jacobian() {
 
 #[test]
 fn built_in_stiff_problem_with_radau5() {
-    let v = json_ok(&[
-        "solve",
-        "--problem",
-        "rober",
-        "--method",
-        "radau5",
-        "--rtol",
-        "1e-8",
-        "--atol",
-        "1e-14",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words(
+        "solve --problem rober --method radau5 --rtol 1e-8 --atol 1e-14 --format json",
+    ));
     let y = &v["y"];
     let got = [
         y["y1"][0].as_f64().unwrap(),
@@ -665,20 +490,7 @@ fn built_in_stiff_problem_with_radau5() {
 
 #[test]
 fn study_work_precision_on_rober_with_the_stiff_methods() {
-    let v = json_ok(&[
-        "study",
-        "work-precision",
-        "--problem",
-        "rober",
-        "--methods",
-        "radau5,bdf,rodas5p,tr-bdf2",
-        "--rtols",
-        "1e-4,1e-6,1e-8",
-        "--budget",
-        "0",
-        "--format",
-        "json",
-    ]);
+    let v = json_ok(&words("study work-precision --problem rober --methods radau5,bdf,rodas5p,tr-bdf2 --rtols 1e-4,1e-6,1e-8 --budget 0 --format json"));
     let src = v["reference"].as_str().unwrap();
     assert!(
         src.contains("stored reference") && src.contains("radau5"),
@@ -705,7 +517,7 @@ fn study_work_precision_on_rober_with_the_stiff_methods() {
 
 #[test]
 fn scene_run_writes_csv_and_the_same_seed_gives_the_same_bytes() {
-    let dir = std::env::temp_dir().join(format!("tangent-scene-{}", std::process::id()));
+    let dir = scratch("scene");
     let scene = dir.join("s.toml");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(
@@ -765,8 +577,7 @@ fn scene_run_writes_csv_and_the_same_seed_gives_the_same_bytes() {
 
 #[test]
 fn scene_errors_name_the_key_and_line() {
-    let dir = std::env::temp_dir().join(format!("tangent-scene-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("scene-bad");
     for (text, needle) in [
         ("[simulation]\nduration = 1\nfps = 0\n", "line 3, key 'simulation.fps'"),
         ("[simulation]\nduration = 1\nfps = 10\nsubsteps = 0\n", "line 4, key 'simulation.substeps'"),
@@ -788,8 +599,7 @@ fn scene_errors_name_the_key_and_line() {
 fn a_failed_scene_names_the_particle_and_keeps_the_frames_before() {
     // Two particles at one point under Lennard-Jones: the force is not finite at the
     // first evaluation. The message says which particle's number that is.
-    let dir = std::env::temp_dir().join(format!("tangent-scene-nan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("scene-nan");
     let f = dir.join("lj.toml");
     std::fs::write(
         &f,
@@ -820,8 +630,7 @@ fn a_failed_scene_names_the_particle_and_keeps_the_frames_before() {
 
 #[test]
 fn demo_writes_the_gif_and_the_plots() {
-    let dir = std::env::temp_dir().join(format!("tangent-demo-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("demo");
     let out = Command::new(env!("CARGO_BIN_EXE_tangent"))
         .arg("demo")
         .current_dir(&dir)
@@ -852,8 +661,7 @@ fn demo_writes_the_gif_and_the_plots() {
 fn scene_output_is_byte_identical_on_one_and_two_threads() {
     // Barnes–Hut on 2,500 stars and Lennard-Jones on 2,048 atoms: both above the size
     // at which the force loops go parallel.
-    let dir = std::env::temp_dir().join(format!("tangent-threads-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("threads");
     let scene = dir.join("s.toml");
     std::fs::write(
         &scene,
@@ -914,33 +722,17 @@ fn errors_known_before_the_first_step_are_bad_input() {
     // `ode` classifies its errors (`SolveError::kind`): a symplectic method on a state
     // of odd length is refused before any step, exit 2 with the reason; a solve that
     // runs out of steps is a solver failure, exit 3 with a JSON document of what it did.
-    let (code, out, err) = tangent(&[
-        "solve",
-        "--problem",
-        "rober",
-        "--method",
-        "symplectic-euler",
-        "--h",
-        "1e-3",
-        "--format",
-        "json",
-    ]);
+    let (code, out, err) = tangent(&words(
+        "solve --problem rober --method symplectic-euler --h 1e-3 --format json",
+    ));
     assert_eq!(code, 2, "{out}{err}");
     assert!(
         out.is_empty() && err.contains("positions then velocities (even length), got 3"),
         "{err}"
     );
-    let (code, out, err) = tangent(&[
-        "solve",
-        "--problem",
-        "rober",
-        "--method",
-        "dopri5",
-        "--max-steps",
-        "100",
-        "--format",
-        "json",
-    ]);
+    let (code, out, err) = tangent(&words(
+        "solve --problem rober --method dopri5 --max-steps 100 --format json",
+    ));
     assert_eq!(code, 3, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "error");

@@ -19,6 +19,9 @@
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+mod common;
+
+use common::words;
 use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -34,10 +37,10 @@ struct Case {
     setup: Vec<(&'static str, &'static str)>,
 }
 
-fn case(name: impl Into<String>, args: &[&str]) -> Case {
+fn case(name: impl Into<String>, args: &[impl AsRef<str>]) -> Case {
     Case {
         name: name.into(),
-        args: args.iter().map(|s| s.to_string()).collect(),
+        args: args.iter().map(|s| s.as_ref().to_string()).collect(),
         setup: Vec::new(),
     }
 }
@@ -74,156 +77,48 @@ fn cases() -> Vec<Case> {
         // README, command line.
         case(
             "readme/solve-oscillator",
-            &[
-                "solve",
-                "--eq",
-                "x' = v",
-                "--eq",
-                "v' = -k*x - c*v",
-                "--init",
-                "x=1,v=0",
-                "--param",
-                "k=4,c=0.1",
-                "--t0",
-                "0",
-                "--t1",
-                "10",
-                "--method",
-                "dopri5",
-                "--rtol",
-                "1e-8",
-                "--atol",
-                "1e-10",
-                "--format",
-                "json",
-            ],
+            &words(r#"solve --eq "x' = v" --eq "v' = -k*x - c*v" --init x=1,v=0 --param k=4,c=0.1 --t0 0 --t1 10 --method dopri5 --rtol 1e-8 --atol 1e-10 --format json"#),
         ),
         case(
             "readme/solve-plei",
-            &[
-                "solve",
-                "--problem",
-                "plei",
-                "--method",
-                "vern9",
-                "--rtol",
-                "1e-12",
-                "--atol",
-                "1e-12",
-            ],
+            &words("solve --problem plei --method vern9 --rtol 1e-12 --atol 1e-12"),
         ),
         case(
             "readme/solve-rober",
-            &[
-                "solve",
-                "--problem",
-                "rober",
-                "--method",
-                "radau5",
-                "--rtol",
-                "1e-8",
-                "--atol",
-                "1e-14",
-                "--format",
-                "json",
-            ],
+            &words("solve --problem rober --method radau5 --rtol 1e-8 --atol 1e-14 --format json"),
         ),
         case(
             "readme/solve-auto",
-            &[
-                "solve",
-                "--eq",
-                "x' = -1000*(x - cos(t))",
-                "--init",
-                "x=0",
-                "--t1",
-                "10",
-            ],
+            &words(r#"solve --eq "x' = -1000*(x - cos(t))" --init x=0 --t1 10"#),
         ),
         Case {
             setup: vec![("problem.toml", PROBLEM_TOML)],
             ..case("readme/solve-file", &["solve", "problem.toml"])
         },
-        case("readme/methods", &["methods", "--format", "json"]),
+        case("readme/methods", &words("methods --format json")),
         case(
             "readme/study-stability",
-            &[
-                "study",
-                "stability",
-                "--method",
-                "rk4,dopri5,bdf3",
-                "--format",
-                "json",
-            ],
+            &words("study stability --method rk4,dopri5,bdf3 --format json"),
         ),
         case(
             "readme/study-convergence",
-            &[
-                "study",
-                "convergence",
-                "--problem",
-                "oscillator",
-                "--method",
-                "euler,heun,rk4",
-                "--format",
-                "json",
-            ],
+            &words("study convergence --problem oscillator --method euler,heun,rk4 --format json"),
         ),
         case(
             "readme/study-work-precision-aren",
-            &[
-                "study",
-                "work-precision",
-                "--problem",
-                "aren",
-                "--methods",
-                "dopri5,tsit5,vern7,dop853,rk4",
-                "--format",
-                "json",
-            ],
+            &words("study work-precision --problem aren --methods dopri5,tsit5,vern7,dop853,rk4 --format json"),
         ),
         case(
             "readme/study-work-precision-rober",
-            &[
-                "study",
-                "work-precision",
-                "--problem",
-                "rober",
-                "--methods",
-                "radau5,bdf,rodas5p,tr-bdf2",
-                "--format",
-                "json",
-            ],
+            &words("study work-precision --problem rober --methods radau5,bdf,rodas5p,tr-bdf2 --format json"),
         ),
         case(
             "readme/study-stiffness",
-            &[
-                "study",
-                "stiffness",
-                "--eq",
-                "y' = -1000*(y - cos(t))",
-                "--init",
-                "y=0",
-                "--t1",
-                "3",
-                "--format",
-                "json",
-            ],
+            &words(r#"study stiffness --eq "y' = -1000*(y - cos(t))" --init y=0 --t1 3 --format json"#),
         ),
         case(
             "readme/study-drift",
-            &[
-                "study",
-                "drift",
-                "--problem",
-                "kepler",
-                "--methods",
-                "euler,midpoint,rk4",
-                "--periods",
-                "1000",
-                "--format",
-                "json",
-            ],
+            &words("study drift --problem kepler --methods euler,midpoint,rk4 --periods 1000 --format json"),
         ),
         case(
             "readme/scene-check",
@@ -259,23 +154,14 @@ fn cases() -> Vec<Case> {
         c.push(case(format!("scene/{s}"), &args));
     }
     // Every method on three reference problems and two typed equations.
-    let typed: [(&str, &[&str]); 2] = [
+    let typed = [
         (
             "oscillator",
-            &[
-                "--eq", "x' = v", "--eq", "v' = -x", "--init", "x=1,v=0", "--t1", "10",
-            ],
+            r#"--eq "x' = v" --eq "v' = -x" --init x=1,v=0 --t1 10"#,
         ),
         (
             "stiff",
-            &[
-                "--eq",
-                "y' = -1000*(y - cos(t))",
-                "--init",
-                "y=0",
-                "--t1",
-                "3",
-            ],
+            r#"--eq "y' = -1000*(y - cos(t))" --init y=0 --t1 3"#,
         ),
     ];
     for (m, adaptive) in method_names() {
@@ -286,10 +172,8 @@ fn cases() -> Vec<Case> {
             c.push(case(format!("solve/{p}/{m}"), &args));
         }
         for (name, eq) in typed {
-            let mut args = vec!["solve"];
-            args.extend(eq);
-            args.extend(["--method", &m, "--format", "json"]);
-            args.extend(fixed);
+            let mut args = words(&format!("solve {eq} --method {m} --format json"));
+            args.extend(fixed.iter().map(|s| s.to_string()));
             c.push(case(format!("solve/{name}/{m}"), &args));
         }
     }
