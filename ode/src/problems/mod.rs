@@ -137,13 +137,7 @@ impl<S: State<f64>> System<f64, S> for ReferenceSystem {
         (self.rhs)(t, x.as_slice(), dxdt.as_mut_slice())
     }
     fn jacobian(&mut self, t: f64, x: &S, jac: &mut [f64]) -> bool {
-        match self.jac {
-            Some(j) => {
-                j(t, x.as_slice(), jac);
-                true
-            }
-            None => false,
-        }
+        self.jac.map(|j| j(t, x.as_slice(), jac)).is_some()
     }
     fn is_autonomous(&self) -> bool {
         self.autonomous
@@ -152,13 +146,9 @@ impl<S: State<f64>> System<f64, S> for ReferenceSystem {
         self.sparsity.map(|f| f())
     }
     fn sparse_jacobian(&mut self, t: f64, x: &S, values: &mut [f64]) -> bool {
-        match self.sparse_jac {
-            Some(j) => {
-                j(t, x.as_slice(), values);
-                true
-            }
-            None => false,
-        }
+        self.sparse_jac
+            .map(|j| j(t, x.as_slice(), values))
+            .is_some()
     }
 }
 

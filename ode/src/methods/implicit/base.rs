@@ -60,6 +60,20 @@ pub(crate) struct Base<T: Real, S: State<T>> {
 }
 
 impl<T: Real, S: State<T>> Base<T, S> {
+    /// f at a Newton iterate y, into `f`, counted as an evaluation and an iteration; a
+    /// value that is not finite ends the attempt.
+    pub(crate) fn newton_rhs<F: System<T, S>>(
+        &mut self, sys: &mut F, t: T, y: &S, f: &mut S,
+    ) -> Result<(), Cause> {
+        sys.rhs(t, y, f);
+        self.clock.stats.rhs_evals += 1;
+        self.clock.stats.newton_iters += 1;
+        match f.first_non_finite() {
+            Some(_) => Err(Cause::NonFiniteStage),
+            None => Ok(()),
+        }
+    }
+
     pub(crate) fn new<F: System<T, S>>(
         name: &'static str, order: u32, adaptive_capable: bool, sys: &mut F, start: Start<'_, T, S>,
     ) -> Result<Self, SolveError> {

@@ -204,12 +204,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             .max(T::lit(1e4) * T::epsilon())
             .powf(T::lit(0.8));
         for k in 0..NEWTON_MAXITER {
-            sys.rhs(tnew, &self.ynew, &mut self.fz);
-            base.clock.stats.rhs_evals += 1;
-            base.clock.stats.newton_iters += 1;
-            if self.fz.first_non_finite().is_some() {
-                return Err(Cause::NonFiniteStage);
-            }
+            base.newton_rhs(sys, tnew, &self.ynew, &mut self.fz)?;
             // (I − cJ) Δ = c f − ψ − d  ⇔  M Δ = f − (ψ + d)/c with M = I/c − J; with M
             // factored for c' = 1/shift, (I − c'J) Δ = c f − ψ − d scales by c/c'.
             let f = self.fz.as_slice();

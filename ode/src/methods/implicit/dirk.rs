@@ -327,12 +327,7 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
             let mut converged = false;
             let mut eta = self.eta.max(T::epsilon()).powf(T::lit(0.8));
             for it in 0..10i32 {
-                sys.rhs(ti, &self.z, &mut self.fz);
-                base.clock.stats.rhs_evals += 1;
-                base.clock.stats.newton_iters += 1;
-                if self.fz.first_non_finite().is_some() {
-                    return Err(Cause::NonFiniteStage);
-                }
+                base.newton_rhs(sys, ti, &self.z, &mut self.fz)?;
                 {
                     let (z, psi, fz) = (self.z.as_slice(), self.psi.as_slice(), self.fz.as_slice());
                     for m in 0..z.len() {

@@ -1,0 +1,209 @@
+//! Parsing, evaluation, simplification and derivatives against closed forms.
+
+use super::*;
+
+fn ev(s: &str) -> f64 {
+    Expr::parse(s, &["x", "y"]).unwrap().eval(&[2.0, 3.0])
+}
+
+#[test]
+fn precedence_and_functions() {
+    assert_eq!(ev("1 + 2 * 3"), 7.0);
+    assert_eq!(ev("-x^2"), -4.0);
+    assert_eq!(ev("2^3^2"), 512.0);
+    assert_eq!(ev("2^-1"), 0.5);
+    assert_eq!(ev(".5 + 1e-1 + 2E+1"), 20.6);
+    assert_eq!(ev("min(x, y) + max(x, y) + pow(x, y)"), 13.0);
+    assert!((ev("atan2(y, x)") - 3f64.atan2(2.0)).abs() < 1e-15);
+    assert!((ev("sin(pi/2) + cos(0) + ln(exp(1)) + log(1) + sqrt(abs(-4))") - 5.0).abs() < 1e-15);
+    assert!(
+        (ev("tanh(0) + sinh(0) + cosh(0) + asin(0) + acos(1) + atan(0) + tan(0)") - 1.0).abs()
+            < 1e-15
+    );
+}
+
+#[test]
+fn errors_name_the_token() {
+    let e = Expr::parse("x + * y", &["x", "y"]).unwrap_err();
+    assert_eq!((e.token.as_str(), e.position), ("*", 4));
+    let e = Expr::parse("x + z", &["x", "y"]).unwrap_err();
+    assert!(e.message.contains("unknown variable 'z'"));
+    let e = Expr::parse("foo(x)", &["x"]).unwrap_err();
+    assert!(e.message.contains("unknown function 'foo'"));
+    let e = Expr::parse("(x + 1", &["x"]).unwrap_err();
+    assert!(e.message.contains("expected ')'"));
+    let e = Expr::parse("atan2(x)", &["x"]).unwrap_err();
+    assert!(e.message.contains("takes 2"));
+    let e = Expr::parse("x $ 2", &["x"]).unwrap_err();
+    assert_eq!(e.token, "$");
+    let e = Expr::parse("2*1e400", &[]).unwrap_err();
+    assert_eq!((e.token.as_str(), e.position), ("1e400", 2));
+    assert!(e.message.contains("out of range"));
+    assert!(Expr::parse("", &[]).is_err());
+    assert!(Expr::parse("x y", &["x", "y"]).is_err());
+}
+
+#[test]
+fn simplification_keeps_divisions_by_zero() {
+    // Folding 0/0 to 0 once made `x' = 0/0` integrate quietly to x(t) = x(0).
+    assert!(ev("0/0").is_nan());
+    assert_eq!(ev("1/0"), f64::INFINITY);
+    assert!(ev("0*(1/0)").is_nan());
+}
+
+#[test]
+fn derivatives_match_finite_differences() {
+    let vars = ["x", "y"];
+    for s in [
+        "x^3*y - sin(x*y)",
+        "exp(-x)/(1 + y^2)",
+        "atan2(y, x) + sqrt(x*x + y*y)",
+        "x^y",
+        "tanh(x) * ln(y) + abs(x - y)",
+        "min(x, y) * max(x, 2*y)",
+        "asin(x/4) + acos(y/5) + atan(x) + tan(y/4) + cosh(x) + sinh(y) + log10(x)",
+    ] {
+        let e = Expr::parse(s, &vars).unwrap();
+        let p = [1.3, 0.7];
+        for i in 0..2 {
+            let d = e.derivative(i).eval(&p);
+            let hh = 1e-6;
+            let mut a = p;
+            let mut b = p;
+            a[i] += hh;
+            b[i] -= hh;
+            let fd = (e.eval(&a) - e.eval(&b)) / (2.0 * hh);
+            assert!(
+                (d - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                "{s} ∂{i}: {d} vs {fd}"
+            );
+        }
+    }
+}
+
+use proptest::prelude::*;
+
+const VARS: [&str; 2] = ["x", "y"];
+
+/// Random expressions over x and y: every operator and function, constants
+/// including 0, −0, and huge and tiny ones.
+fn any_expr() -> impl Strategy<Value = Expr> {
+    let leaf = prop_oneof![
+        (0usize..2).prop_map(Expr::Var),
+        prop_oneof![
+            -1e3..1e3f64,
+            Just(0.0),
+            Just(-0.0),
+            Just(1e300),
+            Just(2.5e-300)
+        ]
+        .prop_map(Expr::Num),
+    ];
+    leaf.prop_recursive(5, 40, 2, |inner| {
+        prop_oneof![
+            inner.clone().prop_map(|a| Expr::Neg(Box::new(a))),
+            (inner.clone(), inner.clone(), 0..5u8).prop_map(|(a, c, k)| {
+                let (a, c) = (Box::new(a), Box::new(c));
+                match k {
+                    0 => Expr::Add(a, c),
+                    1 => Expr::Sub(a, c),
+                    2 => Expr::Mul(a, c),
+                    3 => Expr::Div(a, c),
+                    _ => Expr::Pow(a, c),
+                }
+            }),
+            (inner, 0..FUNCS.len()).prop_map(|(a, k)| {
+                let (_, f, n) = FUNCS[k];
+                Expr::Call(f, vec![a; n])
+            }),
+        ]
+    })
+}
+
+/// The same value, any NaN for any NaN.
+fn same(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+/// Smooth expressions (no kinks, poles or domain edges on the reals), for the
+/// derivative check.
+fn smooth_expr() -> impl Strategy<Value = Expr> {
+    let leaf = prop_oneof![
+        (0usize..2).prop_map(Expr::Var),
+        (-3.0..3.0f64).prop_map(Expr::Num)
+    ];
+    leaf.prop_recursive(4, 24, 2, |inner| {
+        prop_oneof![
+            (inner.clone(), inner.clone(), 0..3u8).prop_map(|(a, c, k)| {
+                let (a, c) = (Box::new(a), Box::new(c));
+                match k {
+                    0 => Expr::Add(a, c),
+                    1 => Expr::Sub(a, c),
+                    _ => Expr::Mul(a, c),
+                }
+            }),
+            // a / (1 + c²): no pole.
+            (inner.clone(), inner.clone()).prop_map(|(a, c)| {
+                let c2 = Expr::Mul(Box::new(c.clone()), Box::new(c));
+                Expr::Div(
+                    Box::new(a),
+                    Box::new(Expr::Add(Box::new(Expr::Num(1.0)), Box::new(c2))),
+                )
+            }),
+            (
+                inner,
+                prop_oneof![
+                    Just(Func::Sin),
+                    Just(Func::Cos),
+                    Just(Func::Tanh),
+                    Just(Func::Atan),
+                    Just(Func::Sinh),
+                    Just(Func::Cosh)
+                ]
+            )
+                .prop_map(|(a, f)| Expr::Call(f, vec![a])),
+        ]
+    })
+}
+
+proptest! {
+    #[test]
+    fn printed_expressions_parse_back_to_the_same_function(
+        e in any_expr(),
+        x in -5.0..5.0f64,
+        y in -5.0..5.0f64,
+    ) {
+        let e = e.simplify();
+        let src = e.to_source(&VARS);
+        let back = Expr::parse(&src, &VARS).unwrap_or_else(|err| panic!("{src}: {err:?}"));
+        prop_assert!(same(back.eval(&[x, y]), e.eval(&[x, y])), "{}", src);
+        // Printing is a fixed point after one round trip.
+        let again = back.to_source(&VARS);
+        prop_assert_eq!(Expr::parse(&again, &VARS).unwrap().to_source(&VARS), again);
+    }
+
+    #[test]
+    fn symbolic_derivatives_match_central_differences(
+        e in smooth_expr(),
+        x in -2.0..2.0f64,
+        y in -2.0..2.0f64,
+    ) {
+        let p = [x, y];
+        for i in 0..2 {
+            let d = e.derivative(i).eval(&p);
+            // Central differences with h = 1e-5: truncation h²·|f'''|/6 and
+            // round-off 1e-16·|f|/h stay within the bound for |f| < 1e4.
+            let h = 1e-5;
+            let (mut a, mut b) = (p, p);
+            a[i] += h;
+            b[i] -= h;
+            let (fa, fb) = (e.eval(&a), e.eval(&b));
+            prop_assume!(fa.abs() < 1e4 && fb.abs() < 1e4);
+            let fd = (fa - fb) / (2.0 * h);
+            prop_assert!(
+                (d - fd).abs() < 1e-5 * (1.0 + fd.abs() + e.eval(&p).abs()),
+                "{} d/d{}: {} vs {}", e.to_source(&VARS), VARS[i], d, fd
+            );
+        }
+    }
+}
