@@ -238,6 +238,10 @@ mod tests {
     use super::*;
     use crate::problems;
 
+    fn methods(names: &[&str]) -> Vec<Method> {
+        names.iter().map(|n| Method::by_name(n).unwrap()).collect()
+    }
+
     #[test]
     fn tolerances_print_short() {
         assert_eq!(short_float(1e-12 * 1e-6), "1e-18");
@@ -260,10 +264,7 @@ mod tests {
         .unwrap();
         // The trajectory reference agrees with the stored end value.
         assert!(relative_error(&r.trajectory[99], &r.end, 1.0) < 1e-8);
-        let ms = [
-            Method::by_name("dop853").unwrap(),
-            Method::by_name("rk4").unwrap(),
-        ];
+        let ms = methods(&["dop853", "rk4"]);
         let runs = study(
             &ms,
             || p.system(),
@@ -293,12 +294,6 @@ mod tests {
             failed.status
         );
     }
-}
-
-#[cfg(test)]
-mod stiff_tests {
-    use super::*;
-    use crate::problems;
 
     #[test]
     fn stiff_reference_and_sweep_on_rober() {
@@ -315,10 +310,7 @@ mod stiff_tests {
         // radau5's trajectory end agrees with the stored reference.
         assert!(relative_error(&r.trajectory[99], &r.end, p.eta) < 1e-8);
         assert!(r.source.contains("radau5"));
-        let ms = [
-            Method::by_name("radau5").unwrap(),
-            Method::by_name("bdf").unwrap(),
-        ];
+        let ms = methods(&["radau5", "bdf"]);
         let runs = study(
             &ms,
             || p.full_system(),

@@ -132,6 +132,13 @@ impl<E: Elem> Lu<E> {
 mod tests {
     use super::*;
 
+    /// Two complex solutions agree entry by entry to `tol`, relative to 1 + |y_i|.
+    fn close(x: &[c64], y: &[c64], tol: f64, what: &str) {
+        for (i, (a, b)) in x.iter().zip(y).enumerate() {
+            assert!((a - b).norm() < tol * (1.0 + b.norm()), "{what}, {i}");
+        }
+    }
+
     fn jac3() -> JacStore {
         // J = [[1, 2, 0], [0, 3, 4], [5, 0, 6]] column-major.
         JacStore::Dense {
@@ -280,12 +287,7 @@ mod tests {
             let mut z = x.clone();
             s.solve(&mut x);
             d.solve(&mut z);
-            for i in 0..n {
-                assert!(
-                    (x[i] - z[i]).norm() < 1e-10 * (1.0 + z[i].norm()),
-                    "{shift}, {i}"
-                );
-            }
+            close(&x, &z, 1e-10, &shift.to_string());
         }
 
         // M with a zero column is singular, whichever path factors it.
@@ -352,12 +354,7 @@ mod tests {
         );
         s.solve(&mut x);
         d.solve(&mut y);
-        for i in 0..n {
-            assert!(
-                (x[i] - y[i]).norm() < 1e-12 * (1.0 + y[i].norm()),
-                "n {n}, {i}"
-            );
-        }
+        close(&x, &y, 1e-12, &format!("n {n}"));
     }
 
     #[test]

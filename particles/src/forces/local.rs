@@ -22,6 +22,11 @@ macro_rules! closed_force {
 
 /// Constant acceleration g (down for sand, up for smoke): f = m g, V = −m g·x.
 #[derive(Debug, Clone)]
+#[cfg_attr(
+    feature = "scene",
+    derive(serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Gravity {
     /// The acceleration.
     pub g: [f64; 3],
@@ -31,6 +36,11 @@ closed_force!(Gravity, "gravity", |s| Closed::Gravity(s.g));
 
 /// Linear drag f = −k v (the lecture's viscous drag).
 #[derive(Debug, Clone)]
+#[cfg_attr(
+    feature = "scene",
+    derive(serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Drag {
     /// Coefficient k.
     pub k: f64,
@@ -40,6 +50,11 @@ closed_force!(Drag, "drag", |s| Closed::Drag(s.k));
 
 /// Quadratic drag f = −k |v| v (turbulent air).
 #[derive(Debug, Clone)]
+#[cfg_attr(
+    feature = "scene",
+    derive(serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct QuadraticDrag {
     /// Coefficient k.
     pub k: f64,
@@ -51,6 +66,11 @@ closed_force!(QuadraticDrag, "quadratic-drag", |s| Closed::QuadraticDrag(
 
 /// Wind: drag towards the air's velocity, f = −k (v − w).
 #[derive(Debug, Clone)]
+#[cfg_attr(
+    feature = "scene",
+    derive(serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Wind {
     /// Air velocity w.
     pub velocity: [f64; 3],
@@ -66,12 +86,18 @@ closed_force!(Wind, "wind", |s| Closed::Wind {
 /// Point attractor (strength > 0) or repeller (< 0) with inverse-square falloff and
 /// softening: f = s m (c − x) / (|c − x|² + ε²)^{3/2}, V = −s m / sqrt(|c − x|² + ε²).
 #[derive(Debug, Clone)]
+#[cfg_attr(
+    feature = "scene",
+    derive(serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Attractor {
     /// Centre.
     pub center: [f64; 3],
     /// Strength s.
     pub strength: f64,
-    /// Softening length ε.
+    /// Softening length ε (0 in a scene that does not give it).
+    #[cfg_attr(feature = "scene", serde(default))]
     pub softening: f64,
 }
 

@@ -2,12 +2,12 @@
 //! constructors cannot know (which key and line a value came from), and builds through
 //! the validating constructors of the particle API.
 
-use super::{err, expr, key_span, File, ForceSec, Procedural, SceneError};
+use super::{err, expr, key_span, unknown, File, ForceSec, Procedural, SceneError};
 use crate::barnes_hut::BarnesHut;
 use crate::collide::{Collider, OnHit};
 use crate::emit::{EmitShape, Emitter, Spread};
 use crate::flock::Flock;
-use crate::forces::{Attractor, Drag, Field, Gravity, NBody, QuadraticDrag, Spring, Vortex, Wind};
+use crate::forces::{Field, NBody, Spring, Vortex};
 use crate::pair::LennardJones;
 use crate::view::{RenderSettings, View};
 use crate::{Mass, ParticleError, ParticleSystem, Simulation};
@@ -53,11 +53,13 @@ pub(super) fn particles(
     let mut rng = crate::emit::Rng::new(seed.or(s.seed).unwrap_or(1) ^ 0x9e37_79b9_7f4a_7c15);
     for l in &f.lattice {
         if l.kind.get_ref() != "fcc" {
-            return Err(err(
+            return Err(unknown(
                 text,
                 l.kind.span(),
                 "lattice.kind",
-                format!("unknown lattice '{}' (fcc)", l.kind.get_ref()),
+                "lattice",
+                l.kind.get_ref(),
+                "fcc",
             ));
         }
         let rho = *l.density.get_ref();
@@ -149,22 +151,11 @@ pub(super) fn forces(
         };
         let what = fs.get_ref();
         match what {
-            ForceSec::Gravity { g } => sys.add_force(Gravity { g: *g }),
-            ForceSec::Drag { k } => sys.add_force(Drag { k: *k }),
-            ForceSec::QuadraticDrag { k } => sys.add_force(QuadraticDrag { k: *k }),
-            ForceSec::Wind { velocity, k } => sys.add_force(Wind {
-                velocity: *velocity,
-                k: *k,
-            }),
-            ForceSec::Attractor {
-                center,
-                strength,
-                softening,
-            } => sys.add_force(Attractor {
-                center: *center,
-                strength: *strength,
-                softening: *softening,
-            }),
+            ForceSec::Gravity(x) => sys.add_force(x.clone()),
+            ForceSec::Drag(x) => sys.add_force(x.clone()),
+            ForceSec::QuadraticDrag(x) => sys.add_force(x.clone()),
+            ForceSec::Wind(x) => sys.add_force(x.clone()),
+            ForceSec::Attractor(x) => sys.add_force(x.clone()),
             ForceSec::Vortex { axis, strength } => {
                 sys.add_force(Vortex::new(*axis, *strength).map_err(on_force)?)
             }
@@ -256,11 +247,13 @@ pub(super) fn forces(
                     sys.add_force(BarnesHut::new(*g, *softening, th).map_err(on_force)?)
                 }
                 Some(m) => {
-                    return Err(err(
+                    return Err(unknown(
                         text,
                         key_span(text, fs.span(), "method"),
                         "force.method",
-                        format!("unknown method '{m}' (direct, barnes-hut)"),
+                        "method",
+                        m,
+                        "direct, barnes-hut",
                     ))
                 }
             },
@@ -319,11 +312,13 @@ pub(super) fn emitters(
                 }
             }
             other => {
-                return Err(err(
+                return Err(unknown(
                     text,
                     e.shape.span(),
                     "emitter.shape",
-                    format!("unknown shape '{other}' (point, sphere, box, disc)"),
+                    "shape",
+                    other,
+                    "point, sphere, box, disc",
                 ))
             }
         };
@@ -411,11 +406,13 @@ pub(super) fn colliders(
                     .map_err(|x| at(text, span, "collider.size", x))?
             }
             other => {
-                return Err(err(
+                return Err(unknown(
                     text,
                     c.kind.span(),
                     "collider.kind",
-                    format!("unknown collider '{other}' (plane, sphere, box)"),
+                    "collider",
+                    other,
+                    "plane, sphere, box",
                 ))
             }
         };
@@ -489,11 +486,13 @@ pub(super) fn render(
                     fov_degrees: r.fov_degrees.unwrap_or(45.0),
                 },
                 o => {
-                    return Err(err(
+                    return Err(unknown(
                         text,
                         v.span(),
                         "render.view",
-                        format!("unknown view '{o}' (front, top, side, perspective)"),
+                        "view",
+                        o,
+                        "front, top, side, perspective",
                     ))
                 }
             };

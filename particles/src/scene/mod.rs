@@ -1,6 +1,7 @@
 //! Scene files (TOML, `shared/spec/scene.md`) mapped onto the particle API. Unknown keys,
 //! wrong types and bad values are errors that name the key and its line.
 
+use crate::forces::{Attractor, Drag, Gravity, QuadraticDrag, Wind};
 use crate::view::RenderSettings;
 use crate::{Contacts, Simulation};
 use serde::Deserialize;
@@ -42,6 +43,18 @@ fn err(text: &str, span: std::ops::Range<usize>, key: &str, what: String) -> Sce
     SceneError {
         message: format!("line {line}, key '{key}': {what}"),
     }
+}
+
+/// "unknown WHAT 'NAME' (CHOICES)" at `span`, naming `key`.
+fn unknown(
+    text: &str, span: std::ops::Range<usize>, key: &str, what: &str, name: &str, choices: &str,
+) -> SceneError {
+    err(
+        text,
+        span,
+        key,
+        format!("unknown {what} '{name}' ({choices})"),
+    )
 }
 
 #[derive(Deserialize)]
@@ -232,25 +245,12 @@ fn forever() -> Spanned<f64> {
 #[derive(Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 enum ForceSec {
-    Gravity {
-        g: [f64; 3],
-    },
-    Drag {
-        k: f64,
-    },
-    QuadraticDrag {
-        k: f64,
-    },
-    Wind {
-        velocity: [f64; 3],
-        k: f64,
-    },
-    Attractor {
-        center: [f64; 3],
-        strength: f64,
-        #[serde(default)]
-        softening: f64,
-    },
+    // The local forces read straight into their objects.
+    Gravity(Gravity),
+    Drag(Drag),
+    QuadraticDrag(QuadraticDrag),
+    Wind(Wind),
+    Attractor(Attractor),
     Vortex {
         #[serde(default = "up")]
         axis: [f64; 3],
