@@ -12,6 +12,16 @@ fn json_ok<S: AsRef<std::ffi::OsStr> + std::fmt::Debug>(args: &[S]) -> serde_jso
     serde_json::from_str(&out).unwrap()
 }
 
+/// Every command exits 2, without a panic, with a message that contains its needle.
+fn refused(cases: &[(Vec<String>, &str)]) {
+    for (args, needle) in cases {
+        let (code, _, err) = tangent(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
 fn tangent<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_tangent"))
         .args(args)
@@ -101,12 +111,7 @@ fn bad_input_exits_2_with_a_message_naming_the_problem() {
             "'z' is not a state variable",
         ),
     ];
-    for (args, needle) in cases {
-        let (code, _, err) = tangent(&args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: {err}");
-        assert!(!err.contains("panicked"));
-    }
+    refused(&cases);
 }
 
 #[test]
@@ -249,11 +254,7 @@ fn problem_file_and_more_bad_inputs() {
             "'q' is not a state variable",
         ),
     ];
-    for (args, needle) in cases {
-        let (code, _, err) = tangent(&args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: {err}");
-    }
+    refused(&cases);
 }
 
 #[test]

@@ -41,6 +41,31 @@ static GLOBAL: Counting = Counting;
 
 use ode::{erk, problems, Integrator, Options, State};
 
+/// Allocations made while `step` runs, until it returns false (the callers check that
+/// the integration then reached its end, so a failed step cannot pass for a clean one).
+fn allocations(mut step: impl FnMut() -> bool) -> usize {
+    let before = ALLOCS.load(Ordering::SeqCst);
+    while step() {}
+    ALLOCS.load(Ordering::SeqCst) - before
+}
+
+/// [`allocations`] of stepping `$it` to its end with a dense output into `$out` at the
+/// middle of every step (a macro: the integrators' types differ).
+macro_rules! stepping_with_dense {
+    ($it:ident, $out:ident) => {{
+        let n = allocations(|| {
+            if $it.finished() {
+                return false;
+            }
+            $it.step().unwrap();
+            $it.dense(0.5 * ($it.t() + $it.t_prev()), &mut $out);
+            true
+        });
+        assert!($it.finished());
+        n
+    }};
+}
+
 fn count_steps<S: State<f64>>(y0: S) -> usize {
     let p = problems::aren_problem();
     let f = move |t: f64, y: &S, dy: &mut S| {
@@ -55,12 +80,7 @@ fn count_steps<S: State<f64>>(y0: S) -> usize {
         )
         .unwrap();
         let mut out = y0.clone();
-        let before = ALLOCS.load(Ordering::SeqCst);
-        while !it.finished() {
-            it.step().unwrap();
-            it.dense(0.5 * (it.t() + it.t_prev()), &mut out);
-        }
-        total += ALLOCS.load(Ordering::SeqCst) - before;
+        total += stepping_with_dense!(it, out);
         assert!(it.stats().accepted > 10);
     }
     total
@@ -115,12 +135,7 @@ fn no_allocation_in_implicit_steps() {
                 )
                 .unwrap();
                 let mut out = p.y0.clone();
-                let before = ALLOCS.load(Ordering::SeqCst);
-                while !it.finished() {
-                    it.step().unwrap();
-                    it.dense(0.5 * (it.t() + it.t_prev()), &mut out);
-                }
-                ALLOCS.load(Ordering::SeqCst) - before
+                stepping_with_dense!(it, out)
             }),
             ("vdpol (finite differences)", {
                 let p = problems::vdpol_problem();
@@ -130,11 +145,9 @@ fn no_allocation_in_implicit_steps() {
                     &Options::tol(1e-5, 1e-5),
                 )
                 .unwrap();
-                let before = ALLOCS.load(Ordering::SeqCst);
-                while !it.finished() {
-                    it.step().unwrap();
-                }
-                ALLOCS.load(Ordering::SeqCst) - before
+                let n = allocations(|| !it.finished() && it.step().is_ok());
+                assert!(it.finished(), "stopped at t = {}", it.t());
+                n
             }),
             ("chain n = 20 (faer LU)", {
                 let mut it = Integrator::new(
@@ -143,11 +156,9 @@ fn no_allocation_in_implicit_steps() {
                     &Options::tol(1e-5, 1e-8),
                 )
                 .unwrap();
-                let before = ALLOCS.load(Ordering::SeqCst);
-                while !it.finished() {
-                    it.step().unwrap();
-                }
-                ALLOCS.load(Ordering::SeqCst) - before
+                let n = allocations(|| !it.finished() && it.step().is_ok());
+                assert!(it.finished(), "stopped at t = {}", it.t());
+                n
             }),
         ] {
             assert_eq!(allocs, 0, "{name} on {label}");

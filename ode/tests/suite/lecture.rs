@@ -27,9 +27,7 @@ fn decay_matches_its_exponential() {
         let sol = solve(
             &mut ode::Problem::from_system(f, 0.0, 2.0, vec![1.0]),
             Method::by_name(name).unwrap(),
-            &Options::tol(1e-10, 1e-12)
-                .clone()
-                .with_output(Output::At(ts.clone())),
+            &Options::tol(1e-10, 1e-12).with_output(Output::At(ts.clone())),
         )
         .unwrap();
         for (t, y) in sol.t.iter().zip(&sol.y) {
@@ -112,9 +110,7 @@ fn damped_oscillator_regimes_match_closed_forms() {
         let sol = solve(
             &mut ode::Problem::from_system(f, 0.0, 10.0, [1.0, 0.0]),
             Method::by_name("dop853").unwrap(),
-            &Options::tol(1e-12, 1e-14)
-                .clone()
-                .with_output(Output::At(ts)),
+            &Options::tol(1e-12, 1e-14).with_output(Output::At(ts)),
         )
         .unwrap();
         for (t, y) in sol.t.iter().zip(&sol.y) {

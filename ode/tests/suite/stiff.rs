@@ -428,9 +428,7 @@ fn dense_output_of_stiff_methods_matches_the_solution() {
         let s = solve(
             &mut ode::Problem::from_system(f, 0.0, 2.0, vec![0.0]),
             Method::by_name(m).unwrap(),
-            &Options::tol(1e-8, 1e-10)
-                .clone()
-                .with_output(Output::At(ts.clone())),
+            &Options::tol(1e-8, 1e-10).with_output(Output::At(ts.clone())),
         )
         .unwrap();
         let worst =

@@ -37,14 +37,7 @@ fn projectile_under_gravity_is_exact_for_second_order_methods() {
             4.0 - G * t,
             -1.0,
         ];
-        for k in 0..6 {
-            assert!(
-                (s[k] - exact[k]).abs() < 1e-9,
-                "{name} component {k}: {} vs {}",
-                s[k],
-                exact[k]
-            );
-        }
+        crate::assert_close(&s[..6], &exact, 1e-9, name);
     }
 }
 
@@ -80,20 +73,7 @@ fn linear_drag_decays_to_the_terminal_velocity() {
 fn spring_pair_oscillates_with_the_reduced_mass_period() {
     // Two unit masses, k = 8, rest 1: the stretch oscillates at ω = sqrt(2k/m) = 4.
     let (k, rest, s0) = (8.0, 1.0, 0.3);
-    let mut sys = ParticleSystem::new(vec![
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        rest + s0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ]);
+    let mut sys = ParticleSystem::new(crate::pair_on_x(rest + s0));
     sys.add_force(Spring::new(0, 1, k, rest, 0.0).unwrap());
     let omega = (2.0 * k / 1.0f64).sqrt();
     let period = std::f64::consts::TAU / omega;
@@ -363,31 +343,29 @@ fn emitter_count_matches_rate_and_the_seed_fixes_every_byte() {
 #[test]
 fn particles_die_by_age_and_by_leaving_the_bounds_with_stable_ids() {
     use particles::emit::Emitter;
-    let sys = ParticleSystem::new(Vec::new());
-    let mut sim = Simulation::new(sys, m("symplectic-euler"), 0.1)
-        .unwrap()
-        .bounds([-1.0; 3], [1.0, 2.5, 1.0]);
-    // 10 per second upwards at 1 m/s, lifetime 2.05 s (off the 0.1 s frame grid, so
-    // rounding of the summed ages cannot decide): the bounds (y ≤ 2.5) are not reached.
-    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 1.0, [0.0, 1.0, 0.0], 2.05))
-        .unwrap();
-    for _ in 0..50 {
-        sim.frame(0.1).unwrap();
-    }
+    // Five seconds of 10 births a second upwards at `speed`, inside y ≤ 2.5.
+    let run = |speed: f64, lifetime: f64| {
+        let sys = ParticleSystem::new(Vec::new());
+        let mut sim = Simulation::new(sys, m("symplectic-euler"), 0.1)
+            .unwrap()
+            .bounds([-1.0; 3], [1.0, 2.5, 1.0]);
+        let up = Emitter::point([0.0; 3], 10.0, speed, [0.0, 1.0, 0.0], lifetime);
+        sim.add_emitter(up).unwrap();
+        for _ in 0..50 {
+            sim.frame(0.1).unwrap();
+        }
+        sim
+    };
+    // At 1 m/s, lifetime 2.05 s (off the 0.1 s frame grid, so rounding of the summed
+    // ages cannot decide): the bounds are not reached.
+    let sim = run(1.0, 2.05);
     let s = sim.system();
     assert_eq!(s.len(), 20, "2 s of births alive");
     let ids: Vec<u64> = (0..s.len()).map(|i| s.id(i)).collect();
     assert_eq!(ids, (30..50).collect::<Vec<u64>>());
     assert!(s.ages().unwrap().iter().all(|&a| a < 2.05));
     // Faster particles reach y = 2.5 first and die there: 3 m/s, lifetime 10 s.
-    let mut sim = Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1)
-        .unwrap()
-        .bounds([-1.0; 3], [1.0, 2.5, 1.0]);
-    sim.add_emitter(Emitter::point([0.0; 3], 10.0, 3.0, [0.0, 1.0, 0.0], 10.0))
-        .unwrap();
-    for _ in 0..50 {
-        sim.frame(0.1).unwrap();
-    }
+    let sim = run(3.0, 10.0);
     let s = sim.system();
     assert!(s.state().chunks(6).all(|p| p[1] <= 2.5));
     assert!(

@@ -112,14 +112,7 @@ fn an_attractor_holds_a_circular_orbit_at_the_speed_of_its_law() {
     }
     // Back at the start after one period.
     let p = sim.system().state();
-    for k in 0..6 {
-        assert!(
-            (p[k] - start[k]).abs() < 1e-7,
-            "component {k}: {} vs {}",
-            p[k],
-            start[k]
-        );
-    }
+    crate::assert_close(&p[..6], &start[..6], 1e-7, "after one period");
 }
 
 /// A particle resting on the plane through the origin with unit normal n, given the

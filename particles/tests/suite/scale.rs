@@ -155,20 +155,7 @@ fn lennard_jones_neighbour_lists_equal_brute_force_open_and_periodic() {
 #[test]
 fn a_lennard_jones_dimer_settles_at_two_to_the_sixth_sigma() {
     let sigma = 1.3;
-    let mut sys = ParticleSystem::new(vec![
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        1.2 * sigma,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ]);
+    let mut sys = ParticleSystem::new(crate::pair_on_x(1.2 * sigma));
     sys.add_force(LennardJones::new(2.0, sigma, 2.5, 0.3, None).unwrap());
     sys.add_force(Drag { k: 2.0 });
     let mut sim =
