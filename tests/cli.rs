@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{scratch, words};
+use common::{scratch, words, write_file};
 use std::process::Command;
 
 /// Runs a command that must succeed with JSON output, and parses it.
@@ -213,12 +213,7 @@ fn plot_is_written() {
 #[test]
 fn problem_file_and_more_bad_inputs() {
     let dir = scratch("file");
-    let file = dir.join("osc.toml");
-    std::fs::write(
-        &file,
-        "equations = [\"x' = v\", \"v' = -k*x\"]\ninit = { x = 1, v = 0 }\nparams = { k = 4 }\nt0 = 0\nt1 = 1\nmethod = \"vern7\"\nrtol = 1e-10\natol = 1e-12\n",
-    )
-    .unwrap();
+    let file = write_file(&dir, "osc.toml", "equations = [\"x' = v\", \"v' = -k*x\"]\ninit = { x = 1, v = 0 }\nparams = { k = 4 }\nt0 = 0\nt1 = 1\nmethod = \"vern7\"\nrtol = 1e-10\natol = 1e-12\n");
     let v = json_ok(&[
         "solve",
         file.to_str().unwrap(),
@@ -519,13 +514,7 @@ fn study_work_precision_on_rober_with_the_stiff_methods() {
 #[test]
 fn scene_run_writes_csv_and_the_same_seed_gives_the_same_bytes() {
     let dir = scratch("scene");
-    let scene = dir.join("s.toml");
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        &scene,
-        "[simulation]\nduration = 1.0\nfps = 10\nsubsteps = 2\nintegrator = \"verlet\"\nseed = 3\n\n[[emitter]]\nshape = \"sphere\"\nradius = 0.5\nrate = 50\nrate_variance = 10\nspeed = 2\nlifetime = 0.5\n\n[[force]]\nkind = \"gravity\"\ng = [0, -9.81, 0]\n\n[[collider]]\nkind = \"plane\"\npoint = [0, -1, 0]\nnormal = [0, 1, 0]\nrestitution = 0.5\n",
-    )
-    .unwrap();
+    let scene = write_file(&dir, "s.toml", "[simulation]\nduration = 1.0\nfps = 10\nsubsteps = 2\nintegrator = \"verlet\"\nseed = 3\n\n[[emitter]]\nshape = \"sphere\"\nradius = 0.5\nrate = 50\nrate_variance = 10\nspeed = 2\nlifetime = 0.5\n\n[[force]]\nkind = \"gravity\"\ng = [0, -9.81, 0]\n\n[[collider]]\nkind = \"plane\"\npoint = [0, -1, 0]\nnormal = [0, 1, 0]\nrestitution = 0.5\n");
     let run = |out: &str| {
         let o = dir.join(out);
         let (code, _, err) = tangent(&[
@@ -601,14 +590,13 @@ fn a_failed_scene_names_the_particle_and_keeps_the_frames_before() {
     // Two particles at one point under Lennard-Jones: the force is not finite at the
     // first evaluation. The message says which particle's number that is.
     let dir = scratch("scene-nan");
-    let f = dir.join("lj.toml");
-    std::fs::write(
-        &f,
+    let f = write_file(
+        &dir,
+        "lj.toml",
         "[simulation]\nduration = 1\nfps = 10\n\
          [[particle]]\nposition = [1, 1, 1]\n[[particle]]\nposition = [1, 1, 1]\n\
          [[force]]\nkind = \"lennard-jones\"\nepsilon = 1\nsigma = 1\n",
-    )
-    .unwrap();
+    );
     let out = dir.join("out");
     let (code, _, err) = tangent(&[
         "scene",
@@ -663,9 +651,9 @@ fn scene_output_is_byte_identical_on_one_and_two_threads() {
     // Barnes–Hut on 2,500 stars and Lennard-Jones on 2,048 atoms: both above the size
     // at which the force loops go parallel.
     let dir = scratch("threads");
-    let scene = dir.join("s.toml");
-    std::fs::write(
-        &scene,
+    let scene = write_file(
+        &dir,
+        "s.toml",
         r#"
 [simulation]
 duration = 0.1
@@ -691,8 +679,7 @@ method = "barnes-hut"
 kind = "lennard-jones"
 cutoff = 2.5
 "#,
-    )
-    .unwrap();
+    );
     let mut outs = Vec::new();
     for threads in ["1", "2"] {
         let out = dir.join(format!("out{threads}"));

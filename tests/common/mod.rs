@@ -33,6 +33,13 @@ pub fn scratch(name: &str) -> std::path::PathBuf {
     dir
 }
 
+/// Writes `text` to `dir/name` and returns that path.
+pub fn write_file(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 #[test]
 fn words_split_as_a_shell_does() {
     assert_eq!(

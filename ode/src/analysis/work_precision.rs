@@ -238,6 +238,12 @@ mod tests {
     use super::*;
     use crate::problems;
 
+    /// The reference trajectory of a registry problem (with its analytic Jacobian).
+    fn reference_for(p: &problems::Reference, how: ReferenceMethod) -> Reference {
+        let stored = p.reference.as_deref();
+        reference(|| p.full_system(), p.t0, &p.y0, p.t1, stored, how).unwrap()
+    }
+
     fn methods(names: &[&str]) -> Vec<Method> {
         names.iter().map(|n| Method::by_name(n).unwrap()).collect()
     }
@@ -253,15 +259,7 @@ mod tests {
     #[test]
     fn errors_fall_as_tolerances_fall_and_failures_are_kept() {
         let p = problems::aren_problem();
-        let r = reference(
-            || p.system(),
-            p.t0,
-            &p.y0,
-            p.t1,
-            p.reference.as_deref(),
-            ReferenceMethod::nonstiff(),
-        )
-        .unwrap();
+        let r = reference_for(&p, ReferenceMethod::nonstiff());
         // The trajectory reference agrees with the stored end value.
         assert!(relative_error(&r.trajectory[99], &r.end, 1.0) < 1e-8);
         let ms = methods(&["dop853", "rk4"]);
@@ -298,15 +296,7 @@ mod tests {
     #[test]
     fn stiff_reference_and_sweep_on_rober() {
         let p = problems::rober40_problem();
-        let r = reference(
-            || p.full_system(),
-            p.t0,
-            &p.y0,
-            p.t1,
-            p.reference.as_deref(),
-            ReferenceMethod::stiff(p.eta),
-        )
-        .unwrap();
+        let r = reference_for(&p, ReferenceMethod::stiff(p.eta));
         // radau5's trajectory end agrees with the stored reference.
         assert!(relative_error(&r.trajectory[99], &r.end, p.eta) < 1e-8);
         assert!(r.source.contains("radau5"));
