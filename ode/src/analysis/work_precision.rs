@@ -244,6 +244,26 @@ mod tests {
         reference(|| p.full_system(), p.t0, &p.y0, p.t1, stored, how).unwrap()
     }
 
+    /// [`study`] on a registry problem, with its error floor and no time budget.
+    fn sweep(
+        p: &problems::Reference, ms: &[Method], rtols: &[f64], steps: &[usize], r: &Reference,
+    ) -> Vec<Run> {
+        let sys = || p.full_system();
+        study(
+            ms,
+            sys,
+            p.t0,
+            &p.y0,
+            p.t1,
+            p.eta,
+            rtols,
+            steps,
+            r,
+            0.0,
+            |_, _| {},
+        )
+    }
+
     fn methods(names: &[&str]) -> Vec<Method> {
         names.iter().map(|n| Method::by_name(n).unwrap()).collect()
     }
@@ -263,19 +283,7 @@ mod tests {
         // The trajectory reference agrees with the stored end value.
         assert!(relative_error(&r.trajectory[99], &r.end, 1.0) < 1e-8);
         let ms = methods(&["dop853", "rk4"]);
-        let runs = study(
-            &ms,
-            || p.system(),
-            p.t0,
-            &p.y0,
-            p.t1,
-            1.0,
-            &[1e-5, 1e-8, 1e-11],
-            &[2000, 8000, 32000],
-            &r,
-            0.0,
-            |_, _| {},
-        );
+        let runs = sweep(&p, &ms, &[1e-5, 1e-8, 1e-11], &[2000, 8000, 32000], &r);
         assert_eq!(runs.len(), 6);
         for w in [&runs[0..3], &runs[3..6]] {
             assert!(w.iter().all(|r| r.status == "ok"));
@@ -300,19 +308,12 @@ mod tests {
         // radau5's trajectory end agrees with the stored reference.
         assert!(relative_error(&r.trajectory[99], &r.end, p.eta) < 1e-8);
         assert!(r.source.contains("radau5"));
-        let ms = methods(&["radau5", "bdf"]);
-        let runs = study(
-            &ms,
-            || p.full_system(),
-            p.t0,
-            &p.y0,
-            p.t1,
-            p.eta,
+        let runs = sweep(
+            &p,
+            &methods(&["radau5", "bdf"]),
             &[1e-4, 1e-7, 1e-10],
             &[],
             &r,
-            0.0,
-            |_, _| {},
         );
         for w in [&runs[0..3], &runs[3..6]] {
             assert!(w.iter().all(|r| r.status == "ok"), "{w:?}");

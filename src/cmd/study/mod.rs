@@ -66,6 +66,11 @@ impl Resolved {
     }
 }
 
+/// An optional number as a CSV cell: empty when absent.
+fn cell(x: Option<f64>) -> String {
+    x.map_or(String::new(), |v| format!("{v}"))
+}
+
 /// Runs `tangent study ...`.
 pub fn run(study: Study) -> Result<(), Outcome> {
     match study {

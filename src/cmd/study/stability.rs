@@ -138,19 +138,11 @@ pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
         println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
     } else {
         println!("name,order,stages,real_interval,imag_interval,a_stable,l_stable,alpha_degrees");
-        let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
         for r in &rows {
-            println!(
-                "{},{},{},{},{},{},{},{}",
-                r.name,
-                r.order,
-                r.stages,
-                f(r.real),
-                f(r.imag),
-                r.a_stable,
-                r.l_stable,
-                f(r.alpha)
-            );
+            let (real, imag, alpha) = (cell(r.real), cell(r.imag), cell(r.alpha));
+            let (name, order, stages) = (&r.name, r.order, r.stages);
+            let (a, l) = (r.a_stable, r.l_stable);
+            println!("{name},{order},{stages},{real},{imag},{a},{l},{alpha}");
         }
     }
     if let Some(p) = &a.plot {

@@ -99,19 +99,13 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
         println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
     } else {
         println!("method,rtol,atol,h,error,error_l2,wall_seconds,rhs_evals,status");
-        let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
         for r in &runs {
+            let (rtol, atol, h) = (cell(r.rtol), cell(r.atol), cell(r.h));
+            let (err, l2, secs) = (r.error, r.error_l2, r.wall_seconds);
+            let m = r.method;
             println!(
-                "{},{},{},{},{},{},{},{},{}",
-                r.method,
-                f(r.rtol),
-                f(r.atol),
-                f(r.h),
-                r.error,
-                r.error_l2,
-                r.wall_seconds,
-                r.rhs_evals,
-                r.status
+                "{m},{rtol},{atol},{h},{err},{l2},{secs},{},{}",
+                r.rhs_evals, r.status
             );
         }
     }
