@@ -77,9 +77,7 @@ fn spring_pair_oscillates_with_the_reduced_mass_period() {
     sys.add_force(Spring::new(0, 1, k, rest, 0.0).unwrap());
     let omega = (2.0 * k / 1.0f64).sqrt();
     let period = std::f64::consts::TAU / omega;
-    let mut sim = Simulation::new(sys, m("dop853"), 1e-3)
-        .unwrap()
-        .with_tolerances(1e-12, 1e-13);
+    let mut sim = crate::tight(sys, "dop853");
     let stretch = |s: &[f64]| s[6] - s[0] - rest;
     for q in 1..=8 {
         sim.frame(period / 4.0).unwrap();
@@ -101,9 +99,7 @@ fn vortex_moves_a_particle_on_a_circle() {
     let (r, w) = (2.0, 1.5);
     let mut sys = ParticleSystem::new(vec![r, 0.0, 0.7, 0.0, w * r, 0.0]);
     sys.add_force(Vortex::new([0.0, 0.0, 1.0], w).unwrap());
-    let mut sim = Simulation::new(sys, m("dop853"), 1e-3)
-        .unwrap()
-        .with_tolerances(1e-12, 1e-13);
+    let mut sim = crate::tight(sys, "dop853");
     for frame in 1..=40 {
         sim.frame(0.25).unwrap();
         let t = 0.25 * frame as f64;

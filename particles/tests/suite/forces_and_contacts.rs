@@ -36,9 +36,7 @@ fn quadratic_drag_follows_the_tanh_and_tan_solutions() {
         let (mut sys, _) = precise([0.0, 0.0, 0.0, 0.0, v0, 0.0], mass);
         sys.add_force(Gravity { g: [0.0, -G, 0.0] });
         sys.add_force(QuadraticDrag { k });
-        let mut sim = Simulation::new(sys, m("dopri5"), 1e-3)
-            .unwrap()
-            .with_tolerances(1e-12, 1e-13);
+        let mut sim = crate::tight(sys, "dopri5");
         let apex = tau * (v0 / vt).atan();
         let mut checked = 0;
         for frame in 1..=40 {
@@ -67,9 +65,7 @@ fn wind_drags_towards_the_air_velocity() {
     let v0 = [0.0, 4.0, -2.0];
     let (mut sys, _) = precise([1.0, 2.0, 3.0, v0[0], v0[1], v0[2]], mass);
     sys.add_force(Wind { velocity: w, k });
-    let mut sim = Simulation::new(sys, m("dopri5"), 1e-3)
-        .unwrap()
-        .with_tolerances(1e-12, 1e-13);
+    let mut sim = crate::tight(sys, "dopri5");
     for frame in 1..=30 {
         sim.frame(0.1).unwrap();
         let t = 0.1 * frame as f64;
@@ -98,9 +94,7 @@ fn an_attractor_holds_a_circular_orbit_at_the_speed_of_its_law() {
         strength: s,
         softening: eps,
     });
-    let mut sim = Simulation::new(sys, m("dopri5"), 1e-3)
-        .unwrap()
-        .with_tolerances(1e-12, 1e-13);
+    let mut sim = crate::tight(sys, "dopri5");
     let frames = 200;
     for _ in 0..frames {
         sim.frame(period / frames as f64).unwrap();

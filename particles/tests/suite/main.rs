@@ -18,3 +18,12 @@ pub fn assert_close(got: &[f64], want: &[f64], tol: f64, what: &str) {
         assert!((a - b).abs() < tol, "{what} component {k}: {a} vs {b}");
     }
 }
+
+/// A simulation of `sys` by the adaptive `method` at tolerances tight enough to compare
+/// with closed forms (rtol 1e-12, atol 1e-13).
+pub fn tight(sys: particles::ParticleSystem, method: &str) -> particles::Simulation {
+    let m = ode::Method::by_name(method).unwrap();
+    particles::Simulation::new(sys, m, 1e-3)
+        .unwrap()
+        .with_tolerances(1e-12, 1e-13)
+}
