@@ -1,0 +1,229 @@
+//! Short-range pair interactions: a cell list (the lecture's "buckets") over an open or
+//! periodic box, a Verlet neighbour list with a skin built from it and rebuilt when any
+//! particle has moved more than half the skin (LAMMPS's `neigh_modify check yes`), and
+//! the Lennard-Jones force on that list.
+//!
+//! The lists are half lists (each pair once, Newton's third law), and the forces are
+//! summed over a fixed partition of the particles into [`CHUNKS`] chunks, each into its
+//! own buffer, the buffers then added in chunk order: the same sums in the same order
+//! however many threads run the chunks, so the forces are the same to the bit with 1
+//! or many threads (feature `parallel`).
+
+mod grid;
+mod neighbours;
+
+pub(crate) use grid::Grid;
+use neighbours::{image_shifts, Neighbours, IMAGE_BITS};
+
+use crate::forces::Force;
+use crate::Mass;
+
+#[inline]
+fn pos(x: &[f64], i: usize) -> [f64; 3] {
+    [x[6 * i], x[6 * i + 1], x[6 * i + 2]]
+}
+
+/// The nearest integer (ties to even) by the 1.5·2⁵² trick: two additions instead of
+/// a libm call (`round` has no instruction on baseline x86-64); exact for |v| < 2⁵¹.
+#[inline(always)]
+fn nearest(v: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    (v + MAGIC) - MAGIC
+}
+
+/// Minimum-image difference a − b in a periodic box (or the plain difference).
+#[inline(always)]
+pub(crate) fn diff(a: [f64; 3], b: [f64; 3], period: Option<[f64; 3]>) -> [f64; 3] {
+    let mut d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    if let Some(l) = period {
+        for k in 0..3 {
+            d[k] -= l[k] * nearest(d[k] / l[k]);
+        }
+    }
+    d
+}
+
+/// How many chunks the particles are split into for the force sums (fixed, so that
+/// the sums do not depend on the thread count).
+pub const CHUNKS: usize = 8;
+
+/// Lennard-Jones: V(r) = 4ε((σ/r)¹² − (σ/r)⁶) for r < r_c, on a Verlet neighbour list
+/// with a skin. The potential energy is shifted by −V(r_c) (so that it is continuous at
+/// the cutoff); the force is not (it jumps by V'(r_c) there, as LAMMPS's `lj/cut`).
+pub struct LennardJones {
+    epsilon: f64,
+    sigma: f64,
+    rc: f64,
+    skin: f64,
+    period: Option<[f64; 3]>,
+    neigh: Neighbours,
+    packed: Vec<[f64; 4]>,
+    bufs: Vec<Vec<f64>>,
+}
+
+impl LennardJones {
+    /// ε, σ, the cutoff in units of σ, the skin (absolute) and an optional periodic box
+    /// [0, L]³ (minimum image; each L must be at least twice cutoff + skin).
+    pub fn new(
+        epsilon: f64, sigma: f64, cutoff: f64, skin: f64, period: Option<[f64; 3]>,
+    ) -> Result<Self, String> {
+        let ok = |v: f64| v.is_finite() && v > 0.0;
+        if !ok(epsilon) || !ok(sigma) || !ok(cutoff) {
+            return Err(format!(
+                "epsilon, sigma and cutoff must be > 0 (got {epsilon}, {sigma}, {cutoff})"
+            ));
+        }
+        if !(skin.is_finite() && skin >= 0.0) {
+            return Err(format!("skin must be >= 0 (got {skin})"));
+        }
+        let rc = cutoff * sigma;
+        if let Some(l) = period {
+            if l.iter()
+                .any(|v| !(v.is_finite() && *v >= 2.0 * (rc + skin)))
+            {
+                return Err(format!(
+                    "the periodic box {l:?} must be at least 2 (cutoff + skin) = {} wide on every axis",
+                    2.0 * (rc + skin)
+                ));
+            }
+        }
+        Ok(Self {
+            epsilon,
+            sigma,
+            rc,
+            skin,
+            period,
+            neigh: Neighbours::new(),
+            packed: Vec::new(),
+            bufs: Vec::new(),
+        })
+    }
+
+    /// Neighbour-list builds so far.
+    pub fn builds(&self) -> usize {
+        self.neigh.builds
+    }
+
+    /// The pair forces of chunk `c` of the particles (in cell order) into `buf`, 3 per
+    /// particle of the chunk's window, zeroed here: each listed pair within the cutoff
+    /// adds to both of its particles.
+    fn chunk_forces(&self, x: &[[f64; 4]], shifts: &[[f64; 4]; 32], c: usize, buf: &mut [f64]) {
+        let (lo, hi) = self.neigh.window[c];
+        let buf = &mut buf[..3 * (hi - lo)];
+        buf.iter_mut().for_each(|v| *v = 0.0);
+        let n = x.len();
+        let (s2, rc2, e24) = (
+            self.sigma * self.sigma,
+            self.rc * self.rc,
+            24.0 * self.epsilon,
+        );
+        for i in c * n / CHUNKS..(c + 1) * n / CHUNKS {
+            let p = x[i];
+            let mut f = [0.0; 3];
+            for &e in self.neigh.of(i) {
+                let j = (e >> IMAGE_BITS) as usize;
+                let q = x[j];
+                // The image fixed at the last build (0 in an open box).
+                let s = shifts[(e & ((1 << IMAGE_BITS) - 1)) as usize];
+                let d = [0, 1, 2].map(|k| p[k] - q[k] - s[k]);
+                let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                // Branch-free: about a third of the listed pairs lie in the skin, beyond
+                // the cutoff, and a mispredicted branch costs more than the arithmetic.
+                // (The compiler turns selects of values into branches; a mask of bits it
+                // leaves alone.)
+                let inside = r2 < rc2;
+                let mask = (inside as u64).wrapping_neg();
+                let r2c = f64::from_bits((r2.to_bits() & mask) | (rc2.to_bits() & !mask));
+                let inv = 1.0 / r2c;
+                let sr2 = s2 * inv;
+                let sr6 = sr2 * sr2 * sr2;
+                let w = f64::from_bits((e24 * sr6 * (2.0 * sr6 - 1.0) * inv).to_bits() & mask);
+                let bj = &mut buf[3 * (j - lo)..3 * (j - lo) + 3];
+                for k in 0..3 {
+                    f[k] += w * d[k];
+                    bj[k] -= w * d[k];
+                }
+            }
+            for k in 0..3 {
+                buf[3 * (i - lo) + k] += f[k];
+            }
+        }
+    }
+
+    fn pair_energy(&self, r2: f64) -> f64 {
+        let v = |r2: f64| {
+            let sr6 = (self.sigma * self.sigma / r2).powi(3);
+            4.0 * self.epsilon * (sr6 * sr6 - sr6)
+        };
+        v(r2) - v(self.rc * self.rc)
+    }
+}
+
+impl Force for LennardJones {
+    fn name(&self) -> &'static str {
+        "lennard-jones"
+    }
+    fn uses_velocity(&self) -> bool {
+        false
+    }
+    fn add(&mut self, _t: f64, _first: usize, x: &[f64], _mass: &Mass, f: &mut [f64]) {
+        if self.neigh.stale(x, 0.5 * self.skin) {
+            self.neigh.build(x, self.rc + self.skin, self.period);
+        }
+        // Positions alone, 32 bytes each, in the list's cell order, with the multiple of
+        // the box taken off at the build: the neighbour loop touches half the lines, and
+        // neighbours sit near each other.
+        let nb = &self.neigh;
+        self.packed.resize(nb.perm.len(), [0.0; 4]);
+        crate::par::fill(&mut self.packed, |k| {
+            let (i, o) = (nb.perm[k] as usize, nb.offset[k]);
+            [
+                x[6 * i] - o[0],
+                x[6 * i + 1] - o[1],
+                x[6 * i + 2] - o[2],
+                0.0,
+            ]
+        });
+        let shifts = image_shifts(self.period.unwrap_or([0.0; 3]));
+        let mut bufs = std::mem::take(&mut self.bufs);
+        bufs.resize_with(CHUNKS, Vec::new);
+        for (b, &(lo, hi)) in bufs.iter_mut().zip(&self.neigh.window) {
+            b.resize(3 * (hi - lo), 0.0);
+        }
+        let (this, packed) = (&*self, &self.packed);
+        crate::par::for_each_item(&mut bufs, |c, b| this.chunk_forces(packed, &shifts, c, b));
+        // Each particle's force from the chunks whose window holds it, in chunk order.
+        let (bufs_ref, nb) = (&bufs, &self.neigh);
+        crate::par::for_each_block(f, 3, |i, fi| {
+            let k = nb.rank[i] as usize;
+            for (b, &(lo, hi)) in bufs_ref.iter().zip(&nb.window) {
+                if (lo..hi).contains(&k) {
+                    for a in 0..3 {
+                        fi[a] += b[3 * (k - lo) + a];
+                    }
+                }
+            }
+        });
+        self.bufs = bufs;
+    }
+    fn potential(&self, x: &[f64], _mass: &Mass) -> Option<f64> {
+        let g = Grid::build(x, self.rc, self.period);
+        let rc2 = self.rc * self.rc;
+        let mut v = 0.0;
+        for i in 0..x.len() / 6 {
+            let p = pos(x, i);
+            for &c in g.around(x, i).as_slice() {
+                for &j in g.members(c) {
+                    if (j as usize) > i {
+                        let d = diff(p, pos(x, j as usize), self.period);
+                        let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                        if r2 < rc2 {
+                            v += self.pair_energy(r2);
+                        }
+                    }
+                }
+            }
+        }
+        Some(v)
+    }
+}
