@@ -7,6 +7,7 @@ mod blockwise;
 mod convergence;
 mod errors;
 mod events;
+mod implicit_machinery;
 mod implicit_order;
 mod lecture;
 mod reference;

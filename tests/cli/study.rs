@@ -1,0 +1,193 @@
+//! `tangent study`: every study against its reference values, and the lecture figures.
+
+use super::*;
+
+#[test]
+fn study_stability_reproduces_the_reference_table() {
+    let v = json_ok(&words("study stability --method euler,midpoint,heun,rk3,rk4,dopri5,tsit5,bdf1,bdf2,bdf3,bdf4,bdf5,backward-euler,radau5,trapezoid,implicit-midpoint,sdirk4,kvaerno4 --format json"));
+    let rows = v.as_array().unwrap();
+    let get = |name: &str| rows.iter().find(|r| r["name"] == name).unwrap().clone();
+    for (name, real) in [
+        ("euler", -2.0),
+        ("midpoint", -2.0),
+        ("heun", -2.0),
+        ("rk3", -2.512745),
+        ("rk4", -2.785294),
+        ("dopri5", -3.306568),
+        ("tsit5", -3.5068),
+    ] {
+        let x = get(name)["real_interval"].as_f64().unwrap();
+        assert!((x - real).abs() < 1e-4, "{name}: {x}");
+        assert_eq!(get(name)["a_stable"], false);
+    }
+    assert!((get("rk3")["imag_interval"].as_f64().unwrap() - 3f64.sqrt()).abs() < 1e-4);
+    assert!((get("rk4")["imag_interval"].as_f64().unwrap() - 8f64.sqrt()).abs() < 1e-4);
+    assert!(get("euler")["imag_interval"].is_null());
+    for k in ["bdf1", "bdf2"] {
+        assert_eq!(get(k)["a_stable"], true, "{k}");
+    }
+    for (k, alpha) in [("bdf3", 86.03), ("bdf4", 73.35), ("bdf5", 51.84)] {
+        let a = get(k)["alpha_degrees"].as_f64().unwrap();
+        assert!((a - alpha).abs() < 0.1, "{k}: {a}");
+        assert_eq!(get(k)["a_stable"], false);
+    }
+    for (k, a, l) in [
+        ("backward-euler", true, true),
+        ("radau5", true, true),
+        ("sdirk4", true, true),
+        ("trapezoid", true, false),
+        ("implicit-midpoint", true, false),
+        ("kvaerno4", true, false),
+    ] {
+        assert_eq!(
+            (get(k)["a_stable"].as_bool(), get(k)["l_stable"].as_bool()),
+            (Some(a), Some(l)),
+            "{k}"
+        );
+    }
+    let (code, _, err) = tangent(&words("study stability --method bdf7"));
+    assert_eq!(code, 2);
+    assert!(err.contains("orders 1..6"), "{err}");
+}
+
+#[test]
+fn study_convergence_reports_observed_orders() {
+    let v = json_ok(&words("study convergence --problem oscillator --method euler,midpoint,heun,ralston,rk3,rk4,rk38 --format json"));
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 7, "one row per method");
+    for r in rows {
+        let (p, q) = (
+            r["observed_order"].as_f64().unwrap(),
+            r["claimed_order"].as_f64().unwrap(),
+        );
+        assert!(
+            (p - q).abs() <= 0.2,
+            "{}: observed {p}, claimed {q}",
+            r["method"]
+        );
+        assert_eq!(r["error_source"], "reference");
+    }
+    let v = json_ok(&words(
+        r#"study convergence --eq "x' = v" --eq "v' = -x" --init x=1,v=0 --t1 3 --method rk3 --format json"#,
+    ));
+    assert_eq!(v[0]["error_source"], "richardson");
+    assert!((v[0]["observed_order"].as_f64().unwrap() - 3.0).abs() <= 0.2);
+}
+
+#[test]
+fn study_work_precision_on_aren() {
+    let v = json_ok(&words("study work-precision --problem aren --methods dopri5,dop853,rk4 --rtols 1e-6,1e-8,1e-10,1e-12 --steps 3000,10000,30000 --budget 0 --format json"));
+    assert!(v["reference"]
+        .as_str()
+        .unwrap()
+        .contains("stored reference"));
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 11);
+    for m in ["dopri5", "dop853", "rk4"] {
+        let errs: Vec<f64> = runs
+            .iter()
+            .filter(|r| r["method"] == m)
+            .map(|r| r["error"].as_f64().unwrap())
+            .collect();
+        assert!(errs.len() >= 3, "{m}: {} runs", errs.len());
+        assert!(
+            errs.windows(2).all(|w| w[1] < w[0]),
+            "{m}: errors do not fall: {errs:?}"
+        );
+        for r in runs.iter().filter(|r| r["method"] == m) {
+            assert_eq!(r["status"], "ok");
+            assert!(
+                r["wall_seconds"].as_f64().unwrap() > 0.0 && r["rhs_evals"].as_u64().unwrap() > 0
+            );
+        }
+    }
+    let rk4 = runs.iter().find(|r| r["method"] == "rk4").unwrap();
+    assert!(rk4["rtol"].is_null() && rk4["h"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn study_stiffness_marks_stability_limited_steps() {
+    let v = json_ok(&words(
+        r#"study stiffness --eq "y' = -1000*(y - cos(t))" --init y=0 --t1 3 --format json"#,
+    ));
+    assert!((v["stability_boundary"].as_f64().unwrap() - 3.306568).abs() < 1e-5);
+    assert!(v["stiff_fraction"].as_f64().unwrap() > 0.8);
+    let lam = v["lambda"].as_array().unwrap();
+    assert!((lam[lam.len() / 2].as_f64().unwrap() - 1000.0).abs() < 1.0);
+    let v = json_ok(&words(
+        "study stiffness --problem aren --rtol 1e-8 --atol 1e-8 --format json",
+    ));
+    assert!(v["stiff_fraction"].as_f64().unwrap() < 0.1);
+    let (code, _, err) = tangent(&words("study stiffness --problem aren --method rk4"));
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn study_drift_on_kepler() {
+    let v = json_ok(&words(
+        "study drift --periods 200 --methods euler,rk4 --format json",
+    ));
+    let runs = v["runs"].as_array().unwrap();
+    let final_energy = |m: &str| {
+        runs.iter().find(|r| r["method"] == m).unwrap()["energy_final"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        final_energy("euler") > 0.1,
+        "euler {}",
+        final_energy("euler")
+    );
+    assert!(final_energy("rk4") < 1e-5, "rk4 {}", final_energy("rk4"));
+    assert_eq!(runs[0]["t"].as_array().unwrap().len(), 200);
+    let (code, _, err) = tangent(&words("study drift --problem aren"));
+    assert_eq!(code, 2);
+    assert!(err.contains("no invariants"), "{err}");
+}
+
+#[test]
+fn lecture_figures_are_written() {
+    let dir = scratch("lecture");
+    for fig in ["spiral", "decay", "midpoint-heun"] {
+        let out = dir.join(format!("{fig}.svg"));
+        let (code, _, err) = tangent(&[
+            "study",
+            "lecture",
+            "--figure",
+            fig,
+            "--plot",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{fig}: {err}");
+        let svg = std::fs::read_to_string(&out).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("polyline"), "{fig}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn study_work_precision_on_rober_with_the_stiff_methods() {
+    let v = json_ok(&words("study work-precision --problem rober --methods radau5,bdf,rodas5p,tr-bdf2 --rtols 1e-4,1e-6,1e-8 --budget 0 --format json"));
+    let src = v["reference"].as_str().unwrap();
+    assert!(
+        src.contains("stored reference") && src.contains("radau5"),
+        "{src}"
+    );
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 12);
+    for m in ["radau5", "bdf", "rodas5p", "tr-bdf2"] {
+        let errs: Vec<f64> = runs
+            .iter()
+            .filter(|r| r["method"] == m)
+            .map(|r| r["error"].as_f64().unwrap())
+            .collect();
+        assert!(runs
+            .iter()
+            .filter(|r| r["method"] == m)
+            .all(|r| r["status"] == "ok"));
+        // Falls by at least a decade from rtol 1e-4 to 1e-8, and at each step but
+        // BDF's first (its error is not monotone in rtol at loose tolerances).
+        assert!(errs[2] < 0.1 * errs[0], "{m}: {errs:?}");
+        assert!(errs[2] < errs[1], "{m}: {errs:?}");
+    }
+}
