@@ -20,8 +20,7 @@ fn lorenz(tol: f64, method: &'static ode::tableau::ButcherTableau) -> ode::Solut
         10.0,
         [1.0, 1.0, 1.0],
     );
-    let every = Output::every(0.0, 10.0, 0.01).expect("a positive interval");
-    let o = Options::tol(tol, tol).with_output(every);
+    let o = Options::tol(tol, tol).with_output(Output::Every(0.01));
     solve(&mut p, method, &o).unwrap_or_else(|f| panic!("{}", f.error))
 }
 

@@ -54,7 +54,7 @@
 //!     },
 //!     0.0, 10.0, [1.0, 1.0, 1.0],
 //! );
-//! let o = Options::tol(1e-10, 1e-10).with_output(Output::every(0.0, 10.0, 0.01)?);
+//! let o = Options::tol(1e-10, 1e-10).with_output(Output::Every(0.01));
 //! let sol = solve(&mut p, &DOP853, &o).map_err(|f| f.error)?;
 //! assert_eq!(sol.t.len(), 1001);
 //! # Ok::<(), ode::SolveError>(())

@@ -19,43 +19,52 @@ pub enum Output<T> {
     /// These times (sorted in the direction of integration, inside the span), from
     /// dense output.
     At(Vec<T>),
+    /// Every dt over the problem's span, from t0 up to and including t1 (the times of
+    /// [`Output::every`] for that span), from dense output.
+    Every(T),
 }
 
 impl<T: Real> Output<T> {
     /// Uniformly spaced times `t0, t0 + dt, …` up to and including `t1`.
     pub fn every(t0: T, t1: T, dt: T) -> Result<Self, SolveError> {
-        if !(dt.is_finite() && dt > T::zero()) {
+        uniform_times(t0, t1, dt).map(Output::At)
+    }
+}
+
+/// `t0, t0 + dt, …` up to and including `t1`, refused when dt is not a positive finite
+/// number or the span holds more than 1e8 of them.
+fn uniform_times<T: Real>(t0: T, t1: T, dt: T) -> Result<Vec<T>, SolveError> {
+    if !(dt.is_finite() && dt > T::zero()) {
+        return Err(SolveError::InvalidOption {
+            name: "every",
+            value: dt.as_f64(),
+            reason: "the output interval must be finite and > 0",
+        });
+    }
+    let span = (t1 - t0).abs();
+    // Compared as a float first: a ratio beyond usize (1e300 / 1e-300) must not
+    // turn into zero points.
+    let points = (span / dt + T::lit(1e-9)).floor();
+    let n = match points.to_usize() {
+        Some(n) if points <= T::lit(1e8) => n,
+        _ => {
             return Err(SolveError::InvalidOption {
                 name: "every",
                 value: dt.as_f64(),
-                reason: "the output interval must be finite and > 0",
-            });
+                reason: "more than 1e8 output points",
+            })
         }
-        let span = (t1 - t0).abs();
-        // Compared as a float first: a ratio beyond usize (1e300 / 1e-300) must not
-        // turn into zero points.
-        let points = (span / dt + T::lit(1e-9)).floor();
-        let n = match points.to_usize() {
-            Some(n) if points <= T::lit(1e8) => n,
-            _ => {
-                return Err(SolveError::InvalidOption {
-                    name: "every",
-                    value: dt.as_f64(),
-                    reason: "more than 1e8 output points",
-                })
-            }
-        };
-        let dir = if t1 >= t0 { T::one() } else { -T::one() };
-        let mut ts: Vec<T> = (0..=n).map(|i| t0 + dir * dt * T::lit(i as f64)).collect();
-        if let Some(&last) = ts.last() {
-            if (t1 - last).abs() > T::lit(1e-9) * dt {
-                ts.push(t1);
-            } else if let Some(l) = ts.last_mut() {
-                *l = t1;
-            }
+    };
+    let dir = if t1 >= t0 { T::one() } else { -T::one() };
+    let mut ts: Vec<T> = (0..=n).map(|i| t0 + dir * dt * T::lit(i as f64)).collect();
+    if let Some(&last) = ts.last() {
+        if (t1 - last).abs() > T::lit(1e-9) * dt {
+            ts.push(t1);
+        } else if let Some(l) = ts.last_mut() {
+            *l = t1;
         }
-        Ok(Output::At(ts))
     }
+    Ok(ts)
 }
 
 /// The result of a solve.
@@ -121,8 +130,16 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
         partial: sol,
     };
     let dir = if t1 >= t0 { T::one() } else { -T::one() };
+    let uniform;
     let times: &[T] = match output {
         Output::At(ts) => ts,
+        Output::Every(dt) => match uniform_times(t0, t1, *dt) {
+            Ok(ts) => {
+                uniform = ts;
+                &uniform
+            }
+            Err(e) => return Err(fail(e, sol)),
+        },
         _ => &[],
     };
     if let Err(e) = check_times(times, t0, t1, dir) {

@@ -237,3 +237,33 @@ fn fixed_step_instability_is_a_typed_error() {
     assert!(matches!(e, SolveError::NonFiniteState { .. }), "{e}");
     assert!(e.to_string().contains("stability"));
 }
+
+#[test]
+fn output_every_covers_the_span_and_refuses_a_bad_interval() {
+    // Every(dt) is the times of Output::every over the problem's own span, forwards and
+    // backwards, with the same values.
+    for (t0, t1) in [(0.0, 1.0), (1.0, 0.0)] {
+        let go = |out: Output<f64>| {
+            let mut p = ode::Problem::from_system(decay, t0, t1, vec![1.0]);
+            solve(
+                &mut p,
+                Method::by_name("dopri5").unwrap(),
+                &Options::default().with_output(out),
+            )
+            .unwrap()
+        };
+        let every = go(Output::Every(0.25));
+        let explicit = go(Output::every(t0, t1, 0.25).unwrap());
+        assert_eq!(every.t, explicit.t);
+        assert_eq!(every.y, explicit.y);
+        assert_eq!(every.t.len(), 5);
+        assert_eq!((every.t[0], every.t[4]), (t0, t1));
+    }
+    for dt in [0.0, -1.0, f64::NAN, 1e-12] {
+        let e = decay_error("dopri5", Options::default(), Output::Every(dt));
+        assert!(
+            matches!(e, SolveError::InvalidOption { name: "every", .. }),
+            "dt = {dt}: {e}"
+        );
+    }
+}
