@@ -167,16 +167,12 @@ pub struct Collider {
 
 impl Collider {
     /// A plane collider through `point` with outward `normal` (normalised here; a zero
-    /// normal is refused), bouncing with restitution ε and friction μ.
+    /// normal is refused), bouncing with restitution ε ∈ [0, 1] and friction μ ≥ 0.
     pub fn plane(
         point: [f64; 3], normal: [f64; 3], restitution: f64, friction: f64,
     ) -> Result<Self, ParticleError> {
         let normal = error::direction(normal, "collider normal")?;
-        Ok(Self::with_shape(
-            Shape::Plane { point, normal },
-            restitution,
-            friction,
-        ))
+        Self::with_shape(Shape::Plane { point, normal }, restitution, friction)
     }
 
     /// A sphere of `radius` (> 0) about `center`; `inside`: particles are kept inside it.
@@ -184,7 +180,7 @@ impl Collider {
         center: [f64; 3], radius: f64, inside: bool, restitution: f64, friction: f64,
     ) -> Result<Self, ParticleError> {
         let radius = error::positive(radius, "collider radius")?;
-        Ok(Self::with_shape(
+        Self::with_shape(
             Shape::Sphere {
                 center,
                 radius,
@@ -192,7 +188,7 @@ impl Collider {
             },
             restitution,
             friction,
-        ))
+        )
     }
 
     /// An axis-aligned box of edge lengths `size` (each > 0) about `center`; `inside`:
@@ -206,7 +202,7 @@ impl Collider {
                 format!("box edge lengths must be > 0 (got {size:?})"),
             ));
         }
-        Ok(Self::with_shape(
+        Self::with_shape(
             Shape::Box {
                 center,
                 half: size.map(|v| v / 2.0),
@@ -214,7 +210,7 @@ impl Collider {
             },
             restitution,
             friction,
-        ))
+        )
     }
 
     /// What happens to a particle that hits it (default: it bounces).
@@ -223,14 +219,25 @@ impl Collider {
         self
     }
 
-    fn with_shape(shape: Shape, restitution: f64, friction: f64) -> Self {
-        Self {
+    /// Refuses a response no surface has: a restitution outside [0, 1] (above 1 a bounce
+    /// would add energy) or a negative or non-finite friction coefficient.
+    pub fn check_response(restitution: f64, friction: f64) -> Result<(), ParticleError> {
+        let e_ok = (0.0..=1.0).contains(&restitution);
+        error::check(restitution, e_ok, "collider restitution", "in [0, 1]")?;
+        let mu_ok = friction.is_finite() && friction >= 0.0;
+        error::check(friction, mu_ok, "collider friction", "finite and >= 0")?;
+        Ok(())
+    }
+
+    fn with_shape(shape: Shape, restitution: f64, friction: f64) -> Result<Self, ParticleError> {
+        Self::check_response(restitution, friction)?;
+        Ok(Self {
             shape,
             restitution,
             friction,
             on_hit: OnHit::Bounce,
             rest_speed: 1e-3,
-        }
+        })
     }
 
     /// H at a position.

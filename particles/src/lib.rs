@@ -37,7 +37,7 @@
 //! let euler = ode::Method::by_name("symplectic-euler")?;
 //! let mut sim = Simulation::new(sys, euler, 1.0 / 120.0)?
 //!     .seed(1)
-//!     .bounds([-10.0, -1.0, -10.0], [10.0, 20.0, 10.0]);
+//!     .bounds([-10.0, -1.0, -10.0], [10.0, 20.0, 10.0])?;
 //! sim.add_emitter(
 //!     Emitter::point([0.0; 3], 300.0, 8.0, [0.0, 1.0, 0.0], 3.0)
 //!         .shape(EmitShape::Disc { radius: 0.1 })

@@ -147,10 +147,17 @@ impl Simulation {
         self.rng = Rng::new(seed);
         self
     }
-    /// Particles leaving this box die.
-    pub fn bounds(mut self, lo: [f64; 3], hi: [f64; 3]) -> Self {
+    /// Particles leaving the box `lo`..`hi` die. Refused unless lo < hi on every axis.
+    pub fn bounds(mut self, lo: [f64; 3], hi: [f64; 3]) -> Result<Self, ParticleError> {
+        if !(0..3).all(|k| lo[k] < hi[k]) {
+            // Inverted (or empty, or NaN) bounds would kill every particle at once.
+            return Err(ParticleError::invalid(
+                "bounds",
+                format!("the lower corner must be below the upper one on every axis (got {lo:?} .. {hi:?})"),
+            ));
+        }
         self.bounds = Some((lo, hi));
-        self
+        Ok(self)
     }
 
     /// One frame of the lecture's loop, the one way a simulation moves: births,

@@ -384,7 +384,18 @@ pub(super) fn colliders(
     text: &str, f: &File, sim: &mut Simulation, summary: &mut Vec<String>,
 ) -> Result<(), SceneError> {
     for c in &f.collider {
-        let (e, mu) = (c.restitution, c.friction);
+        let (e, mu) = (*c.restitution.get_ref(), *c.friction.get_ref());
+        // The response first, so that its refusal names its own key.
+        Collider::check_response(e, mu).map_err(|x| {
+            let (span, key) = match &x {
+                ParticleError::Invalid {
+                    what: "collider friction",
+                    ..
+                } => (c.friction.span(), "collider.friction"),
+                _ => (c.restitution.span(), "collider.restitution"),
+            };
+            at(text, span, key, x)
+        })?;
         let collider = match c.kind.get_ref().as_str() {
             "plane" => Collider::plane(c.point, *c.normal.get_ref(), e, mu)
                 .map_err(|x| at(text, c.normal.span(), "collider.normal", x))?,

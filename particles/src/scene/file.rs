@@ -97,7 +97,7 @@ pub(super) struct Sim {
     #[serde(default)]
     pub(super) seed: Option<u64>,
     #[serde(default)]
-    pub(super) bounds: Option<[[f64; 3]; 2]>,
+    pub(super) bounds: Option<Spanned<[[f64; 3]; 2]>>,
     #[serde(default)]
     pub(super) exact_contacts: Option<bool>,
     #[serde(default)]
@@ -166,6 +166,9 @@ pub(super) fn up() -> [f64; 3] {
 }
 /// A default has no place in the file: its span is empty (and it is valid, so no
 /// error points at it).
+pub(super) fn zero_spanned() -> Spanned<f64> {
+    Spanned::new(0..0, 0.0)
+}
 pub(super) fn up_spanned() -> Spanned<[f64; 3]> {
     Spanned::new(0..0, up())
 }
@@ -273,10 +276,10 @@ pub(super) struct ColliderSec {
     pub(super) inside: bool,
     #[serde(default)]
     pub(super) size: Option<Spanned<[f64; 3]>>,
-    #[serde(default)]
-    pub(super) restitution: f64,
-    #[serde(default)]
-    pub(super) friction: f64,
+    #[serde(default = "zero_spanned")]
+    pub(super) restitution: Spanned<f64>,
+    #[serde(default = "zero_spanned")]
+    pub(super) friction: Spanned<f64>,
     #[serde(default)]
     pub(super) on_hit: Option<Spanned<String>>,
 }

@@ -334,8 +334,14 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
     sim = sim
         .seed(seed.or(s.seed).unwrap_or(1))
         .with_max_particles(max_particles);
-    if let Some([lo, hi]) = s.bounds {
-        sim = sim.bounds(lo, hi);
+    if let Some(b) = &s.bounds {
+        let [lo, hi] = *b.get_ref();
+        sim = sim.bounds(lo, hi).map_err(|x| match x {
+            crate::ParticleError::Invalid { reason, .. } => {
+                err(text, b.span(), "simulation.bounds", reason)
+            }
+            x => err(text, b.span(), "simulation.bounds", x.to_string()),
+        })?;
         summary.push(format!("bounds {lo:?} .. {hi:?}"));
     }
     if s.exact_contacts == Some(true) {

@@ -344,7 +344,8 @@ fn particles_die_by_age_and_by_leaving_the_bounds_with_stable_ids() {
         let sys = ParticleSystem::new(Vec::new());
         let mut sim = Simulation::new(sys, m("symplectic-euler"), 0.1)
             .unwrap()
-            .bounds([-1.0; 3], [1.0, 2.5, 1.0]);
+            .bounds([-1.0; 3], [1.0, 2.5, 1.0])
+            .unwrap();
         let up = Emitter::point([0.0; 3], 10.0, speed, [0.0, 1.0, 0.0], lifetime);
         sim.add_emitter(up).unwrap();
         for _ in 0..50 {

@@ -111,7 +111,8 @@ fn a_spring_whose_end_dies_breaks_and_the_others_follow_their_particles() {
     }
     let mut sim = Simulation::new(sys, m("velocity-verlet"), 0.001)
         .unwrap()
-        .bounds([-3.0; 3], [3.0; 3]);
+        .bounds([-3.0; 3], [3.0; 3])
+        .unwrap();
     for _ in 0..10 {
         sim.frame(0.1).unwrap();
     }
@@ -470,6 +471,25 @@ fn colliders_and_emitters_built_in_code_get_the_checks_a_scene_gets() {
         ))
     );
     assert!(Collider::cuboid([0.0; 3], [1.0, 0.0, 1.0], true, 0.5, 0.0).is_err());
+    // A bounce that adds energy, or friction that pushes, is refused for every shape.
+    for (e, mu, what) in [
+        (10.0, 0.0, "collider restitution"),
+        (-0.1, 0.0, "collider restitution"),
+        (f64::NAN, 0.0, "collider restitution"),
+        (0.5, -1.0, "collider friction"),
+        (0.5, f64::INFINITY, "collider friction"),
+    ] {
+        for c in [
+            Collider::plane([0.0; 3], [0.0, 1.0, 0.0], e, mu),
+            Collider::sphere([0.0; 3], 1.0, false, e, mu),
+            Collider::cuboid([0.0; 3], [1.0; 3], true, e, mu),
+        ] {
+            assert!(
+                matches!(&c, Err(ParticleError::Invalid { what: w, .. }) if *w == what),
+                "ε = {e}, μ = {mu}: {c:?}"
+            );
+        }
+    }
     let mut sim = Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1)
         .expect("an empty system");
     let nowhere = Emitter::point([0.0; 3], 10.0, 1.0, [0.0; 3], 1.0);
@@ -488,6 +508,21 @@ fn colliders_and_emitters_built_in_code_get_the_checks_a_scene_gets() {
     // Nothing was added: a frame emits nothing.
     sim.frame(0.1).expect("a frame of an empty simulation");
     assert_eq!(sim.system().len(), 0);
+    // Inverted, empty or NaN bounds would kill every particle at once: refused.
+    for (lo, hi) in [
+        ([0.0; 3], [1.0, -1.0, 1.0]),
+        ([0.0; 3], [0.0; 3]),
+        ([f64::NAN; 3], [1.0; 3]),
+    ] {
+        let sim = Simulation::new(ParticleSystem::new(Vec::new()), m("symplectic-euler"), 0.1);
+        assert!(
+            matches!(
+                sim.unwrap().bounds(lo, hi),
+                Err(ParticleError::Invalid { what: "bounds", .. })
+            ),
+            "{lo:?} .. {hi:?}"
+        );
+    }
     // A frame interval that is not a finite non-negative number is refused.
     assert!(matches!(
         sim.frame(-1.0),

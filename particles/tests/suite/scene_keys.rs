@@ -44,6 +44,9 @@ fn cases() -> Vec<(String, &'static str, usize, &'static str)> {
         (b("\n[[collider]]\nkind = \"box\"\nsize = [1, -1, 1]\n"), "collider.size", 7, "box edge lengths must be > 0"),
         (b("\n[[collider]]\nkind = \"torus\"\n"), "collider.kind", 6, "unknown collider 'torus' (plane, sphere, box)"),
         (b("\n[[collider]]\nkind = \"plane\"\non_hit = \"explode\"\n"), "collider.on_hit", 7, "explode"),
+        (b("\n[[collider]]\nkind = \"plane\"\nrestitution = 10\n"), "collider.restitution", 7, "must be in [0, 1] (got 10)"),
+        (b("\n[[collider]]\nkind = \"sphere\"\nradius = 1\nfriction = -0.5\n"), "collider.friction", 8, "must be finite and >= 0 (got -0.5)"),
+        (b("bounds = [[0, 0, 0], [1, -1, 1]]\n"), "simulation.bounds", 4, "lower corner must be below the upper one"),
         (b("\n[render]\nview = \"fisheye\"\n"), "render.view", 6, "unknown view 'fisheye'"),
         (b("\n[render]\npoint_size = 0\n"), "render.point_size", 6, "must be > 0"),
     ]
