@@ -221,7 +221,7 @@ impl Collider {
 
     /// Refuses a response no surface has: a restitution outside [0, 1] (above 1 a bounce
     /// would add energy) or a negative or non-finite friction coefficient.
-    pub fn check_response(restitution: f64, friction: f64) -> Result<(), ParticleError> {
+    fn check_response(restitution: f64, friction: f64) -> Result<(), ParticleError> {
         let e_ok = (0.0..=1.0).contains(&restitution);
         error::check(restitution, e_ok, "collider restitution", "in [0, 1]")?;
         let mu_ok = friction.is_finite() && friction >= 0.0;

@@ -385,20 +385,21 @@ pub(super) fn colliders(
 ) -> Result<(), SceneError> {
     for c in &f.collider {
         let (e, mu) = (*c.restitution.get_ref(), *c.friction.get_ref());
-        // The response first, so that its refusal names its own key.
-        Collider::check_response(e, mu).map_err(|x| {
-            let (span, key) = match &x {
-                ParticleError::Invalid {
-                    what: "collider friction",
-                    ..
-                } => (c.friction.span(), "collider.friction"),
-                _ => (c.restitution.span(), "collider.restitution"),
-            };
-            at(text, span, key, x)
-        })?;
+        // A refusal of the response names its own key; of the shape, the shape's.
+        let refused = |x: ParticleError, span: std::ops::Range<usize>, key: &str| match &x {
+            ParticleError::Invalid {
+                what: "collider restitution",
+                ..
+            } => at(text, c.restitution.span(), "collider.restitution", x),
+            ParticleError::Invalid {
+                what: "collider friction",
+                ..
+            } => at(text, c.friction.span(), "collider.friction", x),
+            _ => at(text, span, key, x),
+        };
         let collider = match c.kind.get_ref().as_str() {
             "plane" => Collider::plane(c.point, *c.normal.get_ref(), e, mu)
-                .map_err(|x| at(text, c.normal.span(), "collider.normal", x))?,
+                .map_err(|x| refused(x, c.normal.span(), "collider.normal"))?,
             "sphere" => {
                 // A missing radius is named at the collider's kind.
                 let (radius, span) = c
@@ -406,7 +407,7 @@ pub(super) fn colliders(
                     .as_ref()
                     .map_or((0.0, c.kind.span()), |r| (*r.get_ref(), r.span()));
                 Collider::sphere(c.center, radius, c.inside, e, mu)
-                    .map_err(|x| at(text, span, "collider.radius", x))?
+                    .map_err(|x| refused(x, span, "collider.radius"))?
             }
             "box" => {
                 let (sz, span) = c
@@ -414,7 +415,7 @@ pub(super) fn colliders(
                     .as_ref()
                     .map_or(([1.0; 3], c.kind.span()), |s| (*s.get_ref(), s.span()));
                 Collider::cuboid(c.center, sz, c.inside, e, mu)
-                    .map_err(|x| at(text, span, "collider.size", x))?
+                    .map_err(|x| refused(x, span, "collider.size"))?
             }
             other => {
                 return Err(unknown(
