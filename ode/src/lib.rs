@@ -84,7 +84,7 @@ pub use error::{shortest, ErrorKind, SolveError};
 pub use linalg::{LinearSolver, Sparsity};
 pub use methods::{erk, implicit, symplectic};
 pub use methods::{Method, MethodInfo};
-pub use problem::{BlockMap, BlockSink, Problem, SecondOrder, System};
+pub use problem::{BlockSink, Problem, SecondOrder, Span, StepMap, System};
 pub use scalar::Real;
 pub use state::State;
 pub use stats::Stats;

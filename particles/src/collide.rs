@@ -133,7 +133,7 @@ impl Shape {
 
 /// g / |g| (with |g| at least 1e-300), the normal the response uses.
 #[inline]
-fn unit(g: [f64; 3]) -> [f64; 3] {
+pub(crate) fn unit(g: [f64; 3]) -> [f64; 3] {
     let gl = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt().max(1e-300);
     [g[0] / gl, g[1] / gl, g[2] / gl]
 }
@@ -264,7 +264,7 @@ impl Collider {
 
     /// The response along the unit normal n (from [`unit`]).
     #[inline]
-    fn respond_unit(&self, p: &mut [f64], n: [f64; 3], rest_speed: f64) {
+    pub(crate) fn respond_unit(&self, p: &mut [f64], n: [f64; 3], rest_speed: f64) {
         let v = [p[3], p[4], p[5]];
         let vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
         if vn >= 0.0 {

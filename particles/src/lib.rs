@@ -68,6 +68,7 @@ pub mod render;
 pub mod scene;
 pub mod view;
 
+mod contact;
 mod deriv;
 mod simulation;
 mod system;

@@ -1,11 +1,17 @@
 //! The frame loop: births, integration with contacts, ageing and deaths.
 
 use crate::collide::{self, Collider};
+use crate::contact::{self, Outcome};
 use crate::deriv::Deriv;
 use crate::emit::{Birth, Emitter, Rng};
 use crate::error;
+use crate::forces;
 use crate::{Mass, ParticleError, ParticleSystem, DEFAULT_MAX_PARTICLES};
 use ode::{Method, Options, SolveError, Stepper};
+use std::cell::{Cell, RefCell};
+
+/// A [`ode::StepMap`] that is also handed the masses.
+type MassStepMap<'a> = dyn FnMut(&Mass, ode::Span<f64>, usize, &[f64], &mut [f64]) -> bool + 'a;
 
 /// How collisions are found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -140,6 +146,14 @@ impl Simulation {
     /// `InvalidOption { name: "max_particles" }` before any is allocated.
     pub fn with_max_particles(mut self, n: usize) -> Self {
         self.max_particles = n;
+        self
+    }
+    /// The most steps one frame may take (default: `ode`'s `max_steps`, 10⁶): the
+    /// budget is a frame's, so a long run is never cut short by its length alone. A
+    /// frame that needs more fails with `MaxSteps`.
+    pub fn with_max_steps(mut self, n: usize) -> Self {
+        self.opts.steps.max_steps = n.max(1);
+        self.stepper = None;
         self
     }
     /// Seeds every random draw.
@@ -277,9 +291,10 @@ impl Simulation {
     /// Integrates from t0 to t1 with the kept stepper (made on first use, or anew when
     /// births or deaths changed the particle count). The state moves into the stepper
     /// and back without a copy. On failure the state is the last finite one reached and
-    /// `t` its time. `post` is handed to [`Stepper::integrate_swap_then`].
+    /// `t` its time. `post` is handed to [`Stepper::integrate_swap_then`], with the
+    /// masses (which the integration lends the derivative at the same time).
     fn integrate(
-        &mut self, t0: f64, t1: f64, post: Option<&mut ode::BlockMap<'_, f64>>,
+        &mut self, t0: f64, t1: f64, post: Option<&mut MassStepMap<'_>>,
     ) -> Result<(), SolveError> {
         let ParticleSystem {
             forces,
@@ -308,21 +323,18 @@ impl Simulation {
                 &self.opts,
             )?),
         };
-        let result = st.integrate_swap_then(&mut deriv, t0, state, t1, post);
+        let masses: &Mass = mass;
+        let result = match post {
+            Some(post) => {
+                let mut map = |s: ode::Span<f64>, first: usize, b: &[f64], a: &mut [f64]| {
+                    post(masses, s, first, b, a)
+                };
+                st.integrate_swap_then(&mut deriv, t0, state, t1, Some(&mut map))
+            }
+            None => st.integrate_swap_then(&mut deriv, t0, state, t1, None),
+        };
         self.t = st.t();
         result
-    }
-
-    /// The speed a particle resting on a surface gains over an interval dt, about
-    /// |g|·dt: a bounce slower than twice that is resting contact, not a bounce.
-    fn resting_gain(&self, dt: f64) -> f64 {
-        let mut a = [0.0; 3];
-        for f in &self.sys.forces {
-            if let Some(g) = f.uniform_acceleration() {
-                (0..3).for_each(|k| a[k] += g[k]);
-            }
-        }
-        (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt() * dt.abs()
     }
 
     /// Integrates over `dt` with the contacts (the middle of [`Simulation::frame`]). A
@@ -333,105 +345,195 @@ impl Simulation {
             self.t += dt;
             return Ok(());
         }
-        let t0 = self.t;
-        let t1 = t0 + dt;
-        let exact = self.contacts == Contacts::Exact && !self.colliders.is_empty();
-        if !exact && self.colliders.is_empty() {
-            self.integrate(t0, t1, None)?;
-        }
-        if exact {
-            let y0 = self.sys.state.clone();
-            let ParticleSystem {
-                forces,
-                closed,
-                mass,
-                acc,
-                pinned,
-                ..
-            } = &mut self.sys;
-            let deriv = Deriv {
-                forces,
-                pinned,
-                closed,
-                mass,
-                acc,
-            };
+        let (t0, t1) = (self.t, self.t + dt);
+        if !self.colliders.is_empty() {
             self.passes.collision += 1;
-            let n = y0.len() / 6;
-            let cols = &self.colliders;
-            let hits = std::cell::Cell::new(0usize);
-            // Particles that touched a `kill` collider: removed once the interval ends.
-            let killed = std::cell::RefCell::new(Vec::new());
-            let mut events: Vec<ode::Event<'_, f64, Vec<f64>>> = Vec::new();
-            for (ci, c) in cols.iter().enumerate() {
-                for i in 0..n {
-                    let (hits, killed) = (&hits, &killed);
-                    events.push(
-                        ode::Event::new(move |_t, x: &Vec<f64>| {
-                            c.h([x[6 * i], x[6 * i + 1], x[6 * i + 2]])
-                        })
-                        .direction(ode::Direction::Falling)
-                        .action(move |_t, x: &mut Vec<f64>| {
-                            hits.set(hits.get() + 1);
-                            if cols[ci].on_hit == collide::OnHit::Kill {
-                                killed.borrow_mut().push(i);
-                            } else {
-                                cols[ci].respond(&mut x[6 * i..6 * i + 6]);
-                            }
-                            ode::EventAction::Continue
-                        }),
-                    );
-                }
-            }
-            let mut problem = ode::Problem::second_order(deriv, t0, t1, y0).events(events);
-            let sol = ode::solve(&mut problem, self.method, &self.opts).map_err(|f| f.error)?;
-            drop(problem);
-            self.hits += hits.get();
-            let y = sol.y.into_iter().next_back().unwrap_or_default();
-            if let Some(i) = y.iter().position(|v| !v.is_finite()) {
-                return Err(SolveError::NonFiniteState {
-                    t: t1,
-                    index: i,
-                    h: self.h,
-                });
-            }
-            self.sys.state = y;
-            let mut killed = killed.into_inner();
-            if !killed.is_empty() {
-                killed.sort_unstable();
-                self.sys.retain(|_, i| killed.binary_search(&i).is_err());
-            }
         }
-        if !exact && !self.colliders.is_empty() {
-            // Projection contacts, applied to the end state of the interval a tile at a
-            // time as the integration hands the tiles over.
-            let gain = self.resting_gain(dt);
+        let killed = if self.contacts == Contacts::Exact && !self.colliders.is_empty() {
+            self.advance_exact(t0, t1)?
+        } else if self.colliders.is_empty() {
+            self.integrate(t0, t1, None)?;
+            Vec::new()
+        } else {
+            // Contacts after every step, a tile at a time as the integration hands the
+            // tiles over.
             let cols = std::mem::take(&mut self.colliders);
+            let velocity_terms = self.velocity_terms();
             let (mut hits, mut killed) = (0, Vec::new());
-            let mut pass = |first: usize, tile: &mut [f64]| {
-                for c in &cols {
-                    let kill = c.on_hit == collide::OnHit::Kill;
-                    let rest = c.rest_speed.max(2.0 * gain);
-                    hits += c.resolve_all(tile, rest, |i| {
-                        if kill {
-                            killed.push(first + i);
+            let mut map = |mass: &Mass,
+                           step: ode::Span<f64>,
+                           first: usize,
+                           before: &[f64],
+                           after: &mut [f64]| {
+                let forces = contact::Forces {
+                    velocity_terms: velocity_terms.as_deref(),
+                    mass,
+                };
+                let mut changed = false;
+                let pairs = before.chunks_exact(6).zip(after.chunks_exact_mut(6));
+                for (i, (b, a)) in pairs.enumerate() {
+                    match contact::step_particle(&cols, forces, first + i, step.h, b, a) {
+                        Outcome::Free => {}
+                        Outcome::Changed { impacts } => {
+                            changed = true;
+                            hits += impacts;
                         }
-                    });
+                        Outcome::Killed => killed.push(first + i),
+                    }
                 }
+                changed
             };
-            let r = self.integrate(t0, t1, Some(&mut pass));
+            let r = self.integrate(t0, t1, Some(&mut map));
             self.colliders = cols;
             r?;
-            self.passes.collision += 1;
             self.hits += hits;
-            if !killed.is_empty() {
-                // Several colliders, or tiles, may list a particle out of order or twice.
-                killed.sort_unstable();
-                killed.dedup();
-                self.sys.retain(|_, i| killed.binary_search(&i).is_err());
-            }
+            killed
+        };
+        let before = self.sys.len();
+        self.remove(killed);
+        if self.contacts == Contacts::Projection {
+            // A kill is a hit (the exact contacts count theirs as events).
+            self.hits += before - self.sys.len();
         }
         self.t = t1;
         Ok(())
     }
+
+    fn velocity_terms(&self) -> Option<Vec<forces::Closed>> {
+        velocity_terms(&self.sys.closed)
+    }
+
+    /// Removes the particles listed (in any order, perhaps more than once).
+    fn remove(&mut self, mut killed: Vec<usize>) {
+        if !killed.is_empty() {
+            killed.sort_unstable();
+            killed.dedup();
+            self.sys.retain(|_, i| killed.binary_search(&i).is_err());
+        }
+    }
+
+    /// Exact contacts over [t0, t1]: each arrival at a surface is an event of `ode`
+    /// (located on the method's dense output, the state changed there and the
+    /// integration restarted); a particle that stops bouncing rests on the surface, its
+    /// events switched off and its steps held there by the after-step map, until the
+    /// net force pulls it away. Returns the particles that touched a `kill` collider.
+    fn advance_exact(&mut self, t0: f64, t1: f64) -> Result<Vec<usize>, SolveError> {
+        let y0 = self.sys.state.clone();
+        let ParticleSystem {
+            forces,
+            closed,
+            mass,
+            acc,
+            pinned,
+            ..
+        } = &mut self.sys;
+        let deriv = Deriv {
+            forces,
+            pinned,
+            closed,
+            mass,
+            acc,
+        };
+        let n = y0.len() / 6;
+        let cols = &self.colliders;
+        let velocity_terms = velocity_terms(closed);
+        let forces = contact::Forces {
+            velocity_terms: velocity_terms.as_deref(),
+            mass,
+        };
+        // The collider each particle rests on (its index + 1; 0: none).
+        let resting: Vec<Cell<usize>> = y0
+            .chunks_exact(6)
+            .map(|p| {
+                Cell::new(
+                    cols.iter()
+                        .position(|c| contact::resting_on(c, p))
+                        .map_or(0, |c| c + 1),
+                )
+            })
+            .collect();
+        let resting = &resting[..];
+        let hits = Cell::new(0usize);
+        let killed = RefCell::new(Vec::new());
+        let mut events: Vec<ode::Event<'_, f64, Vec<f64>>> = Vec::with_capacity(n * cols.len());
+        for (ci, c) in cols.iter().enumerate() {
+            for i in 0..n {
+                let (hits, killed) = (&hits, &killed);
+                events.push(
+                    ode::Event::new(move |_t, x: &Vec<f64>| {
+                        if resting[i].get() == ci + 1 {
+                            return 1.0;
+                        }
+                        c.h([x[6 * i], x[6 * i + 1], x[6 * i + 2]])
+                    })
+                    .direction(ode::Direction::Falling)
+                    .action(move |_t, x: &mut Vec<f64>| {
+                        hits.set(hits.get() + 1);
+                        let p = &mut x[6 * i..6 * i + 6];
+                        if c.on_hit == collide::OnHit::Kill {
+                            killed.borrow_mut().push(i);
+                        } else {
+                            // Located just inside (put on the surface, then respond)
+                            // or on it.
+                            if !c.resolve(p) {
+                                c.respond(p);
+                            }
+                            if contact::resting_on(c, p) {
+                                resting[i].set(ci + 1);
+                            }
+                        }
+                        ode::EventAction::Continue
+                    }),
+                );
+            }
+        }
+        let hold = move |step: ode::Span<f64>, _: usize, before: &[f64], after: &mut [f64]| {
+            let mut changed = false;
+            for (i, rest) in resting.iter().enumerate() {
+                let (b, a) = (&before[6 * i..6 * i + 6], &mut after[6 * i..6 * i + 6]);
+                let Some(ci) = rest.get().checked_sub(1) else {
+                    // What the events did not catch (a particle that started inside)
+                    // is projected, as in projection mode.
+                    for (ci, c) in cols.iter().enumerate() {
+                        if c.on_hit != collide::OnHit::Kill && c.resolve(a) {
+                            changed = true;
+                            if contact::resting_on(c, a) {
+                                rest.set(ci + 1);
+                            }
+                        }
+                    }
+                    continue;
+                };
+                let on = std::slice::from_ref(&cols[ci]);
+                changed |= contact::step_particle(on, forces, i, step.h, b, a) != Outcome::Free;
+                if !contact::resting_on(&cols[ci], a) {
+                    rest.set(0);
+                }
+            }
+            changed
+        };
+        let mut problem = ode::Problem::second_order(deriv, t0, t1, y0)
+            .events(events)
+            .after_step(hold);
+        let sol = ode::solve(&mut problem, self.method, &self.opts).map_err(|f| f.error)?;
+        drop(problem);
+        self.hits += hits.get();
+        let y = sol.y.into_iter().next_back().unwrap_or_default();
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Err(SolveError::NonFiniteState {
+                t: t1,
+                index: i,
+                h: self.h,
+            });
+        }
+        self.sys.state = y;
+        Ok(killed.into_inner())
+    }
+}
+
+/// The closed forms that depend on the velocity, when every force has a closed form.
+fn velocity_terms(closed: &Option<Vec<forces::Closed>>) -> Option<Vec<forces::Closed>> {
+    closed
+        .as_ref()
+        .map(|c| c.iter().filter(|f| f.uses_velocity()).copied().collect())
 }

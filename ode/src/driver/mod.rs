@@ -46,6 +46,8 @@ pub(crate) struct Clock<T> {
     /// The last attempt was rejected: the next proposal may not exceed it.
     pub(crate) last_rejected: bool,
     max_steps: usize,
+    /// The step count at which the budget's span began ([`Clock::open_span`]).
+    span_start: usize,
     h_min: T,
     h_max: Option<T>,
     /// Smallest |t| scale of the underflow test (sqrt of the least positive value).
@@ -68,6 +70,7 @@ impl<T: Real> Clock<T> {
             stats: Stats::default(),
             last_rejected: false,
             max_steps: opts.steps.max_steps,
+            span_start: 0,
             h_min: opts.steps.h_min,
             h_max: opts.steps.h_max,
             t_floor: T::min_positive_value().sqrt(),
@@ -106,9 +109,16 @@ impl<T: Real> Clock<T> {
         (h, last, too_small)
     }
 
-    /// Whether `steps` more attempts would exceed the budget.
+    /// Whether `steps` more attempts would exceed the budget (counted from the start
+    /// of the span, see [`Clock::open_span`]).
     pub(crate) fn budget_left(&self, steps: usize) -> bool {
-        steps < self.max_steps
+        steps.saturating_sub(self.span_start) < self.max_steps
+    }
+
+    /// Starts the step budget afresh: `max_steps` bounds the attempts from here on (a
+    /// stepper kept across a simulation's frames gets the budget once a frame).
+    pub(crate) fn open_span(&mut self) {
+        self.span_start = self.stats.steps;
     }
 
     /// Moves to the accepted point t + h (exactly the end point when `last`).

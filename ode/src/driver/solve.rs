@@ -7,7 +7,7 @@ pub use super::events::{ActionFn, Direction, Event, EventAction, EventFn, EventH
 use crate::control::Options;
 use crate::driver::stepper::Stepper;
 use crate::methods::Method;
-use crate::{Problem, Real, SecondOrder, SolveError, State, Stats};
+use crate::{Problem, Real, SecondOrder, SolveError, Span, State, Stats};
 
 /// Which points a solve returns.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,6 +114,7 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
     let method = method.into();
     let (t0, t1, y0) = (problem.t0, problem.t1, problem.x0.clone());
     let events = &mut problem.events[..];
+    let mut after_step = problem.after_step.as_deref_mut();
     let sys = &mut problem.sys;
     let output = &opts.output;
     let name = method.name();
@@ -150,6 +151,8 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
         Err(e) => return Err(fail(e, sol)),
     };
     let mut buf = it.y().clone();
+    // The state before each step, for the after-step map (only with one).
+    let mut before = after_step.as_ref().map(|_| it.y().clone());
     let mut next_out = 0;
     let emit_steps = matches!(output, Output::Steps);
     if emit_steps {
@@ -200,6 +203,9 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
         } else if it.finished() {
             break;
         }
+        if let Some(b) = &mut before {
+            b.copy_from(it.y());
+        }
         if let Err(e) = it.step() {
             sol.stats = it.stats();
             sol.switches = it.switches().to_vec();
@@ -235,6 +241,21 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
                     return Ok(sol);
                 }
                 Err(e) => {
+                    sol.stats = it.stats();
+                    sol.switches = it.switches().to_vec();
+                    return Err(fail(e, sol));
+                }
+            }
+        }
+        if let (false, Some(map), Some(b)) = (restarted, after_step.as_deref_mut(), &before) {
+            buf.copy_from(it.y());
+            if map(
+                Span { t: ta, h: tb - ta },
+                0,
+                b.as_slice(),
+                buf.as_mut_slice(),
+            ) {
+                if let Err(e) = it.restart(tb, &buf) {
                     sol.stats = it.stats();
                     sol.switches = it.switches().to_vec();
                     return Err(fail(e, sol));

@@ -11,7 +11,7 @@ use crate::methods::Method;
 use crate::problem::Plain;
 use crate::symplectic;
 use crate::tableau::ButcherTableau;
-use crate::{Problem, Real, SecondOrder, SolveError, State, Stats, System};
+use crate::{Problem, Real, SecondOrder, SolveError, Span, State, Stats, StepMap, System};
 
 /// Integrates one system with one method of the registry, a step at a time.
 ///
@@ -53,6 +53,9 @@ pub struct Stepper<T: Real, S: State<T>> {
     core: Core<T, S>,
     /// The state was taken out ([`Stepper::take_state`]): restart before stepping.
     taken: bool,
+    /// The states before and after a step that a [`StepMap`] is handed (made on first
+    /// use, kept so that later spans allocate nothing).
+    map_buffers: Option<(S, S)>,
 }
 
 pub(crate) enum Core<T: Real, S: State<T>> {
@@ -99,7 +102,11 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Method::Implicit(s) => Core::Implicit(Box::new(Implicit::new(s, sys, start)?)),
             Method::Auto => Core::Auto(Box::new(Auto::new(sys, start)?)),
         };
-        Ok(Self { core, taken: false })
+        Ok(Self {
+            core,
+            taken: false,
+            map_buffers: None,
+        })
     }
 
     /// Whether the end of the span has been reached.
@@ -251,20 +258,24 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
         self.integrate_swap_then(&mut Plain(sys), t0, y, t1, None)
     }
 
-    /// [`Stepper::integrate_swap`], then `post(first, blocks)` on the end state: a map
-    /// that acts on each block of [`SecondOrder::second_order_block`] on its own (a
-    /// particle's collision response), given the blocks `first..` it is handed. Where
-    /// the span runs tile by tile it is applied to each tile while that is still in
-    /// cache, which saves a pass over memory; otherwise once to the whole state
-    /// (first = 0). On an error the state is as for `integrate_swap`, and `post` may
-    /// have seen some tiles of the failed span: effects other than on the tiles should
-    /// be kept only when the call succeeds.
+    /// [`Stepper::integrate_swap`] with `post` applied after every accepted step: a
+    /// [`StepMap`] given the state at the step's start and, to change, at its end (a
+    /// particle's collision response). A change restarts the engine on the changed
+    /// state, as an event's action would. Where the span runs tile by tile (see
+    /// [`Stepper::integrate_swap`]) the map gets each tile of blocks after each of its
+    /// steps, so it must act on each block of [`SecondOrder::second_order_block`] on its
+    /// own; otherwise it gets the whole state (first = 0).
+    ///
+    /// The step budget (`max_steps`) counts the steps of this call. On an error the
+    /// state is as for `integrate_swap`, and `post` may have seen steps of the failed
+    /// span: effects other than on the state should be kept only when the call
+    /// succeeds.
     pub fn integrate_swap_then<F: SecondOrder<T, S>>(
-        &mut self, sys: &mut F, t0: T, y: &mut S, t1: T,
-        mut post: Option<&mut crate::BlockMap<'_, T>>,
+        &mut self, sys: &mut F, t0: T, y: &mut S, t1: T, mut post: Option<&mut StepMap<'_, T>>,
     ) -> Result<(), SolveError> {
         self.same_dim("the state", y)?;
         self.set_end(t1);
+        self.open_span();
         if let Core::Explicit(e) = &mut self.core {
             if e.span_blockwise(sys, t0, y, post.as_deref_mut()) {
                 self.taken = true;
@@ -274,18 +285,50 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
         self.restart_swap(sys, t0, y)?;
         let mut result = Ok(());
         while !self.finished() {
-            if let Err(e) = self.step_with(sys) {
-                result = Err(e);
+            let Some(post) = post.as_deref_mut() else {
+                if let Err(e) = self.step_with(sys) {
+                    result = Err(e);
+                    break;
+                }
+                continue;
+            };
+            // Out of self while the engine steps and restarts; made once a stepper.
+            let (mut before, mut after) = match self.map_buffers.take() {
+                Some(b) => b,
+                None => (self.y().clone(), self.y().clone()),
+            };
+            before.copy_from(self.y());
+            let stepped = self.step_with(sys);
+            if stepped.is_ok() {
+                after.copy_from(self.y());
+                let (ta, tb) = (self.t_prev(), self.t());
+                if post(
+                    Span { t: ta, h: tb - ta },
+                    0,
+                    before.as_slice(),
+                    after.as_mut_slice(),
+                ) {
+                    result = self.restart(sys, tb, &after);
+                }
+            } else {
+                result = stepped.map(|_| ());
+            }
+            self.map_buffers = Some((before, after));
+            if result.is_err() {
                 break;
             }
         }
         self.take_state(y)?;
-        if result.is_ok() {
-            if let Some(post) = post {
-                post(0, y.as_mut_slice());
-            }
-        }
         result
+    }
+
+    /// Moves the step budget's start here (see [`Stepper::integrate_swap_then`]).
+    fn open_span(&mut self) {
+        match &mut self.core {
+            Core::Explicit(e) => e.clock.open_span(),
+            Core::Implicit(i) => i.base.clock.open_span(),
+            Core::Auto(a) => a.open_span(),
+        }
     }
 
     /// A typed error unless `v` has the state's dimension.

@@ -219,6 +219,13 @@ impl<T: Real, S: State<T>> Auto<T, S> {
         }
     }
 
+    pub(crate) fn open_span(&mut self) {
+        self.explicit.clock.open_span();
+        if let Some(s) = &mut self.stiff {
+            s.base.clock.open_span();
+        }
+    }
+
     pub(crate) fn restart<F: System<T, S>>(
         &mut self, sys: &mut F, t: T, y: &S,
     ) -> Result<(), SolveError> {

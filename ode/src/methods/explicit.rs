@@ -237,7 +237,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     /// method does not allow it or a step would fail (too many steps, step underflow,
     /// a value not finite): the caller then steps one step at a time, which reports it.
     pub(crate) fn span_blockwise<F: SecondOrder<T, S>>(
-        &mut self, sys: &mut F, t0: T, y: &mut S, post: Option<&mut crate::BlockMap<'_, T>>,
+        &mut self, sys: &mut F, t0: T, y: &mut S, post: Option<&mut crate::StepMap<'_, T>>,
     ) -> bool {
         let kind = match self.symplectic {
             Some(k)

@@ -70,7 +70,7 @@ pub const YOSHIDA4: SymplecticScheme = SymplecticScheme {
 /// Every symplectic scheme, in listing order.
 pub const ALL: &[&SymplecticScheme] = &[&SYMPLECTIC_EULER, &VELOCITY_VERLET, &YOSHIDA4];
 
-use crate::{BlockSink, Real, SecondOrder, State, System};
+use crate::{BlockSink, Real, SecondOrder, Span, State, System};
 
 /// Where positions and velocities sit: the state is a sequence of blocks of `block`
 /// numbers, positions in the first half of each block and velocities in the second
@@ -291,12 +291,12 @@ pub(crate) const SPAN_TILE_BLOCKS: usize = 128;
 /// partly written and `y` untouched, when a check fails: the caller then steps from `y`
 /// one step at a time, which finds the first bad value and reports where it went wrong.
 ///
-/// `post(first block, tile)` is then applied to each checked end tile while it is
-/// still in cache (see [`crate::Stepper::integrate_swap_then`]).
+/// `post(step, first block, before, after)` is applied to the tile after each of its
+/// steps, while it is in cache (see [`crate::Stepper::integrate_swap_then`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn advance_tiled<T: Real, S: State<T>, F: SecondOrder<T, S>>(
     kind: Kind, sys: &mut F, t_end: T, schedule: &[(T, T, T)], block: usize, y: &S, out: &mut S,
-    tile: &mut [T], mut post: Option<&mut crate::BlockMap<'_, T>>,
+    tile: &mut [T], mut post: Option<&mut crate::StepMap<'_, T>>,
 ) -> bool {
     let n = y.dim();
     let len = (SPAN_TILE_BLOCKS * block).min(n);
@@ -317,10 +317,25 @@ pub(crate) fn advance_tiled<T: Real, S: State<T>, F: SecondOrder<T, S>>(
         let mut in_out = true;
         for (j, &step) in schedule.iter().enumerate() {
             let (tmp, scratch) = (&mut tmp[..m], &mut scratch[..m]);
-            match (j, in_out) {
-                (0, _) => span_step(kind, sys, block, step, first, yt, ot, tmp, scratch),
-                (_, true) => span_step(kind, sys, block, step, first, ot, sa, tmp, scratch),
-                (_, false) => span_step(kind, sys, block, step, first, sa, ot, tmp, scratch),
+            let (before, after): (&[T], &mut [T]) = match (j, in_out) {
+                (0, _) => (yt, &mut *ot),
+                (_, true) => (&*ot, &mut *sa),
+                (_, false) => (&*sa, &mut *ot),
+            };
+            span_step(kind, sys, block, step, first, before, after, tmp, scratch);
+            if let Some(post) = post.as_mut() {
+                // Each step of the tile starts from f at its own start, so a change
+                // needs no restart here. The step's length as the stepwise path sees
+                // it (t_new − t), for the same bits.
+                post(
+                    Span {
+                        t: step.0,
+                        h: step.2 - step.0,
+                    },
+                    first,
+                    before,
+                    after,
+                );
             }
             in_out = j == 0 || !in_out;
         }
@@ -332,9 +347,6 @@ pub(crate) fn advance_tiled<T: Real, S: State<T>, F: SecondOrder<T, S>>(
         sys.rhs_blocks_each(t_end, first, ot, &mut scratch[..m], &mut check);
         if !check.all_finite() || !all_finite(ot) {
             return false;
-        }
-        if let Some(post) = post.as_mut() {
-            post(first, ot);
         }
         start = end;
     }

@@ -6,7 +6,7 @@ mod system;
 
 use system::forward_system;
 pub(crate) use system::Plain;
-pub use system::{BlockMap, BlockSink, SecondOrder, System};
+pub use system::{BlockSink, SecondOrder, Span, StepMap, System};
 
 use crate::{Event, Real, Sparsity, State};
 
@@ -51,6 +51,7 @@ pub struct Problem<'a, T: Real, S: State<T>, W> {
     /// Initial state.
     pub x0: S,
     pub(crate) events: Vec<Event<'a, T, S>>,
+    pub(crate) after_step: Option<Box<StepMap<'a, T>>>,
 }
 
 /// f given as a closure, with an optional Jacobian closure `J` ([`NoJacobian`],
@@ -154,6 +155,7 @@ impl<'a, T: Real, S: State<T>, F: FnMut(T, &S, &mut S)> Problem<'a, T, S, Closur
             t1,
             x0,
             events: Vec::new(),
+            after_step: None,
         }
     }
 }
@@ -172,6 +174,7 @@ impl<'a, T: Real, S: State<T>, F, J> Problem<'a, T, S, Closures<F, J>> {
             t1: self.t1,
             x0: self.x0,
             events: self.events,
+            after_step: self.after_step,
         }
     }
 
@@ -218,6 +221,7 @@ impl<'a, T: Real, S: State<T>, G: System<T, S>> Problem<'a, T, S, FirstOrder<G>>
             t1,
             x0,
             events: Vec::new(),
+            after_step: None,
         }
     }
 }
@@ -232,6 +236,7 @@ impl<'a, T: Real, S: State<T>, G: SecondOrder<T, S>> Problem<'a, T, S, G> {
             t1,
             x0,
             events: Vec::new(),
+            after_step: None,
         }
     }
 }
@@ -246,6 +251,18 @@ impl<'a, T: Real, S: State<T>, W> Problem<'a, T, S, W> {
     /// Adds events (see [`Problem::event`]).
     pub fn events(mut self, es: impl IntoIterator<Item = Event<'a, T, S>>) -> Self {
         self.events.extend(es);
+        self
+    }
+
+    /// A map applied by [`crate::solve`] after every accepted step that no event cut
+    /// short: `map(step, 0, before, after)` with the whole state at the step's start
+    /// and, to change, at its end; it returns whether it changed it (the integration
+    /// then restarts there). For projections that are not events: a particle held in
+    /// resting contact, a state kept on its manifold.
+    pub fn after_step(
+        mut self, map: impl FnMut(Span<T>, usize, &[T], &mut [T]) -> bool + 'a,
+    ) -> Self {
+        self.after_step = Some(Box::new(map));
         self
     }
 

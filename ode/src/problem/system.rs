@@ -2,9 +2,23 @@
 
 use crate::{Real, State};
 
-/// A map over whole blocks of a state, `(first block, blocks)`, applied to each block on
-/// its own (see [`crate::Stepper::integrate_swap_then`]).
-pub type BlockMap<'a, T> = dyn FnMut(usize, &mut [T]) + 'a;
+/// One accepted step as a [`StepMap`] sees it: from `t` to `t + h`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Span<T> {
+    /// Start of the step.
+    pub t: T,
+    /// Its (signed) length.
+    pub h: T,
+}
+
+/// A map applied after every accepted step, `(step, first block, before, after)`: the
+/// blocks `first..` of the state at the step's start and (mutably) at its end. It may
+/// change `after` (a collision response, a projection onto a manifold) and returns
+/// whether it did, so that the engine is restarted on the changed state. Where a
+/// span runs tile by tile it is handed one tile of blocks at a time, so it must act
+/// on each block on its own (see [`crate::Stepper::integrate_swap_then`]); elsewhere
+/// it gets the whole state (first = 0).
+pub type StepMap<'a, T> = dyn FnMut(Span<T>, usize, &[T], &mut [T]) -> bool + 'a;
 
 /// Receives f a block at a time from [`SecondOrder::rhs_blocks_each`]: `put(i, f_i)` for the
 /// i-th block. Closures `FnMut(usize, &[T])` are sinks; the engines' own sinks are

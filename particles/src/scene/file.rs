@@ -102,6 +102,8 @@ pub(super) struct Sim {
     pub(super) exact_contacts: Option<bool>,
     #[serde(default)]
     pub(super) max_particles: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub(super) max_steps: Option<Spanned<i64>>,
 }
 
 #[derive(Deserialize)]

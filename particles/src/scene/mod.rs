@@ -334,6 +334,10 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
     sim = sim
         .seed(seed.or(s.seed).unwrap_or(1))
         .with_max_particles(max_particles);
+    if s.max_steps.is_some() {
+        let n = count_key(text, &s.max_steps, "simulation.max_steps", 1)?;
+        sim = sim.with_max_steps(n);
+    }
     if let Some(b) = &s.bounds {
         let [lo, hi] = *b.get_ref();
         sim = sim.bounds(lo, hi).map_err(|x| match x {

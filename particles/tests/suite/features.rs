@@ -72,7 +72,7 @@ fn particles_rest_on_a_box_and_stay_inside_a_box_container() {
         "resting on the box top: y = {}",
         st[1]
     );
-    assert!(st[3..6].iter().all(|v| v.abs() < 1e-9));
+    assert!(st[3..6].iter().all(|v| v.abs() < 1e-9), "{:?}", &st[..6]);
     // The second particle bounced around inside the cage and never left it.
     assert!(cage.h([st[6], st[7], st[8]]) >= -1e-12);
 }

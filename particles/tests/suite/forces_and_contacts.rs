@@ -193,15 +193,9 @@ fn on_a_slope_friction_holds_below_the_friction_angle_and_slides_above_it() {
                 "tan θ = {tan}: {along} vs {want}"
             );
         } else {
-            // Held by friction: the velocity is zeroed at every contact. What remains
-            // is the projection's creep: each step falls g h² and is projected back
-            // along the normal, keeping g sin θ h² down the slope (an O(h) drift of
-            // position-level contacts): N g sin θ h² in all.
-            let creep = steps as f64 * G * th.sin() * h * h;
-            assert!(
-                (along - creep).abs() < 1e-3 * creep,
-                "tan θ = {tan}: moved {along}, creep {creep}"
-            );
+            // Held by static friction: resting contact removes the normal part of
+            // gravity and friction cancels the tangential part, so it does not move.
+            assert!(along.abs() < 1e-12, "tan θ = {tan}: moved {along}");
             assert!(p[3].abs() < 1e-12 && p[4].abs() < 1e-12, "{p:?}");
         }
     }

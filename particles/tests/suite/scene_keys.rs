@@ -14,6 +14,7 @@ fn cases() -> Vec<(String, &'static str, usize, &'static str)> {
         (b("integrator = \"rk5\"\n"), "simulation.integrator", 4, "rk5"),
         (b("substeps = 0\n"), "simulation.substeps", 4, "at least 1 (got 0)"),
         (b("max_particles = 0\n"), "simulation.max_particles", 4, "at least 1"),
+        (b("max_steps = 0\n"), "simulation.max_steps", 4, "at least 1 (got 0)"),
         (b("rtol = -1e-6\n"), "simulation.rtol", 4, "must be > 0"),
         (b("\n[[particle]]\nposition = [0, 0, 0]\nmass = -2\n"), "particle.mass", 7, "must be > 0 (got -2)"),
         (b("\n[[lattice]]\nkind = \"bcc\"\ncells = [1, 1, 1]\ndensity = 0.8\n"), "lattice.kind", 6, "unknown lattice 'bcc' (fcc)"),

@@ -1,0 +1,217 @@
+//! Contacts every step: bounces that converge with the step, resting contact at the
+//! end of a bounce sequence (Zeno's) in both modes, and no tunnelling through thin
+//! colliders at any speed.
+
+use ode::Method;
+use particles::collide::{Collider, OnHit, Shape};
+use particles::forces::{Drag, Gravity};
+use particles::{Contacts, ParticleSystem, Simulation};
+
+const G: f64 = 9.81;
+
+fn m(name: &str) -> Method {
+    Method::by_name(name).unwrap()
+}
+
+fn floor(eps: f64, mu: f64) -> Collider {
+    Collider::plane([0.0; 3], [0.0, 1.0, 0.0], eps, mu).unwrap()
+}
+
+/// A ball dropped from 1 m onto a plane (ε = 0.7) under gravity and linear drag `k`,
+/// velocity Verlet, 200 frames a second of `substeps` steps: the apex heights of its
+/// first `n` bounces, each read from the first frame after the bounce as y + v²/(2g)
+/// (the apex of the free flight from there when k = 0).
+fn apexes(substeps: usize, k: f64, contacts: Contacts, n: usize) -> Vec<f64> {
+    let fps = 200.0;
+    let mut sys = ParticleSystem::new(vec![0.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+    if k > 0.0 {
+        sys.add_force(Drag { k });
+    }
+    let h = 1.0 / (fps * substeps as f64);
+    let mut sim = Simulation::new(sys, m("velocity-verlet"), h)
+        .unwrap()
+        .contacts(contacts);
+    sim.add_collider(floor(0.7, 0.0));
+    let mut out = Vec::new();
+    let mut vy_prev = 0.0;
+    while out.len() < n {
+        sim.frame(1.0 / fps).unwrap();
+        let s = sim.system().state();
+        if vy_prev <= 0.0 && s[4] > 0.0 {
+            out.push(s[1] + s[4] * s[4] / (2.0 * G));
+        }
+        vy_prev = s[4];
+        assert!(sim.t() < 5.0, "no bounce found");
+    }
+    out
+}
+
+/// The worst error of the first three apex ratios against ε² = 0.49.
+fn ratio_error(substeps: usize, contacts: Contacts) -> f64 {
+    let a = apexes(substeps, 0.0, contacts, 3);
+    let ratios = [a[0], a[1] / a[0], a[2] / a[1]];
+    ratios.iter().map(|r| (r - 0.49).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn bounce_ratios_are_exact_under_gravity_at_every_substep_count() {
+    // Under gravity alone a Verlet step is exact, its path (the cubic through both
+    // ends) is the true parabola, and the time of impact is found on it: the ratios
+    // are ε² to round-off at any step (they were 0.4993, 0.5116, 0.5089 with the
+    // frame's end projected, whatever the substeps). Measured worst error: below 1e-12
+    // at 1, 4 and 16 substeps, in both modes.
+    for contacts in [Contacts::Projection, Contacts::Exact] {
+        for sub in [1, 4, 16] {
+            let e = ratio_error(sub, contacts);
+            assert!(e < 1e-10, "{contacts:?}, {sub} substeps: ratio error {e:e}");
+        }
+    }
+}
+
+#[test]
+fn with_drag_the_bounce_converges_at_second_order_in_the_step() {
+    // Drag makes the acceleration vary within a step, so the rest of a step after an
+    // impact (flown at the step's mean acceleration) is no longer exact. Against exact
+    // contact times (events on the method's dense output) at 256 substeps, the first
+    // three apexes' error falls as h²: fitted slope over 1, 4, 16 substeps ≥ 1.8
+    // (measured 1.96; the errors 6.9e-6, 5.0e-7, 3.0e-8).
+    let k = 0.5;
+    let reference = apexes(256, k, Contacts::Exact, 3);
+    let err = |sub| {
+        let a = apexes(sub, k, Contacts::Projection, 3);
+        a.iter()
+            .zip(&reference)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    let e: Vec<f64> = [1, 4, 16].into_iter().map(err).collect();
+    let slope = (e[0] / e[2]).log(4.0) / 2.0;
+    assert!(slope > 1.8, "errors {e:?}: slope {slope}");
+    assert!(e[2] < 1e-6, "errors {e:?}");
+}
+
+/// A particle under gravity released at `p` with velocity `v` above a plane with the
+/// normal `n` (through the origin), with restitution ε and friction μ, run for 10 s:
+/// the lowest height above the plane seen at any frame and the final state.
+fn settle(p: [f64; 3], v: [f64; 3], n: [f64; 3], mu: f64, contacts: Contacts) -> (f64, [f64; 6]) {
+    let mut sys = ParticleSystem::new(vec![p[0], p[1], p[2], v[0], v[1], v[2]]);
+    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+    let mut sim = Simulation::new(sys, m("velocity-verlet"), 1.0 / 240.0)
+        .unwrap()
+        .contacts(contacts);
+    let plane = Collider::plane([0.0; 3], n, 0.7, mu).unwrap();
+    sim.add_collider(plane.clone());
+    let mut lowest = f64::INFINITY;
+    for _ in 0..300 {
+        sim.frame(1.0 / 30.0).unwrap();
+        let s = sim.system().state();
+        lowest = lowest.min(plane.h([s[0], s[1], s[2]]));
+    }
+    let s = sim.system().state();
+    (lowest, [s[0], s[1], s[2], s[3], s[4], s[5]])
+}
+
+#[test]
+fn bounce_sequences_end_at_rest_on_the_surface_in_both_modes() {
+    // The same ball over 10 s fell to y = −0.958 by t = 3 s with exact contacts
+    // (bounces accumulating faster than events can follow). Now the last bounces end
+    // in resting contact: never below the plane by more than 1e-9, at rest at the end.
+    let n = (20f64.to_radians().sin(), 20f64.to_radians().cos(), 0.0);
+    for contacts in [Contacts::Projection, Contacts::Exact] {
+        let (low, end) = settle([0.0, 1.0, 0.0], [0.0; 3], [0.0, 1.0, 0.0], 0.0, contacts);
+        let speed = (end[3] * end[3] + end[4] * end[4] + end[5] * end[5]).sqrt();
+        assert!(low > -1e-9, "{contacts:?}: {low} below the floor");
+        assert!(
+            speed < 1e-6 && end[1].abs() < 1e-9,
+            "{contacts:?}: ends at {end:?}"
+        );
+        // Rolling onto a 20° slope (μ = 0.5 > tan 20° = 0.36 holds it): bounces down
+        // the slope, then stops on it.
+        let slope = [n.0, n.1, n.2];
+        let (low, end) = settle([0.0, 1.0, 0.0], [0.5, 0.0, 0.0], slope, 0.5, contacts);
+        let speed = (end[3] * end[3] + end[4] * end[4] + end[5] * end[5]).sqrt();
+        let h = end[0] * slope[0] + end[1] * slope[1];
+        assert!(low > -1e-9, "{contacts:?}: {low} below the slope");
+        assert!(
+            speed < 1e-6 && h.abs() < 1e-9,
+            "{contacts:?}: slope ends at {end:?}"
+        );
+    }
+}
+
+#[test]
+fn no_particle_tunnels_through_a_thin_collider_at_any_speed() {
+    // One step a frame at 30 fps: at 10⁴ m/s a step is 333 m, against a box 0.05 thick,
+    // a sphere of radius 0.05 and a plane, all 5 m below. Every particle must end on
+    // the near side (above), in both modes and for every response.
+    let shapes = [
+        Shape::Box {
+            center: [0.0, -5.0, 0.0],
+            half: [1.0, 0.025, 1.0],
+            inside: false,
+        },
+        Shape::Sphere {
+            center: [0.0, -5.0, 0.0],
+            radius: 0.05,
+            inside: false,
+        },
+        Shape::Plane {
+            point: [0.0, -5.0, 0.0],
+            normal: [0.0, 1.0, 0.0],
+        },
+    ];
+    for shape in shapes {
+        for contacts in [Contacts::Projection, Contacts::Exact] {
+            for speed in [10.0, 300.0, 1e4] {
+                for on_hit in [OnHit::Bounce, OnHit::Stick] {
+                    let mut sys = ParticleSystem::new(vec![0.0, 0.0, 0.0, 0.0, -speed, 0.0]);
+                    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+                    let mut sim = Simulation::new(sys, m("symplectic-euler"), 1.0 / 30.0)
+                        .unwrap()
+                        .contacts(contacts);
+                    sim.add_collider(Collider {
+                        shape: shape.clone(),
+                        restitution: 0.5,
+                        friction: 0.0,
+                        on_hit,
+                        rest_speed: 1e-3,
+                    });
+                    for _ in 0..30 {
+                        sim.frame(1.0 / 30.0).unwrap();
+                    }
+                    let s = sim.system().state();
+                    let (y, inside) = (s[1], shape.h([s[0], s[1], s[2]]));
+                    assert!(
+                        y >= -5.0 - 1e-9 && inside > -1e-9,
+                        "{shape:?}, {contacts:?}, {speed} m/s, {on_hit:?}: ends at y = {y}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_step_budget_is_a_frames_so_long_runs_finish() {
+    // 900 s at 60 fps and 20 substeps is 1.08e6 steps: past a budget of 10⁶ counted
+    // over the whole run (it failed at t = 833 s), well within one of 10⁶ a frame.
+    let free = || {
+        let sys = ParticleSystem::new(vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+        Simulation::new(sys, m("velocity-verlet"), 1.0 / 1200.0).unwrap()
+    };
+    let mut sim = free();
+    for _ in 0..54_000 {
+        sim.frame(1.0 / 60.0).unwrap();
+    }
+    assert!((sim.t() - 900.0).abs() < 1e-9, "t = {}", sim.t());
+    assert!((sim.system().state()[0] - 900.0).abs() < 1e-8);
+    // A frame needing more steps than the budget set fails with MaxSteps.
+    let mut sim = free().with_max_steps(10);
+    sim.frame(1.0 / 120.0).unwrap();
+    let e = sim.frame(1.0 / 60.0).unwrap_err();
+    assert!(
+        e.to_string().contains("maximum number of steps (10)"),
+        "{e}"
+    );
+}
