@@ -1,8 +1,8 @@
 //! A fountain-like scene with 10^6 live particles (gravity, linear drag, a ground plane
-//! with restitution, symplectic Euler, 4 substeps a frame) through `particles`'
-//! `Simulation`, against a hand-fused loop doing the same arithmetic in one pass over
-//! the state per step: the memory-bound limit, 96 bytes (read and write x and v) per
-//! particle-step. Printed as particle-steps per second and their ratio; written to
+//! with restitution, symplectic Euler, 4 substeps a frame, contacts after every step)
+//! through `particles`' `Simulation`, against a hand-fused loop doing the same flight
+//! and a ground test in one pass over the state per step: the memory-bound limit, 96
+//! bytes (read and write x and v) per particle-step. Printed as particle-steps per second and their ratio; written to
 //! `target/particles-bench.json`.
 //!
 //! `cargo bench -p particles --bench fountain [-- --n 1000000 --frames 30]`
@@ -46,31 +46,39 @@ fn simulation(n: usize) -> Simulation {
     sim
 }
 
-/// The hand-fused loop: per step one pass doing v ← v + h(g − k v/m), x ← x + h v, the
-/// ground test folded into the last substep of each frame (as `Simulation` tests
-/// contacts once per frame).
+/// The hand-fused loop: per step one pass doing v ← v + h(g − k v/m), x ← x + h v, with
+/// the ground tested in the same pass after every step (as `Simulation` tests contacts
+/// after every step): a particle found below is mirrored back above with the
+/// restitution (the cheap form of backing up to the time of impact), at rest on the
+/// ground below the rest speed.
 fn fused(state: &mut [f64], frames: usize) {
     let h = 1.0 / (FPS * SUB as f64);
-    // Resting contact as `Simulation`: bounces slower than 2|g|·dt come to rest.
-    let rest = (2.0 * 9.81 / FPS).max(1e-3);
+    let rest = 1e-3;
     for _ in 0..frames {
-        for s in 0..SUB {
-            let last = s + 1 == SUB;
+        for _ in 0..SUB {
             for p in state.chunks_exact_mut(6) {
                 for k in 0..3 {
                     let v = p[3 + k] + h * (G[k] - K * p[3 + k]);
                     p[3 + k] = v;
                     p[k] += h * v;
                 }
-                if last && p[1] < 0.0 {
-                    p[1] = 0.0;
-                    if p[4] < 0.0 {
-                        let w = -EPS * p[4];
-                        p[4] = if w < rest { 0.0 } else { w };
-                    }
+                if p[1] < 0.0 {
+                    bounce(p, rest);
                 }
             }
         }
+    }
+}
+
+#[cold]
+fn bounce(p: &mut [f64], rest: f64) {
+    let w = -EPS * p[4];
+    if w < rest {
+        p[1] = 0.0;
+        p[4] = 0.0;
+    } else {
+        p[1] *= -EPS;
+        p[4] = w;
     }
 }
 
@@ -134,9 +142,9 @@ fn main() {
         first_frame * 1e3,
         best_sim / frames as f64 * 1e3
     );
-    // Both did the same arithmetic, so they reach the same state.
+    // The same flight; the contacts differ in how they back up to the impact.
     println!(
-        "  check: max |Simulation - fused| over the state = {diff:e}; {hits:.0} ground hits a frame"
+        "  check: max |Simulation - fused| over the state = {diff:e}; {hits:.0} ground impacts a frame"
     );
     let json = format!(
         "{{\"n\":{n},\"frames\":{frames},\"substeps\":{SUB},\"simulation_steps_per_s\":{rs},\"fused_steps_per_s\":{rf},\"ratio\":{},\"first_frame_s\":{first_frame}}}\n",

@@ -75,6 +75,18 @@ struct Path {
 }
 
 impl Path {
+    /// The path between two states of a particle (6 numbers each) a time h apart.
+    #[inline(always)]
+    fn of(before: &[f64], after: &[f64], h: f64) -> Self {
+        Self {
+            x0: [before[0], before[1], before[2]],
+            v0: [before[3], before[4], before[5]],
+            x1: [after[0], after[1], after[2]],
+            v1: [after[3], after[4], after[5]],
+            h,
+        }
+    }
+
     fn position(&self, s: f64) -> [f64; 3] {
         let (s2, s3) = (s * s, s * s * s);
         let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
@@ -231,7 +243,8 @@ impl Shape {
     fn return_to(&self, path: &Path) -> Option<f64> {
         let f = |s: f64| self.h(path.position(s));
         let n = crate::collide::unit(self.grad(path.x0));
-        if dot(path.v0, n) < 0.0 {
+        if dot(path.v0, n) <= 0.0 {
+            // Along the surface or into it: a resting particle, or an impact now.
             return Some(0.0);
         }
         // The first sample of the path back inside, then a point after the start that
@@ -243,8 +256,8 @@ impl Shape {
             sa = sb;
             while f(sa) < 0.0 {
                 sa *= 0.5;
-                if sa < 1e-9 {
-                    // Along the surface and in from the start: resting.
+                if sa < 1e-4 {
+                    // Back within 1e-4 of the step: resting.
                     return Some(0.0);
                 }
             }
@@ -314,12 +327,16 @@ fn hold(c: &Collider, x: [f64; 3], v: [f64; 3], a: [f64; 3], n: [f64; 3], r: f64
     let at = axpy(-an, n, a);
     let vt = axpy(-dot(v, n), n, v);
     let free = axpy(r, at, vt);
-    let speed = dot(free, free).sqrt();
-    let slow = c.friction * an.abs() * r;
-    let ve = if speed <= slow {
-        [0.0; 3]
+    let ve = if c.friction == 0.0 {
+        free
     } else {
-        free.map(|w| w * (1.0 - slow / speed))
+        let speed = dot(free, free).sqrt();
+        let slow = c.friction * an.abs() * r;
+        if speed <= slow {
+            [0.0; 3]
+        } else {
+            free.map(|w| w * (1.0 - slow / speed))
+        }
     };
     // The trapezoid rule: exact for constant acceleration.
     let xe = [0, 1, 2].map(|k| x[k] + 0.5 * r * (vt[k] + ve[k]));
@@ -330,13 +347,6 @@ fn hold(c: &Collider, x: [f64; 3], v: [f64; 3], a: [f64; 3], n: [f64; 3], r: f64
 struct Particle {
     x: [f64; 3],
     v: [f64; 3],
-}
-
-fn read(p: &[f64]) -> Particle {
-    Particle {
-        x: [p[0], p[1], p[2]],
-        v: [p[3], p[4], p[5]],
-    }
 }
 
 /// What the contacts may know of the forces: their closed forms, when every force has
@@ -369,23 +379,114 @@ impl Forces<'_> {
     }
 }
 
-/// The contacts of particle i over one step of length h: `before` its 6 numbers at
-/// the start, `after` at the end (changed in place).
+/// What a tile's contacts did: impacts counted, particles to remove.
+pub(crate) struct Tally<'a> {
+    pub(crate) impacts: usize,
+    pub(crate) killed: &'a mut Vec<usize>,
+}
+
+/// The contacts of the particles `first..` over one step of length h: `before` their
+/// states at the start, `after` at the end (changed in place). Returns whether any
+/// changed.
+pub(crate) fn step_tile(
+    cols: &[Collider], forces: Forces<'_>, first: usize, h: f64, before: &[f64], after: &mut [f64],
+    tally: &mut Tally<'_>,
+) -> bool {
+    if h == 0.0 {
+        return false;
+    }
+    let pairs = before.chunks_exact(6).zip(after.chunks_exact_mut(6));
+    let mut changed = false;
+    if let [c @ Collider {
+        shape: Shape::Plane { point, normal: n },
+        ..
+    }] = cols
+    {
+        // One plane, the ground of most scenes: the test a particle far from it needs
+        // and the hold of one resting on it in one straight loop; the rest by `near`.
+        let (q, n) = (*point, *n);
+        let (rest, inv_h) = (c.rest_speed, 1.0 / h);
+        let kill = c.on_hit == OnHit::Kill;
+        for (i, (b, a)) in pairs.enumerate() {
+            let path = Path::of(b, a, h);
+            let (h0, h1) = (dot(sub(path.x0, q), n), dot(sub(path.x1, q), n));
+            let (d0, d1) = (h * dot(path.v0, n), h * dot(path.v1, n));
+            // The path's height above the plane is the cubic Hermite of h0, h1, d0, d1:
+            // at most a quarter of its end slopes' departure from the chord below
+            // the chord.
+            let bend = 0.25 * (d0 - (h1 - h0)).abs().max((d1 - (h1 - h0)).abs());
+            if h0.min(h1) > bend {
+                continue;
+            }
+            let an = (d1 - d0) * inv_h * inv_h;
+            if !kill && h0.abs() <= slack(path.x0) && d0.abs() < rest * h && an < 0.0 {
+                let acc = [0, 1, 2].map(|k| (path.v1[k] - path.v0[k]) * inv_h);
+                let x = axpy(-h0, n, path.x0);
+                let v = axpy(-d0 * inv_h, n, path.v0);
+                write(a, hold(c, x, v, acc, n, h));
+                changed = true;
+                continue;
+            }
+            changed |= tally.count(near(cols, forces, first + i, path, a), first + i);
+        }
+        return changed;
+    }
+    for (i, (b, a)) in pairs.enumerate() {
+        let path = Path::of(b, a, h);
+        // Most particles of a scene are far from every surface: two values of H each
+        // and the path's length settle it.
+        let reach = path.length_bound();
+        let far = |c: &Collider| {
+            let (h0, h1) = (c.shape.h(path.x0), c.shape.h(path.x1));
+            h0 >= 0.0 && h1 >= 0.0 && h0 + h1 > reach
+        };
+        if !cols.iter().all(far) {
+            changed |= tally.count(near(cols, forces, first + i, path, a), first + i);
+        }
+    }
+    changed
+}
+
+impl Tally<'_> {
+    /// Records particle i's outcome; returns whether its state changed.
+    fn count(&mut self, o: Outcome, i: usize) -> bool {
+        match o {
+            Outcome::Free => false,
+            Outcome::Changed { impacts } => {
+                self.impacts += impacts;
+                true
+            }
+            Outcome::Killed => {
+                self.killed.push(i);
+                false
+            }
+        }
+    }
+}
+
+/// The contacts of particle i over one step of length h, as [`step_tile`] (for the
+/// exact mode's held particles).
 pub(crate) fn step_particle(
     cols: &[Collider], forces: Forces<'_>, i: usize, h: f64, before: &[f64], after: &mut [f64],
 ) -> Outcome {
-    let (start, end) = (read(before), read(after));
     if h == 0.0 {
         return Outcome::Free;
     }
-    let mut a = [0, 1, 2].map(|k| (end.v[k] - start.v[k]) / h);
-    let mut path = Path {
-        x0: start.x,
-        v0: start.v,
-        x1: end.x,
-        v1: end.v,
-        h,
-    };
+    near(cols, forces, i, Path::of(before, after, h), after)
+}
+
+fn write(p: &mut [f64], q: Particle) {
+    p[..3].copy_from_slice(&q.x);
+    p[3..6].copy_from_slice(&q.v);
+}
+
+/// [`step_particle`] for a particle whose path may meet a surface.
+#[inline(never)]
+fn near(
+    cols: &[Collider], forces: Forces<'_>, i: usize, mut path: Path, after: &mut [f64],
+) -> Outcome {
+    let h = path.h;
+    let mut a = [0, 1, 2].map(|k| (path.v1[k] - path.v0[k]) / h);
     let (mut changed, mut impacts) = (false, 0);
     for _ in 0..MAX_IMPACTS {
         let mut first: Option<(f64, usize)> = None;
@@ -404,16 +505,18 @@ pub(crate) fn step_particle(
         changed = true;
         let mut x = path.position(s);
         let n = crate::collide::unit(c.shape.grad(x));
-        let depth = c.shape.h(x);
-        if depth < 0.0 {
-            x = axpy(-depth, n, x);
-        }
+        // Onto the surface (the crossing is found to round-off, on its outer side).
+        x = axpy(-c.shape.h(x), n, x);
         let v = path.velocity(s);
-        if -dot(v, n) >= c.rest_speed {
+        // A bounce slower than the speed the step's acceleration gives in one step
+        // would land again within two: below what the step resolves, it is rest (and
+        // Zeno's sequence of ever shorter bounces ends in a few of them).
+        let rest = c.rest_speed.max(dot(a, n).abs() * h);
+        if -dot(v, n) >= rest {
             impacts += 1;
         }
         let mut p = [x[0], x[1], x[2], v[0], v[1], v[2]];
-        c.respond_unit(&mut p, n, c.rest_speed);
+        c.respond_unit(&mut p, n, rest);
         let w = [p[3], p[4], p[5]];
         // The rest of the step flies with the step's mean acceleration, changed by
         // what the response did to the velocity-dependent forces (drag reverses with
@@ -422,7 +525,7 @@ pub(crate) fn step_particle(
         a = [0, 1, 2].map(|k| a[k] + jump[k]);
         let v = w;
         let r = path.h * (1.0 - s);
-        if dot(v, n) < c.rest_speed && dot(a, n) < 0.0 {
+        if dot(v, n) < rest && dot(a, n) < 0.0 {
             // Resting contact for the rest of the step.
             let held = hold(c, x, v, a, n, r);
             path = Path {

@@ -369,18 +369,13 @@ impl Simulation {
                     velocity_terms: velocity_terms.as_deref(),
                     mass,
                 };
-                let mut changed = false;
-                let pairs = before.chunks_exact(6).zip(after.chunks_exact_mut(6));
-                for (i, (b, a)) in pairs.enumerate() {
-                    match contact::step_particle(&cols, forces, first + i, step.h, b, a) {
-                        Outcome::Free => {}
-                        Outcome::Changed { impacts } => {
-                            changed = true;
-                            hits += impacts;
-                        }
-                        Outcome::Killed => killed.push(first + i),
-                    }
-                }
+                let mut tally = contact::Tally {
+                    impacts: 0,
+                    killed: &mut killed,
+                };
+                let changed =
+                    contact::step_tile(&cols, forces, first, step.h, before, after, &mut tally);
+                hits += tally.impacts;
                 changed
             };
             let r = self.integrate(t0, t1, Some(&mut map));
@@ -400,7 +395,7 @@ impl Simulation {
     }
 
     fn velocity_terms(&self) -> Option<Vec<forces::Closed>> {
-        velocity_terms(&self.sys.closed)
+        velocity_terms(&self.sys.forces)
     }
 
     /// Removes the particles listed (in any order, perhaps more than once).
@@ -419,6 +414,7 @@ impl Simulation {
     /// net force pulls it away. Returns the particles that touched a `kill` collider.
     fn advance_exact(&mut self, t0: f64, t1: f64) -> Result<Vec<usize>, SolveError> {
         let y0 = self.sys.state.clone();
+        let velocity_terms = self.velocity_terms();
         let ParticleSystem {
             forces,
             closed,
@@ -436,7 +432,6 @@ impl Simulation {
         };
         let n = y0.len() / 6;
         let cols = &self.colliders;
-        let velocity_terms = velocity_terms(closed);
         let forces = contact::Forces {
             velocity_terms: velocity_terms.as_deref(),
             mass,
@@ -531,9 +526,16 @@ impl Simulation {
     }
 }
 
-/// The closed forms that depend on the velocity, when every force has a closed form.
-fn velocity_terms(closed: &Option<Vec<forces::Closed>>) -> Option<Vec<forces::Closed>> {
-    closed
-        .as_ref()
-        .map(|c| c.iter().filter(|f| f.uses_velocity()).copied().collect())
+/// The closed forms of the forces that depend on the velocity (drag, wind, vortex),
+/// which the contacts use to follow a force's change at an impact. A force without a
+/// closed form that depends on the velocity is not followed (the bounce error then
+/// falls as h, not h², in the step).
+fn velocity_terms(forces: &[Box<dyn forces::Force>]) -> Option<Vec<forces::Closed>> {
+    Some(
+        forces
+            .iter()
+            .filter_map(|f| f.closed_form())
+            .filter(|c| c.uses_velocity())
+            .collect(),
+    )
 }
