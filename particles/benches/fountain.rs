@@ -1,14 +1,15 @@
 //! A fountain-like scene with 10^6 live particles (gravity, linear drag, a ground plane
 //! with restitution, symplectic Euler, 4 substeps a frame, contacts after every step)
-//! through `particles`' `Simulation`, against a hand-fused loop doing the same flight
-//! and a ground test in one pass over the state per step: the memory-bound limit, 96
-//! bytes (read and write x and v) per particle-step. Printed as particle-steps per second and their ratio; written to
+//! through `particles`' `Simulation`, against a hand-fused loop doing the same
+//! arithmetic (the flight, and the contact test in the same pass) in one pass over the
+//! state per step: the memory-bound limit, 96 bytes (read and write x and v) per
+//! particle-step. Printed as particle-steps per second and their ratio; written to
 //! `target/particles-bench.json`.
 //!
 //! `cargo bench -p particles --bench fountain [-- --n 1000000 --frames 30]`
 
 use particles::collide::Collider;
-use particles::forces::{Drag, Gravity};
+use particles::forces::{Closed, Drag, Gravity};
 use particles::{ParticleSystem, Simulation};
 use std::time::Instant;
 
@@ -46,24 +47,31 @@ fn simulation(n: usize) -> Simulation {
     sim
 }
 
-/// The hand-fused loop: per step one pass doing v ← v + h(g − k v/m), x ← x + h v, with
-/// the ground tested in the same pass after every step (as `Simulation` tests contacts
-/// after every step): a particle found below is mirrored back above with the
-/// restitution (the cheap form of backing up to the time of impact), at rest on the
-/// ground below the rest speed.
+/// The hand-fused loop: per step one pass doing v ← v + h(g − k v/m), x ← x + h v, and
+/// in the same pass the test `Simulation` makes after every step of whether the
+/// particle's path may have met the ground (its height along the step's cubic Hermite
+/// path is at least the lower end's less a quarter of the end slopes' departure from
+/// the chord); a particle that may have is handed to the same contact code
+/// (`particles::contact::resolve_step`), so both do the same arithmetic.
 fn fused(state: &mut [f64], frames: usize) {
     let h = 1.0 / (FPS * SUB as f64);
-    let rest = 1e-3;
+    let ground = [Collider::plane([0.0; 3], [0.0, 1.0, 0.0], EPS, 0.0).unwrap()];
+    let drag = [Closed::Drag(K)];
+    let mut before = [0.0; 6];
     for _ in 0..frames {
         for _ in 0..SUB {
             for p in state.chunks_exact_mut(6) {
+                let (y0, vy0) = (p[1], p[4]);
+                before.copy_from_slice(p);
                 for k in 0..3 {
                     let v = p[3 + k] + h * (G[k] - K * p[3 + k]);
                     p[3 + k] = v;
                     p[k] += h * v;
                 }
-                if p[1] < 0.0 {
-                    bounce(p, rest);
+                let (chord, d0, d1) = (p[1] - y0, h * vy0, h * p[4]);
+                let bend = 0.25 * (d0 - chord).abs().max((d1 - chord).abs());
+                if y0.min(p[1]) <= bend {
+                    contact(&ground, &drag, h, &before, p);
                 }
             }
         }
@@ -71,15 +79,9 @@ fn fused(state: &mut [f64], frames: usize) {
 }
 
 #[cold]
-fn bounce(p: &mut [f64], rest: f64) {
-    let w = -EPS * p[4];
-    if w < rest {
-        p[1] = 0.0;
-        p[4] = 0.0;
-    } else {
-        p[1] *= -EPS;
-        p[4] = w;
-    }
+#[inline(never)]
+fn contact(ground: &[Collider], drag: &[Closed], h: f64, before: &[f64], p: &mut [f64]) {
+    particles::contact::resolve_step(ground, drag, 1.0, h, before, p);
 }
 
 fn arg(name: &str, default: usize) -> usize {
@@ -142,7 +144,7 @@ fn main() {
         first_frame * 1e3,
         best_sim / frames as f64 * 1e3
     );
-    // The same flight; the contacts differ in how they back up to the impact.
+    // Both did the same arithmetic, so they reach the same state.
     println!(
         "  check: max |Simulation - fused| over the state = {diff:e}; {hits:.0} ground impacts a frame"
     );

@@ -1,4 +1,5 @@
-//! Contacts over one step: the particle's path through the step is found to cross a
+//! Contacts over one step (what [`crate::Simulation`] does after every step, and
+//! [`resolve_step`] for one particle): the particle's path through the step is found to cross a
 //! collider's surface (continuous detection, so a thin wall is not jumped), the particle
 //! is backed up to its time of impact, responds there (v ← v_t − ε v_n, Coulomb
 //! friction) and is advanced for the rest of the step; a particle that stops bouncing
@@ -462,6 +463,37 @@ impl Tally<'_> {
             }
         }
     }
+}
+
+/// The contacts of one particle of mass `m` over one step of length h, as a
+/// [`crate::Simulation`] resolves them after each step: `before` its 6 numbers at the
+/// start of the step, `after` at the end (changed in place); `forces` the closed forms
+/// of the forces on it that depend on the velocity (their change at an impact is
+/// followed). Returns whether it changed `after`, or None when the particle crossed a
+/// `kill` collider. For integrators of one's own that want the same contacts.
+pub fn resolve_step(
+    cols: &[Collider], forces: &[Closed], m: f64, h: f64, before: &[f64], after: &mut [f64],
+) -> Option<bool> {
+    let mass = Mass::Uniform(m);
+    let forces = Forces {
+        velocity_terms: Some(forces),
+        mass: &mass,
+    };
+    let mut killed = Vec::new();
+    let mut tally = Tally {
+        impacts: 0,
+        killed: &mut killed,
+    };
+    let changed = step_tile(
+        cols,
+        forces,
+        0,
+        h,
+        &before[..6],
+        &mut after[..6],
+        &mut tally,
+    );
+    killed.is_empty().then_some(changed)
 }
 
 /// The contacts of particle i over one step of length h, as [`step_tile`] (for the

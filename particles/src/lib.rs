@@ -55,6 +55,7 @@
 
 pub mod barnes_hut;
 pub mod collide;
+pub mod contact;
 pub mod emit;
 pub mod error;
 pub mod flock;
@@ -68,7 +69,6 @@ pub mod render;
 pub mod scene;
 pub mod view;
 
-mod contact;
 mod deriv;
 mod simulation;
 mod system;
