@@ -12,6 +12,8 @@ pub(crate) struct Deriv<'a> {
     pub(crate) closed: &'a Option<Vec<forces::Closed>>,
     pub(crate) mass: &'a Mass,
     pub(crate) acc: &'a mut Vec<f64>,
+    /// Particles in the state (for the Jacobian's pattern).
+    pub(crate) n: usize,
 }
 
 impl Deriv<'_> {
@@ -75,9 +77,45 @@ fn divide_by_mass(dx: &mut [f64], x: &[f64], acc: &[f64], mass: &Mass, first: us
     });
 }
 
+/// Systems up to this many particles give the implicit methods no pattern: a dense
+/// Jacobian of at most 192 unknowns costs little and is differenced exactly.
+const DENSE_PARTICLES: usize = 32;
+
 impl System<f64, Vec<f64>> for Deriv<'_> {
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
         self.eval(t, 0, x, dx);
+    }
+
+    /// Each particle's 6×6 block (x' = v; v' of x and v), and for each pair a force
+    /// couples exactly (springs) the blocks of v'_i in x_j, v_j both ways: a sparse LU
+    /// and a coloured difference Jacobian (a few evaluations of f, not 6N), never a
+    /// dense matrix above [`DENSE_PARTICLES`] particles.
+    fn sparsity(&self) -> Option<ode::Sparsity> {
+        let n = self.n;
+        if n <= DENSE_PARTICLES {
+            return None;
+        }
+        let mut pairs = Vec::new();
+        for f in self.forces.iter() {
+            f.couplings(&mut pairs);
+        }
+        let mut entries = Vec::with_capacity(36 * n + 36 * pairs.len());
+        let block = |i: usize, j: usize, entries: &mut Vec<(usize, usize)>| {
+            for r in 3..6 {
+                for c in 0..6 {
+                    entries.push((6 * i + r, 6 * j + c));
+                }
+            }
+        };
+        for i in 0..n {
+            (0..3).for_each(|k| entries.push((6 * i + k, 6 * i + 3 + k)));
+            block(i, i, &mut entries);
+        }
+        for &(a, b) in pairs.iter().filter(|(a, b)| a != b && *a < n && *b < n) {
+            block(a, b, &mut entries);
+            block(b, a, &mut entries);
+        }
+        ode::Sparsity::from_entries(6 * n, &entries).ok()
     }
 }
 
@@ -112,5 +150,96 @@ impl SecondOrder<f64, Vec<f64>> for Deriv<'_> {
     }
     fn acceleration_ignores_velocity(&self) -> bool {
         self.forces.iter().all(|f| !f.uses_velocity())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::forces::{Drag, Gravity, Spring, Vortex};
+    use crate::ParticleSystem;
+    use ode::System;
+
+    /// A hanging chain of `n` particles, 0.1 apart, joined by damped springs, under
+    /// gravity, drag and a vortex (a velocity coupling across components).
+    fn chain(n: usize) -> ParticleSystem {
+        let state = (0..n)
+            .flat_map(|i| {
+                let s = i as f64;
+                [
+                    0.1 * s,
+                    -0.01 * s * s,
+                    0.02 * s.sin(),
+                    0.3 * s.cos(),
+                    0.1,
+                    -0.2 * s.sin(),
+                ]
+            })
+            .collect();
+        let mut sys = ParticleSystem::new(state);
+        sys.add_force(Gravity {
+            g: [0.0, -9.81, 0.0],
+        });
+        sys.add_force(Drag { k: 0.3 });
+        sys.add_force(Vortex::new([0.0, 1.0, 0.0], 2.0).unwrap());
+        for i in 0..n - 1 {
+            sys.add_force(Spring::new(i, i + 1, 500.0, 0.09, 0.7).unwrap());
+        }
+        sys.pin(0);
+        sys
+    }
+
+    #[test]
+    fn the_pattern_holds_every_entry_of_the_differenced_jacobian() {
+        // The coloured finite differences are exact on a pattern only if the pattern
+        // holds every nonzero: against central differences column by column, every
+        // entry above 1e-6 (relative to the largest) must be in it, and the pattern
+        // stays linear in n (36 a particle, 36 more a spring end).
+        let n = 40;
+        let mut sys = chain(n);
+        let x = sys.state.clone();
+        let ParticleSystem {
+            forces,
+            closed,
+            mass,
+            acc,
+            pinned,
+            ..
+        } = &mut sys;
+        let mut d = Deriv {
+            forces,
+            pinned,
+            closed,
+            mass,
+            acc,
+            n,
+        };
+        let pattern = d.sparsity().expect("a pattern above 32 particles");
+        assert_eq!(pattern.nnz(), 3 * n + 18 * n + 2 * 18 * (n - 1));
+        let m = 6 * n;
+        let (mut fp, mut fm) = (vec![0.0; m], vec![0.0; m]);
+        let mut jac = vec![vec![0.0; m]; m];
+        for (c, col) in jac.iter_mut().enumerate() {
+            let e = 1e-6 * (1.0 + x[c].abs());
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[c] += e;
+            xm[c] -= e;
+            d.rhs(0.0, &xp, &mut fp);
+            d.rhs(0.0, &xm, &mut fm);
+            for r in 0..m {
+                col[r] = (fp[r] - fm[r]) / (2.0 * e);
+            }
+        }
+        let big = jac.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+        for (c, col) in jac.iter().enumerate() {
+            for (r, v) in col.iter().enumerate() {
+                if v.abs() > 1e-6 * big {
+                    assert!(
+                        pattern.position(r, c).is_some(),
+                        "∂f{r}/∂x{c} = {v} outside the pattern"
+                    );
+                }
+            }
+        }
     }
 }

@@ -311,6 +311,7 @@ impl Simulation {
             closed,
             mass,
             acc,
+            n: state.len() / 6,
         };
         let st = match &mut self.stepper {
             Some(st) if st.y().len() == state.len() => st,
@@ -429,6 +430,7 @@ impl Simulation {
             closed,
             mass,
             acc,
+            n: y0.len() / 6,
         };
         let n = y0.len() / 6;
         let cols = &self.colliders;

@@ -74,6 +74,13 @@ pub trait Force: Send {
     fn reindex(&mut self, _new_index: &[usize]) -> bool {
         true
     }
+    /// Adds the pairs of particles whose states this force couples exactly (a spring's
+    /// ends), for the sparsity of the system's Jacobian. The default adds none: local
+    /// forces couple a particle only to itself, and many-body forces (N-body,
+    /// Lennard-Jones, flocks) are left to their particles' own blocks, an approximate
+    /// Jacobian that Newton's iteration in the implicit methods tolerates and whose LU
+    /// stays linear in the particle count.
+    fn couplings(&self, _pairs: &mut Vec<(usize, usize)>) {}
     /// The highest particle index this force names, for forces that name particles
     /// (a spring's ends): checked against the state when a simulation starts.
     fn max_index(&self) -> Option<usize> {

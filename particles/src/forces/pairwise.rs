@@ -57,6 +57,9 @@ impl Force for Spring {
     fn max_index(&self) -> Option<usize> {
         Some(self.a.max(self.b))
     }
+    fn couplings(&self, pairs: &mut Vec<(usize, usize)>) {
+        pairs.push((self.a, self.b));
+    }
     fn reindex(&mut self, new_index: &[usize]) -> bool {
         match (new_index.get(self.a), new_index.get(self.b)) {
             (Some(&a), Some(&b)) if a != usize::MAX && b != usize::MAX => {

@@ -532,3 +532,45 @@ fn colliders_and_emitters_built_in_code_get_the_checks_a_scene_gets() {
         })
     ));
 }
+
+#[test]
+fn implicit_methods_run_a_spring_chain_on_its_sparse_jacobian() {
+    // 40 particles (240 unknowns, past the dense limit of 32 particles): the implicit
+    // methods factor the chain's pattern (each particle's block, each spring's pair),
+    // never a dense 240² matrix, and agree with tight dopri5 to 1e-6 after 0.5 s.
+    let chain = || {
+        let n = 40;
+        let state = (0..n)
+            .flat_map(|i| [0.1 * i as f64, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .collect();
+        let mut sys = ParticleSystem::new(state);
+        sys.add_force(Gravity {
+            g: [0.0, -9.81, 0.0],
+        });
+        for i in 0..n - 1 {
+            sys.add_force(Spring::new(i, i + 1, 2000.0, 0.1, 1.0).unwrap());
+        }
+        sys.pin(0);
+        sys
+    };
+    let run = |method: &str, rtol: f64| {
+        let m = ode::Method::by_name(method).unwrap();
+        let mut sim = Simulation::new(chain(), m, 1e-3)
+            .unwrap()
+            .with_tolerances(rtol, rtol * 1e-2);
+        for _ in 0..10 {
+            sim.frame(0.05).unwrap();
+        }
+        sim.system().state().to_vec()
+    };
+    let reference = run("dopri5", 1e-11);
+    for method in ["radau5", "bdf", "sdirk4"] {
+        let y = run(method, 1e-8);
+        let err = y
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-6, "{method}: {err:e}");
+    }
+}
