@@ -16,6 +16,22 @@ pub(crate) struct Deriv<'a> {
     pub(crate) n: usize,
 }
 
+impl crate::ParticleSystem {
+    /// The derivative lent to `ode`, and the state it is lent beside.
+    pub(crate) fn deriv(&mut self) -> (Deriv<'_>, &mut Vec<f64>) {
+        let n = self.state.len() / 6;
+        let d = Deriv {
+            forces: &mut self.forces,
+            pinned: &self.pinned,
+            closed: &self.closed,
+            mass: &self.mass,
+            acc: &mut self.acc,
+            n,
+        };
+        (d, &mut self.state)
+    }
+}
+
 impl Deriv<'_> {
     /// The lecture's derivative on the particles `first..` held in `x`: clear the force
     /// accumulators, let each force add its part, divide by mass.
@@ -155,7 +171,7 @@ impl SecondOrder<f64, Vec<f64>> for Deriv<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use super::DENSE_PARTICLES;
     use crate::forces::{Drag, Gravity, Spring, Vortex};
     use crate::ParticleSystem;
     use ode::System;
@@ -195,25 +211,10 @@ mod tests {
         // holds every nonzero: against central differences column by column, every
         // entry above 1e-6 (relative to the largest) must be in it, and the pattern
         // stays linear in n (36 a particle, 36 more a spring end).
-        let n = 40;
+        let n = DENSE_PARTICLES + 8;
         let mut sys = chain(n);
         let x = sys.state.clone();
-        let ParticleSystem {
-            forces,
-            closed,
-            mass,
-            acc,
-            pinned,
-            ..
-        } = &mut sys;
-        let mut d = Deriv {
-            forces,
-            pinned,
-            closed,
-            mass,
-            acc,
-            n,
-        };
+        let (mut d, _) = sys.deriv();
         let pattern = d.sparsity().expect("a pattern above 32 particles");
         assert_eq!(pattern.nnz(), 3 * n + 18 * n + 2 * 18 * (n - 1));
         let m = 6 * n;

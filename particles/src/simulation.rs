@@ -2,7 +2,6 @@
 
 use crate::collide::{self, Collider};
 use crate::contact::{self, Outcome};
-use crate::deriv::Deriv;
 use crate::emit::{Birth, Emitter, Rng};
 use crate::error;
 use crate::forces;
@@ -296,23 +295,8 @@ impl Simulation {
     fn integrate(
         &mut self, t0: f64, t1: f64, post: Option<&mut MassStepMap<'_>>,
     ) -> Result<(), SolveError> {
-        let ParticleSystem {
-            forces,
-            closed,
-            mass,
-            acc,
-            state,
-            pinned,
-            ..
-        } = &mut self.sys;
-        let mut deriv = Deriv {
-            forces,
-            pinned,
-            closed,
-            mass,
-            acc,
-            n: state.len() / 6,
-        };
+        let (mut deriv, state) = self.sys.deriv();
+        let mass = deriv.mass;
         let st = match &mut self.stepper {
             Some(st) if st.y().len() == state.len() => st,
             slot => slot.insert(Stepper::second_order(
@@ -416,22 +400,8 @@ impl Simulation {
     fn advance_exact(&mut self, t0: f64, t1: f64) -> Result<Vec<usize>, SolveError> {
         let y0 = self.sys.state.clone();
         let velocity_terms = self.velocity_terms();
-        let ParticleSystem {
-            forces,
-            closed,
-            mass,
-            acc,
-            pinned,
-            ..
-        } = &mut self.sys;
-        let deriv = Deriv {
-            forces,
-            pinned,
-            closed,
-            mass,
-            acc,
-            n: y0.len() / 6,
-        };
+        let (deriv, _) = self.sys.deriv();
+        let mass = deriv.mass;
         let n = y0.len() / 6;
         let cols = &self.colliders;
         let forces = contact::Forces {
