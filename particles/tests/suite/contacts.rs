@@ -215,3 +215,34 @@ fn the_step_budget_is_a_frames_so_long_runs_finish() {
         "{e}"
     );
 }
+
+#[test]
+fn adaptive_and_implicit_methods_bounce_after_every_accepted_step() {
+    // The step map runs after every accepted step of an adaptive method too (the
+    // stepwise path, with a restart on the changed state). At rtol 1e-10 the apex
+    // ratios of the ball are ε² to round-off (≤ 2.7e-15) for dopri5, tsit5 and radau5,
+    // whose steps are exact on a parabola, and to 3.8e-8 for bdf.
+    for method in ["dopri5", "tsit5", "radau5", "bdf"] {
+        let mut sys = ParticleSystem::new(vec![0.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+        sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+        let mut sim = Simulation::new(sys, m(method), 1e-3)
+            .unwrap()
+            .with_tolerances(1e-10, 1e-12);
+        sim.add_collider(floor(0.7, 0.0));
+        let mut apex = vec![1.0];
+        let mut vy_prev = 0.0;
+        while apex.len() < 4 {
+            sim.frame(1.0 / 200.0).unwrap();
+            let s = sim.system().state();
+            if vy_prev <= 0.0 && s[4] > 0.0 {
+                apex.push(s[1] + s[4] * s[4] / (2.0 * G));
+            }
+            vy_prev = s[4];
+            assert!(sim.t() < 5.0, "{method}: no bounce");
+        }
+        for k in 1..4 {
+            let r = apex[k] / apex[k - 1];
+            assert!((r - 0.49).abs() < 1e-7, "{method}: bounce {k} ratio {r}");
+        }
+    }
+}
