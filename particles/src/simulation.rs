@@ -15,11 +15,14 @@ type MassStepMap<'a> = dyn FnMut(&Mass, ode::Span<f64>, usize, &[f64], &mut [f64
 /// How collisions are found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Contacts {
-    /// After each integration interval, particles found inside a collider are projected
-    /// back to its surface and their velocity responds (cheap, O(h) in the contact time).
+    /// After every step: a particle whose path over the step crossed a surface is
+    /// backed up to the time of impact on that path, responds there and flies the rest
+    /// of the step (the `contact` module); no event search, no restart of the whole
+    /// frame. The default.
     Projection,
-    /// Contact times located exactly by `ode`'s event search (one event per particle and
-    /// collider), the state changed there and the integration restarted.
+    /// Contact times located by `ode`'s event search on the method's dense output (one
+    /// event per particle and collider), the state changed there and the integration
+    /// restarted; resting particles are held after each step as in `Projection`.
     Exact,
 }
 
