@@ -305,48 +305,6 @@ impl Collider {
         self.resolve_with(p, self.rest_speed)
     }
 
-    /// [`Collider::resolve_with`] on every particle of a 6N state, calling `hit` with
-    /// the index of each particle hit; returns how many were. A plane (the common ground)
-    /// is tested in a straight loop, with the very H of [`Shape::h`]; other shapes
-    /// particle by particle.
-    pub fn resolve_all(
-        &self, state: &mut [f64], rest_speed: f64, mut hit: impl FnMut(usize),
-    ) -> usize {
-        let mut hits = 0;
-        let particles = state.chunks_exact_mut(6).enumerate();
-        match &self.shape {
-            Shape::Plane { point, normal } => {
-                // The projection and response of `project_and_respond`, with what
-                // depends on the normal only worked out once.
-                let (q, n) = (*point, *normal);
-                let g2 = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).max(1e-300);
-                let nu = unit(n);
-                for (i, p) in particles {
-                    let h = (p[0] - q[0]) * n[0] + (p[1] - q[1]) * n[1] + (p[2] - q[2]) * n[2];
-                    if h < 0.0 {
-                        for k in 0..3 {
-                            // x/1 is x: no division for a unit normal.
-                            let d = h * n[k];
-                            p[k] -= if g2 == 1.0 { d } else { d / g2 };
-                        }
-                        self.respond_unit(p, nu, rest_speed);
-                        hits += 1;
-                        hit(i);
-                    }
-                }
-            }
-            _ => {
-                for (i, p) in particles {
-                    if self.resolve_with(p, rest_speed) {
-                        hits += 1;
-                        hit(i);
-                    }
-                }
-            }
-        }
-        hits
-    }
-
     /// [`Collider::resolve`] with a given resting-contact speed threshold.
     #[inline]
     pub fn resolve_with(&self, p: &mut [f64], rest_speed: f64) -> bool {

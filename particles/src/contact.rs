@@ -350,22 +350,22 @@ struct Particle {
     v: [f64; 3],
 }
 
-/// What the contacts may know of the forces: their closed forms, when every force has
-/// one, so that the change of a velocity-dependent force (drag) at an impact is known.
+/// What the contacts know of the forces: the closed forms of those that depend on the
+/// velocity, so that their change at an impact (drag reverses) is followed.
 #[derive(Clone, Copy)]
 pub(crate) struct Forces<'a> {
-    /// The closed forms of the forces that depend on the velocity (None: not known).
-    pub(crate) velocity_terms: Option<&'a [Closed]>,
+    pub(crate) velocity_terms: &'a [Closed],
     pub(crate) mass: &'a Mass,
 }
 
 impl Forces<'_> {
     /// The change of particle i's acceleration at x when its velocity jumps from v to w
-    /// (zero when no force depends on the velocity or when it is not known).
+    /// (zero when no force with a closed form depends on the velocity).
     fn jump(&self, i: usize, x: [f64; 3], v: [f64; 3], w: [f64; 3]) -> [f64; 3] {
-        let Some(forces) = self.velocity_terms.filter(|f| !f.is_empty()) else {
+        let forces = self.velocity_terms;
+        if forces.is_empty() {
             return [0.0; 3];
-        };
+        }
         let m = self.mass.of(i);
         let (p, q) = (
             [x[0], x[1], x[2], v[0], v[1], v[2]],
@@ -476,7 +476,7 @@ pub fn resolve_step(
 ) -> Option<bool> {
     let mass = Mass::Uniform(m);
     let forces = Forces {
-        velocity_terms: Some(forces),
+        velocity_terms: forces,
         mass: &mass,
     };
     let mut killed = Vec::new();

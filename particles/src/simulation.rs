@@ -299,7 +299,7 @@ impl Simulation {
         &mut self, t0: f64, t1: f64, post: Option<&mut MassStepMap<'_>>,
     ) -> Result<(), SolveError> {
         let (mut deriv, state) = self.sys.deriv();
-        let mass = deriv.mass;
+        let masses = deriv.mass;
         let st = match &mut self.stepper {
             Some(st) if st.y().len() == state.len() => st,
             slot => slot.insert(Stepper::second_order(
@@ -311,7 +311,6 @@ impl Simulation {
                 &self.opts,
             )?),
         };
-        let masses: &Mass = mass;
         let result = match post {
             Some(post) => {
                 let mut map = |s: ode::Span<f64>, first: usize, b: &[f64], a: &mut [f64]| {
@@ -354,7 +353,7 @@ impl Simulation {
                            before: &[f64],
                            after: &mut [f64]| {
                 let forces = contact::Forces {
-                    velocity_terms: velocity_terms.as_deref(),
+                    velocity_terms: &velocity_terms,
                     mass,
                 };
                 let mut tally = contact::Tally {
@@ -382,8 +381,13 @@ impl Simulation {
         Ok(())
     }
 
-    fn velocity_terms(&self) -> Option<Vec<forces::Closed>> {
-        velocity_terms(&self.sys.forces)
+    /// The closed forms of the forces that depend on the velocity (drag, wind,
+    /// vortex), which the contacts use to follow a force's change at an impact. A force
+    /// without a closed form that depends on the velocity is not followed (the bounce
+    /// error then falls as h, not h², in the step).
+    fn velocity_terms(&self) -> Vec<forces::Closed> {
+        let forms = self.sys.forces.iter().filter_map(|f| f.closed_form());
+        forms.filter(|c| c.uses_velocity()).collect()
     }
 
     /// Removes the particles listed (in any order, perhaps more than once).
@@ -408,7 +412,7 @@ impl Simulation {
         let n = y0.len() / 6;
         let cols = &self.colliders;
         let forces = contact::Forces {
-            velocity_terms: velocity_terms.as_deref(),
+            velocity_terms: &velocity_terms,
             mass,
         };
         // The collider each particle rests on (its index + 1; 0: none).
@@ -499,18 +503,4 @@ impl Simulation {
         self.sys.state = y;
         Ok(killed.into_inner())
     }
-}
-
-/// The closed forms of the forces that depend on the velocity (drag, wind, vortex),
-/// which the contacts use to follow a force's change at an impact. A force without a
-/// closed form that depends on the velocity is not followed (the bounce error then
-/// falls as h, not h², in the step).
-fn velocity_terms(forces: &[Box<dyn forces::Force>]) -> Option<Vec<forces::Closed>> {
-    Some(
-        forces
-            .iter()
-            .filter_map(|f| f.closed_form())
-            .filter(|c| c.uses_velocity())
-            .collect(),
-    )
 }

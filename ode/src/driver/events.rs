@@ -261,19 +261,28 @@ pub(super) fn scan_events<T: Real, S: State<T>, F: SecondOrder<T, S>>(
             return Ok(EventOutcome::Stopped);
         }
         it.restart(te, buf)?;
-        for (k, ev) in events.iter_mut().enumerate() {
-            let g = (ev.g)(te, buf);
-            if !g.is_finite() {
-                return Err(SolveError::NonFiniteEvent {
-                    index: k,
-                    t: te.as_f64(),
-                });
-            }
-            gvals[k] = g;
-        }
+        event_values(events, te, buf, gvals)?;
         return Ok(EventOutcome::Restarted);
     }
     Ok(EventOutcome::None)
+}
+
+/// g of every event at (t, y) into `gvals` (one per event), refusing a value that is not
+/// finite: at the start, and after an action or an after-step map changed the state.
+pub(super) fn event_values<T: Real, S: State<T>>(
+    events: &mut [Event<'_, T, S>], t: T, y: &S, gvals: &mut [T],
+) -> Result<(), SolveError> {
+    for (k, (ev, gv)) in events.iter_mut().zip(gvals.iter_mut()).enumerate() {
+        let g = (ev.g)(t, y);
+        if !g.is_finite() {
+            return Err(SolveError::NonFiniteEvent {
+                index: k,
+                t: t.as_f64(),
+            });
+        }
+        *gv = g;
+    }
+    Ok(())
 }
 
 /// Illinois (modified regula falsi) on g(t, dense(t)) over a bracket, to `event_tol`.

@@ -2,7 +2,7 @@
 //! (never by shortening steps), locate events, and return the solution with its
 //! statistics — or, on failure, the error together with everything computed before it.
 
-use super::events::{scan_events, EventOutcome};
+use super::events::{event_values, scan_events, EventOutcome};
 pub use super::events::{ActionFn, Direction, Event, EventAction, EventFn, EventHit};
 use crate::control::Options;
 use crate::driver::stepper::Stepper;
@@ -164,19 +164,9 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
         sol.y.push(it.y().clone());
         next_out += 1;
     }
-    let mut gvals: Vec<T> = Vec::with_capacity(events.len());
-    for (i, ev) in events.iter_mut().enumerate() {
-        let g = (ev.g)(t0, it.y());
-        if !g.is_finite() {
-            return Err(fail(
-                SolveError::NonFiniteEvent {
-                    index: i,
-                    t: t0.as_f64(),
-                },
-                sol,
-            ));
-        }
-        gvals.push(g);
+    let mut gvals = vec![T::zero(); events.len()];
+    if let Err(e) = event_values(events, t0, it.y(), &mut gvals) {
+        return Err(fail(e, sol));
     }
     // Reused by every event scan, so that scanning a step allocates nothing new.
     let mut roots: Vec<(T, usize)> = Vec::with_capacity(4 * events.len());
@@ -255,7 +245,10 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
                 b.as_slice(),
                 buf.as_mut_slice(),
             ) {
-                if let Err(e) = it.restart(tb, &buf) {
+                // The events' values at tb, as after an action: the map may have
+                // moved g (a particle put back on its surface).
+                let r = it.restart(tb, &buf);
+                if let Err(e) = r.and_then(|_| event_values(events, tb, &buf, &mut gvals)) {
                     sol.stats = it.stats();
                     sol.switches = it.switches().to_vec();
                     return Err(fail(e, sol));

@@ -59,14 +59,6 @@ pub trait Force: Send {
                 .sum()
         })
     }
-    /// The acceleration this force gives every particle, if it is the same constant for
-    /// all (gravity): resting contact uses it to tell a resting particle from a bounce.
-    fn uniform_acceleration(&self) -> Option<[f64; 3]> {
-        match self.closed_form() {
-            Some(Closed::Gravity(g)) => Some(g),
-            _ => None,
-        }
-    }
     /// Called after particles died: `new_index[i]` is where particle i now is, or
     /// `usize::MAX` if it died. A force that names particles by index moves its
     /// indices along; it returns false when it no longer applies (a spring that lost
