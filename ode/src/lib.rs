@@ -75,7 +75,9 @@ mod state;
 mod stats;
 pub mod tableau;
 
-pub use control::{Atol, Controller, EventSettings, Options, StepControl, StepLimits, Tolerances};
+pub use control::{
+    Atol, Controller, EventSettings, Newton, Options, StepControl, StepLimits, Tolerances,
+};
 pub use driver::solve::{
     solve, ActionFn, Direction, Event, EventAction, EventFn, EventHit, Failure, Output, Solution,
 };

@@ -1,7 +1,7 @@
 //! The derivative adapter lent to `ode`: the lecture's clear / accumulate / divide by
 //! mass, as a [`System`] with the [`SecondOrder`] block structure of particles.
 
-use crate::forces::{self, Force};
+use crate::forces::{self, Force, ForceJacobian};
 use crate::{par, Mass};
 use ode::{SecondOrder, System};
 
@@ -14,6 +14,8 @@ pub(crate) struct Deriv<'a> {
     pub(crate) acc: &'a mut Vec<f64>,
     /// Particles in the state (for the Jacobian's pattern).
     pub(crate) n: usize,
+    /// The pattern the analytic Jacobian is written over, built at its first use.
+    pub(crate) pattern: Option<ode::Sparsity>,
 }
 
 impl crate::ParticleSystem {
@@ -27,6 +29,7 @@ impl crate::ParticleSystem {
             mass: &self.mass,
             acc: &mut self.acc,
             n,
+            pattern: None,
         };
         (d, &mut self.state)
     }
@@ -133,6 +136,46 @@ impl System<f64, Vec<f64>> for Deriv<'_> {
         }
         ode::Sparsity::from_entries(6 * n, &entries).ok()
     }
+
+    /// The forces' own blocks ([`Force::jacobian`]) divided by mass, with x' = v and
+    /// pinned particles held: exact on the pattern for local forces and springs, each
+    /// particle's own block for N-body and Lennard-Jones. False (coloured differences)
+    /// when some force has no analytic Jacobian or wrote outside the pattern.
+    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
+        if self.pattern.as_ref().is_none_or(|p| p.n() != x.len()) {
+            self.pattern = self.sparsity();
+        }
+        let Some(pattern) = self.pattern.as_ref() else {
+            return false;
+        };
+        if values.len() != pattern.nnz() {
+            return false;
+        }
+        let mut jac = ForceJacobian::new(pattern, values);
+        for f in self.forces.iter_mut() {
+            if !f.jacobian(t, x, self.mass, &mut jac) {
+                return false;
+            }
+        }
+        if jac.missed() {
+            return false;
+        }
+        let (col_ptr, rows) = (pattern.col_ptr(), pattern.row_idx());
+        for c in 0..pattern.n() {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                let (r, i) = (rows[k], rows[k] / 6);
+                if self.pinned.as_ref().is_some_and(|p| p[i]) {
+                    values[k] = 0.0;
+                } else if r % 6 < 3 {
+                    // x' = v: the identity in the particle's own velocity.
+                    values[k] = if c == r + 3 { 1.0 } else { 0.0 };
+                } else {
+                    values[k] /= self.mass.of(i);
+                }
+            }
+        }
+        true
+    }
 }
 
 impl SecondOrder<f64, Vec<f64>> for Deriv<'_> {
@@ -172,9 +215,44 @@ impl SecondOrder<f64, Vec<f64>> for Deriv<'_> {
 #[cfg(test)]
 mod tests {
     use super::DENSE_PARTICLES;
-    use crate::forces::{Drag, Gravity, Spring, Vortex};
+    use crate::forces::{Attractor, Drag, Gravity, NBody, QuadraticDrag, Spring, Vortex};
+    use crate::pair::LennardJones;
     use crate::ParticleSystem;
     use ode::System;
+
+    /// ∂f/∂x by central differences, column by column (jac[c][r]).
+    fn differenced(sys: &mut ParticleSystem) -> Vec<Vec<f64>> {
+        let x = sys.state.clone();
+        let (mut d, _) = sys.deriv();
+        let m = x.len();
+        let (mut fp, mut fm) = (vec![0.0; m], vec![0.0; m]);
+        let mut jac = vec![vec![0.0; m]; m];
+        for (c, col) in jac.iter_mut().enumerate() {
+            let e = 1e-6 * (1.0 + x[c].abs());
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[c] += e;
+            xm[c] -= e;
+            d.rhs(0.0, &xp, &mut fp);
+            d.rhs(0.0, &xm, &mut fm);
+            for r in 0..m {
+                col[r] = (fp[r] - fm[r]) / (2.0 * e);
+            }
+        }
+        jac
+    }
+
+    /// The analytic Jacobian over the pattern, as (pattern, values).
+    fn analytic(sys: &mut ParticleSystem) -> (ode::Sparsity, Vec<f64>) {
+        let x = sys.state.clone();
+        let (mut d, _) = sys.deriv();
+        let pattern = d.sparsity().expect("a pattern above 32 particles");
+        let mut values = vec![0.0; pattern.nnz()];
+        assert!(
+            d.sparse_jacobian(0.0, &x, &mut values),
+            "every force has one"
+        );
+        (pattern, values)
+    }
 
     /// A hanging chain of `n` particles, 0.1 apart, joined by damped springs, under
     /// gravity, drag and a vortex (a velocity coupling across components).
@@ -213,24 +291,10 @@ mod tests {
         // stays linear in n (36 a particle, 36 more a spring end).
         let n = DENSE_PARTICLES + 8;
         let mut sys = chain(n);
-        let x = sys.state.clone();
-        let (mut d, _) = sys.deriv();
+        let jac = differenced(&mut sys);
+        let (d, _) = sys.deriv();
         let pattern = d.sparsity().expect("a pattern above 32 particles");
         assert_eq!(pattern.nnz(), 3 * n + 18 * n + 2 * 18 * (n - 1));
-        let m = 6 * n;
-        let (mut fp, mut fm) = (vec![0.0; m], vec![0.0; m]);
-        let mut jac = vec![vec![0.0; m]; m];
-        for (c, col) in jac.iter_mut().enumerate() {
-            let e = 1e-6 * (1.0 + x[c].abs());
-            let (mut xp, mut xm) = (x.clone(), x.clone());
-            xp[c] += e;
-            xm[c] -= e;
-            d.rhs(0.0, &xp, &mut fp);
-            d.rhs(0.0, &xm, &mut fm);
-            for r in 0..m {
-                col[r] = (fp[r] - fm[r]) / (2.0 * e);
-            }
-        }
         let big = jac.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
         for (c, col) in jac.iter().enumerate() {
             for (r, v) in col.iter().enumerate() {
@@ -242,5 +306,78 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_analytic_jacobian_agrees_with_differences_on_its_pattern() {
+        // Springs (damped), drag, quadratic drag, a vortex, an attractor and gravity,
+        // one end pinned: every entry of the analytic Jacobian within 1e-6 of the
+        // largest of the central-difference one, and every entry off the pattern 0 there.
+        let n = DENSE_PARTICLES + 8;
+        let mut sys = chain(n);
+        sys.add_force(QuadraticDrag { k: 0.2 });
+        sys.add_force(Attractor {
+            center: [1.0, 1.0, 0.5],
+            strength: 2.0,
+            softening: 0.1,
+        });
+        let jac = differenced(&mut sys);
+        let (pattern, values) = analytic(&mut sys);
+        let big = jac.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(big > 100.0, "stiff springs dominate (largest entry {big})");
+        let mut worst = 0.0f64;
+        for (c, col) in jac.iter().enumerate() {
+            for (r, v) in col.iter().enumerate() {
+                let a = pattern.position(r, c).map_or(0.0, |k| values[k]);
+                worst = worst.max((a - v).abs() / big);
+            }
+        }
+        assert!(
+            worst < 1e-6,
+            "largest difference {worst:e} of the largest entry"
+        );
+    }
+
+    #[test]
+    fn many_body_forces_give_each_particle_its_own_block_exactly() {
+        // N-body and Lennard-Jones couple every pair; the pattern keeps each particle's
+        // own 6×6 block, and the analytic values there match central differences to
+        // 1e-6 relative (entries outside are left to Newton's iteration).
+        let side = 4;
+        let state: Vec<f64> = (0..side * side * side)
+            .flat_map(|k| {
+                let (i, j, l) = (k % side, (k / side) % side, k / (side * side));
+                let jitter = 0.05 * ((k * 7919) % 13) as f64 / 13.0;
+                [
+                    1.1 * i as f64 + jitter,
+                    1.1 * j as f64 - jitter,
+                    1.1 * l as f64,
+                    0.0,
+                    0.0,
+                    0.0,
+                ]
+            })
+            .collect();
+        let mut sys = ParticleSystem::new(state);
+        sys.add_force(LennardJones::new(1.0, 1.0, 2.5, 0.3, None).unwrap());
+        sys.add_force(NBody {
+            g: 0.5,
+            softening: 0.1,
+        });
+        let jac = differenced(&mut sys);
+        let (pattern, values) = analytic(&mut sys);
+        let big = jac.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut worst = 0.0f64;
+        for c in 0..jac.len() {
+            for k in pattern.col_ptr()[c]..pattern.col_ptr()[c + 1] {
+                let r = pattern.row_idx()[k];
+                assert_eq!(r / 6, c / 6, "only own blocks in the pattern");
+                worst = worst.max((values[k] - jac[c][r]).abs() / big);
+            }
+        }
+        assert!(
+            worst < 1e-6,
+            "largest difference {worst:e} of the largest entry"
+        );
     }
 }

@@ -54,6 +54,7 @@
 #![deny(missing_docs)]
 
 pub mod barnes_hut;
+pub mod cloth;
 pub mod collide;
 pub mod contact;
 pub mod emit;

@@ -250,6 +250,23 @@ impl Simulation {
         }
         Ok(())
     }
+    /// Fixed steps of the `h` given to [`Simulation::new`], also for a method with an
+    /// error estimate: backward Euler at one step a frame, as Baraff & Witkin step
+    /// cloth. The tolerances then only end each step's Newton iteration.
+    pub fn with_fixed_steps(mut self) -> Self {
+        self.opts.steps.h = Some(self.h);
+        self.opts.steps.h0 = None;
+        self.stepper = None;
+        self
+    }
+    /// How the diagonally implicit methods solve their stages ([`ode::Newton`]):
+    /// `Newton::Once` with fixed steps makes backward Euler Baraff & Witkin's
+    /// linearly implicit step.
+    pub fn with_newton(mut self, newton: ode::Newton) -> Self {
+        self.opts.newton = newton;
+        self.stepper = None;
+        self
+    }
     /// Adaptive tolerances (for adaptive methods).
     pub fn with_tolerances(mut self, rtol: f64, atol: f64) -> Self {
         self.opts.tol.rtol = rtol;
@@ -284,6 +301,12 @@ impl Simulation {
     /// Collisions handled so far.
     pub fn hits(&self) -> usize {
         self.hits
+    }
+    /// The integrator's counts (steps, f and Jacobian evaluations, LU factorisations)
+    /// since the stepper was made: at the first frame, and anew when births or deaths
+    /// changed the particle count. `None` before the first frame.
+    pub fn stats(&self) -> Option<ode::Stats> {
+        self.stepper.as_ref().map(|s| s.stats())
     }
     /// The fixed step.
     pub fn step_size(&self) -> f64 {

@@ -65,8 +65,29 @@ pub struct Options<T> {
     /// Linear algebra of the implicit methods (dense or sparse LU). Default: dense
     /// unless the system declares a sparsity pattern and has 200 or more unknowns.
     pub linear: LinearSolver,
+    /// How the DIRK methods' stage equations are solved. Default: to convergence.
+    pub newton: Newton,
     /// Which points [`crate::solve`] returns. Default: the end point only.
     pub output: Output<T>,
+}
+
+/// How far the diagonally implicit methods (backward Euler, TR-BDF2, SDIRK4, …) solve
+/// each stage equation.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Newton {
+    /// Newton's iteration to the tolerances: the method itself. With fixed steps, where
+    /// the iteration with ∂f/∂x of the step's start diverges, Newton's own (∂f/∂x at
+    /// each iterate, damped) takes over before the step fails.
+    #[default]
+    Converge,
+    /// One Newton iteration from the stage's known part, with ∂f/∂x evaluated at each
+    /// step's start: backward Euler becomes the linearly implicit Euler method
+    /// (I − hJ)Δ = h f(y), the step of Baraff & Witkin's "Large steps in cloth
+    /// simulation" (1998). It cannot fail to converge, keeps backward Euler's
+    /// stability function 1/(1 − z) on linear problems, and loses accuracy (not
+    /// stability) where f is far from linear over a step. For fixed steps only: it has
+    /// no error estimate.
+    Once,
 }
 
 /// The error control's tolerances: a step is accepted when its weighted RMS error,
@@ -154,6 +175,7 @@ impl<T: Real> Default for Options<T> {
                 tol: T::lit(1e-12),
             },
             linear: LinearSolver::Auto,
+            newton: Newton::Converge,
             output: Output::End,
         }
     }
@@ -219,6 +241,7 @@ impl<T: Real> Options<T> {
             control: self.control,
             events: self.events,
             linear: self.linear.clone(),
+            newton: self.newton,
             output: Output::End,
         }
     }
@@ -258,6 +281,13 @@ impl<T: Real> Options<T> {
                     "must be at least the machine epsilon",
                 ));
             }
+        }
+        if self.newton == Newton::Once && self.steps.h.is_none() && self.steps.substeps.is_none() {
+            return Err(SolveError::InvalidOption {
+                name: "newton",
+                value: f64::NAN,
+                reason: "one Newton iteration a stage (Newton::Once) is for fixed steps: set steps.h or steps.substeps",
+            });
         }
         if let Some(h0) = self.steps.h0 {
             if !(h0.is_finite() && h0 > T::zero()) {

@@ -304,3 +304,76 @@ fn newton_takes_few_updates_once_h_and_the_matrix_settle() {
         assert!(p.error(&s.y[0]).unwrap() < 1e3 * rtol, "{m} on {}", p.name);
     }
 }
+
+#[test]
+fn a_fixed_step_converges_where_the_simplified_iteration_cannot() {
+    // y' = −1000 y³, y(0) = 1, one backward Euler step of h = 1: the stage equation
+    // y1 + 1000 y1³ = 1 (y1 ≈ 0.0967). Its derivative at the start (−3000) is 300×
+    // that at the root (−29.4), so the iteration with ∂f/∂x of the start contracts too
+    // slowly to finish in its budget; a fixed step cannot shrink, and Newton's own
+    // iteration (∂f/∂x at each iterate, damped) must solve it.
+    let f = |_t: f64, y: &Vec<f64>, dy: &mut Vec<f64>| dy[0] = -1000.0 * y[0].powi(3);
+    let s = solve(
+        &mut ode::Problem::from_system(f, 0.0, 1.0, vec![1.0]),
+        Method::by_name("backward-euler").unwrap(),
+        &Options::fixed(1.0),
+    )
+    .unwrap();
+    let y1 = s.y[0][0];
+    assert!((y1 + 1000.0 * y1.powi(3) - 1.0).abs() < 1e-6, "y1 = {y1}");
+    assert!((y1 - 0.0967).abs() < 1e-4, "y1 = {y1}");
+    assert!(
+        s.stats.jac_evals > 2,
+        "∂f/∂x at the iterates: {:?}",
+        s.stats
+    );
+}
+
+#[test]
+fn one_newton_iteration_is_the_linearly_implicit_euler_step() {
+    // Newton::Once: y1 = y0 + (I − hJ)⁻¹ h f(y0) with J at y0, Baraff & Witkin's step.
+    // On y' = −1000 y³ from 1 with h = 0.01: Δ = h·(−1000)/(1 + 3000h) = −10/31.
+    let f = |_t: f64, y: &Vec<f64>, dy: &mut Vec<f64>| dy[0] = -1000.0 * y[0].powi(3);
+    let mut o = Options::fixed(0.01);
+    o.newton = ode::Newton::Once;
+    let s = solve(
+        &mut ode::Problem::from_system(f, 0.0, 0.01, vec![1.0]),
+        Method::by_name("backward-euler").unwrap(),
+        &o,
+    )
+    .unwrap();
+    // (∂f/∂x by differences: 1e-6.)
+    assert!(
+        (s.y[0][0] - (1.0 - 10.0 / 31.0)).abs() < 1e-6,
+        "y1 = {}",
+        s.y[0][0]
+    );
+    // On y' = λy it is backward Euler exactly: y_n = (1 − hλ)^{−n}.
+    let g = |_t: f64, y: &Vec<f64>, dy: &mut Vec<f64>| dy[0] = -50.0 * y[0];
+    let s = solve(
+        &mut ode::Problem::from_system(g, 0.0, 1.0, vec![1.0]),
+        Method::by_name("backward-euler").unwrap(),
+        &o,
+    )
+    .unwrap();
+    let exact = (1.0f64 + 0.5).powi(-100);
+    assert!(
+        ((s.y[0][0] - exact) / exact).abs() < 1e-6,
+        "{} vs {exact}",
+        s.y[0][0]
+    );
+    // Adaptive steps need the converged stages' error estimate: refused by name.
+    let mut a = Options::tol(1e-6, 1e-9);
+    a.newton = ode::Newton::Once;
+    let e = solve(
+        &mut ode::Problem::from_system(g, 0.0, 1.0, vec![1.0]),
+        Method::by_name("backward-euler").unwrap(),
+        &a,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e.error, SolveError::InvalidOption { name: "newton", .. }),
+        "{:?}",
+        e.error
+    );
+}

@@ -2,6 +2,7 @@
 //! tile of particles: one straight loop per kind of force, the last fused into the loop
 //! that hands the derivative over.
 
+use super::jacobian::{outer, scaled_plus_identity};
 use super::Force;
 use crate::vec3::{cross, dot};
 use crate::Mass;
@@ -100,6 +101,49 @@ impl Closed {
                 let c = cross(axis, v);
                 let w = m * strength;
                 [w * c[0], w * c[1], w * c[2]]
+            }
+        }
+    }
+}
+
+impl Closed {
+    /// ∂F/∂x and ∂F/∂v of [`Closed::force`] for a particle of mass m with state p,
+    /// exact (row r, column c: ∂F_r/∂x_c).
+    pub fn jacobian(&self, m: f64, p: &[f64]) -> ([[f64; 3]; 3], [[f64; 3]; 3]) {
+        let zero = [[0.0; 3]; 3];
+        let v = [p[3], p[4], p[5]];
+        let diag = |a: f64| scaled_plus_identity(0.0, zero, a);
+        match *self {
+            Closed::Gravity(_) => (zero, zero),
+            Closed::Drag(k) | Closed::Wind { k, .. } => (zero, diag(-k)),
+            Closed::QuadraticDrag(k) => {
+                // F = −k|v|v: ∂F/∂v = −k(|v| I + v vᵀ/|v|), 0 at rest.
+                let s = dot(v, v).sqrt();
+                if s == 0.0 {
+                    return (zero, zero);
+                }
+                (zero, scaled_plus_identity(-k / s, outer(v, v), -k * s))
+            }
+            Closed::Attractor {
+                center: c,
+                strength,
+                softening2,
+            } => {
+                // F = w d, d = c − x, w = s m r⁻³: ∂F/∂x = −w I + 3 s m r⁻⁵ d dᵀ.
+                let d = [c[0] - p[0], c[1] - p[1], c[2] - p[2]];
+                let r2 = dot(d, d) + softening2;
+                let w = strength * m / (r2 * r2.sqrt());
+                (scaled_plus_identity(3.0 * w / r2, outer(d, d), -w), zero)
+            }
+            Closed::Vortex { axis: a, strength } => {
+                // F = m ω (a × v) = m ω [a]ₓ v.
+                let w = m * strength;
+                let cross = [
+                    [0.0, -a[2] * w, a[1] * w],
+                    [a[2] * w, 0.0, -a[0] * w],
+                    [-a[1] * w, a[0] * w, 0.0],
+                ];
+                (zero, cross)
             }
         }
     }

@@ -11,11 +11,14 @@ use crate::Mass;
 use closed::add_own;
 
 mod closed;
+mod jacobian;
 mod local;
 mod pairwise;
 
 pub(crate) use closed::closed_each;
 pub use closed::Closed;
+pub(crate) use jacobian::{neg, outer, scaled_plus_identity};
+pub use jacobian::{ForceJacobian, Wrt};
 pub use local::{Attractor, Drag, Field, Gravity, QuadraticDrag, Vortex, Wind};
 pub use pairwise::{NBody, Spring};
 
@@ -73,6 +76,22 @@ pub trait Force: Send {
     /// Jacobian that Newton's iteration in the implicit methods tolerates and whose LU
     /// stays linear in the particle count.
     fn couplings(&self, _pairs: &mut Vec<(usize, usize)>) {}
+    /// Adds this force's ∂F/∂x and ∂F/∂v at the state `x` (the whole system) to `jac`,
+    /// on the blocks of the system's pattern: every block it couples for forces that
+    /// declare their [`Force::couplings`], each particle's own block for many-body
+    /// forces. Returns false when it has no analytic Jacobian: the implicit methods then
+    /// difference the whole system. The default: the closed form's, where there is one.
+    fn jacobian(&mut self, _t: f64, x: &[f64], mass: &Mass, jac: &mut ForceJacobian) -> bool {
+        let Some(c) = self.closed_form() else {
+            return false;
+        };
+        for (i, p) in x.chunks_exact(6).enumerate() {
+            let (dx, dv) = c.jacobian(mass.of(i), p);
+            jac.add(i, i, Wrt::Position, &dx);
+            jac.add(i, i, Wrt::Velocity, &dv);
+        }
+        true
+    }
     /// The highest particle index this force names, for forces that name particles
     /// (a spring's ends): checked against the state when a simulation starts.
     fn max_index(&self) -> Option<usize> {

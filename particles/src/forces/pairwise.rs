@@ -1,7 +1,7 @@
 //! Forces between particles named by index (springs) or between all pairs (direct-sum
 //! N-body gravity).
 
-use super::{pos, Force};
+use super::{neg, outer, pos, scaled_plus_identity, Force, ForceJacobian, Wrt};
 use crate::vec3::dot;
 use crate::{error, Mass, ParticleError};
 
@@ -92,6 +92,49 @@ impl Force for Spring {
             f[3 * self.b + k] += mag * u[k];
         }
     }
+    /// With d = x_a − x_b, u = d/|d|, P = I − u uᵀ and m the force's magnitude:
+    /// ∂F_a/∂x_a = −(k u uᵀ + c u (P v_ab)ᵀ/|d| + m P/|d|), ∂F_a/∂v_a = −c u uᵀ; the
+    /// other three blocks by F_b = −F_a and d depending on x_a − x_b alone.
+    fn jacobian(&mut self, _t: f64, x: &[f64], _mass: &Mass, jac: &mut ForceJacobian) -> bool {
+        let (pa, pb, va, vb) = (
+            pos(x, self.a),
+            pos(x, self.b),
+            vel(x, self.a),
+            vel(x, self.b),
+        );
+        let d = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
+        let len = dot(d, d).sqrt();
+        if len == 0.0 {
+            // The force is 0 there (no direction): so is what it adds.
+            return true;
+        }
+        let u = [d[0] / len, d[1] / len, d[2] / len];
+        let vrel = [va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]];
+        let vn = dot(vrel, u);
+        let mag = self.k * (len - self.rest) + self.damping * vn;
+        let pv = [
+            vrel[0] - vn * u[0],
+            vrel[1] - vn * u[1],
+            vrel[2] - vn * u[2],
+        ];
+        let uu = outer(u, u);
+        let mut kx = scaled_plus_identity(self.k - mag / len, uu, mag / len);
+        let upv = outer(u, pv);
+        for (row, extra) in kx.iter_mut().zip(upv) {
+            for (v, e) in row.iter_mut().zip(extra) {
+                *v = -(*v + self.damping / len * e);
+            }
+        }
+        let kv = scaled_plus_identity(-self.damping, uu, 0.0);
+        for (wrt, k) in [(Wrt::Position, kx), (Wrt::Velocity, kv)] {
+            let minus = neg(k);
+            jac.add(self.a, self.a, wrt, &k);
+            jac.add(self.a, self.b, wrt, &minus);
+            jac.add(self.b, self.a, wrt, &minus);
+            jac.add(self.b, self.b, wrt, &k);
+        }
+        true
+    }
     fn potential(&self, x: &[f64], _mass: &Mass) -> Option<f64> {
         let (pa, pb) = (pos(x, self.a), pos(x, self.b));
         let d = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
@@ -133,6 +176,28 @@ impl Force for NBody {
                 }
             }
         }
+    }
+    /// Each particle's own block (the pattern holds no others): with d = x_j − x_i,
+    /// ∂F_i/∂x_i = Σ_j G m_i m_j (3 d dᵀ/r⁵ − I/r³).
+    fn jacobian(&mut self, _t: f64, x: &[f64], mass: &Mass, jac: &mut ForceJacobian) -> bool {
+        let n = x.len() / 6;
+        let e2 = self.softening * self.softening;
+        for i in 0..n {
+            let pi = pos(x, i);
+            let mut k = [[0.0; 3]; 3];
+            for j in (0..n).filter(|&j| j != i) {
+                let pj = pos(x, j);
+                let d = [pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]];
+                let r2 = dot(d, d) + e2;
+                let w = self.g * mass.of(i) * mass.of(j) / (r2 * r2.sqrt());
+                let b = scaled_plus_identity(3.0 * w / r2, outer(d, d), -w);
+                for (kr, br) in k.iter_mut().zip(b) {
+                    kr.iter_mut().zip(br).for_each(|(a, v)| *a += v);
+                }
+            }
+            jac.add(i, i, Wrt::Position, &k);
+        }
+        true
     }
     fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
         let n = x.len() / 6;

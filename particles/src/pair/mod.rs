@@ -15,7 +15,7 @@ mod neighbours;
 pub(crate) use grid::Grid;
 use neighbours::{image_shifts, Neighbours, IMAGE_BITS};
 
-use crate::forces::Force;
+use crate::forces::{outer, scaled_plus_identity, Force, ForceJacobian, Wrt};
 use crate::Mass;
 
 #[inline]
@@ -205,6 +205,35 @@ impl Force for LennardJones {
             }
         });
         self.bufs = bufs;
+    }
+    /// Each particle's own block (the pattern holds no others): with d = x_i − x_j and
+    /// F_i = Σ_j φ(r²) d, φ = 24ε s⁶(2s⁶ − 1)/r², s = σ/r:
+    /// ∂F_i/∂x_i = Σ_j (φ I + 2φ'(r²) d dᵀ), 2φ' = 96ε s⁶(2 − 7s⁶)/r⁴.
+    fn jacobian(&mut self, _t: f64, x: &[f64], _mass: &Mass, jac: &mut ForceJacobian) -> bool {
+        let g = Grid::build(x, self.rc, self.period);
+        let (s2, rc2) = (self.sigma * self.sigma, self.rc * self.rc);
+        for i in 0..x.len() / 6 {
+            let p = pos(x, i);
+            let mut k = [[0.0; 3]; 3];
+            for &c in g.around(x, i).as_slice() {
+                for &j in g.members(c).iter().filter(|&&j| j as usize != i) {
+                    let d = diff(p, pos(x, j as usize), self.period);
+                    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                    if r2 >= rc2 {
+                        continue;
+                    }
+                    let sr6 = (s2 / r2).powi(3);
+                    let phi = 24.0 * self.epsilon * sr6 * (2.0 * sr6 - 1.0) / r2;
+                    let dphi2 = 96.0 * self.epsilon * sr6 * (2.0 - 7.0 * sr6) / (r2 * r2);
+                    let b = scaled_plus_identity(dphi2, outer(d, d), phi);
+                    for (kr, br) in k.iter_mut().zip(b) {
+                        kr.iter_mut().zip(br).for_each(|(a, v)| *a += v);
+                    }
+                }
+            }
+            jac.add(i, i, Wrt::Position, &k);
+        }
+        true
     }
     fn potential(&self, x: &[f64], _mass: &Mass) -> Option<f64> {
         let g = Grid::build(x, self.rc, self.period);

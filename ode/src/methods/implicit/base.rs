@@ -225,6 +225,30 @@ impl<T: Real, S: State<T>> Base<T, S> {
         self.jac_checked()
     }
 
+    /// Evaluates ∂f/∂x at a Newton iterate (t, y) with f(t, y) = `fy` into `self.jac`
+    /// (for the full Newton iteration of fixed steps); false if an entry is not finite.
+    pub(crate) fn eval_jac_at<F: System<T, S>>(
+        &mut self, sys: &mut F, t: T, y: &S, fy: &S,
+    ) -> bool {
+        self.clock.stats.jac_evals += 1;
+        self.lu_shift = f64::NAN;
+        jacobian_into(
+            sys,
+            t,
+            y,
+            fy,
+            &mut self.jac,
+            &mut self.analytic,
+            &mut self.jac_t,
+            self.colours.as_ref(),
+            &mut self.fd_y,
+            &mut self.fd_f,
+            &mut self.clock.stats.rhs_evals,
+        );
+        self.jac_current = false;
+        self.jac_checked()
+    }
+
     fn jac_checked(&mut self) -> bool {
         if let Some((r, c)) = self.jac.first_non_finite() {
             self.cause = Some(Cause::NonFiniteJacobian(r, c));

@@ -3,11 +3,15 @@
 //! with the shared iteration matrix `(1/(hγ))·I − J`.
 
 use super::{Base, Cause, Predictive};
+use crate::control::Newton;
 use crate::driver::{Attempt, Next};
 use crate::{Real, SolveError, State, System};
 
 mod tableaux;
 pub use tableaux::*;
+
+/// Iterations of the full Newton iteration of a fixed step before it gives up.
+const FULL_NEWTON_ITERS: usize = 30;
 
 pub(crate) struct Dirk<T: Real, S: State<T>> {
     tab: &'static DirkTableau,
@@ -111,68 +115,23 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
                     }
                 }
             }
-            // Predictor: the stage equation z = ψ + hγ k_i with k_i guessed as the
-            // previous stage's k (f(y) after an explicit first stage); y for a first
-            // stage that is implicit. The k's come from converged stages, so on stiff
-            // components they are already small; against starting from the previous
-            // stage value this takes 10-25% fewer f evaluations at the same errors
-            // (tr-bdf2, sdirk4, kvaerno4 on ROBER, HIRES, VDPOL, OREGO, rtol 1e-4..1e-8).
-            // For an implicit first stage, y + hγ f(y) saved 5-10% more but tripled
-            // sdirk4's work on ROBER at 1e-4, where y leaves the fast transient.
-            if i == 0 {
-                self.z.copy_from(&base.y);
-            } else {
-                let (z, psi, kp) = (
-                    self.z.as_mut_slice(),
-                    self.psi.as_slice(),
-                    self.k[i - 1].as_slice(),
-                );
-                for m in 0..z.len() {
-                    z[m] = psi[m] + hg * kp[m];
-                }
-            }
             let ti = base.clock.t + self.c[i] * h;
-            let mut old = T::zero();
-            let mut converged = false;
-            let mut eta = self.eta.max(T::epsilon()).powf(T::lit(0.8));
-            for it in 0..10i32 {
+            if base.opts.newton == Newton::Once {
+                // Linearly implicit: one iteration from k_i = 0 (z = ψ) with ∂f/∂x
+                // of this step's start.
+                self.z.copy_from(&self.psi);
                 base.newton_rhs(sys, ti, &self.z, &mut self.fz)?;
-                {
-                    let (z, psi, fz) = (self.z.as_slice(), self.psi.as_slice(), self.fz.as_slice());
-                    for m in 0..z.len() {
-                        self.delta[m] = (psi[m] - z[m]) / hg + fz[m];
-                    }
-                }
-                base.solve(&mut self.delta);
-                let dn = base.norm(&self.delta, base.y.as_slice(), base.y.as_slice());
-                if !dn.is_finite() {
-                    return Err(Cause::NonFiniteStage);
-                }
-                if it > 0 {
-                    let theta = dn / old;
-                    self.theta_max = self.theta_max.max(theta);
-                    if theta >= T::lit(0.99) {
-                        return Err(Cause::Diverged);
-                    }
-                    eta = theta / (T::one() - theta);
-                    // Predicted not to converge within the iteration budget.
-                    if eta * dn * theta.powi(9 - it) > self.fnewt * T::lit(10.0) && it >= 3 {
-                        return Err(Cause::Diverged);
-                    }
-                }
-                for (zi, &d) in self.z.as_mut_slice().iter_mut().zip(&self.delta) {
+                let mut res = std::mem::take(&mut self.delta);
+                self.residual(base, hg, &mut res);
+                base.solve(&mut res);
+                for (zi, &d) in self.z.as_mut_slice().iter_mut().zip(&res) {
                     *zi = *zi + d;
                 }
-                old = dn;
-                if eta * dn <= self.fnewt || dn == T::zero() {
-                    converged = true;
-                    break;
-                }
+                self.delta = res;
+            } else {
+                self.predict(base, i, hg);
+                self.converge(base, sys, ti, hg)?;
             }
-            if !converged {
-                return Err(Cause::Diverged);
-            }
-            self.eta = eta;
             // k_i from the stage equation itself (no extra f evaluation; exact for the
             // converged stage, and well behaved for stiff components).
             {
@@ -203,6 +162,167 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
             return Err(Cause::NonFiniteStage);
         }
         Ok(())
+    }
+
+    /// The stage's predictor into `z`: the stage equation z = ψ + hγ k_i with k_i
+    /// guessed as the previous stage's k (f(y) after an explicit first stage); y for a
+    /// first stage that is implicit. The k's come from converged stages, so on stiff
+    /// components they are already small; against starting from the previous stage
+    /// value this takes 10-25% fewer f evaluations at the same errors (tr-bdf2, sdirk4,
+    /// kvaerno4 on ROBER, HIRES, VDPOL, OREGO, rtol 1e-4..1e-8). For an implicit first
+    /// stage, y + hγ f(y) saved 5-10% more but tripled sdirk4's work on ROBER at 1e-4,
+    /// where y leaves the fast transient.
+    fn predict(&mut self, base: &Base<T, S>, i: usize, hg: T) {
+        if i == 0 {
+            self.z.copy_from(&base.y);
+        } else {
+            let (z, psi, kp) = (
+                self.z.as_mut_slice(),
+                self.psi.as_slice(),
+                self.k[i - 1].as_slice(),
+            );
+            for m in 0..z.len() {
+                z[m] = psi[m] + hg * kp[m];
+            }
+        }
+    }
+
+    /// The stage equation solved to the tolerances from the predictor in `z`.
+    fn converge<F: System<T, S>>(
+        &mut self, base: &mut Base<T, S>, sys: &mut F, ti: T, hg: T,
+    ) -> Result<(), Cause> {
+        match self.simplified_newton(base, sys, ti, hg) {
+            Ok(eta) => self.eta = eta,
+            // A fixed step cannot shrink: where the iteration with ∂f/∂x of the step's
+            // start diverges, Newton's own (∂f/∂x at each iterate, damped) takes over,
+            // from z = ψ (k_i = 0): after a jump in the state (a collision response)
+            // the predictor's explicit guess can lie far off, and ψ is where the
+            // linearly implicit step starts.
+            Err(Cause::Diverged) if !base.clock.adaptive => {
+                self.z.copy_from(&self.psi);
+                self.full_newton(base, sys, ti, hg)?;
+                self.eta = T::one();
+            }
+            Err(cause) => return Err(cause),
+        }
+        Ok(())
+    }
+
+    /// Simplified Newton on the stage equation from the predictor in `z`, with the
+    /// factored (1/(hγ))·I − J: the converged stage in `z` and the last rate estimate η.
+    fn simplified_newton<F: System<T, S>>(
+        &mut self, base: &mut Base<T, S>, sys: &mut F, ti: T, hg: T,
+    ) -> Result<T, Cause> {
+        let mut old = T::zero();
+        let mut eta = self.eta.max(T::epsilon()).powf(T::lit(0.8));
+        for it in 0..10i32 {
+            base.newton_rhs(sys, ti, &self.z, &mut self.fz)?;
+            {
+                let (z, psi, fz) = (self.z.as_slice(), self.psi.as_slice(), self.fz.as_slice());
+                for m in 0..z.len() {
+                    self.delta[m] = (psi[m] - z[m]) / hg + fz[m];
+                }
+            }
+            base.solve(&mut self.delta);
+            let dn = base.norm(&self.delta, base.y.as_slice(), base.y.as_slice());
+            if !dn.is_finite() {
+                return Err(Cause::NonFiniteStage);
+            }
+            if it > 0 {
+                let theta = dn / old;
+                self.theta_max = self.theta_max.max(theta);
+                if theta >= T::lit(0.99) {
+                    return Err(Cause::Diverged);
+                }
+                eta = theta / (T::one() - theta);
+                // Predicted not to converge within the iteration budget.
+                if eta * dn * theta.powi(9 - it) > self.fnewt * T::lit(10.0) && it >= 3 {
+                    return Err(Cause::Diverged);
+                }
+            }
+            for (zi, &d) in self.z.as_mut_slice().iter_mut().zip(&self.delta) {
+                *zi = *zi + d;
+            }
+            old = dn;
+            if eta * dn <= self.fnewt || dn == T::zero() {
+                return Ok(eta);
+            }
+        }
+        Err(Cause::Diverged)
+    }
+
+    /// The stage residual (ψ − z)/(hγ) + f(ti, z) into `out`, from f(ti, z) in `fz`;
+    /// returns its norm.
+    fn residual(&self, base: &Base<T, S>, hg: T, out: &mut [T]) -> T {
+        let (z, psi, fz) = (self.z.as_slice(), self.psi.as_slice(), self.fz.as_slice());
+        for m in 0..z.len() {
+            out[m] = (psi[m] - z[m]) / hg + fz[m];
+        }
+        base.norm(out, base.y.as_slice(), base.y.as_slice())
+    }
+
+    /// Newton's iteration on the stage equation from the predictor in `z`, with ∂f/∂x
+    /// at every iterate and each update halved (up to 10 times) until the residual
+    /// falls: for fixed steps on strongly nonlinear stages, such as stiff springs whose
+    /// stiffness across their length appears only as they stretch (a flat cloth has
+    /// none; the iteration with the step start's ∂f/∂x then cannot find the sag).
+    fn full_newton<F: System<T, S>>(
+        &mut self, base: &mut Base<T, S>, sys: &mut F, ti: T, hg: T,
+    ) -> Result<(), Cause> {
+        base.newton_rhs(sys, ti, &self.z, &mut self.fz)?;
+        let mut res = std::mem::take(&mut self.delta);
+        let mut rn = self.residual(base, hg, &mut res);
+        let mut step = std::mem::take(&mut self.err);
+        let out = (|| {
+            for _ in 0..FULL_NEWTON_ITERS {
+                if !base.eval_jac_at(sys, ti, &self.z, &self.fz) {
+                    return Err(base.cause.unwrap_or(Cause::NonFiniteStage));
+                }
+                if !base.factor((T::one() / hg).as_f64()) {
+                    return Err(Cause::Singular);
+                }
+                step.copy_from_slice(&res);
+                base.solve(&mut step);
+                let dn = base.norm(&step, base.y.as_slice(), base.y.as_slice());
+                if !dn.is_finite() {
+                    return Err(Cause::NonFiniteStage);
+                }
+                self.ynew.copy_from(&self.z);
+                let mut lambda = T::one();
+                for halving in 0..=10 {
+                    for ((zi, &z0), &d) in self
+                        .z
+                        .as_mut_slice()
+                        .iter_mut()
+                        .zip(self.ynew.as_slice())
+                        .zip(&step)
+                    {
+                        *zi = z0 + lambda * d;
+                    }
+                    let evaluated = base.newton_rhs(sys, ti, &self.z, &mut self.fz).is_ok();
+                    let new = if evaluated {
+                        self.residual(base, hg, &mut res)
+                    } else {
+                        T::infinity()
+                    };
+                    if new < rn || (evaluated && halving == 10) {
+                        rn = new;
+                        break;
+                    }
+                    if halving == 10 {
+                        return Err(Cause::NonFiniteStage);
+                    }
+                    lambda = lambda * T::lit(0.5);
+                }
+                if lambda * dn <= self.fnewt || rn == T::zero() {
+                    return Ok(());
+                }
+            }
+            Err(Cause::Diverged)
+        })();
+        self.delta = res;
+        self.err = step;
+        out
     }
 
     fn error(&mut self, base: &mut Base<T, S>, h: T) -> T {
@@ -241,7 +361,12 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
     ) -> Attempt<T> {
         // A fresh Jacobian when the last attempt's Newton contracted slowly (as
         // RADAU5's THET): a stale one costs more updates per stage than it saves.
-        let refresh = !base.jac_valid || (self.theta_max > T::lit(JAC_THET) && !base.jac_current);
+        // With one Newton iteration a stage, ∂f/∂x at every step's start (it is all
+        // the step knows of f's curvature).
+        let once = base.opts.newton == Newton::Once;
+        let refresh = !base.jac_valid
+            || (self.theta_max > T::lit(JAC_THET) && !base.jac_current)
+            || (once && !base.jac_current);
         self.theta_max = T::zero();
         if refresh && !base.eval_jac_current(sys) {
             return Attempt::Failed {
@@ -276,7 +401,12 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
     ) -> Result<(), SolveError> {
         self.f0.copy_from(&base.fy);
         base.advance(h, last, &mut self.ynew);
-        if self.tab.stiffly_accurate() && self.tab.explicit_first() {
+        // The last stage's k is f(y_new) only for a converged stage: after a single
+        // Newton iteration f is evaluated (differenced Jacobians difference against it).
+        if self.tab.stiffly_accurate()
+            && self.tab.explicit_first()
+            && base.opts.newton == Newton::Converge
+        {
             base.fy.copy_from(&self.k[self.b.len() - 1]);
             base.check_fy()?;
         } else {
