@@ -6,6 +6,9 @@ use crate::view::{Camera, RenderSettings};
 use plotters::prelude::*;
 use std::path::Path;
 
+/// The colour of springs and cloth edges.
+const LINK: RGBColor = RGBColor(110, 110, 110);
+
 /// One particle as drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dot {
@@ -114,6 +117,12 @@ impl Painter {
                 chart.configure_mesh().draw().map_err(e)?;
                 let (cx, hx) = (0.5 * (x0 + x1), 0.5 * (x1 - x0));
                 let (cy, hy) = (0.5 * (y0 + y1), 0.5 * (y1 - y0));
+                let world = |(x, y): (f64, f64)| (cx + x * hx, cy + y * hy);
+                chart
+                    .draw_series(self.links(dots).map(|(a, b)| {
+                        PathElement::new(vec![world(a), world(b)], LINK.stroke_width(1))
+                    }))
+                    .map_err(e)?;
                 chart
                     .draw_series(items.iter().map(|&((x, y), r, c)| {
                         Circle::new((cx + x * hx, cy + y * hy), r, c.filled())
@@ -126,11 +135,30 @@ impl Painter {
                     .map_err(e)?;
                 self.ground_grid(&mut chart)?;
                 chart
+                    .draw_series(
+                        self.links(dots)
+                            .map(|(a, b)| PathElement::new(vec![a, b], LINK.stroke_width(1))),
+                    )
+                    .map_err(e)?;
+                chart
                     .draw_series(items.iter().map(|&(p, r, c)| Circle::new(p, r, c.filled())))
                     .map_err(e)?;
             }
         }
         root.present().map_err(e)
+    }
+
+    /// The projected ends of each link both of whose particles are in view: drawn
+    /// under the particles.
+    fn links<'a>(&'a self, dots: &'a [Dot]) -> impl Iterator<Item = ((f64, f64), (f64, f64))> + 'a {
+        let at = move |i: usize| {
+            let d = dots.get(i)?;
+            self.camera.project(d.pos).map(|(p, _)| (p[0], p[1]))
+        };
+        self.settings
+            .links
+            .iter()
+            .filter_map(move |&(a, b)| Some((at(a)?, at(b)?)))
     }
 
     /// A grid on the lowest plane the particles reach, for depth cues in perspective.

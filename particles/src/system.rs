@@ -276,6 +276,12 @@ impl ParticleSystem {
         }
         self.forces.push(Box::new(f));
     }
+    /// The pairs of particles the forces join (springs, cloth edges), for drawing.
+    pub fn links(&self) -> Vec<(usize, usize)> {
+        let mut pairs = Vec::new();
+        self.forces.iter().for_each(|f| f.couplings(&mut pairs));
+        pairs
+    }
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.state.len() / 6

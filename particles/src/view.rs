@@ -32,6 +32,9 @@ pub struct RenderSettings {
     pub view: View,
     /// Radius in pixels of a particle of size 1 (at the target distance in perspective).
     pub point_size: f64,
+    /// Pairs of particles (by index) drawn joined by a line: springs and cloth edges
+    /// ([`crate::ParticleSystem::links`]).
+    pub links: Vec<(usize, usize)>,
 }
 
 impl Default for RenderSettings {
@@ -39,6 +42,7 @@ impl Default for RenderSettings {
         Self {
             view: View::Front,
             point_size: 3.0,
+            links: Vec::new(),
         }
     }
 }

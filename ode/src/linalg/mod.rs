@@ -97,12 +97,21 @@ pub(crate) enum Lu<E: Elem> {
 /// sits between them.
 pub(crate) const REFACTOR_MAX: usize = 1 << 14;
 
+/// Patterns with more entries a column than this go to [`SupernodalLu`] at any size:
+/// their factors fill into dense blocks that its BLAS-3 kernels eat and the
+/// column-at-a-time [`SparseLu`] does not. A mass-spring cloth (6×6 blocks, 12
+/// neighbours, 40 a column) factored 13× faster there at n = 864 (2026-12-17); BRUSS2D
+/// (5 a column) stays faster in `SparseLu`.
+pub(crate) const DENSE_COLUMNS: usize = 16;
+
 impl<E: Elem> Lu<E> {
     pub(crate) fn for_jacobian(jac: &JacStore) -> Result<Self, SolveError> {
         Ok(match jac {
             JacStore::Dense { n, .. } if *n <= SMALL => Lu::Small(SmallLu::new(*n)),
             JacStore::Dense { n, .. } => Lu::Dense(DenseLu::new(*n)),
-            JacStore::Sparse { pattern, .. } if pattern.n() <= REFACTOR_MAX => {
+            JacStore::Sparse { pattern, .. }
+                if pattern.n() <= REFACTOR_MAX && pattern.nnz() <= DENSE_COLUMNS * pattern.n() =>
+            {
                 Lu::Sparse(Box::new(SparseLu::new(pattern)?))
             }
             JacStore::Sparse { pattern, .. } => {

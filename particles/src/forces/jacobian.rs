@@ -32,7 +32,7 @@ impl<'a> ForceJacobian<'a> {
         }
     }
 
-    /// Adds `block[r][c]` = ∂F_i[r]/∂(x or v)_j[c]. A block outside the pattern (a
+    /// Adds `block[r][c]` = `∂F_i[r]/∂(x or v)_j[c]`. A block outside the pattern (a
     /// coupling the force did not declare in [`crate::forces::Force::couplings`]) is
     /// not dropped silently: the whole analytic Jacobian is then refused and the
     /// implicit methods difference f instead.

@@ -118,7 +118,8 @@ impl Force for Spring {
             vrel[2] - vn * u[2],
         ];
         let uu = outer(u, u);
-        let mut kx = scaled_plus_identity(self.k - mag / len, uu, mag / len);
+        let g = (mag / len).max(0.0);
+        let mut kx = scaled_plus_identity(self.k - g, uu, g);
         let upv = outer(u, pv);
         for (row, extra) in kx.iter_mut().zip(upv) {
             for (v, e) in row.iter_mut().zip(extra) {

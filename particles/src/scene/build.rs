@@ -4,6 +4,7 @@
 
 use super::{err, expr, key_span, unknown, File, ForceSec, Procedural, SceneError};
 use crate::barnes_hut::BarnesHut;
+use crate::cloth::{Cloth, Pin, Plane};
 use crate::collide::{Collider, OnHit};
 use crate::emit::{EmitShape, Emitter, Spread};
 use crate::flock::Flock;
@@ -112,6 +113,31 @@ pub(super) fn particles(
         }
         any_mass = true;
     }
+    // Cloths: their particles here, their springs and pins once the system exists.
+    let mut cloths = Vec::with_capacity(f.cloth.len());
+    for sec in &f.cloth {
+        let c = cloth(text, sec)?;
+        if !f.emitter.is_empty() {
+            return Err(err(
+                text,
+                sec.span(),
+                "cloth",
+                "a cloth's springs join particles by id and cannot be combined with emitters (births and deaths renumber the state)".into(),
+            ));
+        }
+        cloths.push((masses.len(), c));
+        let m = cloths.last().map_or(1.0, |(_, c)| c.mass / c.len() as f64);
+        for p in cloths
+            .last()
+            .map(|(_, c)| c.positions())
+            .unwrap_or_default()
+        {
+            state.extend_from_slice(&p);
+            state.extend_from_slice(&[0.0; 3]);
+            masses.push(m);
+        }
+        any_mass |= m != 1.0;
+    }
     let n = masses.len();
     let mut sys = ParticleSystem::new(state);
     // Only a column when masses differ: one value otherwise.
@@ -127,7 +153,78 @@ pub(super) fn particles(
             sys.pin(i);
         }
     }
+    for (first, c) in &cloths {
+        let springs = c.springs(*first).map_err(|e| at(text, 0..0, "cloth", e))?;
+        springs.into_iter().for_each(|s| sys.add_force(s));
+        c.pinned().into_iter().for_each(|i| sys.pin(first + i));
+    }
     Ok((sys, n))
+}
+
+/// One `[[cloth]]` table, checked by [`Cloth::check`] with its errors at their keys.
+fn cloth(text: &str, sec: &toml::Spanned<super::file::ClothSec>) -> Result<Cloth, SceneError> {
+    let c = sec.get_ref();
+    let span = sec.span();
+    let key = |k: &str| key_span(text, span.clone(), k);
+    let size = |v: i64, k: &str| {
+        usize::try_from(v).map_err(|_| {
+            err(
+                text,
+                key(k),
+                &format!("cloth.{k}"),
+                format!("must be at least 2 (got {v})"),
+            )
+        })
+    };
+    let plane = match c.plane.as_deref().unwrap_or("xz") {
+        "xz" => Plane::Xz,
+        "xy" => Plane::Xy,
+        other => {
+            return Err(unknown(
+                text,
+                key("plane"),
+                "cloth.plane",
+                "plane",
+                other,
+                "xz, xy",
+            ))
+        }
+    };
+    let pin = match c.pin.as_deref() {
+        None => Pin::None,
+        Some(name) => Pin::from_name(name).ok_or_else(|| {
+            unknown(
+                text,
+                key("pin"),
+                "cloth.pin",
+                "pin",
+                name,
+                &Pin::NAMES.join(", "),
+            )
+        })?,
+    };
+    let cloth = Cloth {
+        rows: size(c.rows, "rows")?,
+        cols: size(c.cols, "cols")?,
+        spacing: c.spacing,
+        origin: c.origin,
+        plane,
+        mass: c.mass.unwrap_or(1.0),
+        stiffness: c.stiffness,
+        shear: c.shear_stiffness.unwrap_or(c.stiffness),
+        bend: c.bend_stiffness.unwrap_or(0.1 * c.stiffness),
+        damping: c.damping,
+        pin,
+    };
+    cloth.check().map_err(|e| {
+        let name = match &e {
+            ParticleError::Invalid { what, .. } => what.to_string(),
+            _ => "cloth".into(),
+        };
+        let k = name.strip_prefix("cloth.").unwrap_or(&name).to_string();
+        at(text, key(&k), &name, e)
+    })?;
+    Ok(cloth)
 }
 
 /// `[[force]]`.

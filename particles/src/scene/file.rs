@@ -24,6 +24,8 @@ pub(super) struct File {
     #[serde(default)]
     pub(super) cluster: Vec<ClusterSec>,
     #[serde(default)]
+    pub(super) cloth: Vec<Spanned<ClothSec>>,
+    #[serde(default)]
     pub(super) render: Option<RenderSec>,
 }
 
@@ -54,6 +56,29 @@ pub(super) struct ClusterSec {
     pub(super) mass: Spanned<f64>,
     #[serde(default = "one", rename = "G")]
     pub(super) g: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ClothSec {
+    pub(super) rows: i64,
+    pub(super) cols: i64,
+    pub(super) spacing: f64,
+    #[serde(default)]
+    pub(super) origin: [f64; 3],
+    #[serde(default)]
+    pub(super) plane: Option<String>,
+    #[serde(default)]
+    pub(super) mass: Option<f64>,
+    pub(super) stiffness: f64,
+    #[serde(default)]
+    pub(super) shear_stiffness: Option<f64>,
+    #[serde(default)]
+    pub(super) bend_stiffness: Option<f64>,
+    #[serde(default)]
+    pub(super) damping: f64,
+    #[serde(default)]
+    pub(super) pin: Option<String>,
 }
 
 pub(super) fn fcc() -> Spanned<String> {
@@ -104,6 +129,10 @@ pub(super) struct Sim {
     pub(super) max_particles: Option<Spanned<i64>>,
     #[serde(default)]
     pub(super) max_steps: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub(super) adaptive: Option<Spanned<bool>>,
+    #[serde(default)]
+    pub(super) newton: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]

@@ -318,7 +318,25 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
         if sys.force_names().is_empty() {
             "none".into()
         } else {
-            sys.force_names().join(", ")
+            // Runs of one kind as one entry (a cloth has thousands of springs).
+            let names = sys.force_names();
+            let mut runs: Vec<(&str, usize)> = Vec::new();
+            for n in names {
+                match runs.last_mut() {
+                    Some((last, k)) if *last == n => *k += 1,
+                    _ => runs.push((n, 1)),
+                }
+            }
+            runs.iter()
+                .map(|&(n, k)| {
+                    if k == 1 {
+                        n.to_string()
+                    } else {
+                        format!("{n} ×{k}")
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
         }
     ));
     let h = dt / substeps;
@@ -330,6 +348,57 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
             return Err(err(text, r.span(), "simulation.rtol", "must be > 0".into()));
         }
         sim = sim.with_tolerances(*r.get_ref(), *r.get_ref() * 1e-3);
+    }
+    // Fixed steps for a method with an error estimate when the scene says so
+    // (backward Euler one step a frame, as Baraff & Witkin step cloth).
+    let adaptive = match &s.adaptive {
+        Some(a) if *a.get_ref() && !method.is_adaptive() => {
+            return Err(err(
+                text,
+                a.span(),
+                "simulation.adaptive",
+                format!("integrator {name} has no error estimate: it takes fixed steps (substeps)"),
+            ))
+        }
+        Some(a) => *a.get_ref(),
+        None => method.is_adaptive(),
+    };
+    if let (false, Some(r)) = (adaptive, &s.rtol) {
+        return Err(err(
+            text,
+            r.span(),
+            "simulation.rtol",
+            "fixed steps (adaptive = false or a fixed-step integrator) take substeps, not rtol"
+                .into(),
+        ));
+    }
+    if method.is_adaptive() && !adaptive {
+        sim = sim.with_fixed_steps();
+    }
+    if let Some(nw) = &s.newton {
+        let newton = match nw.get_ref().as_str() {
+            "converge" => ode::Newton::Converge,
+            "once" if adaptive => {
+                return Err(err(
+                    text,
+                    nw.span(),
+                    "simulation.newton",
+                    "one Newton iteration a stage needs fixed steps (adaptive = false)".into(),
+                ))
+            }
+            "once" => ode::Newton::Once,
+            other => {
+                return Err(unknown(
+                    text,
+                    nw.span(),
+                    "simulation.newton",
+                    "Newton iteration",
+                    other,
+                    "converge, once",
+                ))
+            }
+        };
+        sim = sim.with_newton(newton);
     }
     sim = sim
         .seed(seed.or(s.seed).unwrap_or(1))
@@ -360,7 +429,8 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
         s.duration.get_ref()
     ));
     let procedural = procedural(text, &f, n, &mut sim, &mut summary)?;
-    let render = render(text, &f, &mut summary)?;
+    let mut render = render(text, &f, &mut summary)?;
+    render.links = sim.system().links();
     Ok(Scene {
         duration: *s.duration.get_ref(),
         fps: *s.fps.get_ref(),

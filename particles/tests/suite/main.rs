@@ -1,6 +1,7 @@
 //! The `particles` integration tests as one binary (one fat-LTO link instead of three).
 
 mod closed_forms;
+mod cloth;
 mod contacts;
 mod features;
 mod forces_and_contacts;
