@@ -51,6 +51,11 @@ fn backward_euler_at_one_step_a_frame_holds_a_stiff_cloth_that_verlet_cannot() {
     }
     let stats = sim.stats().unwrap();
     assert_eq!(stats.steps, 300, "one step a frame: {stats:?}");
+    // ∂f/∂x from the forces' own Jacobians, every step: three f evaluations a step
+    // (the frame's start, the stage's and the step end's), none for differences (a
+    // coloured difference Jacobian of this pattern costs dozens a step).
+    assert_eq!(stats.jac_evals, 300, "{stats:?}");
+    assert!(stats.rhs_evals <= 3 * stats.steps + 1, "{stats:?}");
     // Backward Euler only takes energy out: never above the start, and most of the
     // swing's gone after 10 s (it hangs, still, below the pins).
     let (v_end, e_end) = speed_and_energy(&sim);
