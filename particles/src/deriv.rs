@@ -14,8 +14,9 @@ pub(crate) struct Deriv<'a> {
     pub(crate) acc: &'a mut Vec<f64>,
     /// Particles in the state (for the Jacobian's pattern).
     pub(crate) n: usize,
-    /// The pattern the analytic Jacobian is written over, built at its first use.
-    pub(crate) pattern: Option<ode::Sparsity>,
+    /// The pattern the analytic Jacobian is written over (the system's, kept between
+    /// frames), built at its first use.
+    pub(crate) pattern: &'a mut Option<ode::Sparsity>,
 }
 
 impl crate::ParticleSystem {
@@ -29,7 +30,7 @@ impl crate::ParticleSystem {
             mass: &self.mass,
             acc: &mut self.acc,
             n,
-            pattern: None,
+            pattern: &mut self.jac_pattern,
         };
         (d, &mut self.state)
     }
@@ -143,7 +144,8 @@ impl System<f64, Vec<f64>> for Deriv<'_> {
     /// when some force has no analytic Jacobian or wrote outside the pattern.
     fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
         if self.pattern.as_ref().is_none_or(|p| p.n() != x.len()) {
-            self.pattern = self.sparsity();
+            let p = self.sparsity();
+            *self.pattern = p;
         }
         let Some(pattern) = self.pattern.as_ref() else {
             return false;

@@ -44,6 +44,10 @@ pub struct ParticleSystem {
     pub(crate) size: Option<Vec<[f64; 3]>>,
     /// Pinned particles (they do not move), only when a scene pins one.
     pub(crate) pinned: Option<Vec<bool>>,
+    /// The Jacobian's pattern the forces' analytic Jacobians are written over, kept
+    /// between frames (built at its first use; dropped when particles or forces
+    /// change).
+    pub(crate) jac_pattern: Option<ode::Sparsity>,
 }
 
 impl ParticleSystem {
@@ -63,6 +67,7 @@ impl ParticleSystem {
             colour: None,
             size: None,
             pinned: None,
+            jac_pattern: None,
         }
     }
 
@@ -128,6 +133,7 @@ impl ParticleSystem {
 
     /// Adds a newborn particle (creates the id, age and lifetime columns on first use).
     pub fn spawn(&mut self, b: &Birth) {
+        self.jac_pattern = None;
         self.ensure_life_columns();
         self.state.extend_from_slice(&b.state);
         if let Mass::PerParticle(v) = &mut self.mass {
@@ -173,6 +179,7 @@ impl ParticleSystem {
         if removed == 0 {
             return 0;
         }
+        self.jac_pattern = None;
         if self.ids.is_none() {
             self.ids = Some((0..n as u64).collect());
         }
@@ -270,6 +277,7 @@ impl ParticleSystem {
     }
     /// Adds a force object.
     pub fn add_force(&mut self, f: impl Force + 'static) {
+        self.jac_pattern = None;
         match (&mut self.closed, f.closed_form()) {
             (Some(c), Some(cf)) => c.push(cf),
             (c, _) => *c = None,

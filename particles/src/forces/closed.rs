@@ -92,9 +92,7 @@ impl Closed {
                 strength,
                 softening2,
             } => {
-                let d = [c[0] - p[0], c[1] - p[1], c[2] - p[2]];
-                let r2 = dot(d, d) + softening2;
-                let w = strength * m / (r2 * r2.sqrt());
+                let (d, _, w) = attraction(c, strength, softening2, m, p);
                 [w * d[0], w * d[1], w * d[2]]
             }
             Closed::Vortex { axis, strength } => {
@@ -104,9 +102,7 @@ impl Closed {
             }
         }
     }
-}
 
-impl Closed {
     /// ∂F/∂x and ∂F/∂v of [`Closed::force`] for a particle of mass m with state p,
     /// exact (row r, column c: ∂F_r/∂x_c).
     pub fn jacobian(&self, m: f64, p: &[f64]) -> ([[f64; 3]; 3], [[f64; 3]; 3]) {
@@ -130,9 +126,7 @@ impl Closed {
                 softening2,
             } => {
                 // F = w d, d = c − x, w = s m r⁻³: ∂F/∂x = −w I + 3 s m r⁻⁵ d dᵀ.
-                let d = [c[0] - p[0], c[1] - p[1], c[2] - p[2]];
-                let r2 = dot(d, d) + softening2;
-                let w = strength * m / (r2 * r2.sqrt());
+                let (d, r2, w) = attraction(c, strength, softening2, m, p);
                 (scaled_plus_identity(3.0 * w / r2, outer(d, d), -w), zero)
             }
             Closed::Vortex { axis: a, strength } => {
@@ -147,6 +141,17 @@ impl Closed {
             }
         }
     }
+}
+
+/// An attractor's pull on a particle of mass m at p: d = c − x, r² = |d|² + ε² and
+/// the weight w = s m / r³ of F = w d.
+#[inline(always)]
+fn attraction(
+    c: [f64; 3], strength: f64, softening2: f64, m: f64, p: &[f64],
+) -> ([f64; 3], f64, f64) {
+    let d = [c[0] - p[0], c[1] - p[1], c[2] - p[2]];
+    let r2 = dot(d, d) + softening2;
+    (d, r2, strength * m / (r2 * r2.sqrt()))
 }
 
 /// Adds a force with a closed form (its `add`) through that form.

@@ -46,6 +46,42 @@ impl Spring {
     pub fn ends(&self) -> (usize, usize) {
         (self.a, self.b)
     }
+
+    /// The spring along its length at the state x, or `None` at zero length.
+    #[inline]
+    fn along(&self, x: &[f64]) -> Option<Along> {
+        let (pa, pb, va, vb) = (
+            pos(x, self.a),
+            pos(x, self.b),
+            vel(x, self.a),
+            vel(x, self.b),
+        );
+        let d = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
+        let len = dot(d, d).sqrt();
+        if len == 0.0 {
+            return None;
+        }
+        let u = [d[0] / len, d[1] / len, d[2] / len];
+        let vrel = [va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]];
+        let vn = dot(vrel, u);
+        Some(Along {
+            u,
+            len,
+            vrel,
+            vn,
+            mag: self.k * (len - self.rest) + self.damping * vn,
+        })
+    }
+}
+
+/// A spring at a state: its direction u (from b to a), length, the ends' relative
+/// velocity, its part along u, and the magnitude of the force on a (along −u).
+struct Along {
+    u: [f64; 3],
+    len: f64,
+    vrel: [f64; 3],
+    vn: f64,
+    mag: f64,
 }
 
 impl Force for Spring {
@@ -73,45 +109,32 @@ impl Force for Spring {
         self.damping != 0.0
     }
     fn add(&mut self, _t: f64, _first: usize, x: &[f64], _mass: &Mass, f: &mut [f64]) {
-        let (pa, pb, va, vb) = (
-            pos(x, self.a),
-            pos(x, self.b),
-            vel(x, self.a),
-            vel(x, self.b),
-        );
-        let d = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
-        let len = dot(d, d).sqrt();
-        if len == 0.0 {
+        let Some(s) = self.along(x) else {
             return;
-        }
-        let u = [d[0] / len, d[1] / len, d[2] / len];
-        let vrel = [va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]];
-        let mag = self.k * (len - self.rest) + self.damping * dot(vrel, u);
+        };
         for k in 0..3 {
-            f[3 * self.a + k] -= mag * u[k];
-            f[3 * self.b + k] += mag * u[k];
+            f[3 * self.a + k] -= s.mag * s.u[k];
+            f[3 * self.b + k] += s.mag * s.u[k];
         }
     }
     /// With d = x_a − x_b, u = d/|d|, P = I − u uᵀ and m the force's magnitude:
-    /// ∂F_a/∂x_a = −(k u uᵀ + c u (P v_ab)ᵀ/|d| + m P/|d|), ∂F_a/∂v_a = −c u uᵀ; the
-    /// other three blocks by F_b = −F_a and d depending on x_a − x_b alone.
+    /// ∂F_a/∂x_a = −(k u uᵀ + c u (P v_ab)ᵀ/|d| + max(m, 0) P/|d|), ∂F_a/∂v_a =
+    /// −c u uᵀ; the other three blocks by F_b = −F_a and d depending on x_a − x_b
+    /// alone. (Under compression, m < 0, the exact term m P/|d| is left out, as Choi &
+    /// Ko (2002) do: it makes the iteration matrix indefinite, and a cloth that buckles
+    /// under large implicit steps blows up.)
     fn jacobian(&mut self, _t: f64, x: &[f64], _mass: &Mass, jac: &mut ForceJacobian) -> bool {
-        let (pa, pb, va, vb) = (
-            pos(x, self.a),
-            pos(x, self.b),
-            vel(x, self.a),
-            vel(x, self.b),
-        );
-        let d = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
-        let len = dot(d, d).sqrt();
-        if len == 0.0 {
-            // The force is 0 there (no direction): so is what it adds.
+        // At zero length the force is 0 (no direction): so is what it adds.
+        let Some(Along {
+            u,
+            len,
+            vrel,
+            vn,
+            mag,
+        }) = self.along(x)
+        else {
             return true;
-        }
-        let u = [d[0] / len, d[1] / len, d[2] / len];
-        let vrel = [va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]];
-        let vn = dot(vrel, u);
-        let mag = self.k * (len - self.rest) + self.damping * vn;
+        };
         let pv = [
             vrel[0] - vn * u[0],
             vrel[1] - vn * u[1],

@@ -59,6 +59,8 @@ pub struct LennardJones {
     neigh: Neighbours,
     packed: Vec<[f64; 4]>,
     bufs: Vec<Vec<f64>>,
+    /// Each particle's own Jacobian block, summed over its pairs.
+    blocks: Vec<[[f64; 3]; 3]>,
 }
 
 impl LennardJones {
@@ -96,7 +98,29 @@ impl LennardJones {
             neigh: Neighbours::new(),
             packed: Vec::new(),
             bufs: Vec::new(),
+            blocks: Vec::new(),
         })
+    }
+
+    /// Refreshes the neighbour list if any particle moved more than half the skin, and
+    /// packs the positions: 32 bytes each, in the list's cell order, with the multiple
+    /// of the box taken off at the build, so that the neighbour loop touches half the
+    /// lines and neighbours sit near each other.
+    fn pack(&mut self, x: &[f64]) {
+        if self.neigh.stale(x, 0.5 * self.skin) {
+            self.neigh.build(x, self.rc + self.skin, self.period);
+        }
+        let nb = &self.neigh;
+        self.packed.resize(nb.perm.len(), [0.0; 4]);
+        crate::par::fill(&mut self.packed, |k| {
+            let (i, o) = (nb.perm[k] as usize, nb.offset[k]);
+            [
+                x[6 * i] - o[0],
+                x[6 * i + 1] - o[1],
+                x[6 * i + 2] - o[2],
+                0.0,
+            ]
+        });
     }
 
     /// Neighbour-list builds so far.
@@ -167,23 +191,7 @@ impl Force for LennardJones {
         false
     }
     fn add(&mut self, _t: f64, _first: usize, x: &[f64], _mass: &Mass, f: &mut [f64]) {
-        if self.neigh.stale(x, 0.5 * self.skin) {
-            self.neigh.build(x, self.rc + self.skin, self.period);
-        }
-        // Positions alone, 32 bytes each, in the list's cell order, with the multiple of
-        // the box taken off at the build: the neighbour loop touches half the lines, and
-        // neighbours sit near each other.
-        let nb = &self.neigh;
-        self.packed.resize(nb.perm.len(), [0.0; 4]);
-        crate::par::fill(&mut self.packed, |k| {
-            let (i, o) = (nb.perm[k] as usize, nb.offset[k]);
-            [
-                x[6 * i] - o[0],
-                x[6 * i + 1] - o[1],
-                x[6 * i + 2] - o[2],
-                0.0,
-            ]
-        });
+        self.pack(x);
         let shifts = image_shifts(self.period.unwrap_or([0.0; 3]));
         let mut bufs = std::mem::take(&mut self.bufs);
         bufs.resize_with(CHUNKS, Vec::new);
@@ -210,28 +218,37 @@ impl Force for LennardJones {
     /// F_i = Σ_j φ(r²) d, φ = 24ε s⁶(2s⁶ − 1)/r², s = σ/r:
     /// ∂F_i/∂x_i = Σ_j (φ I + 2φ'(r²) d dᵀ), 2φ' = 96ε s⁶(2 − 7s⁶)/r⁴.
     fn jacobian(&mut self, _t: f64, x: &[f64], _mass: &Mass, jac: &mut ForceJacobian) -> bool {
-        let g = Grid::build(x, self.rc, self.period);
+        // Over the force's own half list: each pair's block is the same for both of
+        // its particles (d changes sign, d dᵀ does not).
+        self.pack(x);
+        let shifts = image_shifts(self.period.unwrap_or([0.0; 3]));
         let (s2, rc2) = (self.sigma * self.sigma, self.rc * self.rc);
-        for i in 0..x.len() / 6 {
-            let p = pos(x, i);
-            let mut k = [[0.0; 3]; 3];
-            for &c in g.around(x, i).as_slice() {
-                for &j in g.members(c).iter().filter(|&&j| j as usize != i) {
-                    let d = diff(p, pos(x, j as usize), self.period);
-                    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                    if r2 >= rc2 {
-                        continue;
-                    }
-                    let sr6 = (s2 / r2).powi(3);
-                    let phi = 24.0 * self.epsilon * sr6 * (2.0 * sr6 - 1.0) / r2;
-                    let dphi2 = 96.0 * self.epsilon * sr6 * (2.0 - 7.0 * sr6) / (r2 * r2);
-                    let b = scaled_plus_identity(dphi2, outer(d, d), phi);
-                    for (kr, br) in k.iter_mut().zip(b) {
+        let (nb, packed) = (&self.neigh, &self.packed);
+        self.blocks.clear();
+        self.blocks.resize(x.len() / 6, [[0.0; 3]; 3]);
+        for (k, p) in packed.iter().enumerate() {
+            for &e in nb.of(k) {
+                let j = (e >> IMAGE_BITS) as usize;
+                let (q, sh) = (packed[j], shifts[(e & ((1 << IMAGE_BITS) - 1)) as usize]);
+                let d = [0, 1, 2].map(|a| p[a] - q[a] - sh[a]);
+                let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                if r2 >= rc2 {
+                    continue;
+                }
+                let sr6 = (s2 / r2).powi(3);
+                let phi = 24.0 * self.epsilon * sr6 * (2.0 * sr6 - 1.0) / r2;
+                let dphi2 = 96.0 * self.epsilon * sr6 * (2.0 - 7.0 * sr6) / (r2 * r2);
+                let b = scaled_plus_identity(dphi2, outer(d, d), phi);
+                for i in [nb.perm[k], nb.perm[j]] {
+                    let blk = &mut self.blocks[i as usize];
+                    for (kr, br) in blk.iter_mut().zip(b) {
                         kr.iter_mut().zip(br).for_each(|(a, v)| *a += v);
                     }
                 }
             }
-            jac.add(i, i, Wrt::Position, &k);
+        }
+        for (i, b) in self.blocks.iter().enumerate() {
+            jac.add(i, i, Wrt::Position, b);
         }
         true
     }

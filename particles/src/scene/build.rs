@@ -125,18 +125,14 @@ pub(super) fn particles(
                 "a cloth's springs join particles by id and cannot be combined with emitters (births and deaths renumber the state)".into(),
             ));
         }
-        cloths.push((masses.len(), c));
-        let m = cloths.last().map_or(1.0, |(_, c)| c.mass / c.len() as f64);
-        for p in cloths
-            .last()
-            .map(|(_, c)| c.positions())
-            .unwrap_or_default()
-        {
+        let (first, m) = (masses.len(), c.mass / c.len() as f64);
+        for p in c.positions() {
             state.extend_from_slice(&p);
             state.extend_from_slice(&[0.0; 3]);
             masses.push(m);
         }
         any_mass |= m != 1.0;
+        cloths.push((first, c));
     }
     let n = masses.len();
     let mut sys = ParticleSystem::new(state);

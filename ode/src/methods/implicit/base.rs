@@ -206,23 +206,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
     /// Evaluates ∂f/∂x at the current accepted point into `self.jac`; false (and the
     /// cause recorded) if an entry is not finite.
     pub(crate) fn eval_jac_current<F: System<T, S>>(&mut self, sys: &mut F) -> bool {
-        self.clock.stats.jac_evals += 1;
-        self.lu_shift = f64::NAN;
-        jacobian_into(
-            sys,
-            self.clock.t,
-            &self.y,
-            &self.fy,
-            &mut self.jac,
-            &mut self.analytic,
-            &mut self.jac_t,
-            self.colours.as_ref(),
-            &mut self.fd_y,
-            &mut self.fd_f,
-            &mut self.clock.stats.rhs_evals,
-        );
-        self.jac_current = true;
-        self.jac_checked()
+        self.eval_jac(sys, None)
     }
 
     /// Evaluates ∂f/∂x at a Newton iterate (t, y) with f(t, y) = `fy` into `self.jac`
@@ -230,8 +214,15 @@ impl<T: Real, S: State<T>> Base<T, S> {
     pub(crate) fn eval_jac_at<F: System<T, S>>(
         &mut self, sys: &mut F, t: T, y: &S, fy: &S,
     ) -> bool {
+        self.eval_jac(sys, Some((t, y, fy)))
+    }
+
+    /// ∂f/∂x at `at` (t, y, f(t, y)), or at the accepted point when `None`.
+    fn eval_jac<F: System<T, S>>(&mut self, sys: &mut F, at: Option<(T, &S, &S)>) -> bool {
         self.clock.stats.jac_evals += 1;
         self.lu_shift = f64::NAN;
+        self.jac_current = at.is_none();
+        let (t, y, fy) = at.unwrap_or((self.clock.t, &self.y, &self.fy));
         jacobian_into(
             sys,
             t,
@@ -245,7 +236,6 @@ impl<T: Real, S: State<T>> Base<T, S> {
             &mut self.fd_f,
             &mut self.clock.stats.rhs_evals,
         );
-        self.jac_current = false;
         self.jac_checked()
     }
 

@@ -121,13 +121,12 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
                 // of this step's start.
                 self.z.copy_from(&self.psi);
                 base.newton_rhs(sys, ti, &self.z, &mut self.fz)?;
-                let mut res = std::mem::take(&mut self.delta);
-                self.residual(base, hg, &mut res);
-                base.solve(&mut res);
-                for (zi, &d) in self.z.as_mut_slice().iter_mut().zip(&res) {
+                let (z, psi, fz) = (self.z.as_slice(), self.psi.as_slice(), self.fz.as_slice());
+                stage_residual(z, psi, fz, hg, &mut self.delta);
+                base.solve(&mut self.delta);
+                for (zi, &d) in self.z.as_mut_slice().iter_mut().zip(&self.delta) {
                     *zi = *zi + d;
                 }
-                self.delta = res;
             } else {
                 self.predict(base, i, hg);
                 self.converge(base, sys, ti, hg)?;
@@ -217,12 +216,8 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
         let mut eta = self.eta.max(T::epsilon()).powf(T::lit(0.8));
         for it in 0..10i32 {
             base.newton_rhs(sys, ti, &self.z, &mut self.fz)?;
-            {
-                let (z, psi, fz) = (self.z.as_slice(), self.psi.as_slice(), self.fz.as_slice());
-                for m in 0..z.len() {
-                    self.delta[m] = (psi[m] - z[m]) / hg + fz[m];
-                }
-            }
+            let (z, psi, fz) = (self.z.as_slice(), self.psi.as_slice(), self.fz.as_slice());
+            stage_residual(z, psi, fz, hg, &mut self.delta);
             base.solve(&mut self.delta);
             let dn = base.norm(&self.delta, base.y.as_slice(), base.y.as_slice());
             if !dn.is_finite() {
@@ -251,14 +246,15 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
         Err(Cause::Diverged)
     }
 
-    /// The stage residual (ψ − z)/(hγ) + f(ti, z) into `out`, from f(ti, z) in `fz`;
-    /// returns its norm.
-    fn residual(&self, base: &Base<T, S>, hg: T, out: &mut [T]) -> T {
-        let (z, psi, fz) = (self.z.as_slice(), self.psi.as_slice(), self.fz.as_slice());
-        for m in 0..z.len() {
-            out[m] = (psi[m] - z[m]) / hg + fz[m];
-        }
-        base.norm(out, base.y.as_slice(), base.y.as_slice())
+    /// The stage residual (ψ − z)/(hγ) + f(ti, z) into `out`, from f(ti, z) in `fz`.
+    fn residual(&self, hg: T, out: &mut [T]) {
+        stage_residual(
+            self.z.as_slice(),
+            self.psi.as_slice(),
+            self.fz.as_slice(),
+            hg,
+            out,
+        );
     }
 
     /// Newton's iteration on the stage equation from the predictor in `z`, with ∂f/∂x
@@ -269,60 +265,66 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
     fn full_newton<F: System<T, S>>(
         &mut self, base: &mut Base<T, S>, sys: &mut F, ti: T, hg: T,
     ) -> Result<(), Cause> {
+        // The residual and the update in the buffers of the simplified iteration and of
+        // the error estimate (neither is in use during a stage's iteration).
+        let (mut res, mut step) = (
+            std::mem::take(&mut self.delta),
+            std::mem::take(&mut self.err),
+        );
+        let out = self.full_newton_in(base, sys, ti, hg, &mut res, &mut step);
+        (self.delta, self.err) = (res, step);
+        out
+    }
+
+    fn full_newton_in<F: System<T, S>>(
+        &mut self, base: &mut Base<T, S>, sys: &mut F, ti: T, hg: T, res: &mut [T], step: &mut [T],
+    ) -> Result<(), Cause> {
+        let norm = |base: &Base<T, S>, v: &[T]| base.norm(v, base.y.as_slice(), base.y.as_slice());
         base.newton_rhs(sys, ti, &self.z, &mut self.fz)?;
-        let mut res = std::mem::take(&mut self.delta);
-        let mut rn = self.residual(base, hg, &mut res);
-        let mut step = std::mem::take(&mut self.err);
-        let out = (|| {
-            for _ in 0..FULL_NEWTON_ITERS {
-                if !base.eval_jac_at(sys, ti, &self.z, &self.fz) {
-                    return Err(base.cause.unwrap_or(Cause::NonFiniteStage));
+        self.residual(hg, res);
+        let mut rn = norm(base, res);
+        for _ in 0..FULL_NEWTON_ITERS {
+            if !base.eval_jac_at(sys, ti, &self.z, &self.fz) {
+                return Err(base.cause.unwrap_or(Cause::NonFiniteStage));
+            }
+            if !base.factor((T::one() / hg).as_f64()) {
+                return Err(Cause::Singular);
+            }
+            step.copy_from_slice(res);
+            base.solve(step);
+            let dn = norm(base, step);
+            if !dn.is_finite() {
+                return Err(Cause::NonFiniteStage);
+            }
+            // The iterate before the update, in the buffer y_new is built in later.
+            self.ynew.copy_from(&self.z);
+            let mut lambda = T::one();
+            for halving in 0..=10 {
+                let (z, z0) = (self.z.as_mut_slice(), self.ynew.as_slice());
+                for ((zi, &a), &d) in z.iter_mut().zip(z0).zip(step.iter()) {
+                    *zi = a + lambda * d;
                 }
-                if !base.factor((T::one() / hg).as_f64()) {
-                    return Err(Cause::Singular);
+                let evaluated = base.newton_rhs(sys, ti, &self.z, &mut self.fz).is_ok();
+                let new = if evaluated {
+                    self.residual(hg, res);
+                    norm(base, res)
+                } else {
+                    T::infinity()
+                };
+                if new < rn || (evaluated && halving == 10) {
+                    rn = new;
+                    break;
                 }
-                step.copy_from_slice(&res);
-                base.solve(&mut step);
-                let dn = base.norm(&step, base.y.as_slice(), base.y.as_slice());
-                if !dn.is_finite() {
+                if halving == 10 {
                     return Err(Cause::NonFiniteStage);
                 }
-                self.ynew.copy_from(&self.z);
-                let mut lambda = T::one();
-                for halving in 0..=10 {
-                    for ((zi, &z0), &d) in self
-                        .z
-                        .as_mut_slice()
-                        .iter_mut()
-                        .zip(self.ynew.as_slice())
-                        .zip(&step)
-                    {
-                        *zi = z0 + lambda * d;
-                    }
-                    let evaluated = base.newton_rhs(sys, ti, &self.z, &mut self.fz).is_ok();
-                    let new = if evaluated {
-                        self.residual(base, hg, &mut res)
-                    } else {
-                        T::infinity()
-                    };
-                    if new < rn || (evaluated && halving == 10) {
-                        rn = new;
-                        break;
-                    }
-                    if halving == 10 {
-                        return Err(Cause::NonFiniteStage);
-                    }
-                    lambda = lambda * T::lit(0.5);
-                }
-                if lambda * dn <= self.fnewt || rn == T::zero() {
-                    return Ok(());
-                }
+                lambda = lambda * T::lit(0.5);
             }
-            Err(Cause::Diverged)
-        })();
-        self.delta = res;
-        self.err = step;
-        out
+            if lambda * dn <= self.fnewt || rn == T::zero() {
+                return Ok(());
+            }
+        }
+        Err(Cause::Diverged)
     }
 
     fn error(&mut self, base: &mut Base<T, S>, h: T) -> T {
@@ -447,6 +449,15 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
 const JAC_THET: f64 = 0.03;
 
 /// Cubic Hermite interpolation over the last step from y, f at both ends.
+/// The stage residual (ψ − z)/(hγ) + f(z) into `out`: the right side of the Newton
+/// system ((1/(hγ))·I − J) Δ = residual.
+#[inline]
+fn stage_residual<T: Real>(z: &[T], psi: &[T], fz: &[T], hg: T, out: &mut [T]) {
+    for m in 0..z.len() {
+        out[m] = (psi[m] - z[m]) / hg + fz[m];
+    }
+}
+
 pub(crate) fn hermite<T: Real, S: State<T>>(base: &Base<T, S>, f0: &S, f1: &S, t: T, out: &mut S) {
     let h = base.clock.hlast;
     let th = (t - base.clock.tprev) / h;
