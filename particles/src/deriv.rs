@@ -2,8 +2,10 @@
 //! mass, as a [`System`] with the [`SecondOrder`] block structure of particles.
 
 use crate::forces::{self, Force, ForceJacobian};
+use crate::held::Held;
 use crate::{par, Mass};
 use ode::{SecondOrder, System};
+use std::cell::RefCell;
 
 /// The derivative of a particle system, lent to `ode` for one integration interval.
 pub(crate) struct Deriv<'a> {
@@ -17,6 +19,9 @@ pub(crate) struct Deriv<'a> {
     /// The pattern the analytic Jacobian is written over (the system's, kept between
     /// frames), built at its first use.
     pub(crate) pattern: &'a mut Option<ode::Sparsity>,
+    /// Particles held on surfaces through implicit steps (their accelerations and
+    /// Jacobian rows filtered to the tangent plane); `None` when nothing is.
+    pub(crate) held: Option<&'a RefCell<Held>>,
 }
 
 impl crate::ParticleSystem {
@@ -31,6 +36,7 @@ impl crate::ParticleSystem {
             acc: &mut self.acc,
             n,
             pattern: &mut self.jac_pattern,
+            held: None,
         };
         (d, &mut self.state)
     }
@@ -49,6 +55,9 @@ impl Deriv<'_> {
             {
                 d.fill(0.0);
             }
+        }
+        if let Some(held) = self.held {
+            held.borrow_mut().filter(first, dx);
         }
     }
 
@@ -176,6 +185,9 @@ impl System<f64, Vec<f64>> for Deriv<'_> {
                 }
             }
         }
+        if let Some(held) = self.held {
+            held.borrow_mut().filter_jacobian(col_ptr, rows, values);
+        }
         true
     }
 }
@@ -185,7 +197,8 @@ impl SecondOrder<f64, Vec<f64>> for Deriv<'_> {
         Some(6)
     }
     fn is_blockwise(&self) -> bool {
-        self.closed.is_some() || self.forces.iter().all(|f| f.is_local())
+        // Held particles are filtered in `eval`, which the fused passes skip.
+        self.held.is_none() && (self.closed.is_some() || self.forces.iter().all(|f| f.is_local()))
     }
     fn rhs_blocks(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
         self.eval(t, first, x, dx);

@@ -71,6 +71,7 @@ pub mod scene;
 pub mod view;
 
 mod deriv;
+mod held;
 mod simulation;
 mod system;
 mod vec3;

@@ -5,6 +5,7 @@ use crate::contact::{self, Outcome};
 use crate::emit::{Birth, Emitter, Rng};
 use crate::error;
 use crate::forces;
+use crate::held::Held;
 use crate::{Mass, ParticleError, ParticleSystem, DEFAULT_MAX_PARTICLES};
 use ode::{Method, Options, SolveError, Stepper};
 use std::cell::{Cell, RefCell};
@@ -59,6 +60,9 @@ pub struct Simulation {
     /// The integrator, kept across frames while the particle count stays (restarted on
     /// the state the frame loop changed), so that a frame allocates nothing.
     stepper: Option<Stepper<f64, Vec<f64>>>,
+    /// The particles held on surfaces inside implicit steps (kept across frames: a held
+    /// particle stays held until the net force pulls it off).
+    held: Held,
 }
 
 impl Simulation {
@@ -126,6 +130,7 @@ impl Simulation {
             passes: Passes::default(),
             max_particles: DEFAULT_MAX_PARTICLES,
             stepper: None,
+            held: Held::default(),
         })
     }
     /// Adds an emitter (the system then has id, age and lifetime columns), after
@@ -207,6 +212,9 @@ impl Simulation {
             for b in &self.births {
                 self.sys.spawn(b);
             }
+            if !self.births.is_empty() {
+                self.held = Held::default(); // found anew from the state
+            }
         }
         self.advance(dt)?;
         if let Some(a) = &mut self.sys.age {
@@ -236,7 +244,7 @@ impl Simulation {
         }
         if self.sys.age.is_some() || self.bounds.is_some() {
             self.passes.death += 1;
-            let bounds = self.bounds;
+            let (bounds, before) = (self.bounds, self.sys.len());
             self.sys.retain(|s, i| {
                 let alive = match (s.age.as_ref(), s.lifetime.as_ref()) {
                     (Some(a), Some(l)) => a[i] < l[i],
@@ -247,6 +255,9 @@ impl Simulation {
                 });
                 alive && inside
             });
+            if self.sys.len() != before {
+                self.held = Held::default(); // renumbered: found anew from the state
+            }
         }
         Ok(())
     }
@@ -320,8 +331,10 @@ impl Simulation {
     /// masses (which the integration lends the derivative at the same time).
     fn integrate(
         &mut self, t0: f64, t1: f64, post: Option<&mut MassStepMap<'_>>,
+        held: Option<&RefCell<Held>>,
     ) -> Result<(), SolveError> {
         let (mut deriv, state) = self.sys.deriv();
+        deriv.held = held;
         let masses = deriv.mass;
         let st = match &mut self.stepper {
             Some(st) if st.y().len() == state.len() => st,
@@ -362,8 +375,10 @@ impl Simulation {
         let killed = if self.contacts == Contacts::Exact && !self.colliders.is_empty() {
             self.advance_exact(t0, t1)?
         } else if self.colliders.is_empty() {
-            self.integrate(t0, t1, None)?;
+            self.integrate(t0, t1, None, None)?;
             Vec::new()
+        } else if matches!(self.method, Method::Implicit(_)) {
+            self.advance_held(t0, t1)?
         } else {
             // Contacts after every step, a tile at a time as the integration hands the
             // tiles over.
@@ -388,7 +403,7 @@ impl Simulation {
                 hits += tally.impacts;
                 changed
             };
-            let r = self.integrate(t0, t1, Some(&mut map));
+            let r = self.integrate(t0, t1, Some(&mut map), None);
             self.colliders = cols;
             r?;
             self.hits += hits;
@@ -402,6 +417,43 @@ impl Simulation {
         }
         self.t = t1;
         Ok(())
+    }
+
+    /// Projection contacts for implicit methods ([`crate::held`]): resting particles
+    /// are held on their surface inside the solve, the others' contacts resolved after
+    /// every step. Returns the particles that touched a `kill` collider.
+    fn advance_held(&mut self, t0: f64, t1: f64) -> Result<Vec<usize>, SolveError> {
+        if !self.held.fits(self.sys.len()) {
+            self.held = Held::of_state(&self.colliders, &self.sys.state);
+        }
+        let cols = std::mem::take(&mut self.colliders);
+        let held = RefCell::new(std::mem::take(&mut self.held));
+        let velocity_terms = self.velocity_terms();
+        let (mut hits, mut killed) = (0, Vec::new());
+        let mut map = |mass: &Mass,
+                       step: ode::Span<f64>,
+                       _first: usize,
+                       before: &[f64],
+                       after: &mut [f64]| {
+            let forces = contact::Forces {
+                velocity_terms: &velocity_terms,
+                mass,
+            };
+            let mut tally = contact::Tally {
+                impacts: 0,
+                killed: &mut killed,
+            };
+            let mut held = held.borrow_mut();
+            let changed = held.after_step(&cols, forces, step.h, before, after, &mut tally);
+            hits += tally.impacts;
+            changed
+        };
+        let r = self.integrate(t0, t1, Some(&mut map), Some(&held));
+        self.colliders = cols;
+        self.held = held.into_inner();
+        r?;
+        self.hits += hits;
+        Ok(killed)
     }
 
     /// The closed forms of the forces that depend on the velocity (drag, wind,
@@ -419,6 +471,7 @@ impl Simulation {
             killed.sort_unstable();
             killed.dedup();
             self.sys.retain(|_, i| killed.binary_search(&i).is_err());
+            self.held = Held::default();
         }
     }
 

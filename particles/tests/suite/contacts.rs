@@ -246,3 +246,73 @@ fn adaptive_and_implicit_methods_bounce_after_every_accepted_step() {
         }
     }
 }
+
+/// A particle on a plane of normal `n` with friction μ under gravity, stepped by
+/// linearised backward Euler at one step a frame (30 fps), as a cloth is: released at
+/// `p` with velocity `v`, run for `frames`. Returns the lowest height above the plane
+/// at any frame and the final state.
+fn settle_implicit(
+    p: [f64; 3], v: [f64; 3], n: [f64; 3], mu: f64, frames: usize,
+) -> (f64, [f64; 6]) {
+    let h = 1.0 / 30.0;
+    let mut sys = ParticleSystem::new(vec![p[0], p[1], p[2], v[0], v[1], v[2]]);
+    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+    let mut sim = Simulation::new(sys, m("backward-euler"), h)
+        .unwrap()
+        .with_fixed_steps()
+        .with_newton(ode::Newton::Once);
+    let plane = Collider::plane([0.0; 3], n, 0.0, mu).unwrap();
+    sim.add_collider(plane.clone());
+    let mut lowest = f64::INFINITY;
+    for _ in 0..frames {
+        sim.frame(h).unwrap();
+        let s = sim.system().state();
+        lowest = lowest.min(plane.h([s[0], s[1], s[2]]));
+    }
+    let s = sim.system().state();
+    (lowest, [s[0], s[1], s[2], s[3], s[4], s[5]])
+}
+
+#[test]
+fn implicit_steps_hold_a_resting_particle_on_its_surface_with_coulomb_friction() {
+    let tilt = |deg: f64| [deg.to_radians().sin(), deg.to_radians().cos(), 0.0];
+    // Dropped from 0.5 m onto the floor (ε = 0): lands within a step, stays on it.
+    let (low, end) = settle_implicit([0.0, 0.5, 0.0], [0.0; 3], [0.0, 1.0, 0.0], 0.0, 60);
+    assert!(low > -1e-9, "{low} below the floor");
+    assert!(
+        end[1].abs() < 1e-12 && end[4].abs() < 1e-12,
+        "ends at {end:?}"
+    );
+    // Put at rest on a 20° slope with μ = 0.5 > tan 20° = 0.36: static friction holds
+    // it where it was put, to rounding.
+    let (low, end) = settle_implicit([0.0; 3], [0.0; 3], tilt(20.0), 0.5, 60);
+    let moved = (end[0] * end[0] + end[1] * end[1]).sqrt();
+    assert!(low > -1e-9, "{low} below the slope");
+    assert!(
+        moved < 1e-12,
+        "crept {moved} m down a slope friction holds it on"
+    );
+    // On a 30° slope with μ = 0.3 < tan 30° it slides, a = g(sin θ − μ cos θ): put
+    // there at rest it is first held by static friction, which lets go at the end of
+    // the first step, so over 1 s its speed is a·(1 − h) to 1 %. Its distance is
+    // within 12 % of ½a(1 − h)² (measured 2026-12-17: 1.221 m against 1.101 m):
+    // backward Euler's position runs a step ahead, and kinetic friction slows the
+    // velocity after the step, not the move (h²μg cos θ a step more), both first
+    // order in h.
+    let (low, end) = settle_implicit([0.0; 3], [0.0; 3], tilt(30.0), 0.3, 30);
+    let a = G * (30f64.to_radians().sin() - 0.3 * 30f64.to_radians().cos());
+    let dist = (end[0] * end[0] + end[1] * end[1]).sqrt();
+    let speed = (end[3] * end[3] + end[4] * end[4]).sqrt();
+    assert!(low > -1e-9, "{low} below the slope");
+    let t = 1.0 - 1.0 / 30.0;
+    let exact = 0.5 * a * t * t;
+    assert!(
+        (dist / exact - 1.0).abs() < 0.12,
+        "slid {dist} m, exact {exact}"
+    );
+    assert!(
+        (speed / (a * t) - 1.0).abs() < 0.01,
+        "speed {speed} m/s, exact {}",
+        a * t
+    );
+}
