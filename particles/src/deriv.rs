@@ -43,6 +43,15 @@ impl crate::ParticleSystem {
 }
 
 impl Deriv<'_> {
+    /// Builds the Jacobian's pattern the system keeps, if it has none for this
+    /// particle count, before an implicit method asks for it (so that the method's
+    /// copy and the system's are one).
+    pub(crate) fn prime_pattern(&mut self) {
+        if self.pattern.as_ref().is_none_or(|p| p.n() != 6 * self.n) {
+            *self.pattern = System::sparsity(self);
+        }
+    }
+
     /// The lecture's derivative on the particles `first..` held in `x`: clear the force
     /// accumulators, let each force add its part, divide by mass.
     fn eval(&mut self, t: f64, first: usize, x: &[f64], dx: &mut [f64]) {
@@ -123,6 +132,10 @@ impl System<f64, Vec<f64>> for Deriv<'_> {
         let n = self.n;
         if n <= DENSE_PARTICLES {
             return None;
+        }
+        // The kept one, if it is this system's (its indices shared, not copied).
+        if let Some(p) = self.pattern.as_ref().filter(|p| p.n() == 6 * n) {
+            return Some(p.clone());
         }
         let mut pairs = Vec::new();
         for f in self.forces.iter() {

@@ -336,6 +336,9 @@ impl Simulation {
         let (mut deriv, state) = self.sys.deriv();
         deriv.held = held;
         let masses = deriv.mass;
+        if matches!(self.method, Method::Implicit(_)) {
+            deriv.prime_pattern();
+        }
         let st = match &mut self.stepper {
             Some(st) if st.y().len() == state.len() => st,
             slot => slot.insert(Stepper::second_order(
@@ -377,37 +380,8 @@ impl Simulation {
         } else if self.colliders.is_empty() {
             self.integrate(t0, t1, None, None)?;
             Vec::new()
-        } else if matches!(self.method, Method::Implicit(_)) {
-            self.advance_held(t0, t1)?
         } else {
-            // Contacts after every step, a tile at a time as the integration hands the
-            // tiles over.
-            let cols = std::mem::take(&mut self.colliders);
-            let velocity_terms = self.velocity_terms();
-            let (mut hits, mut killed) = (0, Vec::new());
-            let mut map = |mass: &Mass,
-                           step: ode::Span<f64>,
-                           first: usize,
-                           before: &[f64],
-                           after: &mut [f64]| {
-                let forces = contact::Forces {
-                    velocity_terms: &velocity_terms,
-                    mass,
-                };
-                let mut tally = contact::Tally {
-                    impacts: 0,
-                    killed: &mut killed,
-                };
-                let changed =
-                    contact::step_tile(&cols, forces, first, step.h, before, after, &mut tally);
-                hits += tally.impacts;
-                changed
-            };
-            let r = self.integrate(t0, t1, Some(&mut map), None);
-            self.colliders = cols;
-            r?;
-            self.hits += hits;
-            killed
+            self.advance_projection(t0, t1)?
         };
         let before = self.sys.len();
         self.remove(killed);
@@ -419,36 +393,41 @@ impl Simulation {
         Ok(())
     }
 
-    /// Projection contacts for implicit methods ([`crate::held`]): resting particles
-    /// are held on their surface inside the solve, the others' contacts resolved after
-    /// every step. Returns the particles that touched a `kill` collider.
-    fn advance_held(&mut self, t0: f64, t1: f64) -> Result<Vec<usize>, SolveError> {
-        if !self.held.fits(self.sys.len()) {
+    /// Projection contacts over [t0, t1], after every step, a tile at a time as the
+    /// integration hands the tiles over. With an implicit method resting particles
+    /// are also held on their surface inside the solve ([`crate::held`]). Returns the
+    /// particles that touched a `kill` collider.
+    fn advance_projection(&mut self, t0: f64, t1: f64) -> Result<Vec<usize>, SolveError> {
+        let implicit = matches!(self.method, Method::Implicit(_));
+        if implicit && !self.held.fits(self.sys.len()) {
             self.held = Held::of_state(&self.colliders, &self.sys.state);
         }
         let cols = std::mem::take(&mut self.colliders);
         let held = RefCell::new(std::mem::take(&mut self.held));
         let velocity_terms = self.velocity_terms();
         let (mut hits, mut killed) = (0, Vec::new());
-        let mut map = |mass: &Mass,
-                       step: ode::Span<f64>,
-                       _first: usize,
-                       before: &[f64],
-                       after: &mut [f64]| {
-            let forces = contact::Forces {
-                velocity_terms: &velocity_terms,
-                mass,
+        let mut map =
+            |mass: &Mass, step: ode::Span<f64>, first: usize, before: &[f64], after: &mut [f64]| {
+                let forces = contact::Forces {
+                    velocity_terms: &velocity_terms,
+                    mass,
+                };
+                let mut tally = contact::Tally {
+                    impacts: 0,
+                    killed: &mut killed,
+                };
+                let (h, t) = (step.h, &mut tally);
+                // An implicit method hands over the whole state (first = 0).
+                let changed = if implicit {
+                    held.borrow_mut()
+                        .after_step(&cols, forces, h, before, after, t)
+                } else {
+                    contact::step_tile(&cols, forces, first, h, before, after, t)
+                };
+                hits += tally.impacts;
+                changed
             };
-            let mut tally = contact::Tally {
-                impacts: 0,
-                killed: &mut killed,
-            };
-            let mut held = held.borrow_mut();
-            let changed = held.after_step(&cols, forces, step.h, before, after, &mut tally);
-            hits += tally.impacts;
-            changed
-        };
-        let r = self.integrate(t0, t1, Some(&mut map), Some(&held));
+        let r = self.integrate(t0, t1, Some(&mut map), implicit.then_some(&held));
         self.colliders = cols;
         self.held = held.into_inner();
         r?;

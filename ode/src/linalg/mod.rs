@@ -104,13 +104,22 @@ pub(crate) const REFACTOR_MAX: usize = 1 << 14;
 /// (5 a column) stays faster in `SparseLu`.
 pub(crate) const DENSE_COLUMNS: usize = 16;
 
+/// Patterns that fall apart into independent blocks of at most this many unknowns go
+/// to [`SparseLu`] at any size: their factors cannot fill outside the blocks, and the
+/// supernodal LU's scratch and factor storage, sized for fill, would triple the
+/// memory of a particle system's Jacobian (a Lennard-Jones fluid's 6×6 blocks, n =
+/// 24 000: 38 MB peak against 34 MB for radau5, 2026-12-17) and run slower (20.7 s
+/// against 14.2 s).
+pub(crate) const BLOCK_MAX: usize = 64;
+
 impl<E: Elem> Lu<E> {
     pub(crate) fn for_jacobian(jac: &JacStore) -> Result<Self, SolveError> {
         Ok(match jac {
             JacStore::Dense { n, .. } if *n <= SMALL => Lu::Small(SmallLu::new(*n)),
             JacStore::Dense { n, .. } => Lu::Dense(DenseLu::new(*n)),
             JacStore::Sparse { pattern, .. }
-                if pattern.n() <= REFACTOR_MAX && pattern.nnz() <= DENSE_COLUMNS * pattern.n() =>
+                if pattern.nnz() <= DENSE_COLUMNS * pattern.n()
+                    && (pattern.n() <= REFACTOR_MAX || pattern.largest_block() <= BLOCK_MAX) =>
             {
                 Lu::Sparse(Box::new(SparseLu::new(pattern)?))
             }
@@ -118,6 +127,20 @@ impl<E: Elem> Lu<E> {
                 Lu::Supernodal(Box::new(SupernodalLu::new(pattern)?))
             }
         })
+    }
+    /// An LU for the same Jacobian as `other`, over another element type, sharing
+    /// what depends only on the pattern (RADAU5's complex LU beside its real one).
+    pub(crate) fn sharing<F: Elem>(other: &Lu<F>, jac: &JacStore) -> Result<Self, SolveError> {
+        match other {
+            Lu::Sparse(o) => Ok(Lu::Sparse(Box::new(SparseLu::sharing(o)))),
+            _ => Self::for_jacobian(jac),
+        }
+    }
+    /// Starts from `other`'s pivots (see [`SparseLu::adopt`]); a no-op otherwise.
+    pub(crate) fn adopt<F: Elem>(&mut self, other: &Lu<F>) {
+        if let (Lu::Sparse(a), Lu::Sparse(b)) = (self, other) {
+            a.adopt(b);
+        }
     }
     pub(crate) fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
         match self {

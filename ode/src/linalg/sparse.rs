@@ -7,13 +7,15 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
 use faer::sparse::linalg::lu as splu;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use std::sync::Arc;
 
 /// M = shift·I − J over the Jacobian's pattern plus the diagonal, for both sparse LUs.
 pub(super) struct ShiftedPattern<E: Elem> {
     pub(super) pattern: Sparsity,
-    /// Where each Jacobian entry sits in M's values.
-    jac_pos: Vec<usize>,
-    diag_pos: Vec<usize>,
+    /// Where each Jacobian entry sits in M's values (shared, as the pattern is, by
+    /// the LUs of one Jacobian: RADAU5's real and complex ones).
+    jac_pos: Arc<[usize]>,
+    diag_pos: Arc<[usize]>,
     vals: Vec<E>,
 }
 
@@ -21,23 +23,34 @@ impl<E: Elem> ShiftedPattern<E> {
     pub(super) fn new(jac_pattern: &Sparsity) -> Self {
         let pattern = jac_pattern.with_diagonal();
         let n = pattern.n;
-        let jac_pos = (0..n)
-            .flat_map(|j| {
-                let p = &pattern;
-                jac_pattern.row_idx[jac_pattern.col_ptr[j]..jac_pattern.col_ptr[j + 1]]
-                    .iter()
-                    .map(move |&r| p.position(r, j).expect("pattern contains the Jacobian's"))
-            })
-            .collect();
-        let diag_pos = (0..n)
+        let mut jac_pos = Vec::with_capacity(jac_pattern.nnz());
+        for j in 0..n {
+            let rows = &jac_pattern.row_idx[jac_pattern.col_ptr[j]..jac_pattern.col_ptr[j + 1]];
+            jac_pos.extend(rows.iter().map(|&r| {
+                pattern
+                    .position(r, j)
+                    .expect("pattern contains the Jacobian's")
+            }));
+        }
+        let diag_pos: Arc<[usize]> = (0..n)
             .map(|j| pattern.position(j, j).expect("diagonal was added"))
             .collect();
         let vals = vec![E::from(0.0); pattern.nnz()];
         Self {
             pattern,
-            jac_pos,
+            jac_pos: jac_pos.into(),
             diag_pos,
             vals,
+        }
+    }
+
+    /// The same M over another element type, its indices shared with `other`.
+    pub(super) fn sharing<F: Elem>(other: &ShiftedPattern<F>) -> Self {
+        Self {
+            pattern: other.pattern.clone(),
+            jac_pos: other.jac_pos.clone(),
+            diag_pos: other.diag_pos.clone(),
+            vals: vec![E::from(0.0); other.vals.len()],
         }
     }
 
@@ -58,7 +71,7 @@ impl<E: Elem> ShiftedPattern<E> {
                 }
             }
         }
-        for &d in &self.diag_pos {
+        for &d in self.diag_pos.iter() {
             self.vals[d] += shift;
         }
     }
@@ -68,9 +81,9 @@ impl<E: Elem> ShiftedPattern<E> {
         SymbolicSparseColMatRef::new_checked(
             n,
             n,
-            &self.pattern.col_ptr,
+            &self.pattern.col_ptr[..],
             None,
-            &self.pattern.row_idx,
+            &self.pattern.row_idx[..],
         )
     }
 
@@ -126,8 +139,6 @@ pub(crate) struct SparseLu<E: Elem> {
     work: Vec<E>,
     /// A supernode's update to its shared rows, before it is scattered.
     buf: Vec<E>,
-    faer_lu: splu::simplicial::SimplicialLu<usize, E>,
-    mem: MemBuffer,
     /// Whether pivots and patterns exist to refactor with.
     pivoted: bool,
     /// How many times faer chose pivots (the first factorisation and every
@@ -186,7 +197,13 @@ impl<E: Elem> SparseLu<E> {
             MemStack::new(&mut amd_mem),
         )
         .map_err(bad)?;
-        Ok(Self {
+        Ok(Self::ordered(m, col_perm, col_perm_inv))
+    }
+
+    /// An LU of M in the given column order, before any pivots are chosen.
+    fn ordered(m: ShiftedPattern<E>, col_perm: Vec<usize>, col_perm_inv: Vec<usize>) -> Self {
+        let n = m.pattern.n;
+        Self {
             m,
             col_perm,
             col_perm_inv,
@@ -202,15 +219,39 @@ impl<E: Elem> SparseLu<E> {
             u_rdiag: vec![E::from(0.0); n],
             work: vec![E::from(0.0); n],
             buf: Vec::new(),
-            faer_lu: splu::simplicial::SimplicialLu::new(),
-            mem: MemBuffer::new(splu::simplicial::factorize_simplicial_numeric_lu_scratch::<
-                usize,
-                E,
-            >(n, n)),
             pivoted: false,
             pivotings: 0,
             factored: false,
-        })
+        }
+    }
+
+    /// An LU of the same matrix pattern over another element type: M's indices and
+    /// the column order shared with `other`'s (no second AMD ordering).
+    pub(crate) fn sharing<F: Elem>(other: &SparseLu<F>) -> Self {
+        let m = ShiftedPattern::sharing(&other.m);
+        Self::ordered(m, other.col_perm.clone(), other.col_perm_inv.clone())
+    }
+
+    /// Takes `other`'s pivots and factor patterns, when it has some and this LU has
+    /// none yet: the first factorisation then refactors over them (choosing its own
+    /// pivots only if they fail the threshold test), so that RADAU5's complex LU
+    /// never builds faer's full factors beside the real one's (its peak memory).
+    pub(crate) fn adopt<F: Elem>(&mut self, other: &SparseLu<F>) {
+        if self.pivoted || !other.pivoted {
+            return;
+        }
+        self.row_perm.clone_from(&other.row_perm);
+        self.row_pinv.clone_from(&other.row_pinv);
+        self.snodes.clone_from(&other.snodes);
+        self.sn_of.clone_from(&other.sn_of);
+        self.sn_rows.clone_from(&other.sn_rows);
+        self.u_ptr.clone_from(&other.u_ptr);
+        self.u_idx.clone_from(&other.u_idx);
+        let zero = E::from(0.0);
+        self.u_val.resize(other.u_val.len(), zero);
+        self.panel.resize(other.panel.len(), zero);
+        self.buf.resize(other.buf.len(), zero);
+        self.pivoted = true;
     }
 
     /// Numeric factorisation over the kept pivots and patterns; false if a pivot
@@ -289,22 +330,34 @@ impl<E: Elem> SparseLu<E> {
         let a = self.m.matrix();
         let cp = faer::perm::PermRef::new_checked(&self.col_perm, &self.col_perm_inv, n);
         self.pivotings += 1;
+        // faer's factors and scratch live only for this call: the refactorisation
+        // keeps its own (supernodal panels and U), and a second copy of the factors
+        // would double the LU's memory for nothing.
+        let mut faer_lu = splu::simplicial::SimplicialLu::new();
+        let mut mem = MemBuffer::new(splu::simplicial::factorize_simplicial_numeric_lu_scratch::<
+            usize,
+            E,
+        >(n, n));
         if splu::simplicial::factorize_simplicial_numeric_lu(
             &mut self.row_perm,
             &mut self.row_pinv,
-            &mut self.faer_lu,
+            &mut faer_lu,
             a,
             cp,
-            MemStack::new(&mut self.mem),
+            MemStack::new(&mut mem),
         )
         .is_err()
         {
             return false;
         }
-        let l = self.faer_lu.l_factor_unsorted();
-        let u = self.faer_lu.u_factor_unsorted();
-        // U's pattern without its diagonal, rows ascending.
+        drop(mem);
+        let l = faer_lu.l_factor_unsorted();
+        let u = faer_lu.u_factor_unsorted();
+        // U's pattern without its diagonal, rows ascending (reserved exactly: the
+        // factors are the largest thing an implicit method keeps).
+        let u_nnz: usize = (0..n).map(|j| u.row_idx_of_col_raw(j).len()).sum();
         self.u_idx.clear();
+        self.u_idx.reserve_exact(u_nnz);
         self.u_ptr[0] = 0;
         for j in 0..n {
             let start = self.u_idx.len();
@@ -313,38 +366,39 @@ impl<E: Elem> SparseLu<E> {
             self.u_idx[start..].sort_unstable();
             self.u_ptr[j + 1] = self.u_idx.len();
         }
+        self.u_idx.shrink_to_fit();
         self.u_val.clear();
         self.u_val.resize(self.u_idx.len(), E::from(0.0));
-        // L's columns below the diagonal, sorted; column j + 1 joins j's
-        // supernode when column j's rows are j + 1 followed by column j + 1's.
-        let mut lrows: Vec<Vec<usize>> = (0..n)
-            .map(|j| {
-                let mut v: Vec<usize> = l
-                    .row_idx_of_col_raw(j)
-                    .iter()
-                    .copied()
-                    .filter(|&i| i != j)
-                    .collect();
-                v.sort_unstable();
-                v
-            })
-            .collect();
+        self.u_val.shrink_to_fit();
+        // L's columns below the diagonal, sorted, one after another (`lp`: where
+        // each starts); column j + 1 joins j's supernode when column j's rows are
+        // j + 1 followed by column j + 1's.
+        let l_nnz: usize = (0..n).map(|j| l.row_idx_of_col_raw(j).len()).sum();
+        let (mut lr, mut lp) = (Vec::with_capacity(l_nnz), Vec::with_capacity(n + 1));
+        lp.push(0);
+        for j in 0..n {
+            let start = lr.len();
+            lr.extend(l.row_idx_of_col_raw(j).iter().filter(|&&i| i != j));
+            lr[start..].sort_unstable();
+            lp.push(lr.len());
+        }
+        drop(faer_lu);
+        let col = |j: usize| &lr[lp[j]..lp[j + 1]];
         self.snodes.clear();
         self.sn_rows.clear();
         let mut len = 0;
         let mut widest = 0;
         let mut s0 = 0;
         for j in 1..=n {
-            let joins =
-                j < n && lrows[j - 1].first() == Some(&j) && lrows[j - 1][1..] == lrows[j][..];
+            let joins = j < n && col(j - 1).first() == Some(&j) && col(j - 1)[1..] == *col(j);
             if joins {
                 continue;
             }
             // Columns s0..j form a supernode; its last column's rows are the shared ones.
-            let shared = std::mem::take(&mut lrows[j - 1]);
+            let shared = col(j - 1);
             let r0 = self.sn_rows.len();
             widest = widest.max(shared.len());
-            self.sn_rows.extend(shared);
+            self.sn_rows.extend_from_slice(shared);
             let sn = Snode {
                 s0,
                 s1: j,
@@ -359,8 +413,12 @@ impl<E: Elem> SparseLu<E> {
             self.snodes.push(sn);
             s0 = j;
         }
+        drop((lr, lp));
+        self.sn_rows.shrink_to_fit();
+        self.snodes.shrink_to_fit();
         self.panel.clear();
         self.panel.resize(len, E::from(0.0));
+        self.panel.shrink_to_fit();
         self.buf.resize(widest, E::from(0.0));
         self.pivoted = true;
         self.refactor()

@@ -1,14 +1,16 @@
 //! The sparsity pattern of a Jacobian and its greedy column colouring.
 
 use crate::SolveError;
+use std::sync::Arc;
 
 /// The sparsity pattern of a Jacobian, compressed by column (CSC): the rows of column
-/// `j` are `row_idx[col_ptr[j]..col_ptr[j+1]]`, strictly increasing.
+/// `j` are `row_idx[col_ptr[j]..col_ptr[j+1]]`, strictly increasing. Clones share the
+/// indices (a system, its Jacobian's store and its solvers hold one pattern).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Sparsity {
     pub(super) n: usize,
-    pub(super) col_ptr: Vec<usize>,
-    pub(super) row_idx: Vec<usize>,
+    pub(super) col_ptr: Arc<[usize]>,
+    pub(super) row_idx: Arc<[usize]>,
 }
 
 impl Sparsity {
@@ -23,28 +25,44 @@ impl Sparsity {
         if n == 0 {
             return Err(SolveError::EmptyState);
         }
-        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+        // Counted, placed by column, then sorted and deduplicated in place: one
+        // allocation of exactly the entries (a pattern lives as long as its solver).
+        let mut col_ptr = vec![0usize; n + 1];
         for &(r, c) in entries {
             if r >= n || c >= n {
                 return Err(SolveError::BadSparsity {
                     reason: format!("entry ({r}, {c}) lies outside the {n}×{n} matrix"),
                 });
             }
-            cols[c].push(r);
+            col_ptr[c + 1] += 1;
         }
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::new();
-        col_ptr.push(0);
-        for mut c in cols {
-            c.sort_unstable();
-            c.dedup();
-            row_idx.extend_from_slice(&c);
-            col_ptr.push(row_idx.len());
+        for j in 0..n {
+            col_ptr[j + 1] += col_ptr[j];
         }
+        let mut next = col_ptr.clone();
+        let mut row_idx = vec![0usize; entries.len()];
+        for &(r, c) in entries {
+            row_idx[next[c]] = r;
+            next[c] += 1;
+        }
+        let mut len = 0;
+        for j in 0..n {
+            let (a, b) = (col_ptr[j], col_ptr[j + 1]);
+            row_idx[a..b].sort_unstable();
+            col_ptr[j] = len;
+            for k in a..b {
+                if k == a || row_idx[k] != row_idx[k - 1] {
+                    row_idx[len] = row_idx[k];
+                    len += 1;
+                }
+            }
+        }
+        col_ptr[n] = len;
+        row_idx.truncate(len);
         Ok(Self {
             n,
-            col_ptr,
-            row_idx,
+            col_ptr: col_ptr.into(),
+            row_idx: row_idx.into(),
         })
     }
 
@@ -84,6 +102,45 @@ impl Sparsity {
             e.push((j, j));
         }
         Self::from_entries(self.n, &e).expect("entries come from a valid pattern")
+    }
+
+    /// The number of unknowns in the largest block the pattern falls apart into: the
+    /// largest connected component of the graph with an edge for every entry (i, j).
+    /// An LU factorisation never fills outside these blocks.
+    ///
+    /// ```
+    /// // {0, 1} joined both ways, {2} alone, {3, 4} joined one way.
+    /// let p = ode::Sparsity::from_entries(5, &[(0, 1), (1, 0), (2, 2), (3, 4)]).unwrap();
+    /// assert_eq!(p.largest_block(), 2);
+    /// let chain = ode::Sparsity::from_entries(4, &[(0, 1), (1, 2), (2, 3)]).unwrap();
+    /// assert_eq!(chain.largest_block(), 4);
+    /// ```
+    pub fn largest_block(&self) -> usize {
+        // Union-find with path halving, union by size.
+        let mut parent: Vec<usize> = (0..self.n).collect();
+        let mut size = vec![1usize; self.n];
+        fn root(parent: &mut [usize], mut i: usize) -> usize {
+            while parent[i] != i {
+                parent[i] = parent[parent[i]];
+                i = parent[i];
+            }
+            i
+        }
+        for j in 0..self.n {
+            for &r in &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]] {
+                let (a, b) = (root(&mut parent, r), root(&mut parent, j));
+                if a != b {
+                    let (big, small) = if size[a] >= size[b] { (a, b) } else { (b, a) };
+                    parent[small] = big;
+                    size[big] += size[small];
+                }
+            }
+        }
+        (0..self.n)
+            .filter(|&i| parent[i] == i)
+            .map(|i| size[i])
+            .max()
+            .unwrap_or(0)
     }
 
     /// Greedy column colouring: columns of one colour share no row, so one perturbed

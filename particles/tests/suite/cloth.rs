@@ -14,11 +14,25 @@ fn stiff_cloth() -> ParticleSystem {
     c.mass = 0.64;
     c.damping = 0.5;
     c.pin = Pin::EdgeCorners;
+    under_gravity(&c)
+}
+
+/// The system of a cloth, under gravity.
+fn under_gravity(c: &Cloth) -> ParticleSystem {
     let mut sys = c.system().unwrap();
     sys.add_force(Gravity {
         g: [0.0, -9.81, 0.0],
     });
     sys
+}
+
+/// Linearised backward Euler at fixed steps of h (Baraff & Witkin's step).
+fn backward_euler_once(sys: ParticleSystem, h: f64) -> Simulation {
+    let be = ode::Method::by_name("backward-euler").unwrap();
+    Simulation::new(sys, be, h)
+        .unwrap()
+        .with_fixed_steps()
+        .with_newton(ode::Newton::Once)
 }
 
 /// Largest speed and total energy of a state.
@@ -35,11 +49,7 @@ fn speed_and_energy(sim: &Simulation) -> (f64, f64) {
 #[test]
 fn backward_euler_at_one_step_a_frame_holds_a_stiff_cloth_that_verlet_cannot() {
     let h = 1.0 / 30.0;
-    let be = ode::Method::by_name("backward-euler").unwrap();
-    let mut sim = Simulation::new(stiff_cloth(), be, h)
-        .unwrap()
-        .with_fixed_steps()
-        .with_newton(ode::Newton::Once);
+    let mut sim = backward_euler_once(stiff_cloth(), h);
     let (_, e0) = speed_and_energy(&sim);
     let mut e_max = e0;
     for frame in 0..300 {
@@ -105,15 +115,7 @@ fn a_stiff_cloth_dropped_on_a_sphere_drapes_over_it_at_one_implicit_step_a_frame
     c.mass = 1.0;
     c.damping = 1.0;
     c.pin = Pin::None;
-    let mut sys = c.system().unwrap();
-    sys.add_force(Gravity {
-        g: [0.0, -9.81, 0.0],
-    });
-    let be = ode::Method::by_name("backward-euler").unwrap();
-    let mut sim = Simulation::new(sys, be, h)
-        .unwrap()
-        .with_fixed_steps()
-        .with_newton(ode::Newton::Once);
+    let mut sim = backward_euler_once(under_gravity(&c), h);
     sim.add_collider(Collider::sphere(centre, radius, false, 0.0, 0.3).unwrap());
     let (_, e0) = speed_and_energy(&sim);
     // The largest energy over the impact (the first second) and after it.

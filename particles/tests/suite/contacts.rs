@@ -95,15 +95,25 @@ fn with_drag_the_bounce_converges_at_second_order_in_the_step() {
 /// normal `n` (through the origin), with restitution ε and friction μ, run for 10 s:
 /// the lowest height above the plane seen at any frame and the final state.
 fn settle(p: [f64; 3], v: [f64; 3], n: [f64; 3], mu: f64, contacts: Contacts) -> (f64, [f64; 6]) {
-    let mut sys = ParticleSystem::new(vec![p[0], p[1], p[2], v[0], v[1], v[2]]);
-    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
-    let mut sim = Simulation::new(sys, m("velocity-verlet"), 1.0 / 240.0)
+    let sim = Simulation::new(falling(p, v), m("velocity-verlet"), 1.0 / 240.0)
         .unwrap()
         .contacts(contacts);
-    let plane = Collider::plane([0.0; 3], n, 0.7, mu).unwrap();
+    on_plane(sim, Collider::plane([0.0; 3], n, 0.7, mu).unwrap(), 300)
+}
+
+/// A particle under gravity at `p` with velocity `v`.
+fn falling(p: [f64; 3], v: [f64; 3]) -> ParticleSystem {
+    let mut sys = ParticleSystem::new(vec![p[0], p[1], p[2], v[0], v[1], v[2]]);
+    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
+    sys
+}
+
+/// Runs `sim` against `plane` for `frames` frames at 30 fps: the lowest height above
+/// the plane seen at any frame and the final state of its one particle.
+fn on_plane(mut sim: Simulation, plane: Collider, frames: usize) -> (f64, [f64; 6]) {
     sim.add_collider(plane.clone());
     let mut lowest = f64::INFINITY;
-    for _ in 0..300 {
+    for _ in 0..frames {
         sim.frame(1.0 / 30.0).unwrap();
         let s = sim.system().state();
         lowest = lowest.min(plane.h([s[0], s[1], s[2]]));
@@ -254,23 +264,11 @@ fn adaptive_and_implicit_methods_bounce_after_every_accepted_step() {
 fn settle_implicit(
     p: [f64; 3], v: [f64; 3], n: [f64; 3], mu: f64, frames: usize,
 ) -> (f64, [f64; 6]) {
-    let h = 1.0 / 30.0;
-    let mut sys = ParticleSystem::new(vec![p[0], p[1], p[2], v[0], v[1], v[2]]);
-    sys.add_force(Gravity { g: [0.0, -G, 0.0] });
-    let mut sim = Simulation::new(sys, m("backward-euler"), h)
+    let sim = Simulation::new(falling(p, v), m("backward-euler"), 1.0 / 30.0)
         .unwrap()
         .with_fixed_steps()
         .with_newton(ode::Newton::Once);
-    let plane = Collider::plane([0.0; 3], n, 0.0, mu).unwrap();
-    sim.add_collider(plane.clone());
-    let mut lowest = f64::INFINITY;
-    for _ in 0..frames {
-        sim.frame(h).unwrap();
-        let s = sim.system().state();
-        lowest = lowest.min(plane.h([s[0], s[1], s[2]]));
-    }
-    let s = sim.system().state();
-    (lowest, [s[0], s[1], s[2], s[3], s[4], s[5]])
+    on_plane(sim, Collider::plane([0.0; 3], n, 0.0, mu).unwrap(), frames)
 }
 
 #[test]

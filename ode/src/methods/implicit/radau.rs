@@ -112,7 +112,7 @@ impl<T: Real, S: State<T>> Radau<T, S> {
         let n = base.n;
         let v = vec![T::zero(); n];
         let (gamma, alpha, beta) = eigen();
-        let lu2 = Lu::for_jacobian(&base.jac).expect("same pattern as the real factorisation");
+        let lu2 = Lu::sharing(&base.lu, &base.jac).expect("same pattern as the real factorisation");
         Self {
             z: [v.clone(), v.clone(), v.clone()],
             f: [v.clone(), v.clone(), v.clone()],
@@ -153,6 +153,7 @@ impl<T: Real, S: State<T>> Radau<T, S> {
         }
         let key = (hf, base.clock.stats.jac_evals);
         if key != self.lu2_key {
+            self.lu2.adopt(&base.lu);
             if !self
                 .lu2
                 .factor(c64::new(self.alpha / hf, self.beta / hf), &base.jac)
