@@ -281,6 +281,18 @@ fn implicit_steps_hold_a_resting_particle_on_its_surface_with_coulomb_friction()
         end[1].abs() < 1e-12 && end[4].abs() < 1e-12,
         "ends at {end:?}"
     );
+    // At rest under a ceiling (normal down): gravity pulls it off at the end of the
+    // first step, then it falls freely for the 29 others: backward Euler's
+    // −g h²·29·30/2 = −4.741 m, 3.4 % past the exact −½g(1 − h)².
+    let (low, end) = settle_implicit([0.0; 3], [0.0; 3], [0.0, -1.0, 0.0], 0.5, 30);
+    let fall = 0.5 * G * (1.0 - 1.0 / 30.0f64).powi(2);
+    assert!(low > -1e-9, "{low} above the ceiling");
+    assert!(
+        (-end[1] / fall - 1.0).abs() < 0.05,
+        "fell to {} m, exact {}",
+        end[1],
+        -fall
+    );
     // Put at rest on a 20° slope with μ = 0.5 > tan 20° = 0.36: static friction holds
     // it where it was put, to rounding.
     let (low, end) = settle_implicit([0.0; 3], [0.0; 3], tilt(20.0), 0.5, 60);
