@@ -138,6 +138,17 @@ pub(crate) fn unit(g: [f64; 3]) -> [f64; 3] {
     [g[0] / gl, g[1] / gl, g[2] / gl]
 }
 
+/// Moves a particle (its position, the first three numbers of `p`) where H = h and
+/// ∇H = g onto the surface H = 0 along g: exact for planes and spheres, first order
+/// otherwise.
+#[inline]
+pub(crate) fn onto_surface(p: &mut [f64], h: f64, g: [f64; 3]) {
+    let g2 = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).max(1e-300);
+    for k in 0..3 {
+        p[k] -= h * g[k] / g2;
+    }
+}
+
 /// What a hit does to the particle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OnHit {
@@ -321,10 +332,7 @@ impl Collider {
     /// responds (with the gradient at the new position).
     #[inline]
     fn project_and_respond(&self, p: &mut [f64], h: f64, g: [f64; 3], rest_speed: f64) {
-        let g2 = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).max(1e-300);
-        for k in 0..3 {
-            p[k] -= h * g[k] / g2;
-        }
+        onto_surface(p, h, g);
         match self.shape {
             // A plane's gradient is the same everywhere.
             Shape::Plane { normal, .. } => self.respond_along(p, normal, rest_speed),

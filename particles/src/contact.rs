@@ -331,17 +331,22 @@ fn hold(c: &Collider, x: [f64; 3], v: [f64; 3], a: [f64; 3], n: [f64; 3], r: f64
     let ve = if c.friction == 0.0 {
         free
     } else {
-        let speed = dot(free, free).sqrt();
-        let slow = c.friction * an.abs() * r;
-        if speed <= slow {
-            [0.0; 3]
-        } else {
-            free.map(|w| w * (1.0 - slow / speed))
-        }
+        slowed(free, c.friction * an.abs() * r)
     };
     // The trapezoid rule: exact for constant acceleration.
     let xe = [0, 1, 2].map(|k| x[k] + 0.5 * r * (vt[k] + ve[k]));
     Particle { x: xe, v: ve }
+}
+
+/// A tangential velocity slowed by Coulomb friction by `slow` (μ times the normal
+/// velocity change), never reversed.
+pub(crate) fn slowed(vt: [f64; 3], slow: f64) -> [f64; 3] {
+    let speed = dot(vt, vt).sqrt();
+    if speed <= slow {
+        [0.0; 3]
+    } else {
+        vt.map(|w| w * (1.0 - slow / speed))
+    }
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -19,7 +19,7 @@
 //! normal velocity. A free particle goes through the usual contacts of a step
 //! (continuous detection, response) and is held once it rests.
 
-use crate::collide::{unit, Collider, OnHit};
+use crate::collide::{onto_surface, unit, Collider, OnHit};
 use crate::contact::{self, Outcome};
 use crate::vec3::dot;
 
@@ -173,14 +173,12 @@ impl Held {
 
     /// S a for a held particle: a without its normal part (sliding) or zero (stuck).
     fn project(stuck: bool, n: [f64; 3], a: &mut [f64]) {
-        let an = if stuck {
-            0.0
-        } else {
-            a[0] * n[0] + a[1] * n[1] + a[2] * n[2]
-        };
-        for k in 0..3 {
-            a[k] = if stuck { 0.0 } else { a[k] - an * n[k] };
+        if stuck {
+            a.fill(0.0);
+            return;
         }
+        let an = a[0] * n[0] + a[1] * n[1] + a[2] * n[2];
+        (0..3).for_each(|k| a[k] -= an * n[k]);
     }
 
     /// Filters a Jacobian's values on its pattern (rows sorted in each column, a
@@ -266,14 +264,9 @@ impl Held {
                     // Coulomb friction over the step; stuck once it stops.
                     let vn = dot([a[3], a[4], a[5]], n);
                     let vt = [0, 1, 2].map(|k| a[3 + k] - vn * n[k]);
-                    let (speed, slow) = (dot(vt, vt).sqrt(), grip * h);
-                    let keep = if speed <= slow {
-                        0.0
-                    } else {
-                        1.0 - slow / speed
-                    };
-                    (0..3).for_each(|k| a[3 + k] = keep * vt[k]);
-                    self.stuck[i] = keep == 0.0;
+                    let v = contact::slowed(vt, grip * h);
+                    a[3..6].copy_from_slice(&v);
+                    self.stuck[i] = v == [0.0; 3];
                 }
                 Self::settle(c, a);
                 self.normal[i] = unit(c.shape.grad([a[0], a[1], a[2]]));
@@ -308,9 +301,7 @@ impl Held {
     /// without normal velocity there.
     fn settle(c: &Collider, p: &mut [f64]) {
         let x = [p[0], p[1], p[2]];
-        let g = c.shape.grad(x);
-        let d = c.shape.h(x) / dot(g, g).max(1e-300);
-        (0..3).for_each(|k| p[k] -= d * g[k]);
+        onto_surface(p, c.shape.h(x), c.shape.grad(x));
         // Tangent where it now is (the next step moves it on that plane).
         let n = unit(c.shape.grad([p[0], p[1], p[2]]));
         let vn = dot([p[3], p[4], p[5]], n);
