@@ -39,6 +39,49 @@ pub struct ParseError {
     pub position: usize,
 }
 
+/// How deep an expression tree may nest: each operator of a chain (`a+b+c` is two
+/// levels), each parenthesis, unary sign, power and function call is a level. The
+/// parser refuses a deeper expression with a [`ParseError`]; within the limit, parsing,
+/// simplifying, differentiating, evaluating and printing (all recursive) fit in a
+/// 2 MiB thread stack (the default of a spawned Rust thread) in an optimised build;
+/// an unoptimised build needs up to 16 MiB at the limit (its frames are about eight
+/// times larger).
+pub const MAX_DEPTH: usize = 1000;
+
+/// A symbol table: the names an expression may use, each with its slot in the slice
+/// handed to [`Expr::eval`]. Built once for many expressions over the same names, it
+/// makes each lookup O(1), so that parsing n equations over n names takes O(n) time.
+#[derive(Debug, Clone, Default)]
+pub struct Symbols {
+    slots: std::collections::HashMap<String, usize>,
+}
+
+impl Symbols {
+    /// The table of `names`, slot `i` for `names[i]` (the first, for a name given twice).
+    pub fn new(names: &[&str]) -> Self {
+        let mut slots = std::collections::HashMap::with_capacity(names.len());
+        for (i, n) in names.iter().enumerate() {
+            slots.entry((*n).to_string()).or_insert(i);
+        }
+        Self { slots }
+    }
+
+    /// The slot of `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.slots.get(name).copied()
+    }
+}
+
+/// A source text as an error message quotes it: whole up to 60 characters, else its
+/// start and its length (a message names a long equation; it does not repeat it).
+pub fn excerpt(text: &str) -> String {
+    const SHOWN: usize = 60;
+    match text.char_indices().nth(SHOWN) {
+        None => text.to_string(),
+        Some((cut, _)) => format!("{}… ({} characters)", &text[..cut], text.chars().count()),
+    }
+}
+
 /// Built-in functions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[allow(missing_docs)]
@@ -129,6 +172,12 @@ impl Expr {
     /// Parses `src`, resolving names against `vars` (a name's index is its slot in
     /// the slice handed to [`Expr::eval`]).
     pub fn parse(src: &str, vars: &[&str]) -> Result<Expr, ParseError> {
+        Self::parse_in(src, &Symbols::new(vars))
+    }
+
+    /// Parses `src` against a prebuilt symbol table (for many expressions over the
+    /// same names).
+    pub fn parse_in(src: &str, vars: &Symbols) -> Result<Expr, ParseError> {
         parse::parse(src, vars).map(Expr::simplify)
     }
 
@@ -177,6 +226,39 @@ impl Expr {
                     Func::Pow => x.powf(y()),
                 }
             }
+        }
+    }
+
+    /// The variables that occur, each once, in increasing order.
+    pub fn variables(&self) -> Vec<usize> {
+        fn walk(e: &Expr, out: &mut Vec<usize>) {
+            use Expr::*;
+            match e {
+                Num(_) => {}
+                Var(j) => out.push(*j),
+                Neg(a) => walk(a, out),
+                Add(a, b) | Sub(a, b) | Mul(a, b) | Div(a, b) | Pow(a, b) => {
+                    walk(a, out);
+                    walk(b, out);
+                }
+                Call(_, args) => args.iter().for_each(|a| walk(a, out)),
+            }
+        }
+        let mut out = Vec::new();
+        walk(self, &mut out);
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// The number of nodes in the tree.
+    pub fn size(&self) -> usize {
+        use Expr::*;
+        match self {
+            Num(_) | Var(_) => 1,
+            Neg(a) => 1 + a.size(),
+            Add(a, b) | Sub(a, b) | Mul(a, b) | Div(a, b) | Pow(a, b) => 1 + a.size() + b.size(),
+            Call(_, args) => 1 + args.iter().map(Expr::size).sum::<usize>(),
         }
     }
 

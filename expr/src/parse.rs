@@ -1,6 +1,6 @@
 //! Lexing and recursive-descent parsing into [`Expr`] trees.
 
-use crate::{Expr, Func, ParseError};
+use crate::{Expr, Func, ParseError, Symbols, MAX_DEPTH};
 
 #[derive(Debug, Clone, PartialEq)]
 enum Tok {
@@ -80,7 +80,7 @@ fn lex(src: &str) -> Result<Vec<(Tok, usize, String)>, ParseError> {
 }
 
 /// `src` as a tree (not yet simplified), its names resolved against `vars`.
-pub(crate) fn parse(src: &str, vars: &[&str]) -> Result<Expr, ParseError> {
+pub(crate) fn parse(src: &str, vars: &Symbols) -> Result<Expr, ParseError> {
     let toks = lex(src)?;
     let mut p = Parser {
         toks,
@@ -91,7 +91,7 @@ pub(crate) fn parse(src: &str, vars: &[&str]) -> Result<Expr, ParseError> {
     if p.toks.is_empty() {
         return Err(p.err("empty expression"));
     }
-    let e = p.expr()?;
+    let (e, _) = p.expr(0)?;
     if p.pos < p.toks.len() {
         return Err(p.err("unexpected token after a complete expression"));
     }
@@ -101,9 +101,12 @@ pub(crate) fn parse(src: &str, vars: &[&str]) -> Result<Expr, ParseError> {
 struct Parser<'a> {
     toks: Vec<(Tok, usize, String)>,
     pos: usize,
-    vars: &'a [&'a str],
+    vars: &'a Symbols,
     end: usize,
 }
+
+/// A subtree and its depth (a leaf is 1), which [`MAX_DEPTH`] bounds.
+type Node = (Expr, usize);
 
 impl Parser<'_> {
     fn peek(&self) -> Option<&Tok> {
@@ -123,6 +126,18 @@ impl Parser<'_> {
             },
         }
     }
+    /// Refuses a tree deeper than [`MAX_DEPTH`] at the token that makes it so, before
+    /// it is built any deeper (every later pass recurses over the tree).
+    fn deeper(&self, depth: usize) -> Result<usize, ParseError> {
+        if depth > MAX_DEPTH {
+            return Err(self.err(format!(
+                "the expression nests deeper than {MAX_DEPTH} levels (each operator of a \
+                 chain such as a+b+c, each parenthesis, unary minus and function call is \
+                 a level)"
+            )));
+        }
+        Ok(depth)
+    }
     fn expect(&mut self, c: char) -> Result<(), ParseError> {
         if self.peek() == Some(&Tok::Op(c)) {
             self.pos += 1;
@@ -131,26 +146,30 @@ impl Parser<'_> {
             Err(self.err(format!("expected '{c}'")))
         }
     }
-    /// Sums and differences of terms, left-associative.
-    fn expr(&mut self) -> Result<Expr, ParseError> {
-        self.chain(['+', '-'], Self::term)
+    /// Sums and differences of terms, left-associative. `level` is the depth of the
+    /// tree above this subexpression.
+    fn expr(&mut self, level: usize) -> Result<Node, ParseError> {
+        self.chain(['+', '-'], Self::term, level)
     }
     /// Products and quotients of factors, left-associative.
-    fn term(&mut self) -> Result<Expr, ParseError> {
-        self.chain(['*', '/'], Self::unary)
+    fn term(&mut self, level: usize) -> Result<Node, ParseError> {
+        self.chain(['*', '/'], Self::unary, level)
     }
     /// `next (op next)*` for the two operators `ops` of one precedence level, folded
-    /// to the left.
+    /// to the left: each operator deepens the tree by one.
     fn chain(
-        &mut self, ops: [char; 2], next: fn(&mut Self) -> Result<Expr, ParseError>,
-    ) -> Result<Expr, ParseError> {
-        let mut a = next(self)?;
+        &mut self, ops: [char; 2], next: fn(&mut Self, usize) -> Result<Node, ParseError>,
+        level: usize,
+    ) -> Result<Node, ParseError> {
+        let (mut a, mut depth) = next(self, level)?;
         while let Some(&Tok::Op(c)) = self.peek() {
             if !ops.contains(&c) {
                 break;
             }
             self.pos += 1;
-            let (l, r) = (Box::new(a), Box::new(next(self)?));
+            let (r, dr) = next(self, level + 1)?;
+            depth = self.deeper(depth.max(dr) + 1)?;
+            let (l, r) = (Box::new(a), Box::new(r));
             a = match c {
                 '+' => Expr::Add(l, r),
                 '-' => Expr::Sub(l, r),
@@ -158,44 +177,52 @@ impl Parser<'_> {
                 _ => Expr::Div(l, r),
             };
         }
-        Ok(a)
+        Ok((a, depth))
     }
-    fn unary(&mut self) -> Result<Expr, ParseError> {
+    fn unary(&mut self, level: usize) -> Result<Node, ParseError> {
         match self.peek() {
             Some(Tok::Op('-')) => {
+                self.deeper(level + 1)?;
                 self.pos += 1;
-                Ok(Expr::Neg(self.unary()?.into()))
+                let (a, d) = self.unary(level + 1)?;
+                Ok((Expr::Neg(a.into()), self.deeper(d + 1)?))
             }
             Some(Tok::Op('+')) => {
+                self.deeper(level + 1)?;
                 self.pos += 1;
-                self.unary()
+                self.unary(level + 1)
             }
-            _ => self.power(),
+            _ => self.power(level),
         }
     }
-    fn power(&mut self) -> Result<Expr, ParseError> {
-        let base = self.primary()?;
+    fn power(&mut self, level: usize) -> Result<Node, ParseError> {
+        let (base, db) = self.primary(level)?;
         if self.peek() == Some(&Tok::Op('^')) {
+            self.deeper(level + 1)?;
             self.pos += 1;
             // Right-associative, and binds tighter than unary minus on its left:
             // -x^2 = -(x^2), 2^-1 = 0.5.
-            let exp = self.unary()?;
-            return Ok(Expr::Pow(base.into(), exp.into()));
+            let (exp, de) = self.unary(level + 1)?;
+            let depth = self.deeper(db.max(de) + 1)?;
+            return Ok((Expr::Pow(base.into(), exp.into()), depth));
         }
-        Ok(base)
+        Ok((base, db))
     }
-    fn primary(&mut self) -> Result<Expr, ParseError> {
+    fn primary(&mut self, level: usize) -> Result<Node, ParseError> {
         let Some((tok, _, text)) = self.toks.get(self.pos).cloned() else {
             return Err(self.err("unexpected end of expression"));
         };
         match tok {
             Tok::Num(v) => {
                 self.pos += 1;
-                Ok(Expr::Num(v))
+                Ok((Expr::Num(v), 1))
             }
             Tok::Op('(') => {
+                // A parenthesis adds no node, but it does add the parser's own
+                // recursion, which the same limit bounds.
+                self.deeper(level + 1)?;
                 self.pos += 1;
-                let e = self.expr()?;
+                let e = self.expr(level + 1)?;
                 self.expect(')')?;
                 Ok(e)
             }
@@ -204,11 +231,15 @@ impl Parser<'_> {
                     let Some((f, arity)) = Func::by_name(&name) else {
                         return Err(self.err(format!("unknown function '{name}'")));
                     };
+                    self.deeper(level + 1)?;
                     self.pos += 2;
-                    let mut args = vec![self.expr()?];
+                    let (first, mut depth) = self.expr(level + 1)?;
+                    let mut args = vec![first];
                     while self.peek() == Some(&Tok::Op(',')) {
                         self.pos += 1;
-                        args.push(self.expr()?);
+                        let (a, d) = self.expr(level + 1)?;
+                        depth = depth.max(d);
+                        args.push(a);
                     }
                     if args.len() != arity {
                         return Err(self.err(format!(
@@ -217,15 +248,16 @@ impl Parser<'_> {
                         )));
                     }
                     self.expect(')')?;
-                    return Ok(Expr::Call(f, args));
+                    let depth = self.deeper(depth + 1)?;
+                    return Ok((Expr::Call(f, args), depth));
                 }
-                if let Some(i) = self.vars.iter().position(|v| *v == name) {
+                if let Some(i) = self.vars.index(&name) {
                     self.pos += 1;
-                    return Ok(Expr::Var(i));
+                    return Ok((Expr::Var(i), 1));
                 }
                 if name == "pi" {
                     self.pos += 1;
-                    return Ok(Expr::Num(std::f64::consts::PI));
+                    return Ok((Expr::Num(std::f64::consts::PI), 1));
                 }
                 Err(self.err(format!("unknown variable '{name}'")))
             }

@@ -207,3 +207,89 @@ proptest! {
         }
     }
 }
+
+/// Expressions at [`crate::MAX_DEPTH`] of every shape that nests, and one level over.
+fn deep_sources(levels: usize) -> Vec<(&'static str, String)> {
+    let n = levels;
+    vec![
+        ("sum chain", vec!["x"; n].join("+")),
+        ("product chain", vec!["x"; n].join("*")),
+        ("quotient chain", vec!["x"; n].join("/")),
+        (
+            "parentheses",
+            format!("{}x{}", "(".repeat(n), ")".repeat(n)),
+        ),
+        (
+            "sin calls",
+            format!("{}x{}", "sin(".repeat(n - 1), ")".repeat(n - 1)),
+        ),
+        ("unary minus", format!("{}x", "-".repeat(n - 1))),
+        ("power tower", format!("{}x", "x^".repeat(n - 1))),
+    ]
+}
+
+/// Runs `f` on a thread with the stack [`crate::MAX_DEPTH`] promises to fit: 2 MiB,
+/// the default of a spawned Rust thread, in an optimised build; 16 MiB in an
+/// unoptimised one, whose frames are about eight times larger.
+fn on_small_stack<R: Send + 'static>(f: impl FnOnce() -> R + Send + 'static) -> R {
+    let stack = if cfg!(debug_assertions) {
+        16 << 20
+    } else {
+        2 << 20
+    };
+    let worker = std::thread::Builder::new().stack_size(stack);
+    worker
+        .spawn(f)
+        .unwrap()
+        .join()
+        .expect("a pass at the depth limit failed")
+}
+
+#[test]
+fn expressions_deeper_than_the_limit_are_refused_by_name() {
+    on_small_stack(|| {
+        for (what, src) in deep_sources(crate::MAX_DEPTH + 1) {
+            let e = Expr::parse(&src, &VARS).expect_err(what);
+            assert!(e.message.contains("nests deeper than 1000"), "{what}: {e}");
+        }
+        // 100 000 nested calls: refused at once, not after the stack is gone.
+        let src = format!("{}x{}", "sin(".repeat(100_000), ")".repeat(100_000));
+        assert!(Expr::parse(&src, &VARS).is_err());
+    });
+}
+
+#[test]
+fn every_pass_over_an_expression_at_the_limit_fits_a_small_thread_stack() {
+    let checked = on_small_stack(|| {
+        let v = [0.5, 0.25];
+        let mut checked = Vec::new();
+        for (what, src) in deep_sources(crate::MAX_DEPTH) {
+            let e = Expr::parse(&src, &VARS).unwrap_or_else(|e| panic!("{what}: {e}"));
+            let value = e.eval(&v);
+            let d = e.derivative(0);
+            let source = e.to_source(&VARS).len();
+            let printed = e.to_string().len();
+            checked.push((what, value, d.eval(&v), source, printed, e.size()));
+        }
+        checked
+    });
+    let n = crate::MAX_DEPTH as f64;
+    for (what, value, dvalue, source, printed, size) in checked {
+        // Values with an exact form: x = 0.5 summed 1000 times is 500; a product of
+        // 1000 halves is 2^-1000; an even number of minus signs (999 is odd) negates.
+        match what {
+            "sum chain" => assert_eq!(value, 0.5 * n, "{what}"),
+            "product chain" => assert_eq!(value, 0.5f64.powi(1000), "{what}"),
+            "quotient chain" => assert_eq!(value, 0.5f64.powi(-998), "{what}"),
+            "parentheses" => assert_eq!(value, 0.5, "{what}"),
+            "unary minus" => assert_eq!(value, -0.5, "{what}"),
+            _ => assert!(value.is_finite(), "{what}: {value}"),
+        }
+        assert!(!dvalue.is_nan(), "{what}: d/dx = {dvalue}");
+        // Every level's node is printed: at least one character per node.
+        assert!(
+            source >= size && printed >= size,
+            "{what}: {source} {printed} {size}"
+        );
+    }
+}

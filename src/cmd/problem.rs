@@ -4,7 +4,9 @@
 
 use crate::Outcome;
 use clap::Args;
-use tangent_expr::Expr;
+use std::cell::OnceCell;
+use std::collections::{HashMap, HashSet};
+use tangent_expr::{excerpt, Expr, Symbols};
 
 /// The problem of a command: `--problem NAME`, or `--eq` with `--init`/`--param`.
 #[derive(Args, Debug, Default, Clone)]
@@ -181,6 +183,7 @@ pub(crate) fn bad(m: impl Into<String>) -> Outcome {
 pub(crate) fn assignments(
     items: &[String], what: &str, into: &mut Vec<(String, f64)>,
 ) -> Result<(), Outcome> {
+    let mut seen: HashSet<String> = into.iter().map(|(n, _)| n.clone()).collect();
     for item in items {
         for part in item.split(',').map(str::trim).filter(|p| !p.is_empty()) {
             let (name, value) = part
@@ -196,7 +199,7 @@ pub(crate) fn assignments(
             if !v.is_finite() {
                 return Err(bad(format!("--{what} {name} = {v} is not finite")));
             }
-            if into.iter().any(|(n, _)| *n == name) {
+            if !seen.insert(name.clone()) {
                 return Err(bad(format!("--{what}: {name} is given twice")));
             }
             into.push((name, v));
@@ -214,12 +217,14 @@ pub(crate) struct Typed {
 
 impl Typed {
     pub(crate) fn new(eqs: &[String], params: &[(String, f64)]) -> Result<Self, Outcome> {
-        let mut names = Vec::new();
+        let mut names: Vec<String> = Vec::new();
+        let mut defined = HashSet::new();
         let mut rhs = Vec::new();
         for (k, eq) in eqs.iter().enumerate() {
+            let shown = excerpt(eq);
             let (lhs, r) = eq.split_once('=').ok_or_else(|| {
                 bad(format!(
-                    "equation {} \"{eq}\": expected NAME' = EXPR",
+                    "equation {} \"{shown}\": expected NAME' = EXPR",
                     k + 1
                 ))
             })?;
@@ -230,19 +235,20 @@ impl Typed {
                 || name.starts_with(|c: char| c.is_ascii_digit())
             {
                 return Err(bad(format!(
-                    "equation {} \"{eq}\": the left side must be NAME' (got '{lhs}')",
-                    k + 1
+                    "equation {} \"{shown}\": the left side must be NAME' (got '{}')",
+                    k + 1,
+                    excerpt(lhs)
                 )));
             }
-            if names.iter().any(|n| n == name) {
+            if !defined.insert(name) {
                 return Err(bad(format!(
-                    "equation {} \"{eq}\": {name}' is defined twice",
+                    "equation {} \"{shown}\": {name}' is defined twice",
                     k + 1
                 )));
             }
             if name == "t" || name == "pi" {
                 return Err(bad(format!(
-                    "equation {} \"{eq}\": '{name}' is reserved",
+                    "equation {} \"{shown}\": '{name}' is reserved",
                     k + 1
                 )));
             }
@@ -250,18 +256,20 @@ impl Typed {
             rhs.push((eq.clone(), r.to_string(), lhs.len() + 1));
         }
         for (p, _) in params {
-            if names.iter().any(|n| n == p) {
+            if defined.contains(p.as_str()) {
                 return Err(bad(format!("--param {p}: {p} is also a state variable")));
             }
         }
         let mut table: Vec<&str> = names.iter().map(String::as_str).collect();
         table.extend(params.iter().map(|(n, _)| n.as_str()));
         table.push("t");
+        let symbols = Symbols::new(&table);
         let mut exprs = Vec::new();
         for (k, (eq, r, offset)) in rhs.iter().enumerate() {
-            let e = Expr::parse(r, &table).map_err(|e| {
+            let shown = excerpt(eq);
+            let e = Expr::parse_in(r, &symbols).map_err(|e| {
                 bad(format!(
-                    "equation {} \"{eq}\": {} at column {} (token '{}')",
+                    "equation {} \"{shown}\": {} at column {} (token '{}')",
                     k + 1,
                     e.message,
                     e.position + offset + 1,
@@ -280,68 +288,103 @@ impl Typed {
     /// The initial state from NAME=VALUE pairs: every state variable needs one, and
     /// every name must be a state variable.
     pub(crate) fn initial_state(&self, init: &[(String, f64)]) -> Result<Vec<f64>, Outcome> {
+        let names: HashSet<&str> = self.names.iter().map(String::as_str).collect();
+        let given: HashMap<&str, f64> = init.iter().map(|(n, v)| (n.as_str(), *v)).collect();
         for (n, _) in init {
-            if !self.names.contains(n) {
+            if !names.contains(n.as_str()) {
                 return Err(bad(format!(
                     "--init {n}: '{n}' is not a state variable (have: {})",
-                    self.names.join(", ")
+                    some_of(&self.names)
                 )));
             }
         }
         self.names
             .iter()
             .map(|n| {
-                init.iter()
-                    .find(|(k, _)| k == n)
-                    .map(|(_, v)| *v)
-                    .ok_or_else(|| {
-                        bad(format!(
-                            "missing initial value for '{n}' (add --init {n}=VALUE)"
-                        ))
-                    })
+                given.get(n.as_str()).copied().ok_or_else(|| {
+                    bad(format!(
+                        "missing initial value for '{n}' (add --init {n}=VALUE)"
+                    ))
+                })
             })
             .collect()
     }
 
-    /// The equations as an [`ode::System`] with their symbolic Jacobian (each ∂fᵢ/∂xⱼ
-    /// differentiated and simplified once; entries that vanish identically form the
-    /// sparsity pattern), and autonomy read off whether `t` occurs.
+    /// The equations as an [`ode::System`], with their symbolic Jacobian built when a
+    /// method first asks for it, and autonomy read off whether `t` occurs.
     pub(crate) fn jacobian_system(&self) -> TypedSystem<'_> {
         let n = self.names.len();
         let tslot = n + self.params.len();
-        let mut entries = Vec::new();
-        let mut dexprs = Vec::new();
-        for j in 0..n {
-            for (i, e) in self.exprs.iter().enumerate() {
-                if e.uses(j) {
-                    let d = e.derivative(j);
-                    if !matches!(d, Expr::Num(v) if v == 0.0) {
-                        entries.push((i, j));
-                        dexprs.push(d);
-                    }
-                }
-            }
-        }
         let mut slots = vec![0.0; tslot + 1];
         slots[n..tslot].copy_from_slice(&self.params);
         TypedSystem {
             typed: self,
-            pattern: ode::Sparsity::from_entries(n, &entries).ok(),
-            entries,
-            dexprs,
+            jac: OnceCell::new(),
             slots,
             autonomous: !self.exprs.iter().any(|e| e.uses(tslot)),
         }
     }
+
+    /// Each ∂fᵢ/∂xⱼ that does not vanish identically, differentiated and simplified
+    /// once, column by column with rows increasing (the sparsity pattern's order): only
+    /// the variables each equation uses are tried, so that n equations of bounded size
+    /// take O(n log n), not O(n²). `None` when the derivatives outgrow
+    /// [`JACOBIAN_NODES`] (the methods then difference f instead).
+    fn symbolic_jacobian(&self) -> Option<SymbolicJacobian> {
+        let n = self.names.len();
+        let mut pairs: Vec<(usize, usize)> = Vec::new();
+        for (i, e) in self.exprs.iter().enumerate() {
+            pairs.extend(e.variables().into_iter().filter(|&j| j < n).map(|j| (j, i)));
+        }
+        pairs.sort_unstable();
+        let mut entries = Vec::new();
+        let mut dexprs = Vec::new();
+        let mut nodes = 0;
+        for (j, i) in pairs {
+            let d = self.exprs[i].derivative(j);
+            if !matches!(d, Expr::Num(v) if v == 0.0) {
+                nodes += d.size();
+                if nodes > JACOBIAN_NODES {
+                    return None;
+                }
+                entries.push((i, j));
+                dexprs.push(d);
+            }
+        }
+        Some(SymbolicJacobian {
+            pattern: ode::Sparsity::from_entries(n, &entries).ok(),
+            entries,
+            dexprs,
+        })
+    }
 }
 
-/// Typed equations with their symbolic Jacobian, for the implicit methods.
-pub(crate) struct TypedSystem<'a> {
-    typed: &'a Typed,
+/// The most expression nodes the symbolic Jacobian may hold (about 32 bytes each):
+/// a derivative can grow quadratically in its expression's depth (a power tower's does).
+const JACOBIAN_NODES: usize = 4_000_000;
+
+/// The first names of a long list, for a message.
+fn some_of(names: &[String]) -> String {
+    const SHOWN: usize = 8;
+    if names.len() <= SHOWN {
+        return names.join(", ");
+    }
+    format!("{}, … ({} in all)", names[..SHOWN].join(", "), names.len())
+}
+
+/// The symbolic Jacobian of typed equations.
+struct SymbolicJacobian {
     /// (row, col) of each non-zero entry, column by column (the pattern's order).
     entries: Vec<(usize, usize)>,
     dexprs: Vec<Expr>,
     pattern: Option<ode::Sparsity>,
+}
+
+/// Typed equations as a system, with their symbolic Jacobian for the implicit methods.
+pub(crate) struct TypedSystem<'a> {
+    typed: &'a Typed,
+    /// Built at the first call that needs it: explicit methods never pay for it.
+    jac: OnceCell<Option<SymbolicJacobian>>,
     slots: Vec<f64>,
     autonomous: bool,
 }
@@ -353,6 +396,12 @@ impl TypedSystem<'_> {
         let last = self.slots.len() - 1;
         self.slots[last] = t;
     }
+
+    fn symbolic(&self) -> Option<&SymbolicJacobian> {
+        self.jac
+            .get_or_init(|| self.typed.symbolic_jacobian())
+            .as_ref()
+    }
 }
 
 impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
@@ -363,9 +412,15 @@ impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
         }
     }
     fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
+        if self.symbolic().is_none() {
+            return false;
+        }
         self.load(t, x);
         let n = x.len();
-        for (&(i, j), d) in self.entries.iter().zip(&self.dexprs) {
+        let Some(sj) = self.jac.get().and_then(Option::as_ref) else {
+            return false;
+        };
+        for (&(i, j), d) in sj.entries.iter().zip(&sj.dexprs) {
             jac[j * n + i] = d.eval(&self.slots);
         }
         true
@@ -374,16 +429,19 @@ impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
         self.autonomous
     }
     fn sparsity(&self) -> Option<ode::Sparsity> {
-        self.pattern.clone()
+        self.symbolic().and_then(|sj| sj.pattern.clone())
     }
     fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
-        if self.pattern.is_none() {
+        if self.symbolic().is_none_or(|sj| sj.pattern.is_none()) {
             return false;
         }
-        // `entries` is column by column with rows increasing within a column (the loop
-        // order above), which is the pattern's own order.
         self.load(t, x);
-        for (v, d) in values.iter_mut().zip(&self.dexprs) {
+        let Some(sj) = self.jac.get().and_then(Option::as_ref) else {
+            return false;
+        };
+        // `entries` is column by column with rows increasing within a column, which is
+        // the pattern's own order.
+        for (v, d) in values.iter_mut().zip(&sj.dexprs) {
             *v = d.eval(&self.slots);
         }
         true

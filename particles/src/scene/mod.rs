@@ -112,7 +112,13 @@ fn expr(
             text,
             span,
             key,
-            format!("cannot parse '{src}': {} (at '{}')", e.message, e.token),
+            format!(
+                "cannot parse '{}': {} (at '{}', character {})",
+                tangent_expr::excerpt(src),
+                e.message,
+                e.token,
+                e.position + 1
+            ),
         )
     })
 }
