@@ -1,5 +1,13 @@
 //! `tangent`: the command line over the `ode` library (see `shared/spec/cli.md`).
 
+/// `println!` that returns a closed pipe or a write error as an [`Outcome`] instead of
+/// panicking (see [`output::print`]).
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::output::print(&format!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 mod output;
 mod plot;
 
@@ -43,6 +51,8 @@ pub enum Outcome {
     BadInput(String),
     /// The solver failed after writing what it had: exit 3.
     SolverFailed(String),
+    /// Standard output was closed by its reader: the command stops, quietly, exit 0.
+    ReaderGone,
 }
 
 impl Outcome {
@@ -81,6 +91,7 @@ fn main() -> ExitCode {
             eprintln!("error: {m}");
             ExitCode::from(3)
         }
+        Err(Outcome::ReaderGone) => ExitCode::SUCCESS,
     }
 }
 
@@ -109,11 +120,11 @@ fn demo() -> Result<(), Outcome> {
     let t1 = run(&format!("scene run {s} --out out/demo --gif out/demo.gif"))?;
     let t2 = run("study work-precision --problem aren --methods dopri5,tsit5,vern7,dop853,rk4 --format none --plot out/demo-work-precision.png")?;
     let t3 = run("study stability --method euler,heun,rk3,rk4,dopri5,bdf3 --format none --plot out/demo-stability.png")?;
-    println!("tangent demo:");
-    println!("  out/demo.gif                  the fountain scene (scenes/fountain.toml), 4 s at 30 fps ({t1:.1} s)");
-    println!("  out/demo/particles.csv        every particle of every frame; out/demo/diagnostics.csv: count, energies, momentum");
-    println!("  out/demo-work-precision.png   error against time on the Arenstorf orbit, five methods ({t2:.1} s)");
-    println!("  out/demo-stability.png        stability regions of euler, heun, rk3, rk4, dopri5 and BDF3 ({t3:.1} s)");
+    say!("tangent demo:")?;
+    say!("  out/demo.gif                  the fountain scene (scenes/fountain.toml), 4 s at 30 fps ({t1:.1} s)")?;
+    say!("  out/demo/particles.csv        every particle of every frame; out/demo/diagnostics.csv: count, energies, momentum")?;
+    say!("  out/demo-work-precision.png   error against time on the Arenstorf orbit, five methods ({t2:.1} s)")?;
+    say!("  out/demo-stability.png        stability regions of euler, heun, rk3, rk4, dopri5 and BDF3 ({t3:.1} s)")?;
     Ok(())
 }
 
@@ -132,18 +143,25 @@ fn methods(format: &str) -> Result<(), Outcome> {
                 })
             })
             .collect();
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&rows).unwrap_or_default()
-        );
+        )?;
         return Ok(());
     }
-    println!(
+    say!(
         "{:<11} {:<38} {:>5} {:>4} {:>6}  {:<8} {:<8} {:<12} source",
-        "name", "family", "order", "emb", "stages", "kind", "stepping", "system"
-    );
+        "name",
+        "family",
+        "order",
+        "emb",
+        "stages",
+        "kind",
+        "stepping",
+        "system"
+    )?;
     for i in infos {
-        println!(
+        say!(
             "{:<11} {:<38} {:>5} {:>4} {:>6}  {:<8} {:<8} {:<12} {}",
             i.name,
             i.family,
@@ -154,7 +172,7 @@ fn methods(format: &str) -> Result<(), Outcome> {
             if i.adaptive { "adaptive" } else { "fixed" },
             i.system,
             i.source
-        );
+        )?;
     }
     Ok(())
 }

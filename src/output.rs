@@ -7,6 +7,7 @@
 //! for a file written row by row over a long run (a scene's CSVs), kept under its real
 //! name even when the run fails part-way.
 
+use crate::Outcome;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -82,5 +83,24 @@ impl Write for Stream {
     }
     fn flush(&mut self) -> std::io::Result<()> {
         self.w.flush()
+    }
+}
+
+/// Writes `text` to standard output and flushes it. A closed pipe (the reader went
+/// away, as `head` does) ends the command quietly, as Unix tools do; any other write
+/// error (a full disk, `/dev/full`) is the command's failure, with its message.
+pub fn print(text: &str) -> Result<(), Outcome> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| stdout_error(&e))
+}
+
+/// How a failed write to standard output ends the command.
+pub fn stdout_error(e: &std::io::Error) -> Outcome {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        Outcome::ReaderGone
+    } else {
+        Outcome::SolverFailed(format!("writing standard output: {e}"))
     }
 }

@@ -57,9 +57,9 @@ pub fn run(cmd: SceneCmd) -> Result<(), Outcome> {
     match cmd {
         SceneCmd::Check { file } => {
             let s = load(&file, None, None)?;
-            println!("{}: ok", file.display());
+            say!("{}: ok", file.display())?;
             for line in &s.summary {
-                println!("  {line}");
+                say!("  {line}")?;
             }
             Ok(())
         }

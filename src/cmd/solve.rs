@@ -6,7 +6,6 @@ use clap::Args;
 use ode::{Method, Options, Output, Solution};
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -232,9 +231,7 @@ fn finish(
     };
     match &a.out {
         Some(p) => crate::output::write_bytes(p, text.as_bytes()).map_err(bad)?,
-        None => {
-            let _ = std::io::stdout().write_all(text.as_bytes());
-        }
+        None => crate::output::print(&text)?,
     }
     if let Some(p) = &a.plot {
         let phase = match &a.phase {

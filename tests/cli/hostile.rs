@@ -89,3 +89,63 @@ fn many_equations_set_up_in_linear_time_and_solve() {
         assert!(values.iter().all(|v| (v - 1.0).abs() < 1e-9), "{method}");
     }
 }
+
+/// Runs `tangent args` with its standard output going to `stdout`.
+fn with_stdout(args: &[&str], stdout: std::process::Stdio) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_tangent"))
+        .args(args)
+        .stdout(stdout)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+        .wait_with_output()
+        .unwrap()
+}
+
+const STDOUT_COMMANDS: [&[&str]; 4] = [
+    &["methods"],
+    &["scene", "check", "scenes/fountain.toml"],
+    &["study", "stability", "--method", "rk4,dopri5"],
+    &[
+        "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "10", "--every", "1e-4",
+    ],
+];
+
+#[test]
+fn a_full_standard_output_is_an_error_with_its_message() {
+    for args in STDOUT_COMMANDS {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = with_stdout(args, full.into());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(3), "{args:?}: {err}");
+        assert!(
+            err.contains("writing standard output") && err.contains("No space"),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_closed_pipe_ends_the_command_quietly() {
+    for args in STDOUT_COMMANDS {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tangent"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader reads a line and goes away, as `head -1` does.
+        let mut first = [0u8; 1];
+        let mut stdout = child.stdout.take().unwrap();
+        std::io::Read::read_exact(&mut stdout, &mut first).unwrap();
+        drop(stdout);
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+}

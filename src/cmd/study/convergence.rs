@@ -66,15 +66,19 @@ pub(super) fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
                 })
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        say!("{}", serde_json::to_string_pretty(&v).unwrap_or_default())?;
     } else {
-        println!("method,h,error,rhs_evals,observed_order");
+        say!("method,h,error,rhs_evals,observed_order")?;
         for c in &results {
             for p in &c.points {
-                println!(
+                say!(
                     "{},{},{},{},{}",
-                    c.method, p.h, p.error, p.rhs_evals, c.observed_order
-                );
+                    c.method,
+                    p.h,
+                    p.error,
+                    p.rhs_evals,
+                    c.observed_order
+                )?;
             }
         }
     }

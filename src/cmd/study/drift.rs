@@ -74,21 +74,21 @@ pub(super) fn drift_study(a: DriftArgs) -> Result<(), Outcome> {
                 o
             })
             .collect();
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({"problem": p.name, "runs": v}))
                 .unwrap_or_default()
-        );
+        )?;
     } else {
         let names: Vec<&str> = results
             .first()
             .map(|d| d.drift.iter().map(|x| x.0).collect())
             .unwrap_or_default();
-        println!("method,t,{}", names.join(","));
+        say!("method,t,{}", names.join(","))?;
         for d in &results {
             for (k, t) in d.t.iter().enumerate() {
                 let vals: Vec<String> = d.drift.iter().map(|x| format!("{}", x.1[k])).collect();
-                println!("{},{},{}", d.method, t, vals.join(","));
+                say!("{},{},{}", d.method, t, vals.join(","))?;
             }
         }
     }

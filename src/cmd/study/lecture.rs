@@ -138,6 +138,6 @@ pub(super) fn lecture(a: LectureArgs) -> Result<(), Outcome> {
         }
     };
     crate::plot::lines(&a.plot, &title, xl, yl, &series, legend).map_err(Outcome::BadInput)?;
-    println!("wrote {}", a.plot.display());
+    say!("wrote {}", a.plot.display())?;
     Ok(())
 }

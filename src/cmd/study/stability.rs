@@ -135,14 +135,14 @@ pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
                 o
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        say!("{}", serde_json::to_string_pretty(&v).unwrap_or_default())?;
     } else {
-        println!("name,order,stages,real_interval,imag_interval,a_stable,l_stable,alpha_degrees");
+        say!("name,order,stages,real_interval,imag_interval,a_stable,l_stable,alpha_degrees")?;
         for r in &rows {
             let (real, imag, alpha) = (cell(r.real), cell(r.imag), cell(r.alpha));
             let (name, order, stages) = (&r.name, r.order, r.stages);
             let (a, l) = (r.a_stable, r.l_stable);
-            println!("{name},{order},{stages},{real},{imag},{a},{l},{alpha}");
+            say!("{name},{order},{stages},{real},{imag},{a},{l},{alpha}")?;
         }
     }
     if let Some(p) = &a.plot {

@@ -52,14 +52,18 @@ pub(super) fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
             "h_lambda": prof.points.iter().map(|p| p.h_lambda).collect::<Vec<_>>(),
             "stability_limited": prof.points.iter().map(|p| p.stability_limited).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+        say!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default())?;
     } else {
-        println!("t,h,lambda,h_lambda,stability_limited");
+        say!("t,h,lambda,h_lambda,stability_limited")?;
         for p in &prof.points {
-            println!(
+            say!(
                 "{},{},{},{},{}",
-                p.t, p.h, p.lambda, p.h_lambda, p.stability_limited
-            );
+                p.t,
+                p.h,
+                p.lambda,
+                p.h_lambda,
+                p.stability_limited
+            )?;
         }
     }
     if let Some(path) = &a.plot {

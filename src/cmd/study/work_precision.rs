@@ -96,17 +96,18 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
             })
             .collect();
         let doc = serde_json::json!({"problem": name, "reference": source, "runs": rows});
-        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+        say!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default())?;
     } else {
-        println!("method,rtol,atol,h,error,error_l2,wall_seconds,rhs_evals,status");
+        say!("method,rtol,atol,h,error,error_l2,wall_seconds,rhs_evals,status")?;
         for r in &runs {
             let (rtol, atol, h) = (cell(r.rtol), cell(r.atol), cell(r.h));
             let (err, l2, secs) = (r.error, r.error_l2, r.wall_seconds);
             let m = r.method;
-            println!(
+            say!(
                 "{m},{rtol},{atol},{h},{err},{l2},{secs},{},{}",
-                r.rhs_evals, r.status
-            );
+                r.rhs_evals,
+                r.status
+            )?;
         }
     }
     if let Some(path) = &a.plot {
