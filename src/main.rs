@@ -8,6 +8,7 @@ macro_rules! say {
     };
 }
 
+mod interrupt;
 mod output;
 mod plot;
 
@@ -53,6 +54,8 @@ pub enum Outcome {
     SolverFailed(String),
     /// Standard output was closed by its reader: the command stops, quietly, exit 0.
     ReaderGone,
+    /// A signal ended the run after it closed its files: exit 128 + the signal.
+    Interrupted(String, u8),
 }
 
 impl Outcome {
@@ -92,6 +95,10 @@ fn main() -> ExitCode {
             ExitCode::from(3)
         }
         Err(Outcome::ReaderGone) => ExitCode::SUCCESS,
+        Err(Outcome::Interrupted(m, code)) => {
+            eprintln!("{m}");
+            ExitCode::from(code)
+        }
     }
 }
 

@@ -33,22 +33,65 @@ fn e(x: impl std::fmt::Display) -> String {
     x.to_string()
 }
 
+/// What a fixed camera and speed scale are fitted to: the bounding box of the drawable
+/// positions and the largest finite speed, gathered frame by frame as a run goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extent {
+    lo: [f64; 3],
+    hi: [f64; 3],
+    vmax: f64,
+}
+
+impl Default for Extent {
+    fn default() -> Self {
+        Self {
+            lo: [f64::INFINITY; 3],
+            hi: [f64::NEG_INFINITY; 3],
+            vmax: 0.0,
+        }
+    }
+}
+
+impl Extent {
+    /// Takes `d` in.
+    pub fn add(&mut self, d: &Dot) {
+        if d.pos.iter().all(|v| v.abs() <= crate::view::DRAWABLE) {
+            for k in 0..3 {
+                self.lo[k] = self.lo[k].min(d.pos[k]);
+                self.hi[k] = self.hi[k].max(d.pos[k]);
+            }
+        }
+        let v = speed(d);
+        if v.is_finite() {
+            self.vmax = self.vmax.max(v);
+        }
+    }
+
+    /// The painter for everything taken in.
+    pub fn painter(&self, settings: &RenderSettings) -> Painter {
+        let corners: Vec<[f64; 3]> = if self.lo[0] <= self.hi[0] {
+            vec![self.lo, self.hi]
+        } else {
+            Vec::new()
+        };
+        Painter {
+            camera: Camera::fit(&settings.view, &corners),
+            settings: settings.clone(),
+            vmax: self.vmax.max(1e-12),
+        }
+    }
+}
+
+fn speed(d: &Dot) -> f64 {
+    (d.vel[0] * d.vel[0] + d.vel[1] * d.vel[1] + d.vel[2] * d.vel[2]).sqrt()
+}
+
 impl Painter {
     /// Fits the camera (and the speed colour scale) to every frame given.
     pub fn fit(settings: &RenderSettings, frames: &[Vec<Dot>]) -> Self {
-        let camera = Camera::fit(&settings.view, frames.iter().flatten().map(|d| &d.pos));
-        let vmax = frames
-            .iter()
-            .flatten()
-            .map(|d| (d.vel[0] * d.vel[0] + d.vel[1] * d.vel[1] + d.vel[2] * d.vel[2]).sqrt())
-            .filter(|v| v.is_finite())
-            .fold(0.0f64, f64::max)
-            .max(1e-12);
-        Self {
-            camera,
-            settings: settings.clone(),
-            vmax,
-        }
+        let mut extent = Extent::default();
+        frames.iter().flatten().for_each(|d| extent.add(d));
+        extent.painter(settings)
     }
 
     fn colour(&self, d: &Dot) -> RGBColor {
@@ -58,9 +101,7 @@ impl Painter {
                 RGBColor(q(c[0]), q(c[1]), q(c[2]))
             }
             None => {
-                let v = d.vel;
-                let s =
-                    ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() / self.vmax).clamp(0.0, 1.0);
+                let s = (speed(d) / self.vmax).clamp(0.0, 1.0);
                 RGBColor(
                     (40.0 + 215.0 * s) as u8,
                     (90.0 * (1.0 - s)) as u8 + 40,
@@ -219,13 +260,33 @@ pub fn png(path: &Path, settings: &RenderSettings, dots: &[Dot], t: f64) -> Resu
 pub fn gif(
     path: &Path, settings: &RenderSettings, frames: &[Vec<Dot>], dt: f64,
 ) -> Result<(), String> {
-    let p = Painter::fit(settings, frames);
-    let delay = ((dt * 1000.0).round() as u32).max(20);
-    let root = BitMapBackend::gif(path, (480, 480), delay)
-        .map_err(e)?
-        .into_drawing_area();
+    let mut w = GifWriter::create(path, Painter::fit(settings, frames), dt)?;
     for (k, f) in frames.iter().enumerate() {
-        p.draw(&root, f, k as f64 * dt)?;
+        w.frame(f, k as f64 * dt)?;
     }
     Ok(())
+}
+
+/// An animated GIF encoded frame by frame as frames are handed to it: memory does not
+/// grow with the number of frames.
+pub struct GifWriter {
+    painter: Painter,
+    root: DrawingArea<BitMapBackend<'static>, plotters::coord::Shift>,
+}
+
+impl GifWriter {
+    /// Starts the GIF at `path`, drawn by `painter` (whose camera stays fixed), one
+    /// frame every `dt` seconds.
+    pub fn create(path: &Path, painter: Painter, dt: f64) -> Result<Self, String> {
+        let delay = ((dt * 1000.0).round() as u32).max(20);
+        let root = BitMapBackend::gif(path, (480, 480), delay)
+            .map_err(e)?
+            .into_drawing_area();
+        Ok(Self { painter, root })
+    }
+
+    /// Encodes one frame at time `t`.
+    pub fn frame(&mut self, dots: &[Dot], t: f64) -> Result<(), String> {
+        self.painter.draw(&self.root, dots, t)
+    }
 }

@@ -74,7 +74,7 @@ impl Simulation {
     /// particles that exist.
     pub fn new(sys: ParticleSystem, method: Method, h: f64) -> Result<Self, ParticleError> {
         error::check(h, h.is_finite() && h > 0.0, "step h", "finite and > 0")?;
-        if sys.state.len() % 6 != 0 {
+        if !sys.state.len().is_multiple_of(6) {
             return Err(ParticleError::invalid(
                 "state length",
                 format!(

@@ -81,13 +81,19 @@ enum Kind {
     },
 }
 
+/// The largest coordinate magnitude a camera is fitted to: a point farther out (or not
+/// finite) is left out of the view, since a window around it would be narrower than
+/// the spacing of floating-point numbers there, and plotting it would never finish.
+pub const DRAWABLE: f64 = 1e15;
+
 impl Camera {
     /// Fits `view` to the points (a fixed camera over a whole animation: pass every
-    /// frame's positions). No points: the unit cube.
+    /// frame's positions, or the corners of their bounding box). Points beyond
+    /// [`DRAWABLE`] are left out; no points: the unit cube.
     pub fn fit<'a>(view: &View, points: impl IntoIterator<Item = &'a [f64; 3]>) -> Self {
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         for p in points {
-            if p.iter().all(|v| v.is_finite()) {
+            if p.iter().all(|v| v.abs() <= DRAWABLE) {
                 for k in 0..3 {
                     lo[k] = lo[k].min(p[k]);
                     hi[k] = hi[k].max(p[k]);

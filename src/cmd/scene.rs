@@ -68,124 +68,277 @@ pub fn run(cmd: SceneCmd) -> Result<(), Outcome> {
 }
 
 fn io(e: std::io::Error) -> Outcome {
-    Outcome::SolverFailed(format!("writing output: {e}"))
+    Outcome::SolverFailed(e.to_string())
+}
+
+/// How a run ended before its last frame.
+enum Stop {
+    Failed(Outcome),
+    Interrupted(&'static str, u8),
+}
+
+/// A run's open outputs.
+struct Outputs {
+    particles: Stream,
+    diagnostics: Stream,
+    frames_dir: PathBuf,
+    spool: Option<Spool>,
 }
 
 fn simulate(a: RunArgs) -> Result<(), Outcome> {
-    let mut sc = load(&a.file, a.integrator.as_deref(), a.seed)?;
-    std::fs::create_dir_all(&a.out)
-        .map_err(|e| Outcome::BadInput(format!("{}: {e}", a.out.display())))?;
-    let frames_dir = a.out.join("frames");
+    let text = std::fs::read_to_string(&a.file)
+        .map_err(|e| Outcome::BadInput(format!("{}: {e}", a.file.display())))?;
+    let mut sc = scene::parse(&text, a.integrator.as_deref(), a.seed)
+        .map_err(|e| Outcome::BadInput(format!("{}: {e}", a.file.display())))?;
+    if let Some(g) = &a.gif {
+        if g.extension().is_none_or(|e| !e.eq_ignore_ascii_case("gif")) {
+            return Err(Outcome::BadInput(format!(
+                "--gif {}: the file name must end in .gif",
+                g.display()
+            )));
+        }
+    }
+    let run = output::RunDir::lock(&a.out)?;
+    let nframes = (sc.duration * sc.fps).round() as usize;
+    let mut manifest = output::Manifest {
+        tool: format!("tangent {}", env!("CARGO_PKG_VERSION")),
+        command: std::env::args().collect(),
+        inputs_sha256: inputs_hash(&text, &a),
+        frames: 0,
+        frames_planned: nframes + 1,
+        status: "running",
+        error: None,
+        complete: false,
+    };
+    // What an earlier run wrote here goes first: an interrupted run must not stand
+    // beside an older complete one's rows.
+    run.clear(stale_outputs(&run))?;
+    manifest.write(&run).map_err(Outcome::SolverFailed)?;
+    let watch = crate::interrupt::Watch::start()
+        .map_err(|e| Outcome::SolverFailed(format!("cannot watch for signals: {e}")))?;
+    let frames_dir = run.join("frames");
     if a.ply || a.png {
         std::fs::create_dir_all(&frames_dir)
             .map_err(|e| Outcome::BadInput(format!("{}: {e}", frames_dir.display())))?;
     }
-    let mut pc = Stream::create(a.out.join("particles.csv")).map_err(Outcome::BadInput)?;
-    let mut dc = Stream::create(a.out.join("diagnostics.csv")).map_err(Outcome::BadInput)?;
-    writeln!(dc, "frame,t,count,kinetic,potential,total,px,py,pz").map_err(io)?;
-    let nframes = (sc.duration * sc.fps).round() as usize;
+    let spool = match &a.gif {
+        Some(g) => Some(Spool::create(g)?),
+        None => None,
+    };
+    let mut out = Outputs {
+        particles: Stream::create(run.join("particles.csv")).map_err(Outcome::BadInput)?,
+        diagnostics: Stream::create(run.join("diagnostics.csv")).map_err(Outcome::BadInput)?,
+        frames_dir,
+        spool,
+    };
+    let stop = frames(&mut sc, &a, nframes, &mut out, &watch, &mut manifest.frames);
+    let Outputs {
+        particles,
+        diagnostics,
+        spool,
+        ..
+    } = out;
+    // Whatever happened, the rows written are closed on whole lines and kept, the GIF
+    // holds the frames so far, and the manifest says how far the run got.
+    let mut closing = particles
+        .finish()
+        .and(diagnostics.finish())
+        .map_err(io)
+        .err();
+    if let (Some(g), Some(spool)) = (&a.gif, spool) {
+        if let Err(e) = spool.encode(g, &sc.render, 1.0 / sc.fps) {
+            closing = closing.or(Some(e));
+        }
+    }
+    let stop = match (stop, closing) {
+        (Err(s), _) => Some(s),
+        (Ok(()), Some(e)) => Some(Stop::Failed(e)),
+        (Ok(()), None) => None,
+    };
+    let (status, error) = match &stop {
+        None => ("complete", None),
+        Some(Stop::Failed(o)) => ("failed", Some(message(o))),
+        Some(Stop::Interrupted(sig, _)) => ("interrupted", Some(format!("interrupted by {sig}"))),
+    };
+    manifest.status = status;
+    manifest.error = error;
+    manifest.complete = stop.is_none();
+    manifest.write(&run).map_err(Outcome::SolverFailed)?;
+    match stop {
+        None => {
+            eprintln!("wrote {} frames to {}", nframes + 1, a.out.display());
+            Ok(())
+        }
+        Some(Stop::Failed(o)) => Err(o),
+        Some(Stop::Interrupted(sig, code)) => Err(Outcome::Interrupted(
+            format!(
+                "interrupted by {sig}: {} of {} frames written to {} (manifest.json says \"complete\": false)",
+                manifest.frames,
+                nframes + 1,
+                a.out.display()
+            ),
+            code,
+        )),
+    }
+}
+
+fn message(o: &Outcome) -> String {
+    match o {
+        Outcome::BadInput(m) | Outcome::SolverFailed(m) | Outcome::Interrupted(m, _) => m.clone(),
+        Outcome::ReaderGone => "standard output closed".into(),
+    }
+}
+
+/// SHA-256 of the scene file and of the arguments that change its result.
+fn inputs_hash(text: &str, a: &RunArgs) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(text.as_bytes());
+    h.update(format!("\nseed={:?}\nintegrator={:?}\n", a.seed, a.integrator).as_bytes());
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The files an earlier run into `run` may have left: the CSVs and numbered frames.
+fn stale_outputs(run: &output::RunDir) -> Vec<PathBuf> {
+    let mut names = vec![
+        PathBuf::from("particles.csv"),
+        PathBuf::from("diagnostics.csv"),
+    ];
+    if let Ok(entries) = std::fs::read_dir(run.join("frames")) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let numbered = name
+                .strip_prefix("frame_")
+                .and_then(|r| r.strip_suffix(".png").or_else(|| r.strip_suffix(".ply")));
+            if numbered.is_some_and(|n| n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit())) {
+                names.push(Path::new("frames").join(name));
+            }
+        }
+    }
+    names
+}
+
+/// Simulates and writes frames 0..=nframes, counting the frames written whole in
+/// `written`; stops early on a solver failure, a write error or a signal.
+fn frames(
+    sc: &mut Scene, a: &RunArgs, nframes: usize, out: &mut Outputs,
+    watch: &crate::interrupt::Watch, written: &mut usize,
+) -> Result<(), Stop> {
     let dt = 1.0 / sc.fps;
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::new(nframes as u64)
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let mut gif_frames: Vec<Vec<Dot>> = Vec::new();
+    let failed = |o: Outcome| Stop::Failed(o);
+    let pc = &mut out.particles;
+    let dc = &mut out.diagnostics;
+    writeln!(dc, "frame,t,count,kinetic,potential,total,px,py,pz")
+        .map_err(io)
+        .map_err(failed)?;
     let mut header_written = false;
-    let mut failure = None;
     for frame in 0..=nframes {
+        if let Some((sig, code)) = watch.received() {
+            bar.finish_and_clear();
+            return Err(Stop::Interrupted(sig, code));
+        }
         if frame > 0 {
             if let Err(e) = sc.sim.frame(dt) {
                 let which = culprit(&e, sc.sim.system());
-                failure = Some(format!("frame {frame} (t = {:.6}): {e}{which}", sc.sim.t()));
-                break;
+                bar.finish_and_clear();
+                return Err(failed(Outcome::SolverFailed(format!(
+                    "frame {frame} (t = {}): {e}{which}",
+                    ode::shortest(sc.sim.t())
+                ))));
             }
         }
         let s = sc.sim.system();
         let cols = s.columns();
         let extra: Vec<&str> = cols.iter().copied().filter(|c| *c != "id").collect();
-        if !header_written {
-            write!(pc, "frame,t,id,x,y,z,vx,vy,vz").map_err(io)?;
-            for c in &extra {
-                write!(pc, ",{c}").map_err(io)?;
+        let mut rows = || -> std::io::Result<()> {
+            if !header_written {
+                write!(pc, "frame,t,id,x,y,z,vx,vy,vz")?;
+                for c in &extra {
+                    write!(pc, ",{c}")?;
+                }
+                writeln!(pc)?;
             }
-            writeln!(pc).map_err(io)?;
-            header_written = true;
-        }
+            let t = sc.sim.t();
+            let st = s.state();
+            for i in 0..s.len() {
+                let p = &st[6 * i..6 * i + 6];
+                write!(
+                    pc,
+                    "{frame},{t},{},{},{},{},{},{},{}",
+                    s.id(i),
+                    p[0],
+                    p[1],
+                    p[2],
+                    p[3],
+                    p[4],
+                    p[5]
+                )?;
+                for c in &extra {
+                    let col = s.colour(i).unwrap_or([0.0; 3]);
+                    let v = match *c {
+                        "mass" => s.mass().of(i),
+                        "age" => s.ages().map_or(0.0, |a| a[i]),
+                        "lifetime" => s.lifetimes().map_or(0.0, |a| a[i]),
+                        "r" => col[0],
+                        "g" => col[1],
+                        "b" => col[2],
+                        "size" => s.size(i).unwrap_or(1.0),
+                        "pinned" => f64::from(u8::from(s.is_pinned(i))),
+                        _ => 0.0,
+                    };
+                    write!(pc, ",{v}")?;
+                }
+                writeln!(pc)?;
+            }
+            // Procedural particles: their formula's state; attributes they lack are 0.
+            for p in &sc.procedural {
+                let q = p.state(t);
+                write!(
+                    pc,
+                    "{frame},{t},{},{},{},{},{},{},{}",
+                    p.id, q[0], q[1], q[2], q[3], q[4], q[5]
+                )?;
+                for c in &extra {
+                    let col = p.colour.unwrap_or([0.0; 3]);
+                    let v = match *c {
+                        "mass" | "size" => 1.0,
+                        "r" => col[0],
+                        "g" => col[1],
+                        "b" => col[2],
+                        _ => 0.0,
+                    };
+                    write!(pc, ",{v}")?;
+                }
+                writeln!(pc)?;
+            }
+            // `+ 0.0`: an empty sum is −0, printed as "-0".
+            let (k, u) = (s.kinetic() + 0.0, s.potential() + 0.0);
+            let pm = s.momentum();
+            writeln!(
+                dc,
+                "{frame},{t},{},{k},{u},{},{},{},{}",
+                s.len(),
+                k + u,
+                pm[0],
+                pm[1],
+                pm[2]
+            )
+        };
+        rows().map_err(io).map_err(failed)?;
+        header_written = true;
         let t = sc.sim.t();
         let st = s.state();
-        for i in 0..s.len() {
-            let p = &st[6 * i..6 * i + 6];
-            write!(
-                pc,
-                "{frame},{t},{},{},{},{},{},{},{}",
-                s.id(i),
-                p[0],
-                p[1],
-                p[2],
-                p[3],
-                p[4],
-                p[5]
-            )
-            .map_err(io)?;
-            for c in &extra {
-                let col = s.colour(i).unwrap_or([0.0; 3]);
-                let v = match *c {
-                    "mass" => s.mass().of(i),
-                    "age" => s.ages().map_or(0.0, |a| a[i]),
-                    "lifetime" => s.lifetimes().map_or(0.0, |a| a[i]),
-                    "r" => col[0],
-                    "g" => col[1],
-                    "b" => col[2],
-                    "size" => s.size(i).unwrap_or(1.0),
-                    "pinned" => f64::from(u8::from(s.is_pinned(i))),
-                    _ => 0.0,
-                };
-                write!(pc, ",{v}").map_err(io)?;
-            }
-            writeln!(pc).map_err(io)?;
-        }
-        // Procedural particles: their formula's state; attributes they lack are 0.
-        for p in &sc.procedural {
-            let q = p.state(t);
-            write!(
-                pc,
-                "{frame},{t},{},{},{},{},{},{},{}",
-                p.id, q[0], q[1], q[2], q[3], q[4], q[5]
-            )
-            .map_err(io)?;
-            for c in &extra {
-                let col = p.colour.unwrap_or([0.0; 3]);
-                let v = match *c {
-                    "mass" | "size" => 1.0,
-                    "r" => col[0],
-                    "g" => col[1],
-                    "b" => col[2],
-                    _ => 0.0,
-                };
-                write!(pc, ",{v}").map_err(io)?;
-            }
-            writeln!(pc).map_err(io)?;
-        }
-        // `+ 0.0`: an empty sum is −0, printed as "-0".
-        let (k, u) = (s.kinetic() + 0.0, s.potential() + 0.0);
-        let pm = s.momentum();
-        writeln!(
-            dc,
-            "{frame},{t},{},{k},{u},{},{},{},{}",
-            s.len(),
-            k + u,
-            pm[0],
-            pm[1],
-            pm[2]
-        )
-        .map_err(io)?;
         if a.ply {
-            let ply = frames_dir.join(format!("frame_{frame:05}.ply"));
+            let ply = out.frames_dir.join(format!("frame_{frame:05}.ply"));
             output::publish(&ply, |tmp| write_ply(tmp, st).map_err(|e| e.to_string()))
-                .map_err(Outcome::SolverFailed)?;
+                .map_err(|e| failed(Outcome::SolverFailed(e)))?;
         }
-        if a.gif.is_some() || a.png {
+        if out.spool.is_some() || a.png {
             let mut pts: Vec<Dot> = st
                 .chunks(6)
                 .enumerate()
@@ -206,29 +359,134 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
                 }
             }));
             if a.png {
-                let png = frames_dir.join(format!("frame_{frame:05}.png"));
+                let png = out.frames_dir.join(format!("frame_{frame:05}.png"));
                 output::publish(&png, |tmp| render::png(tmp, &sc.render, &pts, t))
-                    .map_err(Outcome::SolverFailed)?;
+                    .map_err(|e| failed(Outcome::SolverFailed(e)))?;
             }
-            if a.gif.is_some() {
-                gif_frames.push(pts);
+            if let Some(spool) = &mut out.spool {
+                spool.push(&pts, t).map_err(failed)?;
             }
         }
+        // Every file holds this frame whole (the CSVs up to their buffers, which
+        // closing writes out).
+        *written = frame + 1;
         bar.set_position(frame as u64);
     }
     bar.finish_and_clear();
-    pc.finish().map_err(io)?;
-    dc.finish().map_err(io)?;
-    if let Some(g) = &a.gif {
-        output::publish(g, |tmp| render::gif(tmp, &sc.render, &gif_frames, dt))
-            .map_err(Outcome::SolverFailed)?;
+    Ok(())
+}
+
+/// A GIF's frames kept on disk while the run goes (the camera is fitted to the whole
+/// run, so frames are encoded when it ends): 24 bytes a particle, memory independent
+/// of the number of frames.
+struct Spool {
+    file: Option<std::io::BufWriter<std::fs::File>>,
+    path: PathBuf,
+    extent: render::Extent,
+    frames: usize,
+}
+
+impl Spool {
+    fn create(gif: &Path) -> Result<Self, Outcome> {
+        let (path, file) = output::scratch(gif).map_err(Outcome::BadInput)?;
+        Ok(Self {
+            file: Some(std::io::BufWriter::new(file)),
+            path,
+            extent: render::Extent::default(),
+            frames: 0,
+        })
     }
-    match failure {
-        Some(f) => Err(Outcome::SolverFailed(f)),
-        None => {
-            eprintln!("wrote {} frames to {}", nframes + 1, a.out.display());
+
+    fn push(&mut self, dots: &[Dot], t: f64) -> Result<(), Outcome> {
+        let Some(w) = self.file.as_mut() else {
+            return Ok(());
+        };
+        let mut write = || -> std::io::Result<()> {
+            w.write_all(&(dots.len() as u64).to_le_bytes())?;
+            w.write_all(&t.to_le_bytes())?;
+            for d in dots {
+                self.extent.add(d);
+                for v in d.pos {
+                    w.write_all(&(v as f32).to_le_bytes())?;
+                }
+                let speed =
+                    (d.vel[0] * d.vel[0] + d.vel[1] * d.vel[1] + d.vel[2] * d.vel[2]).sqrt() as f32;
+                w.write_all(&speed.to_le_bytes())?;
+                let q = |v: f64| (255.0 * v.clamp(0.0, 1.0)).round() as u8;
+                let c = d
+                    .colour
+                    .map_or([0, 0, 0, 0], |c| [q(c[0]), q(c[1]), q(c[2]), 1]);
+                w.write_all(&c)?;
+                w.write_all(&(d.size as f32).to_le_bytes())?;
+            }
             Ok(())
+        };
+        write().map_err(|e| {
+            Outcome::SolverFailed(format!(
+                "writing {} (the GIF's frames): {e}",
+                self.path.display()
+            ))
+        })?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Encodes the spooled frames into `gif` (through a temporary renamed into place)
+    /// and removes the spool.
+    fn encode(
+        mut self, gif: &Path, settings: &particles::view::RenderSettings, dt: f64,
+    ) -> Result<(), Outcome> {
+        use std::io::Read;
+        let failed = |e: String| Outcome::SolverFailed(e);
+        if let Some(w) = self.file.take() {
+            w.into_inner().map_err(|e| failed(e.to_string()))?;
         }
+        let painter = self.extent.painter(settings);
+        let spool = &self.path;
+        let frames = self.frames;
+        output::publish(gif, |to| {
+            let mut r =
+                std::io::BufReader::new(std::fs::File::open(spool).map_err(|e| e.to_string())?);
+            let mut gw = render::GifWriter::create(to, painter, dt)?;
+            let mut dots = Vec::new();
+            let mut b8 = [0u8; 8];
+            let mut rec = [0u8; 24];
+            for _ in 0..frames {
+                r.read_exact(&mut b8).map_err(|e| e.to_string())?;
+                let n = u64::from_le_bytes(b8) as usize;
+                r.read_exact(&mut b8).map_err(|e| e.to_string())?;
+                let t = f64::from_le_bytes(b8);
+                dots.clear();
+                for _ in 0..n {
+                    r.read_exact(&mut rec).map_err(|e| e.to_string())?;
+                    let f = |k: usize| {
+                        f64::from(f32::from_le_bytes([
+                            rec[k],
+                            rec[k + 1],
+                            rec[k + 2],
+                            rec[k + 3],
+                        ]))
+                    };
+                    let c = |k: usize| f64::from(rec[16 + k]) / 255.0;
+                    dots.push(Dot {
+                        pos: [f(0), f(4), f(8)],
+                        vel: [f(12), 0.0, 0.0],
+                        colour: (rec[19] == 1).then(|| [c(0), c(1), c(2)]),
+                        size: f(20),
+                    });
+                }
+                gw.frame(&dots, t)?;
+            }
+            Ok(())
+        })
+        .map_err(failed)
+    }
+}
+
+impl Drop for Spool {
+    fn drop(&mut self) {
+        self.file.take();
+        let _ = std::fs::remove_file(&self.path);
     }
 }
 

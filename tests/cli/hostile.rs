@@ -149,3 +149,299 @@ fn a_closed_pipe_ends_the_command_quietly() {
         assert!(err.is_empty(), "{args:?}: {err}");
     }
 }
+
+/// The fountain over `seconds`, as a scene file in `dir`.
+fn long_fountain(dir: &std::path::Path, seconds: f64) -> std::path::PathBuf {
+    let text = std::fs::read_to_string("scenes/fountain.toml").unwrap();
+    assert!(text.contains("duration = 4.0"));
+    let text = text.replace("duration = 4.0", &format!("duration = {seconds:?}"));
+    write_file(dir, "fountain.toml", &text)
+}
+
+fn manifest(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
+}
+
+/// Waits until `dir` holds a manifest (the run holds its lock and watches signals).
+fn wait_for_manifest(dir: &std::path::Path, child: &mut std::process::Child) {
+    let start = std::time::Instant::now();
+    while !dir.join("manifest.json").exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before its manifest"
+        );
+        assert!(start.elapsed().as_secs() < 60, "no manifest after a minute");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+fn spawn_scene(args: &[&str]) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_tangent"))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn a_second_run_into_a_locked_directory_is_refused_and_the_first_is_untouched() {
+    let dir = scratch("locked-out");
+    let scene = long_fountain(&dir, 12.0);
+    let (shared, lone) = (dir.join("shared"), dir.join("lone"));
+    let scene = scene.to_str().unwrap();
+    let mut first = spawn_scene(&[
+        "scene",
+        "run",
+        scene,
+        "--out",
+        shared.to_str().unwrap(),
+        "--seed",
+        "1",
+    ]);
+    wait_for_manifest(&shared, &mut first);
+    let (code, _, err) = tangent(&[
+        "scene",
+        "run",
+        scene,
+        "--out",
+        shared.to_str().unwrap(),
+        "--seed",
+        "2",
+    ]);
+    let first = first.wait_with_output().unwrap();
+    assert_eq!(
+        first.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("another run") && err.contains(".tangent.lock"),
+        "{err}"
+    );
+    let (code, _, err) = tangent(&[
+        "scene",
+        "run",
+        scene,
+        "--out",
+        lone.to_str().unwrap(),
+        "--seed",
+        "1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for f in ["particles.csv", "diagnostics.csv"] {
+        let (a, b) = (
+            std::fs::read(shared.join(f)).unwrap(),
+            std::fs::read(lone.join(f)).unwrap(),
+        );
+        assert!(a == b, "{f} differs from a lone run's");
+    }
+    assert_eq!(manifest(&shared)["complete"], true);
+    // Nothing but the outputs, the manifest and the lock: no temporaries left.
+    let mut names: Vec<String> = std::fs::read_dir(&shared)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            ".tangent.lock",
+            "diagnostics.csv",
+            "manifest.json",
+            "particles.csv"
+        ]
+    );
+}
+
+#[test]
+fn an_interrupted_run_keeps_whole_frames_and_says_it_is_incomplete() {
+    let dir = scratch("interrupted");
+    let scene = long_fountain(&dir, 12.0);
+    let (full, cut) = (dir.join("full"), dir.join("cut"));
+    let scene = scene.to_str().unwrap();
+    let (code, _, err) = tangent(&[
+        "scene",
+        "run",
+        scene,
+        "--out",
+        full.to_str().unwrap(),
+        "--seed",
+        "7",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let whole = std::fs::read_to_string(full.join("particles.csv")).unwrap();
+    let whole_diag = std::fs::read_to_string(full.join("diagnostics.csv")).unwrap();
+    let gif = cut.join("run.gif");
+    // The first run into `cut` is complete: each interrupted one after it must not
+    // leave its rows standing.
+    let (code, _, err) = tangent(&[
+        "scene",
+        "run",
+        scene,
+        "--out",
+        cut.to_str().unwrap(),
+        "--seed",
+        "7",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut interrupted = 0;
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    for run in 0..20 {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let delay = std::time::Duration::from_millis(state % 300);
+        let (signal, code) = if run % 4 == 3 {
+            ("-TERM", 143)
+        } else {
+            ("-INT", 130)
+        };
+        let mut args = vec![
+            "scene",
+            "run",
+            scene,
+            "--out",
+            cut.to_str().unwrap(),
+            "--seed",
+            "7",
+        ];
+        if run % 5 == 0 {
+            args.extend(["--gif", gif.to_str().unwrap()]);
+        }
+        let _ = std::fs::remove_file(cut.join("manifest.json"));
+        let mut child = spawn_scene(&args);
+        wait_for_manifest(&cut, &mut child);
+        std::thread::sleep(delay);
+        std::process::Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        let m = manifest(&cut);
+        let frames = m["frames"].as_u64().unwrap() as usize;
+        if out.status.code() == Some(0) {
+            // The signal came after the last frame.
+            assert_eq!(m["complete"], true);
+            continue;
+        }
+        interrupted += 1;
+        assert_eq!(out.status.code(), Some(code), "run {run}: {err}");
+        assert!(err.contains("interrupted by SIG"), "{err}");
+        assert_eq!(m["complete"], false, "run {run}");
+        assert_eq!(m["status"], "interrupted", "run {run}");
+        let rows = std::fs::read_to_string(cut.join("particles.csv")).unwrap();
+        let diag = std::fs::read_to_string(cut.join("diagnostics.csv")).unwrap();
+        assert!(
+            rows.ends_with('\n') && diag.ends_with('\n'),
+            "run {run}: a cut line"
+        );
+        // Exactly the uninterrupted run's rows of the frames the manifest counts.
+        let frames_in = |csv: &str| {
+            csv.lines()
+                .skip(1)
+                .filter(|l| l.split(',').next().unwrap().parse::<usize>().unwrap() < frames)
+                .count()
+        };
+        assert_eq!(diag.lines().count(), frames + 1, "run {run}");
+        assert!(
+            whole_diag.starts_with(&diag),
+            "run {run}: diagnostics differ"
+        );
+        assert!(whole.starts_with(&rows), "run {run}: particles differ");
+        assert_eq!(rows.lines().count() - 1, frames_in(&whole), "run {run}");
+        if run % 5 == 0 {
+            let bytes = std::fs::read(&gif).unwrap();
+            assert!(
+                bytes.starts_with(b"GIF89a") && bytes.ends_with(&[0x3b]),
+                "run {run}: GIF"
+            );
+        }
+    }
+    assert!(
+        interrupted >= 10,
+        "only {interrupted} of 20 runs were interrupted"
+    );
+}
+
+const SOLVE: [&str; 8] = [
+    "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--steps",
+];
+
+fn solve_to(out: &std::path::Path) -> (i32, String, String) {
+    let mut args: Vec<&str> = SOLVE.to_vec();
+    args.extend(["--out", out.to_str().unwrap()]);
+    tangent(&args)
+}
+
+#[test]
+fn out_follows_symlinks_and_writes_devices_and_pipes_in_place() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = scratch("out-targets");
+    let (_, expected, _) = tangent(&SOLVE);
+    assert!(expected.starts_with("t,x\n"));
+    // A symlink: its target gets the output, the link stays a link.
+    let target = dir.join("target.csv");
+    std::fs::write(&target, "old\n").unwrap();
+    let link = dir.join("link.csv");
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink("target.csv", &link).unwrap();
+    let (code, _, err) = solve_to(&link);
+    assert_eq!(code, 0, "{err}");
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), expected);
+    // A dangling symlink: the file it names is created.
+    let dangling = dir.join("dangling.csv");
+    let _ = std::fs::remove_file(&dangling);
+    std::os::unix::fs::symlink("made.csv", &dangling).unwrap();
+    let (code, _, err) = solve_to(&dangling);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("made.csv")).unwrap(),
+        expected
+    );
+    // A named pipe: written through, not replaced.
+    let fifo = dir.join("pipe");
+    let _ = std::fs::remove_file(&fifo);
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let (code, _, err) = solve_to(&fifo);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(reader.join().unwrap(), expected);
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    // /dev/stdout is standard output; /dev/full fails with its message and stays a device.
+    let (code, out, err) = solve_to(std::path::Path::new("/dev/stdout"));
+    assert_eq!((code, out.as_str()), (0, expected.as_str()), "{err}");
+    let (code, _, err) = solve_to(std::path::Path::new("/dev/full"));
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("/dev/full") && err.contains("No space"),
+        "{err}"
+    );
+    assert!(std::fs::metadata("/dev/full")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    // A failed write leaves no temporary behind.
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(!names.iter().any(|n| n.contains("partial")), "{names:?}");
+}
