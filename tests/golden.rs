@@ -290,7 +290,9 @@ fn run(c: &Case, base: &Path, k: usize) -> Vec<(String, Vec<u8>)> {
         let ext = f.extension().and_then(|e| e.to_str()).unwrap_or("");
         // A run directory's lock and manifest (which names the binary's path) are
         // checked by the CLI tests; the corpus holds the results.
-        let meta = f.file_name().is_some_and(|n| n == ".tangent.lock" || n == "manifest.json");
+        let meta = f
+            .file_name()
+            .is_some_and(|n| n == ".tangent.lock" || n == "manifest.json");
         if before.contains(&f) || meta || matches!(ext, "png" | "gif" | "svg") {
             continue;
         }

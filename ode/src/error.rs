@@ -77,7 +77,7 @@ pub enum SolveError {
         reason: &'static str,
     },
     /// The step size fell below what floating point can resolve at t.
-    #[error("step size underflow at t = {t}: h = {h:e} cannot advance t (largest |x| = {max_abs:e}; the solution may blow up in finite time near t = {t})")]
+    #[error("{}", underflow(*.t, *.h, *.max_abs, *.h_min))]
     StepSizeUnderflow {
         /// Where.
         t: f64,
@@ -85,6 +85,15 @@ pub enum SolveError {
         h: f64,
         /// Largest state component at the failure, a hint for finite-time blow-up.
         max_abs: f64,
+        /// The smallest step allowed (`Options::steps.h_min`; 0 by default).
+        h_min: f64,
+    },
+    /// An adaptive solve with atol = 0 for a component that starts at 0: its error
+    /// scale atol + rtol·|x| is 0, so its relative error is undefined.
+    #[error("component {index} starts at 0 with atol = 0: its relative error is undefined; give atol > 0 for it")]
+    ZeroErrorScale {
+        /// Component index.
+        index: usize,
     },
     /// The maximum number of steps was reached before the end of the span.
     #[error("maximum number of steps ({steps}) reached at t = {} with steps of h = {} before the end of the span: raise max_steps, or, if stiffness holds the step down, use auto or an L-stable implicit method (radau5, bdf, rodas5p)", shortest(*.t), shortest(*.h))]
@@ -205,6 +214,7 @@ impl SolveError {
             | UnknownMethod { .. }
             | Unsupported { .. }
             | NotSecondOrder { .. }
+            | ZeroErrorScale { .. }
             | BadSparsity { .. } => ErrorKind::BadInput,
             NonFiniteDerivative { .. }
             | NonFiniteState { .. }
@@ -214,6 +224,27 @@ impl SolveError {
             | ImplicitSolveFailed { .. }
             | NonFiniteEvent { .. } => ErrorKind::SolverFailed,
         }
+    }
+}
+
+/// The step-size underflow message: a step held below `h_min` says so; a step too
+/// small for floating point at t hints at a blow-up there.
+fn underflow(t: f64, h: f64, max_abs: f64, h_min: f64) -> String {
+    if h.abs() < h_min {
+        format!(
+            "the step fell below h_min = {} at t = {} (h = {}): the error tolerances need smaller steps there",
+            shortest(h_min),
+            shortest(t),
+            shortest(h)
+        )
+    } else {
+        format!(
+            "step size underflow at t = {}: h = {} cannot advance t (largest |x| = {}; the solution may blow up in finite time near t = {})",
+            shortest(t),
+            shortest(h),
+            shortest(max_abs),
+            shortest(t)
+        )
     }
 }
 

@@ -388,7 +388,9 @@ struct Spool {
 
 impl Spool {
     fn create(gif: &Path) -> Result<Self, Outcome> {
-        let (path, file) = output::scratch(gif).map_err(Outcome::BadInput)?;
+        let (path, file) = output::scratch(gif).map_err(|e| {
+            Outcome::BadInput(format!("--gif {}: cannot write there ({e})", gif.display()))
+        })?;
         Ok(Self {
             file: Some(std::io::BufWriter::new(file)),
             path,

@@ -140,8 +140,34 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
         )));
     }
 
+    if let Some(p) = &a.plot {
+        crate::plot::format_of(p).map_err(bad)?;
+    }
     let r = input.resolve_with("solve", init, params)?;
+    if let Some(h) = opts.steps.h {
+        let span = (r.t1 - r.t0).abs();
+        if h > span && span > 0.0 {
+            return Err(bad(format!(
+                "--h {}: a fixed step larger than the span |t1 - t0| = {}",
+                ode::shortest(h),
+                ode::shortest(span)
+            )));
+        }
+    }
     let output = output_spec(&a, r.t0, r.t1)?;
+    if let Output::At(ts) = &output {
+        let values = ts.len().saturating_mul(r.y0.len() + 1);
+        if values > MAX_OUTPUT_VALUES {
+            return Err(bad(format!(
+                "{} output times of {} values each: more than the {} numbers (about {} MB) \
+                 a solve prints; use a larger --every or fewer --at times",
+                ts.len(),
+                r.y0.len() + 1,
+                MAX_OUTPUT_VALUES,
+                MAX_OUTPUT_VALUES * 8 / 1_000_000
+            )));
+        }
+    }
     let start = Instant::now();
     let res = ode::solve(
         &mut ode::Problem::from_system(r.system(), r.t0, r.t1, r.y0.clone()),
@@ -149,6 +175,26 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
         &opts.with_output(output),
     );
     finish(&a, &r.names, method.name(), res, start)
+}
+
+/// The most numbers (times and state values) a solve's output may hold: it is kept in
+/// memory until written, about 8 bytes each and some 20 characters of text.
+const MAX_OUTPUT_VALUES: usize = 20_000_000;
+
+/// The failure's message, with the state variable named where it names a component.
+fn described(e: &ode::SolveError, names: &[String]) -> String {
+    use ode::SolveError::*;
+    let index = match e {
+        NonFiniteDerivative { index, .. }
+        | NonFiniteState { index, .. }
+        | NonFiniteInitial { index, .. }
+        | ZeroErrorScale { index } => Some(*index),
+        _ => None,
+    };
+    match index.and_then(|i| names.get(i)) {
+        Some(name) => format!("{e} [component {} is {name}]", index.unwrap_or(0)),
+        None => e.to_string(),
+    }
 }
 
 fn output_spec(a: &SolveArgs, t0: f64, t1: f64) -> Result<Output<f64>, Outcome> {
@@ -185,7 +231,7 @@ fn finish(
         Ok(s) => (s, None),
         Err(f) => {
             if f.error.kind() == ode::ErrorKind::BadInput {
-                return Err(bad(f.error.to_string()));
+                return Err(bad(described(&f.error, names)));
             }
             (f.partial, Some(f.error))
         }
@@ -209,7 +255,7 @@ fn finish(
                       "stiff_steps": s.stiff_steps, "wall_seconds": wall},
         });
         if let Some(e) = &err {
-            doc["error"] = e.to_string().into();
+            doc["error"] = described(e, names).into();
         }
         serde_json::to_string(&doc).unwrap_or_default() + "\n"
     } else {
@@ -263,7 +309,7 @@ fn finish(
         crate::plot::plot(p, &title, &sol.t, &series, phase).map_err(Outcome::BadInput)?;
     }
     match err {
-        Some(e) => Err(Outcome::SolverFailed(e.to_string())),
+        Some(e) => Err(Outcome::SolverFailed(described(&e, names))),
         None => Ok(()),
     }
 }

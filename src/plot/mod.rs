@@ -24,18 +24,24 @@ use std::path::Path;
 pub fn render_with(
     path: &Path, draw: impl FnOnce(&Path, &str) -> Result<(), String>,
 ) -> Result<(), String> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    if ext != "png" && ext != "svg" {
-        return Err(format!(
+    let ext = format_of(path)?;
+    crate::output::publish(path, |tmp| draw(tmp, ext))
+}
+
+/// The figure format `path` asks for, "png" or "svg" by its extension: a command checks
+/// it before it starts its work.
+pub fn format_of(path: &Path) -> Result<&'static str, String> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if ext.eq_ignore_ascii_case("png") {
+        Ok("png")
+    } else if ext.eq_ignore_ascii_case("svg") {
+        Ok("svg")
+    } else {
+        Err(format!(
             "--plot {}: the file must end in .png or .svg",
             path.display()
-        ));
+        ))
     }
-    crate::output::publish(path, |tmp| draw(tmp, &ext))
 }
 
 /// `render!(path, (w, h), |root| draw(root, …))`: [`render_with`] with the drawing

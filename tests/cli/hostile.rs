@@ -445,3 +445,124 @@ fn out_follows_symlinks_and_writes_devices_and_pipes_in_place() {
         .collect();
     assert!(!names.iter().any(|n| n.contains("partial")), "{names:?}");
 }
+
+#[test]
+fn messages_name_the_thing_and_checks_come_before_the_work() {
+    let dir = scratch("messages");
+    let x = |extra: &[&str]| {
+        let mut args = vec!["solve", "--eq", "x' = -x", "--init", "x=0", "--t1", "1"];
+        args.extend(extra);
+        tangent(&args)
+    };
+    // atol 0 on a component at 0: its relative error is undefined, not "not finite".
+    let (code, _, err) = x(&["--atol", "0"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("starts at 0 with atol = 0") && err.contains("is x]"),
+        "{err}"
+    );
+    // A bad --plot extension is refused before any result is printed.
+    let bmp = dir.join("x.bmp");
+    let (code, out, err) = x(&["--plot", bmp.to_str().unwrap()]);
+    assert_eq!((code, out.as_str()), (2, ""), "{err}");
+    assert!(err.contains(".png or .svg"), "{err}");
+    // A fixed step larger than the span.
+    let (code, _, err) = x(&["--method", "rk4", "--h", "2"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--h 2") && err.contains("larger than the span"),
+        "{err}"
+    );
+    // 1e8 output points are refused at once, with the figure.
+    let (code, _, err) = x(&["--every", "1.0000001e-8"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("output times") && err.contains("--every"),
+        "{err}"
+    );
+    // A step-size underflow at t = 1e300 prints t shortest, not in 301 digits.
+    let (code, _, err) = tangent(&[
+        "solve", "--eq", "x' = -x", "--init", "x=1", "--t0", "1e300", "--t1", "2e300", "--method",
+        "dopri5",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("t = 1e300") && err.len() < 300, "{err}");
+    // --gif where nothing can be written: refused before the run, naming the path.
+    let out_dir = dir.join("gif-run");
+    let (code, _, err) = tangent(&[
+        "scene",
+        "run",
+        "scenes/fountain.toml",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--gif",
+        "/proc/x.gif",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--gif /proc/x.gif"), "{err}");
+    assert!(!out_dir.join("particles.csv").exists());
+}
+
+#[test]
+fn json_keeps_the_state_order() {
+    let (code, out, err) = tangent(&[
+        "solve",
+        "--eq",
+        "z' = -z",
+        "--eq",
+        "a' = z",
+        "--eq",
+        "m' = a",
+        "--init",
+        "z=1,a=0,m=0",
+        "--t1",
+        "1",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (z, a, m) = (out.find("\"z\":"), out.find("\"a\":"), out.find("\"m\":"));
+    assert!(z < a && a < m && z.is_some(), "{out}");
+}
+
+#[test]
+fn a_particle_at_1e308_is_drawn_without_hanging() {
+    let dir = scratch("far-particle");
+    let scene = write_file(
+        &dir,
+        "far.toml",
+        "[simulation]\nduration = 0.2\nfps = 10\nintegrator = \"euler\"\n\
+         [[particle]]\nposition = [1e308, 0, 0]\n[[particle]]\nposition = [0, 1, 0]\n",
+    );
+    let out = dir.join("out");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tangent"))
+        .args([
+            "scene",
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--png",
+        ])
+        .args(["--gif", out.join("run.gif").to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed().as_secs() > 60 {
+            child.kill().unwrap();
+            panic!("drawing a particle at 1e308 did not finish in a minute");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let status = child.wait().unwrap();
+    assert!(status.success());
+    for f in [
+        "frames/frame_00000.png",
+        "frames/frame_00002.png",
+        "run.gif",
+    ] {
+        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 1000, "{f}");
+    }
+}

@@ -132,6 +132,21 @@ pub(crate) fn validate_start<T: Real, S: State<T>>(
         });
     }
     let atol = opts.validate(n)?;
+    if opts.steps.h_min > (t1 - t0).abs() && t1 != t0 {
+        return Err(SolveError::InvalidOption {
+            name: "h_min",
+            value: opts.steps.h_min.as_f64(),
+            reason: "is larger than the whole span |t1 - t0|",
+        });
+    }
+    // An adaptive step weighs each component's error by atol + rtol·|x|: with atol 0
+    // and x 0 that is 0/0, which the first step would report as a non-finite value.
+    if opts.steps.h.is_none() && opts.steps.substeps.is_none() {
+        let y = y0.as_slice();
+        if let Some(index) = (0..n).find(|&i| atol[i] == T::zero() && y[i] == T::zero()) {
+            return Err(SolveError::ZeroErrorScale { index });
+        }
+    }
     // A fixed step that cannot move t, or that needs more steps than allowed, is known
     // before the first step: say so now rather than after max_steps of them.
     if let (Some(h), true) = (opts.steps.h, t1 != t0) {

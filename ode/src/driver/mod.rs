@@ -167,6 +167,7 @@ impl<T: Real> Clock<T> {
             t: self.t.as_f64(),
             h: h.as_f64(),
             max_abs: y.max_abs().as_f64(),
+            h_min: self.h_min.as_f64(),
         }
     }
 }

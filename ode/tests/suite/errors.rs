@@ -267,3 +267,49 @@ fn output_every_covers_the_span_and_refuses_a_bad_interval() {
         );
     }
 }
+
+#[test]
+fn an_undefined_error_scale_and_an_impossible_h_min_are_bad_input() {
+    // atol 0 and x(0) = 0 in component 1: atol + rtol·|x| is 0 there.
+    for method in ["dopri5", "radau5", "bdf", "rodas5p"] {
+        let mut o = Options::default();
+        o.tol.atol = Atol::PerComponent(vec![1e-9, 0.0]);
+        let e = solve(
+            &mut ode::Problem::from_system(decay, 0.0, 1.0, vec![1.0, 0.0]),
+            Method::by_name(method).unwrap(),
+            &o,
+        )
+        .unwrap_err()
+        .error;
+        assert!(matches!(e, SolveError::ZeroErrorScale { index: 1 }), "{method}: {e}");
+        assert_eq!(e.kind(), ode::ErrorKind::BadInput);
+    }
+    // A fixed step does not weigh errors: atol 0 is fine there.
+    let mut o = Options::default();
+    o.tol.atol = Atol::Scalar(0.0);
+    o.steps.h = Some(0.1);
+    let y = solve(
+        &mut ode::Problem::from_system(decay, 0.0, 1.0, vec![0.0]),
+        Method::by_name("rk4").unwrap(),
+        &o,
+    )
+    .unwrap();
+    assert_eq!(y.y.last().unwrap()[0], 0.0);
+    // h_min beyond the span: said as such, not as a blow-up.
+    let mut o = Options::default();
+    o.steps.h_min = 2.0;
+    let e = decay_error("dopri5", o, Output::End);
+    assert!(
+        matches!(e, SolveError::InvalidOption { name: "h_min", .. }),
+        "{e}"
+    );
+    // h_min reached inside the span: the message names it.
+    let mut o = Options::default();
+    o.steps.h_min = 1e-3;
+    o.tol.rtol = 1e-12;
+    o.tol.atol = Atol::Scalar(1e-14);
+    let e = run(|_t, x, d| d[0] = -1e4 * x[0], vec![1.0], 1.0, o);
+    let text = e.to_string();
+    assert!(matches!(e, SolveError::StepSizeUnderflow { .. }), "{e}");
+    assert!(text.contains("below h_min = 0.001") && !text.contains("blow up"), "{text}");
+}
