@@ -109,3 +109,9 @@ pub(crate) fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
 /// unless raised: about 50 MB of state, which a run on a small machine can afford
 /// several copies of.
 pub const DEFAULT_MAX_PARTICLES: usize = 1_000_000;
+
+/// The most particles `max_particles` may be raised to: 2·10⁷ particles take about
+/// 1 GB of state, and a step's stages and forces several times that. A larger request
+/// is refused when the scene is read, rather than ending in an out-of-memory abort
+/// part-way through a frame; [`Simulation::with_max_particles`] holds to it as well.
+pub const MAX_PARTICLES_CEILING: usize = 20_000_000;

@@ -65,6 +65,21 @@ pub struct Simulation {
     held: Held,
 }
 
+/// Refuses a force that names a particle the state does not have (a spring to
+/// particle 10 of 5), which the derivative loop would index out of bounds.
+fn forces_in_range(sys: &ParticleSystem) -> Result<(), ParticleError> {
+    let n = sys.len();
+    for f in &sys.forces {
+        if let Some(i) = f.max_index().filter(|&i| i >= n) {
+            return Err(ParticleError::invalid(
+                f.name(),
+                format!("names particle {i}, beyond the {n} of the state"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl Simulation {
     /// A simulation stepping with `method`, fixed step `h` for fixed-step methods (the
     /// first step of adaptive ones).
@@ -98,14 +113,7 @@ impl Simulation {
         if let Some(&m) = masses.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
             error::positive(m, "mass")?;
         }
-        for f in &sys.forces {
-            if let Some(i) = f.max_index().filter(|&i| i >= n) {
-                return Err(ParticleError::invalid(
-                    f.name(),
-                    format!("names particle {i}, beyond the {n} of the state"),
-                ));
-            }
-        }
+        forces_in_range(&sys)?;
         let mut opts = if method.is_adaptive() {
             let mut o = Options::tol(1e-8, 1e-10);
             o.steps.h0 = Some(h);
@@ -150,9 +158,10 @@ impl Simulation {
     }
     /// The most particles the emitters may bring the system to (default
     /// [`DEFAULT_MAX_PARTICLES`]); a frame whose births would pass it fails with
-    /// `InvalidOption { name: "max_particles" }` before any is allocated.
+    /// `InvalidOption { name: "max_particles" }` before any is allocated. At most
+    /// [`crate::MAX_PARTICLES_CEILING`]: a larger `n` is taken as that.
     pub fn with_max_particles(mut self, n: usize) -> Self {
-        self.max_particles = n;
+        self.max_particles = n.min(crate::MAX_PARTICLES_CEILING);
         self
     }
     /// The most steps one frame may take (default: `ode`'s `max_steps`, 10⁶): the
@@ -216,6 +225,8 @@ impl Simulation {
                 self.held = Held::default(); // found anew from the state
             }
         }
+        // Forces added through `system_mut` since the last frame are checked here.
+        forces_in_range(&self.sys)?;
         self.advance(dt)?;
         if let Some(a) = &mut self.sys.age {
             self.passes.ageing += 1;

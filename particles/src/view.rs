@@ -25,6 +25,42 @@ pub enum View {
     },
 }
 
+/// A point as a scene file writes it: `[x, y, z]`, each number shortest.
+pub fn point(p: [f64; 3]) -> String {
+    format!(
+        "[{}, {}, {}]",
+        ode::shortest(p[0]),
+        ode::shortest(p[1]),
+        ode::shortest(p[2])
+    )
+}
+
+impl std::fmt::Display for View {
+    /// As the scene file's `[render]` table writes it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            View::Front => write!(f, "front"),
+            View::Top => write!(f, "top"),
+            View::Side => write!(f, "side"),
+            View::Perspective {
+                eye,
+                target,
+                fov_degrees,
+            } => {
+                write!(f, "perspective, fov {}°", ode::shortest(*fov_degrees))?;
+                match eye {
+                    Some(e) => write!(f, ", eye {}", point(*e))?,
+                    None => write!(f, ", eye fitted")?,
+                }
+                match target {
+                    Some(t) => write!(f, ", target {}", point(*t)),
+                    None => write!(f, ", target fitted"),
+                }
+            }
+        }
+    }
+}
+
 /// How frames are drawn.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderSettings {

@@ -46,8 +46,7 @@ pub struct RunArgs {
 }
 
 fn load(file: &Path, integrator: Option<&str>, seed: Option<u64>) -> Result<Scene, Outcome> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| Outcome::BadInput(format!("{}: {e}", file.display())))?;
+    let text = super::read_input(file)?;
     scene::parse(&text, integrator, seed)
         .map_err(|e| Outcome::BadInput(format!("{}: {e}", file.display())))
 }
@@ -86,8 +85,7 @@ struct Outputs {
 }
 
 fn simulate(a: RunArgs) -> Result<(), Outcome> {
-    let text = std::fs::read_to_string(&a.file)
-        .map_err(|e| Outcome::BadInput(format!("{}: {e}", a.file.display())))?;
+    let text = super::read_input(&a.file)?;
     let mut sc = scene::parse(&text, a.integrator.as_deref(), a.seed)
         .map_err(|e| Outcome::BadInput(format!("{}: {e}", a.file.display())))?;
     if let Some(g) = &a.gif {

@@ -78,9 +78,14 @@ struct ProblemFile {
 pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
     let mut file = ProblemFile::default();
     if let Some(path) = &a.file {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
-        file = toml::from_str(&text).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        let text = super::read_input(path)?;
+        file = toml::from_str(&text).map_err(|e| {
+            bad(format!(
+                "{}: {}",
+                path.display(),
+                super::toml_error(&text, &e)
+            ))
+        })?;
     }
     let mut input = a.input.clone();
     if let Some(fe) = file.equations.take() {

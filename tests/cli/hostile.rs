@@ -566,3 +566,72 @@ fn a_particle_at_1e308_is_drawn_without_hanging() {
         assert!(std::fs::metadata(out.join(f)).unwrap().len() > 1000, "{f}");
     }
 }
+
+#[test]
+fn scene_values_that_cannot_work_are_refused_by_key() {
+    let dir = scratch("scene-values");
+    let head = "[simulation]\nduration = 0.1\nfps = 10\n";
+    for (body, needle) in [
+        (
+            "[[cluster]]\nn = 10\nradius = 1\nmass = 1\nG = -1\n",
+            "key 'cluster.G': must be finite and > 0 (got -1)",
+        ),
+        (
+            "[[emitter]]\nrate = 0\nspeed = 1\nbursts = [[-1.0, 10]]\n",
+            "line 7, key 'emitter.bursts'",
+        ),
+        (
+            "[[lattice]]\nkind = \"fcc\"\ncells = [0, 3, 3]\ndensity = 0.8\n",
+            "line 6, key 'lattice.cells'",
+        ),
+        (
+            "max_particles = 1000000000000\n",
+            "more than the 20000000 particles",
+        ),
+        ("[render]\nview = \"front\"\nbad = \"", "line"),
+    ] {
+        let text = format!("{head}{body}");
+        let f = write_file(&dir, "bad.toml", &text);
+        let (code, _, err) = tangent(&[
+            "scene",
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{text}: {err}");
+        assert!(err.contains(needle), "{text:?}: {err}");
+    }
+    // A TOML error names the line without echoing it (it may be 200 KB long).
+    let long = format!("{head}bad = {}\n", "x".repeat(200_000));
+    let f = write_file(&dir, "long.toml", &long);
+    for cmd in [&["scene", "check"][..], &["solve"][..]] {
+        let mut args = cmd.to_vec();
+        args.push(f.to_str().unwrap());
+        let (code, _, err) = tangent(&args);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("line 4") && err.len() < 300,
+            "{cmd:?}: {} bytes",
+            err.len()
+        );
+    }
+    // An input over 16 MB is refused before it is parsed.
+    let big = dir.join("big.toml");
+    std::fs::write(&big, vec![b'#'; 17 << 20]).unwrap();
+    let (code, _, err) = tangent(&["scene", "check", big.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("more than the 16 MB"), "{err}");
+    // `scene check` says what a scene holds in the scene file's own terms.
+    let (code, out, _) = tangent(&["scene", "check", "scenes/fountain.toml"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("render: perspective, fov 40°, eye fitted, target fitted"),
+        "{out}"
+    );
+    assert!(
+        out.contains("bounds [-10, -1, -10] .. [10, 20, 10]"),
+        "{out}"
+    );
+    assert!(!out.contains("Some(") && !out.contains('{'), "{out}");
+}

@@ -281,7 +281,10 @@ fn an_undefined_error_scale_and_an_impossible_h_min_are_bad_input() {
         )
         .unwrap_err()
         .error;
-        assert!(matches!(e, SolveError::ZeroErrorScale { index: 1 }), "{method}: {e}");
+        assert!(
+            matches!(e, SolveError::ZeroErrorScale { index: 1 }),
+            "{method}: {e}"
+        );
         assert_eq!(e.kind(), ode::ErrorKind::BadInput);
     }
     // A fixed step does not weigh errors: atol 0 is fine there.
@@ -311,5 +314,8 @@ fn an_undefined_error_scale_and_an_impossible_h_min_are_bad_input() {
     let e = run(|_t, x, d| d[0] = -1e4 * x[0], vec![1.0], 1.0, o);
     let text = e.to_string();
     assert!(matches!(e, SolveError::StepSizeUnderflow { .. }), "{e}");
-    assert!(text.contains("below h_min = 0.001") && !text.contains("blow up"), "{text}");
+    assert!(
+        text.contains("below h_min = 0.001") && !text.contains("blow up"),
+        "{text}"
+    );
 }

@@ -78,6 +78,14 @@ pub(super) fn particles(
                 "density and mass must be > 0, temperature >= 0".into(),
             ));
         }
+        if let Some(&c) = l.cells.get_ref().iter().find(|&&c| c < 1) {
+            return Err(err(
+                text,
+                l.cells.span(),
+                "lattice.cells",
+                format!("each count must be at least 1 (got {c})"),
+            ));
+        }
         let a = (4.0 / rho).cbrt();
         let sites = crate::init::fcc(*l.cells.get_ref(), a, l.origin);
         let vel = crate::init::maxwell(sites.len(), l.temperature, l.mass, &mut rng);
@@ -105,6 +113,14 @@ pub(super) fn particles(
             if !(v.is_finite() && v > 0.0) {
                 return Err(err(text, sp, key, format!("must be > 0 (got {v})")));
             }
+        }
+        if !(c.g.is_finite() && c.g > 0.0) {
+            return Err(err(
+                text,
+                c.n.span(),
+                "cluster.G",
+                format!("must be finite and > 0 (got {})", ode::shortest(c.g)),
+            ));
         }
         for (p, v) in crate::init::plummer(cn, a, m, c.g, &mut rng) {
             state.extend_from_slice(&[0, 1, 2].map(|k| c.center[k] + p[k]));
@@ -444,7 +460,19 @@ pub(super) fn emitters(
             variance: e.lifetime_variance,
         };
         em.spread_degrees = e.spread_degrees;
-        em.bursts = e.bursts.clone();
+        let bursts = e.bursts.as_ref().map_or(&[][..], |b| b.get_ref());
+        if let Some(&(t, _)) = bursts.iter().find(|b| !(b.0.is_finite() && b.0 >= 0.0)) {
+            return Err(err(
+                text,
+                e.bursts.as_ref().map_or(e.rate.span(), |b| b.span()),
+                "emitter.bursts",
+                format!(
+                    "a burst at t = {} is before the scene starts (t = 0)",
+                    ode::shortest(t)
+                ),
+            ));
+        }
+        em.bursts = bursts.to_vec();
         em.colour = e.colour.map(|c0| (c0, e.colour_end.unwrap_or(c0)));
         em.colour_variance = e.colour_variance;
         if let Some(sz) = &e.size {
@@ -460,11 +488,11 @@ pub(super) fn emitters(
             ));
         }
         summary.push(format!(
-            "emitter: {} at {:?}, {} ± {} per second",
+            "emitter: {} at {}, {} ± {} per second",
             e.shape.get_ref(),
-            e.center,
-            e.rate.get_ref(),
-            e.rate_variance
+            crate::view::point(e.center),
+            ode::shortest(*e.rate.get_ref()),
+            ode::shortest(e.rate_variance)
         ));
         sim.add_emitter(em)
             .map_err(|x| at(text, e.rate.span(), "emitter", x))?;
@@ -613,7 +641,7 @@ pub(super) fn render(
             }
             render.point_size = *p.get_ref();
         }
-        summary.push(format!("render: {:?}", render.view));
+        summary.push(format!("render: {}", render.view));
     }
     Ok(render)
 }

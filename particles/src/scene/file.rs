@@ -161,8 +161,7 @@ pub(super) struct EmitterSec {
     pub(super) rate: Spanned<f64>,
     #[serde(default)]
     pub(super) rate_variance: f64,
-    #[serde(default)]
-    pub(super) bursts: Vec<(f64, usize)>,
+    pub(super) bursts: Option<Spanned<Vec<(f64, usize)>>>,
     #[serde(default)]
     pub(super) speed: f64,
     #[serde(default)]

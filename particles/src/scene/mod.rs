@@ -206,6 +206,22 @@ fn check_particle_budget(text: &str, f: &File) -> Result<usize, SceneError> {
         "simulation.max_particles",
         DEFAULT_MAX_PARTICLES,
     )?;
+    if let Some(v) = s
+        .max_particles
+        .as_ref()
+        .filter(|_| max > crate::MAX_PARTICLES_CEILING)
+    {
+        return Err(err(
+            text,
+            v.span(),
+            "simulation.max_particles",
+            format!(
+                "{max} is more than the {} particles a simulation may hold (their state alone would take {:.1} GB)",
+                crate::MAX_PARTICLES_CEILING,
+                max as f64 * 48.0 / 1e9
+            ),
+        ));
+    }
     let (duration, frame) = (*s.duration.get_ref(), 1.0 / s.fps.get_ref());
     let mut n = f.particle.len() as f64;
     // The largest single source, which the error points at.
@@ -237,7 +253,13 @@ fn check_particle_budget(text: &str, f: &File) -> Result<usize, SceneError> {
         let rate = e.rate.get_ref() + e.rate_variance.abs();
         let life = (*e.lifetime.get_ref() + e.lifetime_variance.abs()).min(duration);
         // A frame's births are all allocated before any of them can die.
-        let m = rate * (life + frame) + 1.0 + e.bursts.iter().map(|b| b.1 as f64).sum::<f64>();
+        let m = rate * (life + frame)
+            + 1.0
+            + e.bursts
+                .iter()
+                .flat_map(|b| b.get_ref())
+                .map(|b| b.1 as f64)
+                .sum::<f64>();
         count(
             m,
             e.rate.span(),
@@ -421,7 +443,11 @@ pub fn parse(text: &str, integrator: Option<&str>, seed: Option<u64>) -> Result<
             }
             x => err(text, b.span(), "simulation.bounds", x.to_string()),
         })?;
-        summary.push(format!("bounds {lo:?} .. {hi:?}"));
+        summary.push(format!(
+            "bounds {} .. {}",
+            crate::view::point(lo),
+            crate::view::point(hi)
+        ));
     }
     if s.exact_contacts == Some(true) {
         sim = sim.contacts(Contacts::Exact);

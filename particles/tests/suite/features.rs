@@ -175,6 +175,17 @@ fn a_simulation_refuses_systems_its_frames_would_trip_over() {
         e,
         ParticleError::invalid("spring", "names particle 2, beyond the 2 of the state")
     );
+    // The same spring added after the simulation was made: the next frame refuses it
+    // (it used to index out of bounds), and the state is left as it was.
+    let mut sim = Simulation::new(two(), m("velocity-verlet"), 0.01).unwrap();
+    sim.system_mut()
+        .add_force(Spring::new(1, 5, 1.0, 1.0, 0.0).unwrap());
+    let e = sim.frame(0.1).expect_err("spring to a missing particle");
+    assert_eq!(
+        e,
+        ParticleError::invalid("spring", "names particle 5, beyond the 2 of the state")
+    );
+    assert_eq!(sim.t(), 0.0);
 }
 
 #[test]
