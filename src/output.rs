@@ -133,22 +133,28 @@ pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), String> {
     })
 }
 
-/// A file written row by row, which holds whole lines only: rows are buffered and
-/// written up to their last newline, and a write that fails part-way is cut back to
-/// the last whole line. [`Stream::finish`] (or dropping it) moves what was written to
-/// the real name, also after a failed or interrupted run, so that the rows already
-/// computed are kept.
+/// A file written record by record (a record: a frame's rows), which holds whole
+/// records only: records are buffered and written out whole, and a write that fails
+/// part-way is cut back to the last whole record. [`Stream::finish`] (or dropping it)
+/// moves what was written to the real name, also after a failed or interrupted run,
+/// so that the records already computed are kept.
 pub struct Stream {
     path: PathBuf,
-    /// The temporary, or `None` when the target is written in place.
+    /// The temporary and the real name, or `None` when the target is written in place.
     tmp: Option<(PathBuf, PathBuf)>,
     file: Option<File>,
     buf: Vec<u8>,
-    /// Bytes of whole lines in the file.
+    /// Bytes of whole records in the file.
     good: u64,
+    /// Where each record ended that is not in the file yet (offsets in the stream).
+    ends: std::collections::VecDeque<u64>,
+    /// Where each record in the file ends.
+    written: Vec<u64>,
+    /// A write has failed: nothing more is written.
+    failed: bool,
 }
 
-/// Rows gathered before they are written out.
+/// Records gathered before they are written out.
 const STREAM_BUFFER: usize = 1 << 16;
 
 impl Stream {
@@ -173,7 +179,20 @@ impl Stream {
             file: Some(file),
             buf: Vec::with_capacity(STREAM_BUFFER),
             good: 0,
+            ends: std::collections::VecDeque::new(),
+            written: Vec::new(),
+            failed: false,
         })
+    }
+
+    /// Ends a record: what was written since the last one is one unit, in the file
+    /// whole or not at all.
+    pub fn end_record(&mut self) -> std::io::Result<()> {
+        self.ends.push_back(self.good + self.buf.len() as u64);
+        if self.buf.len() >= STREAM_BUFFER {
+            self.drain()?;
+        }
+        Ok(())
     }
 
     /// The error of a failed write, naming the file.
@@ -181,19 +200,21 @@ impl Stream {
         std::io::Error::new(e.kind(), format!("writing {}: {e}", self.path.display()))
     }
 
-    /// Writes the whole lines gathered so far; on failure cuts the file back to the
-    /// lines written before.
-    fn drain_lines(&mut self) -> std::io::Result<()> {
-        let Some(end) = self.buf.iter().rposition(|&b| b == b'\n').map(|i| i + 1) else {
+    /// Writes the whole records gathered so far; on failure cuts the file back to the
+    /// records written before, and writes nothing more.
+    fn drain(&mut self) -> std::io::Result<()> {
+        let Some(&end) = self.ends.back() else {
             return Ok(());
         };
-        let Some(file) = self.file.as_mut() else {
+        let (Some(file), false) = (self.file.as_mut(), self.failed) else {
             return Ok(());
         };
-        match file.write_all(&self.buf[..end]) {
+        let upto = (end - self.good) as usize;
+        match file.write_all(&self.buf[..upto]) {
             Ok(()) => {
-                self.good += end as u64;
-                self.buf.drain(..end);
+                self.good = end;
+                self.written.extend(self.ends.drain(..));
+                self.buf.drain(..upto);
                 Ok(())
             }
             Err(e) => {
@@ -202,20 +223,44 @@ impl Stream {
                     let _ = file.set_len(self.good);
                     let _ = file.seek(std::io::SeekFrom::Start(self.good));
                 }
+                self.failed = true;
                 self.buf.clear();
+                self.ends.clear();
                 Err(self.error(&e))
             }
         }
     }
 
-    /// Writes the whole lines, syncs them to disk and moves the file to its real name.
-    /// A last line without its newline is dropped.
+    /// Writes out the whole records gathered so far and returns how many the file
+    /// holds (all of them, unless a write failed).
+    pub fn records(&mut self) -> usize {
+        let _ = self.drain();
+        self.written.len()
+    }
+
+    /// Keeps the first `n` records only (a run's files end on the same frame).
+    pub fn keep(&mut self, n: usize) -> std::io::Result<()> {
+        let _ = self.drain();
+        if n >= self.written.len() {
+            return Ok(());
+        }
+        let end = if n == 0 { 0 } else { self.written[n - 1] };
+        if let (Some(file), Some(_)) = (self.file.as_mut(), &self.tmp) {
+            file.set_len(end).map_err(|e| self.error(&e))?;
+            self.written.truncate(n);
+            self.good = end;
+        }
+        Ok(())
+    }
+
+    /// Writes the whole records, syncs them to disk and moves the file to its real
+    /// name. What follows the last record's end is dropped.
     pub fn finish(mut self) -> std::io::Result<()> {
         self.close()
     }
 
     fn close(&mut self) -> std::io::Result<()> {
-        let drained = self.drain_lines();
+        let drained = self.drain();
         let Some(file) = self.file.take() else {
             return drained;
         };
@@ -234,14 +279,17 @@ impl Stream {
 
 impl Write for Stream {
     fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
-        self.buf.extend_from_slice(bytes);
-        if self.buf.len() >= STREAM_BUFFER {
-            self.drain_lines()?;
+        if self.failed {
+            return Err(std::io::Error::other(format!(
+                "writing {}: an earlier write failed",
+                self.path.display()
+            )));
         }
+        self.buf.extend_from_slice(bytes);
         Ok(bytes.len())
     }
     fn flush(&mut self) -> std::io::Result<()> {
-        self.drain_lines()
+        self.drain()
     }
 }
 
@@ -326,7 +374,7 @@ pub struct Manifest {
     /// SHA-256 of the inputs: the scene file's bytes, then each argument that changes
     /// the result (seed, integrator), one per line.
     pub inputs_sha256: String,
-    /// Frames written (whole frames: every CSV holds exactly these).
+    /// Frames written: every CSV holds exactly these, whole.
     pub frames: usize,
     /// Frames the scene asks for.
     pub frames_planned: usize,

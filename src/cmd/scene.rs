@@ -136,10 +136,17 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         spool,
         ..
     } = out;
-    // Whatever happened, the rows written are closed on whole lines and kept, the GIF
+    // Whatever happened, the rows written are closed on whole frames and kept, the GIF
     // holds the frames so far, and the manifest says how far the run got.
+    let (mut particles, mut diagnostics) = (particles, diagnostics);
+    manifest.frames = manifest
+        .frames
+        .min(particles.records())
+        .min(diagnostics.records());
     let mut closing = particles
-        .finish()
+        .keep(manifest.frames)
+        .and(diagnostics.keep(manifest.frames))
+        .and(particles.finish())
         .and(diagnostics.finish())
         .map_err(io)
         .err();
@@ -327,7 +334,11 @@ fn frames(
                 pm[2]
             )
         };
-        rows().map_err(io).map_err(failed)?;
+        rows()
+            .and_then(|()| pc.end_record())
+            .and_then(|()| dc.end_record())
+            .map_err(io)
+            .map_err(failed)?;
         header_written = true;
         let t = sc.sim.t();
         let st = s.state();
@@ -365,8 +376,7 @@ fn frames(
                 spool.push(&pts, t).map_err(failed)?;
             }
         }
-        // Every file holds this frame whole (the CSVs up to their buffers, which
-        // closing writes out).
+        // Every file holds this frame whole (the CSVs once their buffers are written).
         *written = frame + 1;
         bar.set_position(frame as u64);
     }

@@ -635,3 +635,50 @@ fn scene_values_that_cannot_work_are_refused_by_key() {
     );
     assert!(!out.contains("Some(") && !out.contains('{'), "{out}");
 }
+
+#[test]
+fn a_full_disk_ends_the_run_on_whole_frames_naming_the_file() {
+    // `ulimit -f` stands in for a full disk: past 2 MB a write fails with EFBIG (the
+    // signal it would raise is ignored, as a full disk raises none).
+    let dir = scratch("full-disk");
+    let scene = long_fountain(&dir, 12.0);
+    let out = dir.join("out");
+    let cmd = format!(
+        "trap '' XFSZ; ulimit -f 2000; exec '{}' scene run '{}' --out '{}' --seed 3",
+        env!("CARGO_BIN_EXE_tangent"),
+        scene.display(),
+        out.display()
+    );
+    let run = std::process::Command::new("sh")
+        .args(["-c", &cmd])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains(&format!("writing {}", out.join("particles.csv").display())),
+        "{err}"
+    );
+    let m = manifest(&out);
+    assert_eq!(
+        (m["complete"].as_bool(), m["status"].as_str()),
+        (Some(false), Some("failed"))
+    );
+    let frames = m["frames"].as_u64().unwrap() as usize;
+    assert!(frames > 0 && frames < 361, "{frames}");
+    // Both CSVs end on the same whole frame, the one the manifest counts.
+    let last_frame = |f: &str| -> usize {
+        let text = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(text.ends_with('\n'), "{f}");
+        text.lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(last_frame("particles.csv"), frames - 1);
+    assert_eq!(last_frame("diagnostics.csv"), frames - 1);
+}
