@@ -51,6 +51,90 @@ pub(crate) enum Kind {
     Typed(Typed),
 }
 
+/// An event typed as text: `EXPR[; rising|falling][; terminal]`, a root of EXPR over
+/// the state, the parameters and t.
+pub(crate) struct TypedEvent {
+    /// As typed, for messages and output.
+    pub(crate) spec: String,
+    expr: Expr,
+    direction: ode::Direction,
+    terminal: bool,
+}
+
+impl Resolved {
+    /// Parses an event `spec` (the `k`-th, counted from 1, for messages).
+    pub(crate) fn typed_event(&self, k: usize, spec: &str) -> Result<TypedEvent, Outcome> {
+        let shown = excerpt(spec);
+        let mut parts = spec.split(';');
+        let src = parts.next().unwrap_or("").trim();
+        let (mut direction, mut terminal) = (ode::Direction::Any, false);
+        for word in parts.map(str::trim).filter(|w| !w.is_empty()) {
+            match word {
+                "rising" => direction = ode::Direction::Rising,
+                "falling" => direction = ode::Direction::Falling,
+                "any" => direction = ode::Direction::Any,
+                "terminal" => terminal = true,
+                w => {
+                    return Err(bad(format!(
+                        "event {k} \"{shown}\": unknown modifier '{}' (have: rising, falling, any, terminal)",
+                        excerpt(w)
+                    )))
+                }
+            }
+        }
+        let (table, _) = self.slots();
+        let symbols = Symbols::new(&table.iter().map(String::as_str).collect::<Vec<_>>());
+        let expr = Expr::parse_in(src, &symbols).map_err(|e| {
+            bad(format!(
+                "event {k} \"{shown}\": {} at column {} (token '{}')",
+                e.message,
+                e.position + 1,
+                e.token
+            ))
+        })?;
+        Ok(TypedEvent {
+            spec: spec.trim().to_string(),
+            expr,
+            direction,
+            terminal,
+        })
+    }
+
+    /// The names an event may use, in slot order (state, parameters, t), and the
+    /// parameters' values.
+    fn slots(&self) -> (Vec<String>, Vec<f64>) {
+        let mut names = self.names.clone();
+        let params = match &self.kind {
+            Kind::Typed(t) => {
+                names.extend(t.param_names.iter().cloned());
+                t.params.clone()
+            }
+            Kind::Builtin(_) => Vec::new(),
+        };
+        names.push("t".into());
+        (names, params)
+    }
+
+    /// The event as the library takes it.
+    pub(crate) fn event<'a>(&self, e: &'a TypedEvent) -> ode::Event<'a, f64, Vec<f64>> {
+        let (_, params) = self.slots();
+        let n = self.names.len();
+        let mut slots = vec![0.0; n + params.len() + 1];
+        slots[n..n + params.len()].copy_from_slice(&params);
+        let g = move |t: f64, x: &Vec<f64>| {
+            slots[..n].copy_from_slice(x);
+            *slots.last_mut().expect("t's slot") = t;
+            e.expr.eval(&slots)
+        };
+        let ev = ode::Event::new(g).direction(e.direction);
+        if e.terminal {
+            ev.terminal()
+        } else {
+            ev
+        }
+    }
+}
+
 impl ProblemArgs {
     /// The problem, for the command `verb` (named in the errors).
     pub(crate) fn resolve(&self, verb: &str) -> Result<Resolved, Outcome> {
@@ -212,6 +296,7 @@ pub(crate) fn assignments(
 pub(crate) struct Typed {
     pub(crate) names: Vec<String>,
     exprs: Vec<Expr>,
+    param_names: Vec<String>,
     params: Vec<f64>,
 }
 
@@ -281,6 +366,7 @@ impl Typed {
         Ok(Self {
             names,
             exprs,
+            param_names: params.iter().map(|p| p.0.clone()).collect(),
             params: params.iter().map(|p| p.1).collect(),
         })
     }

@@ -8,6 +8,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
+use tangent_expr::excerpt;
 
 /// Arguments of `tangent solve`.
 #[derive(Args, Debug, Default)]
@@ -57,6 +58,11 @@ pub struct SolveArgs {
     /// The largest step any method may take (default: the whole span).
     #[arg(long = "max-step", allow_hyphen_values = true)]
     pub max_step: Option<f64>,
+    /// An event "EXPR[; rising|falling][; terminal]" (repeatable): where EXPR of the
+    /// state, parameters and t crosses 0, only upwards or downwards if so marked,
+    /// ending the solve there if terminal. Hits go to stderr (CSV) or "events" (JSON).
+    #[arg(long = "event", allow_hyphen_values = true)]
+    pub events: Vec<String>,
 }
 
 #[derive(Deserialize, Default)]
@@ -72,6 +78,9 @@ struct ProblemFile {
     rtol: Option<f64>,
     atol: Option<f64>,
     h: Option<f64>,
+    max_steps: Option<usize>,
+    max_step: Option<f64>,
+    events: Option<Vec<String>>,
 }
 
 /// Runs `tangent solve`.
@@ -117,6 +126,12 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
     a.rtol = a.rtol.or(file.rtol);
     a.atol = a.atol.or(file.atol);
     a.h = a.h.or(file.h);
+    a.max_steps = a.max_steps.or(file.max_steps);
+    a.max_step = a.max_step.or(file.max_step);
+    if let Some(fe) = file.events.take() {
+        // The file's events first, then the flags'.
+        a.events.splice(0..0, fe);
+    }
 
     let method_name = a.method.clone().unwrap_or_else(|| "auto".into());
     let method = Method::by_name(&method_name).map_err(|e| bad(e.to_string()))?;
@@ -173,13 +188,44 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
             )));
         }
     }
+    let events = a
+        .events
+        .iter()
+        .enumerate()
+        .map(|(k, spec)| r.typed_event(k + 1, spec))
+        .collect::<Result<Vec<_>, _>>()?;
     let start = Instant::now();
-    let res = ode::solve(
-        &mut ode::Problem::from_system(r.system(), r.t0, r.t1, r.y0.clone()),
-        method,
-        &opts.with_output(output),
-    );
-    finish(&a, &r.names, method.name(), res, start)
+    let mut problem = ode::Problem::from_system(r.system(), r.t0, r.t1, r.y0.clone())
+        .events(events.iter().map(|e| r.event(e)));
+    let res = ode::solve(&mut problem, method, &opts.with_output(output));
+    finish(&a, &r.names, &events, method.name(), res, start)
+}
+
+/// The events hit, as the JSON document's "events" list, and one line each on stderr
+/// beside a CSV.
+fn event_report(
+    sol: &Solution<f64, Vec<f64>>, names: &[String], events: &[super::problem::TypedEvent],
+) -> (serde_json::Value, String) {
+    let mut list = Vec::new();
+    let mut lines = String::new();
+    for hit in &sol.events {
+        let spec = events.get(hit.index).map_or("", |e| e.spec.as_str());
+        let mut y = serde_json::Map::new();
+        let mut values = Vec::new();
+        for (n, v) in names.iter().zip(&hit.y) {
+            y.insert(n.clone(), (*v).into());
+            values.push(format!("{n} = {}", ode::shortest(*v)));
+        }
+        list.push(serde_json::json!({"event": hit.index + 1, "spec": spec, "t": hit.t, "y": y}));
+        lines += &format!(
+            "event {} ({}) at t = {}: {}\n",
+            hit.index + 1,
+            excerpt(spec),
+            ode::shortest(hit.t),
+            values.join(", ")
+        );
+    }
+    (list.into(), lines)
 }
 
 /// The most numbers (times and state values) a solve's output may hold: it is kept in
@@ -196,9 +242,13 @@ fn described(e: &ode::SolveError, names: &[String]) -> String {
         | ZeroErrorScale { index } => Some(*index),
         _ => None,
     };
+    // The library's option names, as this command spells them.
+    let text = e
+        .to_string()
+        .replace("raise max_steps", "raise --max-steps");
     match index.and_then(|i| names.get(i)) {
-        Some(name) => format!("{e} [component {} is {name}]", index.unwrap_or(0)),
-        None => e.to_string(),
+        Some(name) => format!("{text} [component {} is {name}]", index.unwrap_or(0)),
+        None => text,
     }
 }
 
@@ -228,7 +278,7 @@ fn output_spec(a: &SolveArgs, t0: f64, t1: f64) -> Result<Output<f64>, Outcome> 
 }
 
 fn finish(
-    a: &SolveArgs, names: &[String], method: &str,
+    a: &SolveArgs, names: &[String], events: &[super::problem::TypedEvent], method: &str,
     res: Result<Solution<f64, Vec<f64>>, ode::Failure<f64, Vec<f64>>>, start: Instant,
 ) -> Result<(), Outcome> {
     let wall = start.elapsed().as_secs_f64();
@@ -259,6 +309,9 @@ fn finish(
                       "switches": sol.switches.iter().map(|(t, m)| serde_json::json!({"t": t, "to": m})).collect::<Vec<_>>(),
                       "stiff_steps": s.stiff_steps, "wall_seconds": wall},
         });
+        if !events.is_empty() {
+            doc["events"] = event_report(&sol, names, events).0;
+        }
         if let Some(e) = &err {
             doc["error"] = described(e, names).into();
         }
@@ -283,6 +336,9 @@ fn finish(
     match &a.out {
         Some(p) => crate::output::write_bytes(p, text.as_bytes()).map_err(bad)?,
         None => crate::output::print(&text)?,
+    }
+    if a.format != "json" && !events.is_empty() {
+        eprint!("{}", event_report(&sol, names, events).1);
     }
     if let Some(p) = &a.plot {
         let phase = match &a.phase {

@@ -682,3 +682,106 @@ fn a_full_disk_ends_the_run_on_whole_frames_naming_the_file() {
     assert_eq!(last_frame("particles.csv"), frames - 1);
     assert_eq!(last_frame("diagnostics.csv"), frames - 1);
 }
+
+#[test]
+fn events_from_the_command_line_and_problem_files() {
+    // A ball dropped from 10 m under g = 9.81: v = -5 at t = 5/9.81, the ground at
+    // t = sqrt(20/9.81), where the terminal event ends the solve.
+    let (g, h) = (9.81f64, 10.0f64);
+    let ground = (2.0 * h / g).sqrt();
+    let (code, out, err) = tangent(&[
+        "solve",
+        "--eq",
+        "x' = v",
+        "--eq",
+        "v' = -g",
+        "--param",
+        "g=9.81",
+        "--init",
+        "x=10,v=0",
+        "--t1",
+        "5",
+        "--rtol",
+        "1e-10",
+        "--atol",
+        "1e-12",
+        "--event",
+        "x; falling; terminal",
+        "--event",
+        "v + 5",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let ev = doc["events"].as_array().unwrap();
+    assert_eq!(ev.len(), 2, "{out}");
+    assert_eq!(
+        (ev[0]["event"].as_u64(), ev[1]["event"].as_u64()),
+        (Some(2), Some(1))
+    );
+    let t = |k: usize| ev[k]["t"].as_f64().unwrap();
+    assert!((t(0) - 5.0 / g).abs() < 1e-9, "{}", t(0));
+    assert!((t(1) - ground).abs() < 1e-9, "{}", t(1));
+    assert!((ev[1]["y"]["v"].as_f64().unwrap() + g * ground).abs() < 1e-8);
+    // The terminal event ends the solve there.
+    assert!(
+        (doc["t"][0].as_f64().unwrap() - ground).abs() < 1e-9,
+        "{out}"
+    );
+    // The same from a problem file, with a CSV on stdout and the hits on stderr.
+    let dir = scratch("events-file");
+    let file = write_file(
+        &dir,
+        "drop.toml",
+        "equations = [\"x' = v\", \"v' = -9.81\"]\ninit = { x = 10, v = 0 }\nt1 = 5\n\
+         rtol = 1e-10\natol = 1e-12\nevents = [\"x; falling; terminal\"]\n",
+    );
+    let (code, out, err) = tangent(&["solve", file.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.starts_with("t,x,v\n") && !out.contains("event"),
+        "{out}"
+    );
+    let te: f64 = err
+        .lines()
+        .find_map(|l| l.strip_prefix("event 1 (x; falling; terminal) at t = "))
+        .and_then(|rest| rest.split(':').next())
+        .expect(&err)
+        .parse()
+        .unwrap();
+    assert!((te - ground).abs() < 1e-9, "{err}");
+    // Malformed events are bad input naming the event.
+    for (spec, needle) in [
+        (
+            "x; sideways",
+            "event 1 \"x; sideways\": unknown modifier 'sideways'",
+        ),
+        ("x +", "event 1 \"x +\": unexpected end"),
+        ("y", "unknown variable 'y'"),
+    ] {
+        let (code, _, err) = tangent(&[
+            "solve", "--eq", "x' = -x", "--init", "x=1", "--t1", "1", "--event", spec,
+        ]);
+        assert_eq!(code, 2, "{spec}: {err}");
+        assert!(err.contains(needle), "{spec}: {err}");
+    }
+    // A step-limit failure names the flag that raises it.
+    let (code, _, err) = tangent(&[
+        "solve",
+        "--eq",
+        "x' = -x",
+        "--init",
+        "x=1",
+        "--t1",
+        "1",
+        "--method",
+        "dopri5",
+        "--max-steps",
+        "3",
+        "--rtol",
+        "1e-12",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("raise --max-steps"), "{err}");
+}
