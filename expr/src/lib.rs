@@ -22,6 +22,7 @@
 #![allow(clippy::redundant_guards)]
 
 mod calculus;
+mod equations;
 mod parse;
 mod source;
 #[cfg(test)]
@@ -38,6 +39,8 @@ pub struct ParseError {
     /// Byte offset in the source.
     pub position: usize,
 }
+
+pub use equations::{initial_state, EquationError, Equations};
 
 /// How deep an expression tree may nest: each operator of a chain (`a+b+c` is two
 /// levels), each parenthesis, unary sign, power and function call is a level. The

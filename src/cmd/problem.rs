@@ -5,7 +5,7 @@
 use crate::Outcome;
 use clap::Args;
 use std::cell::OnceCell;
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 use tangent_expr::{excerpt, Expr, Symbols};
 
 /// The problem of a command: `--problem NAME`, or `--eq` with `--init`/`--param`.
@@ -302,98 +302,18 @@ pub(crate) struct Typed {
 
 impl Typed {
     pub(crate) fn new(eqs: &[String], params: &[(String, f64)]) -> Result<Self, Outcome> {
-        let mut names: Vec<String> = Vec::new();
-        let mut defined = HashSet::new();
-        let mut rhs = Vec::new();
-        for (k, eq) in eqs.iter().enumerate() {
-            let shown = excerpt(eq);
-            let (lhs, r) = eq.split_once('=').ok_or_else(|| {
-                bad(format!(
-                    "equation {} \"{shown}\": expected NAME' = EXPR",
-                    k + 1
-                ))
-            })?;
-            let lhs = lhs.trim();
-            let name = lhs.strip_suffix('\'').map(str::trim).unwrap_or("");
-            if name.is_empty()
-                || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-                || name.starts_with(|c: char| c.is_ascii_digit())
-            {
-                return Err(bad(format!(
-                    "equation {} \"{shown}\": the left side must be NAME' (got '{}')",
-                    k + 1,
-                    excerpt(lhs)
-                )));
-            }
-            if !defined.insert(name) {
-                return Err(bad(format!(
-                    "equation {} \"{shown}\": {name}' is defined twice",
-                    k + 1
-                )));
-            }
-            if name == "t" || name == "pi" {
-                return Err(bad(format!(
-                    "equation {} \"{shown}\": '{name}' is reserved",
-                    k + 1
-                )));
-            }
-            names.push(name.to_string());
-            rhs.push((eq.clone(), r.to_string(), lhs.len() + 1));
-        }
-        for (p, _) in params {
-            if defined.contains(p.as_str()) {
-                return Err(bad(format!("--param {p}: {p} is also a state variable")));
-            }
-        }
-        let mut table: Vec<&str> = names.iter().map(String::as_str).collect();
-        table.extend(params.iter().map(|(n, _)| n.as_str()));
-        table.push("t");
-        let symbols = Symbols::new(&table);
-        let mut exprs = Vec::new();
-        for (k, (eq, r, offset)) in rhs.iter().enumerate() {
-            let shown = excerpt(eq);
-            let e = Expr::parse_in(r, &symbols).map_err(|e| {
-                bad(format!(
-                    "equation {} \"{shown}\": {} at column {} (token '{}')",
-                    k + 1,
-                    e.message,
-                    e.position + offset + 1,
-                    e.token
-                ))
-            })?;
-            exprs.push(e);
-        }
+        let e = tangent_expr::Equations::parse(eqs, params).map_err(|e| bad(e.0))?;
         Ok(Self {
-            names,
-            exprs,
-            param_names: params.iter().map(|p| p.0.clone()).collect(),
-            params: params.iter().map(|p| p.1).collect(),
+            names: e.names,
+            exprs: e.exprs,
+            param_names: e.param_names,
+            params: e.params,
         })
     }
 
-    /// The initial state from NAME=VALUE pairs: every state variable needs one, and
-    /// every name must be a state variable.
+    /// The initial state from NAME=VALUE pairs (see [`tangent_expr::initial_state`]).
     pub(crate) fn initial_state(&self, init: &[(String, f64)]) -> Result<Vec<f64>, Outcome> {
-        let names: HashSet<&str> = self.names.iter().map(String::as_str).collect();
-        let given: HashMap<&str, f64> = init.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-        for (n, _) in init {
-            if !names.contains(n.as_str()) {
-                return Err(bad(format!(
-                    "--init {n}: '{n}' is not a state variable (have: {})",
-                    some_of(&self.names)
-                )));
-            }
-        }
-        self.names
-            .iter()
-            .map(|n| {
-                given.get(n.as_str()).copied().ok_or_else(|| {
-                    bad(format!(
-                        "missing initial value for '{n}' (add --init {n}=VALUE)"
-                    ))
-                })
-            })
-            .collect()
+        tangent_expr::initial_state(&self.names, init).map_err(|e| bad(e.0))
     }
 
     /// The equations as an [`ode::System`], with their symbolic Jacobian built when a
@@ -448,15 +368,6 @@ impl Typed {
 /// The most expression nodes the symbolic Jacobian may hold (about 32 bytes each):
 /// a derivative can grow quadratically in its expression's depth (a power tower's does).
 const JACOBIAN_NODES: usize = 4_000_000;
-
-/// The first names of a long list, for a message.
-fn some_of(names: &[String]) -> String {
-    const SHOWN: usize = 8;
-    if names.len() <= SHOWN {
-        return names.join(", ");
-    }
-    format!("{}, … ({} in all)", names[..SHOWN].join(", "), names.len())
-}
 
 /// The symbolic Jacobian of typed equations.
 struct SymbolicJacobian {
