@@ -175,6 +175,19 @@ fn wait_for_manifest(dir: &std::path::Path, child: &mut std::process::Child) {
     }
 }
 
+/// `tangent scene run SCENE --out OUT --seed SEED`.
+fn scene_run(scene: &str, out: &std::path::Path, seed: &str) -> (i32, String, String) {
+    tangent(&[
+        "scene",
+        "run",
+        scene,
+        "--out",
+        out.to_str().unwrap(),
+        "--seed",
+        seed,
+    ])
+}
+
 fn spawn_scene(args: &[&str]) -> std::process::Child {
     std::process::Command::new(env!("CARGO_BIN_EXE_tangent"))
         .args(args)
@@ -200,15 +213,7 @@ fn a_second_run_into_a_locked_directory_is_refused_and_the_first_is_untouched() 
         "1",
     ]);
     wait_for_manifest(&shared, &mut first);
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
-        scene,
-        "--out",
-        shared.to_str().unwrap(),
-        "--seed",
-        "2",
-    ]);
+    let (code, _, err) = scene_run(scene, &shared, "2");
     let first = first.wait_with_output().unwrap();
     assert_eq!(
         first.status.code(),
@@ -221,15 +226,7 @@ fn a_second_run_into_a_locked_directory_is_refused_and_the_first_is_untouched() 
         err.contains("another run") && err.contains(".tangent.lock"),
         "{err}"
     );
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
-        scene,
-        "--out",
-        lone.to_str().unwrap(),
-        "--seed",
-        "1",
-    ]);
+    let (code, _, err) = scene_run(scene, &lone, "1");
     assert_eq!(code, 0, "{err}");
     for f in ["particles.csv", "diagnostics.csv"] {
         let (a, b) = (
@@ -262,30 +259,14 @@ fn an_interrupted_run_keeps_whole_frames_and_says_it_is_incomplete() {
     let scene = long_fountain(&dir, 12.0);
     let (full, cut) = (dir.join("full"), dir.join("cut"));
     let scene = scene.to_str().unwrap();
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
-        scene,
-        "--out",
-        full.to_str().unwrap(),
-        "--seed",
-        "7",
-    ]);
+    let (code, _, err) = scene_run(scene, &full, "7");
     assert_eq!(code, 0, "{err}");
     let whole = std::fs::read_to_string(full.join("particles.csv")).unwrap();
     let whole_diag = std::fs::read_to_string(full.join("diagnostics.csv")).unwrap();
     let gif = cut.join("run.gif");
     // The first run into `cut` is complete: each interrupted one after it must not
     // leave its rows standing.
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
-        scene,
-        "--out",
-        cut.to_str().unwrap(),
-        "--seed",
-        "7",
-    ]);
+    let (code, _, err) = scene_run(scene, &cut, "7");
     assert_eq!(code, 0, "{err}");
     let mut interrupted = 0;
     let mut state = 0x9e37_79b9_7f4a_7c15u64;
