@@ -766,3 +766,63 @@ fn events_from_the_command_line_and_problem_files() {
     assert_eq!(code, 3, "{err}");
     assert!(err.contains("raise --max-steps"), "{err}");
 }
+
+/// Peak resident memory, in KB, of `tangent args`, as the kernel counts it for a
+/// waited-for child (Python's `resource`, the one portable reader at hand).
+fn peak_kb(args: &[&str]) -> u64 {
+    let script = "import resource, subprocess, sys\n\
+                  r = subprocess.run(sys.argv[1:], capture_output=True)\n\
+                  assert r.returncode == 0, r.stderr\n\
+                  print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)";
+    let out = std::process::Command::new("python3")
+        .args(["-c", script, env!("CARGO_BIN_EXE_tangent")])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).trim().parse().unwrap()
+}
+
+#[test]
+fn a_gif_costs_no_memory_per_frame() {
+    // ~8 000 particles over 180 frames: keeping the frames (as the GIF once did) held
+    // 115 MB beside a run of about 20 MB; spooled to disk, the GIF adds nothing
+    // that grows with the frames.
+    let dir = scratch("gif-memory");
+    let text = std::fs::read_to_string("scenes/fountain.toml").unwrap();
+    let text = text
+        .replace("duration = 4.0", "duration = 6.0")
+        .replace("rate = 300", "rate = 3000");
+    let scene = write_file(&dir, "busy.toml", &text);
+    let scene = scene.to_str().unwrap();
+    let (plain, gif) = (dir.join("plain"), dir.join("gif"));
+    let without = peak_kb(&["scene", "run", scene, "--out", plain.to_str().unwrap()]);
+    let gif_path = gif.join("run.gif");
+    let with = peak_kb(&[
+        "scene",
+        "run",
+        scene,
+        "--out",
+        gif.to_str().unwrap(),
+        "--gif",
+        gif_path.to_str().unwrap(),
+    ]);
+    assert!(
+        with < 2 * without,
+        "{with} KB with --gif, {without} KB without"
+    );
+    assert!(std::fs::metadata(&gif_path).unwrap().len() > 100_000);
+    // The spool is gone.
+    let left: Vec<_> = std::fs::read_dir(&gif)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(
+        !left.iter().any(|n| n.to_string_lossy().contains("spool")),
+        "{left:?}"
+    );
+}
