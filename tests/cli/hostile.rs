@@ -35,6 +35,33 @@ fn deep_or_long_expressions_are_refused_by_name_not_by_a_crash() {
 }
 
 #[test]
+fn deep_scene_expressions_are_refused_by_key() {
+    let dir = scratch("deep-scene");
+    let sum = vec!["x"; 100_000].join("+");
+    let nest = format!("{}t{}", "sin(".repeat(100_000), ")".repeat(100_000));
+    for (table, key) in [
+        (
+            format!("[[force]]\nkind = \"field\"\nfx = \"{sum}\"\nfy = \"0\"\nfz = \"0\"\n"),
+            "fx",
+        ),
+        (
+            format!("[[procedural]]\nposition = [\"{nest}\", \"0\", \"0\"]\n"),
+            "procedural",
+        ),
+    ] {
+        let text = format!("[simulation]\nduration = 0.1\nfps = 10\n\n[[particle]]\nposition = [0, 0, 0]\n\n{table}");
+        let f = write_file(&dir, "deep.toml", &text);
+        let (code, _, err) = tangent(&["scene", "check", f.to_str().unwrap()]);
+        assert_eq!(code, 2, "{key}: {err}");
+        assert!(
+            err.contains("deeper than 1000") && err.contains(key),
+            "{key}: {err}"
+        );
+        assert!(err.len() < 500, "{key}: a {}-byte message", err.len());
+    }
+}
+
+#[test]
 fn an_expression_at_the_depth_limit_solves() {
     // A chain of 1000 terms, 1000 levels deep: 999 x's and (-998)*x, so x' = x and
     // x(1) = e.
