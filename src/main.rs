@@ -109,8 +109,8 @@ fn demo() -> Result<(), Outcome> {
     let out = std::path::PathBuf::from("out");
     std::fs::create_dir_all(&out).map_err(|e| Outcome::BadInput(format!("out/: {e}")))?;
     let scene = out.join("demo-fountain.toml");
-    std::fs::write(&scene, include_str!("../scenes/fountain.toml"))
-        .map_err(|e| Outcome::BadInput(format!("{}: {e}", scene.display())))?;
+    output::write_bytes(&scene, include_str!("../scenes/fountain.toml").as_bytes())
+        .map_err(Outcome::BadInput)?;
     // Each step as its command line (no argument holds a space).
     let run = |line: &str| -> Result<f64, Outcome> {
         let t = Instant::now();
