@@ -1,7 +1,7 @@
 //! Hostile and careless input: each case once crashed, hung or corrupted output, and
 //! must now end with a clean error (or a correct result) and the files on disk intact.
 
-use super::{scratch, tangent, write_file};
+use super::{scratch, tangent, words, write_file};
 
 #[test]
 fn deep_or_long_expressions_are_refused_by_name_not_by_a_crash() {
@@ -177,12 +177,15 @@ fn a_closed_pipe_ends_the_command_quietly() {
     }
 }
 
-/// The fountain over `seconds`, as a scene file in `dir`.
-fn long_fountain(dir: &std::path::Path, seconds: f64) -> std::path::PathBuf {
+/// A scratch directory for the test `name` holding the fountain over 12 s (about
+/// 0.35 s to run), and that scene's path.
+fn long_fountain(name: &str) -> (std::path::PathBuf, String) {
+    let dir = scratch(name);
     let text = std::fs::read_to_string("scenes/fountain.toml").unwrap();
     assert!(text.contains("duration = 4.0"));
-    let text = text.replace("duration = 4.0", &format!("duration = {seconds:?}"));
-    write_file(dir, "fountain.toml", &text)
+    let text = text.replace("duration = 4.0", "duration = 12.0");
+    let scene = write_file(&dir, "fountain.toml", &text);
+    (dir, scene.to_string_lossy().into_owned())
 }
 
 fn manifest(dir: &std::path::Path) -> serde_json::Value {
@@ -226,10 +229,8 @@ fn spawn_scene(args: &[&str]) -> std::process::Child {
 
 #[test]
 fn a_second_run_into_a_locked_directory_is_refused_and_the_first_is_untouched() {
-    let dir = scratch("locked-out");
-    let scene = long_fountain(&dir, 12.0);
-    let (shared, lone) = (dir.join("shared"), dir.join("lone"));
-    let scene = scene.to_str().unwrap();
+    let (dir, scene) = long_fountain("locked-out");
+    let (shared, lone, scene) = (dir.join("shared"), dir.join("lone"), scene.as_str());
     let mut first = spawn_scene(&[
         "scene",
         "run",
@@ -282,10 +283,8 @@ fn a_second_run_into_a_locked_directory_is_refused_and_the_first_is_untouched() 
 
 #[test]
 fn an_interrupted_run_keeps_whole_frames_and_says_it_is_incomplete() {
-    let dir = scratch("interrupted");
-    let scene = long_fountain(&dir, 12.0);
-    let (full, cut) = (dir.join("full"), dir.join("cut"));
-    let scene = scene.to_str().unwrap();
+    let (dir, scene) = long_fountain("interrupted");
+    let (full, cut, scene) = (dir.join("full"), dir.join("cut"), scene.as_str());
     let (code, _, err) = scene_run(scene, &full, "7");
     assert_eq!(code, 0, "{err}");
     let whole = std::fs::read_to_string(full.join("particles.csv")).unwrap();
@@ -497,15 +496,9 @@ fn messages_name_the_thing_and_checks_come_before_the_work() {
     assert!(err.contains("t = 1e300") && err.len() < 300, "{err}");
     // --gif where nothing can be written: refused before the run, naming the path.
     let out_dir = dir.join("gif-run");
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
-        "scenes/fountain.toml",
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--gif",
-        "/proc/x.gif",
-    ]);
+    let mut args = words("scene run scenes/fountain.toml --gif /proc/x.gif --out");
+    args.push(out_dir.to_string_lossy().into_owned());
+    let (code, _, err) = tangent(&args);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--gif /proc/x.gif"), "{err}");
     assert!(!out_dir.join("particles.csv").exists());
@@ -536,23 +529,18 @@ fn json_keeps_the_state_order() {
 #[test]
 fn a_particle_at_1e308_is_drawn_without_hanging() {
     let dir = scratch("far-particle");
-    let scene = write_file(
-        &dir,
-        "far.toml",
-        "[simulation]\nduration = 0.2\nfps = 10\nintegrator = \"euler\"\n\
-         [[particle]]\nposition = [1e308, 0, 0]\n[[particle]]\nposition = [0, 1, 0]\n",
+    let particles =
+        ["[1e308, 0, 0]", "[0, 1, 0]"].map(|p| format!("[[particle]]\nposition = {p}\n"));
+    let text = format!(
+        "[simulation]\nduration = 0.2\nfps = 10\nintegrator = \"euler\"\n{}",
+        particles.concat()
     );
+    let scene = write_file(&dir, "far.toml", &text);
     let out = dir.join("out");
+    let (scene, gif) = (scene.to_string_lossy(), out.join("run.gif"));
+    let (o, g) = (out.to_string_lossy(), gif.to_string_lossy());
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tangent"))
-        .args([
-            "scene",
-            "run",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--png",
-        ])
-        .args(["--gif", out.join("run.gif").to_str().unwrap()])
+        .args(["scene", "run", &scene, "--out", &o, "--png", "--gif", &g])
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
@@ -600,13 +588,8 @@ fn scene_values_that_cannot_work_are_refused_by_key() {
     ] {
         let text = format!("{head}{body}");
         let f = write_file(&dir, "bad.toml", &text);
-        let (code, _, err) = tangent(&[
-            "scene",
-            "run",
-            f.to_str().unwrap(),
-            "--out",
-            dir.join("o").to_str().unwrap(),
-        ]);
+        let (f, o) = (f.to_string_lossy(), dir.join("o"));
+        let (code, _, err) = tangent(&["scene", "run", &f, "--out", &o.to_string_lossy()]);
         assert_eq!(code, 2, "{text}: {err}");
         assert!(err.contains(needle), "{text:?}: {err}");
     }
@@ -648,13 +631,12 @@ fn scene_values_that_cannot_work_are_refused_by_key() {
 fn a_full_disk_ends_the_run_on_whole_frames_naming_the_file() {
     // `ulimit -f` stands in for a full disk: past 2 MB a write fails with EFBIG (the
     // signal it would raise is ignored, as a full disk raises none).
-    let dir = scratch("full-disk");
-    let scene = long_fountain(&dir, 12.0);
+    let (dir, scene) = long_fountain("full-disk");
     let out = dir.join("out");
     let cmd = format!(
         "trap '' XFSZ; ulimit -f 2000; exec '{}' scene run '{}' --out '{}' --seed 3",
         env!("CARGO_BIN_EXE_tangent"),
-        scene.display(),
+        scene,
         out.display()
     );
     let run = std::process::Command::new("sh")
