@@ -788,11 +788,8 @@ fn peak_kb(args: &[&str]) -> u64 {
         .args(args)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
     String::from_utf8_lossy(&out.stdout).trim().parse().unwrap()
 }
 
