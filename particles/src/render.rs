@@ -61,7 +61,7 @@ impl Extent {
                 self.hi[k] = self.hi[k].max(d.pos[k]);
             }
         }
-        let v = speed(d);
+        let v = d.speed();
         if v.is_finite() {
             self.vmax = self.vmax.max(v);
         }
@@ -82,8 +82,12 @@ impl Extent {
     }
 }
 
-fn speed(d: &Dot) -> f64 {
-    (d.vel[0] * d.vel[0] + d.vel[1] * d.vel[1] + d.vel[2] * d.vel[2]).sqrt()
+impl Dot {
+    /// |v|, which colours a particle without a colour attribute.
+    pub fn speed(&self) -> f64 {
+        let v = self.vel;
+        (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+    }
 }
 
 impl Painter {
@@ -101,7 +105,7 @@ impl Painter {
                 RGBColor(q(c[0]), q(c[1]), q(c[2]))
             }
             None => {
-                let s = (speed(d) / self.vmax).clamp(0.0, 1.0);
+                let s = (d.speed() / self.vmax).clamp(0.0, 1.0);
                 RGBColor(
                     (40.0 + 215.0 * s) as u8,
                     (90.0 * (1.0 - s)) as u8 + 40,

@@ -82,8 +82,12 @@ impl Resolved {
                 }
             }
         }
-        let (table, _) = self.slots();
-        let symbols = Symbols::new(&table.iter().map(String::as_str).collect::<Vec<_>>());
+        let mut table: Vec<&str> = self.names.iter().map(String::as_str).collect();
+        if let Kind::Typed(t) = &self.kind {
+            table.extend(t.eq.param_names.iter().map(String::as_str));
+        }
+        table.push("t");
+        let symbols = Symbols::new(&table);
         let expr = Expr::parse_in(src, &symbols).map_err(|e| {
             bad(format!(
                 "event {k} \"{shown}\": {} at column {} (token '{}')",
@@ -100,27 +104,16 @@ impl Resolved {
         })
     }
 
-    /// The names an event may use, in slot order (state, parameters, t), and the
-    /// parameters' values.
-    fn slots(&self) -> (Vec<String>, Vec<f64>) {
-        let mut names = self.names.clone();
-        let params = match &self.kind {
-            Kind::Typed(t) => {
-                names.extend(t.param_names.iter().cloned());
-                t.params.clone()
-            }
-            Kind::Builtin(_) => Vec::new(),
-        };
-        names.push("t".into());
-        (names, params)
-    }
-
-    /// The event as the library takes it.
+    /// The event as the library takes it, over the slots (state, parameters, t) its
+    /// expression was parsed against.
     pub(crate) fn event<'a>(&self, e: &'a TypedEvent) -> ode::Event<'a, f64, Vec<f64>> {
-        let (_, params) = self.slots();
+        let params: &[f64] = match &self.kind {
+            Kind::Typed(t) => &t.eq.params,
+            Kind::Builtin(_) => &[],
+        };
         let n = self.names.len();
         let mut slots = vec![0.0; n + params.len() + 1];
-        slots[n..n + params.len()].copy_from_slice(&params);
+        slots[n..n + params.len()].copy_from_slice(params);
         let g = move |t: f64, x: &Vec<f64>| {
             slots[..n].copy_from_slice(x);
             *slots.last_mut().expect("t's slot") = t;
@@ -193,7 +186,7 @@ impl ProblemArgs {
                     .ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
                 Ok(Resolved {
                     name: "equations".into(),
-                    names: typed.names.clone(),
+                    names: typed.eq.names.clone(),
                     t0: self.t0.unwrap_or(0.0),
                     t1,
                     y0,
@@ -294,40 +287,32 @@ pub(crate) fn assignments(
 
 /// Equations compiled against the symbol table [state..., params..., t].
 pub(crate) struct Typed {
-    pub(crate) names: Vec<String>,
-    exprs: Vec<Expr>,
-    param_names: Vec<String>,
-    params: Vec<f64>,
+    eq: tangent_expr::Equations,
 }
 
 impl Typed {
     pub(crate) fn new(eqs: &[String], params: &[(String, f64)]) -> Result<Self, Outcome> {
-        let e = tangent_expr::Equations::parse(eqs, params).map_err(|e| bad(e.0))?;
-        Ok(Self {
-            names: e.names,
-            exprs: e.exprs,
-            param_names: e.param_names,
-            params: e.params,
-        })
+        let eq = tangent_expr::Equations::parse(eqs, params).map_err(|e| bad(e.0))?;
+        Ok(Self { eq })
     }
 
     /// The initial state from NAME=VALUE pairs (see [`tangent_expr::initial_state`]).
     pub(crate) fn initial_state(&self, init: &[(String, f64)]) -> Result<Vec<f64>, Outcome> {
-        tangent_expr::initial_state(&self.names, init).map_err(|e| bad(e.0))
+        tangent_expr::initial_state(&self.eq.names, init).map_err(|e| bad(e.0))
     }
 
     /// The equations as an [`ode::System`], with their symbolic Jacobian built when a
     /// method first asks for it, and autonomy read off whether `t` occurs.
     pub(crate) fn jacobian_system(&self) -> TypedSystem<'_> {
-        let n = self.names.len();
-        let tslot = n + self.params.len();
+        let n = self.eq.names.len();
+        let tslot = n + self.eq.params.len();
         let mut slots = vec![0.0; tslot + 1];
-        slots[n..tslot].copy_from_slice(&self.params);
+        slots[n..tslot].copy_from_slice(&self.eq.params);
         TypedSystem {
             typed: self,
             jac: OnceCell::new(),
             slots,
-            autonomous: !self.exprs.iter().any(|e| e.uses(tslot)),
+            autonomous: !self.eq.exprs.iter().any(|e| e.uses(tslot)),
         }
     }
 
@@ -337,9 +322,9 @@ impl Typed {
     /// take O(n log n), not O(n²). `None` when the derivatives outgrow
     /// [`JACOBIAN_NODES`] (the methods then difference f instead).
     fn symbolic_jacobian(&self) -> Option<SymbolicJacobian> {
-        let n = self.names.len();
+        let n = self.eq.names.len();
         let mut pairs: Vec<(usize, usize)> = Vec::new();
-        for (i, e) in self.exprs.iter().enumerate() {
+        for (i, e) in self.eq.exprs.iter().enumerate() {
             pairs.extend(e.variables().into_iter().filter(|&j| j < n).map(|j| (j, i)));
         }
         pairs.sort_unstable();
@@ -347,7 +332,7 @@ impl Typed {
         let mut dexprs = Vec::new();
         let mut nodes = 0;
         for (j, i) in pairs {
-            let d = self.exprs[i].derivative(j);
+            let d = self.eq.exprs[i].derivative(j);
             if !matches!(d, Expr::Num(v) if v == 0.0) {
                 nodes += d.size();
                 if nodes > JACOBIAN_NODES {
@@ -387,13 +372,6 @@ pub(crate) struct TypedSystem<'a> {
 }
 
 impl TypedSystem<'_> {
-    fn load(&mut self, t: f64, x: &[f64]) {
-        let n = x.len();
-        self.slots[..n].copy_from_slice(x);
-        let last = self.slots.len() - 1;
-        self.slots[last] = t;
-    }
-
     fn symbolic(&self) -> Option<&SymbolicJacobian> {
         self.jac
             .get_or_init(|| self.typed.symbolic_jacobian())
@@ -401,22 +379,28 @@ impl TypedSystem<'_> {
     }
 }
 
+/// Puts the state and t into their slots (the parameters' stay).
+fn load(slots: &mut [f64], t: f64, x: &[f64]) {
+    slots[..x.len()].copy_from_slice(x);
+    if let Some(last) = slots.last_mut() {
+        *last = t;
+    }
+}
+
 impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
-        self.load(t, x);
-        for (d, e) in dx.iter_mut().zip(&self.typed.exprs) {
+        load(&mut self.slots, t, x);
+        for (d, e) in dx.iter_mut().zip(&self.typed.eq.exprs) {
             *d = e.eval(&self.slots);
         }
     }
     fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
-        if self.symbolic().is_none() {
-            return false;
-        }
-        self.load(t, x);
-        let n = x.len();
-        let Some(sj) = self.jac.get().and_then(Option::as_ref) else {
+        // Fields apart: the Jacobian borrowed, the slots written.
+        let Some(sj) = self.jac.get_or_init(|| self.typed.symbolic_jacobian()) else {
             return false;
         };
+        load(&mut self.slots, t, x);
+        let n = x.len();
         for (&(i, j), d) in sj.entries.iter().zip(&sj.dexprs) {
             jac[j * n + i] = d.eval(&self.slots);
         }
@@ -429,13 +413,13 @@ impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
         self.symbolic().and_then(|sj| sj.pattern.clone())
     }
     fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
-        if self.symbolic().is_none_or(|sj| sj.pattern.is_none()) {
-            return false;
-        }
-        self.load(t, x);
-        let Some(sj) = self.jac.get().and_then(Option::as_ref) else {
+        let Some(sj) = self.jac.get_or_init(|| self.typed.symbolic_jacobian()) else {
             return false;
         };
+        if sj.pattern.is_none() {
+            return false;
+        }
+        load(&mut self.slots, t, x);
         // `entries` is column by column with rows increasing within a column, which is
         // the pattern's own order.
         for (v, d) in values.iter_mut().zip(&sj.dexprs) {

@@ -419,9 +419,7 @@ impl Spool {
                 for v in d.pos {
                     w.write_all(&(v as f32).to_le_bytes())?;
                 }
-                let speed =
-                    (d.vel[0] * d.vel[0] + d.vel[1] * d.vel[1] + d.vel[2] * d.vel[2]).sqrt() as f32;
-                w.write_all(&speed.to_le_bytes())?;
+                w.write_all(&(d.speed() as f32).to_le_bytes())?;
                 let q = |v: f64| (255.0 * v.clamp(0.0, 1.0)).round() as u8;
                 let c = d
                     .colour
