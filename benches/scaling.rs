@@ -60,8 +60,8 @@ impl Fused {
     }
 
     fn step(&mut self, h: f64) -> f64 {
-        let a = DOPRI5.a;
-        let e = DOPRI5.btilde.unwrap();
+        let a = DOPRI5.rk.a;
+        let e = DOPRI5.rk.btilde.unwrap();
         let n = self.y.len();
         for i in 1..6 {
             let (done, rest) = self.k.split_at_mut(i);

@@ -29,13 +29,14 @@ pub enum DenseKind {
     },
 }
 
-/// An explicit Runge–Kutta method as data.
+/// The Butcher array of a Runge–Kutta method, with its name and orders: what explicit
+/// ([`ButcherTableau`]) and diagonally implicit tableaux have in common, and all that
+/// the order conditions and the linear stability analysis read.
 ///
-/// Stage `i` is `K_i = f(t + c_i h, y + h Σ_{j<i} a_ij K_j)`. The *extended* stage list
-/// used by dense output is `K_0..K_{s-1}`, then (for non-FSAL methods) `f(t+h, y_new)`,
-/// then `extra` stages, whose rows index that extended list.
+/// Row `i` of `A` holds `a_i0 .. a_i,i-1` for an explicit method and `a_i0 .. a_ii`
+/// (the diagonal included) for a diagonally implicit one; entries beyond a row are zero.
 #[derive(Debug, Clone, Copy)]
-pub struct ButcherTableau {
+pub struct RungeKutta {
     /// Registry name, e.g. `"dopri5"`.
     pub name: &'static str,
     /// Order of the propagated solution.
@@ -44,53 +45,20 @@ pub struct ButcherTableau {
     pub embedded_order: Option<u32>,
     /// Nodes `c`.
     pub c: &'static [f64],
-    /// Strictly lower-triangular `A`, row `i` holding `a_i0 .. a_i,i-1`.
+    /// Lower-triangular `A`, row by row (see above).
     pub a: &'static [&'static [f64]],
     /// Weights `b`.
     pub b: &'static [f64],
     /// `b − b̂` for the error estimate (length = stages).
     pub btilde: Option<&'static [f64]>,
-    /// A second, lower-order error estimator combined DOP853's way
-    /// (`err = e5² / sqrt(e5² + 0.01·e3²)`).
-    pub btilde_low: Option<&'static [f64]>,
-    /// First same as last: the last stage is evaluated at (t+h, y_new).
-    pub fsal: bool,
-    /// Extra stages for dense output (rows over the extended stage list).
-    pub extra: &'static [(f64, &'static [f64])],
-    /// The continuous extension.
-    pub dense: DenseKind,
-    /// Order of the continuous extension.
-    pub dense_order: u32,
     /// Where the coefficients come from.
     pub source: &'static str,
-    /// β of the PI step-size controller by default (when `Options::controller` is
-    /// `None`): the value of the method's reference code, 0.04 for DOPRI5 (and the
-    /// pairs without a code of their own), 0 for DOP853 (Hairer's dop853.f).
-    pub pi_beta: f64,
-    /// `exact − f64` remainders of `c`, `A`, `b`, `b̃`, where the exact values are known;
-    /// added for scalar types more precise than f64 (double-double), so that they run
-    /// the exact method rather than its f64 rounding.
-    pub lo: Option<&'static Refinement>,
 }
 
-/// Low-order parts of a tableau's coefficients (see [`ButcherTableau::lo`]).
-#[derive(Debug, Clone, Copy)]
-pub struct Refinement {
-    /// Remainders of `c`.
-    pub c: &'static [f64],
-    /// Remainders of `A`, row by row like [`ButcherTableau::a`].
-    pub a: &'static [&'static [f64]],
-    /// Remainders of `b`.
-    pub b: &'static [f64],
-    /// Remainders of `b − b̂`.
-    pub btilde: &'static [f64],
-}
-
-impl ButcherTableau {
-    /// The defaults a tableau literal completes itself from (`..ButcherTableau::BASE`):
-    /// no embedded pair, no FSAL, Hermite dense output, β = 0.04, no refinement. The
-    /// coefficients and names are left empty and must be given.
-    pub const BASE: ButcherTableau = ButcherTableau {
+impl RungeKutta {
+    /// The defaults a literal completes itself from (`..RungeKutta::BASE`): no embedded
+    /// pair. The coefficients, name, order and source are left empty and must be given.
+    pub const BASE: RungeKutta = RungeKutta {
         name: "",
         order: 0,
         embedded_order: None,
@@ -98,17 +66,10 @@ impl ButcherTableau {
         a: &[],
         b: &[],
         btilde: None,
-        btilde_low: None,
-        fsal: false,
-        extra: &[],
-        dense: DenseKind::Hermite,
-        dense_order: 0,
         source: "",
-        pi_beta: 0.04,
-        lo: None,
     };
 
-    /// Number of stages of one step (without dense-output extras).
+    /// Number of stages of one step.
     pub fn stages(&self) -> usize {
         self.b.len()
     }
@@ -130,17 +91,114 @@ impl ButcherTableau {
         (0..s)
             .map(|i| {
                 (0..s)
-                    .map(|j| {
-                        if j < i {
-                            self.a[i].get(j).copied().unwrap_or(0.0)
-                        } else {
-                            0.0
-                        }
-                    })
+                    .map(|j| self.a[i].get(j).copied().unwrap_or(0.0))
                     .collect()
             })
             .collect()
     }
+}
+
+#[cfg(test)]
+impl RungeKutta {
+    /// Asserts what every tableau must satisfy: `c = A·1` (to `tol`), the claimed order
+    /// p and no more (the conditions of order p + 1 fail by more than 1e-6), the claimed
+    /// embedded order and no more, and Σ(b − b̂) = 0, the order conditions holding to
+    /// `tol`. Published coefficients with few digits need a looser `tol`.
+    pub(crate) fn assert_orders(&self, tol: f64) {
+        let a = self.a_matrix();
+        assert_eq!(self.a.len(), self.stages(), "{}: rows of A", self.name);
+        assert_eq!(self.c.len(), self.stages(), "{}: nodes", self.name);
+        for (i, row) in a.iter().enumerate() {
+            let sum: f64 = row.iter().sum();
+            assert!(
+                (sum - self.c[i]).abs() < tol,
+                "{} stage {i}: Σa = {sum} ≠ c",
+                self.name
+            );
+        }
+        let p = self.order as usize;
+        assert_eq!(
+            achieved_order(&a, self.b, p + 1, tol),
+            p,
+            "{}: order",
+            self.name
+        );
+        assert!(
+            order_defect(&a, self.b, p + 1) > 1e-6,
+            "{} beats its order",
+            self.name
+        );
+        if let (Some(q), Some(bt), Some(bhat)) = (self.embedded_order, self.btilde, self.bhat()) {
+            let q = q as usize;
+            assert_eq!(
+                achieved_order(&a, &bhat, q + 1, tol),
+                q,
+                "{}: embedded order",
+                self.name
+            );
+            let sum: f64 = bt.iter().sum();
+            assert!(sum.abs() < tol, "{}: Σ(b − b̂) = {sum:e}", self.name);
+        }
+    }
+}
+
+/// An explicit Runge–Kutta method as data.
+///
+/// Stage `i` is `K_i = f(t + c_i h, y + h Σ_{j<i} a_ij K_j)`. The *extended* stage list
+/// used by dense output is `K_0..K_{s-1}`, then (for non-FSAL methods) `f(t+h, y_new)`,
+/// then `extra` stages, whose rows index that extended list.
+#[derive(Debug, Clone, Copy)]
+pub struct ButcherTableau {
+    /// The Butcher array (`A` strictly lower triangular), name and orders.
+    pub rk: RungeKutta,
+    /// A second, lower-order error estimator combined DOP853's way
+    /// (`err = e5² / sqrt(e5² + 0.01·e3²)`).
+    pub btilde_low: Option<&'static [f64]>,
+    /// First same as last: the last stage is evaluated at (t+h, y_new).
+    pub fsal: bool,
+    /// Extra stages for dense output (rows over the extended stage list).
+    pub extra: &'static [(f64, &'static [f64])],
+    /// The continuous extension.
+    pub dense: DenseKind,
+    /// Order of the continuous extension.
+    pub dense_order: u32,
+    /// β of the PI step-size controller by default (when `Options::controller` is
+    /// `None`): the value of the method's reference code, 0.04 for DOPRI5 (and the
+    /// pairs without a code of their own), 0 for DOP853 (Hairer's dop853.f).
+    pub pi_beta: f64,
+    /// `exact − f64` remainders of `c`, `A`, `b`, `b̃`, where the exact values are known;
+    /// added for scalar types more precise than f64 (double-double), so that they run
+    /// the exact method rather than its f64 rounding.
+    pub lo: Option<&'static Refinement>,
+}
+
+/// Low-order parts of a tableau's coefficients (see [`ButcherTableau::lo`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Refinement {
+    /// Remainders of `c`.
+    pub c: &'static [f64],
+    /// Remainders of `A`, row by row like [`RungeKutta::a`].
+    pub a: &'static [&'static [f64]],
+    /// Remainders of `b`.
+    pub b: &'static [f64],
+    /// Remainders of `b − b̂`.
+    pub btilde: &'static [f64],
+}
+
+impl ButcherTableau {
+    /// The defaults a tableau literal completes itself from (`..ButcherTableau::BASE`):
+    /// no lower-order estimator, no FSAL, Hermite dense output, β = 0.04, no refinement.
+    /// The Butcher array must be given.
+    pub const BASE: ButcherTableau = ButcherTableau {
+        rk: RungeKutta::BASE,
+        btilde_low: None,
+        fsal: false,
+        extra: &[],
+        dense: DenseKind::Hermite,
+        dense_order: 0,
+        pi_beta: 0.04,
+        lo: None,
+    };
 }
 
 /// A rooted tree, as the multiset of its root's subtrees (kept sorted, so equal trees

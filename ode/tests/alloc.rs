@@ -72,7 +72,7 @@ fn count_steps<S: State<f64>>(y0: S) -> usize {
         problems::aren_problem_rhs(t, y.as_slice(), dy.as_mut_slice())
     };
     let mut total = 0;
-    for tab in erk::ALL.iter().filter(|t| t.is_embedded()) {
+    for tab in erk::ALL.iter().filter(|t| t.rk.is_embedded()) {
         let mut it = Integrator::new(
             *tab,
             ode::Problem::from_system(f, 0.0, p.t1, y0.clone()),

@@ -8,8 +8,7 @@
 //!
 //! `cargo bench -p particles --bench scale [-- --no-lammps] [--quick] [--only lj|bh]`
 
-use particles::barnes_hut::BarnesHut;
-use particles::forces::Force;
+use particles::forces::{Force, NBody};
 use particles::pair::LennardJones;
 use particles::{Mass, ParticleSystem, Simulation};
 use std::time::Instant;
@@ -98,7 +97,7 @@ fn bh_time(n: usize, threads: usize, reps: usize) -> f64 {
         .collect();
     let mass = Mass::Uniform(1.0 / n as f64);
     let mut f = vec![0.0; 3 * n];
-    let mut bh = BarnesHut::new(1.0, 1e-3, 0.5).unwrap();
+    let mut bh = NBody::barnes_hut(1.0, 1e-3, 0.5).unwrap();
     pool(threads).install(|| {
         (0..reps)
             .map(|_| {

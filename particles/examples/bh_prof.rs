@@ -1,5 +1,5 @@
 //! One Barnes–Hut force evaluation on a Plummer sphere (a tuning aid):
-//! `cargo run --release -p particles --example bh_prof -- 200000`.
+//! `cargo run --release -p tangent-particles --example bh_prof -- 200000`.
 use particles::forces::Force;
 fn main() {
     let n: usize = std::env::args()
@@ -13,7 +13,7 @@ fn main() {
         .collect();
     let m = particles::Mass::Uniform(1.0 / n as f64);
     let mut f = vec![0.0; 3 * n];
-    let mut bh = particles::barnes_hut::BarnesHut::new(1.0, 1e-3, 0.5).unwrap();
+    let mut bh = particles::forces::NBody::barnes_hut(1.0, 1e-3, 0.5).unwrap();
     let t = std::time::Instant::now();
     bh.add(0.0, 0, &x, &m, &mut f);
     println!("N = {n}: {:.3} s", t.elapsed().as_secs_f64());

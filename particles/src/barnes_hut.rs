@@ -4,7 +4,6 @@
 //! a particle is used whole when s < θ·d and the particle is outside it; otherwise it is
 //! opened, and leaves are summed directly. Softening as in direct summation.
 
-use crate::forces::Force;
 use crate::{error, Mass, ParticleError};
 
 /// Particles per leaf at most.
@@ -339,7 +338,8 @@ fn add_quad(q: &mut [f64; 6], m: f64, d: [f64; 3]) {
     q[5] += m * 3.0 * d[1] * d[2];
 }
 
-/// N-body gravity by Barnes–Hut (scene `kind = "nbody"`, `method = "barnes-hut"`).
+/// The Barnes–Hut tree of N-body gravity ([`crate::forces::NBody::barnes_hut`]; scene
+/// `kind = "nbody"`, `method = "barnes-hut"`).
 pub struct BarnesHut {
     /// Gravitational constant G, softening ε, opening angle θ.
     g: f64,
@@ -355,14 +355,14 @@ impl BarnesHut {
     pub fn new(g: f64, softening: f64, theta: f64) -> Result<Self, ParticleError> {
         if !(theta.is_finite() && theta > 0.0 && theta < 1.5) {
             return Err(ParticleError::invalid(
-                "barnes-hut.theta",
+                "nbody.theta",
                 format!("the opening angle must be in (0, 1.5) (got {theta})"),
             ));
         }
         let ok = softening.is_finite() && softening >= 0.0;
         Ok(Self {
-            g: error::check(g, g.is_finite(), "barnes-hut.G", "finite")?,
-            softening: error::check(softening, ok, "barnes-hut.softening", "finite and >= 0")?,
+            g: error::check(g, g.is_finite(), "nbody.G", "finite")?,
+            softening: error::check(softening, ok, "nbody.softening", "finite and >= 0")?,
             theta,
             tree: Tree::default(),
             acc: Vec::new(),
@@ -374,6 +374,16 @@ impl BarnesHut {
         let mut f = vec![0.0; x.len() / 2];
         self.add_accel(x, mass, &mut f, false);
         f.chunks(3).map(|c| [c[0], c[1], c[2]]).collect()
+    }
+
+    /// The opening angle θ.
+    pub fn theta(&self) -> f64 {
+        self.theta
+    }
+
+    /// Adds the forces m_i·a_i to `f` (fx, fy, fz per particle).
+    pub(crate) fn add_forces(&mut self, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        self.add_accel(x, mass, f, true);
     }
 
     fn add_accel(&mut self, x: &[f64], mass: &Mass, f: &mut [f64], times_mass: bool) {
@@ -411,25 +421,5 @@ impl BarnesHut {
                 f[3 * i + c] += m * self.acc[si][c];
             }
         }
-    }
-}
-
-impl Force for BarnesHut {
-    fn name(&self) -> &'static str {
-        "nbody"
-    }
-    fn uses_velocity(&self) -> bool {
-        false
-    }
-    fn add(&mut self, _t: f64, _first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
-        self.add_accel(x, mass, f, true);
-    }
-    fn potential(&self, x: &[f64], mass: &Mass) -> Option<f64> {
-        // The diagnostics' energy: exact (direct) pair sum, as for `method = "direct"`.
-        crate::forces::NBody {
-            g: self.g,
-            softening: self.softening,
-        }
-        .potential(x, mass)
     }
 }

@@ -388,10 +388,7 @@ mod tests {
             .collect();
         let mut sys = ParticleSystem::new(state);
         sys.add_force(LennardJones::new(1.0, 1.0, 2.5, 0.3, None).unwrap());
-        sys.add_force(NBody {
-            g: 0.5,
-            softening: 0.1,
-        });
+        sys.add_force(NBody::new(0.5, 0.1).unwrap());
         let jac = differenced(&mut sys);
         let (pattern, values) = analytic(&mut sys);
         let big = jac.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));

@@ -24,12 +24,12 @@ use num_complex::Complex64 as C;
 /// assert!((r.re - 0.5).abs() < 1e-15);
 /// ```
 pub fn stability_function(tab: &ButcherTableau, z: C) -> C {
-    stability_function_with(tab, tab.b, z)
+    stability_function_with(tab, tab.rk.b, z)
 }
 
 /// R(z) for arbitrary weights over the tableau's A (e.g. the embedded b̂).
 pub fn stability_function_with(tab: &ButcherTableau, b: &[f64], z: C) -> C {
-    stability_function_ab(&tab.a_matrix(), b, z)
+    stability_function_ab(&tab.rk.a_matrix(), b, z)
 }
 
 /// R(z) for any Runge–Kutta matrix `a` (full, so implicit methods too) and weights `b`.
@@ -117,7 +117,7 @@ fn extent(inside: impl Fn(f64) -> bool, t_max: f64) -> Option<f64> {
 /// |R(ξ)| ≤ 1 for all ξ in [x, 0]. `None` if the interval is empty; `Some(-inf)` for
 /// an interval reaching beyond −1e6 (A-stable along the axis as far as sampled).
 pub fn real_interval(tab: &ButcherTableau) -> Option<f64> {
-    real_interval_ab(&tab.a_matrix(), tab.b)
+    real_interval_ab(&tab.rk.a_matrix(), tab.rk.b)
 }
 
 /// [`real_interval`] for any Runge–Kutta matrix `a` and weights `b` (implicit too).
@@ -135,7 +135,7 @@ pub fn real_interval_ab(a: &[Vec<f64>], b: &[f64]) -> Option<f64> {
 /// The imaginary-axis stability interval [−iy, iy]: the largest y with |R(iη)| ≤ 1 for
 /// all η in [0, y]. `None` where the only point on the axis is 0 (e.g. explicit Euler).
 pub fn imag_interval(tab: &ButcherTableau) -> Option<f64> {
-    imag_interval_ab(&tab.a_matrix(), tab.b)
+    imag_interval_ab(&tab.rk.a_matrix(), tab.rk.b)
 }
 
 /// [`imag_interval`] for any Runge–Kutta matrix `a` and weights `b`.
@@ -294,7 +294,7 @@ mod tests {
         ];
         for (tab, expect, tol) in cases {
             let x = real_interval(tab).unwrap();
-            assert!((x - expect).abs() < tol, "{}: {x} vs {expect}", tab.name);
+            assert!((x - expect).abs() < tol, "{}: {x} vs {expect}", tab.rk.name);
         }
     }
 
@@ -306,7 +306,7 @@ mod tests {
         assert!((rk4 - 8f64.sqrt()).abs() < 1e-6, "rk4: {rk4}");
         // Euler, midpoint and Heun have no imaginary interval beyond 0.
         for tab in [&erk::EULER, &erk::MIDPOINT, &erk::HEUN] {
-            assert_eq!(imag_interval(tab), None, "{}", tab.name);
+            assert_eq!(imag_interval(tab), None, "{}", tab.rk.name);
         }
     }
 
@@ -332,7 +332,11 @@ mod tests {
         assert!((stability_function_ab(&radau, &b, z) - pade).norm() < 1e-13);
         // Explicit methods are never A-stable.
         for tab in erk::ALL {
-            assert!(!stiffness(&tab.a_matrix(), tab.b).a_stable, "{}", tab.name);
+            assert!(
+                !stiffness(&tab.rk.a_matrix(), tab.rk.b).a_stable,
+                "{}",
+                tab.rk.name
+            );
         }
     }
 

@@ -171,7 +171,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
         match &self.core {
             Core::Explicit(e) => match e.symplectic {
                 Some(k) => symplectic::name_of(k),
-                None => e.tableau().name,
+                None => e.tableau().rk.name,
             },
             Core::Implicit(i) => i.scheme.name,
             Core::Auto(a) => a.active_name(),

@@ -61,9 +61,9 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         let Start { t0, y0, t1, opts } = start;
         let atol = crate::control::validate_start(t0, &y0, t1, opts)?;
         let mut clock = Clock::new(t0, t1, opts);
-        if clock.adaptive && !tableau.is_embedded() {
+        if clock.adaptive && !tableau.rk.is_embedded() {
             return Err(SolveError::Unsupported {
-                method: tableau.name,
+                method: tableau.rk.name,
                 reason: "has no error estimate, so it needs a fixed step (set h)",
             });
         }
@@ -78,10 +78,10 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
                 index: i,
             });
         }
-        let k_exp = T::lit(match (tableau.btilde_low, tableau.embedded_order) {
-            (Some(_), _) => tableau.order as f64,
+        let k_exp = T::lit(match (tableau.btilde_low, tableau.rk.embedded_order) {
+            (Some(_), _) => tableau.rk.order as f64,
             (None, Some(q)) => q as f64 + 1.0,
-            (None, None) => tableau.order as f64 + 1.0,
+            (None, None) => tableau.rk.order as f64 + 1.0,
         });
         let mut it = Self {
             tableau,
@@ -167,7 +167,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             self.clock.tend,
             &self.atol,
             &self.opts,
-            self.tableau.order,
+            self.tableau.rk.order,
             &mut self.ytmp,
             &mut self.ynew,
             &mut self.clock.stats.rhs_evals,
@@ -198,10 +198,10 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     /// two stages at c = 1, or before the first step.
     pub(crate) fn stiffness_hrho(&self) -> Option<T> {
         let tab = self.tableau;
-        let s = tab.stages();
+        let s = tab.rk.stages();
         if !tab.fsal
             || s < 3
-            || tab.c[s - 2] != 1.0
+            || tab.rk.c[s - 2] != 1.0
             || self.clock.hlast == T::zero()
             || self.symplectic.is_some()
         {
@@ -213,8 +213,8 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
             let dk = self.k[s - 1].as_slice()[i] - self.k[s - 2].as_slice()[i];
             let mut dy = T::zero();
             for j in 0..s - 1 {
-                let aj = tab.a[s - 1].get(j).copied().unwrap_or(0.0)
-                    - tab.a[s - 2].get(j).copied().unwrap_or(0.0);
+                let aj = tab.rk.a[s - 1].get(j).copied().unwrap_or(0.0)
+                    - tab.rk.a[s - 2].get(j).copied().unwrap_or(0.0);
                 if aj != 0.0 {
                     dy = dy + T::lit(aj) * self.k[j].as_slice()[i];
                 }

@@ -106,7 +106,7 @@ impl Method {
     /// Registry name.
     pub fn name(&self) -> &'static str {
         match self {
-            Method::Explicit(t) => t.name,
+            Method::Explicit(t) => t.rk.name,
             Method::Symplectic(s) => s.name,
             Method::Implicit(s) => s.name,
             Method::Auto => "auto",
@@ -130,17 +130,17 @@ impl Method {
     pub fn info(&self) -> MethodInfo {
         match self {
             Method::Explicit(t) => MethodInfo {
-                name: t.name,
-                family: if t.is_embedded() {
+                name: t.rk.name,
+                family: if t.rk.is_embedded() {
                     "explicit Runge-Kutta (embedded pair)"
                 } else {
                     "explicit Runge-Kutta"
                 },
-                order: t.order,
-                embedded_order: t.embedded_order,
-                stages: t.stages(),
+                order: t.rk.order,
+                embedded_order: t.rk.embedded_order,
+                stages: t.rk.stages(),
                 implicit: false,
-                adaptive: t.is_embedded(),
+                adaptive: t.rk.is_embedded(),
                 system: "first-order",
                 fsal: t.fsal,
                 dense_order: t.dense_order,
@@ -149,7 +149,7 @@ impl Method {
                     _ => "own",
                 },
                 dense_extra_stages: t.extra.len(),
-                source: t.source,
+                source: t.rk.source,
             },
             Method::Symplectic(s) => MethodInfo {
                 name: s.name,

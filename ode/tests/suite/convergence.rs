@@ -129,7 +129,7 @@ fn every_method_converges_at_its_order() {
             }
         }
         let (p, used) = slope(&pts, 0.0);
-        check(tab.name, "global error", p, used, tab.order as f64);
+        check(tab.rk.name, "global error", p, used, tab.rk.order as f64);
     }
 }
 
@@ -137,8 +137,8 @@ fn every_method_converges_at_its_order() {
 fn embedded_estimates_have_their_order() {
     // One step from the exact point: the estimate ‖y − ŷ‖ is the local error of the
     // embedded solution, O(h^{q+1}).
-    for tab in erk::ALL.iter().filter(|t| t.is_embedded()) {
-        let q = tab.embedded_order.unwrap() as f64;
+    for tab in erk::ALL.iter().filter(|t| t.rk.is_embedded()) {
+        let q = tab.rk.embedded_order.unwrap() as f64;
         let mut pts = Vec::new();
         for k in 0..=16 {
             let h = 0.5f64.powi(k);
@@ -158,12 +158,12 @@ fn embedded_estimates_have_their_order() {
         // DOP853 combines its 5th- and 3rd-order estimators as e5²/sqrt(e5² + 0.01·e3²),
         // which is O(h^8) by design (Hairer); the others are O(h^{q+1}).
         let expected = if tab.btilde_low.is_some() {
-            tab.order as f64
+            tab.rk.order as f64
         } else {
             q + 1.0
         };
         let (p, used) = slope(&pts, 1e-13);
-        check(tab.name, "embedded estimate", p, used, expected);
+        check(tab.rk.name, "embedded estimate", p, used, expected);
     }
 }
 
@@ -172,7 +172,7 @@ fn dense_output_converges_at_its_order() {
     // Local interpolation error at θ = 0.37 of one step from the exact point:
     // O(h^{min(d, p)+1}).
     for tab in erk::ALL {
-        let dord = (tab.dense_order.min(tab.order)) as f64;
+        let dord = (tab.dense_order.min(tab.rk.order)) as f64;
         let mut pts = Vec::new();
         for k in 0..=16 {
             let h = 0.5f64.powi(k);
@@ -192,11 +192,11 @@ fn dense_output_converges_at_its_order() {
         let (p, used) = slope(&pts, 1e-13);
         // A continuous extension may do better on a given problem than its guaranteed
         // order (Vern7's does here), so only the lower bound is asserted.
-        assert!(used >= 3, "{}: only {used} usable step sizes", tab.name);
+        assert!(used >= 3, "{}: only {used} usable step sizes", tab.rk.name);
         assert!(
             p >= dord + 1.0 - 0.2,
             "{} dense output: local order {p:.3}, expected ≥ {}",
-            tab.name,
+            tab.rk.name,
             dord + 1.0
         );
     }

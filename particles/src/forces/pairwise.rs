@@ -1,7 +1,8 @@
-//! Forces between particles named by index (springs) or between all pairs (direct-sum
-//! N-body gravity).
+//! Forces between particles named by index (springs) or between all pairs (N-body
+//! gravity, summed directly or by the Barnes–Hut tree).
 
 use super::{neg, outer, pos, scaled_plus_identity, Force, ForceJacobian, Wrt};
+use crate::barnes_hut::BarnesHut;
 use crate::vec3::dot;
 use crate::{error, Mass, ParticleError};
 
@@ -167,14 +168,65 @@ impl Force for Spring {
     }
 }
 
-/// N-body gravity by direct summation with softening:
-/// F_ij = G m_i m_j r_ij / (|r_ij|² + ε²)^{3/2}, V = −Σ_{i<j} G m_i m_j / sqrt(r² + ε²).
-#[derive(Debug, Clone)]
+/// N-body gravity with softening: F_ij = G m_i m_j r_ij / (|r_ij|² + ε²)^{3/2},
+/// V = −Σ_{i<j} G m_i m_j / sqrt(r² + ε²). Summed directly over all pairs (exact,
+/// O(N²)) or by a Barnes–Hut tree (O(N log N), to the accuracy its opening angle
+/// allows); the potential (for energy diagnostics) is always the exact pair sum.
+///
+/// ```
+/// use particles::forces::NBody;
+/// assert!(NBody::new(1.0, 0.01).is_ok());
+/// assert!(NBody::barnes_hut(1.0, 0.01, 0.5).is_ok());
+/// assert!(NBody::new(f64::NAN, 0.01).is_err());
+/// assert!(NBody::barnes_hut(1.0, 0.01, 2.0).is_err());
+/// ```
 pub struct NBody {
-    /// Gravitational constant G.
-    pub g: f64,
-    /// Softening ε.
-    pub softening: f64,
+    g: f64,
+    softening: f64,
+    /// The tree when the sum is approximated.
+    tree: Option<BarnesHut>,
+}
+
+impl std::fmt::Debug for NBody {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NBody")
+            .field("g", &self.g)
+            .field("softening", &self.softening)
+            .field("theta", &self.tree.as_ref().map(BarnesHut::theta))
+            .finish()
+    }
+}
+
+impl NBody {
+    /// Direct summation with gravitational constant G (finite) and softening ε (finite,
+    /// ≥ 0).
+    pub fn new(g: f64, softening: f64) -> Result<Self, ParticleError> {
+        let ok = softening.is_finite() && softening >= 0.0;
+        Ok(Self {
+            g: error::check(g, g.is_finite(), "nbody.G", "finite")?,
+            softening: error::check(softening, ok, "nbody.softening", "finite and >= 0")?,
+            tree: None,
+        })
+    }
+
+    /// The Barnes–Hut approximation with opening angle θ (see [`BarnesHut::new`]).
+    pub fn barnes_hut(g: f64, softening: f64, theta: f64) -> Result<Self, ParticleError> {
+        let direct = Self::new(g, softening)?;
+        Ok(Self {
+            tree: Some(BarnesHut::new(g, softening, theta)?),
+            ..direct
+        })
+    }
+
+    /// The gravitational constant G.
+    pub fn g(&self) -> f64 {
+        self.g
+    }
+
+    /// The softening length ε.
+    pub fn softening(&self) -> f64 {
+        self.softening
+    }
 }
 
 impl Force for NBody {
@@ -185,6 +237,10 @@ impl Force for NBody {
         false
     }
     fn add(&mut self, _t: f64, _first: usize, x: &[f64], mass: &Mass, f: &mut [f64]) {
+        if let Some(tree) = &mut self.tree {
+            tree.add_forces(x, mass, f);
+            return;
+        }
         let n = x.len() / 6;
         let e2 = self.softening * self.softening;
         for i in 0..n {
@@ -203,7 +259,12 @@ impl Force for NBody {
     }
     /// Each particle's own block (the pattern holds no others): with d = x_j − x_i,
     /// ∂F_i/∂x_i = Σ_j G m_i m_j (3 d dᵀ/r⁵ − I/r³).
+    /// None under the tree approximation: these blocks cost O(N²), which the tree is
+    /// there to avoid (the implicit methods then difference the system).
     fn jacobian(&mut self, _t: f64, x: &[f64], mass: &Mass, jac: &mut ForceJacobian) -> bool {
+        if self.tree.is_some() {
+            return false;
+        }
         let n = x.len() / 6;
         let e2 = self.softening * self.softening;
         for i in 0..n {

@@ -3,7 +3,6 @@
 //! the validating constructors of the particle API.
 
 use super::{err, expr, key_span, unknown, File, ForceSec, Procedural, SceneError};
-use crate::barnes_hut::BarnesHut;
 use crate::cloth::{Cloth, Pin, Plane};
 use crate::collide::{Collider, OnHit};
 use crate::emit::{EmitShape, Emitter, Spread};
@@ -347,13 +346,12 @@ pub(super) fn forces(
                 method,
                 theta,
             } => match method.as_deref() {
-                None | Some("direct") => sys.add_force(NBody {
-                    g: *g,
-                    softening: *softening,
-                }),
+                None | Some("direct") => {
+                    sys.add_force(NBody::new(*g, *softening).map_err(on_force)?)
+                }
                 Some("barnes-hut") => {
                     let th = theta.unwrap_or(0.5);
-                    sys.add_force(BarnesHut::new(*g, *softening, th).map_err(on_force)?)
+                    sys.add_force(NBody::barnes_hut(*g, *softening, th).map_err(on_force)?)
                 }
                 Some(m) => {
                     return Err(unknown(

@@ -2,7 +2,6 @@
 //! brute force, the LJ dimer, energy conservation of an LJ fluid, flocks, and bitwise
 //! reproducibility across thread counts.
 
-use particles::barnes_hut::BarnesHut;
 use particles::emit::Rng;
 use particles::forces::{Drag, Force, NBody};
 use particles::pair::LennardJones;
@@ -27,15 +26,13 @@ fn barnes_hut_force_error_against_direct_summation_falls_with_theta() {
     let x = plummer_state(n, 3);
     let mass = Mass::Uniform(1.0 / n as f64);
     let mut direct = vec![0.0; 3 * n];
-    NBody {
-        g: 1.0,
-        softening: 1e-3,
-    }
-    .add(0.0, 0, &x, &mass, &mut direct);
+    NBody::new(1.0, 1e-3)
+        .unwrap()
+        .add(0.0, 0, &x, &mass, &mut direct);
     let mut medians = Vec::new();
     for theta in [1.0, 0.7, 0.5, 0.3] {
         let mut f = vec![0.0; 3 * n];
-        BarnesHut::new(1.0, 1e-3, theta)
+        NBody::barnes_hut(1.0, 1e-3, theta)
             .unwrap()
             .add(0.0, 0, &x, &mass, &mut f);
         let rel: Vec<f64> = (0..n)
@@ -249,7 +246,7 @@ fn forces_are_identical_to_the_bit_on_one_and_two_threads() {
         pool.install(|| {
             let mut sys =
                 ParticleSystem::new(plummer_state(5000, 8)).with_mass(Mass::Uniform(2e-4));
-            sys.add_force(BarnesHut::new(1.0, 1e-2, 0.5).unwrap());
+            sys.add_force(NBody::barnes_hut(1.0, 1e-2, 0.5).unwrap());
             let mut sim =
                 Simulation::new(sys, ode::Method::by_name("velocity-verlet").unwrap(), 1e-3)
                     .unwrap();
@@ -283,18 +280,14 @@ fn barnes_hut_handles_coincident_particles_and_tiny_systems() {
     }
     let m = Mass::Uniform(1.0);
     let (mut a, mut b) = (vec![0.0; x.len() / 2], vec![0.0; x.len() / 2]);
-    BarnesHut::new(1.0, 0.1, 0.5)
+    NBody::barnes_hut(1.0, 0.1, 0.5)
         .unwrap()
         .add(0.0, 0, &x, &m, &mut a);
-    NBody {
-        g: 1.0,
-        softening: 0.1,
-    }
-    .add(0.0, 0, &x, &m, &mut b);
+    NBody::new(1.0, 0.1).unwrap().add(0.0, 0, &x, &m, &mut b);
     assert!(a.iter().all(|v| v.is_finite()));
     assert!(max_rel(&a, &b) < 1e-3, "{}", max_rel(&a, &b));
     let mut one = vec![0.0; 3];
-    BarnesHut::new(1.0, 0.0, 0.5)
+    NBody::barnes_hut(1.0, 0.0, 0.5)
         .unwrap()
         .add(0.0, 0, &x[..6], &m, &mut one);
     assert_eq!(one, vec![0.0; 3]);

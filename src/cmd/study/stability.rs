@@ -49,7 +49,7 @@ fn subject(name: &str) -> Result<Subject, Outcome> {
     }
     let m = ode::Method::by_name(name).map_err(|e| Outcome::BadInput(e.to_string()))?;
     match m {
-        ode::Method::Explicit(t) => Ok(Subject::Rk(t.a_matrix(), t.b.to_vec(), t.order)),
+        ode::Method::Explicit(t) => Ok(Subject::Rk(t.rk.a_matrix(), t.rk.b.to_vec(), t.rk.order)),
         ode::Method::Implicit(s) => s
             .runge_kutta()
             .map(|(a, b)| Subject::Rk(a, b, s.order))

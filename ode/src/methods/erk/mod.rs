@@ -78,7 +78,7 @@ pub(crate) struct Coeffs<T> {
 
 impl<T: Real> Coeffs<T> {
     pub(crate) fn new(tab: &ButcherTableau) -> Self {
-        let stages = tab.stages();
+        let stages = tab.rk.stages();
         let fnew = if tab.fsal { stages - 1 } else { stages };
         let ext_len = fnew + 1 + tab.extra.len();
         let (hairer, poly) = match tab.dense {
@@ -109,6 +109,7 @@ impl<T: Real> Coeffs<T> {
             fsal: tab.fsal,
             fnew,
             c: tab
+                .rk
                 .c
                 .iter()
                 .enumerate()
@@ -117,13 +118,14 @@ impl<T: Real> Coeffs<T> {
                 })
                 .collect(),
             a: tab
+                .rk
                 .a
                 .iter()
                 .enumerate()
                 .map(|(i, r)| refine(r, lo.and_then(|l| l.a.get(i)).copied()))
                 .collect(),
-            b: refine(tab.b, lo.map(|l| l.b)),
-            btilde: tab.btilde.map(|bt| refine(bt, lo.map(|l| l.btilde))),
+            b: refine(tab.rk.b, lo.map(|l| l.b)),
+            btilde: tab.rk.btilde.map(|bt| refine(bt, lo.map(|l| l.btilde))),
             btilde_low: tab.btilde_low.map(sparse),
             extra: tab
                 .extra
@@ -309,21 +311,21 @@ pub(crate) fn dense<T: Real, S: State<T>>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tableau::{achieved_order, order_defect, stage_weights, trees_of_order};
+    use crate::tableau::{achieved_order, stage_weights, trees_of_order};
 
     /// The extended A matrix (stages, f(y_new), extras) as dense rows.
     fn extended_a(tab: &ButcherTableau) -> Vec<Vec<f64>> {
-        let s = tab.stages();
+        let s = tab.rk.stages();
         let fnew = if tab.fsal { s - 1 } else { s };
         let len = fnew + 1 + tab.extra.len();
         let mut a = vec![vec![0.0; len]; len];
         for i in 0..s {
-            for (j, &v) in tab.a[i].iter().enumerate() {
+            for (j, &v) in tab.rk.a[i].iter().enumerate() {
                 a[i][j] = v;
             }
         }
         if !tab.fsal {
-            for (j, &v) in tab.b.iter().enumerate() {
+            for (j, &v) in tab.rk.b.iter().enumerate() {
                 a[s][j] = v;
             }
         }
@@ -337,7 +339,7 @@ mod tests {
 
     /// Dense weights b_i(θ) over the extended stages, straight from the tableau data.
     fn dense_weights(tab: &ButcherTableau, theta: f64, len: usize) -> Vec<f64> {
-        let s = tab.stages();
+        let s = tab.rk.stages();
         let fnew = if tab.fsal { s - 1 } else { s };
         let mut w = vec![0.0; len];
         match tab.dense {
@@ -358,7 +360,7 @@ mod tests {
                 };
                 let nf = 3 + rows.len();
                 let mut fs = vec![vec![0.0; len]; nf];
-                for (j, &bj) in tab.b.iter().enumerate() {
+                for (j, &bj) in tab.rk.b.iter().enumerate() {
                     fs[0][j] += bj;
                     fs[1][j] -= bj;
                     fs[2][j] += 2.0 * bj;
@@ -387,13 +389,13 @@ mod tests {
     #[test]
     fn row_sums_equal_c() {
         for tab in ALL {
-            for (i, row) in tab.a.iter().enumerate() {
+            for (i, row) in tab.rk.a.iter().enumerate() {
                 let sum: f64 = row.iter().sum();
                 assert!(
-                    (sum - tab.c[i]).abs() < 1e-13,
+                    (sum - tab.rk.c[i]).abs() < 1e-13,
                     "{} stage {i}: Σa = {sum}, c = {}",
-                    tab.name,
-                    tab.c[i]
+                    tab.rk.name,
+                    tab.rk.c[i]
                 );
             }
             for (c, row) in tab.extra {
@@ -401,18 +403,22 @@ mod tests {
                 assert!(
                     (sum - c).abs() < 1e-13,
                     "{} extra stage c = {c}: Σa = {sum}",
-                    tab.name
+                    tab.rk.name
                 );
             }
-            assert_eq!(tab.a.len(), tab.stages());
-            for (i, row) in tab.a.iter().enumerate() {
-                assert_eq!(row.len(), i, "{}: row {i} of A", tab.name);
+            assert_eq!(tab.rk.a.len(), tab.rk.stages());
+            for (i, row) in tab.rk.a.iter().enumerate() {
+                assert_eq!(row.len(), i, "{}: row {i} of A", tab.rk.name);
             }
-            assert_eq!(tab.c.len(), tab.stages());
+            assert_eq!(tab.rk.c.len(), tab.rk.stages());
             if tab.fsal {
-                let last = tab.a[tab.stages() - 1];
+                let last = tab.rk.a[tab.rk.stages() - 1];
                 for (j, &v) in last.iter().enumerate() {
-                    assert_eq!(v, tab.b[j], "{} is FSAL: last row must equal b", tab.name);
+                    assert_eq!(
+                        v, tab.rk.b[j],
+                        "{} is FSAL: last row must equal b",
+                        tab.rk.name
+                    );
                 }
             }
         }
@@ -431,13 +437,15 @@ mod tests {
         for tab in ALL {
             let Some(lo) = tab.lo else { continue };
             let pairs = tab
+                .rk
                 .c
                 .iter()
                 .zip(lo.c)
-                .chain(tab.b.iter().zip(lo.b))
-                .chain(tab.btilde.unwrap_or(&[]).iter().zip(lo.btilde))
+                .chain(tab.rk.b.iter().zip(lo.b))
+                .chain(tab.rk.btilde.unwrap_or(&[]).iter().zip(lo.btilde))
                 .chain(
-                    tab.a
+                    tab.rk
+                        .a
                         .iter()
                         .zip(lo.a)
                         .flat_map(|(h, l)| h.iter().zip(l.iter())),
@@ -447,61 +455,27 @@ mod tests {
                 assert!(
                     l.abs() <= half_ulp(h),
                     "{}: remainder {l:e} of {h} exceeds half an ulp",
-                    tab.name
+                    tab.rk.name
                 );
                 n += 1;
             }
-            assert_eq!(lo.a.len(), tab.stages(), "{}", tab.name);
-            assert!(n > tab.stages() * 3);
+            assert_eq!(lo.a.len(), tab.rk.stages(), "{}", tab.rk.name);
+            assert!(n > tab.rk.stages() * 3);
         }
     }
 
     #[test]
     fn claimed_orders_hold_and_are_sharp() {
         for tab in ALL {
-            let a = tab.a_matrix();
-            let p = tab.order as usize;
-            for n in 1..=p {
-                let d = order_defect(&a, tab.b, n);
-                assert!(
-                    d < 1e-12,
-                    "{}: order condition defect {d:e} at order {n}",
-                    tab.name
-                );
-            }
-            // The method is not of higher order than it claims (p+1 fails clearly).
-            assert!(
-                order_defect(&a, tab.b, p + 1) > 1e-6,
-                "{} satisfies order {} too",
-                tab.name,
-                p + 1
-            );
-            assert_eq!(achieved_order(&a, tab.b, p + 1, 1e-12), p);
-        }
-    }
-
-    #[test]
-    fn embedded_weights_have_their_order() {
-        for tab in ALL.iter().filter(|t| t.is_embedded()) {
-            let a = tab.a_matrix();
-            let bhat = tab.bhat().unwrap();
-            let q = tab.embedded_order.unwrap() as usize;
-            assert_eq!(
-                achieved_order(&a, &bhat, q + 1, 1e-11),
-                q,
-                "{}: embedded order",
-                tab.name
-            );
-            // b − b̂ annihilates the constant (consistency of both weights).
-            let s: f64 = tab.btilde.unwrap().iter().sum();
-            assert!(s.abs() < 1e-13, "{}: Σ(b − b̂) = {s:e}", tab.name);
+            tab.rk.assert_orders(1e-12);
             if let Some(low) = tab.btilde_low {
-                let b3: Vec<f64> = tab.b.iter().zip(low).map(|(b, e)| b - e).collect();
+                let b3: Vec<f64> = tab.rk.b.iter().zip(low).map(|(b, e)| b - e).collect();
+                let a = tab.rk.a_matrix();
                 assert_eq!(
                     achieved_order(&a, &b3, 4, 1e-11),
                     3,
                     "{}: third-order estimator",
-                    tab.name
+                    tab.rk.name
                 );
             }
         }
@@ -523,18 +497,18 @@ mod tests {
                         assert!(
                             (lhs - rhs).abs() < 2e-11,
                             "{} dense θ = {theta}, order {n}: {lhs} vs {rhs} for {t:?}",
-                            tab.name
+                            tab.rk.name
                         );
                     }
                 }
             }
             // At θ = 1 the continuous extension reproduces the step (weights = b).
             let w = dense_weights(tab, 1.0, len);
-            for (j, &bj) in tab.b.iter().enumerate() {
+            for (j, &bj) in tab.rk.b.iter().enumerate() {
                 assert!(
                     (w[j] - bj).abs() < 1e-11,
                     "{}: b_{j}(1) = {} ≠ b_{j} = {bj}",
-                    tab.name,
+                    tab.rk.name,
                     w[j]
                 );
             }

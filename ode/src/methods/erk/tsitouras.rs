@@ -1,6 +1,6 @@
 //! Tsitouras 5(4), FSAL, with its fourth-order interpolant.
 
-use crate::tableau::{ButcherTableau, DenseKind};
+use crate::tableau::{ButcherTableau, DenseKind, RungeKutta};
 
 /// The weights b of TSIT5, which are also its last row of A: the pair is FSAL.
 const TSIT5_B: &[f64] = &[
@@ -16,40 +16,43 @@ const TSIT5_B: &[f64] = &[
 /// Tsit5: Ch. Tsitouras' 5(4) pair satisfying only the first column simplifying
 /// assumption; coefficients as tabulated in the paper (16-digit decimals).
 pub const TSIT5: ButcherTableau = ButcherTableau {
-    name: "tsit5",
-    order: 5,
-    embedded_order: Some(4),
-    c: &[0.0, 0.161, 0.327, 0.9, 0.9800255409045097, 1.0, 1.0],
-    a: &[
-        &[],
-        &[0.161],
-        &[-0.008480655492356989, 0.335480655492357],
-        &[2.8971530571054935, -6.359448489975075, 4.3622954328695815],
-        &[
-            5.325864828439257,
-            -11.748883564062828,
-            7.4955393428898365,
-            -0.09249506636175525,
+    rk: RungeKutta {
+        name: "tsit5",
+        order: 5,
+        embedded_order: Some(4),
+        c: &[0.0, 0.161, 0.327, 0.9, 0.9800255409045097, 1.0, 1.0],
+        a: &[
+            &[],
+            &[0.161],
+            &[-0.008480655492356989, 0.335480655492357],
+            &[2.8971530571054935, -6.359448489975075, 4.3622954328695815],
+            &[
+                5.325864828439257,
+                -11.748883564062828,
+                7.4955393428898365,
+                -0.09249506636175525,
+            ],
+            &[
+                5.86145544294642,
+                -12.92096931784711,
+                8.159367898576159,
+                -0.071584973281401,
+                -0.028269050394068383,
+            ],
+            TSIT5_B.split_at(6).0,
         ],
-        &[
-            5.86145544294642,
-            -12.92096931784711,
-            8.159367898576159,
-            -0.071584973281401,
-            -0.028269050394068383,
-        ],
-        TSIT5_B.split_at(6).0,
-    ],
-    b: TSIT5_B,
-    btilde: Some(&[
-        -0.00178001105222577714,
-        -0.0008164344596567469,
-        0.007880878010261995,
-        -0.1447110071732629,
-        0.5823571654525552,
-        -0.45808210592918697,
-        1.0 / 66.0,
-    ]),
+        b: TSIT5_B,
+        btilde: Some(&[
+            -0.00178001105222577714,
+            -0.0008164344596567469,
+            0.007880878010261995,
+            -0.1447110071732629,
+            0.5823571654525552,
+            -0.45808210592918697,
+            1.0 / 66.0,
+        ]),
+        source: "Ch. Tsitouras, Comput. Math. Appl. 62 (2011) 770-775",
+    },
     fsal: true,
     dense: DenseKind::Polynomial {
         r: &[
@@ -83,6 +86,5 @@ pub const TSIT5: ButcherTableau = ButcherTableau {
         ],
     },
     dense_order: 4,
-    source: "Ch. Tsitouras, Comput. Math. Appl. 62 (2011) 770-775",
     ..ButcherTableau::BASE
 };

@@ -49,7 +49,7 @@ impl ImplicitScheme {
     /// and Rosenbrock, which are not Runge–Kutta methods in this sense).
     pub fn runge_kutta(&self) -> Option<(Vec<Vec<f64>>, Vec<f64>)> {
         match self.kind {
-            Kind::Dirk(t) => Some((t.a_matrix(), t.b.to_vec())),
+            Kind::Dirk(t) => Some((t.rk.a_matrix(), t.rk.b.to_vec())),
             Kind::Radau5 => {
                 let a = radau_iia5_matrix();
                 let b = a[2].clone();
@@ -62,7 +62,7 @@ impl ImplicitScheme {
     /// Whether the scheme adapts its step.
     pub fn adaptive(&self) -> bool {
         match self.kind {
-            Kind::Dirk(t) => t.btilde.is_some(),
+            Kind::Dirk(t) => t.rk.btilde.is_some(),
             _ => true,
         }
     }
@@ -88,15 +88,15 @@ pub static SDIRK4: ImplicitScheme = dirk_scheme(&SDIRK4_TABLEAU, true, true);
 
 const fn dirk_scheme(t: &'static DirkTableau, a: bool, l: bool) -> ImplicitScheme {
     ImplicitScheme {
-        name: t.name,
+        name: t.rk.name,
         family: "diagonally implicit Runge-Kutta (SDIRK/ESDIRK)",
-        order: t.order,
-        embedded_order: t.embedded_order,
-        stages: t.b.len(),
+        order: t.rk.order,
+        embedded_order: t.rk.embedded_order,
+        stages: t.rk.b.len(),
         dense_order: t.dense_order,
         a_stable: a,
         l_stable: l,
-        source: t.source,
+        source: t.rk.source,
         kind: Kind::Dirk(t),
     }
 }

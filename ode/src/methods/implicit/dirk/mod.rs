@@ -43,20 +43,26 @@ pub(crate) struct Dirk<T: Real, S: State<T>> {
 
 impl<T: Real, S: State<T>> Dirk<T, S> {
     pub(crate) fn new(tab: &'static DirkTableau, base: &Base<T, S>) -> Self {
-        let s = tab.b.len();
+        let s = tab.rk.b.len();
         let z = base.y.zeros_like();
         let rtol = base.rtol;
-        let q = tab.embedded_order.unwrap_or(tab.order).min(tab.order);
+        let q = tab
+            .rk
+            .embedded_order
+            .unwrap_or(tab.rk.order)
+            .min(tab.rk.order);
         Self {
             tab,
             a: tab
+                .rk
                 .a
                 .iter()
                 .map(|r| r.iter().map(|&v| T::lit(v)).collect())
                 .collect(),
-            b: tab.b.iter().map(|&v| T::lit(v)).collect(),
-            c: tab.c.iter().map(|&v| T::lit(v)).collect(),
+            b: tab.rk.b.iter().map(|&v| T::lit(v)).collect(),
+            c: tab.rk.c.iter().map(|&v| T::lit(v)).collect(),
             bt: tab
+                .rk
                 .btilde
                 .map(|b| b.iter().map(|&v| T::lit(v)).collect())
                 .unwrap_or_default(),
@@ -498,7 +504,7 @@ pub(crate) fn hermite<T: Real, S: State<T>>(base: &Base<T, S>, f0: &S, f1: &S, t
 ///   both 30–45% fewer f evaluations.
 pub(crate) fn newton_tol<T: Real>(tab: &DirkTableau, rtol: T) -> T {
     let floor = T::lit(10.0) * T::epsilon() / rtol;
-    if tab.embedded_order.is_some_and(|q| q > tab.order) {
+    if tab.rk.embedded_order.is_some_and(|q| q > tab.rk.order) {
         floor.max(T::lit(0.2))
     } else {
         floor.max(T::lit(0.03).min(rtol.sqrt()))
@@ -508,43 +514,22 @@ pub(crate) fn newton_tol<T: Real>(tab: &DirkTableau, rtol: T) -> T {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tableau::{achieved_order, order_defect};
-
-    fn check(t: &DirkTableau, p: usize, q: Option<usize>, tol: f64) {
-        let a = t.a_matrix();
-        for (i, row) in a.iter().enumerate() {
-            let sum: f64 = row.iter().sum();
-            assert!(
-                (sum - t.c[i]).abs() < 1e-9,
-                "{} row {i}: Σa = {sum} ≠ c",
-                t.name
-            );
-        }
-        assert_eq!(achieved_order(&a, t.b, 6, tol), p, "{} order", t.name);
-        assert!(
-            order_defect(&a, t.b, p + 1) > 1e-6,
-            "{} beats its order",
-            t.name
-        );
-        if let (Some(q), Some(bt)) = (q, t.btilde) {
-            let bhat: Vec<f64> = t.b.iter().zip(bt).map(|(b, e)| b - e).collect();
-            assert_eq!(
-                achieved_order(&a, &bhat, 6, tol),
-                q,
-                "{} embedded order",
-                t.name
-            );
-        }
-    }
 
     #[test]
     fn dirk_tableaux_have_their_orders() {
-        check(&BACKWARD_EULER_TABLEAU, 1, Some(2), 1e-14);
-        check(&TRAPEZOID_TABLEAU, 2, Some(1), 1e-14);
-        check(&IMPLICIT_MIDPOINT_TABLEAU, 2, Some(1), 1e-14);
-        check(&TR_BDF2_TABLEAU, 2, Some(3), 1e-14);
+        let orders = |t: &DirkTableau| (t.rk.order, t.rk.embedded_order);
+        for (t, p, q) in [
+            (&BACKWARD_EULER_TABLEAU, 1, 2),
+            (&TRAPEZOID_TABLEAU, 2, 1),
+            (&IMPLICIT_MIDPOINT_TABLEAU, 2, 1),
+            (&TR_BDF2_TABLEAU, 2, 3),
+            (&SDIRK4_TABLEAU, 4, 3),
+        ] {
+            assert_eq!(orders(t), (p, Some(q)), "{}", t.rk.name);
+            t.rk.assert_orders(1e-14);
+        }
         // Kværnø's coefficients are published to 10-15 digits (γ to 10).
-        check(&KVAERNO4_TABLEAU, 4, Some(3), 1e-9);
-        check(&SDIRK4_TABLEAU, 4, Some(3), 1e-14);
+        assert_eq!(orders(&KVAERNO4_TABLEAU), (4, Some(3)));
+        KVAERNO4_TABLEAU.rk.assert_orders(1e-9);
     }
 }
