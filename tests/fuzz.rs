@@ -130,9 +130,19 @@ fn fuzz_the_expression_parser_and_every_pass_over_what_it_accepts() {
         let vars = ["x", "y", "t"];
         if let Ok(e) = tangent_expr::Expr::parse(&src, &vars) {
             let v = [0.5, -1.5, 2.0];
-            let _ = e.eval(&v);
-            for i in 0..2 {
-                let _ = e.derivative(i).eval(&v);
+            // The compiled tape gives the tree's bits, for the expression and its
+            // derivatives compiled together (sharing their common nodes).
+            let all = [e.clone(), e.derivative(0), e.derivative(1)];
+            let tape = tangent_expr::Tape::compile(&all, 2);
+            let mut out = [0.0; 3];
+            tape.eval(&v, &mut Vec::new(), &mut out);
+            for (a, o) in all.iter().zip(out) {
+                let tree = a.eval(&v[..2]);
+                assert_eq!(
+                    tree.to_bits(),
+                    o.to_bits(),
+                    "{src:?}: tree {tree} vs tape {o}"
+                );
             }
             let _ = e.variables();
             // What it prints, it reads back (unless the printed form nests deeper).

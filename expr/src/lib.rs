@@ -3,8 +3,10 @@
 //! Parses arithmetic expressions (`+ - * / ^`, unary minus, parentheses, numbers such
 //! as `1e-4` and `.5`, named variables, `pi`, and the functions `sin cos tan exp ln
 //! log log10 sqrt abs tanh sinh cosh asin acos atan atan2 min max pow`), resolves the
-//! names against a symbol table, evaluates without allocating, and differentiates
-//! symbolically (for Jacobians of typed equations).
+//! names against a symbol table, evaluates without allocating, differentiates
+//! symbolically (for Jacobians of typed equations), and compiles expressions into a
+//! [`Tape`]: a flat register program, shared subexpressions computed once, that gives
+//! the tree's results to the bit at a fraction of its cost.
 //!
 //! Written here rather than taken from a crate because no maintained expression crate
 //! offers both comma-separated multi-argument functions (`atan2(y, x)`, `min`, `max`,
@@ -25,6 +27,7 @@ mod calculus;
 mod equations;
 mod parse;
 mod source;
+mod tape;
 #[cfg(test)]
 mod tests;
 
@@ -41,6 +44,7 @@ pub struct ParseError {
 }
 
 pub use equations::{initial_state, EquationError, Equations};
+pub use tape::{Registers, Tape};
 
 /// How deep an expression tree may nest: each operator of a chain (`a+b+c` is two
 /// levels), each parenthesis, unary sign, power and function call is a level. The
@@ -86,7 +90,7 @@ pub fn excerpt(text: &str) -> String {
 }
 
 /// Built-in functions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[allow(missing_docs)]
 pub enum Func {
     Sin,
@@ -195,39 +199,11 @@ impl Expr {
             Sub(a, b) => a.eval(v) - b.eval(v),
             Mul(a, b) => a.eval(v) * b.eval(v),
             Div(a, b) => a.eval(v) / b.eval(v),
-            Pow(a, b) => {
-                let (x, y) = (a.eval(v), b.eval(v));
-                if y == 2.0 {
-                    x * x
-                } else if y.fract() == 0.0 && y.abs() < 64.0 {
-                    x.powi(y as i32)
-                } else {
-                    x.powf(y)
-                }
-            }
+            Pow(a, b) => pow(a.eval(v), b.eval(v)),
             Call(f, args) => {
                 let x = args[0].eval(v);
-                let y = || args.get(1).map_or(f64::NAN, |a| a.eval(v));
-                match f {
-                    Func::Sin => x.sin(),
-                    Func::Cos => x.cos(),
-                    Func::Tan => x.tan(),
-                    Func::Exp => x.exp(),
-                    Func::Ln => x.ln(),
-                    Func::Log10 => x.log10(),
-                    Func::Sqrt => x.sqrt(),
-                    Func::Abs => x.abs(),
-                    Func::Tanh => x.tanh(),
-                    Func::Sinh => x.sinh(),
-                    Func::Cosh => x.cosh(),
-                    Func::Asin => x.asin(),
-                    Func::Acos => x.acos(),
-                    Func::Atan => x.atan(),
-                    Func::Atan2 => x.atan2(y()),
-                    Func::Min => x.min(y()),
-                    Func::Max => x.max(y()),
-                    Func::Pow => x.powf(y()),
-                }
+                let y = args.get(1).map_or(f64::NAN, |a| a.eval(v));
+                call(*f, x, y)
             }
         }
     }
@@ -275,5 +251,43 @@ impl Expr {
             Add(a, b) | Sub(a, b) | Mul(a, b) | Div(a, b) | Pow(a, b) => a.uses(i) || b.uses(i),
             Call(_, args) => args.iter().any(|a| a.uses(i)),
         }
+    }
+}
+
+/// x^y: x·x for y = 2, `powi` for other integers below 64 in magnitude, else `powf`
+/// (the tree and the tape share it, so that they agree to the bit).
+#[inline]
+pub(crate) fn pow(x: f64, y: f64) -> f64 {
+    if y == 2.0 {
+        x * x
+    } else if y.fract() == 0.0 && y.abs() < 64.0 {
+        x.powi(y as i32)
+    } else {
+        x.powf(y)
+    }
+}
+
+/// A built-in function at x (and y, for those of two arguments).
+#[inline]
+pub(crate) fn call(f: Func, x: f64, y: f64) -> f64 {
+    match f {
+        Func::Sin => x.sin(),
+        Func::Cos => x.cos(),
+        Func::Tan => x.tan(),
+        Func::Exp => x.exp(),
+        Func::Ln => x.ln(),
+        Func::Log10 => x.log10(),
+        Func::Sqrt => x.sqrt(),
+        Func::Abs => x.abs(),
+        Func::Tanh => x.tanh(),
+        Func::Sinh => x.sinh(),
+        Func::Cosh => x.cosh(),
+        Func::Asin => x.asin(),
+        Func::Acos => x.acos(),
+        Func::Atan => x.atan(),
+        Func::Atan2 => x.atan2(y),
+        Func::Min => x.min(y),
+        Func::Max => x.max(y),
+        Func::Pow => x.powf(y),
     }
 }

@@ -293,3 +293,47 @@ fn every_pass_over_an_expression_at_the_limit_fits_a_small_thread_stack() {
         );
     }
 }
+
+#[test]
+fn a_tape_shares_repeated_nodes_and_gives_the_trees_bits() {
+    let vars = ["x", "y", "t"];
+    let srcs = [
+        "x*y + sin(x*y)",
+        "(x*y)^2 + (x*y)^3 + x^-2 + x^0.5 + x^y + pow(x, y)",
+        "atan2(y, x) + min(x, y) - max(x, -y) / exp(-x*y)",
+        "0*x - (-0)*y + t",
+    ];
+    let exprs: Vec<Expr> = srcs
+        .iter()
+        .map(|s| Expr::parse(s, &vars).unwrap())
+        .collect();
+    let nodes: usize = exprs.iter().map(Expr::size).sum();
+    let tape = Tape::compile(&exprs, 3);
+    // x, y and x*y are each computed once for all four expressions.
+    assert!(
+        tape.len() < nodes - 6,
+        "{} instructions for {nodes} nodes",
+        tape.len()
+    );
+    assert_eq!(tape.outputs(), 4);
+    let mut scratch = Vec::new();
+    let mut out = [0.0; 4];
+    for v in [
+        [0.5, 3.0, 1.0],
+        [-2.0, 0.25, 0.0],
+        [0.0, -0.0, -1.0],
+        [f64::NAN, 1e308, 2.0],
+    ] {
+        tape.eval(&v, &mut scratch, &mut out);
+        for (e, o) in exprs.iter().zip(out) {
+            assert_eq!(e.eval(&v).to_bits(), o.to_bits(), "{e} at {v:?}");
+        }
+    }
+    // Slots past the compiled count, or past the values given, read as NaN.
+    let short = Tape::compile(&exprs[3..], 2);
+    let mut one = [0.0];
+    short.eval(&[1.0, 2.0, 3.0], &mut scratch, &mut one);
+    assert!(one[0].is_nan());
+    tape.eval(&[1.0], &mut scratch, &mut out);
+    assert!(out.iter().all(|v| v.is_nan()));
+}

@@ -204,7 +204,8 @@ impl ProblemArgs {
 /// the Jacobian hooks, so implicit methods get the analytic (or symbolic) Jacobian.
 pub(crate) enum Sys<'a> {
     Builtin(ode::problems::ReferenceSystem),
-    Typed(TypedSystem<'a>),
+    /// Boxed: it holds its tapes and buffers inline, several times a built-in's size.
+    Typed(Box<TypedSystem<'a>>),
 }
 
 impl ode::System<f64, Vec<f64>> for Sys<'_> {
@@ -247,7 +248,7 @@ impl Resolved {
     pub(crate) fn system(&self) -> Sys<'_> {
         match &self.kind {
             Kind::Builtin(p) => Sys::Builtin(p.full_system()),
-            Kind::Typed(t) => Sys::Typed(t.jacobian_system()),
+            Kind::Typed(t) => Sys::Typed(Box::new(t.jacobian_system())),
         }
     }
 }
@@ -306,12 +307,16 @@ impl Typed {
     pub(crate) fn jacobian_system(&self) -> TypedSystem<'_> {
         let n = self.eq.names.len();
         let tslot = n + self.eq.params.len();
-        let mut slots = vec![0.0; tslot + 1];
-        slots[n..tslot].copy_from_slice(&self.eq.params);
+        let rhs = tangent_expr::Tape::compile(&self.eq.exprs, tslot + 1);
+        let mut rhs_regs = rhs.registers();
+        rhs_regs.vars()[n..tslot].copy_from_slice(&self.eq.params);
         TypedSystem {
             typed: self,
+            rhs,
+            rhs_regs,
             jac: OnceCell::new(),
-            slots,
+            jac_regs: None,
+            values: Vec::new(),
             autonomous: !self.eq.exprs.iter().any(|e| e.uses(tslot)),
         }
     }
@@ -345,7 +350,7 @@ impl Typed {
         Some(SymbolicJacobian {
             pattern: ode::Sparsity::from_entries(n, &entries).ok(),
             entries,
-            dexprs,
+            tape: tangent_expr::Tape::compile(&dexprs, n + self.eq.params.len() + 1),
         })
     }
 }
@@ -358,16 +363,23 @@ const JACOBIAN_NODES: usize = 4_000_000;
 struct SymbolicJacobian {
     /// (row, col) of each non-zero entry, column by column (the pattern's order).
     entries: Vec<(usize, usize)>,
-    dexprs: Vec<Expr>,
+    /// The entries' derivatives, compiled together (they share most of their nodes).
+    tape: tangent_expr::Tape,
     pattern: Option<ode::Sparsity>,
 }
 
 /// Typed equations as a system, with their symbolic Jacobian for the implicit methods.
 pub(crate) struct TypedSystem<'a> {
     typed: &'a Typed,
+    /// The right sides, compiled, and their registers: the slots [state, params, t]
+    /// (the parameters set once), then the tape's own.
+    rhs: tangent_expr::Tape,
+    rhs_regs: tangent_expr::Registers,
     /// Built at the first call that needs it: explicit methods never pay for it.
     jac: OnceCell<Option<SymbolicJacobian>>,
-    slots: Vec<f64>,
+    jac_regs: Option<tangent_expr::Registers>,
+    /// The dense Jacobian's values before they are placed.
+    values: Vec<f64>,
     autonomous: bool,
 }
 
@@ -376,6 +388,23 @@ impl TypedSystem<'_> {
         self.jac
             .get_or_init(|| self.typed.symbolic_jacobian())
             .as_ref()
+    }
+
+    /// The symbolic Jacobian's values at (t, x) into `values` (the entries' order);
+    /// false when there is none.
+    fn jacobian_values(&mut self, t: f64, x: &[f64], values: &mut [f64]) -> bool {
+        // Fields apart: the Jacobian borrowed, the registers written.
+        let Some(sj) = self.jac.get_or_init(|| self.typed.symbolic_jacobian()) else {
+            return false;
+        };
+        let regs = self.jac_regs.get_or_insert_with(|| {
+            let mut r = sj.tape.registers();
+            r.vars().copy_from_slice(self.rhs_regs.vars());
+            r
+        });
+        load(regs.vars(), t, x);
+        sj.tape.run(regs, values);
+        true
     }
 }
 
@@ -389,22 +418,22 @@ fn load(slots: &mut [f64], t: f64, x: &[f64]) {
 
 impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
     fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
-        load(&mut self.slots, t, x);
-        for (d, e) in dx.iter_mut().zip(&self.typed.eq.exprs) {
-            *d = e.eval(&self.slots);
-        }
+        load(self.rhs_regs.vars(), t, x);
+        self.rhs.run(&mut self.rhs_regs, dx);
     }
     fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
-        // Fields apart: the Jacobian borrowed, the slots written.
-        let Some(sj) = self.jac.get_or_init(|| self.typed.symbolic_jacobian()) else {
-            return false;
-        };
-        load(&mut self.slots, t, x);
-        let n = x.len();
-        for (&(i, j), d) in sj.entries.iter().zip(&sj.dexprs) {
-            jac[j * n + i] = d.eval(&self.slots);
+        let mut values = std::mem::take(&mut self.values);
+        let entries = self.symbolic().map_or(0, |sj| sj.entries.len());
+        values.resize(entries, 0.0);
+        let done = self.jacobian_values(t, x, &mut values);
+        if let (true, Some(sj)) = (done, self.symbolic()) {
+            let n = x.len();
+            for (&(i, j), &v) in sj.entries.iter().zip(&values) {
+                jac[j * n + i] = v;
+            }
         }
-        true
+        self.values = values;
+        done
     }
     fn is_autonomous(&self) -> bool {
         self.autonomous
@@ -413,18 +442,8 @@ impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
         self.symbolic().and_then(|sj| sj.pattern.clone())
     }
     fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
-        let Some(sj) = self.jac.get_or_init(|| self.typed.symbolic_jacobian()) else {
-            return false;
-        };
-        if sj.pattern.is_none() {
-            return false;
-        }
-        load(&mut self.slots, t, x);
         // `entries` is column by column with rows increasing within a column, which is
         // the pattern's own order.
-        for (v, d) in values.iter_mut().zip(&sj.dexprs) {
-            *v = d.eval(&self.slots);
-        }
-        true
+        self.symbolic().is_some_and(|sj| sj.pattern.is_some()) && self.jacobian_values(t, x, values)
     }
 }
