@@ -138,11 +138,7 @@ fn fuzz_the_expression_parser_and_every_pass_over_what_it_accepts() {
             tape.eval(&v, &mut Vec::new(), &mut out);
             for (a, o) in all.iter().zip(out) {
                 let tree = a.eval(&v[..2]);
-                assert_eq!(
-                    tree.to_bits(),
-                    o.to_bits(),
-                    "{src:?}: tree {tree} vs tape {o}"
-                );
+                assert!(same(tree, o), "{src:?}: tree {tree} vs tape {o}");
             }
             let _ = e.variables();
             // What it prints, it reads back (unless the printed form nests deeper).
@@ -153,6 +149,75 @@ fn fuzz_the_expression_parser_and_every_pass_over_what_it_accepts() {
             }
         }
     });
+}
+
+/// The same bits, or both NaN: a NaN's sign and payload are not specified (the
+/// optimiser may swap the operands of a commutative operation on two NaNs).
+fn same(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+/// Well-formed expressions, built from the grammar (every one parses), with the
+/// numbers where IEEE arithmetic has its edges: signed zeros, 2 (squares), integer and
+/// fractional exponents, huge and tiny magnitudes.
+fn well_formed() -> impl Strategy<Value = String> {
+    let leaf = prop::sample::select(vec![
+        "x", "y", "t", "0", "-0", "2", "3", "-2", "0.5", "1e308", "1e-310", "pi", "(0/0)",
+    ])
+    .prop_map(str::to_string);
+    leaf.prop_recursive(6, 64, 3, |inner| {
+        prop_oneof![
+            (
+                inner.clone(),
+                prop::sample::select(vec!["+", "-", "*", "/", "^"]),
+                inner.clone()
+            )
+                .prop_map(|(a, op, b)| format!("({a}){op}({b})")),
+            inner.clone().prop_map(|a| format!("-({a})")),
+            (
+                prop::sample::select(vec!["sin", "exp", "ln", "sqrt", "abs", "tanh", "atan"]),
+                inner.clone()
+            )
+                .prop_map(|(f, a)| format!("{f}({a})")),
+            (
+                prop::sample::select(vec!["atan2", "min", "max", "pow"]),
+                inner.clone(),
+                inner
+            )
+                .prop_map(|(f, a, b)| format!("{f}({a}, {b})")),
+        ]
+    })
+}
+
+#[test]
+fn fuzz_compiled_tapes_against_the_tree() {
+    fuzz(
+        "tapes",
+        prop::collection::vec(well_formed(), 1..4),
+        |srcs| {
+            let vars = ["x", "y", "t"];
+            let mut exprs: Vec<tangent_expr::Expr> = srcs
+                .iter()
+                .map(|s| tangent_expr::Expr::parse(s, &vars).expect("well-formed"))
+                .collect();
+            exprs.push(exprs[0].derivative(0));
+            let tape = tangent_expr::Tape::compile(&exprs, 3);
+            let mut regs = tape.registers();
+            let mut out = vec![0.0; exprs.len()];
+            for v in [
+                [0.5, -1.5, 2.0],
+                [0.0, -0.0, 1e300],
+                [-3.0, 2.0, f64::INFINITY],
+            ] {
+                regs.vars().copy_from_slice(&v);
+                tape.run(&mut regs, &mut out);
+                for (e, o) in exprs.iter().zip(&out) {
+                    let tree = e.eval(&v);
+                    assert!(same(tree, *o), "{srcs:?} at {v:?}: {tree} vs {o}");
+                }
+            }
+        },
+    );
 }
 
 fn equation() -> impl Strategy<Value = String> {

@@ -5,7 +5,8 @@
 //! Evaluating a tape is a single loop over a slice of instructions, with no recursion,
 //! no pointer chasing and no allocation: the tree walk of [`Expr::eval`] spent most of
 //! its time on those. The arithmetic is the tree's, operation for operation, so a tape
-//! returns the same bits as [`Expr::eval`] on every input.
+//! returns the same bits as [`Expr::eval`] on every input (a NaN as a NaN: its sign
+//! and payload are not specified).
 
 use crate::{Expr, Func};
 use std::collections::HashMap;

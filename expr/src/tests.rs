@@ -326,7 +326,12 @@ fn a_tape_shares_repeated_nodes_and_gives_the_trees_bits() {
     ] {
         tape.eval(&v, &mut scratch, &mut out);
         for (e, o) in exprs.iter().zip(out) {
-            assert_eq!(e.eval(&v).to_bits(), o.to_bits(), "{e} at {v:?}");
+            let tree = e.eval(&v);
+            // Both NaN counts as equal: a NaN's sign and payload are unspecified.
+            assert!(
+                tree.to_bits() == o.to_bits() || tree.is_nan() && o.is_nan(),
+                "{e} at {v:?}"
+            );
         }
     }
     // Slots past the compiled count, or past the values given, read as NaN.
