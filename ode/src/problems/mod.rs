@@ -185,6 +185,7 @@ pub fn all() -> Vec<Reference> {
         vdpol_problem(),
         hires_problem(),
         orego_problem(),
+        e5_problem(),
     ]
 }
 
@@ -202,6 +203,38 @@ pub fn by_name(name: &str) -> Option<Reference> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn analytic_jacobians_match_central_differences() {
+        for p in all() {
+            let Some(jac) = p.jac else { continue };
+            let n = p.dim();
+            // Off the initial state (where many terms vanish), every component non-zero.
+            let y: Vec<f64> = (0..n).map(|i| p.y0[i] + 1e-3 * (i + 1) as f64).collect();
+            let t = 0.5 * (p.t0 + p.t1);
+            let mut j = vec![0.0; n * n];
+            jac(t, &y, &mut j);
+            let scale = j.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for c in 0..n {
+                let h = 1e-6 * y[c].abs().max(1e-3);
+                let (mut up, mut down) = (y.clone(), y.clone());
+                up[c] += h;
+                down[c] -= h;
+                let (mut fu, mut fd) = (vec![0.0; n], vec![0.0; n]);
+                (p.rhs)(t, &up, &mut fu);
+                (p.rhs)(t, &down, &mut fd);
+                for r in 0..n {
+                    let d = (fu[r] - fd[r]) / (2.0 * h);
+                    assert!(
+                        (d - j[c * n + r]).abs() <= 1e-6 * scale,
+                        "{} J[{r}][{c}] = {} against {d}",
+                        p.name,
+                        j[c * n + r]
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn metric_is_the_peers_one() {

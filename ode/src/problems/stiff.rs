@@ -1,5 +1,5 @@
 //! The stiff reference problems with their analytic Jacobians: ROBER, VDPOL, HIRES,
-//! OREGO and BRUSS2D (sparse).
+//! OREGO, E5 and BRUSS2D (sparse).
 
 use super::{Reference, RhsFn};
 use crate::Sparsity;
@@ -48,6 +48,72 @@ pub fn rober_problem() -> Reference {
         jac: Some(rober_jac),
         stiff: true,
         ..Reference::of(rober)
+    }
+}
+
+const E5_A: f64 = 7.89e-10;
+const E5_B: f64 = 1.1e7;
+const E5_C: f64 = 1.13e3;
+/// C·M, as the test set writes it.
+const E5_CM: f64 = 1.13e9;
+
+/// E5 as the test set's `feval` computes it: y3' = y2' − y4', so that the linear
+/// invariant y2 − y3 − y4 = 0 holds to rounding in every Runge–Kutta stage. Written
+/// term by term instead (y3' = A y1 − B y1 y3 − C M y2 y3 + C y4), the rounding of the
+/// largest terms (~1e-12 while y3 is ~1e-22 at the end) breaks the invariant by more
+/// than y2 and y3 themselves, and no tolerance recovers them.
+fn e5(_t: f64, y: &[f64], dy: &mut [f64]) {
+    let prod1 = E5_A * y[0];
+    let prod2 = E5_B * y[0] * y[2];
+    let prod3 = E5_CM * y[1] * y[2];
+    let prod4 = E5_C * y[3];
+    dy[0] = -prod1 - prod2;
+    dy[1] = prod1 - prod3;
+    dy[3] = prod2 - prod4;
+    dy[2] = dy[1] - dy[3];
+}
+
+fn e5_jac(_t: f64, y: &[f64], j: &mut [f64]) {
+    // Rows of y1', y2' and y4' by column; y3''s row is y2''s − y4''s, as f is.
+    // Column-major: j[col * 4 + row].
+    let r1 = [-E5_A - E5_B * y[2], 0.0, -E5_B * y[0], 0.0];
+    let r2 = [E5_A, -E5_CM * y[2], -E5_CM * y[1], 0.0];
+    let r4 = [E5_B * y[2], 0.0, E5_B * y[0], -E5_C];
+    for c in 0..4 {
+        j[c * 4] = r1[c];
+        j[c * 4 + 1] = r2[c];
+        j[c * 4 + 2] = r2[c] - r4[c];
+        j[c * 4 + 3] = r4[c];
+    }
+}
+
+fn e5_balance(y: &[f64]) -> Vec<(&'static str, f64)> {
+    vec![("y2-y3-y4", y[1] - y[2] - y[3])]
+}
+
+/// E5: the pyrolysis problem of the stiff DETEST set, to t = 1e13 (rate constants
+/// from 7.89e-10 to 1.13e9; at the end y1 ~ 1e-291 and y2, y3 ~ 8.9e-23, so η = 1e-24
+/// compares them relatively).
+pub fn e5_problem() -> Reference {
+    Reference {
+        name: "e5",
+        description: "E5 pyrolysis (stiff DETEST), t = 1e13 (stiff, tiny values)",
+        t0: 0.0,
+        t1: 1e13,
+        y0: vec![1.76e-3, 0.0, 0.0, 0.0],
+        names: ["y1", "y2", "y3", "y4"].iter().map(|s| s.to_string()).collect(),
+        reference: Some(vec![
+            0.1152903278711829e-290,
+            0.8867655517642120e-22,
+            0.8854814626268838e-22,
+            0.0,
+        ]),
+        eta: 1e-24,
+        source: "Enright, Hull & Lindberg (1975), problem E5; reference: Test Set for IVP Solvers (Bari), E5",
+        invariants: Some(e5_balance),
+        jac: Some(e5_jac),
+        stiff: true,
+        ..Reference::of(e5)
     }
 }
 

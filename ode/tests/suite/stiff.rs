@@ -405,3 +405,97 @@ fn auto_records_where_it_switched() {
     // ROBER turns stiff within its first transient (t < 1).
     assert!(t > 0.0 && t < 1.0, "switched at t = {t}");
 }
+
+/// E5's y3' written term by term, A y1 − B y1 y3 − C M y2 y3 + C y4, instead of the
+/// test set's y2' − y4': the same function in exact arithmetic.
+fn e5_term_by_term<T: ode::Real>(_t: T, y: &Vec<T>, dy: &mut Vec<T>) {
+    let (a, b, c, cm) = (
+        T::lit(7.89e-10),
+        T::lit(1.1e7),
+        T::lit(1.13e3),
+        T::lit(1.13e9),
+    );
+    dy[0] = -a * y[0] - b * y[0] * y[2];
+    dy[1] = a * y[0] - cm * y[1] * y[2];
+    dy[2] = a * y[0] - b * y[0] * y[2] - cm * y[1] * y[2] + c * y[3];
+    dy[3] = b * y[0] * y[2] - c * y[3];
+}
+
+fn e5_term_by_term_jac<T: ode::Real>(_t: T, y: &Vec<T>, j: &mut [T]) {
+    let (a, b, c, cm) = (
+        T::lit(7.89e-10),
+        T::lit(1.1e7),
+        T::lit(1.13e3),
+        T::lit(1.13e9),
+    );
+    let z = T::zero();
+    let rows = [
+        [-a - b * y[2], z, -b * y[0], z],
+        [a, -cm * y[2], -cm * y[1], z],
+        [a - b * y[2], -cm * y[2], -b * y[0] - cm * y[1], c],
+        [b * y[2], z, b * y[0], -c],
+    ];
+    for (r, row) in rows.iter().enumerate() {
+        for (col, &v) in row.iter().enumerate() {
+            j[col * 4 + r] = v;
+        }
+    }
+}
+
+#[test]
+fn radau5_solves_e5_to_its_tiny_end_values_and_rounding_was_what_lost_them() {
+    // E5 to t = 1e13 ends with y2, y3 ≈ 8.9e-23 from rates 1e-10…1e9. Its exact
+    // solution keeps y2 − y3 − y4 = 0 (y2' = y3' + y4'), which every Runge–Kutta stage
+    // keeps too when f keeps it to rounding, as the test set's y3' = y2' − y4' does.
+    let p = problems::e5_problem();
+    let r = p.reference.clone().unwrap();
+    let s = run("radau5", &p, 1e-8, 1e-24).unwrap();
+    let y = s.y.last().unwrap();
+    for i in [1, 2] {
+        assert!(
+            (y[i] / r[i] - 1.0).abs() < 0.01,
+            "y{}: {:e} against {:e}",
+            i + 1,
+            y[i],
+            r[i]
+        );
+    }
+    // Held to the Newton iteration's tolerance (measured 8e-26), not to rounding.
+    assert!(
+        (y[1] - y[2] - y[3]).abs() < 1e-24,
+        "invariant {:e}",
+        y[1] - y[2] - y[3]
+    );
+    // Term by term, the rounding of the largest terms (~1e-12 early on) breaks the
+    // invariant by more than y3's end value, and y2 or y3 is lost: rounding, not the
+    // method, because the same function in double-double arithmetic gets both.
+    let mut f64_run = ode::Problem::new(e5_term_by_term::<f64>, 0.0, 1e13, p.y0.clone())
+        .jacobian(e5_term_by_term_jac::<f64>);
+    let o = Options::tol(1e-8, 1e-24);
+    let s = solve(&mut f64_run, Method::by_name("radau5").unwrap(), &o).unwrap();
+    let y = s.y.last().unwrap();
+    assert!(
+        (y[1] - y[2] - y[3]).abs() > r[2],
+        "invariant {:e}",
+        y[1] - y[2] - y[3]
+    );
+    assert!(
+        (y[1] / r[1] - 1.0).abs() > 0.5 || (y[2] / r[2] - 1.0).abs() > 0.5,
+        "{y:?}"
+    );
+    use twofloat::TwoFloat as D;
+    let y0: Vec<D> = p.y0.iter().map(|&v| D::from(v)).collect();
+    let mut dd = ode::Problem::new(e5_term_by_term::<D>, D::from(0.0), D::from(1e13), y0)
+        .jacobian(e5_term_by_term_jac::<D>);
+    let o = Options::tol(D::from(1e-8), D::from(1e-24));
+    let s = solve(&mut dd, Method::by_name("radau5").unwrap(), &o).unwrap();
+    let y = s.y.last().unwrap();
+    for i in [1, 2] {
+        let v = f64::from(y[i]);
+        assert!(
+            (v / r[i] - 1.0).abs() < 0.01,
+            "double-double y{}: {v:e}",
+            i + 1
+        );
+    }
+}
