@@ -25,16 +25,9 @@ const AREN: [&str; 4] = [
 ];
 const MU: f64 = 0.012277471;
 
+/// AREN in Rust: the library's own right-hand side (a direct call, inlined).
 fn aren_rust(y: &[f64], dy: &mut [f64]) {
-    let mup = 1.0 - MU;
-    let r1 = (y[0] + MU) * (y[0] + MU) + y[1] * y[1];
-    let r2 = (y[0] - mup) * (y[0] - mup) + y[1] * y[1];
-    let d1 = r1 * r1.sqrt();
-    let d2 = r2 * r2.sqrt();
-    dy[0] = y[2];
-    dy[1] = y[3];
-    dy[2] = y[0] + 2.0 * y[3] - mup * (y[0] + MU) / d1 - MU * (y[0] - mup) / d2;
-    dy[3] = y[1] - 2.0 * y[2] - mup * y[1] / d1 - MU * y[1] / d2;
+    ode::problems::aren_problem_rhs(0.0, y, dy);
 }
 
 const ROBER: [&str; 3] = [
