@@ -106,7 +106,7 @@ impl Tape {
     pub fn compile(exprs: &[Expr], slots: usize) -> Tape {
         // Constants are numbered after the variables, so they are collected first.
         let mut consts = Consts::default();
-        exprs.iter().for_each(|e| consts.collect(e));
+        exprs.iter().for_each(|e| consts.collect(e, slots));
         consts.number(slots);
         let mut c = Compiler {
             ops: Vec::new(),
@@ -255,22 +255,25 @@ impl Consts {
     /// Every constant a compiled node will read: numbers, the exponents the tape
     /// keeps as `powf` operands, and NaN for variables past the slots and missing
     /// arguments.
-    fn collect(&mut self, e: &Expr) {
+    fn collect(&mut self, e: &Expr, slots: usize) {
         match e {
             Expr::Num(v) => self.add(*v),
-            Expr::Var(_) => self.add(f64::NAN),
-            Expr::Neg(a) => self.collect(a),
+            Expr::Var(i) if *i >= slots => self.add(f64::NAN),
+            Expr::Var(_) => {}
+            Expr::Neg(a) => self.collect(a, slots),
             Expr::Add(a, b)
             | Expr::Sub(a, b)
             | Expr::Mul(a, b)
             | Expr::Div(a, b)
             | Expr::Pow(a, b) => {
-                self.collect(a);
-                self.collect(b);
+                self.collect(a, slots);
+                self.collect(b, slots);
             }
             Expr::Call(_, args) => {
-                self.add(f64::NAN);
-                args.iter().for_each(|a| self.collect(a));
+                if args.is_empty() {
+                    self.add(f64::NAN);
+                }
+                args.iter().for_each(|a| self.collect(a, slots));
             }
         }
     }
