@@ -263,14 +263,15 @@ where
     e.begin(sys)?;
     loop {
         let c = e.clock();
+        let (h, last, too_small) = c.next_attempt(c.t);
         if !c.budget_left(c.stats.steps) {
+            // The step it would have tried: within h_max and the end point.
             return Err(SolveError::MaxSteps {
                 t: c.t.as_f64(),
-                h: c.h.as_f64(),
+                h: h.as_f64(),
                 steps: c.max_steps,
             });
         }
-        let (h, last, too_small) = c.next_attempt(c.t);
         if too_small {
             return Err(e.failure(h));
         }

@@ -222,6 +222,25 @@ fn max_steps_is_reported() {
     }
     assert!(e.to_string().contains("maximum number of steps (10)"));
     assert!(e.to_string().contains("with steps of h = "), "{e}");
+    // The step reported is the one it would have tried: within h_max.
+    let mut o = Options::tol(1e-6, 1e-6);
+    o.steps.max_steps = 50;
+    o.steps.h_max = Some(1e-3);
+    let fail = solve(
+        &mut ode::Problem::new(
+            |_t: f64, _x: &Vec<f64>, d: &mut Vec<f64>| d[0] = 1.0,
+            0.0,
+            1.0,
+            vec![0.0],
+        ),
+        Method::by_name("dopri5").unwrap(),
+        &o,
+    )
+    .unwrap_err();
+    match fail.error {
+        SolveError::MaxSteps { h, steps: 50, .. } => assert_eq!(h, 1e-3),
+        ref e => panic!("unexpected {e}"),
+    }
 }
 
 #[test]
