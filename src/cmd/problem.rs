@@ -390,21 +390,23 @@ impl TypedSystem<'_> {
             .as_ref()
     }
 
-    /// The symbolic Jacobian's values at (t, x) into `values` (the entries' order);
-    /// false when there is none.
-    fn jacobian_values(&mut self, t: f64, x: &[f64], values: &mut [f64]) -> bool {
-        // Fields apart: the Jacobian borrowed, the registers written.
-        let Some(sj) = self.jac.get_or_init(|| self.typed.symbolic_jacobian()) else {
-            return false;
-        };
+    /// The symbolic Jacobian and its values at (t, x), in the order of its entries;
+    /// None when there is none.
+    fn jacobian_values(&mut self, t: f64, x: &[f64]) -> Option<(&SymbolicJacobian, &[f64])> {
+        // Fields apart: the Jacobian borrowed, the registers and values written.
+        let sj = self
+            .jac
+            .get_or_init(|| self.typed.symbolic_jacobian())
+            .as_ref()?;
         let regs = self.jac_regs.get_or_insert_with(|| {
             let mut r = sj.tape.registers();
             r.vars().copy_from_slice(self.rhs_regs.vars());
             r
         });
         load(regs.vars(), t, x);
-        sj.tape.run(regs, values);
-        true
+        self.values.resize(sj.entries.len(), 0.0);
+        sj.tape.run(regs, &mut self.values);
+        Some((sj, &self.values))
     }
 }
 
@@ -422,18 +424,14 @@ impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
         self.rhs.run(&mut self.rhs_regs, dx);
     }
     fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
-        let mut values = std::mem::take(&mut self.values);
-        let entries = self.symbolic().map_or(0, |sj| sj.entries.len());
-        values.resize(entries, 0.0);
-        let done = self.jacobian_values(t, x, &mut values);
-        if let (true, Some(sj)) = (done, self.symbolic()) {
-            let n = x.len();
-            for (&(i, j), &v) in sj.entries.iter().zip(&values) {
-                jac[j * n + i] = v;
-            }
+        let n = x.len();
+        let Some((sj, values)) = self.jacobian_values(t, x) else {
+            return false;
+        };
+        for (&(i, j), &v) in sj.entries.iter().zip(values) {
+            jac[j * n + i] = v;
         }
-        self.values = values;
-        done
+        true
     }
     fn is_autonomous(&self) -> bool {
         self.autonomous
@@ -443,7 +441,13 @@ impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
     }
     fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
         // `entries` is column by column with rows increasing within a column, which is
-        // the pattern's own order.
-        self.symbolic().is_some_and(|sj| sj.pattern.is_some()) && self.jacobian_values(t, x, values)
+        // the pattern's own order (and the solver asks only when there is a pattern).
+        match self.jacobian_values(t, x) {
+            Some((sj, v)) if sj.pattern.is_some() => {
+                values.iter_mut().zip(v).for_each(|(o, &v)| *o = v);
+                true
+            }
+            _ => false,
+        }
     }
 }
