@@ -42,14 +42,9 @@ pub fn regions(path: &Path, title: &str, regions: &[Region<'_>]) -> Result<(), S
     render!(path, (1000, 800), |root| draw(root, title, regions))
 }
 
-fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>, title: &str, regions: &[Region<'_>],
-) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    root.fill(&WHITE).map_err(e)?;
-    // Frame the most negative real interval (or a BDF locus) with some margin.
+/// The frame (x0, x1, y0, y1): the most negative real interval with some margin, and
+/// every BDF locus whole.
+fn bounds(regions: &[Region<'_>]) -> (f64, f64, f64, f64) {
     let left = regions
         .iter()
         .filter_map(|r| r.real)
@@ -58,11 +53,36 @@ where
         - 1.0;
     // With only A-stable methods the interesting part (where they are unstable) lies to
     // the right: widen the frame there.
-    let (x0, x1, y0, y1) = if regions.iter().all(|r| r.a_stable) {
-        (-4.0, 12.0, -8.0, 8.0)
-    } else {
-        (left.max(-12.0), 3.0, -4.5, 4.5)
-    };
+    let (mut x0, mut x1, mut y0, mut y1): (f64, f64, f64, f64) =
+        if regions.iter().all(|r| r.a_stable) {
+            (-4.0, 12.0, -8.0, 8.0)
+        } else {
+            (left.max(-12.0), 3.0, -4.5, 4.5)
+        };
+    // A BDF locus reaches into the right half-plane (BDF2's to Re z = 4, BDF3's to
+    // 6.7, BDF6's to 27.7): the frame takes it whole, since a line leaving the frame
+    // would be drawn along its edge as if that were part of the curve.
+    for r in regions {
+        if let RegionShape::Locus(locus) = &r.shape {
+            for &(x, y) in locus.iter().filter(|(x, y)| x.is_finite() && y.is_finite()) {
+                x0 = x0.min(x - 0.5);
+                x1 = x1.max(x + 0.5);
+                y1 = y1.max(y.abs() + 0.5);
+                y0 = y0.min(-y.abs() - 0.5);
+            }
+        }
+    }
+    (x0, x1, y0, y1)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>, title: &str, regions: &[Region<'_>],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(e)?;
+    let (x0, x1, y0, y1) = bounds(regions);
     let mut chart = frame(&root, title, 60)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(e)?;
@@ -109,4 +129,46 @@ where
     }
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_frame_holds_every_bdf_locus_whole() {
+        for k in 1..=6 {
+            let locus: Vec<(f64, f64)> = (0..=2000)
+                .map(|i| {
+                    ode::analysis::stability::bdf_boundary(
+                        k,
+                        std::f64::consts::TAU * i as f64 / 2000.0,
+                    )
+                })
+                .map(|z| (z.re, z.im))
+                .collect();
+            let region = Region {
+                label: String::new(),
+                shape: RegionShape::Locus(locus.clone()),
+                real: None,
+                imag: None,
+                a_stable: false,
+            };
+            let (x0, x1, y0, y1) = bounds(std::slice::from_ref(&region));
+            assert!(
+                locus
+                    .iter()
+                    .all(|&(x, y)| x0 < x && x < x1 && y0 < y && y < y1),
+                "BDF{k}: frame {x0}..{x1} × {y0}..{y1}"
+            );
+        }
+        // BDF3 reaches Re z = 6.67 (the old frame stopped at 3).
+        let reach = (0..=2000)
+            .map(|i| {
+                ode::analysis::stability::bdf_boundary(3, std::f64::consts::TAU * i as f64 / 2000.0)
+                    .re
+            })
+            .fold(f64::MIN, f64::max);
+        assert!((reach - 6.67).abs() < 0.01, "{reach}");
+    }
 }
