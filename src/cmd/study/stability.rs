@@ -174,7 +174,12 @@ fn plot_regions(
             a_stable: row.a_stable && row.alpha.is_none(),
         })
         .collect();
-    let title = "Stability regions |R(z)| ≤ 1 (BDF: outside its boundary locus)";
+    // The BDF remark only where a BDF locus is drawn.
+    let title = if subjects.iter().any(|(_, s)| matches!(s, Subject::Bdf(_))) {
+        "Stability regions |R(z)| ≤ 1 (BDF: outside its boundary locus)"
+    } else {
+        "Stability regions |R(z)| ≤ 1"
+    };
     crate::plot::regions(path, title, &regions)
 }
 
