@@ -102,7 +102,7 @@ impl RungeKutta {
 impl RungeKutta {
     /// Asserts what every tableau must satisfy: `c = A·1` (to `tol`), the claimed order
     /// p and no more (the conditions of order p + 1 fail by more than 1e-6), the claimed
-    /// embedded order and no more, and Σ(b − b̂) = 0, the order conditions holding to
+    /// embedded order and no more, and Σ(b − b̂) = 0 (to `tol`/10), the order conditions holding to
     /// `tol`. Published coefficients with few digits need a looser `tol`.
     pub(crate) fn assert_orders(&self, tol: f64) {
         let a = self.a_matrix();
@@ -137,7 +137,7 @@ impl RungeKutta {
                 self.name
             );
             let sum: f64 = bt.iter().sum();
-            assert!(sum.abs() < tol, "{}: Σ(b − b̂) = {sum:e}", self.name);
+            assert!(sum.abs() < tol / 10.0, "{}: Σ(b − b̂) = {sum:e}", self.name);
         }
     }
 }

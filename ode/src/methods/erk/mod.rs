@@ -406,11 +406,10 @@ mod tests {
                     tab.rk.name
                 );
             }
-            assert_eq!(tab.rk.a.len(), tab.rk.stages());
+            // Strictly lower triangular (the row and node counts: `assert_orders`).
             for (i, row) in tab.rk.a.iter().enumerate() {
                 assert_eq!(row.len(), i, "{}: row {i} of A", tab.rk.name);
             }
-            assert_eq!(tab.rk.c.len(), tab.rk.stages());
             if tab.fsal {
                 let last = tab.rk.a[tab.rk.stages() - 1];
                 for (j, &v) in last.iter().enumerate() {
