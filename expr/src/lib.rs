@@ -27,6 +27,7 @@ mod calculus;
 mod equations;
 mod parse;
 mod source;
+mod system;
 mod tape;
 #[cfg(test)]
 mod tests;
@@ -44,6 +45,7 @@ pub struct ParseError {
 }
 
 pub use equations::{initial_state, EquationError, Equations};
+pub use system::{Compiled, TypedSystem};
 pub use tape::{Registers, Tape};
 
 /// How deep an expression tree may nest: each operator of a chain (`a+b+c` is two

@@ -4,7 +4,6 @@
 
 use crate::Outcome;
 use clap::Args;
-use std::cell::OnceCell;
 use std::collections::HashSet;
 use tangent_expr::{excerpt, Expr, Symbols};
 
@@ -84,7 +83,7 @@ impl Resolved {
         }
         let mut table: Vec<&str> = self.names.iter().map(String::as_str).collect();
         if let Kind::Typed(t) = &self.kind {
-            table.extend(t.eq.param_names.iter().map(String::as_str));
+            table.extend(t.equations().param_names.iter().map(String::as_str));
         }
         table.push("t");
         let symbols = Symbols::new(&table);
@@ -108,7 +107,7 @@ impl Resolved {
     /// expression was parsed against.
     pub(crate) fn event<'a>(&self, e: &'a TypedEvent) -> ode::Event<'a, f64, Vec<f64>> {
         let params: &[f64] = match &self.kind {
-            Kind::Typed(t) => &t.eq.params,
+            Kind::Typed(t) => &t.equations().params,
             Kind::Builtin(_) => &[],
         };
         let n = self.names.len();
@@ -186,7 +185,7 @@ impl ProblemArgs {
                     .ok_or_else(|| bad("missing --t1 (the end of the time span)"))?;
                 Ok(Resolved {
                     name: "equations".into(),
-                    names: typed.eq.names.clone(),
+                    names: typed.equations().names.clone(),
                     t0: self.t0.unwrap_or(0.0),
                     t1,
                     y0,
@@ -205,7 +204,7 @@ impl ProblemArgs {
 pub(crate) enum Sys<'a> {
     Builtin(ode::problems::ReferenceSystem),
     /// Boxed: it holds its tapes and buffers inline, several times a built-in's size.
-    Typed(Box<TypedSystem<'a>>),
+    Typed(Box<tangent_expr::TypedSystem<'a>>),
 }
 
 impl ode::System<f64, Vec<f64>> for Sys<'_> {
@@ -288,166 +287,28 @@ pub(crate) fn assignments(
 
 /// Equations compiled against the symbol table [state..., params..., t].
 pub(crate) struct Typed {
-    eq: tangent_expr::Equations,
+    eq: tangent_expr::Compiled,
 }
 
 impl Typed {
     pub(crate) fn new(eqs: &[String], params: &[(String, f64)]) -> Result<Self, Outcome> {
         let eq = tangent_expr::Equations::parse(eqs, params).map_err(|e| bad(e.0))?;
-        Ok(Self { eq })
+        Ok(Self {
+            eq: tangent_expr::Compiled::new(eq),
+        })
+    }
+
+    fn equations(&self) -> &tangent_expr::Equations {
+        self.eq.equations()
     }
 
     /// The initial state from NAME=VALUE pairs (see [`tangent_expr::initial_state`]).
     pub(crate) fn initial_state(&self, init: &[(String, f64)]) -> Result<Vec<f64>, Outcome> {
-        tangent_expr::initial_state(&self.eq.names, init).map_err(|e| bad(e.0))
+        tangent_expr::initial_state(&self.equations().names, init).map_err(|e| bad(e.0))
     }
 
-    /// The equations as an [`ode::System`], with their symbolic Jacobian built when a
-    /// method first asks for it, and autonomy read off whether `t` occurs.
-    pub(crate) fn jacobian_system(&self) -> TypedSystem<'_> {
-        let n = self.eq.names.len();
-        let tslot = n + self.eq.params.len();
-        let rhs = tangent_expr::Tape::compile(&self.eq.exprs, tslot + 1);
-        let mut rhs_regs = rhs.registers();
-        rhs_regs.vars()[n..tslot].copy_from_slice(&self.eq.params);
-        TypedSystem {
-            typed: self,
-            rhs,
-            rhs_regs,
-            jac: OnceCell::new(),
-            jac_regs: None,
-            values: Vec::new(),
-            autonomous: !self.eq.exprs.iter().any(|e| e.uses(tslot)),
-        }
-    }
-
-    /// Each ∂fᵢ/∂xⱼ that does not vanish identically, differentiated and simplified
-    /// once, column by column with rows increasing (the sparsity pattern's order): only
-    /// the variables each equation uses are tried, so that n equations of bounded size
-    /// take O(n log n), not O(n²). `None` when the derivatives outgrow
-    /// [`JACOBIAN_NODES`] (the methods then difference f instead).
-    fn symbolic_jacobian(&self) -> Option<SymbolicJacobian> {
-        let n = self.eq.names.len();
-        let mut pairs: Vec<(usize, usize)> = Vec::new();
-        for (i, e) in self.eq.exprs.iter().enumerate() {
-            pairs.extend(e.variables().into_iter().filter(|&j| j < n).map(|j| (j, i)));
-        }
-        pairs.sort_unstable();
-        let mut entries = Vec::new();
-        let mut dexprs = Vec::new();
-        let mut nodes = 0;
-        for (j, i) in pairs {
-            let d = self.eq.exprs[i].derivative(j);
-            if !matches!(d, Expr::Num(v) if v == 0.0) {
-                nodes += d.size();
-                if nodes > JACOBIAN_NODES {
-                    return None;
-                }
-                entries.push((i, j));
-                dexprs.push(d);
-            }
-        }
-        Some(SymbolicJacobian {
-            pattern: ode::Sparsity::from_entries(n, &entries).ok(),
-            entries,
-            tape: tangent_expr::Tape::compile(&dexprs, n + self.eq.params.len() + 1),
-        })
-    }
-}
-
-/// The most expression nodes the symbolic Jacobian may hold (about 32 bytes each):
-/// a derivative can grow quadratically in its expression's depth (a power tower's does).
-const JACOBIAN_NODES: usize = 4_000_000;
-
-/// The symbolic Jacobian of typed equations.
-struct SymbolicJacobian {
-    /// (row, col) of each non-zero entry, column by column (the pattern's order).
-    entries: Vec<(usize, usize)>,
-    /// The entries' derivatives, compiled together (they share most of their nodes).
-    tape: tangent_expr::Tape,
-    pattern: Option<ode::Sparsity>,
-}
-
-/// Typed equations as a system, with their symbolic Jacobian for the implicit methods.
-pub(crate) struct TypedSystem<'a> {
-    typed: &'a Typed,
-    /// The right sides, compiled, and their registers: the slots [state, params, t]
-    /// (the parameters set once), then the tape's own.
-    rhs: tangent_expr::Tape,
-    rhs_regs: tangent_expr::Registers,
-    /// Built at the first call that needs it: explicit methods never pay for it.
-    jac: OnceCell<Option<SymbolicJacobian>>,
-    jac_regs: Option<tangent_expr::Registers>,
-    /// The dense Jacobian's values before they are placed.
-    values: Vec<f64>,
-    autonomous: bool,
-}
-
-impl TypedSystem<'_> {
-    fn symbolic(&self) -> Option<&SymbolicJacobian> {
-        self.jac
-            .get_or_init(|| self.typed.symbolic_jacobian())
-            .as_ref()
-    }
-
-    /// The symbolic Jacobian and its values at (t, x), in the order of its entries;
-    /// None when there is none.
-    fn jacobian_values(&mut self, t: f64, x: &[f64]) -> Option<(&SymbolicJacobian, &[f64])> {
-        // Fields apart: the Jacobian borrowed, the registers and values written.
-        let sj = self
-            .jac
-            .get_or_init(|| self.typed.symbolic_jacobian())
-            .as_ref()?;
-        let regs = self.jac_regs.get_or_insert_with(|| {
-            let mut r = sj.tape.registers();
-            r.vars().copy_from_slice(self.rhs_regs.vars());
-            r
-        });
-        load(regs.vars(), t, x);
-        self.values.resize(sj.entries.len(), 0.0);
-        sj.tape.run(regs, &mut self.values);
-        Some((sj, &self.values))
-    }
-}
-
-/// Puts the state and t into their slots (the parameters' stay).
-fn load(slots: &mut [f64], t: f64, x: &[f64]) {
-    slots[..x.len()].copy_from_slice(x);
-    if let Some(last) = slots.last_mut() {
-        *last = t;
-    }
-}
-
-impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
-    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
-        load(self.rhs_regs.vars(), t, x);
-        self.rhs.run(&mut self.rhs_regs, dx);
-    }
-    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
-        let n = x.len();
-        let Some((sj, values)) = self.jacobian_values(t, x) else {
-            return false;
-        };
-        for (&(i, j), &v) in sj.entries.iter().zip(values) {
-            jac[j * n + i] = v;
-        }
-        true
-    }
-    fn is_autonomous(&self) -> bool {
-        self.autonomous
-    }
-    fn sparsity(&self) -> Option<ode::Sparsity> {
-        self.symbolic().and_then(|sj| sj.pattern.clone())
-    }
-    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
-        // `entries` is column by column with rows increasing within a column, which is
-        // the pattern's own order (and the solver asks only when there is a pattern).
-        match self.jacobian_values(t, x) {
-            Some((sj, v)) if sj.pattern.is_some() => {
-                values.iter_mut().zip(v).for_each(|(o, &v)| *o = v);
-                true
-            }
-            _ => false,
-        }
+    /// The equations as an [`ode::System`], with their symbolic Jacobian.
+    pub(crate) fn jacobian_system(&self) -> tangent_expr::TypedSystem<'_> {
+        self.eq.system()
     }
 }

@@ -69,6 +69,9 @@ pub struct Options<T> {
     pub newton: Newton,
     /// Which points [`crate::solve`] returns. Default: the end point only.
     pub output: Output<T>,
+    /// Whether [`crate::solve`] keeps every step's interpolant
+    /// ([`crate::Solution::dense`]). Default: no.
+    pub dense: bool,
 }
 
 /// How far the diagonally implicit methods (backward Euler, TR-BDF2, SDIRK4, …) solve
@@ -177,6 +180,7 @@ impl<T: Real> Default for Options<T> {
             linear: LinearSolver::Auto,
             newton: Newton::Converge,
             output: Output::End,
+            dense: false,
         }
     }
 }
@@ -243,7 +247,15 @@ impl<T: Real> Options<T> {
             linear: self.linear.clone(),
             newton: self.newton,
             output: Output::End,
+            dense: false,
         }
+    }
+
+    /// Keeps the dense output of the whole solve in [`crate::Solution::dense`]: y(t) at
+    /// any t of the span afterwards, from the interpolant of the step that holds it.
+    pub fn with_dense_output(mut self) -> Self {
+        self.dense = true;
+        self
     }
 
     /// Sets per-component absolute tolerances.

@@ -8,6 +8,7 @@
 //! estimate, and nothing about when a step counts, when it is final or how a
 //! failure is reported.
 
+pub(crate) mod dense;
 mod events;
 pub(crate) mod solve;
 pub(crate) mod stepper;

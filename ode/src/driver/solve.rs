@@ -2,6 +2,7 @@
 //! (never by shortening steps), locate events, and return the solution with its
 //! statistics — or, on failure, the error together with everything computed before it.
 
+use super::dense::DenseOutput;
 use super::events::{event_values, scan_events, EventOutcome};
 pub use super::events::{ActionFn, Direction, Event, EventAction, EventFn, EventHit};
 use crate::control::Options;
@@ -82,6 +83,8 @@ pub struct Solution<T, S> {
     pub method: &'static str,
     /// Where `auto` switched method: (t, the method it switched to). Empty otherwise.
     pub switches: Vec<(T, &'static str)>,
+    /// Every step's interpolant, when [`Options::with_dense_output`] asked for it.
+    pub dense: Option<DenseOutput<T, S>>,
 }
 
 /// A failed solve: the error and everything computed before it.
@@ -125,6 +128,7 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
         stats: Stats::default(),
         method: name,
         switches: Vec::new(),
+        dense: opts.dense.then(|| DenseOutput::new(&y0)),
     };
     let fail = |error, sol| Failure {
         error,
@@ -151,6 +155,8 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
         Err(e) => return Err(fail(e, sol)),
     };
     let mut buf = it.y().clone();
+    // The step's end state, while the dense output samples the step (only with one).
+    let mut end = sol.dense.as_ref().map(|_| it.y().clone());
     // The state before each step, for the after-step map (only with one).
     let mut before = after_step.as_ref().map(|_| it.y().clone());
     let mut next_out = 0;
@@ -202,6 +208,10 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
             return Err(fail(e, sol));
         }
         let (ta, tb) = (it.t_prev(), it.t());
+        if let (Some(d), Some(e)) = (&mut sol.dense, &mut end) {
+            e.copy_from(it.y());
+            d.record(ta, tb, e, &mut buf, |t, out| it.dense(t, out));
+        }
         // Events inside [ta, tb].
         let mut restarted = false;
         if !events.is_empty() {
@@ -220,8 +230,16 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
                 &mut roots,
             ) {
                 Ok(EventOutcome::None) => {}
-                Ok(EventOutcome::Restarted) => restarted = true,
+                Ok(EventOutcome::Restarted) => {
+                    restarted = true;
+                    if let Some(d) = &mut sol.dense {
+                        d.cut(it.t());
+                    }
+                }
                 Ok(EventOutcome::Stopped) => {
+                    if let Some(d) = &mut sol.dense {
+                        d.cut(it.t());
+                    }
                     if matches!(output, Output::End) {
                         sol.t.push(it.t());
                         sol.y.push(it.y().clone());

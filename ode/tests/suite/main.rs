@@ -5,6 +5,7 @@
 
 mod blockwise;
 mod convergence;
+mod dense;
 mod errors;
 mod events;
 mod implicit_machinery;

@@ -1,0 +1,149 @@
+//! A solve's dense output kept for after it: every step's interpolant, whatever the
+//! method, stored as its values at Chebyshev–Lobatto points of the step and evaluated
+//! by the barycentric formula. Every interpolant the methods have is a polynomial in
+//! the step's fraction of degree at most [`DEGREE`], so these values reproduce it to
+//! rounding (a test checks each method against its own interpolant), and evaluation is
+//! well conditioned at any degree up to that.
+
+use crate::{Real, State};
+
+/// The highest degree of a method's interpolant (Verner 9(8)'s is 9).
+pub(crate) const DEGREE: usize = 9;
+const NODES: usize = DEGREE + 1;
+
+/// The dense output of a whole solve: `y(t)` anywhere in the span integrated, from the
+/// interpolant of the step that holds t (outside the span, the nearest step's,
+/// extrapolated). Asked for with [`crate::Options::with_dense_output`].
+///
+/// ```
+/// use ode::{solve, Options, Problem, erk::DOPRI5};
+/// let mut p = Problem::new(|_t, x: &Vec<f64>, d: &mut Vec<f64>| d[0] = -x[0], 0.0, 2.0, vec![1.0]);
+/// let sol = solve(&mut p, &DOPRI5, &Options::tol(1e-10, 1e-12).with_dense_output()).unwrap();
+/// let dense = sol.dense.as_ref().unwrap();
+/// assert!((dense.at(0.7)[0] - (-0.7f64).exp()).abs() < 1e-9);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenseOutput<T, S> {
+    /// Each step's start and end (an event may end it early: the end is where it was
+    /// cut, the nodes span the whole step).
+    starts: Vec<T>,
+    ends: Vec<T>,
+    /// Each step's full length, for the node positions.
+    lengths: Vec<T>,
+    /// NODES values of the n components per step, node by node.
+    values: Vec<T>,
+    /// A state of the right shape, for [`DenseOutput::at`].
+    shape: S,
+}
+
+/// Position of node j on [0, 1]: (1 − cos(πj/m))/2, so node 0 is the step's start.
+fn node<T: Real>(j: usize) -> T {
+    let m = (NODES - 1) as f64;
+    T::lit((1.0 - (std::f64::consts::PI * j as f64 / m).cos()) / 2.0)
+}
+
+impl<T: Real, S: State<T>> DenseOutput<T, S> {
+    pub(crate) fn new(shape: &S) -> Self {
+        Self {
+            starts: Vec::new(),
+            ends: Vec::new(),
+            lengths: Vec::new(),
+            values: Vec::new(),
+            shape: shape.zeros_like(),
+        }
+    }
+
+    /// Records the step [ta, tb], its interpolant given by `dense`, the state at tb by
+    /// `end` (so that the output at a step's end is the step's own value).
+    pub(crate) fn record(
+        &mut self, ta: T, tb: T, end: &S, buf: &mut S, mut dense: impl FnMut(T, &mut S),
+    ) {
+        let h = tb - ta;
+        for j in 0..NODES {
+            if j == NODES - 1 {
+                self.values.extend_from_slice(end.as_slice());
+            } else {
+                dense(ta + h * node::<T>(j), buf);
+                self.values.extend_from_slice(buf.as_slice());
+            }
+        }
+        self.starts.push(ta);
+        self.ends.push(tb);
+        self.lengths.push(h);
+    }
+
+    /// Ends the last step recorded at `t` (an event stopped or restarted there).
+    pub(crate) fn cut(&mut self, t: T) {
+        if let Some(e) = self.ends.last_mut() {
+            *e = t;
+        }
+    }
+
+    /// The number of steps recorded.
+    pub fn steps(&self) -> usize {
+        self.starts.len()
+    }
+
+    /// The span covered: the first step's start and the last one's end (None before any
+    /// step).
+    pub fn span(&self) -> Option<(T, T)> {
+        Some((*self.starts.first()?, *self.ends.last()?))
+    }
+
+    /// y(t) into `out` (of the solve's state shape). Where a restart left two values at
+    /// one time (an event's action), the later step's is given.
+    pub fn eval(&self, t: T, out: &mut S) {
+        let k = self.step_of(t);
+        let out = out.as_mut_slice();
+        let n = out.len();
+        let Some(k) = k else {
+            out.iter_mut().for_each(|o| *o = T::nan());
+            return;
+        };
+        let values = &self.values[k * NODES * n..(k + 1) * NODES * n];
+        let x = (t - self.starts[k]) / self.lengths[k];
+        if !(x.is_finite()) || self.lengths[k] == T::zero() {
+            out.copy_from_slice(&values[(NODES - 1) * n..]);
+            return;
+        }
+        // Barycentric formula of the second kind; weights (−1)^j, halved at the ends.
+        let mut den = T::zero();
+        out.iter_mut().for_each(|o| *o = T::zero());
+        for j in 0..NODES {
+            let d = x - node::<T>(j);
+            let row = &values[j * n..(j + 1) * n];
+            if d == T::zero() {
+                out.copy_from_slice(row);
+                return;
+            }
+            let mut w = if j % 2 == 0 { T::one() } else { -T::one() };
+            if j == 0 || j == NODES - 1 {
+                w = w * T::lit(0.5);
+            }
+            let c = w / d;
+            den = den + c;
+            for (o, &v) in out.iter_mut().zip(row) {
+                *o = *o + c * v;
+            }
+        }
+        out.iter_mut().for_each(|o| *o = *o / den);
+    }
+
+    /// y(t) as a new state.
+    pub fn at(&self, t: T) -> S {
+        let mut out = self.shape.clone();
+        self.eval(t, &mut out);
+        out
+    }
+
+    /// The step holding t: the last whose start is not past t in the direction of
+    /// integration, clamped to the first and last (None before any step).
+    fn step_of(&self, t: T) -> Option<usize> {
+        let last = self.starts.len().checked_sub(1)?;
+        let forward = self.ends[last] >= self.starts[0];
+        let past = |s: T| if forward { s > t } else { s < t };
+        // Starts are monotone in the direction of integration.
+        let k = self.starts.partition_point(|&s| !past(s));
+        Some(k.saturating_sub(1).min(last))
+    }
+}
