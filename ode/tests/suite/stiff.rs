@@ -499,3 +499,45 @@ fn radau5_solves_e5_to_its_tiny_end_values_and_rounding_was_what_lost_them() {
         );
     }
 }
+
+/// ROBER from y1 = 1e4 (SciPy's `test_integration_stiff`) with no Jacobian given: the
+/// methods difference f. BDF once took those differences against its last corrector
+/// value instead of f(y), whose error over the increment swamped the stiff entries:
+/// the Newton iteration then failed until the step underflowed.
+#[test]
+fn differenced_jacobians_solve_rober_scaled_by_1e4() {
+    let f = |_t: f64, y: &Vec<f64>, d: &mut Vec<f64>| {
+        d[0] = -0.04 * y[0] + 1e4 * y[1] * y[2];
+        d[1] = 0.04 * y[0] - 1e4 * y[1] * y[2] - 3e7 * y[1] * y[1];
+        d[2] = 3e7 * y[1] * y[1];
+    };
+    let (t1, y0) = (1e8, vec![1e4, 0.0, 0.0]);
+    let tight = Options::tol(1e-11, 1e-11);
+    let reference = solve(
+        &mut ode::Problem::new(f, 0.0, t1, y0.clone()),
+        Method::by_name("radau5").unwrap(),
+        &tight,
+    )
+    .unwrap()
+    .y[0]
+        .clone();
+    for m in ["bdf", "ndf", "radau5", "rodas5p"] {
+        let o = Options::tol(1e-6, 1e-6);
+        let sol = solve(
+            &mut ode::Problem::new(f, 0.0, t1, y0.clone()),
+            Method::by_name(m).unwrap(),
+            &o,
+        )
+        .unwrap_or_else(|e| panic!("{m}: {}", e.error));
+        for (a, r) in sol.y[0].iter().zip(&reference) {
+            // Each component to within 1e-3 of its size (SciPy asks only that it ends).
+            assert!((a - r).abs() <= 1e-3 * r.abs() + 1e-6, "{m}: {a} vs {r}");
+        }
+        // SciPy's bound on the work: fewer than 5,000 f and 200 Jacobian evaluations.
+        assert!(
+            sol.stats.rhs_evals < 5000 && sol.stats.jac_evals < 200,
+            "{m}: {:?}",
+            sol.stats
+        );
+    }
+}

@@ -35,8 +35,12 @@ pub(crate) struct Base<T: Real, S: State<T>> {
     pub(crate) clock: Clock<T>,
     pub(crate) y: S,
     pub(crate) yprev: S,
-    /// f(t, y).
+    /// f(t, y), or, when `fy_stale`, BDF's last corrector evaluation standing in for it.
     pub(crate) fy: S,
+    /// `fy` is within the Newton tolerance of f(t, y), not f(t, y) itself: finite
+    /// differences must not be taken against it (its error over an increment of
+    /// √u·|y| swamps the Jacobian on stiff components), so they evaluate f first.
+    pub(crate) fy_stale: bool,
     pub(crate) opts: Options<T>,
     pub(crate) atol: Vec<T>,
     pub(crate) rtol: T,
@@ -156,6 +160,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
             fd_f: y0.zeros_like(),
             y: y0,
             fy,
+            fy_stale: false,
             opts: opts.for_engine(),
             atol,
             rtol: opts.tol.rtol,
@@ -222,6 +227,27 @@ impl<T: Real, S: State<T>> Base<T, S> {
         self.clock.stats.jac_evals += 1;
         self.lu_shift = f64::NAN;
         self.jac_current = at.is_none();
+        let asks = |a: Analytic| matches!(a, Analytic::Dense(true) | Analytic::Sparse(true));
+        if at.is_none() && self.fy_stale && !asks(self.analytic) {
+            self.refresh_fy(sys);
+        }
+        let asked = asks(self.analytic);
+        self.differentiate(sys, at);
+        if at.is_none() && self.fy_stale && asked && !asks(self.analytic) {
+            // The system turned out to have no Jacobian: difference again, against f.
+            self.refresh_fy(sys);
+            self.differentiate(sys, at);
+        }
+        self.jac_checked()
+    }
+
+    fn refresh_fy<F: System<T, S>>(&mut self, sys: &mut F) {
+        sys.rhs(self.clock.t, &self.y, &mut self.fy);
+        self.clock.stats.rhs_evals += 1;
+        self.fy_stale = false;
+    }
+
+    fn differentiate<F: System<T, S>>(&mut self, sys: &mut F, at: Option<(T, &S, &S)>) {
         let (t, y, fy) = at.unwrap_or((self.clock.t, &self.y, &self.fy));
         jacobian_into(
             sys,
@@ -236,7 +262,6 @@ impl<T: Real, S: State<T>> Base<T, S> {
             &mut self.fd_f,
             &mut self.clock.stats.rhs_evals,
         );
-        self.jac_checked()
     }
 
     fn jac_checked(&mut self) -> bool {

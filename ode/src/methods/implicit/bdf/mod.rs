@@ -392,6 +392,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
         // BDF itself never needs f(t_new, y_new); the last corrector evaluation
         // (within the Newton tolerance of it) stands in for dydt().
         base.fy.copy_from(&self.fz);
+        base.fy_stale = true;
     }
 
     /// After k + 1 steps of one size: the order among k − 1, k, k + 1 that allows the
