@@ -13,7 +13,8 @@ const NODES: usize = DEGREE + 1;
 
 /// The dense output of a whole solve: `y(t)` anywhere in the span integrated, from the
 /// interpolant of the step that holds t (outside the span, the nearest step's,
-/// extrapolated). Asked for with [`crate::Options::with_dense_output`].
+/// extrapolated; before any step, the initial state). Asked for with
+/// [`crate::Options::with_dense_output`].
 ///
 /// ```
 /// use ode::{solve, Options, Problem, erk::DOPRI5};
@@ -32,8 +33,8 @@ pub struct DenseOutput<T, S> {
     lengths: Vec<T>,
     /// NODES values of the n components per step, node by node.
     values: Vec<T>,
-    /// A state of the right shape, for [`DenseOutput::at`].
-    shape: S,
+    /// The initial state: the output everywhere before any step (a span of length 0).
+    start: S,
 }
 
 /// Position of node j on [0, 1]: (1 − cos(πj/m))/2, so node 0 is the step's start.
@@ -43,13 +44,13 @@ fn node<T: Real>(j: usize) -> T {
 }
 
 impl<T: Real, S: State<T>> DenseOutput<T, S> {
-    pub(crate) fn new(shape: &S) -> Self {
+    pub(crate) fn new(start: &S) -> Self {
         Self {
             starts: Vec::new(),
             ends: Vec::new(),
             lengths: Vec::new(),
             values: Vec::new(),
-            shape: shape.zeros_like(),
+            start: start.clone(),
         }
     }
 
@@ -97,7 +98,7 @@ impl<T: Real, S: State<T>> DenseOutput<T, S> {
         let out = out.as_mut_slice();
         let n = out.len();
         let Some(k) = k else {
-            out.iter_mut().for_each(|o| *o = T::nan());
+            out.copy_from_slice(self.start.as_slice());
             return;
         };
         let values = &self.values[k * NODES * n..(k + 1) * NODES * n];
@@ -131,7 +132,7 @@ impl<T: Real, S: State<T>> DenseOutput<T, S> {
 
     /// y(t) as a new state.
     pub fn at(&self, t: T) -> S {
-        let mut out = self.shape.clone();
+        let mut out = self.start.clone();
         self.eval(t, &mut out);
         out
     }

@@ -240,7 +240,9 @@ pub fn solve<T: Real, S: State<T>, W: SecondOrder<T, S>>(
                     if let Some(d) = &mut sol.dense {
                         d.cut(it.t());
                     }
-                    if matches!(output, Output::End) {
+                    // The stop is the last step's end: it ends the output of every
+                    // step as it is the end point.
+                    if matches!(output, Output::End | Output::Steps) {
                         sol.t.push(it.t());
                         sol.y.push(it.y().clone());
                     }

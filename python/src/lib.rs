@@ -1,0 +1,668 @@
+//! `tangent_ode._core`: the Rust side of the Python package. The Python side
+//! (`tangent_ode/__init__.py`) gives SciPy's `solve_ivp` signature and result; this
+//! module integrates:
+//! - `solve_callbacks`: f (and the Jacobian, the events) as Python callables, the GIL
+//!   held; an exception raised in one stops the solve and is raised again unchanged;
+//! - `solve_text`: equations typed as text, compiled once ([`tangent_expr::Compiled`])
+//!   with their symbolic Jacobian, the GIL released while it integrates;
+//! - `solve_ensemble`: many text solves over initial values and parameter sets on a
+//!   rayon pool, each solve the same bits in any thread count.
+
+// A failure carries the partial solution by design (as `ode::solve` returns it).
+#![allow(clippy::result_large_err)]
+
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use rayon::prelude::*;
+use std::cell::RefCell;
+
+type Solved = Result<ode::Solution<f64, Vec<f64>>, ode::Failure<f64, Vec<f64>>>;
+
+/// SciPy's messages for the two good endings (some callers compare them).
+const REACHED_END: &str = "The solver successfully reached the end of the integration interval.";
+const TERMINATED: &str = "A termination event occurred.";
+
+/// How a solve is asked for, as SciPy's keywords give it.
+struct Settings {
+    method: ode::Method,
+    t_eval: Option<Vec<f64>>,
+    dense: bool,
+    rtol: f64,
+    /// One value, or one per component.
+    atol: Vec<f64>,
+    first_step: Option<f64>,
+    max_step: Option<f64>,
+    min_step: Option<f64>,
+}
+
+impl Settings {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        method: &str, t_eval: Option<Vec<f64>>, dense: bool, rtol: f64, atol: Vec<f64>,
+        first_step: Option<f64>, max_step: Option<f64>, min_step: Option<f64>,
+    ) -> PyResult<Self> {
+        let method = ode::Method::by_name(method).map_err(value_error)?;
+        if atol.is_empty() {
+            return Err(PyValueError::new_err("atol: no value given"));
+        }
+        Ok(Self {
+            method,
+            t_eval,
+            dense,
+            rtol,
+            atol,
+            first_step,
+            max_step,
+            min_step,
+        })
+    }
+
+    /// The library's options: every step as output unless `t_eval` names times (as
+    /// SciPy does); an infinite `max_step` (SciPy's default) is no bound.
+    fn options(&self) -> ode::Options<f64> {
+        let mut o = ode::Options::tol(self.rtol, self.atol[0]);
+        if self.atol.len() > 1 {
+            o = o.with_atol_vec(self.atol.clone());
+        }
+        o.steps.h0 = self.first_step;
+        o.steps.h_max = self.max_step.filter(|h| !h.is_infinite());
+        if let Some(h) = self.min_step {
+            o.steps.h_min = h;
+        }
+        o.output = match &self.t_eval {
+            Some(ts) => ode::Output::At(ts.clone()),
+            None => ode::Output::Steps,
+        };
+        if self.dense {
+            o = o.with_dense_output();
+        }
+        o
+    }
+}
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// The first Python exception raised by a callback: later calls return NaN without
+/// calling Python, so that the solve ends at once, and the exception is raised again.
+struct Raised(RefCell<Option<PyErr>>);
+
+impl Raised {
+    fn keep(&self, e: PyErr) {
+        let mut slot = self.0.borrow_mut();
+        if slot.is_none() {
+            *slot = Some(e);
+        }
+    }
+    fn any(&self) -> bool {
+        self.0.borrow().is_some()
+    }
+    fn take(&self) -> Option<PyErr> {
+        self.0.borrow_mut().take()
+    }
+}
+
+/// Copies what `fun` returned into `out`, accepting a float array of any layout, a
+/// sequence of numbers, or, from a vectorised `fun`, an (n, 1) array.
+fn read_vector(r: &Bound<'_, PyAny>, out: &mut [f64], what: &str) -> PyResult<()> {
+    let n = out.len();
+    let mismatch = |m: usize| {
+        PyValueError::new_err(format!(
+            "{what} returned {m} values for a state of {n} components"
+        ))
+    };
+    if let Ok(a) = r.extract::<PyReadonlyArray1<'_, f64>>() {
+        let v = a.as_array();
+        if v.len() != n {
+            return Err(mismatch(v.len()));
+        }
+        out.iter_mut().zip(v.iter()).for_each(|(o, &x)| *o = x);
+        return Ok(());
+    }
+    if let Ok(a) = r.extract::<PyReadonlyArray2<'_, f64>>() {
+        let v = a.as_array();
+        if v.len() != n {
+            return Err(mismatch(v.len()));
+        }
+        out.iter_mut().zip(v.iter()).for_each(|(o, &x)| *o = x);
+        return Ok(());
+    }
+    let np = r.py().import("numpy")?;
+    let flat = np
+        .call_method1("asarray", (r, "float64"))?
+        .call_method0("ravel")?;
+    let a = flat.extract::<PyReadonlyArray1<'_, f64>>()?;
+    let v = a.as_array();
+    if v.len() != n {
+        return Err(mismatch(v.len()));
+    }
+    out.iter_mut().zip(v.iter()).for_each(|(o, &x)| *o = x);
+    Ok(())
+}
+
+/// The state handed to a Python callable: a new array each call (the callable may keep
+/// it), shaped (n, 1) for a vectorised `fun`.
+fn state_array<'py>(py: Python<'py>, y: &[f64], column: bool) -> PyResult<Bound<'py, PyAny>> {
+    let a = PyArray1::from_slice(py, y);
+    if column {
+        Ok(a.reshape([y.len(), 1])?.into_any())
+    } else {
+        Ok(a.into_any())
+    }
+}
+
+/// A Python event: g(t, y), with SciPy's `terminal` (a flag, or the number of
+/// crossings that end the solve) and `direction` attributes.
+struct PyEvent {
+    g: Py<PyAny>,
+    direction: ode::Direction,
+    /// Crossings that end the solve (0: never).
+    terminal: usize,
+}
+
+fn py_events(events: &Bound<'_, PyList>) -> PyResult<Vec<PyEvent>> {
+    let mut out = Vec::with_capacity(events.len());
+    for (k, e) in events.iter().enumerate() {
+        if !e.is_callable() {
+            return Err(PyValueError::new_err(format!(
+                "events[{k}] is not callable"
+            )));
+        }
+        // SciPy's rule: None or 0 never ends the solve; a positive whole number (True
+        // is 1) ends it at that crossing.
+        let terminal = match e.getattr_opt("terminal")? {
+            None => 0,
+            Some(t) if t.is_none() => 0,
+            Some(t) => match t.extract::<f64>() {
+                Ok(0.0) => 0,
+                Ok(c) if c > 0.0 && c.fract() == 0.0 && c < 1e15 => c as usize,
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "The `terminal` attribute of each event must be a boolean or positive integer (events[{k}].terminal = {})",
+                        t.repr()?
+                    )))
+                }
+            },
+        };
+        let direction = match e.getattr_opt("direction")? {
+            None => 0.0,
+            Some(d) if d.is_none() => 0.0,
+            Some(d) => d.extract::<f64>().map_err(|_| {
+                PyValueError::new_err(format!("events[{k}].direction must be a number"))
+            })?,
+        };
+        out.push(PyEvent {
+            g: e.clone().unbind(),
+            direction: if direction > 0.0 {
+                ode::Direction::Rising
+            } else if direction < 0.0 {
+                ode::Direction::Falling
+            } else {
+                ode::Direction::Any
+            },
+            terminal,
+        });
+    }
+    Ok(out)
+}
+
+/// The events as the library takes them, calling Python with the GIL held.
+fn library_events<'a>(
+    py: Python<'a>, events: &'a [PyEvent], raised: &'a Raised,
+) -> Vec<ode::Event<'a, f64, Vec<f64>>> {
+    events
+        .iter()
+        .map(|e| {
+            let g = move |t: f64, y: &Vec<f64>| -> f64 {
+                if raised.any() {
+                    return f64::NAN;
+                }
+                let r = state_array(py, y, false)
+                    .and_then(|a| e.g.bind(py).call1((t, a)))
+                    .and_then(|v| v.extract::<f64>());
+                r.unwrap_or_else(|err| {
+                    raised.keep(err);
+                    f64::NAN
+                })
+            };
+            let ev = ode::Event::new(g).direction(e.direction);
+            match e.terminal {
+                0 => ev,
+                1 => ev.terminal(),
+                k => {
+                    let mut seen = 0;
+                    ev.action(move |_t, _y: &mut Vec<f64>| {
+                        seen += 1;
+                        if seen >= k {
+                            ode::EventAction::Stop
+                        } else {
+                            ode::EventAction::Continue
+                        }
+                    })
+                }
+            }
+        })
+        .collect()
+}
+
+/// The result as a dict of SciPy's fields; bad input raises `ValueError`, a failed
+/// solve is status −1 with the library's message and what was computed before.
+fn result<'py>(
+    py: Python<'py>, solved: Solved, n: usize, terminal: &[usize],
+) -> PyResult<Bound<'py, PyDict>> {
+    let (sol, failure) = match solved {
+        Ok(s) => (s, None),
+        Err(f) if f.error.kind() == ode::ErrorKind::BadInput => return Err(value_error(&f.error)),
+        Err(f) => (f.partial, Some(f.error)),
+    };
+    let d = PyDict::new(py);
+    let m = sol.t.len();
+    let mut flat = Vec::with_capacity(n * m);
+    for i in 0..n {
+        flat.extend(sol.y.iter().map(|y| y[i]));
+    }
+    d.set_item("t", PyArray1::from_slice(py, &sol.t))?;
+    d.set_item("y", PyArray1::from_vec(py, flat).reshape([n, m])?)?;
+    let mut counts = vec![0usize; terminal.len()];
+    if !terminal.is_empty() {
+        let (t_events, y_events) = (PyList::empty(py), PyList::empty(py));
+        for (k, _) in terminal.iter().enumerate() {
+            let hits: Vec<_> = sol.events.iter().filter(|h| h.index == k).collect();
+            counts[k] = hits.len();
+            let ts: Vec<f64> = hits.iter().map(|h| h.t).collect();
+            let ys: Vec<f64> = hits.iter().flat_map(|h| h.y.iter().copied()).collect();
+            t_events.append(PyArray1::from_vec(py, ts))?;
+            // SciPy's shapes: (hits, n), or (0,) when there were none.
+            if hits.is_empty() {
+                y_events.append(PyArray1::<f64>::zeros(py, 0, false))?;
+            } else {
+                y_events.append(PyArray1::from_vec(py, ys).reshape([hits.len(), n])?)?;
+            }
+        }
+        d.set_item("t_events", t_events)?;
+        d.set_item("y_events", y_events)?;
+    } else {
+        d.set_item("t_events", py.None())?;
+        d.set_item("y_events", py.None())?;
+    }
+    let stopped = terminal.iter().zip(&counts).any(|(&k, &c)| k > 0 && c >= k);
+    let (status, message) = match (&failure, stopped) {
+        (Some(e), _) => (-1, e.to_string()),
+        (None, true) => (1, TERMINATED.to_string()),
+        (None, false) => (0, REACHED_END.to_string()),
+    };
+    d.set_item("status", status)?;
+    d.set_item("message", message)?;
+    d.set_item("success", status >= 0)?;
+    d.set_item("nfev", sol.stats.rhs_evals)?;
+    d.set_item("njev", sol.stats.jac_evals)?;
+    d.set_item("nlu", sol.stats.lu_decomps)?;
+    d.set_item("method", sol.method)?;
+    match sol.dense {
+        Some(inner) => d.set_item("sol", Dense { inner, n })?,
+        None => d.set_item("sol", py.None())?,
+    }
+    Ok(d)
+}
+
+/// solve_ivp with Python callables. `jac(t, y)` returns the n×n Jacobian (rows are
+/// f's components).
+#[pyfunction]
+#[pyo3(signature = (fun, t0, t1, y0, method, t_eval, dense, events, vectorized, rtol, atol, jac, sparsity, first_step, max_step, min_step))]
+#[allow(clippy::too_many_arguments)]
+fn solve_callbacks<'py>(
+    py: Python<'py>, fun: Bound<'py, PyAny>, t0: f64, t1: f64, y0: Vec<f64>, method: &str,
+    t_eval: Option<Vec<f64>>, dense: bool, events: Bound<'py, PyList>, vectorized: bool, rtol: f64,
+    atol: Vec<f64>, jac: Option<Bound<'py, PyAny>>, sparsity: Option<Vec<(usize, usize)>>,
+    first_step: Option<f64>, max_step: Option<f64>, min_step: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = Settings::new(
+        method, t_eval, dense, rtol, atol, first_step, max_step, min_step,
+    )?;
+    let n = y0.len();
+    // The pattern (row, column) of the differenced Jacobian: one f evaluation per
+    // colour of it instead of one per column.
+    let pattern = sparsity
+        .map(|e| ode::Sparsity::from_entries(n, &e))
+        .transpose()
+        .map_err(|e| PyValueError::new_err(format!("jac_sparsity: {e}")))?;
+    let raised = Raised(RefCell::new(None));
+    let evs = py_events(&events)?;
+    let terminal: Vec<usize> = evs.iter().map(|e| e.terminal).collect();
+    let f = |t: f64, y: &Vec<f64>, dy: &mut Vec<f64>| {
+        if raised.any() {
+            dy.fill(f64::NAN);
+            return;
+        }
+        let r = state_array(py, y, vectorized)
+            .and_then(|a| fun.call1((t, a)))
+            .and_then(|r| read_vector(&r, dy, "fun"));
+        if let Err(e) = r {
+            raised.keep(e);
+            dy.fill(f64::NAN);
+        }
+    };
+    let o = s.options();
+    let solved = match &jac {
+        None => {
+            let mut p = ode::Problem::new(f, t0, t1, y0).events(library_events(py, &evs, &raised));
+            if let Some(pattern) = pattern {
+                p = p.sparsity(pattern);
+            }
+            ode::solve(&mut p, s.method, &o)
+        }
+        Some(jf) => {
+            let j = |t: f64, y: &Vec<f64>, out: &mut [f64]| {
+                if raised.any() {
+                    out.fill(f64::NAN);
+                    return;
+                }
+                let r = state_array(py, y, false)
+                    .and_then(|a| jf.call1((t, a)))
+                    .and_then(|m| read_matrix(&m, out, n));
+                if let Err(e) = r {
+                    raised.keep(e);
+                    out.fill(f64::NAN);
+                }
+            };
+            let mut p = ode::Problem::new(f, t0, t1, y0)
+                .jacobian(j)
+                .events(library_events(py, &evs, &raised));
+            ode::solve(&mut p, s.method, &o)
+        }
+    };
+    if let Some(e) = raised.take() {
+        return Err(e);
+    }
+    result(py, solved, n, &terminal)
+}
+
+/// An n×n matrix from Python (an array, nested sequences, or a scipy.sparse matrix)
+/// into column-major `out`.
+fn read_matrix(m: &Bound<'_, PyAny>, out: &mut [f64], n: usize) -> PyResult<()> {
+    let np = m.py().import("numpy")?;
+    let dense = if m.hasattr("toarray")? {
+        m.call_method0("toarray")?
+    } else {
+        m.clone()
+    };
+    let a = np.call_method1("asarray", (dense, "float64"))?;
+    let a = a
+        .extract::<PyReadonlyArray2<'_, f64>>()
+        .map_err(|_| PyValueError::new_err(format!("jac must return an {n}×{n} matrix")))?;
+    let v = a.as_array();
+    if v.shape() != [n, n] {
+        return Err(PyValueError::new_err(format!(
+            "jac returned a {}×{} matrix for a state of {n} components",
+            v.shape()[0],
+            v.shape()[1]
+        )));
+    }
+    for c in 0..n {
+        for r in 0..n {
+            out[c * n + r] = v[[r, c]];
+        }
+    }
+    Ok(())
+}
+
+/// Parses and compiles typed equations, naming the bad one.
+fn compile(equations: &[String], params: &[(String, f64)]) -> PyResult<tangent_expr::Compiled> {
+    let eq = tangent_expr::Equations::parse(equations, params).map_err(|e| value_error(e.0))?;
+    Ok(tangent_expr::Compiled::new(eq))
+}
+
+/// The initial state of typed equations: values in equation order, or a dict by name.
+fn typed_initial(c: &tangent_expr::Compiled, y0: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let names = &c.equations().names;
+    let y = if let Ok(d) = y0.cast::<PyDict>() {
+        let pairs = d
+            .iter()
+            .map(|(k, v)| Ok((k.extract::<String>()?, v.extract::<f64>()?)))
+            .collect::<PyResult<Vec<(String, f64)>>>()?;
+        tangent_expr::initial_state(names, &pairs).map_err(|e| value_error(e.0))?
+    } else {
+        y0.extract::<Vec<f64>>()?
+    };
+    if y.len() != names.len() {
+        return Err(PyValueError::new_err(format!(
+            "y0 has {} values for {} equations ({})",
+            y.len(),
+            names.len(),
+            names.join(", ")
+        )));
+    }
+    Ok(y)
+}
+
+/// solve_ivp over equations typed as text (`"x' = v"`), compiled once; the GIL is
+/// released while it integrates unless an event is a Python callable.
+#[pyfunction]
+#[pyo3(signature = (equations, params, t0, t1, y0, method, t_eval, dense, events, rtol, atol, first_step, max_step, min_step))]
+#[allow(clippy::too_many_arguments)]
+fn solve_text<'py>(
+    py: Python<'py>, equations: Vec<String>, params: Vec<(String, f64)>, t0: f64, t1: f64,
+    y0: Bound<'py, PyAny>, method: &str, t_eval: Option<Vec<f64>>, dense: bool,
+    events: Bound<'py, PyList>, rtol: f64, atol: Vec<f64>, first_step: Option<f64>,
+    max_step: Option<f64>, min_step: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = Settings::new(
+        method, t_eval, dense, rtol, atol, first_step, max_step, min_step,
+    )?;
+    let c = compile(&equations, &params)?;
+    let y0 = typed_initial(&c, &y0)?;
+    let n = y0.len();
+    let evs = py_events(&events)?;
+    let terminal: Vec<usize> = evs.iter().map(|e| e.terminal).collect();
+    let o = s.options();
+    let solved = if evs.is_empty() {
+        py.detach(|| {
+            let mut p = ode::Problem::from_system(c.system(), t0, t1, y0);
+            ode::solve(&mut p, s.method, &o)
+        })
+    } else {
+        let raised = Raised(RefCell::new(None));
+        let mut p = ode::Problem::from_system(c.system(), t0, t1, y0)
+            .events(library_events(py, &evs, &raised));
+        let solved = ode::solve(&mut p, s.method, &o);
+        if let Some(e) = raised.take() {
+            return Err(e);
+        }
+        solved
+    };
+    result(py, solved, n, &terminal)
+}
+
+/// Many solves of one set of typed equations: row k of `y0s` (k × n) with row k of
+/// `params` (k × p, the columns in `param_names` order), on `threads` threads (all
+/// cores when None). Each solve is the one `solve_text` would make, so the results are
+/// the same bits in any thread count. Returns the end states (k × n), or the states at
+/// `t_eval` (k × n × m), with each solve's status, message and f count.
+#[pyfunction]
+#[pyo3(signature = (equations, param_names, y0s, params, t0, t1, method, t_eval, rtol, atol, first_step, max_step, min_step, threads))]
+#[allow(clippy::too_many_arguments)]
+fn solve_ensemble<'py>(
+    py: Python<'py>, equations: Vec<String>, param_names: Vec<String>,
+    y0s: PyReadonlyArray2<'py, f64>, params: PyReadonlyArray2<'py, f64>, t0: f64, t1: f64,
+    method: &str, t_eval: Option<Vec<f64>>, rtol: f64, atol: Vec<f64>, first_step: Option<f64>,
+    max_step: Option<f64>, min_step: Option<f64>, threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = Settings::new(
+        method, t_eval, false, rtol, atol, first_step, max_step, min_step,
+    )?;
+    let (y0s, params) = (y0s.as_array(), params.as_array());
+    let k = y0s.shape()[0];
+    if params.shape()[0] != k || params.shape()[1] != param_names.len() {
+        return Err(PyValueError::new_err(format!(
+            "params is {}×{}; expected {k}×{} (one row per solve, one column per parameter)",
+            params.shape()[0],
+            params.shape()[1],
+            param_names.len()
+        )));
+    }
+    let first: Vec<(String, f64)> = param_names
+        .iter()
+        .enumerate()
+        .map(|(j, name)| (name.clone(), if k > 0 { params[[0, j]] } else { 0.0 }))
+        .collect();
+    let c = compile(&equations, &first)?;
+    let n = c.equations().names.len();
+    if y0s.shape()[1] != n {
+        return Err(PyValueError::new_err(format!(
+            "y0s has {} columns for {n} equations",
+            y0s.shape()[1]
+        )));
+    }
+    let rows: Vec<(Vec<f64>, Vec<f64>)> = (0..k)
+        .map(|i| (y0s.row(i).to_vec(), params.row(i).to_vec()))
+        .collect();
+    let o = s.options();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(value_error)?;
+    let solved: Vec<Result<Solved, String>> = py.detach(|| {
+        pool.install(|| {
+            rows.par_iter()
+                .map(|(y0, p)| {
+                    let sys = c.system_with(p).map_err(|e| e.0)?;
+                    let mut prob = ode::Problem::from_system(sys, t0, t1, y0.clone());
+                    Ok(ode::solve(&mut prob, s.method, &o))
+                })
+                .collect()
+        })
+    });
+    let m = s.t_eval.as_ref().map(Vec::len);
+    let mut ys = Vec::with_capacity(k * n * m.unwrap_or(1));
+    let (mut status, mut nfev, mut t_end) = (Vec::new(), Vec::new(), Vec::new());
+    let messages = PyList::empty(py);
+    for (i, r) in solved.into_iter().enumerate() {
+        let r = r.map_err(|e| PyValueError::new_err(format!("solve {i}: {e}")))?;
+        let (sol, err) = match r {
+            Ok(sol) => (sol, None),
+            Err(f) if f.error.kind() == ode::ErrorKind::BadInput => {
+                return Err(PyValueError::new_err(format!("solve {i}: {}", f.error)))
+            }
+            Err(f) => (f.partial, Some(f.error)),
+        };
+        match m {
+            // States at t_eval, component-major as SciPy's y; NaN past a failure.
+            Some(m) => {
+                for c in 0..n {
+                    ys.extend((0..m).map(|j| sol.y.get(j).map_or(f64::NAN, |y| y[c])));
+                }
+            }
+            None => match sol.y.last() {
+                Some(y) if err.is_none() => ys.extend_from_slice(y),
+                _ => ys.extend(std::iter::repeat_n(f64::NAN, n)),
+            },
+        }
+        t_end.push(sol.t.last().copied().unwrap_or(t0));
+        status.push(if err.is_some() { -1i64 } else { 0 });
+        nfev.push(sol.stats.rhs_evals as i64);
+        messages.append(match &err {
+            Some(e) => e.to_string(),
+            None => REACHED_END.to_string(),
+        })?;
+    }
+    let d = PyDict::new(py);
+    let y = PyArray1::from_vec(py, ys);
+    match m {
+        Some(m) => d.set_item("y", y.reshape([k, n, m])?)?,
+        None => d.set_item("y", y.reshape([k, n])?)?,
+    }
+    d.set_item("t", s.t_eval.as_ref().map(|t| PyArray1::from_slice(py, t)))?;
+    d.set_item("t_end", PyArray1::from_vec(py, t_end))?;
+    d.set_item("status", PyArray1::from_vec(py, status))?;
+    d.set_item("nfev", PyArray1::from_vec(py, nfev))?;
+    d.set_item("message", messages)?;
+    d.set_item("names", c.equations().names.clone())?;
+    Ok(d)
+}
+
+/// The dense output of a solve: `sol(t)` for a number gives the state (n,), for an
+/// array of times an (n, m) array, as SciPy's `OdeSolution` does.
+#[pyclass(frozen, module = "tangent_ode._core", name = "DenseOutput")]
+struct Dense {
+    inner: ode::DenseOutput<f64, Vec<f64>>,
+    n: usize,
+}
+
+#[pymethods]
+impl Dense {
+    fn __call__<'py>(&self, py: Python<'py>, t: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let is_array = t.hasattr("ndim")? && t.getattr("ndim")?.extract::<usize>()? > 0;
+        if !is_array {
+            if let Ok(x) = t.extract::<f64>() {
+                return Ok(PyArray1::from_vec(py, self.inner.at(x)).into_any());
+            }
+        }
+        let np = py.import("numpy")?;
+        let ts = np
+            .call_method1("asarray", (t, "float64"))?
+            .call_method0("ravel")?;
+        let ts = ts.extract::<PyReadonlyArray1<'_, f64>>()?;
+        let ts = ts.as_array();
+        let (n, m) = (self.n, ts.len());
+        let mut flat = vec![0.0; n * m];
+        let mut y = vec![0.0; n];
+        for (j, &tj) in ts.iter().enumerate() {
+            self.inner.eval(tj, &mut y);
+            for (i, &v) in y.iter().enumerate() {
+                flat[i * m + j] = v;
+            }
+        }
+        Ok(PyArray1::from_vec(py, flat).reshape([n, m])?.into_any())
+    }
+
+    /// The first and last time covered.
+    #[getter]
+    fn t_min(&self) -> Option<f64> {
+        self.inner.span().map(|(a, b)| a.min(b))
+    }
+
+    #[getter]
+    fn t_max(&self) -> Option<f64> {
+        self.inner.span().map(|(a, b)| a.max(b))
+    }
+
+    /// The number of steps held.
+    #[getter]
+    fn n_segments(&self) -> usize {
+        self.inner.steps()
+    }
+}
+
+/// Every method: name, family, order, stages, implicit, adaptive, dense-output order.
+#[pyfunction]
+fn methods(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    let out = PyList::empty(py);
+    for m in ode::Method::all() {
+        let i = m.info();
+        let d = PyDict::new(py);
+        d.set_item("name", i.name)?;
+        d.set_item("family", i.family)?;
+        d.set_item("order", i.order)?;
+        d.set_item("embedded_order", i.embedded_order)?;
+        d.set_item("stages", i.stages)?;
+        d.set_item("implicit", i.implicit)?;
+        d.set_item("adaptive", i.adaptive)?;
+        d.set_item("system", i.system)?;
+        d.set_item("dense_order", i.dense_order)?;
+        out.append(d)?;
+    }
+    Ok(out)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(solve_callbacks, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_text, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_ensemble, m)?)?;
+    m.add_function(wrap_pyfunction!(methods, m)?)?;
+    m.add_class::<Dense>()?;
+    Ok(())
+}

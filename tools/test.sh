@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Every test: the Rust workspace, then the Python package built with maturin into a
+# virtual environment (target/python-env) and tested with pytest, SciPy's own
+# solve_ivp tests among them.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo test --workspace --profile ci
+env="target/python-env"
+if [ ! -x "$env/bin/python" ]; then
+  python3 -m venv "$env"
+fi
+"$env/bin/python" -m pip install -q --disable-pip-version-check \
+  "maturin>=1.5,<2" numpy scipy pytest "dask[distributed]"
+# The ci profile: release optimisation without fat LTO (python/README.md).
+(cd python && VIRTUAL_ENV="$PWD/../$env" PATH="$PWD/../$env/bin:$PATH" \
+  maturin develop --profile ci --quiet)
+"$env/bin/python" -m pytest -q python/tests
