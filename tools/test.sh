@@ -14,4 +14,5 @@ fi
 # The ci profile: release optimisation without fat LTO (python/README.md).
 (cd python && VIRTUAL_ENV="$PWD/../$env" PATH="$PWD/../$env/bin:$PATH" \
   maturin develop --profile ci --quiet)
-"$env/bin/python" -m pytest -q python/tests
+# run_scene is compared with the command line that `cargo test` built.
+TANGENT_BIN="$PWD/target/ci/tangent" "$env/bin/python" -m pytest -q python/tests

@@ -17,6 +17,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 use std::cell::RefCell;
+use std::sync::{Arc, Mutex};
 
 type Solved = Result<ode::Solution<f64, Vec<f64>>, ode::Failure<f64, Vec<f64>>>;
 
@@ -114,7 +115,19 @@ fn read_vector(r: &Bound<'_, PyAny>, out: &mut [f64], what: &str) -> PyResult<()
             "{what} returned {m} values for a state of {n} components"
         ))
     };
-    if let Ok(a) = r.extract::<PyReadonlyArray1<'_, f64>>() {
+    // Lists first: what most right-hand sides return, and a failed extraction costs
+    // an exception object.
+    if let Ok(l) = r.cast::<PyList>() {
+        if l.len() != n {
+            return Err(mismatch(l.len()));
+        }
+        for (o, x) in out.iter_mut().zip(l.iter()) {
+            *o = x.extract::<f64>()?;
+        }
+        return Ok(());
+    }
+    if let Ok(a) = r.cast::<PyArray1<f64>>() {
+        let a = a.readonly();
         let v = a.as_array();
         if v.len() != n {
             return Err(mismatch(v.len()));
@@ -409,10 +422,36 @@ fn read_matrix(m: &Bound<'_, PyAny>, out: &mut [f64], n: usize) -> PyResult<()> 
     Ok(())
 }
 
-/// Parses and compiles typed equations, naming the bad one.
-fn compile(equations: &[String], params: &[(String, f64)]) -> PyResult<tangent_expr::Compiled> {
-    let eq = tangent_expr::Equations::parse(equations, params).map_err(|e| value_error(e.0))?;
-    Ok(tangent_expr::Compiled::new(eq))
+/// Equations compiled before, by their text and parameter names (the values are
+/// slots, set per solve): a sweep of many `solve_ivp` calls over the same equations
+/// parses and compiles them once. Least recently used first; a few dozen kept.
+static COMPILED: Mutex<Vec<CompiledEntry>> = Mutex::new(Vec::new());
+/// The equations, the parameter names, and what they compiled to.
+type CompiledEntry = (Vec<String>, Vec<String>, Arc<tangent_expr::Compiled>);
+const COMPILED_KEPT: usize = 32;
+
+/// Parses and compiles typed equations (or finds them compiled), naming the bad one.
+fn compile(equations: &[String], names: &[String]) -> PyResult<Arc<tangent_expr::Compiled>> {
+    // A poisoned lock only means another thread panicked mid-update of a cache of
+    // immutable entries: the entries are still whole.
+    let mut cache = COMPILED.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(k) = cache
+        .iter()
+        .position(|(e, n, _)| e.as_slice() == equations && n.as_slice() == names)
+    {
+        let hit = cache.remove(k);
+        let c = Arc::clone(&hit.2);
+        cache.push(hit);
+        return Ok(c);
+    }
+    let params: Vec<(String, f64)> = names.iter().map(|n| (n.clone(), 0.0)).collect();
+    let eq = tangent_expr::Equations::parse(equations, &params).map_err(|e| value_error(e.0))?;
+    let c = Arc::new(tangent_expr::Compiled::new(eq));
+    if cache.len() == COMPILED_KEPT {
+        cache.remove(0);
+    }
+    cache.push((equations.to_vec(), names.to_vec(), Arc::clone(&c)));
+    Ok(c)
 }
 
 /// The initial state of typed equations: values in equation order, or a dict by name.
@@ -452,21 +491,23 @@ fn solve_text<'py>(
     let s = Settings::new(
         method, t_eval, dense, rtol, atol, first_step, max_step, min_step,
     )?;
-    let c = compile(&equations, &params)?;
+    let (names, values): (Vec<String>, Vec<f64>) = params.into_iter().unzip();
+    let c = compile(&equations, &names)?;
     let y0 = typed_initial(&c, &y0)?;
     let n = y0.len();
     let evs = py_events(&events)?;
     let terminal: Vec<usize> = evs.iter().map(|e| e.terminal).collect();
     let o = s.options();
+    let sys = c.system_with(&values).map_err(|e| value_error(e.0))?;
     let solved = if evs.is_empty() {
         py.detach(|| {
-            let mut p = ode::Problem::from_system(c.system(), t0, t1, y0);
+            let mut p = ode::Problem::from_system(sys, t0, t1, y0);
             ode::solve(&mut p, s.method, &o)
         })
     } else {
         let raised = Raised(RefCell::new(None));
-        let mut p = ode::Problem::from_system(c.system(), t0, t1, y0)
-            .events(library_events(py, &evs, &raised));
+        let mut p =
+            ode::Problem::from_system(sys, t0, t1, y0).events(library_events(py, &evs, &raised));
         let solved = ode::solve(&mut p, s.method, &o);
         if let Some(e) = raised.take() {
             return Err(e);
@@ -503,12 +544,7 @@ fn solve_ensemble<'py>(
             param_names.len()
         )));
     }
-    let first: Vec<(String, f64)> = param_names
-        .iter()
-        .enumerate()
-        .map(|(j, name)| (name.clone(), if k > 0 { params[[0, j]] } else { 0.0 }))
-        .collect();
-    let c = compile(&equations, &first)?;
+    let c = compile(&equations, &param_names)?;
     let n = c.equations().names.len();
     if y0s.shape()[1] != n {
         return Err(PyValueError::new_err(format!(
@@ -636,6 +672,54 @@ impl Dense {
     }
 }
 
+/// Runs a scene file's text to its end: the particle table (the command line's
+/// `particles.csv`) as one (rows, columns) array per frame, with the columns' names and
+/// the frames' times. The simulation runs without the GIL. A scene that fails to parse
+/// raises `ValueError` naming the key and line; a run that fails mid-way returns the
+/// frames computed before, with `status = -1` and the message.
+#[pyfunction]
+#[pyo3(signature = (text, seed, integrator))]
+fn run_scene<'py>(
+    py: Python<'py>, text: &str, seed: Option<u64>, integrator: Option<&str>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut sc = particles::scene::parse(text, integrator, seed).map_err(value_error)?;
+    let columns = sc.table_columns();
+    let width = columns.len();
+    let nframes = (sc.duration * sc.fps).round() as usize;
+    let dt = 1.0 / sc.fps;
+    let (tables, times, failure) = py.detach(|| {
+        let (mut tables, mut times) = (Vec::with_capacity(nframes + 1), Vec::new());
+        for frame in 0..=nframes {
+            if frame > 0 {
+                if let Err(e) = sc.sim.frame(dt) {
+                    let t = ode::shortest(sc.sim.t());
+                    return (tables, times, Some(format!("frame {frame} (t = {t}): {e}")));
+                }
+            }
+            let mut flat = Vec::new();
+            sc.table_rows(frame, |row| flat.extend_from_slice(row));
+            tables.push(flat);
+            times.push(sc.sim.t());
+        }
+        (tables, times, None)
+    });
+    let frames = PyList::empty(py);
+    for flat in tables {
+        let rows = flat.len() / width;
+        frames.append(PyArray1::from_vec(py, flat).reshape([rows, width])?)?;
+    }
+    let d = PyDict::new(py);
+    d.set_item("columns", columns)?;
+    d.set_item("frames", frames)?;
+    d.set_item("t", PyArray1::from_vec(py, times))?;
+    d.set_item("status", if failure.is_some() { -1 } else { 0 })?;
+    d.set_item(
+        "message",
+        failure.unwrap_or_else(|| "The scene ran to its end.".into()),
+    )?;
+    Ok(d)
+}
+
 /// Every method: name, family, order, stages, implicit, adaptive, dense-output order.
 #[pyfunction]
 fn methods(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
@@ -663,6 +747,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_text, m)?)?;
     m.add_function(wrap_pyfunction!(solve_ensemble, m)?)?;
     m.add_function(wrap_pyfunction!(methods, m)?)?;
+    m.add_function(wrap_pyfunction!(run_scene, m)?)?;
     m.add_class::<Dense>()?;
     Ok(())
 }

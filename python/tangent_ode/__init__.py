@@ -9,6 +9,7 @@ compiled once in Rust, given their symbolic Jacobian, and integrated without the
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import numpy as np
@@ -16,7 +17,7 @@ import numpy as np
 from . import _core
 from ._core import DenseOutput
 
-__all__ = ["solve_ivp", "solve_ensemble", "methods", "OdeResult", "DenseOutput", "SCIPY_METHODS"]
+__all__ = ["solve_ivp", "solve_ensemble", "run_scene", "methods", "OdeResult", "DenseOutput", "SCIPY_METHODS"]
 
 #: SciPy's method names and the Tangent method each runs (any Tangent name works too).
 SCIPY_METHODS = {
@@ -381,3 +382,22 @@ def solve_ensemble(
                              rtol_, atol_, first_step, float(max_step), float(min_step),
                              threads)
     return OdeResult(d)
+
+
+def run_scene(scene, seed=None, integrator=None):
+    """Runs a particle scene (a path to a scene file, or its TOML text) to its end.
+
+    Returns an :class:`OdeResult` with ``columns`` (``frame, t, id, x, y, z, vx, vy,
+    vz`` and the scene's attributes), ``frames`` (one (particles, columns) array per
+    frame: the command line's ``particles.csv``, frame by frame), ``t`` (the frames'
+    times), and ``status``/``message`` (-1 and the cause if the run failed mid-way,
+    with the frames computed before it). A malformed scene raises ``ValueError``
+    naming the key and line.
+    """
+    if isinstance(scene, os.PathLike) or (isinstance(scene, str) and "\n" not in scene
+                                          and "=" not in scene):
+        with open(scene, encoding="utf-8") as f:
+            text = f.read()
+    else:
+        text = str(scene)
+    return OdeResult(_core.run_scene(text, seed, integrator))

@@ -258,69 +258,19 @@ fn frames(
             }
         }
         let s = sc.sim.system();
-        let cols = s.columns();
-        let extra: Vec<&str> = cols.iter().copied().filter(|c| *c != "id").collect();
         let mut rows = || -> std::io::Result<()> {
             if !header_written {
-                write!(pc, "frame,t,id,x,y,z,vx,vy,vz")?;
-                for c in &extra {
-                    write!(pc, ",{c}")?;
-                }
-                writeln!(pc)?;
+                writeln!(pc, "{}", sc.table_columns().join(","))?;
             }
             let t = sc.sim.t();
-            let st = s.state();
-            for i in 0..s.len() {
-                let p = &st[6 * i..6 * i + 6];
-                write!(
-                    pc,
-                    "{frame},{t},{},{},{},{},{},{},{}",
-                    s.id(i),
-                    p[0],
-                    p[1],
-                    p[2],
-                    p[3],
-                    p[4],
-                    p[5]
-                )?;
-                for c in &extra {
-                    let col = s.colour(i).unwrap_or([0.0; 3]);
-                    let v = match *c {
-                        "mass" => s.mass().of(i),
-                        "age" => s.ages().map_or(0.0, |a| a[i]),
-                        "lifetime" => s.lifetimes().map_or(0.0, |a| a[i]),
-                        "r" => col[0],
-                        "g" => col[1],
-                        "b" => col[2],
-                        "size" => s.size(i).unwrap_or(1.0),
-                        "pinned" => f64::from(u8::from(s.is_pinned(i))),
-                        _ => 0.0,
-                    };
-                    write!(pc, ",{v}")?;
+            // Every value as f64 prints as the integer or float it is ("3", "0.25").
+            let mut failed = Ok(());
+            sc.table_rows(frame, |row| {
+                if failed.is_ok() {
+                    failed = write_row(pc, row);
                 }
-                writeln!(pc)?;
-            }
-            // Procedural particles: their formula's state; attributes they lack are 0.
-            for p in &sc.procedural {
-                let q = p.state(t);
-                write!(
-                    pc,
-                    "{frame},{t},{},{},{},{},{},{},{}",
-                    p.id, q[0], q[1], q[2], q[3], q[4], q[5]
-                )?;
-                for c in &extra {
-                    let col = p.colour.unwrap_or([0.0; 3]);
-                    let v = match *c {
-                        "mass" | "size" => 1.0,
-                        "r" => col[0],
-                        "g" => col[1],
-                        "b" => col[2],
-                        _ => 0.0,
-                    };
-                    write!(pc, ",{v}")?;
-                }
-                writeln!(pc)?;
-            }
+            });
+            failed?;
             // `+ 0.0`: an empty sum is −0, printed as "-0".
             let (k, u) = (s.kinetic() + 0.0, s.potential() + 0.0);
             let pm = s.momentum();
@@ -496,6 +446,17 @@ impl Drop for Spool {
         self.file.take();
         let _ = std::fs::remove_file(&self.path);
     }
+}
+
+/// One CSV record: the values comma-separated, each in its shortest form.
+fn write_row(w: &mut impl Write, row: &[f64]) -> std::io::Result<()> {
+    for (k, v) in row.iter().enumerate() {
+        if k > 0 {
+            w.write_all(b",")?;
+        }
+        write!(w, "{v}")?;
+    }
+    writeln!(w)
 }
 
 fn write_ply(path: &Path, st: &[f64]) -> std::io::Result<()> {

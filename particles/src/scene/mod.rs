@@ -88,6 +88,67 @@ pub struct Procedural {
     pub colour: Option<[f64; 3]>,
 }
 
+/// The particle table of a scene run (`particles.csv`): `frame, t, id, x, y, z, vx, vy,
+/// vz`, then the attribute columns the scene declared. The command line writes it as
+/// CSV and the Python package returns it as arrays, from this one definition.
+impl Scene {
+    /// The table's columns.
+    pub fn table_columns(&self) -> Vec<&'static str> {
+        let mut c = vec!["frame", "t", "id", "x", "y", "z", "vx", "vy", "vz"];
+        c.extend(self.attribute_columns());
+        c
+    }
+
+    fn attribute_columns(&self) -> Vec<&'static str> {
+        let mut c = self.sim.system().columns();
+        c.retain(|c| *c != "id");
+        c
+    }
+
+    /// The rows of the current state as frame `frame`, one per particle (the simulated
+    /// ones, then the procedural), each handed to `row` in the columns' order.
+    /// Attributes a particle lacks are 0 (size and mass of a procedural one: 1).
+    pub fn table_rows(&self, frame: usize, mut row: impl FnMut(&[f64])) {
+        let s = self.sim.system();
+        let extra = self.attribute_columns();
+        let t = self.sim.t();
+        let st = s.state();
+        let mut r = Vec::with_capacity(9 + extra.len());
+        for i in 0..s.len() {
+            r.clear();
+            r.extend_from_slice(&[frame as f64, t, s.id(i) as f64]);
+            r.extend_from_slice(&st[6 * i..6 * i + 6]);
+            let col = s.colour(i).unwrap_or([0.0; 3]);
+            r.extend(extra.iter().map(|c| match *c {
+                "mass" => s.mass().of(i),
+                "age" => s.ages().map_or(0.0, |a| a[i]),
+                "lifetime" => s.lifetimes().map_or(0.0, |a| a[i]),
+                "r" => col[0],
+                "g" => col[1],
+                "b" => col[2],
+                "size" => s.size(i).unwrap_or(1.0),
+                "pinned" => f64::from(u8::from(s.is_pinned(i))),
+                _ => 0.0,
+            }));
+            row(&r);
+        }
+        for p in &self.procedural {
+            r.clear();
+            r.extend_from_slice(&[frame as f64, t, p.id as f64]);
+            r.extend_from_slice(&p.state(t));
+            let col = p.colour.unwrap_or([0.0; 3]);
+            r.extend(extra.iter().map(|c| match *c {
+                "mass" | "size" => 1.0,
+                "r" => col[0],
+                "g" => col[1],
+                "b" => col[2],
+                _ => 0.0,
+            }));
+            row(&r);
+        }
+    }
+}
+
 impl Procedural {
     /// x, y, z, vx, vy, vz at time t.
     pub fn state(&self, t: f64) -> [f64; 6] {
