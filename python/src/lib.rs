@@ -720,6 +720,160 @@ fn run_scene<'py>(
     Ok(d)
 }
 
+/// A method's linear stability: the facts of `tangent study stability` (axis
+/// intervals, A- and L-stability, BDF's A(α)) and, for a Runge–Kutta method, |R(z)|
+/// on an `nx` × `ny` grid over `re` × `im` (rows along Im z) for a contour plot; for
+/// BDF-k its boundary locus (2,001 points) instead.
+#[pyfunction]
+#[pyo3(signature = (method, re, im, nx, ny))]
+fn stability<'py>(
+    py: Python<'py>, method: &str, re: (f64, f64), im: (f64, f64), nx: usize, ny: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    use num_complex::Complex64;
+    use ode::analysis::stability::{bdf_boundary, Subject};
+    let subject = Subject::by_name(method).map_err(PyValueError::new_err)?;
+    let f = subject.facts(method);
+    let d = PyDict::new(py);
+    d.set_item("name", &f.name)?;
+    d.set_item("order", f.order)?;
+    d.set_item("stages", f.stages)?;
+    d.set_item("real_interval", f.real_interval)?;
+    d.set_item("imag_interval", f.imag_interval)?;
+    d.set_item("a_stable", f.a_stable)?;
+    d.set_item("l_stable", f.l_stable)?;
+    d.set_item("alpha_degrees", f.alpha_degrees)?;
+    let increasing = |(a, b): (f64, f64)| a < b && (b - a).is_finite();
+    if nx < 2 || ny < 2 || !increasing(re) || !increasing(im) {
+        return Err(PyValueError::new_err(format!(
+            "the grid needs re[0] < re[1], im[0] < im[1] and at least 2 points each way (got re = {re:?}, im = {im:?}, {nx} × {ny})"
+        )));
+    }
+    let axis = |(a, b): (f64, f64), n: usize| -> Vec<f64> {
+        (0..n)
+            .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+            .collect()
+    };
+    let (xs, ys) = (axis(re, nx), axis(im, ny));
+    match &subject {
+        Subject::Bdf(k) => {
+            let locus: Vec<Complex64> = (0..=2000)
+                .map(|i| bdf_boundary(*k, std::f64::consts::TAU * i as f64 / 2000.0))
+                .collect();
+            let re: Vec<f64> = locus.iter().map(|z| z.re).collect();
+            let im: Vec<f64> = locus.iter().map(|z| z.im).collect();
+            d.set_item("locus_re", PyArray1::from_vec(py, re))?;
+            d.set_item("locus_im", PyArray1::from_vec(py, im))?;
+            d.set_item("abs_r", py.None())?;
+        }
+        Subject::RungeKutta { .. } => {
+            let grid: Vec<f64> = py.detach(|| {
+                ys.iter()
+                    .flat_map(|&y| xs.iter().map(move |&x| (x, y)))
+                    .map(|(x, y)| {
+                        subject
+                            .r(Complex64::new(x, y))
+                            .map_or(f64::NAN, |r| r.norm())
+                    })
+                    .collect()
+            });
+            d.set_item("abs_r", PyArray1::from_vec(py, grid).reshape([ny, nx])?)?;
+        }
+    }
+    d.set_item("re", PyArray1::from_vec(py, xs))?;
+    d.set_item("im", PyArray1::from_vec(py, ys))?;
+    Ok(d)
+}
+
+/// Work against precision of typed equations, measured in Rust: every method over
+/// `rtols` (atol = eta·rtol; fixed-step methods over `steps` equal steps), each run's
+/// end-point error against `reference` (or, without one, the end of a vern9 / radau5
+/// run at rtol 1e-13 / 1e-12), L2 error over 100 times, median time, f evaluations.
+#[pyfunction]
+#[pyo3(signature = (equations, params, t0, t1, y0, methods, rtols, steps, eta, reference, stiff, budget))]
+#[allow(clippy::too_many_arguments)]
+fn work_precision<'py>(
+    py: Python<'py>, equations: Vec<String>, params: Vec<(String, f64)>, t0: f64, t1: f64,
+    y0: Bound<'py, PyAny>, methods: Vec<String>, rtols: Vec<f64>, steps: Vec<usize>, eta: f64,
+    reference: Option<Vec<f64>>, stiff: bool, budget: f64,
+) -> PyResult<Bound<'py, PyList>> {
+    use ode::analysis::work_precision::{reference as make_reference, study, ReferenceMethod};
+    let (names, values): (Vec<String>, Vec<f64>) = params.into_iter().unzip();
+    let c = compile(&equations, &names)?;
+    let y0 = typed_initial(&c, &y0)?;
+    if let Some(r) = &reference {
+        if r.len() != y0.len() {
+            return Err(PyValueError::new_err(format!(
+                "reference has {} values for {} equations",
+                r.len(),
+                y0.len()
+            )));
+        }
+    }
+    let ms = methods
+        .iter()
+        .map(|m| {
+            ode::Method::by_name(
+                SCIPY_NAMES
+                    .iter()
+                    .find(|(s, _)| s == m)
+                    .map_or(m.as_str(), |(_, t)| t),
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(value_error)?;
+    c.system_with(&values).map_err(|e| value_error(e.0))?;
+    let make = || c.system_with(&values).expect("checked above");
+    let how = if stiff {
+        ReferenceMethod::stiff(eta)
+    } else {
+        ReferenceMethod::nonstiff()
+    };
+    let runs = py
+        .detach(|| {
+            let r = make_reference(make, t0, &y0, t1, reference.as_deref(), how)?;
+            Ok::<_, ode::SolveError>(study(
+                &ms,
+                make,
+                t0,
+                &y0,
+                t1,
+                eta,
+                &rtols,
+                &steps,
+                &r,
+                budget,
+                |_, _| {},
+            ))
+        })
+        .map_err(|e| value_error(format!("the reference solve failed: {e}")))?;
+    let out = PyList::empty(py);
+    for r in runs {
+        let d = PyDict::new(py);
+        d.set_item("method", r.method)?;
+        d.set_item("rtol", r.rtol)?;
+        d.set_item("atol", r.atol)?;
+        d.set_item("h", r.h)?;
+        d.set_item("error", r.error)?;
+        d.set_item("error_l2", r.error_l2)?;
+        d.set_item("seconds", r.wall_seconds)?;
+        d.set_item("nfev", r.rhs_evals)?;
+        d.set_item("status", r.status)?;
+        out.append(d)?;
+    }
+    Ok(out)
+}
+
+/// SciPy's method names and the Tangent methods they run: the one table, which the
+/// Python side reads as `SCIPY_METHODS`.
+const SCIPY_NAMES: [(&str, &str); 6] = [
+    ("RK45", "dopri5"),
+    ("RK23", "bs3"),
+    ("DOP853", "dop853"),
+    ("Radau", "radau5"),
+    ("BDF", "bdf"),
+    ("LSODA", "auto"),
+];
+
 /// Every method: name, family, order, stages, implicit, adaptive, dense-output order.
 #[pyfunction]
 fn methods(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
@@ -748,6 +902,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_ensemble, m)?)?;
     m.add_function(wrap_pyfunction!(methods, m)?)?;
     m.add_function(wrap_pyfunction!(run_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(stability, m)?)?;
+    m.add_function(wrap_pyfunction!(work_precision, m)?)?;
     m.add_class::<Dense>()?;
+    let names = PyDict::new(m.py());
+    for (scipy, ours) in SCIPY_NAMES {
+        names.set_item(scipy, ours)?;
+    }
+    m.add("SCIPY_METHODS", names)?;
     Ok(())
 }

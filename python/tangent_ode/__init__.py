@@ -17,17 +17,10 @@ import numpy as np
 from . import _core
 from ._core import DenseOutput
 
-__all__ = ["solve_ivp", "solve_ensemble", "run_scene", "methods", "OdeResult", "DenseOutput", "SCIPY_METHODS"]
+__all__ = ["solve_ivp", "solve_ensemble", "run_scene", "stability", "work_precision", "methods", "OdeResult", "DenseOutput", "SCIPY_METHODS"]
 
 #: SciPy's method names and the Tangent method each runs (any Tangent name works too).
-SCIPY_METHODS = {
-    "RK45": "dopri5",
-    "RK23": "bs3",
-    "DOP853": "dop853",
-    "Radau": "radau5",
-    "BDF": "bdf",
-    "LSODA": "auto",
-}
+SCIPY_METHODS = dict(_core.SCIPY_METHODS)
 
 
 class OdeResult(dict):
@@ -401,3 +394,42 @@ def run_scene(scene, seed=None, integrator=None):
     else:
         text = str(scene)
     return OdeResult(_core.run_scene(text, seed, integrator))
+
+
+def stability(method, re=(-5.0, 1.0), im=(-4.0, 4.0), n=(301, 301)):
+    """A method's linear stability, as ``tangent study stability`` gives it.
+
+    Returns a dict: ``name, order, stages, real_interval, imag_interval, a_stable,
+    l_stable, alpha_degrees`` (BDF's A(α)), and for a Runge–Kutta method ``abs_r``,
+    |R(z)| on the grid ``re`` × ``im`` (axes ``re``, ``im``; rows along Im z), ready for
+    ``matplotlib.pyplot.contourf(d["re"], d["im"], d["abs_r"], levels=[0, 1])``; for
+    ``bdf1`` … ``bdf6``, the boundary locus ``locus_re``, ``locus_im`` instead.
+    """
+    nx, ny = (n, n) if isinstance(n, int) else n
+    return _core.stability(str(method), (float(re[0]), float(re[1])),
+                           (float(im[0]), float(im[1])), int(nx), int(ny))
+
+
+def work_precision(equations, t_span, y0, methods, rtols=None, *, params=None, eta=1.0,
+                   reference=None, steps=(50, 100, 200, 400, 800, 1600), budget=0.05):
+    """Error against work for equations typed as text, measured in Rust.
+
+    Every adaptive method runs over ``rtols`` (default 1e-3 … 1e-10, atol = eta·rtol),
+    every fixed-step one over ``steps`` equal steps. Each run's end-point error is
+    ``max_i |y_i - ref_i| / (|ref_i| + eta)`` against ``reference`` (by default a vern9
+    run at rtol 1e-13, or radau5 at 1e-12 when a method is implicit), with the L2 error
+    over 100 times, the median time of a solve and its f evaluations: a list of dicts,
+    one per run, ready for ``pandas.DataFrame``.
+    """
+    t0, t1 = _span(t_span)
+    eqs = _equations(equations)
+    pars = [(str(k), float(v)) for k, v in (params or {}).items()]
+    names = [_method_name(m) for m in ([methods] if isinstance(methods, str) else methods)]
+    info = {m["name"]: m for m in _core.methods()}
+    stiff = any(info.get(m, {}).get("implicit", False) for m in names)
+    if rtols is None:
+        rtols = [10.0 ** -k for k in range(3, 11)]
+    y0_ = dict(y0) if isinstance(y0, dict) else [float(v) for v in np.ravel(y0)]
+    ref = None if reference is None else [float(v) for v in np.ravel(reference)]
+    return _core.work_precision(eqs, pars, t0, t1, y0_, names, [float(r) for r in rtols],
+                                [int(s) for s in steps], float(eta), ref, stiff, float(budget))

@@ -139,3 +139,36 @@ def test_methods_lists_every_family():
     assert ms["dop853"]["order"] == 8 and not ms["dop853"]["implicit"]
     assert ms["radau5"]["implicit"] and ms["radau5"]["order"] == 5
     assert "auto" in ms
+
+
+def test_stability_reproduces_the_reference_facts():
+    from tangent_ode import stability
+    # docs/reference-problems.md: RK4's real interval 2.7853, imaginary 2√2.
+    rk4 = stability("rk4")
+    assert abs(rk4["real_interval"] + 2.785293563405282) < 1e-6
+    assert abs(rk4["imag_interval"] - 2 * np.sqrt(2)) < 1e-6
+    assert not rk4["a_stable"]
+    # |R(z)| of explicit Euler on the grid is |1 + z| exactly.
+    eu = stability("euler", re=(-3, 1), im=(-2, 2), n=(41, 21))
+    x, y = np.meshgrid(eu["re"], eu["im"])
+    assert eu["abs_r"].shape == (21, 41)
+    assert np.max(np.abs(eu["abs_r"] - np.abs(1 + x + 1j * y))) < 1e-12
+    r5 = stability("radau5")
+    assert r5["a_stable"] and r5["l_stable"]
+    b3 = stability("bdf3")
+    assert abs(b3["alpha_degrees"] - 86.03) < 0.01 and b3["abs_r"] is None
+    with pytest.raises(ValueError, match="zero-stable"):
+        stability("bdf7")
+
+
+def test_work_precision_errors_fall_with_the_tolerance():
+    from tangent_ode import work_precision
+    runs = work_precision(["x' = v", "v' = -x"], (0, 10), [1.0, 0.0], ["dopri5", "rk4"],
+                          rtols=[1e-4, 1e-8], reference=[np.cos(10), -np.sin(10)],
+                          steps=[100, 1000])
+    by = {(r["method"], r["rtol"] or r["h"]): r for r in runs}
+    assert all(r["status"] == "ok" for r in runs)
+    assert by[("dopri5", 1e-8)]["error"] < 1e-7 < by[("dopri5", 1e-4)]["error"]
+    # rk4 with 10x the steps: the error falls by about 10^4.
+    ratio = by[("rk4", 0.1)]["error"] / by[("rk4", 0.01)]["error"]
+    assert 5e3 < ratio < 2e4

@@ -370,3 +370,129 @@ mod tests {
         assert!((stability_function(&erk::DOPRI5, z) - dp).norm() < 1e-14);
     }
 }
+
+/// The method a stability analysis is about: a Runge–Kutta method (explicit or
+/// implicit, by its A and b) or the k-step BDF formula.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Subject {
+    /// A Runge–Kutta method: its A, b and order.
+    RungeKutta {
+        /// The stage matrix.
+        a: Vec<Vec<f64>>,
+        /// The propagated weights.
+        b: Vec<f64>,
+        /// The order.
+        order: u32,
+    },
+    /// BDF-k, k in 1..=6.
+    Bdf(usize),
+}
+
+/// What a stability analysis says of one method: the row of `tangent study stability`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Facts {
+    /// The method's name, as asked for.
+    pub name: String,
+    /// Its order.
+    pub order: u32,
+    /// Its stages (1 for BDF).
+    pub stages: usize,
+    /// The left end −x of the real stability interval [−x, 0] (None when A-stable or
+    /// absent).
+    pub real_interval: Option<f64>,
+    /// y of the imaginary interval [−iy, iy] (None when A-stable or absent).
+    pub imag_interval: Option<f64>,
+    /// A-stable (for BDF: A(90°)).
+    pub a_stable: bool,
+    /// L-stable.
+    pub l_stable: bool,
+    /// BDF's A(α) angle in degrees.
+    pub alpha_degrees: Option<f64>,
+}
+
+impl Subject {
+    /// The method called `name`: any Runge–Kutta method of the registry (explicit, or
+    /// implicit with a tableau), or `bdf1` … `bdf6`. The error says why another is not.
+    ///
+    /// ```
+    /// use ode::analysis::stability::Subject;
+    /// let f = Subject::by_name("rk4").unwrap().facts("rk4");
+    /// assert!((f.real_interval.unwrap() + 2.785293563405282).abs() < 1e-9);
+    /// assert_eq!(Subject::by_name("bdf3").unwrap().facts("bdf3").alpha_degrees.map(f64::round), Some(86.0));
+    /// assert!(Subject::by_name("bdf7").is_err());
+    /// ```
+    pub fn by_name(name: &str) -> Result<Subject, String> {
+        if let Some(k) = name
+            .strip_prefix("bdf")
+            .and_then(|k| k.parse::<usize>().ok())
+        {
+            if (1..=6).contains(&k) {
+                return Ok(Subject::Bdf(k));
+            }
+            return Err(format!("{name}: BDF is zero-stable only for orders 1..6"));
+        }
+        match crate::Method::by_name(name).map_err(|e| e.to_string())? {
+            crate::Method::Explicit(t) => Ok(Subject::RungeKutta {
+                a: t.rk.a_matrix(),
+                b: t.rk.b.to_vec(),
+                order: t.rk.order,
+            }),
+            crate::Method::Implicit(s) => s
+                .runge_kutta()
+                .map(|(a, b)| Subject::RungeKutta { a, b, order: s.order })
+                .ok_or_else(|| {
+                    format!(
+                        "{name}: not a Runge-Kutta method (for the BDF family ask for bdf1..bdf6; `bdf` expands to bdf1..bdf5)"
+                    )
+                }),
+            _ => Err(format!("{name}: not a Runge-Kutta method")),
+        }
+    }
+
+    /// R(z) of a Runge–Kutta method (None for BDF, which has no one-step R).
+    pub fn r(&self, z: C) -> Option<C> {
+        match self {
+            Subject::RungeKutta { a, b, .. } => Some(stability_function_ab(a, b, z)),
+            Subject::Bdf(_) => None,
+        }
+    }
+
+    /// The axis intervals, A- and L-stability (and BDF's A(α)), under `name`.
+    pub fn facts(&self, name: &str) -> Facts {
+        match self {
+            Subject::RungeKutta { a, b, order } => {
+                let st = stiffness(a, b);
+                let (real, imag) = if st.a_stable {
+                    (None, None)
+                } else {
+                    (real_interval_ab(a, b), imag_interval_ab(a, b))
+                };
+                Facts {
+                    name: name.to_string(),
+                    order: *order,
+                    stages: b.len(),
+                    real_interval: real,
+                    imag_interval: imag,
+                    a_stable: st.a_stable,
+                    l_stable: st.l_stable,
+                    alpha_degrees: None,
+                }
+            }
+            Subject::Bdf(k) => {
+                let alpha = bdf_alpha_degrees(*k);
+                let a_stable = alpha.is_some_and(|a| (a - 90.0).abs() < 1e-6);
+                Facts {
+                    name: name.to_string(),
+                    order: *k as u32,
+                    stages: 1,
+                    real_interval: None,
+                    imag_interval: None,
+                    a_stable,
+                    // BDF's R(∞) is 0 (the locus never reaches ∞): L-stable where A-stable.
+                    l_stable: a_stable,
+                    alpha_degrees: alpha,
+                }
+            }
+        }
+    }
+}

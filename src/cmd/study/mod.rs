@@ -25,9 +25,7 @@ pub use crate::cmd::problem::ProblemArgs;
 use crate::cmd::problem::{Kind, Resolved};
 use crate::Outcome;
 use clap::{Args, Subcommand};
-use ode::analysis::stability::{
-    bdf_alpha_degrees, bdf_boundary, imag_interval_ab, real_interval_ab, stiffness,
-};
+use ode::analysis::stability::bdf_boundary;
 use plotters::prelude::*;
 use std::path::PathBuf;
 

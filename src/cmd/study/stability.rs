@@ -2,6 +2,7 @@
 
 #[allow(unused_imports)]
 use super::*;
+use ode::analysis::stability::{Facts, Subject};
 
 /// Arguments of `tangent study stability`.
 #[derive(Args, Debug)]
@@ -17,90 +18,8 @@ pub struct StabilityArgs {
     pub plot: Option<PathBuf>,
 }
 
-enum Subject {
-    /// A Runge–Kutta method, explicit or implicit: (A, b, order).
-    Rk(Vec<Vec<f64>>, Vec<f64>, u32),
-    Bdf(usize),
-}
-
-/// One method's stability facts, as the spec's JSON row.
-struct Row {
-    name: String,
-    order: u32,
-    stages: usize,
-    real: Option<f64>,
-    imag: Option<f64>,
-    a_stable: bool,
-    l_stable: bool,
-    alpha: Option<f64>,
-}
-
 fn subject(name: &str) -> Result<Subject, Outcome> {
-    if let Some(k) = name
-        .strip_prefix("bdf")
-        .and_then(|k| k.parse::<usize>().ok())
-    {
-        if (1..=6).contains(&k) {
-            return Ok(Subject::Bdf(k));
-        }
-        return Err(Outcome::BadInput(format!(
-            "--method {name}: BDF is zero-stable only for orders 1..6"
-        )));
-    }
-    let m = ode::Method::by_name(name).map_err(|e| Outcome::BadInput(e.to_string()))?;
-    match m {
-        ode::Method::Explicit(t) => Ok(Subject::Rk(t.rk.a_matrix(), t.rk.b.to_vec(), t.rk.order)),
-        ode::Method::Implicit(s) => s
-            .runge_kutta()
-            .map(|(a, b)| Subject::Rk(a, b, s.order))
-            .ok_or_else(|| {
-                Outcome::BadInput(format!(
-                    "--method {name}: not a Runge-Kutta method (for the BDF family ask for bdf1..bdf6; `bdf` expands to bdf1..bdf5)"
-                ))
-            }),
-        _ => Err(Outcome::BadInput(format!("--method {name}: not a Runge-Kutta method"))),
-    }
-}
-
-fn analyse(name: &str, s: &Subject) -> Row {
-    match s {
-        Subject::Rk(a, b, order) => {
-            let st = stiffness(a, b);
-            Row {
-                name: name.to_string(),
-                order: *order,
-                stages: b.len(),
-                real: if st.a_stable {
-                    None
-                } else {
-                    real_interval_ab(a, b)
-                },
-                imag: if st.a_stable {
-                    None
-                } else {
-                    imag_interval_ab(a, b)
-                },
-                a_stable: st.a_stable,
-                l_stable: st.l_stable,
-                alpha: None,
-            }
-        }
-        Subject::Bdf(k) => {
-            let alpha = bdf_alpha_degrees(*k);
-            let a_stable = alpha.is_some_and(|a| (a - 90.0).abs() < 1e-6);
-            Row {
-                name: name.to_string(),
-                order: *k as u32,
-                stages: 1,
-                real: None,
-                imag: None,
-                a_stable,
-                // BDF's R(∞) is 0 (the locus never reaches ∞): L-stable where A-stable.
-                l_stable: a_stable,
-                alpha,
-            }
-        }
-    }
+    Subject::by_name(name).map_err(|e| Outcome::BadInput(format!("--method {e}")))
 }
 
 pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
@@ -117,7 +36,7 @@ pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
         .iter()
         .map(|n| subject(n).map(|s| (n.clone(), s)))
         .collect::<Result<_, _>>()?;
-    let rows: Vec<Row> = subjects.iter().map(|(n, s)| analyse(n, s)).collect();
+    let rows: Vec<Facts> = subjects.iter().map(|(n, s)| s.facts(n)).collect();
     if a.format == "none" {
         // Plot only (tangent demo).
     } else if a.format == "json" {
@@ -126,10 +45,10 @@ pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
             .map(|r| {
                 let mut o = serde_json::json!({
                     "name": r.name, "order": r.order, "stages": r.stages,
-                    "real_interval": r.real, "imag_interval": r.imag,
+                    "real_interval": r.real_interval, "imag_interval": r.imag_interval,
                     "a_stable": r.a_stable, "l_stable": r.l_stable,
                 });
-                if let Some(al) = r.alpha {
+                if let Some(al) = r.alpha_degrees {
                     o["alpha_degrees"] = al.into();
                 }
                 o
@@ -139,7 +58,11 @@ pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
     } else {
         say!("name,order,stages,real_interval,imag_interval,a_stable,l_stable,alpha_degrees")?;
         for r in &rows {
-            let (real, imag, alpha) = (cell(r.real), cell(r.imag), cell(r.alpha));
+            let (real, imag, alpha) = (
+                cell(r.real_interval),
+                cell(r.imag_interval),
+                cell(r.alpha_degrees),
+            );
             let (name, order, stages) = (&r.name, r.order, r.stages);
             let (a, l) = (r.a_stable, r.l_stable);
             say!("{name},{order},{stages},{real},{imag},{a},{l},{alpha}")?;
@@ -152,7 +75,7 @@ pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
 }
 
 fn plot_regions(
-    path: &std::path::Path, subjects: &[(String, Subject)], rows: &[Row],
+    path: &std::path::Path, subjects: &[(String, Subject)], rows: &[Facts],
 ) -> Result<(), String> {
     use crate::plot::{Region, RegionShape};
     let regions: Vec<Region> = subjects
@@ -161,7 +84,7 @@ fn plot_regions(
         .map(|((name, s), row)| Region {
             label: label(name, row),
             shape: match s {
-                Subject::Rk(a, b, _) => RegionShape::RungeKutta { a, b },
+                Subject::RungeKutta { a, b, .. } => RegionShape::RungeKutta { a, b },
                 Subject::Bdf(k) => RegionShape::Locus(
                     (0..=2000)
                         .map(|i| bdf_boundary(*k, std::f64::consts::TAU * i as f64 / 2000.0))
@@ -169,9 +92,9 @@ fn plot_regions(
                         .collect(),
                 ),
             },
-            real: row.real,
-            imag: row.imag,
-            a_stable: row.a_stable && row.alpha.is_none(),
+            real: row.real_interval,
+            imag: row.imag_interval,
+            a_stable: row.a_stable && row.alpha_degrees.is_none(),
         })
         .collect();
     // The BDF remark only where a BDF locus is drawn.
@@ -183,8 +106,8 @@ fn plot_regions(
     crate::plot::regions(path, title, &regions)
 }
 
-fn label(name: &str, r: &Row) -> String {
-    match (r.alpha, r.real, r.imag) {
+fn label(name: &str, r: &Facts) -> String {
+    match (r.alpha_degrees, r.real_interval, r.imag_interval) {
         (Some(a), _, _) => format!("{name}: A({a:.2}°)"),
         (None, Some(x), Some(y)) => format!("{name}: real {x:.4}, imag ±{y:.4}"),
         (None, Some(x), None) => format!("{name}: real {x:.4}"),
