@@ -163,14 +163,16 @@ fn load(slots: &mut [f64], t: f64, x: &[f64]) {
     }
 }
 
-impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
-    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
-        load(self.rhs_regs.vars(), t, x);
-        self.c.rhs.run(&mut self.rhs_regs, dx);
+/// Over any state type: a small system on a static array (`[f64; 4]`) saves the
+/// heap state's indirections in every stage update, as built-in problems do.
+impl<S: ode::State<f64>> ode::System<f64, S> for TypedSystem<'_> {
+    fn rhs(&mut self, t: f64, x: &S, dx: &mut S) {
+        load(self.rhs_regs.vars(), t, x.as_slice());
+        self.c.rhs.run(&mut self.rhs_regs, dx.as_mut_slice());
     }
-    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
-        let n = x.len();
-        let Some((sj, values)) = self.jacobian_values(t, x) else {
+    fn jacobian(&mut self, t: f64, x: &S, jac: &mut [f64]) -> bool {
+        let n = x.dim();
+        let Some((sj, values)) = self.jacobian_values(t, x.as_slice()) else {
             return false;
         };
         for (&(i, j), &v) in sj.entries.iter().zip(values) {
@@ -184,10 +186,10 @@ impl ode::System<f64, Vec<f64>> for TypedSystem<'_> {
     fn sparsity(&self) -> Option<ode::Sparsity> {
         self.c.symbolic().and_then(|sj| sj.pattern.clone())
     }
-    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
+    fn sparse_jacobian(&mut self, t: f64, x: &S, values: &mut [f64]) -> bool {
         // `entries` is column by column with rows increasing within a column, which is
         // the pattern's own order (and the solver asks only when there is a pattern).
-        match self.jacobian_values(t, x) {
+        match self.jacobian_values(t, x.as_slice()) {
             Some((sj, v)) if sj.pattern.is_some() => {
                 values.iter_mut().zip(v).for_each(|(o, &v)| *o = v);
                 true

@@ -19,7 +19,73 @@ use rayon::prelude::*;
 use std::cell::RefCell;
 use std::sync::{Arc, Mutex};
 
-type Solved = Result<ode::Solution<f64, Vec<f64>>, ode::Failure<f64, Vec<f64>>>;
+/// A dict from `key => value` pairs (each value anything PyO3 converts).
+macro_rules! dict {
+    ($py:expr, $($k:literal => $v:expr),* $(,)?) => {{
+        let d = PyDict::new($py);
+        $(d.set_item($k, $v)?;)*
+        d
+    }};
+}
+
+type Solved<S = Vec<f64>> = Result<ode::Solution<f64, S>, ode::Failure<f64, S>>;
+
+/// A state type typed equations are solved on: a static array for small systems (the
+/// stage updates then skip the heap's indirections), `Vec` beyond.
+trait Typed: ode::State<f64> + Send + Sync + 'static {
+    fn from_slice(y: &[f64]) -> Self;
+}
+
+impl Typed for Vec<f64> {
+    fn from_slice(y: &[f64]) -> Self {
+        y.to_vec()
+    }
+}
+
+impl<const N: usize> Typed for [f64; N] {
+    fn from_slice(y: &[f64]) -> Self {
+        let mut a = [0.0; N];
+        a.copy_from_slice(y);
+        a
+    }
+}
+
+/// Calls `$f::<S>(args)` with S the static array of length `$n` for n ≤ 8, `Vec`
+/// beyond: the same arithmetic either way, so the results are the same bits.
+macro_rules! by_size {
+    ($n:expr, $f:ident($($a:expr),* $(,)?)) => {
+        match $n {
+            1 => $f::<[f64; 1]>($($a),*),
+            2 => $f::<[f64; 2]>($($a),*),
+            3 => $f::<[f64; 3]>($($a),*),
+            4 => $f::<[f64; 4]>($($a),*),
+            5 => $f::<[f64; 5]>($($a),*),
+            6 => $f::<[f64; 6]>($($a),*),
+            7 => $f::<[f64; 7]>($($a),*),
+            8 => $f::<[f64; 8]>($($a),*),
+            _ => $f::<Vec<f64>>($($a),*),
+        }
+    };
+}
+
+/// A solve's dense output over whatever state type it ran on.
+trait AnyDense: Send + Sync {
+    fn eval_into(&self, t: f64, out: &mut [f64]);
+    fn span(&self) -> Option<(f64, f64)>;
+    fn steps(&self) -> usize;
+}
+
+impl<S: ode::State<f64> + Send + Sync> AnyDense for ode::DenseOutput<f64, S> {
+    fn eval_into(&self, t: f64, out: &mut [f64]) {
+        ode::DenseOutput::eval_into(self, t, out)
+    }
+    fn span(&self) -> Option<(f64, f64)> {
+        ode::DenseOutput::span(self)
+    }
+    fn steps(&self) -> usize {
+        ode::DenseOutput::steps(self)
+    }
+}
 
 /// SciPy's messages for the two good endings (some callers compare them).
 const REACHED_END: &str = "The solver successfully reached the end of the integration interval.";
@@ -223,17 +289,17 @@ fn py_events(events: &Bound<'_, PyList>) -> PyResult<Vec<PyEvent>> {
 }
 
 /// The events as the library takes them, calling Python with the GIL held.
-fn library_events<'a>(
+fn library_events<'a, S: ode::State<f64>>(
     py: Python<'a>, events: &'a [PyEvent], raised: &'a Raised,
-) -> Vec<ode::Event<'a, f64, Vec<f64>>> {
+) -> Vec<ode::Event<'a, f64, S>> {
     events
         .iter()
         .map(|e| {
-            let g = move |t: f64, y: &Vec<f64>| -> f64 {
+            let g = move |t: f64, y: &S| -> f64 {
                 if raised.any() {
                     return f64::NAN;
                 }
-                let r = state_array(py, y, false)
+                let r = state_array(py, y.as_slice(), false)
                     .and_then(|a| e.g.bind(py).call1((t, a)))
                     .and_then(|v| v.extract::<f64>());
                 r.unwrap_or_else(|err| {
@@ -247,7 +313,7 @@ fn library_events<'a>(
                 1 => ev.terminal(),
                 k => {
                     let mut seen = 0;
-                    ev.action(move |_t, _y: &mut Vec<f64>| {
+                    ev.action(move |_t, _y: &mut S| {
                         seen += 1;
                         if seen >= k {
                             ode::EventAction::Stop
@@ -263,8 +329,8 @@ fn library_events<'a>(
 
 /// The result as a dict of SciPy's fields; bad input raises `ValueError`, a failed
 /// solve is status −1 with the library's message and what was computed before.
-fn result<'py>(
-    py: Python<'py>, solved: Solved, n: usize, terminal: &[usize],
+fn result<'py, S: ode::State<f64> + Send + Sync + 'static>(
+    py: Python<'py>, solved: Solved<S>, n: usize, terminal: &[usize],
 ) -> PyResult<Bound<'py, PyDict>> {
     let (sol, failure) = match solved {
         Ok(s) => (s, None),
@@ -275,7 +341,7 @@ fn result<'py>(
     let m = sol.t.len();
     let mut flat = Vec::with_capacity(n * m);
     for i in 0..n {
-        flat.extend(sol.y.iter().map(|y| y[i]));
+        flat.extend(sol.y.iter().map(|y| y.as_slice()[i]));
     }
     d.set_item("t", PyArray1::from_slice(py, &sol.t))?;
     d.set_item("y", PyArray1::from_vec(py, flat).reshape([n, m])?)?;
@@ -286,7 +352,10 @@ fn result<'py>(
             let hits: Vec<_> = sol.events.iter().filter(|h| h.index == k).collect();
             counts[k] = hits.len();
             let ts: Vec<f64> = hits.iter().map(|h| h.t).collect();
-            let ys: Vec<f64> = hits.iter().flat_map(|h| h.y.iter().copied()).collect();
+            let ys: Vec<f64> = hits
+                .iter()
+                .flat_map(|h| h.y.as_slice().iter().copied())
+                .collect();
             t_events.append(PyArray1::from_vec(py, ts))?;
             // SciPy's shapes: (hits, n), or (0,) when there were none.
             if hits.is_empty() {
@@ -315,7 +384,13 @@ fn result<'py>(
     d.set_item("nlu", sol.stats.lu_decomps)?;
     d.set_item("method", sol.method)?;
     match sol.dense {
-        Some(inner) => d.set_item("sol", Dense { inner, n })?,
+        Some(inner) => d.set_item(
+            "sol",
+            Dense {
+                inner: Box::new(inner),
+                n,
+            },
+        )?,
         None => d.set_item("sol", py.None())?,
     }
     Ok(d)
@@ -499,22 +574,47 @@ fn solve_text<'py>(
     let terminal: Vec<usize> = evs.iter().map(|e| e.terminal).collect();
     let o = s.options();
     let sys = c.system_with(&values).map_err(|e| value_error(e.0))?;
-    let solved = if evs.is_empty() {
+    let run = TypedRun {
+        t0,
+        t1,
+        settings: &s,
+        options: &o,
+    };
+    by_size!(n, solve_typed(py, &run, sys, &y0, &evs, &terminal))
+}
+
+/// A typed solve's span and settings, as every state type's solve takes them.
+struct TypedRun<'a> {
+    t0: f64,
+    t1: f64,
+    settings: &'a Settings,
+    options: &'a ode::Options<f64>,
+}
+
+/// One typed solve on the state type S; the GIL released unless an event is Python.
+fn solve_typed<'py, S: Typed>(
+    py: Python<'py>, run: &TypedRun<'_>, sys: tangent_expr::TypedSystem<'_>, y0: &[f64],
+    evs: &[PyEvent], terminal: &[usize],
+) -> PyResult<Bound<'py, PyDict>> {
+    let (t0, t1, method, o) = (run.t0, run.t1, run.settings.method, run.options);
+    let y0 = S::from_slice(y0);
+    let n = y0.dim();
+    let solved: Solved<S> = if evs.is_empty() {
         py.detach(|| {
             let mut p = ode::Problem::from_system(sys, t0, t1, y0);
-            ode::solve(&mut p, s.method, &o)
+            ode::solve(&mut p, method, o)
         })
     } else {
         let raised = Raised(RefCell::new(None));
         let mut p =
-            ode::Problem::from_system(sys, t0, t1, y0).events(library_events(py, &evs, &raised));
-        let solved = ode::solve(&mut p, s.method, &o);
+            ode::Problem::from_system(sys, t0, t1, y0).events(library_events(py, evs, &raised));
+        let solved = ode::solve(&mut p, method, o);
         if let Some(e) = raised.take() {
             return Err(e);
         }
         solved
     };
-    result(py, solved, n, &terminal)
+    result(py, solved, n, terminal)
 }
 
 /// Many solves of one set of typed equations: row k of `y0s` (k × n) with row k of
@@ -560,49 +660,24 @@ fn solve_ensemble<'py>(
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(value_error)?;
-    let solved: Vec<Result<Solved, String>> = py.detach(|| {
-        pool.install(|| {
-            rows.par_iter()
-                .map(|(y0, p)| {
-                    let sys = c.system_with(p).map_err(|e| e.0)?;
-                    let mut prob = ode::Problem::from_system(sys, t0, t1, y0.clone());
-                    Ok(ode::solve(&mut prob, s.method, &o))
-                })
-                .collect()
-        })
-    });
+    let run = TypedRun {
+        t0,
+        t1,
+        settings: &s,
+        options: &o,
+    };
+    let rows = py.detach(|| pool.install(|| by_size!(n, ensemble_rows(&c, &run, &rows))));
     let m = s.t_eval.as_ref().map(Vec::len);
     let mut ys = Vec::with_capacity(k * n * m.unwrap_or(1));
     let (mut status, mut nfev, mut t_end) = (Vec::new(), Vec::new(), Vec::new());
     let messages = PyList::empty(py);
-    for (i, r) in solved.into_iter().enumerate() {
+    for (i, r) in rows.into_iter().enumerate() {
         let r = r.map_err(|e| PyValueError::new_err(format!("solve {i}: {e}")))?;
-        let (sol, err) = match r {
-            Ok(sol) => (sol, None),
-            Err(f) if f.error.kind() == ode::ErrorKind::BadInput => {
-                return Err(PyValueError::new_err(format!("solve {i}: {}", f.error)))
-            }
-            Err(f) => (f.partial, Some(f.error)),
-        };
-        match m {
-            // States at t_eval, component-major as SciPy's y; NaN past a failure.
-            Some(m) => {
-                for c in 0..n {
-                    ys.extend((0..m).map(|j| sol.y.get(j).map_or(f64::NAN, |y| y[c])));
-                }
-            }
-            None => match sol.y.last() {
-                Some(y) if err.is_none() => ys.extend_from_slice(y),
-                _ => ys.extend(std::iter::repeat_n(f64::NAN, n)),
-            },
-        }
-        t_end.push(sol.t.last().copied().unwrap_or(t0));
-        status.push(if err.is_some() { -1i64 } else { 0 });
-        nfev.push(sol.stats.rhs_evals as i64);
-        messages.append(match &err {
-            Some(e) => e.to_string(),
-            None => REACHED_END.to_string(),
-        })?;
+        ys.extend_from_slice(&r.y);
+        t_end.push(r.t_end);
+        status.push(if r.failed { -1i64 } else { 0 });
+        nfev.push(r.nfev as i64);
+        messages.append(r.message)?;
     }
     let d = PyDict::new(py);
     let y = PyArray1::from_vec(py, ys);
@@ -619,11 +694,62 @@ fn solve_ensemble<'py>(
     Ok(d)
 }
 
+/// One solve of an ensemble, reduced to what the result keeps.
+struct EnsembleRow {
+    /// The end state (n), or the states at t_eval component-major (n × m); NaN past a
+    /// failure.
+    y: Vec<f64>,
+    t_end: f64,
+    failed: bool,
+    nfev: usize,
+    message: String,
+}
+
+/// The ensemble's solves on the state type S, in parallel on the current pool; bad
+/// input (the same for every row, or a row's parameters) is the row's `Err`.
+fn ensemble_rows<S: Typed>(
+    c: &tangent_expr::Compiled, run: &TypedRun<'_>, rows: &[(Vec<f64>, Vec<f64>)],
+) -> Vec<Result<EnsembleRow, String>> {
+    let m = run.settings.t_eval.as_ref().map(Vec::len);
+    rows.par_iter()
+        .map(|(y0, p)| {
+            let sys = c.system_with(p).map_err(|e| e.0)?;
+            let y0 = S::from_slice(y0);
+            let n = y0.dim();
+            let mut prob = ode::Problem::from_system(sys, run.t0, run.t1, y0);
+            let (sol, err) = match ode::solve(&mut prob, run.settings.method, run.options) {
+                Ok(sol) => (sol, None),
+                Err(f) if f.error.kind() == ode::ErrorKind::BadInput => {
+                    return Err(f.error.to_string())
+                }
+                Err(f) => (f.partial, Some(f.error)),
+            };
+            let y = match m {
+                Some(m) => (0..n)
+                    .flat_map(|c| (0..m).map(move |j| (c, j)))
+                    .map(|(c, j)| sol.y.get(j).map_or(f64::NAN, |y| y.as_slice()[c]))
+                    .collect(),
+                None => match sol.y.last() {
+                    Some(y) if err.is_none() => y.as_slice().to_vec(),
+                    _ => vec![f64::NAN; n],
+                },
+            };
+            Ok(EnsembleRow {
+                y,
+                t_end: sol.t.last().copied().unwrap_or(run.t0),
+                failed: err.is_some(),
+                nfev: sol.stats.rhs_evals,
+                message: err.map_or_else(|| REACHED_END.to_string(), |e| e.to_string()),
+            })
+        })
+        .collect()
+}
+
 /// The dense output of a solve: `sol(t)` for a number gives the state (n,), for an
 /// array of times an (n, m) array, as SciPy's `OdeSolution` does.
 #[pyclass(frozen, module = "tangent_ode._core", name = "DenseOutput")]
 struct Dense {
-    inner: ode::DenseOutput<f64, Vec<f64>>,
+    inner: Box<dyn AnyDense>,
     n: usize,
 }
 
@@ -633,7 +759,9 @@ impl Dense {
         let is_array = t.hasattr("ndim")? && t.getattr("ndim")?.extract::<usize>()? > 0;
         if !is_array {
             if let Ok(x) = t.extract::<f64>() {
-                return Ok(PyArray1::from_vec(py, self.inner.at(x)).into_any());
+                let mut y = vec![0.0; self.n];
+                self.inner.eval_into(x, &mut y);
+                return Ok(PyArray1::from_vec(py, y).into_any());
             }
         }
         let np = py.import("numpy")?;
@@ -646,7 +774,7 @@ impl Dense {
         let mut flat = vec![0.0; n * m];
         let mut y = vec![0.0; n];
         for (j, &tj) in ts.iter().enumerate() {
-            self.inner.eval(tj, &mut y);
+            self.inner.eval_into(tj, &mut y);
             for (i, &v) in y.iter().enumerate() {
                 flat[i * m + j] = v;
             }
@@ -733,15 +861,12 @@ fn stability<'py>(
     use ode::analysis::stability::{bdf_boundary, Subject};
     let subject = Subject::by_name(method).map_err(PyValueError::new_err)?;
     let f = subject.facts(method);
-    let d = PyDict::new(py);
-    d.set_item("name", &f.name)?;
-    d.set_item("order", f.order)?;
-    d.set_item("stages", f.stages)?;
-    d.set_item("real_interval", f.real_interval)?;
-    d.set_item("imag_interval", f.imag_interval)?;
-    d.set_item("a_stable", f.a_stable)?;
-    d.set_item("l_stable", f.l_stable)?;
-    d.set_item("alpha_degrees", f.alpha_degrees)?;
+    let d = dict!(py,
+        "name" => &f.name, "order" => f.order, "stages" => f.stages,
+        "real_interval" => f.real_interval, "imag_interval" => f.imag_interval,
+        "a_stable" => f.a_stable, "l_stable" => f.l_stable,
+        "alpha_degrees" => f.alpha_degrees,
+    );
     let increasing = |(a, b): (f64, f64)| a < b && (b - a).is_finite();
     if nx < 2 || ny < 2 || !increasing(re) || !increasing(im) {
         return Err(PyValueError::new_err(format!(
@@ -848,17 +973,11 @@ fn work_precision<'py>(
         .map_err(|e| value_error(format!("the reference solve failed: {e}")))?;
     let out = PyList::empty(py);
     for r in runs {
-        let d = PyDict::new(py);
-        d.set_item("method", r.method)?;
-        d.set_item("rtol", r.rtol)?;
-        d.set_item("atol", r.atol)?;
-        d.set_item("h", r.h)?;
-        d.set_item("error", r.error)?;
-        d.set_item("error_l2", r.error_l2)?;
-        d.set_item("seconds", r.wall_seconds)?;
-        d.set_item("nfev", r.rhs_evals)?;
-        d.set_item("status", r.status)?;
-        out.append(d)?;
+        out.append(dict!(py,
+            "method" => r.method, "rtol" => r.rtol, "atol" => r.atol, "h" => r.h,
+            "error" => r.error, "error_l2" => r.error_l2, "seconds" => r.wall_seconds,
+            "nfev" => r.rhs_evals, "status" => r.status,
+        ))?;
     }
     Ok(out)
 }
@@ -880,17 +999,12 @@ fn methods(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     let out = PyList::empty(py);
     for m in ode::Method::all() {
         let i = m.info();
-        let d = PyDict::new(py);
-        d.set_item("name", i.name)?;
-        d.set_item("family", i.family)?;
-        d.set_item("order", i.order)?;
-        d.set_item("embedded_order", i.embedded_order)?;
-        d.set_item("stages", i.stages)?;
-        d.set_item("implicit", i.implicit)?;
-        d.set_item("adaptive", i.adaptive)?;
-        d.set_item("system", i.system)?;
-        d.set_item("dense_order", i.dense_order)?;
-        out.append(d)?;
+        out.append(dict!(py,
+            "name" => i.name, "family" => i.family, "order" => i.order,
+            "embedded_order" => i.embedded_order, "stages" => i.stages,
+            "implicit" => i.implicit, "adaptive" => i.adaptive, "system" => i.system,
+            "dense_order" => i.dense_order,
+        ))?;
     }
     Ok(out)
 }

@@ -224,13 +224,13 @@ impl ode::System<f64, Vec<f64>> for Sys<'_> {
     fn is_autonomous(&self) -> bool {
         match self {
             Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::is_autonomous(s),
-            Sys::Typed(s) => s.is_autonomous(),
+            Sys::Typed(s) => ode::System::<f64, Vec<f64>>::is_autonomous(s.as_ref()),
         }
     }
     fn sparsity(&self) -> Option<ode::Sparsity> {
         match self {
             Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::sparsity(s),
-            Sys::Typed(s) => s.sparsity(),
+            Sys::Typed(s) => ode::System::<f64, Vec<f64>>::sparsity(s.as_ref()),
         }
     }
     fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {

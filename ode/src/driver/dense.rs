@@ -94,10 +94,13 @@ impl<T: Real, S: State<T>> DenseOutput<T, S> {
     /// y(t) into `out` (of the solve's state shape). Where a restart left two values at
     /// one time (an event's action), the later step's is given.
     pub fn eval(&self, t: T, out: &mut S) {
-        let k = self.step_of(t);
-        let out = out.as_mut_slice();
+        self.eval_into(t, out.as_mut_slice());
+    }
+
+    /// y(t) into a slice of the state's length (for callers that hold no `S`).
+    pub fn eval_into(&self, t: T, out: &mut [T]) {
         let n = out.len();
-        let Some(k) = k else {
+        let Some(k) = self.step_of(t) else {
             out.copy_from_slice(self.start.as_slice());
             return;
         };
