@@ -86,7 +86,17 @@ def _rtol(rtol):
     return float(np.min(rtol))
 
 
+_EPS100 = 100 * np.finfo(float).eps
+
+
 def _tolerances(rtol, atol, n):
+    if isinstance(rtol, (int, float)) and isinstance(atol, (int, float)):
+        # Numbers, the common case, without numpy's array machinery (a few µs a call).
+        if atol < 0:
+            raise ValueError("`atol` must be positive.")
+        if not rtol >= _EPS100:
+            return _rtol(rtol), [float(atol)]
+        return float(rtol), [float(atol)]
     atol = np.asarray(atol, dtype=float)
     if atol.ndim > 1 or (atol.ndim == 1 and atol.shape[0] != n):
         raise ValueError(f"`atol` has wrong shape: {atol.shape}; expected a number or {n} values")
