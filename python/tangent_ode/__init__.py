@@ -135,8 +135,7 @@ def _events(events, args, wrap=None):
         if wrap is not None:
             g = wrap(g)
         if g is not e:
-            inner = g
-            g = lambda t, y, inner=inner: inner(t, y)  # noqa: E731
+            # A wrapper carries the event's SciPy attributes.
             for attr in ("terminal", "direction"):
                 if hasattr(e, attr):
                     setattr(g, attr, getattr(e, attr))
