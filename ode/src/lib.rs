@@ -78,7 +78,7 @@ pub mod tableau;
 pub use control::{
     Atol, Controller, EventSettings, Newton, Options, StepControl, StepLimits, Tolerances,
 };
-pub use driver::dense::DenseOutput;
+pub use driver::dense::{DenseOutput, DenseParts};
 pub use driver::solve::{
     solve, ActionFn, Direction, Event, EventAction, EventFn, EventHit, Failure, Output, Solution,
 };

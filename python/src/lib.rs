@@ -71,6 +71,7 @@ macro_rules! by_size {
 /// A solve's dense output over whatever state type it ran on.
 trait AnyDense: Send + Sync {
     fn eval_into(&self, t: f64, out: &mut [f64]);
+    fn to_parts(&self) -> ode::DenseParts<f64>;
     fn span(&self) -> Option<(f64, f64)>;
     fn steps(&self) -> usize;
 }
@@ -78,6 +79,9 @@ trait AnyDense: Send + Sync {
 impl<S: ode::State<f64> + Send + Sync> AnyDense for ode::DenseOutput<f64, S> {
     fn eval_into(&self, t: f64, out: &mut [f64]) {
         ode::DenseOutput::eval_into(self, t, out)
+    }
+    fn to_parts(&self) -> ode::DenseParts<f64> {
+        ode::DenseOutput::to_parts(self)
     }
     fn span(&self) -> Option<(f64, f64)> {
         ode::DenseOutput::span(self)
@@ -798,6 +802,34 @@ impl Dense {
     fn n_segments(&self) -> usize {
         self.inner.steps()
     }
+
+    /// Pickles as its stored numbers (read back on `Vec` states: the same values).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let p = self.inner.to_parts();
+        let rebuild = py.import("tangent_ode._core")?.getattr("_dense_from_parts")?;
+        let args = (p.start, p.starts, p.ends, p.lengths, p.values);
+        Ok((rebuild, args).into_pyobject(py)?.into_any())
+    }
+}
+
+/// A pickled dense output back (`DenseOutput.__reduce__`).
+#[pyfunction]
+fn _dense_from_parts(
+    start: Vec<f64>, starts: Vec<f64>, ends: Vec<f64>, lengths: Vec<f64>, values: Vec<f64>,
+) -> PyResult<Dense> {
+    let n = start.len();
+    let parts = ode::DenseParts {
+        start,
+        starts,
+        ends,
+        lengths,
+        values,
+    };
+    let inner = ode::DenseOutput::from_parts(parts).map_err(value_error)?;
+    Ok(Dense {
+        inner: Box::new(inner),
+        n,
+    })
 }
 
 /// Runs a scene file's text to its end: the particle table (the command line's
@@ -1015,6 +1047,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_text, m)?)?;
     m.add_function(wrap_pyfunction!(solve_ensemble, m)?)?;
     m.add_function(wrap_pyfunction!(methods, m)?)?;
+    m.add_function(wrap_pyfunction!(_dense_from_parts, m)?)?;
     m.add_function(wrap_pyfunction!(run_scene, m)?)?;
     m.add_function(wrap_pyfunction!(stability, m)?)?;
     m.add_function(wrap_pyfunction!(work_precision, m)?)?;

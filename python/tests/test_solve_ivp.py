@@ -128,10 +128,14 @@ def test_a_failed_solve_is_status_minus_one_with_what_it_computed():
     assert "t = 0.99" in sol.message or "t = 1" in sol.message
 
 
-def test_results_pickle():
-    sol = solve_ivp(ROBER, (0, 1.0), [1, 0, 0], method="Radau")
+def test_results_pickle_with_their_dense_output():
+    sol = solve_ivp(ROBER, (0, 1.0), [1, 0, 0], method="Radau", dense_output=True)
     back = pickle.loads(pickle.dumps(sol))
     assert np.array_equal(back.y, sol.y) and back.message == sol.message
+    t = np.linspace(0, 1, 17)
+    assert np.array_equal(back.sol(t), sol.sol(t))
+    z = solve_ivp(lambda t, y: 1j * y, (0, 1), [1.0 + 0j], dense_output=True)
+    assert np.array_equal(pickle.loads(pickle.dumps(z)).sol(t), z.sol(t))
 
 
 def test_methods_lists_every_family():

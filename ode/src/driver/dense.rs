@@ -37,6 +37,22 @@ pub struct DenseOutput<T, S> {
     start: S,
 }
 
+/// A [`DenseOutput`]'s stored numbers, for saving it and reading it back
+/// ([`DenseOutput::to_parts`], [`DenseOutput::from_parts`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenseParts<T> {
+    /// The initial state.
+    pub start: Vec<T>,
+    /// Each step's start, end (where an event cut it) and full length.
+    pub starts: Vec<T>,
+    /// See `starts`.
+    pub ends: Vec<T>,
+    /// See `starts`.
+    pub lengths: Vec<T>,
+    /// Each step's values at its ten nodes, node by node, n components each.
+    pub values: Vec<T>,
+}
+
 /// Position of node j on [0, 1]: (1 − cos(πj/m))/2, so node 0 is the step's start.
 fn node<T: Real>(j: usize) -> T {
     let m = (NODES - 1) as f64;
@@ -77,6 +93,17 @@ impl<T: Real, S: State<T>> DenseOutput<T, S> {
     pub(crate) fn cut(&mut self, t: T) {
         if let Some(e) = self.ends.last_mut() {
             *e = t;
+        }
+    }
+
+    /// The stored numbers.
+    pub fn to_parts(&self) -> DenseParts<T> {
+        DenseParts {
+            start: self.start.as_slice().to_vec(),
+            starts: self.starts.clone(),
+            ends: self.ends.clone(),
+            lengths: self.lengths.clone(),
+            values: self.values.clone(),
         }
     }
 
@@ -149,5 +176,37 @@ impl<T: Real, S: State<T>> DenseOutput<T, S> {
         // Starts are monotone in the direction of integration.
         let k = self.starts.partition_point(|&s| !past(s));
         Some(k.saturating_sub(1).min(last))
+    }
+}
+
+impl<T: Real> DenseOutput<T, Vec<T>> {
+    /// A dense output from its stored numbers (over `Vec` states, whatever the state
+    /// type of the solve that made them), refused when their lengths disagree.
+    ///
+    /// ```
+    /// use ode::{solve, DenseOutput, Options, Problem, erk::DOPRI5};
+    /// let mut p = Problem::new(|_t, x: &[f64; 1], d: &mut [f64; 1]| d[0] = -x[0], 0.0, 1.0, [1.0]);
+    /// let sol = solve(&mut p, &DOPRI5, &Options::tol(1e-9, 1e-12).with_dense_output()).unwrap();
+    /// let kept = sol.dense.unwrap();
+    /// let back = DenseOutput::from_parts(kept.to_parts()).unwrap();
+    /// assert_eq!(back.at(0.3)[0], kept.at(0.3)[0]);
+    /// ```
+    pub fn from_parts(p: DenseParts<T>) -> Result<Self, crate::SolveError> {
+        let steps = p.starts.len();
+        let n = p.start.len();
+        if p.ends.len() != steps || p.lengths.len() != steps || p.values.len() != steps * NODES * n {
+            return Err(crate::SolveError::DimensionMismatch {
+                what: "dense output values",
+                expected: steps * NODES * n,
+                found: p.values.len(),
+            });
+        }
+        Ok(Self {
+            starts: p.starts,
+            ends: p.ends,
+            lengths: p.lengths,
+            values: p.values,
+            start: p.start,
+        })
     }
 }
