@@ -22,9 +22,6 @@ KNOWN = {
     "test_args": "radau5's dense output (the collocation cubic) at rtol 1e-10 between "
     "steps: relative error 3.9e-9 against the test's 1e-9 (the steps themselves meet it; "
     "radau5 takes longer steps than SciPy's Radau)",
-    "test_duplicate_timestamps": "sol(0.01) extrapolates 1,600 steps past the terminal "
-    "event at t = 0.002 (max_step 5e-6): the stored degree-9 form of the last step "
-    "amplifies rounding there; inside the span the values are right",
 }
 
 for _name in dir(scipy_tests):

@@ -59,6 +59,46 @@ fn node<T: Real>(j: usize) -> T {
     T::lit((1.0 - (std::f64::consts::PI * j as f64 / m).cos()) / 2.0)
 }
 
+/// The step's polynomial at x outside [0, 1] (before the span, or past its end), from
+/// its Chebyshev series with the coefficients at rounding level dropped: the ten nodes
+/// carry a polynomial of the method's own degree plus rounding, and only the degree it
+/// really has may be extrapolated (degree 9 amplifies rounding by ~(4x)⁹ out there).
+fn extrapolate<T: Real>(values: &[T], x: T, out: &mut [T]) {
+    let n = out.len();
+    let m = NODES - 1;
+    // Node j sits at u = 2x_j − 1 = −cos(πj/m): the Chebyshev–Lobatto point m − j.
+    let coef = |c: usize, k: usize| -> T {
+        let mut acc = T::zero();
+        for i in 0..=m {
+            let w = if i == 0 || i == m { T::lit(0.5) } else { T::one() };
+            let ang = std::f64::consts::PI * (k * i) as f64 / m as f64;
+            acc = acc + w * values[(m - i) * n + c] * T::lit(ang.cos());
+        }
+        let half = if k == 0 || k == m { T::lit(0.5) } else { T::one() };
+        acc * T::lit(2.0 / m as f64) * half
+    };
+    let u = x + x - T::one();
+    for (c, o) in out.iter_mut().enumerate() {
+        let mut cs = [T::zero(); NODES];
+        for (k, v) in cs.iter_mut().enumerate() {
+            *v = coef(c, k);
+        }
+        let big = cs.iter().fold(T::zero(), |a, v| a.max(v.abs()));
+        let degree = cs
+            .iter()
+            .rposition(|v| v.abs() > T::lit(1e-13) * big)
+            .unwrap_or(0);
+        // Clenshaw's recurrence for Σ c_k T_k(u), k ≤ degree.
+        let (mut b1, mut b2) = (T::zero(), T::zero());
+        for k in (1..=degree).rev() {
+            let b = cs[k] + (u + u) * b1 - b2;
+            b2 = b1;
+            b1 = b;
+        }
+        *o = cs[0] + u * b1 - b2;
+    }
+}
+
 impl<T: Real, S: State<T>> DenseOutput<T, S> {
     pub(crate) fn new(start: &S) -> Self {
         Self {
@@ -135,6 +175,10 @@ impl<T: Real, S: State<T>> DenseOutput<T, S> {
         let x = (t - self.starts[k]) / self.lengths[k];
         if !(x.is_finite()) || self.lengths[k] == T::zero() {
             out.copy_from_slice(&values[(NODES - 1) * n..]);
+            return;
+        }
+        if x < T::zero() || x > T::one() {
+            extrapolate(values, x, out);
             return;
         }
         // Barycentric formula of the second kind; weights (−1)^j, halved at the ends.

@@ -67,3 +67,27 @@ fn a_terminal_event_ends_the_dense_output_where_it_stopped() {
         assert!((dense.at(t)[0] - t).abs() < 1e-12, "at {t}");
     }
 }
+
+#[test]
+fn extrapolation_far_past_the_end_keeps_the_polynomials_own_degree() {
+    // A cannon ball, y'' = −g: the solution is a quadratic, which every step's
+    // interpolant holds exactly; extrapolated 1,600 steps past the end (SciPy's
+    // test_duplicate_timestamps) it must still be that quadratic.
+    let g = 9.80665;
+    let f = move |_t: f64, x: &Vec<f64>, d: &mut Vec<f64>| {
+        d[0] = x[1];
+        d[1] = -g;
+    };
+    let mut p = Problem::new(f, 0.0, 0.002, vec![0.0, 0.01]);
+    let mut o = Options::tol(1e-3, 1e-6).with_dense_output();
+    o.steps.h_max = Some(0.05 * 0.001 / g);
+    let sol = solve(&mut p, Method::by_name("dopri5").unwrap(), &o).unwrap();
+    let dense = sol.dense.unwrap();
+    for t in [0.01, 0.1, -0.05] {
+        let y = dense.at(t);
+        let exact = [0.01 * t - 0.5 * g * t * t, 0.01 - g * t];
+        for (a, b) in y.iter().zip(exact) {
+            assert!((a - b).abs() <= 1e-9 * b.abs().max(1e-3), "at t = {t}: {a} vs {b}");
+        }
+    }
+}
