@@ -806,7 +806,9 @@ impl Dense {
     /// Pickles as its stored numbers (read back on `Vec` states: the same values).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let p = self.inner.to_parts();
-        let rebuild = py.import("tangent_ode._core")?.getattr("_dense_from_parts")?;
+        let rebuild = py
+            .import("tangent_ode._core")?
+            .getattr("_dense_from_parts")?;
         let args = (p.start, p.starts, p.ends, p.lengths, p.values);
         Ok((rebuild, args).into_pyobject(py)?.into_any())
     }

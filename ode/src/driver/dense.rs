@@ -70,11 +70,19 @@ fn extrapolate<T: Real>(values: &[T], x: T, out: &mut [T]) {
     let coef = |c: usize, k: usize| -> T {
         let mut acc = T::zero();
         for i in 0..=m {
-            let w = if i == 0 || i == m { T::lit(0.5) } else { T::one() };
+            let w = if i == 0 || i == m {
+                T::lit(0.5)
+            } else {
+                T::one()
+            };
             let ang = std::f64::consts::PI * (k * i) as f64 / m as f64;
             acc = acc + w * values[(m - i) * n + c] * T::lit(ang.cos());
         }
-        let half = if k == 0 || k == m { T::lit(0.5) } else { T::one() };
+        let half = if k == 0 || k == m {
+            T::lit(0.5)
+        } else {
+            T::one()
+        };
         acc * T::lit(2.0 / m as f64) * half
     };
     let u = x + x - T::one();
@@ -238,7 +246,8 @@ impl<T: Real> DenseOutput<T, Vec<T>> {
     pub fn from_parts(p: DenseParts<T>) -> Result<Self, crate::SolveError> {
         let steps = p.starts.len();
         let n = p.start.len();
-        if p.ends.len() != steps || p.lengths.len() != steps || p.values.len() != steps * NODES * n {
+        if p.ends.len() != steps || p.lengths.len() != steps || p.values.len() != steps * NODES * n
+        {
             return Err(crate::SolveError::DimensionMismatch {
                 what: "dense output values",
                 expected: steps * NODES * n,

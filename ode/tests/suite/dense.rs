@@ -87,7 +87,10 @@ fn extrapolation_far_past_the_end_keeps_the_polynomials_own_degree() {
         let y = dense.at(t);
         let exact = [0.01 * t - 0.5 * g * t * t, 0.01 - g * t];
         for (a, b) in y.iter().zip(exact) {
-            assert!((a - b).abs() <= 1e-9 * b.abs().max(1e-3), "at t = {t}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-9 * b.abs().max(1e-3),
+                "at t = {t}: {a} vs {b}"
+            );
         }
     }
 }
