@@ -166,6 +166,42 @@ fn lecture_figures_are_written() {
 }
 
 #[test]
+fn lecture_data_exports_as_json_and_csv() {
+    // Euler on the rotation field multiplies the radius by sqrt(1 + h²) a step.
+    let v = json_ok(&words("study lecture --figure spiral --format json"));
+    let euler = v["series"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["name"].as_str().unwrap().starts_with("euler"))
+        .unwrap();
+    let (x, y) = (
+        euler["x"].as_array().unwrap(),
+        euler["y"].as_array().unwrap(),
+    );
+    // Two turns are 125.66 steps of 0.1: point 125 is after 125 whole steps (the last
+    // step is cut to land on t = 4π).
+    let n = 125;
+    assert_eq!(x.len(), n + 2);
+    let r = x[n].as_f64().unwrap().hypot(y[n].as_f64().unwrap());
+    let expect = (1.0f64 + 0.01).powf(n as f64 / 2.0);
+    assert!(
+        (r - expect).abs() < 1e-12 * expect,
+        "{r} vs {expect} after {n} steps"
+    );
+    let (code, out, _) = tangent(&words("study lecture --figure decay --format csv"));
+    assert_eq!(code, 0);
+    assert!(
+        out.starts_with("series,t,x\n\"exact e^(-kt)\",0,1\n"),
+        "{}",
+        &out[..80]
+    );
+    let (code, _, err) = tangent(&words("study lecture --figure decay"));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--plot") && err.contains("--format"), "{err}");
+}
+
+#[test]
 fn study_work_precision_on_rober_with_the_stiff_methods() {
     let v = json_ok(&words("study work-precision --problem rober --methods radau5,bdf,rodas5p,tr-bdf2 --rtols 1e-4,1e-6,1e-8 --budget 0 --format json"));
     let src = v["reference"].as_str().unwrap();

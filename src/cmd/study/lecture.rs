@@ -11,7 +11,10 @@ pub struct LectureArgs {
     pub figure: String,
     /// Write it into FILE.png or FILE.svg.
     #[arg(long)]
-    pub plot: PathBuf,
+    pub plot: Option<PathBuf>,
+    /// Print the figure's data: every series' points (`none`: only the plot).
+    #[arg(long, default_value = "none", value_parser = ["json", "csv", "none"])]
+    pub format: String,
 }
 
 /// Fixed-step trajectory of `f` with `method` at every step.
@@ -47,6 +50,11 @@ type Figure = (
 );
 
 pub(super) fn lecture(a: LectureArgs) -> Result<(), Outcome> {
+    if a.plot.is_none() && a.format == "none" {
+        return Err(Outcome::BadInput(
+            "study lecture: give --plot FILE, --format json|csv, or both".into(),
+        ));
+    }
     fn rotation(_t: f64, y: &Vec<f64>, d: &mut Vec<f64>) {
         d[0] = -y[1];
         d[1] = y[0];
@@ -137,7 +145,33 @@ pub(super) fn lecture(a: LectureArgs) -> Result<(), Outcome> {
             )
         }
     };
-    crate::plot::lines(&a.plot, &title, xl, yl, &series, legend).map_err(Outcome::BadInput)?;
-    say!("wrote {}", a.plot.display())?;
+    match a.format.as_str() {
+        "json" => {
+            let v = serde_json::json!({
+                "figure": a.figure, "title": title, "x_label": xl, "y_label": yl,
+                "series": series.iter().map(|(name, pts)| serde_json::json!({
+                    "name": name,
+                    "x": pts.iter().map(|p| p.0).collect::<Vec<_>>(),
+                    "y": pts.iter().map(|p| p.1).collect::<Vec<_>>(),
+                })).collect::<Vec<_>>(),
+            });
+            say!("{}", serde_json::to_string_pretty(&v).unwrap_or_default())?;
+        }
+        "csv" => {
+            say!("series,{xl},{yl}")?;
+            for (name, pts) in &series {
+                for (x, y) in pts {
+                    say!("\"{name}\",{x},{y}")?;
+                }
+            }
+        }
+        _ => {}
+    }
+    if let Some(plot) = &a.plot {
+        crate::plot::lines(plot, &title, xl, yl, &series, legend).map_err(Outcome::BadInput)?;
+        if a.format == "none" {
+            say!("wrote {}", plot.display())?;
+        }
+    }
     Ok(())
 }
