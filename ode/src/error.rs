@@ -147,6 +147,22 @@ pub enum SolveError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A mass matrix is malformed (a non-finite entry, or a singular form that cannot
+    /// be split into differential and algebraic parts).
+    #[error("bad mass matrix: {reason}")]
+    BadMass {
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The initial state of a differential-algebraic system does not satisfy its
+    /// algebraic equations (or they do not determine its algebraic components).
+    #[error("inconsistent initial value at t = {t}: {reason}")]
+    InconsistentInitial {
+        /// Where.
+        t: f64,
+        /// Which equation and component, and by how much.
+        reason: String,
+    },
     /// The Jacobian holds NaN or infinity and shrinking the step did not help.
     #[error("the Jacobian is not finite at t = {t} (entry row {row}, column {col})")]
     NonFiniteJacobian {
@@ -215,7 +231,9 @@ impl SolveError {
             | Unsupported { .. }
             | NotSecondOrder { .. }
             | ZeroErrorScale { .. }
-            | BadSparsity { .. } => ErrorKind::BadInput,
+            | BadSparsity { .. }
+            | BadMass { .. }
+            | InconsistentInitial { .. } => ErrorKind::BadInput,
             NonFiniteDerivative { .. }
             | NonFiniteState { .. }
             | StepSizeUnderflow { .. }

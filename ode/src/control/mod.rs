@@ -72,6 +72,11 @@ pub struct Options<T> {
     /// Whether [`crate::solve`] keeps every step's interpolant
     /// ([`crate::Solution::dense`]). Default: no.
     pub dense: bool,
+    /// For a differential-algebraic system (a singular mass matrix): whether an initial
+    /// state that misses the algebraic equations is corrected (Newton on them over the
+    /// algebraic components, the differential ones held) instead of refused. Default:
+    /// no, refused with [`crate::SolveError::InconsistentInitial`].
+    pub consistent_initialisation: bool,
 }
 
 /// How far the diagonally implicit methods (backward Euler, TR-BDF2, SDIRK4, …) solve
@@ -181,6 +186,7 @@ impl<T: Real> Default for Options<T> {
             newton: Newton::Converge,
             output: Output::End,
             dense: false,
+            consistent_initialisation: false,
         }
     }
 }
@@ -248,6 +254,7 @@ impl<T: Real> Options<T> {
             newton: self.newton,
             output: Output::End,
             dense: false,
+            consistent_initialisation: self.consistent_initialisation,
         }
     }
 
@@ -255,6 +262,14 @@ impl<T: Real> Options<T> {
     /// any t of the span afterwards, from the interpolant of the step that holds it.
     pub fn with_dense_output(mut self) -> Self {
         self.dense = true;
+        self
+    }
+
+    /// Corrects an initial state that misses a differential-algebraic system's
+    /// algebraic equations: its algebraic components are computed from the differential
+    /// ones by Newton's method (see [`Options::consistent_initialisation`]).
+    pub fn with_consistent_initialisation(mut self) -> Self {
+        self.consistent_initialisation = true;
         self
     }
 
@@ -368,4 +383,4 @@ impl<T: Real> Options<T> {
 }
 
 mod step_size;
-pub(crate) use step_size::{initial_step, validate_start, ControlState};
+pub(crate) use step_size::{first_guess, initial_step, validate_start, ControlState};

@@ -67,22 +67,9 @@ pub(crate) fn initial_step<T: Real, S: State<T>, F: System<T, S>>(
     let n = T::lit(y0.dim() as f64);
     let (y, f) = (y0.as_slice(), f0.as_slice());
     let sk = |i: usize| atol[i] + opts.tol.rtol * y[i].abs();
-    let mut d0 = T::zero();
-    let mut d1 = T::zero();
-    for i in 0..y.len() {
-        d0 = d0 + (y[i] / sk(i)).powi(2);
-        d1 = d1 + (f[i] / sk(i)).powi(2);
-    }
-    let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
+    let (_, d1, h0) = first_norms(y0, f0, t, tend, atol, opts);
     let span = (tend - t).abs();
     let hmax = opts.steps.h_max.unwrap_or(span).min(span);
-    let small = T::lit(1e-5);
-    let mut h0 = if d0 < small || d1 < small {
-        T::lit(1e-6)
-    } else {
-        T::lit(0.01) * d0 / d1
-    };
-    h0 = h0.min(hmax);
     // Explicit Euler step to estimate y''.
     let h0s = dir * h0;
     for ((o, &yi), &fi) in ytmp.as_mut_slice().iter_mut().zip(y).zip(f) {
@@ -108,6 +95,40 @@ pub(crate) fn initial_step<T: Real, S: State<T>, F: System<T, S>>(
     } else {
         h0
     }
+}
+
+/// ‖y0‖ and ‖y'0‖ in the error norm, and Hairer's first guess h0 = 0.01·‖y0‖/‖y'0‖
+/// (1e-6 when either is tiny), within h_max and the span.
+fn first_norms<T: Real, S: State<T>>(
+    y0: &S, yp0: &S, t: T, tend: T, atol: &[T], opts: &Options<T>,
+) -> (T, T, T) {
+    let n = T::lit(y0.dim() as f64);
+    let (y, f) = (y0.as_slice(), yp0.as_slice());
+    let sk = |i: usize| atol[i] + opts.tol.rtol * y[i].abs();
+    let mut d0 = T::zero();
+    let mut d1 = T::zero();
+    for i in 0..y.len() {
+        d0 = d0 + (y[i] / sk(i)).powi(2);
+        d1 = d1 + (f[i] / sk(i)).powi(2);
+    }
+    let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
+    let span = (tend - t).abs();
+    let hmax = opts.steps.h_max.unwrap_or(span).min(span);
+    let small = T::lit(1e-5);
+    let h0 = if d0 < small || d1 < small {
+        T::lit(1e-6)
+    } else {
+        T::lit(0.01) * d0 / d1
+    };
+    (d0, d1, h0.min(hmax))
+}
+
+/// The first step from y0 and y'0 alone (no second-derivative estimate): for
+/// M·y' = f, where a trial Euler step along f would not be a step along y'.
+pub(crate) fn first_guess<T: Real, S: State<T>>(
+    y0: &S, yp0: &S, t: T, tend: T, atol: &[T], opts: &Options<T>,
+) -> T {
+    first_norms(y0, yp0, t, tend, atol, opts).2
 }
 
 /// The checks every engine makes before its first step: a non-empty, finite initial

@@ -93,7 +93,25 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
     pub fn second_order<F: SecondOrder<T, S>>(
         method: impl Into<Method>, sys: &mut F, t0: T, y0: S, t1: T, opts: &Options<T>,
     ) -> Result<Self, SolveError> {
-        let method = method.into();
+        let method = match (method.into(), sys.mass().filter(|m| !m.is_identity())) {
+            (Method::Auto, Some(_)) => Method::Implicit(crate::methods::auto::stiff_choice(
+                y0.dim(),
+                opts.tol.rtol.as_f64(),
+            )),
+            (m @ (Method::Explicit(_) | Method::Symplectic(_)), Some(mass)) => {
+                return Err(SolveError::Unsupported {
+                    method: m.name(),
+                    reason: if mass.is_singular() {
+                        "is explicit and cannot solve a differential-algebraic system (a \
+                         singular mass matrix): use radau5, bdf, ndf, rodas4 or rodas5p"
+                    } else {
+                        "is explicit and does not take a mass matrix: use radau5, bdf, ndf, \
+                         rodas4 or rodas5p"
+                    },
+                })
+            }
+            (m, _) => m,
+        };
         let start = Start { t0, y0, t1, opts };
         let core = match method {
             Method::Explicit(_) | Method::Symplectic(_) => {

@@ -1,12 +1,15 @@
 //! Dense LU of the shifted iteration matrix through faer.
 
-use super::{Elem, JacStore, ShiftedSolver};
+use super::{Elem, JacStore, MassEntries, ShiftedSolver};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
 use faer::{MatMut, MatRef, Par};
 
-/// Writes `shift·I − J` column-major into `m` (n × n), from either storage.
-pub(super) fn shifted_dense<E: Elem>(m: &mut [E], n: usize, shift: E, jac: &JacStore) {
+/// Writes `shift·M − J` column-major into `m` (n × n), from either storage (M the
+/// identity when `mass` is None).
+pub(super) fn shifted_dense<E: Elem>(
+    m: &mut [E], n: usize, shift: E, jac: &JacStore, mass: Option<&MassEntries>,
+) {
     match jac {
         JacStore::Dense { a, .. } => {
             for (m, &j) in m.iter_mut().zip(a) {
@@ -22,8 +25,17 @@ pub(super) fn shifted_dense<E: Elem>(m: &mut [E], n: usize, shift: E, jac: &JacS
             }
         }
     }
-    for i in 0..n {
-        m[i * n + i] += shift;
+    match mass {
+        None => {
+            for i in 0..n {
+                m[i * n + i] += shift;
+            }
+        }
+        Some(entries) => {
+            for &(r, c, v) in entries.iter() {
+                m[c * n + r] += shift * E::from(v);
+            }
+        }
     }
 }
 
@@ -33,11 +45,12 @@ pub(crate) struct DenseLu<E: Elem> {
     m: Vec<E>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
+    mass: Option<MassEntries>,
     mem: MemBuffer,
 }
 
 impl<E: Elem> DenseLu<E> {
-    pub(crate) fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize, mass: Option<MassEntries>) -> Self {
         let req = StackReq::any_of(&[
             factor::lu_in_place_scratch::<usize, E>(n, n, Par::Seq, Default::default()),
             solve::solve_in_place_scratch::<usize, E>(n, 1, Par::Seq),
@@ -47,6 +60,7 @@ impl<E: Elem> DenseLu<E> {
             m: vec![E::from(0.0); n * n],
             perm: vec![0; n],
             perm_inv: vec![0; n],
+            mass,
             mem: MemBuffer::new(req),
         }
     }
@@ -55,7 +69,7 @@ impl<E: Elem> DenseLu<E> {
 impl<E: Elem> ShiftedSolver<E> for DenseLu<E> {
     fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
         let n = self.n;
-        shifted_dense(&mut self.m, n, shift, jac);
+        shifted_dense(&mut self.m, n, shift, jac, self.mass.as_ref());
         let mat = MatMut::from_column_major_slice_mut(&mut self.m, n, n);
         factor::lu_in_place(
             mat,

@@ -75,9 +75,20 @@ impl Elem for c64 {
     }
 }
 
-/// Factors c·I − J and solves with it.
+/// The entries (row, column, value) of a mass matrix M ≠ I, as the LUs add shift·M
+/// (shared by the LUs of one Jacobian, like its pattern).
+pub(crate) type MassEntries = std::sync::Arc<[(usize, usize, f64)]>;
+
+/// The mass matrix's entries for the LUs; None for none (M = I).
+pub(crate) fn mass_entries(m: Option<&crate::problem::Mass>) -> Option<MassEntries> {
+    m.filter(|m| !m.is_identity())
+        .map(|m| m.entries().collect())
+}
+
+/// Factors c·M − J (M the mass matrix, the identity unless one is given) and solves
+/// with it.
 pub(crate) trait ShiftedSolver<E: Elem> {
-    /// Factors `shift·I − J`; false if the matrix is singular (a zero or non-finite
+    /// Factors `shift·M − J`; false if the matrix is singular (a zero or non-finite
     /// pivot).
     fn factor(&mut self, shift: E, jac: &JacStore) -> bool;
     /// Overwrites `b` with M⁻¹ b.
@@ -113,27 +124,31 @@ pub(crate) const DENSE_COLUMNS: usize = 16;
 pub(crate) const BLOCK_MAX: usize = 64;
 
 impl<E: Elem> Lu<E> {
-    pub(crate) fn for_jacobian(jac: &JacStore) -> Result<Self, SolveError> {
+    pub(crate) fn for_jacobian(
+        jac: &JacStore, mass: Option<MassEntries>,
+    ) -> Result<Self, SolveError> {
         Ok(match jac {
-            JacStore::Dense { n, .. } if *n <= SMALL => Lu::Small(SmallLu::new(*n)),
-            JacStore::Dense { n, .. } => Lu::Dense(DenseLu::new(*n)),
+            JacStore::Dense { n, .. } if *n <= SMALL => Lu::Small(SmallLu::new(*n, mass)),
+            JacStore::Dense { n, .. } => Lu::Dense(DenseLu::new(*n, mass)),
             JacStore::Sparse { pattern, .. }
                 if pattern.nnz() <= DENSE_COLUMNS * pattern.n()
                     && (pattern.n() <= REFACTOR_MAX || pattern.largest_block() <= BLOCK_MAX) =>
             {
-                Lu::Sparse(Box::new(SparseLu::new(pattern)?))
+                Lu::Sparse(Box::new(SparseLu::new(pattern, mass.as_deref())?))
             }
             JacStore::Sparse { pattern, .. } => {
-                Lu::Supernodal(Box::new(SupernodalLu::new(pattern)?))
+                Lu::Supernodal(Box::new(SupernodalLu::new(pattern, mass.as_deref())?))
             }
         })
     }
     /// An LU for the same Jacobian as `other`, over another element type, sharing
     /// what depends only on the pattern (RADAU5's complex LU beside its real one).
-    pub(crate) fn sharing<F: Elem>(other: &Lu<F>, jac: &JacStore) -> Result<Self, SolveError> {
+    pub(crate) fn sharing<F: Elem>(
+        other: &Lu<F>, jac: &JacStore, mass: Option<MassEntries>,
+    ) -> Result<Self, SolveError> {
         match other {
             Lu::Sparse(o) => Ok(Lu::Sparse(Box::new(SparseLu::sharing(o)))),
-            _ => Self::for_jacobian(jac),
+            _ => Self::for_jacobian(jac, mass),
         }
     }
     /// Starts from `other`'s pivots (see [`SparseLu::adopt`]); a no-op otherwise.
@@ -194,9 +209,57 @@ mod tests {
     }
 
     #[test]
+    fn every_lu_factors_shift_times_a_mass_matrix_minus_j() {
+        // M = [[2, 1, 0], [1, 2, 0], [0, 0, 0]] (singular), J = jac3: (c·M − J)x = b
+        // checked by its residual, the same in all four LUs.
+        let m = crate::problem::Mass::dense(3, &[2.0, 1.0, 0.0, 1.0, 2.0, 0.0, 0.0, 0.0, 0.0])
+            .unwrap();
+        let entries = mass_entries(Some(&m));
+        let JacStore::Dense { a, .. } = jac3() else {
+            unreachable!()
+        };
+        // J's own pattern, without M's entry (1, 0): the LUs add it.
+        let pat =
+            Sparsity::from_entries(3, &[(0, 0), (2, 0), (0, 1), (1, 1), (1, 2), (2, 2)]).unwrap();
+        let vals = (0..3)
+            .flat_map(|j| (pat.col_ptr[j]..pat.col_ptr[j + 1]).map(move |k| (j, k)))
+            .map(|(j, k)| a[j * 3 + pat.row_idx[k]])
+            .collect();
+        let js = JacStore::Sparse {
+            pattern: pat.clone(),
+            vals,
+        };
+        let b = [1.0, -2.0, 0.5];
+        let c = 7.0;
+        let check = |x: &[f64], what: &str| {
+            let md = m.to_dense();
+            for i in 0..3 {
+                let r: f64 = (0..3).map(|j| (c * md[j * 3 + i] - a[j * 3 + i]) * x[j]).sum();
+                assert!((r - b[i]).abs() < 1e-13, "{what}: row {i} gives {r}");
+            }
+        };
+        let mut small = SmallLu::<f64>::new(3, entries.clone());
+        let mut dense = DenseLu::<f64>::new(3, entries.clone());
+        let mut sparse = SparseLu::<f64>::new(&pat, entries.as_deref()).unwrap();
+        let mut sn = SupernodalLu::<f64>::new(&pat, entries.as_deref()).unwrap();
+        assert!(small.factor(c, &jac3()) && dense.factor(c, &jac3()));
+        assert!(sparse.factor(c, &js) && sn.factor(c, &js));
+        for (lu, what) in [
+            (&mut small as &mut dyn ShiftedSolver<f64>, "small"),
+            (&mut dense, "dense"),
+            (&mut sparse, "sparse"),
+            (&mut sn, "supernodal"),
+        ] {
+            let mut x = b;
+            lu.solve(&mut x);
+            check(&x, what);
+        }
+    }
+
+    #[test]
     fn dense_and_sparse_solve_the_shifted_system() {
         let b = [1.0, -2.0, 0.5];
-        let mut d = DenseLu::<f64>::new(3);
+        let mut d = DenseLu::<f64>::new(3, None);
         assert!(d.factor(10.0, &jac3()));
         let mut x = b;
         d.solve(&mut x);
@@ -217,7 +280,7 @@ mod tests {
             pattern: pat.clone(),
             vals,
         };
-        let mut s = SparseLu::<f64>::new(&pat).unwrap();
+        let mut s = SparseLu::<f64>::new(&pat, None).unwrap();
         assert!(s.factor(10.0, &js));
         let mut y = b;
         s.solve(&mut y);
@@ -270,9 +333,9 @@ mod tests {
         };
         let n = pattern.n();
         let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
-        let mut s = SparseLu::<f64>::new(pattern).unwrap();
-        let mut sn = SupernodalLu::<f64>::new(pattern).unwrap();
-        let mut d = DenseLu::<f64>::new(n);
+        let mut s = SparseLu::<f64>::new(pattern, None).unwrap();
+        let mut sn = SupernodalLu::<f64>::new(pattern, None).unwrap();
+        let mut d = DenseLu::<f64>::new(n, None);
         // Large shifts keep the first pivots; small ones break some of them.
         for shift in [60.0, 40.0, 25.0, 0.3, 1e-2, -3.0, 90.0, 2.0] {
             assert!(s.factor(shift, &js) && sn.factor(shift, &js) && d.factor(shift, &jd));
@@ -307,8 +370,8 @@ mod tests {
         assert!(widest >= 4, "widest supernode {widest}");
 
         // Radau's complex shifts.
-        let mut s = SparseLu::<c64>::new(pattern).unwrap();
-        let mut d = DenseLu::<c64>::new(n);
+        let mut s = SparseLu::<c64>::new(pattern, None).unwrap();
+        let mut d = DenseLu::<c64>::new(n, None);
         for shift in [
             c64::new(30.0, 12.0),
             c64::new(0.5, -2.0),
@@ -326,7 +389,7 @@ mod tests {
         let JacStore::Sparse { pattern, mut vals } = js else {
             unreachable!()
         };
-        let mut s = SparseLu::<f64>::new(&pattern).unwrap();
+        let mut s = SparseLu::<f64>::new(&pattern, None).unwrap();
         assert!(s.factor(
             50.0,
             &JacStore::Sparse {
@@ -355,7 +418,7 @@ mod tests {
             n: 2,
             a: vec![0.0; 4],
         };
-        assert!(!SmallLu::<f64>::new(2).factor(0.0, &zero));
+        assert!(!SmallLu::<f64>::new(2, None).factor(0.0, &zero));
     }
 
     fn small_lu_agrees_with_faer_at(n: usize) {
@@ -364,7 +427,7 @@ mod tests {
             .collect();
         let jac = JacStore::Dense { n, a };
         let b: Vec<f64> = (0..n).map(|i| i as f64 - 2.5).collect();
-        let (mut s, mut d) = (SmallLu::<f64>::new(n), DenseLu::<f64>::new(n));
+        let (mut s, mut d) = (SmallLu::<f64>::new(n, None), DenseLu::<f64>::new(n, None));
         assert!(s.factor(0.5, &jac) && d.factor(0.5, &jac));
         let (mut x, mut y) = (b.clone(), b.clone());
         s.solve(&mut x);
@@ -377,7 +440,7 @@ mod tests {
                 y[i]
             );
         }
-        let (mut s, mut d) = (SmallLu::<c64>::new(n), DenseLu::<c64>::new(n));
+        let (mut s, mut d) = (SmallLu::<c64>::new(n, None), DenseLu::<c64>::new(n, None));
         let sh = c64::new(1.0, -2.0);
         assert!(s.factor(sh, &jac) && d.factor(sh, &jac));
         let (mut x, mut y): (Vec<c64>, Vec<c64>) = (
@@ -391,7 +454,7 @@ mod tests {
 
     #[test]
     fn complex_shift_and_singular_detection() {
-        let mut d = DenseLu::<c64>::new(3);
+        let mut d = DenseLu::<c64>::new(3, None);
         assert!(d.factor(c64::new(2.0, 3.0), &jac3()));
         let mut x = [c64::new(1.0, 0.0); 3];
         d.solve(&mut x);
@@ -415,7 +478,7 @@ mod tests {
             n: 2,
             a: vec![0.0; 4],
         };
-        assert!(!DenseLu::<f64>::new(2).factor(0.0, &zero));
+        assert!(!DenseLu::<f64>::new(2, None).factor(0.0, &zero));
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Partial-pivoting LU by hand for small dense matrices.
 
 use super::dense::shifted_dense;
-use super::{Elem, JacStore, ShiftedSolver};
+use super::{Elem, JacStore, MassEntries, ShiftedSolver};
 
 /// Partial-pivoting LU for small dense matrices, by hand: below n = 16 faer's
 /// blocked, SIMD-dispatched kernels spend more time in call overhead than in
@@ -20,19 +20,21 @@ pub(crate) struct SmallLu<E: Elem> {
     /// Reciprocals of U's diagonal: the solves multiply (a complex division costs
     /// several multiplications and a real division).
     rdiag: Vec<E>,
+    mass: Option<MassEntries>,
 }
 
 /// Largest dimension factored by [`SmallLu`] rather than faer.
 pub(crate) const SMALL: usize = 16;
 
 impl<E: Elem> SmallLu<E> {
-    pub(crate) fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize, mass: Option<MassEntries>) -> Self {
         Self {
             n,
             m: vec![E::from(0.0); n * n],
             piv: vec![0; n],
             perm: (0..n).collect(),
             rdiag: vec![E::from(0.0); n],
+            mass,
         }
     }
 }
@@ -40,7 +42,7 @@ impl<E: Elem> SmallLu<E> {
 impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
     fn factor(&mut self, shift: E, jac: &JacStore) -> bool {
         let n = self.n;
-        shifted_dense(&mut self.m, n, shift, jac);
+        shifted_dense(&mut self.m, n, shift, jac, self.mass.as_ref());
         let m = &mut self.m;
         for k in 0..n {
             // Pivot: the largest entry of column k at or below the diagonal.

@@ -9,19 +9,34 @@ use faer::sparse::linalg::lu as splu;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use std::sync::Arc;
 
-/// M = shift·I − J over the Jacobian's pattern plus the diagonal, for both sparse LUs.
+/// shift·M − J over the Jacobian's pattern plus the diagonal (plus the mass matrix's
+/// pattern when M ≠ I), for both sparse LUs.
 pub(super) struct ShiftedPattern<E: Elem> {
     pub(super) pattern: Sparsity,
-    /// Where each Jacobian entry sits in M's values (shared, as the pattern is, by
+    /// Where each Jacobian entry sits in the values (shared, as the pattern is, by
     /// the LUs of one Jacobian: RADAU5's real and complex ones).
     jac_pos: Arc<[usize]>,
     diag_pos: Arc<[usize]>,
+    /// Where each entry of M ≠ I sits in the values, with its value.
+    mass: Option<Arc<[(usize, f64)]>>,
     vals: Vec<E>,
 }
 
 impl<E: Elem> ShiftedPattern<E> {
-    pub(super) fn new(jac_pattern: &Sparsity) -> Self {
-        let pattern = jac_pattern.with_diagonal();
+    pub(super) fn new(jac_pattern: &Sparsity, mass: Option<&[(usize, usize, f64)]>) -> Self {
+        let pattern = match mass {
+            None => jac_pattern.with_diagonal(),
+            Some(m) => {
+                let mut e: Vec<(usize, usize)> = m.iter().map(|&(r, c, _)| (r, c)).collect();
+                for j in 0..jac_pattern.n {
+                    e.push((j, j));
+                    let rows =
+                        &jac_pattern.row_idx[jac_pattern.col_ptr[j]..jac_pattern.col_ptr[j + 1]];
+                    e.extend(rows.iter().map(|&r| (r, j)));
+                }
+                Sparsity::from_entries(jac_pattern.n, &e).expect("entries of valid patterns")
+            }
+        };
         let n = pattern.n;
         let mut jac_pos = Vec::with_capacity(jac_pattern.nnz());
         for j in 0..n {
@@ -35,11 +50,17 @@ impl<E: Elem> ShiftedPattern<E> {
         let diag_pos: Arc<[usize]> = (0..n)
             .map(|j| pattern.position(j, j).expect("diagonal was added"))
             .collect();
+        let mass = mass.map(|m| {
+            m.iter()
+                .map(|&(r, c, v)| (pattern.position(r, c).expect("mass entries were added"), v))
+                .collect()
+        });
         let vals = vec![E::from(0.0); pattern.nnz()];
         Self {
             pattern,
             jac_pos: jac_pos.into(),
             diag_pos,
+            mass,
             vals,
         }
     }
@@ -50,11 +71,12 @@ impl<E: Elem> ShiftedPattern<E> {
             pattern: other.pattern.clone(),
             jac_pos: other.jac_pos.clone(),
             diag_pos: other.diag_pos.clone(),
+            mass: other.mass.clone(),
             vals: vec![E::from(0.0); other.vals.len()],
         }
     }
 
-    /// Writes shift·I − J into the values, from either storage of J.
+    /// Writes shift·M − J into the values, from either storage of J.
     pub(super) fn fill(&mut self, shift: E, jac: &JacStore) {
         self.vals.iter_mut().for_each(|v| *v = E::from(0.0));
         match jac {
@@ -71,8 +93,17 @@ impl<E: Elem> ShiftedPattern<E> {
                 }
             }
         }
-        for &d in self.diag_pos.iter() {
-            self.vals[d] += shift;
+        match &self.mass {
+            None => {
+                for &d in self.diag_pos.iter() {
+                    self.vals[d] += shift;
+                }
+            }
+            Some(m) => {
+                for &(p, v) in m.iter() {
+                    self.vals[p] += shift * E::from(v);
+                }
+            }
         }
     }
 
@@ -173,8 +204,10 @@ impl Snode {
 const REPIVOT: f64 = 1e-3;
 
 impl<E: Elem> SparseLu<E> {
-    pub(crate) fn new(jac_pattern: &Sparsity) -> Result<Self, SolveError> {
-        let m = ShiftedPattern::new(jac_pattern);
+    pub(crate) fn new(
+        jac_pattern: &Sparsity, mass: Option<&[(usize, usize, f64)]>,
+    ) -> Result<Self, SolveError> {
+        let m = ShiftedPattern::new(jac_pattern, mass);
         let n = m.pattern.n;
         let sym = m.symbolic();
         let mut col_perm = vec![0usize; n];

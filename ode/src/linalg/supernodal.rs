@@ -23,8 +23,10 @@ pub(crate) struct SupernodalLu<E: Elem> {
 }
 
 impl<E: Elem> SupernodalLu<E> {
-    pub(crate) fn new(jac_pattern: &Sparsity) -> Result<Self, SolveError> {
-        let m = ShiftedPattern::new(jac_pattern);
+    pub(crate) fn new(
+        jac_pattern: &Sparsity, mass: Option<&[(usize, usize, f64)]>,
+    ) -> Result<Self, SolveError> {
+        let m = ShiftedPattern::new(jac_pattern, mass);
         let sym = m.symbolic();
         // Supernodal always: faer's simplicial (left-looking) LU recomputes each
         // column's reach at every numeric factorisation, which dominated BRUSS2D_16

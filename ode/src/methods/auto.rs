@@ -88,6 +88,20 @@ pub(crate) struct Auto<T: Real, S: State<T>> {
     power_run: usize,
 }
 
+/// The stiff method `auto` runs (and the one it runs alone on a system with a mass
+/// matrix, which the explicit methods cannot take). Small systems: Rodas5P (one LU per
+/// step, no Newton), Radau5 at tight tolerances. Large ones: BDF, whose Jacobian and
+/// factorisation live for many steps.
+pub(crate) fn stiff_choice(n: usize, rtol: f64) -> &'static ImplicitScheme {
+    if n > 50 {
+        &BDF
+    } else if rtol <= RADAU5_AT_OR_BELOW {
+        &RADAU5
+    } else {
+        &RODAS5P
+    }
+}
+
 impl<T: Real, S: State<T>> Auto<T, S> {
     pub(crate) fn new<F: System<T, S>>(
         sys: &mut F, start: Start<'_, T, S>,
@@ -100,16 +114,7 @@ impl<T: Real, S: State<T>> Auto<T, S> {
             });
         }
         let n = start.y0.dim();
-        // Small systems: Rodas5P (one LU per step, no Newton), Radau5 at tight
-        // tolerances. Large ones: BDF, whose Jacobian and factorisation live for many
-        // steps.
-        let scheme = if n > 50 {
-            &BDF
-        } else if opts.tol.rtol.as_f64() <= RADAU5_AT_OR_BELOW {
-            &RADAU5
-        } else {
-            &RODAS5P
-        };
+        let scheme = stiff_choice(n, opts.tol.rtol.as_f64());
         let handover = start.y0.clone();
         let (probe_y, probe_f) = (start.y0.zeros_like(), start.y0.zeros_like());
         let mut probe_v = start.y0.zeros_like();

@@ -2,7 +2,11 @@
 //! about f), over the [`System`] trait that the engines evaluate, and the
 //! [`SecondOrder`] extension that particle-like systems add.
 
+mod mass;
 mod system;
+
+pub use mass::Mass;
+pub(crate) use mass::Split;
 
 use system::forward_system;
 pub(crate) use system::Plain;
@@ -61,6 +65,7 @@ pub struct Closures<F, J> {
     jac: J,
     sparsity: Option<Sparsity>,
     autonomous: bool,
+    mass: Option<Mass>,
 }
 
 /// No Jacobian: the implicit methods use finite differences.
@@ -126,6 +131,9 @@ where
     fn sparse_jacobian(&mut self, t: T, x: &S, values: &mut [T]) -> bool {
         self.jac.sparse(t, x, values)
     }
+    fn mass(&self) -> Option<&Mass> {
+        self.mass.as_ref()
+    }
 }
 
 impl<T: Real, S: State<T>, F, J> SecondOrder<T, S> for Closures<F, J> where Self: System<T, S> {}
@@ -150,6 +158,7 @@ impl<'a, T: Real, S: State<T>, F: FnMut(T, &S, &mut S)> Problem<'a, T, S, Closur
                 jac: NoJacobian,
                 sparsity: None,
                 autonomous: false,
+                mass: None,
             },
             t0,
             t1,
@@ -162,13 +171,19 @@ impl<'a, T: Real, S: State<T>, F: FnMut(T, &S, &mut S)> Problem<'a, T, S, Closur
 
 impl<'a, T: Real, S: State<T>, F, J> Problem<'a, T, S, Closures<F, J>> {
     fn with_jac<K>(self, jac: K, sparsity: Option<Sparsity>) -> Problem<'a, T, S, Closures<F, K>> {
-        let Closures { f, autonomous, .. } = self.sys;
+        let Closures {
+            f,
+            autonomous,
+            mass,
+            ..
+        } = self.sys;
         Problem {
             sys: Closures {
                 f,
                 jac,
                 sparsity,
                 autonomous,
+                mass,
             },
             t0: self.t0,
             t1: self.t1,
@@ -201,6 +216,33 @@ impl<'a, T: Real, S: State<T>, F, J> Problem<'a, T, S, Closures<F, J>> {
     /// finite differences, one f evaluation per colour of the pattern).
     pub fn sparsity(mut self, pattern: Sparsity) -> Self {
         self.sys.sparsity = Some(pattern);
+        self
+    }
+
+    /// The constant mass matrix M of M·x' = f(t, x). A singular M (zero rows for
+    /// algebraic equations) makes the problem an index-1 differential-algebraic system,
+    /// which radau5, bdf, ndf, rodas4 and rodas5p solve; the initial state must satisfy
+    /// the algebraic equations (or see [`crate::Options::with_consistent_initialisation`]).
+    ///
+    /// ```
+    /// use ode::{problem::Mass, solve, Method, Options, Problem};
+    /// // ROBER with the conservation law as its third equation: 0 = y1 + y2 + y3 − 1.
+    /// let mut p = Problem::new(
+    ///     |_t, y: &Vec<f64>, f: &mut Vec<f64>| {
+    ///         f[0] = -0.04 * y[0] + 1e4 * y[1] * y[2];
+    ///         f[1] = 0.04 * y[0] - 1e4 * y[1] * y[2] - 3e7 * y[1] * y[1];
+    ///         f[2] = y[0] + y[1] + y[2] - 1.0;
+    ///     },
+    ///     0.0, 40.0, vec![1.0, 0.0, 0.0],
+    /// )
+    /// .mass(Mass::diagonal(&[1.0, 1.0, 0.0])?);
+    /// let sol = solve(&mut p, Method::by_name("radau5")?, &Options::tol(1e-8, 1e-10))
+    ///     .map_err(|f| f.error)?;
+    /// assert!((sol.y[0][0] - 0.7158270687).abs() < 1e-7);
+    /// # Ok::<(), ode::SolveError>(())
+    /// ```
+    pub fn mass(mut self, m: Mass) -> Self {
+        self.sys.mass = Some(m);
         self
     }
 

@@ -80,6 +80,13 @@ pub trait System<T: Real, S: State<T>> {
     fn sparse_jacobian(&mut self, _t: T, _x: &S, _values: &mut [T]) -> bool {
         false
     }
+
+    /// The constant mass matrix M of M·x' = f(t, x), if there is one (default: none,
+    /// M = I). A singular M makes the system differential-algebraic; the implicit
+    /// methods radau5, bdf, ndf, rodas4 and rodas5p take it.
+    fn mass(&self) -> Option<&crate::problem::Mass> {
+        None
+    }
 }
 
 /// What a second-order system (particles, N bodies) can tell the engines beyond f: how
@@ -171,6 +178,9 @@ macro_rules! forward_system {
         #[inline]
         fn sparse_jacobian(&mut self, t: T, x: &S, values: &mut [T]) -> bool {
             self.0.sparse_jacobian(t, x, values)
+        }
+        fn mass(&self) -> Option<&crate::problem::Mass> {
+            self.0.mass()
         }
     };
 }

@@ -1,9 +1,11 @@
 //! Reference problems shared by tests, benches and studies, with published end values
 //! (Hairer–Nørsett–Wanner; the Bari "Test Set for IVP Solvers").
 
+mod dae;
 mod nonstiff;
 mod stiff;
 
+pub use dae::*;
 pub use nonstiff::*;
 pub use stiff::*;
 
@@ -51,6 +53,8 @@ pub struct Reference {
     pub stiff: bool,
     /// Whether f does not depend on t.
     pub autonomous: bool,
+    /// The mass matrix of M·y' = f (a differential-algebraic problem when singular).
+    pub mass: Option<fn() -> crate::problem::Mass>,
 }
 
 impl Reference {
@@ -75,6 +79,7 @@ impl Reference {
             sparse_jac: None,
             stiff: false,
             autonomous: true,
+            mass: None,
         }
     }
 
@@ -117,18 +122,21 @@ impl Reference {
             sparsity: self.sparsity,
             sparse_jac: self.sparse_jac,
             autonomous: self.autonomous,
+            mass: self.mass.map(|m| m()),
         }
     }
 }
 
-/// A [`Reference`] as a [`System`] over `Vec<f64>`, with its Jacobian hooks.
-#[derive(Debug, Clone, Copy)]
+/// A [`Reference`] as a [`System`] over `Vec<f64>`, with its Jacobian hooks and mass
+/// matrix.
+#[derive(Debug, Clone)]
 pub struct ReferenceSystem {
     rhs: RhsFn,
     jac: Option<RhsFn>,
     sparsity: Option<fn() -> Sparsity>,
     sparse_jac: Option<RhsFn>,
     autonomous: bool,
+    mass: Option<crate::problem::Mass>,
 }
 
 impl<S: State<f64>> System<f64, S> for ReferenceSystem {
@@ -149,6 +157,9 @@ impl<S: State<f64>> System<f64, S> for ReferenceSystem {
         self.sparse_jac
             .map(|j| j(t, x.as_slice(), values))
             .is_some()
+    }
+    fn mass(&self) -> Option<&crate::problem::Mass> {
+        self.mass.as_ref()
     }
 }
 
@@ -186,6 +197,9 @@ pub fn all() -> Vec<Reference> {
         hires_problem(),
         orego_problem(),
         e5_problem(),
+        rober_dae_problem(),
+        chemakzo_problem(),
+        transamp_problem(),
     ]
 }
 

@@ -4,7 +4,8 @@
 use crate::control::Options;
 use crate::driver::{Clock, Start};
 use crate::linalg::jacobian::{detect_pattern, jacobian_into, Analytic};
-use crate::linalg::{JacStore, LinearSolver, Lu};
+use crate::linalg::{mass_entries, JacStore, LinearSolver, Lu};
+use crate::problem::Mass;
 use crate::{Real, SolveError, State, System};
 
 /// Why an implicit step attempt failed (kept to name the cause if the step underflows).
@@ -61,6 +62,8 @@ pub(crate) struct Base<T: Real, S: State<T>> {
     jac_t: Vec<T>,
     pub(crate) xbuf: Vec<f64>,
     pub(crate) cause: Option<Cause>,
+    /// The mass matrix of M·x' = f, when it is not the identity.
+    pub(crate) mass: Option<Mass>,
 }
 
 impl<T: Real, S: State<T>> Base<T, S> {
@@ -90,6 +93,16 @@ impl<T: Real, S: State<T>> Base<T, S> {
                 method: name,
                 reason: "has no error estimate, so it needs a fixed step (set h)",
             });
+        }
+        let mass = sys.mass().filter(|m| !m.is_identity()).cloned();
+        if let Some(m) = &mass {
+            if m.n() != n {
+                return Err(SolveError::DimensionMismatch {
+                    what: "mass matrix",
+                    expected: n,
+                    found: m.n(),
+                });
+            }
         }
         let pattern = sys.sparsity();
         if let Some(p) = &pattern {
@@ -147,7 +160,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
                 None,
             )
         };
-        let lu = Lu::for_jacobian(&jac)?;
+        let lu = Lu::for_jacobian(&jac, mass_entries(mass.as_ref()))?;
         let jac_len = match &jac {
             JacStore::Dense { a, .. } => a.len(),
             JacStore::Sparse { vals, .. } => vals.len(),
@@ -184,10 +197,27 @@ impl<T: Real, S: State<T>> Base<T, S> {
             ],
             xbuf: vec![0.0; n],
             cause: None,
+            mass: None,
         };
-        b.clock.h = match b.clock.given_first_step(opts) {
-            Some(h) => h,
-            None => {
+        // The starting step reads x'(t0), which is f only when M = I.
+        let mut yp = None;
+        if let Some(m) = mass {
+            if m.is_singular() {
+                b.consistent_start(sys, &m, opts.consistent_initialisation)?;
+            }
+            let mut d = b.y.zeros_like();
+            super::dae::derivative(&m, b.fy.as_slice(), d.as_mut_slice())?;
+            yp = Some(d);
+            b.mass = Some(m);
+        }
+        b.clock.h = match (b.clock.given_first_step(opts), &yp) {
+            (Some(h), _) => h,
+            // With a mass matrix f is not x', and the second-derivative estimate of the
+            // explicit starting step means nothing: Hairer's first guess alone.
+            (None, Some(d)) => {
+                b.clock.dir * crate::control::first_guess(&b.y, d, t0, t1, &b.atol, opts)
+            }
+            (None, None) => {
                 let (mut a, mut c) = (b.y.zeros_like(), b.y.zeros_like());
                 b.clock.dir
                     * crate::control::initial_step(
@@ -274,7 +304,15 @@ impl<T: Real, S: State<T>> Base<T, S> {
         true
     }
 
-    /// Factors `shift·I − J` unless it already holds that shift.
+    /// `out = M·v` (M the mass matrix; only called when there is one).
+    #[inline]
+    pub(crate) fn mass_mul(&self, v: &[T], out: &mut [T]) {
+        if let Some(m) = &self.mass {
+            m.mul(v, out);
+        }
+    }
+
+    /// Factors `shift·M − J` unless it already holds that shift.
     pub(crate) fn factor(&mut self, shift: f64) -> bool {
         if shift == self.lu_shift {
             return true;
@@ -290,7 +328,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
         }
     }
 
-    /// `b ← (shift·I − J)⁻¹ b` in f64, whatever T is.
+    /// `b ← (shift·M − J)⁻¹ b` in f64, whatever T is.
     pub(crate) fn solve(&mut self, b: &mut [T]) {
         for (x, v) in self.xbuf.iter_mut().zip(b.iter()) {
             *x = v.as_f64();

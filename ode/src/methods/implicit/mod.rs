@@ -10,6 +10,7 @@
 
 mod base;
 mod bdf;
+mod dae;
 mod dirk;
 mod radau;
 mod rosenbrock;
@@ -53,6 +54,14 @@ impl<T: Real, S: State<T>> Implicit<T, S> {
             Kind::Bdf { .. } => 1,
             _ => scheme.order,
         };
+        if matches!(scheme.kind, Kind::Dirk(_) | Kind::Rosenbrock23)
+            && sys.mass().is_some_and(|m| !m.is_identity())
+        {
+            return Err(SolveError::Unsupported {
+                method: scheme.name,
+                reason: "does not take a mass matrix (radau5, bdf, ndf, rodas4 and rodas5p do)",
+            });
+        }
         let mut base = Base::new(scheme.name, order, scheme.adaptive(), sys, start)?;
         let family = match scheme.kind {
             Kind::Dirk(t) => Family::Dirk(Box::new(dirk::Dirk::new(t, &base))),

@@ -75,6 +75,8 @@ pub(crate) struct Radau<T: Real, S: State<T>> {
     z: [Vec<T>; 3],
     f: [Vec<T>; 3],
     cont: [Vec<T>; 3],
+    /// M·f of the transformed iterates (only with a mass matrix).
+    mf: [Vec<T>; 3],
     u: S,
     fu: S,
     ynew: S,
@@ -112,11 +114,21 @@ impl<T: Real, S: State<T>> Radau<T, S> {
         let n = base.n;
         let v = vec![T::zero(); n];
         let (gamma, alpha, beta) = eigen();
-        let lu2 = Lu::sharing(&base.lu, &base.jac).expect("same pattern as the real factorisation");
+        let lu2 = Lu::sharing(
+            &base.lu,
+            &base.jac,
+            crate::linalg::mass_entries(base.mass.as_ref()),
+        )
+        .expect("same pattern as the real factorisation");
         Self {
             z: [v.clone(), v.clone(), v.clone()],
             f: [v.clone(), v.clone(), v.clone()],
             cont: [v.clone(), v.clone(), v.clone()],
+            mf: if base.mass.is_some() {
+                [v.clone(), v.clone(), v.clone()]
+            } else {
+                Default::default()
+            },
             e: v,
             u: base.y.zeros_like(),
             fu: base.y.zeros_like(),
@@ -234,6 +246,18 @@ impl<T: Real, S: State<T>> Radau<T, S> {
             }
             base.clock.stats.rhs_evals += 3;
             base.clock.stats.newton_iters += 1;
+            // With a mass matrix the iterates enter the residual as M·F (radau5.f's
+            // full-mass branch of SLVRAD).
+            if base.mass.is_some() {
+                for k in 0..3 {
+                    base.mass_mul(&self.f[k], &mut self.mf[k]);
+                }
+            }
+            let mf = if base.mass.is_some() {
+                &self.mf
+            } else {
+                &self.f
+            };
             for i in 0..n {
                 let (a1, a2, a3) = (self.z[0][i], self.z[1][i], self.z[2][i]);
                 let (s1, s2, s3) = (
@@ -241,7 +265,7 @@ impl<T: Real, S: State<T>> Radau<T, S> {
                     l(TI21) * a1 + l(TI22) * a2 + l(TI23) * a3,
                     l(TI31) * a1 + l(TI32) * a2 + l(TI33) * a3,
                 );
-                let (f1, f2, f3) = (self.f[0][i], self.f[1][i], self.f[2][i]);
+                let (f1, f2, f3) = (mf[0][i], mf[1][i], mf[2][i]);
                 self.z[0][i] = s1 - f1 * fac1;
                 self.z[1][i] = s2 - f2 * alphn + f3 * betan;
                 self.z[2][i] = s3 - f3 * alphn - f2 * betan;
@@ -313,9 +337,15 @@ impl<T: Real, S: State<T>> Radau<T, S> {
     fn error<F: System<T, S>>(&mut self, base: &mut Base<T, S>, sys: &mut F, h: T) -> T {
         let n = base.n;
         let (h1, h2, h3) = (T::lit(DD1) / h, T::lit(DD2) / h, T::lit(DD3) / h);
-        // f[1] is free now: it holds the h-scaled combination.
+        // f[1] is free now: it holds the h-scaled combination (times M).
         for i in 0..n {
             self.f[1][i] = h1 * self.z[0][i] + h2 * self.z[1][i] + h3 * self.z[2][i];
+        }
+        if base.mass.is_some() {
+            self.e.copy_from_slice(&self.f[1]);
+            base.mass_mul(&self.e, &mut self.f[1]);
+        }
+        for i in 0..n {
             self.e[i] = self.f[1][i] + base.fy.as_slice()[i];
         }
         base.solve(&mut self.e);

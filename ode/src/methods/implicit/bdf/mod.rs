@@ -39,6 +39,8 @@ pub(crate) struct Bdf<T: Real, S: State<T>> {
     dcorr: Vec<T>,
     dy: Vec<T>,
     scratch: Vec<T>,
+    /// ψ + d and M·(ψ + d) (only with a mass matrix).
+    mpsi: [Vec<T>; 2],
     newton_tol: T,
     /// rate/(1 − rate) of the Newton contraction, carried from step to step
     /// (RADAU5's FACCON); reset high whenever the iteration matrix or h changes.
@@ -139,6 +141,11 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             dcorr: vec![T::zero(); n],
             dy: vec![T::zero(); n],
             scratch: vec![T::zero(); n],
+            mpsi: if base.mass.is_some() {
+                [vec![T::zero(); n], vec![T::zero(); n]]
+            } else {
+                Default::default()
+            },
             newton_tol: (T::lit(10.0) * T::epsilon() / base.rtol).max(T::lit(NEWTON_TOL)),
             faccon: T::lit(FACCON_RESET),
             h_last_newton: T::zero(),
@@ -158,6 +165,12 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
         self.d[0].copy_from_slice(base.y.as_slice());
         for (d, &f) in self.d[1].iter_mut().zip(base.fy.as_slice()) {
             *d = base.clock.h * f;
+        }
+        // With a mass matrix the first difference is h·x', not h·f.
+        if let Some(m) = &base.mass {
+            if super::dae::derivative(m, base.fy.as_slice(), &mut self.d[1]).is_ok() {
+                self.d[1].iter_mut().for_each(|d| *d = base.clock.h * *d);
+            }
         }
         self.started = true;
     }
@@ -209,8 +222,20 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             // factored for c' = 1/shift, (I − c'J) Δ = c f − ψ − d scales by c/c'.
             let f = self.fz.as_slice();
             let q = c * T::lit(base.lu_shift);
-            for i in 0..self.dy.len() {
-                self.dy[i] = q * (f[i] - (self.psi[i] + self.dcorr[i]) / c);
+            if base.mass.is_some() {
+                // M·(y − y_pred + ψ) = c·f: the same with M(ψ + d) for ψ + d.
+                let [s, ms] = &mut self.mpsi;
+                for i in 0..s.len() {
+                    s[i] = self.psi[i] + self.dcorr[i];
+                }
+                base.mass_mul(s, ms);
+                for i in 0..self.dy.len() {
+                    self.dy[i] = q * (f[i] - ms[i] / c);
+                }
+            } else {
+                for i in 0..self.dy.len() {
+                    self.dy[i] = q * (f[i] - (self.psi[i] + self.dcorr[i]) / c);
+                }
             }
             base.solve(&mut self.dy);
             // Scaled by the last accepted state, not the predictor: on stiff components

@@ -28,6 +28,8 @@ pub(crate) struct Ros<T: Real, S: State<T>> {
     u: S,
     fu: S,
     rhs: Vec<T>,
+    /// Σ (C_ij/h)·k_j and M times it (only with a mass matrix).
+    ck: [Vec<T>; 2],
     /// Dense-output coefficient vectors of the last step.
     kd: Vec<Vec<T>>,
     pub(crate) sh: Shared<T, S>,
@@ -53,6 +55,11 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             u: z.clone(),
             fu: z,
             rhs: vec![T::zero(); base.n],
+            ck: if base.mass.is_some() {
+                [vec![T::zero(); base.n], vec![T::zero(); base.n]]
+            } else {
+                Default::default()
+            },
             kd: vec![vec![T::zero(); base.n]; tab.dense.len()],
             sh: Shared::new(base, tab.embedded_order as f64 + 1.0),
         }
@@ -90,12 +97,26 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             for m in 0..r.len() {
                 r[m] = fu[m] + di * ft[m];
             }
+            // With a mass matrix: (M/(hγ) − J) k_i = f(…) + M·Σ (C_ij/h) k_j + d_i h f_t.
+            let [ck, mck] = &mut self.ck;
+            let acc: &mut [T] = if base.mass.is_some() {
+                ck.iter_mut().for_each(|v| *v = T::zero());
+                &mut ck[..]
+            } else {
+                &mut r[..]
+            };
             for j in 0..i {
                 let w = self.cm[i][j] / h;
                 if w != T::zero() {
-                    for (x, &kj) in r.iter_mut().zip(self.k[j].as_slice()) {
+                    for (x, &kj) in acc.iter_mut().zip(self.k[j].as_slice()) {
                         *x = *x + w * kj;
                     }
+                }
+            }
+            if base.mass.is_some() && i > 0 {
+                base.mass_mul(ck, mck);
+                for (x, &m) in r.iter_mut().zip(mck.iter()) {
+                    *x = *x + m;
                 }
             }
             base.solve(&mut self.rhs);
