@@ -212,8 +212,8 @@ mod tests {
     fn every_lu_factors_shift_times_a_mass_matrix_minus_j() {
         // M = [[2, 1, 0], [1, 2, 0], [0, 0, 0]] (singular), J = jac3: (c·M − J)x = b
         // checked by its residual, the same in all four LUs.
-        let m = crate::problem::Mass::dense(3, &[2.0, 1.0, 0.0, 1.0, 2.0, 0.0, 0.0, 0.0, 0.0])
-            .unwrap();
+        let m =
+            crate::problem::Mass::dense(3, &[2.0, 1.0, 0.0, 1.0, 2.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
         let entries = mass_entries(Some(&m));
         let JacStore::Dense { a, .. } = jac3() else {
             unreachable!()
@@ -234,7 +234,9 @@ mod tests {
         let check = |x: &[f64], what: &str| {
             let md = m.to_dense();
             for i in 0..3 {
-                let r: f64 = (0..3).map(|j| (c * md[j * 3 + i] - a[j * 3 + i]) * x[j]).sum();
+                let r: f64 = (0..3)
+                    .map(|j| (c * md[j * 3 + i] - a[j * 3 + i]) * x[j])
+                    .sum();
                 assert!((r - b[i]).abs() < 1e-13, "{what}: row {i} gives {r}");
             }
         };

@@ -5,6 +5,7 @@
 
 mod blockwise;
 mod convergence;
+mod dae;
 mod dense;
 mod errors;
 mod events;

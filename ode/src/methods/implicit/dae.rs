@@ -10,7 +10,7 @@
 use super::Base;
 use crate::linalg::{JacStore, Lu, Sparsity};
 use crate::problem::{Mass, Split};
-use crate::{shortest, Real, SolveError, State, System};
+use crate::{Real, SolveError, State, System};
 
 /// Newton iterations of the consistent initialisation.
 const INIT_ITERS: usize = 10;
@@ -190,12 +190,12 @@ impl<T: Real, S: State<T>> Base<T, S> {
                 return Err(SolveError::InconsistentInitial {
                     t: t.as_f64(),
                     reason: format!(
-                        "{which} has residual {}; component {worst} is off by about {} \
-                         (its error scale is {}): give consistent initial values, or ask \
+                        "{which} has residual {:.3e}; component {worst} is off by about {:.3e} \
+                         (its error scale is {:.3e}): give consistent initial values, or ask \
                          for them to be computed (Options::with_consistent_initialisation)",
-                        shortest(eq.1),
-                        shortest(delta[worst].as_f64()),
-                        shortest((self.atol[worst] + self.rtol * y[worst].abs()).as_f64()),
+                        eq.1,
+                        delta[worst].as_f64(),
+                        (self.atol[worst] + self.rtol * y[worst].abs()).as_f64(),
                     ),
                 });
             }

@@ -52,6 +52,8 @@ pub(crate) struct Bdf<T: Real, S: State<T>> {
     current_jac: bool,
     /// Newton iterations of the last attempt (the step controller's safety factor).
     iters: usize,
+    /// Error-test failures since the last accepted step.
+    rejects: usize,
     pub(crate) last_err: T,
 }
 
@@ -152,6 +154,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             started: false,
             current_jac: false,
             iters: 0,
+            rejects: 0,
             last_err: T::zero(),
         };
         me.restart(base);
@@ -326,7 +329,14 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
         // The Jacobian is taken at the last accepted point, where f is known and
         // finite differences are well scaled (the predictor can be far off on stiff
         // components).
-        if !base.jac_valid {
+        // A differential-algebraic system also takes a fresh Jacobian after a failed
+        // error test: Newton with a stale one contracts slowly on the algebraic
+        // components and stops with their equations' residual near the tolerance,
+        // which the next error estimate counts again at any h (TRANSAMP at rtol 1e-6
+        // then shrank its steps to underflow). An ODE keeps CVODE's rule (only a
+        // Newton failure refreshes it).
+        let dae = base.mass.as_ref().is_some_and(|m| m.is_singular());
+        if !base.jac_valid || (dae && self.rejects > 0 && !self.current_jac) {
             let ok = base.eval_jac_current(sys);
             self.current_jac = true;
             if !ok {
@@ -334,10 +344,14 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             }
         }
         // Reuse the factorisation while c has moved by less than 30% (CVODE's
-        // DGMAX rule); the corrector scales its right-hand side to the old c.
+        // DGMAX rule); the corrector scales its right-hand side to the old c. Not for
+        // a differential-algebraic system: with M singular, the old c scales the
+        // algebraic components' updates by c/c_old, the iteration contracts there by
+        // only |1 − c/c_old|, and what it leaves of the algebraic equations' residual
+        // no smaller step removes (on TRANSAMP the steps then shrank to underflow).
         let reuse = {
             let q = c.as_f64() * base.lu_shift;
-            q.is_finite() && (q - 1.0).abs() < 0.3
+            q.is_finite() && (q - 1.0).abs() < if dae { 0.0 } else { 0.3 }
         };
         if !reuse {
             self.faccon = T::lit(FACCON_RESET);
@@ -386,6 +400,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
 
     pub(crate) fn reject(&mut self, base: &Base<T, S>, h: T, err: T) -> T {
         let k = self.order;
+        self.rejects += 1;
         let factor = base
             .opts
             .control
@@ -398,6 +413,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
         let k = self.order;
         // D^{j+1} y_n = D^j y_n − D^j y_{n−1}.
         self.n_equal += 1;
+        self.rejects = 0;
         {
             let (lo, hi) = self.d.split_at_mut(k + 2);
             let dk1 = &mut lo[k + 1];
