@@ -1,4 +1,5 @@
-//! Systems of first-order equations typed as text, `NAME' = EXPR`: the state's names
+//! Systems of first-order equations typed as text, `NAME' = EXPR`, and algebraic
+//! equations `0 = EXPR` (an index-1 differential-algebraic system): the state's names
 //! in the order written, each right side parsed once against one symbol table
 //! (state, parameters, `t`), in time linear in the number of equations.
 
@@ -12,14 +13,19 @@ use std::collections::{HashMap, HashSet};
 #[error("{0}")]
 pub struct EquationError(pub String);
 
-/// Parsed equations: `exprs[i]` is the right side of `names[i]'`, over the slots
-/// `[state..., params..., t]`.
+/// Parsed equations: `exprs[i]` is the right side of `names[i]'` (or, where
+/// `algebraic[i]`, of `0 = exprs[i]`), over the slots `[state..., params..., t]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Equations {
-    /// State variables, in the order of their equations.
+    /// State variables, in the order of their equations. An algebraic equation's place
+    /// holds an algebraic variable: the names the equations use that are neither
+    /// differential variables nor parameters, in order of first use.
     pub names: Vec<String>,
     /// Right sides.
     pub exprs: Vec<Expr>,
+    /// Which equations are algebraic (`0 = EXPR`): their rows of the mass matrix are
+    /// zero.
+    pub algebraic: Vec<bool>,
     /// Parameter names, in slot order after the state.
     pub param_names: Vec<String>,
     /// Parameter values.
@@ -27,29 +33,41 @@ pub struct Equations {
 }
 
 impl Equations {
-    /// Parses `eqs` (`"x' = v"`, one per state variable) with the named constants
-    /// `params`.
+    /// Parses `eqs` (`"x' = v"`, one per state variable, or `"0 = g"` for an
+    /// algebraic equation) with the named constants `params`.
     ///
     /// ```
     /// let eq = tangent_expr::Equations::parse(&["x' = v", "v' = -k*x"], &[("k".into(), 4.0)]).unwrap();
     /// assert_eq!(eq.names, ["x", "v"]);
     /// // Slots: x, v, k, t.
     /// assert_eq!(eq.exprs[1].eval(&[0.5, 0.0, 4.0, 0.0]), -2.0);
+    /// // An algebraic equation: z is the variable no equation differentiates.
+    /// let dae = tangent_expr::Equations::parse(&["x' = -x + z", "0 = z - x^2"], &[]).unwrap();
+    /// assert_eq!((dae.names, dae.algebraic), (vec!["x".into(), "z".into()], vec![false, true]));
     /// ```
     pub fn parse(eqs: &[impl AsRef<str>], params: &[(String, f64)]) -> Result<Self, EquationError> {
         let eqs: Vec<String> = eqs.iter().map(|e| e.as_ref().to_string()).collect();
         let mut names: Vec<String> = Vec::new();
         let mut defined = HashSet::new();
         let mut rhs = Vec::new();
+        let mut algebraic = Vec::new();
         for (k, eq) in eqs.iter().enumerate() {
             let shown = excerpt(eq);
             let (lhs, r) = eq.split_once('=').ok_or_else(|| {
                 EquationError(format!(
-                    "equation {} \"{shown}\": expected NAME' = EXPR",
+                    "equation {} \"{shown}\": expected NAME' = EXPR or 0 = EXPR",
                     k + 1
                 ))
             })?;
             let lhs = lhs.trim();
+            if lhs == "0" {
+                // Named below, once every differential variable is known.
+                names.push(String::new());
+                algebraic.push(true);
+                rhs.push((eq.clone(), r.to_string(), lhs.len() + 1));
+                continue;
+            }
+            algebraic.push(false);
             let name = lhs.strip_suffix('\'').map(str::trim).unwrap_or("");
             if name.is_empty()
                 || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
@@ -83,6 +101,44 @@ impl Equations {
                 )));
             }
         }
+        let n_alg = algebraic.iter().filter(|&&a| a).count();
+        if n_alg > 0 {
+            let known: HashSet<&str> = defined
+                .iter()
+                .copied()
+                .chain(params.iter().map(|(p, _)| p.as_str()))
+                .chain(["t", "pi"])
+                .collect();
+            let mut free: Vec<String> = Vec::new();
+            for (_, r, _) in &rhs {
+                for name in crate::parse::free_names(r) {
+                    if !known.contains(name.as_str()) && !free.contains(&name) {
+                        free.push(name);
+                    }
+                }
+            }
+            if free.len() != n_alg {
+                return Err(EquationError(format!(
+                    "{n_alg} algebraic equation{} (0 = EXPR) but {} algebraic variable{} (names \
+                     with no NAME' = equation and not parameters{}): each algebraic equation \
+                     determines one",
+                    if n_alg == 1 { "" } else { "s" },
+                    free.len(),
+                    if free.len() == 1 { "" } else { "s" },
+                    if free.is_empty() {
+                        String::new()
+                    } else {
+                        format!(": {}", free.join(", "))
+                    }
+                )));
+            }
+            let mut next = free.into_iter();
+            for (name, &a) in names.iter_mut().zip(&algebraic) {
+                if a {
+                    *name = next.next().expect("as many as the algebraic equations");
+                }
+            }
+        }
         let mut table: Vec<&str> = names.iter().map(String::as_str).collect();
         table.extend(params.iter().map(|(n, _)| n.as_str()));
         table.push("t");
@@ -104,6 +160,7 @@ impl Equations {
         Ok(Self {
             names,
             exprs,
+            algebraic,
             param_names: params.iter().map(|p| p.0.clone()).collect(),
             params: params.iter().map(|p| p.1).collect(),
         })

@@ -80,6 +80,24 @@ fn lex(src: &str) -> Result<Vec<(Tok, usize, String)>, ParseError> {
 }
 
 /// `src` as a tree (not yet simplified), its names resolved against `vars`.
+/// The names in `src` that are not calls (not followed by `(`), in order of first
+/// appearance, each once; empty if `src` does not lex (the parse reports that).
+pub(crate) fn free_names(src: &str) -> Vec<String> {
+    let Ok(toks) = lex(src) else {
+        return Vec::new();
+    };
+    let mut out: Vec<String> = Vec::new();
+    for (k, (t, _, _)) in toks.iter().enumerate() {
+        if let Tok::Ident(name) = t {
+            let call = matches!(toks.get(k + 1), Some((Tok::Op('('), _, _)));
+            if !call && !out.contains(name) {
+                out.push(name.clone());
+            }
+        }
+    }
+    out
+}
+
 pub(crate) fn parse(src: &str, vars: &Symbols) -> Result<Expr, ParseError> {
     let toks = lex(src)?;
     let mut p = Parser {

@@ -14,6 +14,9 @@ pub struct Compiled {
     /// Built by the first system that needs it: explicit methods never pay for it.
     jac: OnceLock<Option<SymbolicJacobian>>,
     autonomous: bool,
+    /// Zero rows for the algebraic equations; None for an ODE (boxed: most
+    /// equations have none).
+    mass: Option<Box<ode::problem::Mass>>,
 }
 
 /// The symbolic Jacobian of typed equations.
@@ -46,11 +49,20 @@ impl Compiled {
         let tslot = eq.names.len() + eq.params.len();
         let rhs = Tape::compile(&eq.exprs, tslot + 1);
         let autonomous = !eq.exprs.iter().any(|e| e.uses(tslot));
+        let mass = eq.algebraic.iter().any(|&a| a).then(|| {
+            let d: Vec<f64> = eq
+                .algebraic
+                .iter()
+                .map(|&a| if a { 0.0 } else { 1.0 })
+                .collect();
+            Box::new(ode::problem::Mass::diagonal(&d).expect("a finite, non-empty diagonal"))
+        });
         Self {
             eq,
             rhs,
             jac: OnceLock::new(),
             autonomous,
+            mass,
         }
     }
 
@@ -196,5 +208,8 @@ impl<S: ode::State<f64>> ode::System<f64, S> for TypedSystem<'_> {
             }
             _ => false,
         }
+    }
+    fn mass(&self) -> Option<&ode::problem::Mass> {
+        self.c.mass.as_deref()
     }
 }

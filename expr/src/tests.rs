@@ -342,3 +342,30 @@ fn a_tape_shares_repeated_nodes_and_gives_the_trees_bits() {
     tape.eval(&[1.0], &mut scratch, &mut out);
     assert!(out.iter().all(|v| v.is_nan()));
 }
+
+#[test]
+fn algebraic_equations_take_the_names_no_equation_differentiates() {
+    let eq = Equations::parse(
+        &[
+            "a' = -k*a + b*c",
+            "0 = a + b + c - 1",
+            "c' = b - c",
+            "0 = b - a^2",
+        ],
+        &[("k".into(), 2.0)],
+    );
+    // Only b is free, for two algebraic equations.
+    let e = eq.unwrap_err().0;
+    assert!(
+        e.contains("2 algebraic equations (0 = EXPR) but 1 algebraic variable")
+            && e.contains(": b"),
+        "{e}"
+    );
+    let eq = Equations::parse(&["x' = -x + z*w", "0 = z - x", "0 = w + z - sin(t)"], &[]).unwrap();
+    assert_eq!(eq.names, ["x", "z", "w"]);
+    assert_eq!(eq.algebraic, [false, true, true]);
+    // Slots x, z, w, t: the second algebraic equation at x = 1, z = 2, w = 3, t = 0.
+    assert_eq!(eq.exprs[2].eval(&[1.0, 2.0, 3.0, 0.0]), 5.0);
+    let e = Equations::parse(&["x' = -x", "1 = x"], &[]).unwrap_err().0;
+    assert!(e.contains("the left side must be NAME'"), "{e}");
+}

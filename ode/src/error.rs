@@ -162,6 +162,8 @@ pub enum SolveError {
         t: f64,
         /// Which equation and component, and by how much.
         reason: String,
+        /// The component furthest off, when one is.
+        component: Option<usize>,
     },
     /// The Jacobian holds NaN or infinity and shrinking the step did not help.
     #[error("the Jacobian is not finite at t = {t} (entry row {row}, column {col})")]

@@ -239,6 +239,12 @@ impl ode::System<f64, Vec<f64>> for Sys<'_> {
             Sys::Typed(s) => s.sparse_jacobian(t, x, values),
         }
     }
+    fn mass(&self) -> Option<&ode::problem::Mass> {
+        match self {
+            Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::mass(s),
+            Sys::Typed(s) => ode::System::<f64, Vec<f64>>::mass(s.as_ref()),
+        }
+    }
 }
 
 impl Resolved {

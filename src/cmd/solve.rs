@@ -63,6 +63,11 @@ pub struct SolveArgs {
     /// ending the solve there if terminal. Hits go to stderr (CSV) or "events" (JSON).
     #[arg(long = "event", allow_hyphen_values = true)]
     pub events: Vec<String>,
+    /// With algebraic equations (0 = EXPR): compute the algebraic variables' initial
+    /// values from the differential ones (Newton, from the --init values) instead of
+    /// refusing initial values that miss the equations.
+    #[arg(long = "consistent-init")]
+    pub consistent_init: bool,
 }
 
 #[derive(Deserialize, Default)]
@@ -81,6 +86,7 @@ struct ProblemFile {
     max_steps: Option<usize>,
     max_step: Option<f64>,
     events: Option<Vec<String>>,
+    consistent_init: Option<bool>,
 }
 
 /// Runs `tangent solve`.
@@ -128,6 +134,7 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
     a.h = a.h.or(file.h);
     a.max_steps = a.max_steps.or(file.max_steps);
     a.max_step = a.max_step.or(file.max_step);
+    a.consistent_init |= file.consistent_init.unwrap_or(false);
     if let Some(fe) = file.events.take() {
         // The file's events first, then the flags'.
         a.events.splice(0..0, fe);
@@ -147,6 +154,7 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
         opts.steps.max_steps = n;
     }
     opts.steps.h_max = a.max_step;
+    opts.consistent_initialisation = a.consistent_init;
     if let Some(h) = a.h {
         if method.is_adaptive() {
             opts.steps.h0 = Some(h);
@@ -240,12 +248,14 @@ fn described(e: &ode::SolveError, names: &[String]) -> String {
         | NonFiniteState { index, .. }
         | NonFiniteInitial { index, .. }
         | ZeroErrorScale { index } => Some(*index),
+        InconsistentInitial { component, .. } => *component,
         _ => None,
     };
     // The library's option names, as this command spells them.
     let text = e
         .to_string()
-        .replace("raise max_steps", "raise --max-steps");
+        .replace("raise max_steps", "raise --max-steps")
+        .replace("(consistent initialisation)", "(--consistent-init)");
     match index.and_then(|i| names.get(i)) {
         Some(name) => format!("{text} [component {} is {name}]", index.unwrap_or(0)),
         None => text,

@@ -344,3 +344,75 @@ fn max_step_bounds_every_step_and_bad_limits_are_refused() {
         assert!(err.contains(name), "{flag}: {err}");
     }
 }
+
+/// ROBER with its conservation law typed as the algebraic equation.
+const ROBER_DAE: &str = r#"solve --eq "y1' = -0.04*y1 + 1e4*y2*y3" --eq "y2' = 0.04*y1 - 1e4*y2*y3 - 3e7*y2^2" --eq "0 = y1 + y2 + y3 - 1" --t1 40 --rtol 1e-8 --atol 1e-12"#;
+
+#[test]
+fn an_algebraic_equation_makes_a_dae_that_the_stiff_methods_solve() {
+    // ROBER's reference at t = 40 (ode/data/references.md).
+    let reference = [
+        0.7158270687194038,
+        9.185534764557768e-06,
+        0.28416374574582975,
+    ];
+    for method in ["radau5", "bdf", "rodas5p", "auto"] {
+        let v = json_ok(&words(&format!(
+            "{ROBER_DAE} --init y1=1,y2=0,y3=0 --method {method} --format json"
+        )));
+        for (k, name) in ["y1", "y2", "y3"].iter().enumerate() {
+            let y = v["y"][name][0].as_f64().unwrap();
+            let err = (y - reference[k]).abs() / (reference[k] + 1e-6);
+            assert!(err < 1e-6, "{method}: {name} = {y} (error {err:e})");
+        }
+    }
+    // An inconsistent start is refused, naming the variable; --consistent-init fixes it.
+    refused(&[
+        (
+            words(&format!(
+                "{ROBER_DAE} --init y1=1,y2=0,y3=0.5 --method radau5"
+            )),
+            "[component 2 is y3]",
+        ),
+        (
+            words(&format!(
+                "{ROBER_DAE} --init y1=1,y2=0,y3=0 --method dopri5"
+            )),
+            "cannot solve a differential-algebraic system",
+        ),
+        (
+            words(r#"solve --eq "x' = z" --eq "0 = z + x + w" --init x=1,z=-1 --t1 1"#),
+            "1 algebraic equation (0 = EXPR) but 2 algebraic variables",
+        ),
+    ]);
+    let (code, out, err) = tangent(&words(&format!(
+        "{ROBER_DAE} --init y1=1,y2=0,y3=0.5 --method radau5 --consistent-init --steps"
+    )));
+    assert_eq!(code, 0, "{err}");
+    let first: Vec<f64> = out
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert!(first[3].abs() < 1e-14, "y3(0) corrected to {}", first[3]);
+}
+
+#[test]
+fn the_test_set_daes_are_built_in_problems() {
+    for (name, component, want) in [
+        ("chemakzo", "y1", 0.1150794920661702),
+        ("transamp", "y8", 0.1236995868091548e1),
+        ("rober_dae", "y3", 0.9999999791665050),
+    ] {
+        let v = json_ok(&words(&format!(
+            "solve --problem {name} --method radau5 --rtol 1e-8 --atol 1e-12 --format json"
+        )));
+        let y = v["y"][component][0].as_f64().unwrap();
+        assert!(
+            (y - want).abs() < 1e-6 * want.abs(),
+            "{name}: {component} = {y}"
+        );
+    }
+}

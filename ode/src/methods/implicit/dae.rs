@@ -153,6 +153,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
                              components (their Jacobian along them is singular: the system \
                              is not of index 1)"
                         .into(),
+                    component: None,
                 });
             }
             let y = self.y.as_slice();
@@ -192,11 +193,12 @@ impl<T: Real, S: State<T>> Base<T, S> {
                     reason: format!(
                         "{which} has residual {:.3e}; component {worst} is off by about {:.3e} \
                          (its error scale is {:.3e}): give consistent initial values, or ask \
-                         for them to be computed (Options::with_consistent_initialisation)",
+                         for them to be computed (consistent initialisation)",
                         eq.1,
                         delta[worst].as_f64(),
                         (self.atol[worst] + self.rtol * y[worst].abs()).as_f64(),
                     ),
+                    component: Some(worst),
                 });
             }
             if iter == INIT_ITERS {
@@ -215,6 +217,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
                 "Newton's method on the algebraic equations did not converge in {INIT_ITERS} \
                  iterations from the given algebraic components"
             ),
+            component: None,
         })
     }
 }
