@@ -227,3 +227,43 @@ fn study_work_precision_on_rober_with_the_stiff_methods() {
         assert!(errs[2] < errs[1], "{m}: {errs:?}");
     }
 }
+
+#[test]
+fn the_suite_scores_problems_against_their_references() {
+    let v = json_ok(&words(
+        "study suite --problems rober_dae,chemakzo --methods radau5,bdf --rtols 1e-6,1e-8 --budget 0 --format json",
+    ));
+    let cells = v["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 8);
+    for c in cells {
+        assert_eq!(c["status"], "ok", "{c}");
+        // At least as many correct digits as the tolerance asks, less one.
+        let want = -c["rtol"].as_f64().unwrap().log10() - 1.0;
+        let d = c["digits"].as_f64().unwrap();
+        assert!(d >= want && c["wrong"] == false, "{c}");
+        let err = c["error"].as_f64().unwrap();
+        assert!(
+            (d + err.log10()).abs() < 1e-9,
+            "digits = −log10(error): {c}"
+        );
+    }
+    let (code, out, _) = tangent(&words(
+        "study suite --problems transamp --methods rodas5p --rtols 1e-4 --budget 0",
+    ));
+    assert_eq!(code, 0);
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(lines[0].starts_with("problem,method,rtol,atol,status,error,digits,wrong"));
+    assert!(
+        lines[1].starts_with("transamp,rodas5p,0.0001,1e-6,ok,"),
+        "{}",
+        lines[1]
+    );
+    refused(&[
+        (
+            words("study suite --problems nosuch"),
+            "unknown problem 'nosuch'",
+        ),
+        (words("study suite --methods rk4"), "has fixed steps"),
+        (words("study suite --rtols 0"), "finite and > 0"),
+    ]);
+}

@@ -93,7 +93,8 @@ pub fn chemakzo_problem() -> Reference {
             0.1708010885264404e-1,
             0.4873531310307455e-2,
         ]),
-        eta: 1e-12,
+        // Every component stays above 3e-4: η sets atol = 1e-4·rtol, hardly a floor.
+        eta: 1e-4,
         source: "Akzo Nobel Central Research; Test Set for IVP Solvers (Bari), CHEMAKZO, with its reference",
         mass: Some(chemakzo_mass),
         stiff: true,
@@ -120,6 +121,29 @@ fn transamp(t: f64, y: &[f64], f: &mut [f64]) {
     f[5] = y[5] / AMP_R - g2;
     f[6] = (y[6] - AMP_UB) / AMP_R + AMP_ALPHA * g2;
     f[7] = y[7] / AMP_R;
+}
+
+fn transamp_jac(_t: f64, y: &[f64], j: &mut [f64]) {
+    // Column-major: j[col * 8 + row]; g'(U) = β·exp(U/U_F)/U_F.
+    let d1 = AMP_BETA * ((y[1] - y[2]) / AMP_UF).exp() / AMP_UF;
+    let d2 = AMP_BETA * ((y[4] - y[5]) / AMP_UF).exp() / AMP_UF;
+    let mut set = |r: usize, c: usize, v: f64| j[c * 8 + r] = v;
+    set(0, 0, 1.0 / AMP_R0);
+    set(1, 1, 2.0 / AMP_R + (1.0 - AMP_ALPHA) * d1);
+    set(1, 2, -(1.0 - AMP_ALPHA) * d1);
+    set(2, 1, -d1);
+    set(2, 2, 1.0 / AMP_R + d1);
+    set(3, 1, AMP_ALPHA * d1);
+    set(3, 2, -AMP_ALPHA * d1);
+    set(3, 3, 1.0 / AMP_R);
+    set(4, 4, 2.0 / AMP_R + (1.0 - AMP_ALPHA) * d2);
+    set(4, 5, -(1.0 - AMP_ALPHA) * d2);
+    set(5, 4, -d2);
+    set(5, 5, 1.0 / AMP_R + d2);
+    set(6, 4, AMP_ALPHA * d2);
+    set(6, 5, -AMP_ALPHA * d2);
+    set(6, 6, 1.0 / AMP_R);
+    set(7, 7, 1.0 / AMP_R);
 }
 
 fn transamp_mass() -> Mass {
@@ -161,8 +185,14 @@ pub fn transamp_problem() -> Reference {
             0.4770927631616772e1,
             0.1236995868091548e1,
         ]),
-        eta: 1e-12,
+        // η = 1e-2, atol = 1e-2·rtol: the algebraic direction y7 + y8 mixes y7 ~ 4 with
+        // y8, which passes through zero, so rounding in y7 (~1e-15) already shows in
+        // y8; atol = 1e-14 asks for less than that, and at rtol 1e-10 the methods other
+        // than radau5 then shrink their steps to underflow. (|y1| = 5.6e-3 at the end
+        // is measured against a floor of 1e-2.)
+        eta: 1e-2,
         source: "Rentrop, Roche & Steinebach (1989); Test Set for IVP Solvers (Bari), TRANSAMP, with its reference",
+        jac: Some(transamp_jac),
         mass: Some(transamp_mass),
         stiff: true,
         autonomous: false,

@@ -6,6 +6,7 @@ mod drift;
 mod lecture;
 mod stability;
 mod stiffness;
+mod suite;
 mod work_precision;
 
 use convergence::convergence;
@@ -18,6 +19,8 @@ use stability::stability;
 pub use stability::StabilityArgs;
 use stiffness::stiffness_study;
 pub use stiffness::StiffnessArgs;
+use suite::suite;
+pub use suite::SuiteArgs;
 use work_precision::work_precision;
 pub use work_precision::WorkPrecisionArgs;
 
@@ -42,6 +45,9 @@ pub enum Study {
     Stiffness(Box<StiffnessArgs>),
     /// Drift of conserved quantities (energy, angular momentum) over many periods.
     Drift(Box<DriftArgs>),
+    /// Every built-in stiff and DAE problem against the stiff methods over a tolerance
+    /// sweep: achieved error, correct digits, f/J/LU counts and time per cell.
+    Suite(Box<SuiteArgs>),
     /// The lecture's figures: spiral (Euler on the rotation field beside midpoint and
     /// rk4), decay (Euler on -kx at h = 0.5/k, 1.5/k, 2.5/k), midpoint-heun.
     Lecture(Box<LectureArgs>),
@@ -78,5 +84,6 @@ pub fn run(study: Study) -> Result<(), Outcome> {
         Study::Stiffness(a) => stiffness_study(*a),
         Study::Drift(a) => drift_study(*a),
         Study::Lecture(a) => lecture(*a),
+        Study::Suite(a) => suite(*a),
     }
 }
