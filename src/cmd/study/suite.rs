@@ -50,7 +50,7 @@ impl Cell {
     fn csv(&self) -> String {
         let s = &self.stats;
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3e}",
             self.problem,
             self.method,
             ode::shortest(self.rtol),
@@ -65,7 +65,7 @@ impl Cell {
             s.lu_decomps,
             s.accepted,
             s.rejected,
-            format!("{:.3e}", self.seconds)
+            self.seconds
         )
     }
     fn json(&self) -> serde_json::Value {
