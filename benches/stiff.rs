@@ -1,5 +1,7 @@
-//! Stiff benchmarks: Tangent's implicit methods on ROBER, HIRES, VDPOL, OREGO and
-//! BRUSS2D beside `diffsol` (BDF, ESDIRK34, TR-BDF2) in the same process run, and
+//! Stiff benchmarks: Tangent's implicit methods on ROBER, HIRES, VDPOL, OREGO,
+//! BRUSS2D and the index-1 DAEs ROBER-DAE, CHEMAKZO and TRANSAMP (`--only dae`) beside
+//! `diffsol` (BDF, ESDIRK34, TR-BDF2; BDF with the mass matrix on the DAEs) in the same
+//! process run, and
 //! SUNDIALS CVODE (BDF with dense LU, or KLU for BRUSS2D) through the C harness of
 //! `shared/peers`, which this bench builds against Debian's SUNDIALS 6.4.1 static
 //! libraries (fetched with `apt-get download` into `target/cvode/` when absent).
@@ -143,6 +145,11 @@ fn main() {
         })
         .collect();
     let tangent_sparse = ours(&["bdf", "radau5", "sdirk4"], LinearSolver::Sparse);
+    // The methods that take a mass matrix, for the DAEs.
+    let tangent_dae = ours(
+        &["radau5", "bdf", "ndf", "rodas5p", "rodas4", "auto"],
+        LinearSolver::Dense,
+    );
     let diffsol_sparse: Vec<Box<dyn Solver>> = ["bdf", "esdirk34"]
         .iter()
         .map(|m| {
@@ -192,6 +199,40 @@ fn main() {
         if let Ok(bin) = &cvode {
             rows.extend(cvode_rows(bin, "bdf-dense", p, &dense_rtols));
         }
+    }
+    // The index-1 DAEs: the methods that take a mass matrix, and diffsol's BDF with
+    // its mass matrix (CVODE has none; SUNDIALS IDA is not harnessed yet).
+    let diffsol_dae = Diffsol {
+        method: "bdf",
+        sparse: false,
+    };
+    let daes = [
+        problems::rober_dae_problem(),
+        problems::chemakzo_problem(),
+        problems::transamp_problem(),
+    ];
+    for p in daes.iter().filter(|p| want(p.name) || want("dae")) {
+        problems_run.push(p.name);
+        let solvers: Vec<&dyn Solver> = tangent_dae
+            .iter()
+            .map(|s| s.as_ref())
+            .chain(std::iter::once(&diffsol_dae as &dyn Solver))
+            .filter(|s| keep(&s.name()))
+            .collect();
+        let mut too_slow = vec![false; solvers.len()];
+        let mut by_solver: Vec<Vec<Row>> = vec![Vec::new(); solvers.len()];
+        for &rtol in &dense_rtols {
+            for (i, s) in solvers.iter().enumerate() {
+                if too_slow[i] {
+                    continue;
+                }
+                let r = measure(*s, p, rtol);
+                too_slow[i] = r.seconds > 8.0;
+                r.log();
+                by_solver[i].push(r);
+            }
+        }
+        rows.extend(by_solver.into_iter().flatten());
     }
     for n in [16usize, 32, 64] {
         let p = problems::bruss2d_problem(n).expect("built-in size");

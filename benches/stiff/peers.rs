@@ -78,6 +78,33 @@ pub struct Diffsol {
     pub sparse: bool,
 }
 
+/// Runs one diffsol method on a built problem (`$problem` from an `OdeBuilder`).
+macro_rules! diffsol_finish {
+    ($problem:expr, $LS:ty, $p:expr, $method:expr, $nf:expr) => {{
+        let mut problem = $problem;
+        problem.ode_options.max_number_timesteps = 100_000_000;
+        let y = match $method {
+            "bdf" => step_to_end(&mut problem.bdf::<$LS>().map_err(|e| e.to_string())?, $p.t1)?,
+            "esdirk34" => step_to_end(
+                &mut problem.esdirk34::<$LS>().map_err(|e| e.to_string())?,
+                $p.t1,
+            )?,
+            "tr_bdf2" => step_to_end(
+                &mut problem.tr_bdf2::<$LS>().map_err(|e| e.to_string())?,
+                $p.t1,
+            )?,
+            m => return Err(format!("unknown diffsol method {m}")),
+        };
+        let jac = problem.eqn.rhs().statistics().number_of_matrix_evals;
+        Ok(Out {
+            y,
+            rhs: $nf.get(),
+            jac,
+            ..Out::default()
+        })
+    }};
+}
+
 macro_rules! diffsol_run {
     ($M:ty, $LS:ty, $p:expr, $method:expr, $rtol:expr, $atol:expr) => {{
         let p: &Reference = $p;
@@ -85,7 +112,7 @@ macro_rules! diffsol_run {
         let jvp = Jvp::new(p);
         let (y0, n) = (p.y0.clone(), p.dim());
         let init = move |_q: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y0);
-        let mut problem = OdeBuilder::<$M>::new()
+        let builder = OdeBuilder::<$M>::new()
             .rtol($rtol)
             .atol([$atol])
             .rhs_implicit(
@@ -95,29 +122,26 @@ macro_rules! diffsol_run {
                 },
                 |x: &[f64], _q: &[f64], t: f64, v: &[f64], y: &mut [f64]| jvp.apply(p, t, x, v, y),
             )
-            .init(init, n)
-            .build()
-            .map_err(|e| e.to_string())?;
-        problem.ode_options.max_number_timesteps = 100_000_000;
-        let y = match $method {
-            "bdf" => step_to_end(&mut problem.bdf::<$LS>().map_err(|e| e.to_string())?, p.t1)?,
-            "esdirk34" => step_to_end(
-                &mut problem.esdirk34::<$LS>().map_err(|e| e.to_string())?,
-                p.t1,
-            )?,
-            "tr_bdf2" => step_to_end(
-                &mut problem.tr_bdf2::<$LS>().map_err(|e| e.to_string())?,
-                p.t1,
-            )?,
-            m => return Err(format!("unknown diffsol method {m}")),
-        };
-        let jac = problem.eqn.rhs().statistics().number_of_matrix_evals;
-        Ok(Out {
-            y,
-            rhs: nf.get(),
-            jac,
-            ..Out::default()
-        })
+            .init(init, n);
+        match p.mass.map(|m| m()) {
+            // A mass matrix only where the problem has one: diffsol takes M·v products
+            // (y = M·v + β·y) and treats M = I specially otherwise.
+            Some(m) => {
+                let entries: Vec<(usize, usize, f64)> = m.entries().collect();
+                let mass = move |v: &[f64], _q: &[f64], _t: f64, beta: f64, y: &mut [f64]| {
+                    y.iter_mut().for_each(|e| *e *= beta);
+                    for &(r, c, a) in &entries {
+                        y[r] += a * v[c];
+                    }
+                };
+                let problem = builder.mass(mass).build().map_err(|e| e.to_string())?;
+                diffsol_finish!(problem, $LS, p, $method, nf)
+            }
+            None => {
+                let problem = builder.build().map_err(|e| e.to_string())?;
+                diffsol_finish!(problem, $LS, p, $method, nf)
+            }
+        }
     }};
 }
 
