@@ -211,6 +211,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
     fn corrector<F: System<T, S>>(
         &mut self, base: &mut Base<T, S>, sys: &mut F, tnew: T, c: T,
     ) -> Result<usize, Cause> {
+        let dae = base.mass.as_ref().is_some_and(|m| m.is_singular());
         self.dcorr.iter_mut().for_each(|v| *v = T::zero());
         self.ynew.copy_from(&self.ypred);
         let mut first: Option<T> = None;
@@ -276,8 +277,13 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             }
             // Converged once the estimated remaining error, rate/(1 − rate) times the
             // last update, is below the tolerance; on the first update the rate is the
-            // one carried from earlier solves with the same matrix and h.
-            if dn == T::zero() || self.faccon * dn < self.newton_tol {
+            // one carried from earlier solves with the same matrix and h. Not for a
+            // differential-algebraic system: there the carried rate is the differential
+            // components', and one update with a stale Jacobian can leave the algebraic
+            // equations' residual far above the tolerance (TRANSAMP at rtol 1e-4: the
+            // next steps' error tests then failed at any h), so a second update
+            // measures the rate itself.
+            if dn == T::zero() || (self.faccon * dn < self.newton_tol && (k > 0 || !dae)) {
                 return Ok(k + 1);
             }
             if first.is_none() {
