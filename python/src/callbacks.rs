@@ -184,18 +184,25 @@ pub(crate) fn library_events<'a, S: ode::State<f64>>(
 /// solve_ivp with Python callables. `jac(t, y)` returns the n×n Jacobian (rows are
 /// f's components).
 #[pyfunction]
-#[pyo3(signature = (fun, t0, t1, y0, method, t_eval, dense, events, vectorized, rtol, atol, jac, sparsity, first_step, max_step, min_step))]
+#[pyo3(signature = (fun, t0, t1, y0, method, t_eval, dense, events, vectorized, rtol, atol, jac, sparsity, first_step, max_step, min_step, mass=None, consistent_init=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_callbacks<'py>(
     py: Python<'py>, fun: Bound<'py, PyAny>, t0: f64, t1: f64, y0: Vec<f64>, method: &str,
     t_eval: Option<Vec<f64>>, dense: bool, events: Bound<'py, PyList>, vectorized: bool, rtol: f64,
     atol: Vec<f64>, jac: Option<Bound<'py, PyAny>>, sparsity: Option<Vec<(usize, usize)>>,
-    first_step: Option<f64>, max_step: Option<f64>, min_step: Option<f64>,
+    first_step: Option<f64>, max_step: Option<f64>, min_step: Option<f64>, mass: Option<Vec<f64>>,
+    consistent_init: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = Settings::new(
+    let mut s = Settings::new(
         method, t_eval, dense, rtol, atol, first_step, max_step, min_step,
     )?;
+    s.consistent_init = consistent_init;
     let n = y0.len();
+    // M column-major, as numpy's order="F" gives it.
+    let mass = mass
+        .map(|m| ode::problem::Mass::dense(n, &m))
+        .transpose()
+        .map_err(|e| PyValueError::new_err(format!("mass: {e}")))?;
     // The pattern (row, column) of the differenced Jacobian: one f evaluation per
     // colour of it instead of one per column.
     let pattern = sparsity
@@ -225,6 +232,9 @@ pub(crate) fn solve_callbacks<'py>(
             if let Some(pattern) = pattern {
                 p = p.sparsity(pattern);
             }
+            if let Some(m) = mass {
+                p = p.mass(m);
+            }
             ode::solve(&mut p, s.method, &o)
         }
         Some(jf) => {
@@ -244,6 +254,9 @@ pub(crate) fn solve_callbacks<'py>(
             let mut p = ode::Problem::new(f, t0, t1, y0)
                 .jacobian(j)
                 .events(library_events(py, &evs, &raised));
+            if let Some(m) = mass {
+                p = p.mass(m);
+            }
             ode::solve(&mut p, s.method, &o)
         }
     };

@@ -114,6 +114,8 @@ struct Settings {
     first_step: Option<f64>,
     max_step: Option<f64>,
     min_step: Option<f64>,
+    /// Correct an inconsistent start of a differential-algebraic system.
+    consistent_init: bool,
 }
 
 impl Settings {
@@ -135,6 +137,7 @@ impl Settings {
             first_step,
             max_step,
             min_step,
+            consistent_init: false,
         })
     }
 
@@ -157,6 +160,7 @@ impl Settings {
         if self.dense {
             o = o.with_dense_output();
         }
+        o.consistent_initialisation = self.consistent_init;
         o
     }
 }

@@ -64,17 +64,18 @@ pub(crate) fn typed_initial(
 /// solve_ivp over equations typed as text (`"x' = v"`), compiled once; the GIL is
 /// released while it integrates unless an event is a Python callable.
 #[pyfunction]
-#[pyo3(signature = (equations, params, t0, t1, y0, method, t_eval, dense, events, rtol, atol, first_step, max_step, min_step))]
+#[pyo3(signature = (equations, params, t0, t1, y0, method, t_eval, dense, events, rtol, atol, first_step, max_step, min_step, consistent_init=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_text<'py>(
     py: Python<'py>, equations: Vec<String>, params: Vec<(String, f64)>, t0: f64, t1: f64,
     y0: Bound<'py, PyAny>, method: &str, t_eval: Option<Vec<f64>>, dense: bool,
     events: Bound<'py, PyList>, rtol: f64, atol: Vec<f64>, first_step: Option<f64>,
-    max_step: Option<f64>, min_step: Option<f64>,
+    max_step: Option<f64>, min_step: Option<f64>, consistent_init: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = Settings::new(
+    let mut s = Settings::new(
         method, t_eval, dense, rtol, atol, first_step, max_step, min_step,
     )?;
+    s.consistent_init = consistent_init;
     let (names, values): (Vec<String>, Vec<f64>) = params.into_iter().unzip();
     let c = compile(&equations, &names)?;
     let y0 = typed_initial(&c, &y0)?;

@@ -212,6 +212,8 @@ def solve_ivp(
     max_step=np.inf,
     min_step=0.0,
     params=None,
+    mass=None,
+    consistent_init=False,
     **options,
 ):
     """Solve an initial value problem, as ``scipy.integrate.solve_ivp`` does.
@@ -223,6 +225,12 @@ def solve_ivp(
     or any Tangent method (``methods()``). Bad input raises ``ValueError`` with the
     library's message; a solve that fails returns ``status = -1`` and that message; an
     exception raised inside ``fun``, ``jac`` or an event propagates unchanged.
+
+    Beyond SciPy: ``mass`` (an (n, n) array or sparse matrix) solves M·y' = f(t, y),
+    a differential-algebraic system when M is singular (methods Radau, BDF, LSODA and
+    Tangent's radau5, bdf, ndf, rodas4, rodas5p); with text equations an equation
+    ``"0 = expression"`` is algebraic. ``consistent_init=True`` computes the algebraic
+    components of ``y0`` instead of refusing values that miss the algebraic equations.
 
     Differences from SciPy: an array ``rtol`` acts as its smallest element; a complex
     ``y0`` is integrated as its real and imaginary parts (``jac`` then must be the
@@ -254,9 +262,11 @@ def solve_ivp(
         pars = [(str(k), float(v)) for k, v in (params or {}).items()]
         rtol_, atol_ = _tolerances(rtol, atol, len(eqs))
         y0_ = dict(y0) if isinstance(y0, dict) else [float(v) for v in np.ravel(y0)]
+        if mass is not None:
+            raise ValueError("mass is for a callable fun; text equations write 0 = ... instead")
         d = _core.solve_text(eqs, pars, t0, t1, y0_, name, t_eval, bool(dense_output),
                              _events(events, args), rtol_, atol_, first_step, max_step,
-                             float(min_step))
+                             float(min_step), bool(consistent_init))
         return _finish(OdeResult(d), t_eval)
     if params is not None:
         raise ValueError("params is for equations given as text; pass args to a callable fun")
@@ -288,6 +298,14 @@ def solve_ivp(
         wrap_event = lambda g: (lambda t, y: g(t, y[:n] + 1j * y[n:]))  # noqa: E731
         y0 = np.concatenate([y0.real, y0.imag])
         atol_ = atol_ * 2 if len(atol_) > 1 else atol_
+    M = None
+    if mass is not None:
+        M = np.asarray(mass.toarray() if hasattr(mass, "toarray") else mass, dtype=float)
+        if M.shape != (n, n):
+            raise ValueError(f"`mass` has shape {M.shape}; expected ({n}, {n})")
+        if complex_:
+            M = np.block([[M, np.zeros_like(M)], [np.zeros_like(M), M]])
+        M = [float(v) for v in M.ravel(order="F")]
     sparsity = None
     if jac_sparsity is not None and j is None:
         S = jac_sparsity.toarray() if hasattr(jac_sparsity, "toarray") else np.asarray(jac_sparsity)
@@ -299,7 +317,7 @@ def solve_ivp(
     d = _core.solve_callbacks(f, t0, t1, [float(v) for v in y0], name, t_eval,
                               bool(dense_output), _events(events, args, wrap_event),
                               bool(vectorized), rtol_, atol_, j, sparsity, first_step,
-                              max_step, float(min_step))
+                              max_step, float(min_step), M, bool(consistent_init))
     res = OdeResult(d)
     if constant_jac:
         # A constant matrix is copied, never evaluated (SciPy counts it so too).

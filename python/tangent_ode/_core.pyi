@@ -19,12 +19,14 @@ def solve_callbacks(
     rtol: float, atol: Sequence[float], jac: Optional[Callable[..., Any]],
     sparsity: Optional[Sequence[tuple[int, int]]], first_step: Optional[float],
     max_step: Optional[float], min_step: Optional[float],
+    mass: Optional[Sequence[float]] = None, consistent_init: bool = False,
 ) -> dict: ...
 def solve_text(
     equations: Sequence[str], params: Sequence[tuple[str, float]], t0: float, t1: float,
     y0: Union[Sequence[float], dict], method: str, t_eval: Optional[Sequence[float]],
     dense: bool, events: list, rtol: float, atol: Sequence[float],
     first_step: Optional[float], max_step: Optional[float], min_step: Optional[float],
+    consistent_init: bool = False,
 ) -> dict: ...
 def solve_ensemble(
     equations: Sequence[str], param_names: Sequence[str], y0s: np.ndarray,
