@@ -197,6 +197,7 @@ pub fn all() -> Vec<Reference> {
         hires_problem(),
         orego_problem(),
         e5_problem(),
+        pollu_problem(),
         rober_dae_problem(),
         chemakzo_problem(),
         transamp_problem(),

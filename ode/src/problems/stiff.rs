@@ -129,6 +129,108 @@ pub fn rober40_problem() -> Reference {
     }
 }
 
+/// POLLU's rate constants k1 … k25 (the test set's `pollu.f`).
+const POLLU_K: [f64; 25] = [
+    0.35, 26.6, 1.23e4, 8.6e-4, 8.2e-4, 1.5e4, 1.3e-4, 2.4e4, 1.65e4, 9e3, 2.2e-2, 1.2e4,
+    1.88, 1.63e4, 4.8e6, 3.5e-4, 1.75e-2, 1e8, 4.44e11, 1.24e3, 2.1, 5.78, 4.74e-2, 1.78e3,
+    3.12,
+];
+
+fn pollu(_t: f64, y: &[f64], f: &mut [f64]) {
+    let k = &POLLU_K;
+    // The 25 reactions, r[i] for reaction i + 1, over species y[j] (j + 1 in the paper).
+    let r = [
+        k[0] * y[0],
+        k[1] * y[1] * y[3],
+        k[2] * y[4] * y[1],
+        k[3] * y[6],
+        k[4] * y[6],
+        k[5] * y[6] * y[5],
+        k[6] * y[8],
+        k[7] * y[8] * y[5],
+        k[8] * y[10] * y[1],
+        k[9] * y[10] * y[0],
+        k[10] * y[12],
+        k[11] * y[9] * y[1],
+        k[12] * y[13],
+        k[13] * y[0] * y[5],
+        k[14] * y[2],
+        k[15] * y[3],
+        k[16] * y[3],
+        k[17] * y[15],
+        k[18] * y[15],
+        k[19] * y[16] * y[5],
+        k[20] * y[18],
+        k[21] * y[18],
+        k[22] * y[0] * y[3],
+        k[23] * y[18] * y[0],
+        k[24] * y[19],
+    ];
+    f[0] = -r[0] - r[9] - r[13] - r[22] - r[23] + r[1] + r[2] + r[8] + r[10] + r[11] + r[21] + r[24];
+    f[1] = -r[1] - r[2] - r[8] - r[11] + r[0] + r[20];
+    f[2] = -r[14] + r[0] + r[16] + r[18] + r[21];
+    f[3] = -r[1] - r[15] - r[16] - r[22] + r[14];
+    f[4] = -r[2] + r[3] + r[3] + r[5] + r[6] + r[12] + r[19];
+    f[5] = -r[5] - r[7] - r[13] - r[19] + r[2] + r[17] + r[17];
+    f[6] = -r[3] - r[4] - r[5] + r[12];
+    f[7] = r[3] + r[4] + r[5] + r[6];
+    f[8] = -r[6] - r[7];
+    f[9] = -r[11] + r[6] + r[8];
+    f[10] = -r[8] - r[9] + r[7] + r[10];
+    f[11] = r[8];
+    f[12] = -r[10] + r[9];
+    f[13] = -r[12] + r[11];
+    f[14] = r[13];
+    f[15] = -r[17] - r[18] + r[15];
+    f[16] = -r[19];
+    f[17] = r[19];
+    f[18] = -r[20] - r[21] - r[23] + r[22] + r[24];
+    f[19] = -r[24] + r[23];
+}
+
+/// POLLU: the air-pollution model of the Dutch National Institute of Public Health
+/// (Verwer 1994): 20 species, 25 reactions, t ∈ [0, 60] (rate constants up to 4.4e11;
+/// components from 0.3 down to 4e-17 at the end, so η = 1e-6 compares the smallest
+/// absolutely).
+pub fn pollu_problem() -> Reference {
+    let mut y0 = vec![0.0; 20];
+    (y0[1], y0[3], y0[6], y0[7], y0[8], y0[16]) = (0.2, 0.04, 0.1, 0.3, 0.01, 0.007);
+    Reference {
+        name: "pollu",
+        description: "air pollution chemistry, 20 species, t = 60 (stiff)",
+        t0: 0.0,
+        t1: 60.0,
+        y0,
+        names: (1..=20).map(|i| format!("y{i}")).collect(),
+        reference: Some(vec![
+            0.5646255480022769e-1,
+            0.1342484130422339,
+            0.4139734331099427e-8,
+            0.5523140207484359e-2,
+            0.2018977262302196e-6,
+            0.1464541863493966e-6,
+            0.7784249118997964e-1,
+            0.3245075353396018,
+            0.7494013383880406e-2,
+            0.1622293157301561e-7,
+            0.1135863833257075e-7,
+            0.2230505975721359e-2,
+            0.2087162882798630e-3,
+            0.1396921016840158e-4,
+            0.8964884856898295e-2,
+            0.4352846369330103e-17,
+            0.6899219696263405e-2,
+            0.1007803037365946e-3,
+            0.1772146513969984e-5,
+            0.5682943292316392e-4,
+        ]),
+        eta: 1e-6,
+        source: "Verwer (1994); reference: Test Set for IVP Solvers (Bari), POLLU",
+        stiff: true,
+        ..Reference::of(pollu)
+    }
+}
+
 const VDPOL_EPS: f64 = 1e-6;
 
 fn vdpol(_t: f64, y: &[f64], dy: &mut [f64]) {

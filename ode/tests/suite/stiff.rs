@@ -24,6 +24,7 @@ fn stiff_set() -> Vec<(Reference, f64)> {
         (problems::vdpol_problem(), 1e-8),
         (problems::hires_problem(), 1e-12),
         (problems::orego_problem(), 1e-8),
+        (problems::pollu_problem(), 1e-14),
     ]
 }
 
