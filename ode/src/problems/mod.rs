@@ -198,6 +198,7 @@ pub fn all() -> Vec<Reference> {
         orego_problem(),
         e5_problem(),
         pollu_problem(),
+        ringmod_problem(),
         rober_dae_problem(),
         chemakzo_problem(),
         transamp_problem(),
