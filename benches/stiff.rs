@@ -179,23 +179,7 @@ fn main() {
             .filter(|s| keep(&s.name()))
             .map(|s| s.as_ref())
             .collect();
-        // Tolerance by tolerance, every solver in turn: the machine's speed drifts by
-        // several per cent over minutes, and this spreads the drift over all solvers
-        // instead of favouring whichever ran in a fast spell.
-        let mut too_slow = vec![false; solvers.len()];
-        let mut by_solver: Vec<Vec<Row>> = vec![Vec::new(); solvers.len()];
-        for &rtol in &dense_rtols {
-            for (i, s) in solvers.iter().enumerate() {
-                if too_slow[i] {
-                    continue;
-                }
-                let r = measure(*s, p, rtol);
-                too_slow[i] = r.seconds > 8.0;
-                r.log();
-                by_solver[i].push(r);
-            }
-        }
-        rows.extend(by_solver.into_iter().flatten());
+        rows.extend(interleaved(&solvers, p, &dense_rtols));
         if let Ok(bin) = &cvode {
             rows.extend(cvode_rows(bin, "bdf-dense", p, &dense_rtols));
         }
@@ -219,20 +203,7 @@ fn main() {
             .chain(std::iter::once(&diffsol_dae as &dyn Solver))
             .filter(|s| keep(&s.name()))
             .collect();
-        let mut too_slow = vec![false; solvers.len()];
-        let mut by_solver: Vec<Vec<Row>> = vec![Vec::new(); solvers.len()];
-        for &rtol in &dense_rtols {
-            for (i, s) in solvers.iter().enumerate() {
-                if too_slow[i] {
-                    continue;
-                }
-                let r = measure(*s, p, rtol);
-                too_slow[i] = r.seconds > 8.0;
-                r.log();
-                by_solver[i].push(r);
-            }
-        }
-        rows.extend(by_solver.into_iter().flatten());
+        rows.extend(interleaved(&solvers, p, &dense_rtols));
     }
     for n in [16usize, 32, 64] {
         let p = problems::bruss2d_problem(n).expect("built-in size");
@@ -372,6 +343,27 @@ fn main() {
         "runs": rows.iter().map(Row::json).collect::<Vec<_>>(),
     });
     write_report("stiff", &json);
+}
+
+/// Every solver on one problem, tolerance by tolerance and every solver in turn: the
+/// machine's speed drifts by several per cent over minutes, and this spreads the drift
+/// over all solvers instead of favouring whichever ran in a fast spell. A solver whose
+/// solve took over 8 s is not run at tighter tolerances. Rows grouped by solver.
+fn interleaved(solvers: &[&dyn Solver], p: &Reference, rtols: &[f64]) -> Vec<Row> {
+    let mut too_slow = vec![false; solvers.len()];
+    let mut by_solver: Vec<Vec<Row>> = vec![Vec::new(); solvers.len()];
+    for &rtol in rtols {
+        for (i, s) in solvers.iter().enumerate() {
+            if too_slow[i] {
+                continue;
+            }
+            let r = measure(*s, p, rtol);
+            too_slow[i] = r.seconds > 8.0;
+            r.log();
+            by_solver[i].push(r);
+        }
+    }
+    by_solver.into_iter().flatten().collect()
 }
 
 /// Tangent's solvers for these method names, with this linear solver.
