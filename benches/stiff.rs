@@ -15,7 +15,7 @@
 //! BRUSS2D's growth with N for dense and sparse LU. Written to `target/stiff.json`.
 //!
 //! `cargo bench --bench stiff` (`-- --quick` for rtol 1e-4, 1e-7, 1e-10 only;
-//! `-- --no-cvode` to skip the C harness; `-- --only rober,hires` to pick problems;
+//! `-- --no-cvode` to skip the C harnesses (CVODE, and IDA for the DAEs); `-- --only rober,hires` to pick problems;
 //! `-- --solvers radau5,diffsol-bdf` to pick solvers by part of their name).
 
 mod common;
@@ -25,7 +25,7 @@ mod peers;
 use common::{measure, median, per_solver, summary, time_at, write_report, Out, Row, Run, Solver};
 use ode::problems::{self, Reference};
 use ode::{LinearSolver, Method, Options};
-use peers::{build_cvode, cvode_rows, Diffsol};
+use peers::{build_cvode, build_ida, cvode_rows, harness_rows, Diffsol};
 use std::time::Instant;
 
 struct Tangent {
@@ -184,8 +184,16 @@ fn main() {
             rows.extend(cvode_rows(bin, "bdf-dense", p, &dense_rtols));
         }
     }
-    // The index-1 DAEs: the methods that take a mass matrix, and diffsol's BDF with
-    // its mass matrix (CVODE has none; SUNDIALS IDA is not harnessed yet).
+    // The index-1 DAEs: the methods that take a mass matrix, diffsol's BDF with its
+    // mass matrix, and SUNDIALS IDA (CVODE has no mass matrix).
+    let ida = if no_cvode {
+        Err("--no-cvode".to_string())
+    } else {
+        build_ida()
+    };
+    if let Err(e) = &ida {
+        println!("IDA not run: {e}");
+    }
     let diffsol_dae = Diffsol {
         method: "bdf",
         sparse: false,
@@ -204,6 +212,9 @@ fn main() {
             .filter(|s| keep(&s.name()))
             .collect();
         rows.extend(interleaved(&solvers, p, &dense_rtols));
+        if let Ok(bin) = &ida {
+            rows.extend(harness_rows(bin, "ida", "dense", p, &dense_rtols));
+        }
     }
     for n in [16usize, 32, 64] {
         let p = problems::bruss2d_problem(n).expect("built-in size");
@@ -238,6 +249,7 @@ fn main() {
         peers.push(s.name());
     }
     peers.push("cvode-bdf-dense".into());
+    peers.push("ida-dense".into());
     peers.push("cvode-bdf-klu-amd".into());
 
     for p in &problems_run {

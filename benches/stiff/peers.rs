@@ -178,23 +178,12 @@ impl Solver for Diffsol {
 
 // ------------------------------------------------------------------ CVODE (C harness)
 
-/// Builds `shared/peers/cvode` against Debian's SUNDIALS static libraries; the path of
-/// the binary, or why it could not be built.
-pub fn build_cvode() -> Result<PathBuf, String> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let src = root.join("../shared/peers/cvode");
-    if !src.join("bench_cvode.c").exists() {
-        return Err(format!("no harness source at {}", src.display()));
-    }
-    let dir = root.join("target/cvode");
-    let bin = dir.join("bench_cvode");
-    if bin.exists() {
-        return Ok(bin);
-    }
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+/// Where SUNDIALS' headers and static libraries are: the system's, or Debian's
+/// packages fetched into `dir/root` when the system has none.
+fn sundials(dir: &Path) -> Result<(PathBuf, PathBuf), String> {
     let sysroot = dir.join("root");
     let lib = sysroot.join("usr/lib/x86_64-linux-gnu");
-    let (inc, libdir) = if Path::new("/usr/include/cvode/cvode.h").exists() {
+    Ok(if Path::new("/usr/include/cvode/cvode.h").exists() {
         (
             PathBuf::from("/usr/include"),
             PathBuf::from("/usr/lib/x86_64-linux-gnu"),
@@ -214,16 +203,13 @@ pub fn build_cvode() -> Result<PathBuf, String> {
             let st = Command::new("apt-get")
                 .arg("download")
                 .args(pkgs)
-                .current_dir(&dir)
+                .current_dir(dir)
                 .status()
                 .map_err(|e| format!("apt-get: {e}"))?;
             if !st.success() {
                 return Err("apt-get download of Debian's SUNDIALS packages failed".into());
             }
-            for e in std::fs::read_dir(&dir)
-                .map_err(|e| e.to_string())?
-                .flatten()
-            {
+            for e in std::fs::read_dir(dir).map_err(|e| e.to_string())?.flatten() {
                 if e.path().extension().is_some_and(|x| x == "deb") {
                     Command::new("dpkg")
                         .arg("-x")
@@ -235,7 +221,24 @@ pub fn build_cvode() -> Result<PathBuf, String> {
             }
         }
         (sysroot.join("usr/include"), lib.clone())
-    };
+    })
+}
+
+/// Builds `shared/peers/cvode` against Debian's SUNDIALS static libraries; the path of
+/// the binary, or why it could not be built.
+pub fn build_cvode() -> Result<PathBuf, String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let src = root.join("../shared/peers/cvode");
+    if !src.join("bench_cvode.c").exists() {
+        return Err(format!("no harness source at {}", src.display()));
+    }
+    let dir = root.join("target/cvode");
+    let bin = dir.join("bench_cvode");
+    if bin.exists() {
+        return Ok(bin);
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let (inc, libdir) = sundials(&dir)?;
     if !Path::new("/usr/include/suitesparse/klu.h").exists() {
         return Err("KLU headers missing: apt-get install libsuitesparse-dev".into());
     }
@@ -272,7 +275,53 @@ pub fn build_cvode() -> Result<PathBuf, String> {
 
 /// Runs the harness (it applies the same protocol itself) and turns its JSON lines
 /// into rows, with the error computed here against our reference.
+/// Builds this bench's SUNDIALS IDA harness (`benches/stiff/ida_dae.c`) against the
+/// same SUNDIALS as the CVODE harness; the path of the binary, or why not.
+pub fn build_ida() -> Result<PathBuf, String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("target/cvode");
+    let bin = dir.join("ida_dae");
+    if bin.exists() {
+        return Ok(bin);
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let (inc, libdir) = sundials(&dir)?;
+    let a = |n: &str| libdir.join(format!("libsundials_{n}.a"));
+    let st = Command::new("gcc")
+        .args(["-O2", "-march=native", "-o"])
+        .arg(&bin)
+        .arg(root.join("benches/stiff/ida_dae.c"))
+        .arg(format!("-I{}", inc.display()))
+        .args(
+            [
+                "ida",
+                "sunlinsoldense",
+                "sunmatrixdense",
+                "sunnonlinsolnewton",
+                "nvecserial",
+            ]
+            .map(a),
+        )
+        .arg("-lm")
+        .status()
+        .map_err(|e| format!("gcc: {e}"))?;
+    if st.success() {
+        Ok(bin)
+    } else {
+        Err("gcc failed to build the IDA harness".into())
+    }
+}
+
+/// The CVODE harness's rows for one problem.
 pub fn cvode_rows(bin: &Path, solver: &str, p: &Reference, rtols: &[f64]) -> Vec<Row> {
+    harness_rows(bin, "cvode", solver, p, rtols)
+}
+
+/// Rows of a C harness speaking shared/peers' protocol (`BIN SOLVER PROBLEM ETA RTOLS`,
+/// one JSON object a tolerance), named `PREFIX-SOLVER`.
+pub fn harness_rows(
+    bin: &Path, prefix: &str, solver: &str, p: &Reference, rtols: &[f64],
+) -> Vec<Row> {
     let pname = p.name.to_uppercase();
     let list: Vec<String> = rtols.iter().map(|r| format!("{r:e}")).collect();
     let out = Command::new(bin)
@@ -293,7 +342,7 @@ pub fn cvode_rows(bin: &Path, solver: &str, p: &Reference, rtols: &[f64]) -> Vec
         let ok = v["status"] == "ok";
         let num = |k: &str| v[k].as_u64().unwrap_or(0) as usize;
         rows.push(Row {
-            solver: format!("cvode-{solver}"),
+            solver: format!("{prefix}-{solver}"),
             problem: p.name.to_string(),
             rtol: v["rtol"].as_f64().unwrap_or(f64::NAN),
             error: if ok {
