@@ -36,13 +36,7 @@ fn built_in_problem_and_backward_integration() {
         r#"solve --eq "x' = x" --init x=1 --t0 1 --t1 0 --rtol 1e-10 --atol 1e-12"#,
     ));
     assert_eq!(code, 0);
-    let last: Vec<f64> = out
-        .lines()
-        .nth(1)
-        .unwrap()
-        .split(',')
-        .map(|s| s.parse().unwrap())
-        .collect();
+    let last = csv_row(&out, 1);
     assert_eq!(last[0], 0.0);
     assert!((last[1] - (-1f64).exp()).abs() < 1e-9);
 }
@@ -389,13 +383,7 @@ fn an_algebraic_equation_makes_a_dae_that_the_stiff_methods_solve() {
         "{ROBER_DAE} --init y1=1,y2=0,y3=0.5 --method radau5 --consistent-init --steps"
     )));
     assert_eq!(code, 0, "{err}");
-    let first: Vec<f64> = out
-        .lines()
-        .nth(1)
-        .unwrap()
-        .split(',')
-        .map(|s| s.parse().unwrap())
-        .collect();
+    let first = csv_row(&out, 1);
     assert!(first[3].abs() < 1e-14, "y3(0) corrected to {}", first[3]);
 }
 
@@ -415,4 +403,13 @@ fn the_test_set_daes_are_built_in_problems() {
             "{name}: {component} = {y}"
         );
     }
+}
+
+/// Line `k` of CSV output, as numbers.
+fn csv_row(out: &str, k: usize) -> Vec<f64> {
+    let line = out
+        .lines()
+        .nth(k)
+        .unwrap_or_else(|| panic!("no line {k} in {out}"));
+    line.split(',').map(|s| s.parse().unwrap()).collect()
 }
