@@ -69,7 +69,7 @@ fn the_stiff_methods_reach_1e3_at_rtol_1e4() {
 
 #[test]
 fn the_weaker_stiff_methods_reach_1e3_at_tighter_tolerances() {
-    // (method, rtol at which it reaches 1e-3 on all four problems)
+    // (method, rtol at which it reaches 1e-3 on every problem of the set)
     for (m, rtol) in [
         ("kvaerno4", 1e-5),
         ("tr-bdf2", 1e-7),
