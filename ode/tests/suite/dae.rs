@@ -270,3 +270,44 @@ fn methods_without_mass_matrices_refuse_one() {
         "{e}"
     );
 }
+
+#[test]
+fn an_event_that_moves_a_differential_component_drags_the_algebraic_one_along() {
+    // x' = −x, 0 = z − x²; at x = 0.5 the event sets x back to 1: z must follow to 1,
+    // and from there on z = x² again (x = e^(−(t − t_e)) after the event).
+    for m in ["radau5", "bdf", "rodas5p"] {
+        let mut p = Problem::new(
+            |_t, y: &Vec<f64>, f: &mut Vec<f64>| {
+                f[0] = -y[0];
+                f[1] = y[1] - y[0] * y[0];
+            },
+            0.0,
+            1.0,
+            vec![1.0, 1.0],
+        )
+        .mass(Mass::diagonal(&[1.0, 0.0]).unwrap())
+        .event(
+            ode::Event::new(|_t, y: &Vec<f64>| y[0] - 0.5).action(|_t, y| {
+                y[0] = 1.0;
+                ode::EventAction::Continue
+            }),
+        );
+        let s = solve(
+            &mut p,
+            Method::by_name(m).unwrap(),
+            &Options::tol(1e-10, 1e-12),
+        )
+        .unwrap_or_else(|f| panic!("{m}: {}", f.error));
+        let te = s.events[0].t;
+        assert!((te - 2f64.ln()).abs() < 1e-8, "{m}: event at {te}");
+        let y = &s.y[0];
+        let x = (-(1.0 - te)).exp();
+        assert!((y[0] - x).abs() < 1e-8, "{m}: x(1) = {}, want {x}", y[0]);
+        assert!(
+            (y[1] - x * x).abs() < 1e-8,
+            "{m}: z(1) = {} misses x² = {}",
+            y[1],
+            x * x
+        );
+    }
+}
