@@ -4,10 +4,12 @@
 mod dae;
 mod nonstiff;
 mod stiff;
+mod testset;
 
 pub use dae::*;
 pub use nonstiff::*;
 pub use stiff::*;
+pub use testset::*;
 
 use crate::problem::FirstOrder;
 use crate::{Sparsity, State, System};

@@ -200,15 +200,13 @@ impl<T: Real, S: State<T>> Base<T, S> {
             mass: None,
         };
         // The starting step reads x'(t0), which is f only when M = I.
+        b.mass = mass;
+        b.settle_algebraic(sys, opts.consistent_initialisation)?;
         let mut yp = None;
-        if let Some(m) = mass {
-            if m.is_singular() {
-                b.consistent_start(sys, &m, opts.consistent_initialisation)?;
-            }
+        if let Some(m) = &b.mass {
             let mut d = b.y.zeros_like();
-            super::dae::derivative(&m, b.fy.as_slice(), d.as_mut_slice())?;
+            super::dae::derivative(m, b.fy.as_slice(), d.as_mut_slice())?;
             yp = Some(d);
-            b.mass = Some(m);
         }
         b.clock.h = match (b.clock.given_first_step(opts), &yp) {
             (Some(h), _) => h,
@@ -416,7 +414,35 @@ impl<T: Real, S: State<T>> Base<T, S> {
         self.yprev.copy_from(y);
         self.clock.reset_at(t);
         self.jac_current = false;
-        self.eval_fy(sys)
+        self.eval_fy(sys)?;
+        // An event's action or a step map may change a DAE's differential components;
+        // its algebraic components follow them, or the restart would begin off the
+        // constraint manifold.
+        self.settle_algebraic(sys, true)
+    }
+
+    /// Whether the system is differential-algebraic (a singular mass matrix).
+    pub(crate) fn is_dae(&self) -> bool {
+        self.mass.as_ref().is_some_and(|m| m.is_singular())
+    }
+
+    /// For a DAE: checks the current point against the algebraic equations, or with
+    /// `fix` corrects its algebraic components ([`Base::consistent_start`]).
+    fn settle_algebraic<F: System<T, S>>(
+        &mut self, sys: &mut F, fix: bool,
+    ) -> Result<(), SolveError> {
+        match self.mass.take() {
+            Some(m) => {
+                let r = if m.is_singular() {
+                    self.consistent_start(sys, &m, fix)
+                } else {
+                    Ok(())
+                };
+                self.mass = Some(m);
+                r
+            }
+            None => Ok(()),
+        }
     }
 
     /// A Jacobian-vector estimate of the spectral radius of J by power iteration

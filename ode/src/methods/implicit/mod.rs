@@ -100,19 +100,6 @@ impl<T: Real, S: State<T>> Implicit<T, S> {
         &mut self, sys: &mut F, t: T, y: &S,
     ) -> Result<(), SolveError> {
         self.base.restart(sys, t, y)?;
-        // An event's action or a step map may change the differential components of a
-        // DAE; its algebraic components follow them (Newton on the algebraic
-        // equations, as a consistent initialisation), or the restart would begin off
-        // the constraint manifold.
-        if let Some(m) = self.base.mass.take() {
-            let r = if m.is_singular() {
-                self.base.consistent_start(sys, &m, true)
-            } else {
-                Ok(())
-            };
-            self.base.mass = Some(m);
-            r?;
-        }
         match &mut self.family {
             Family::Dirk(e) => e.restart(&self.base),
             Family::Radau(e) => e.restart(),

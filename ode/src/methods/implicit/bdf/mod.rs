@@ -211,7 +211,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
     fn corrector<F: System<T, S>>(
         &mut self, base: &mut Base<T, S>, sys: &mut F, tnew: T, c: T,
     ) -> Result<usize, Cause> {
-        let dae = base.mass.as_ref().is_some_and(|m| m.is_singular());
+        let dae = base.is_dae();
         self.dcorr.iter_mut().for_each(|v| *v = T::zero());
         self.ynew.copy_from(&self.ypred);
         let mut first: Option<T> = None;
@@ -341,7 +341,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
         // which the next error estimate counts again at any h (TRANSAMP at rtol 1e-6
         // then shrank its steps to underflow). An ODE keeps CVODE's rule (only a
         // Newton failure refreshes it).
-        let dae = base.mass.as_ref().is_some_and(|m| m.is_singular());
+        let dae = base.is_dae();
         if !base.jac_valid || (dae && self.rejects > 0 && !self.current_jac) {
             let ok = base.eval_jac_current(sys);
             self.current_jac = true;
