@@ -2,11 +2,13 @@
 //! (Hairer–Nørsett–Wanner; the Bari "Test Set for IVP Solvers").
 
 mod dae;
+mod detest;
 mod nonstiff;
 mod stiff;
 mod testset;
 
 pub use dae::*;
+pub use detest::*;
 pub use nonstiff::*;
 pub use stiff::*;
 pub use testset::*;
@@ -205,6 +207,9 @@ pub fn all() -> Vec<Reference> {
         chemakzo_problem(),
         transamp_problem(),
     ]
+    .into_iter()
+    .chain(detest_problems())
+    .collect()
 }
 
 /// Looks a problem up by name (case-insensitive).

@@ -7,6 +7,7 @@ mod blockwise;
 mod convergence;
 mod dae;
 mod dense;
+mod detest;
 mod errors;
 mod events;
 mod implicit_machinery;
