@@ -3,12 +3,14 @@
 
 mod dae;
 mod detest;
+mod medakzo;
 mod nonstiff;
 mod stiff;
 mod testset;
 
 pub use dae::*;
 pub use detest::*;
+pub use medakzo::*;
 pub use nonstiff::*;
 pub use stiff::*;
 pub use testset::*;
@@ -203,6 +205,7 @@ pub fn all() -> Vec<Reference> {
         e5_problem(),
         pollu_problem(),
         ringmod_problem(),
+        medakzo_problem(),
         rober_dae_problem(),
         chemakzo_problem(),
         transamp_problem(),

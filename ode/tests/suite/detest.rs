@@ -1,6 +1,6 @@
 //! The stiff DETEST set (Enright, Hull & Lindberg): its end values checked against
 //! closed forms and against two methods of different families, and every stiff method's
-//! accuracy over the tolerances the scorecard sweeps.
+//! accuracy over the tolerances the scorecard sweeps; and the Bari set's larger ODEs.
 
 use super::stiff::run;
 use ode::problems::{self, Reference};
@@ -138,5 +138,18 @@ fn every_stiff_method_is_within_100_rtol_on_the_set_but_in_the_listed_cells() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn medakzo_reaches_its_reference_through_the_switch_at_t_5() {
+    // 400 equations, the boundary supply switched off at t = 5 (f jumps there). Errors
+    // at rtol 1e-8: radau5 2.0e-7, rodas5p 1.5e-7, bdf 2.4e-6; the reference's own floor
+    // is 1.6e-7 (see `medakzo_problem`).
+    let p = by_name("medakzo");
+    for (m, bound) in [("radau5", 1e-6), ("rodas5p", 1e-6), ("bdf", 1e-5)] {
+        let s = run(m, &p, 1e-8, p.eta * 1e-8).unwrap_or_else(|e| panic!("{m}: {e}"));
+        let err = p.error(&s.y[0]).unwrap();
+        assert!(err < bound, "{m} on MEDAKZO: error {err:e}");
     }
 }
