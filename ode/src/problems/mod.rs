@@ -6,6 +6,7 @@ mod detest;
 mod medakzo;
 mod nonstiff;
 mod stiff;
+mod structures;
 mod testset;
 
 pub use dae::*;
@@ -13,6 +14,7 @@ pub use detest::*;
 pub use medakzo::*;
 pub use nonstiff::*;
 pub use stiff::*;
+pub use structures::*;
 pub use testset::*;
 
 use crate::problem::FirstOrder;
@@ -206,6 +208,8 @@ pub fn all() -> Vec<Reference> {
         pollu_problem(),
         ringmod_problem(),
         medakzo_problem(),
+        plate_problem(),
+        beam_problem(),
         rober_dae_problem(),
         chemakzo_problem(),
         transamp_problem(),

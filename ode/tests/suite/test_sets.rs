@@ -1,6 +1,6 @@
 //! The stiff DETEST set (Enright, Hull & Lindberg): its end values checked against
 //! closed forms and against two methods of different families, and every stiff method's
-//! accuracy over the tolerances the scorecard sweeps; and the Bari set's larger ODEs.
+//! accuracy over the tolerances the scorecard sweeps; and MEDAKZO, PLATE and BEAM.
 
 use super::stiff::run;
 use ode::problems::{self, Reference};
@@ -152,4 +152,36 @@ fn medakzo_reaches_its_reference_through_the_switch_at_t_5() {
         let err = p.error(&s.y[0]).unwrap();
         assert!(err < bound, "{m} on MEDAKZO: error {err:e}");
     }
+}
+
+#[test]
+fn plate_reaches_its_reference() {
+    // Linear, with a constant analytic Jacobian; errors at rtol 1e-8, atol 1e-11:
+    // radau5 3.3e-7, rodas5p 6.1e-9, bdf 4.3e-8.
+    let p = by_name("plate");
+    for m in ["radau5", "rodas5p", "bdf"] {
+        let s = run(m, &p, 1e-8, p.eta * 1e-8).unwrap_or_else(|e| panic!("{m}: {e}"));
+        let err = p.error(&s.y[0]).unwrap();
+        assert!(err < 1e-6, "{m} on PLATE: error {err:e}");
+    }
+}
+
+#[test]
+fn beam_reaches_its_reference_in_angles_and_rates() {
+    // Eigenvalues near the imaginary axis: the L-stable methods damp the fast modes the
+    // load excites, so the rates converge slowly. At rtol = atol = 1e-6 rodas5p is within
+    // 4.3e-5; radau5 at 1e-8 within 1.9e-5, its angles within 1e-7.
+    let p = by_name("beam");
+    let s = run("rodas5p", &p, 1e-6, 1e-6).unwrap();
+    let err = p.error(&s.y[0]).unwrap();
+    assert!(err < 1e-4, "rodas5p on BEAM: error {err:e}");
+    let s = run("radau5", &p, 1e-8, 1e-8).unwrap();
+    let y = &s.y[0];
+    let r = p.reference.as_ref().unwrap();
+    let angles = (0..40).map(|i| (y[i] - r[i]).abs()).fold(0.0, f64::max);
+    let all = p.error(y).unwrap();
+    assert!(
+        angles < 1e-7 && all < 1e-4,
+        "radau5 on BEAM: angles {angles:e}, all {all:e}"
+    );
 }
