@@ -311,3 +311,20 @@ fn an_event_that_moves_a_differential_component_drags_the_algebraic_one_along() 
         );
     }
 }
+
+#[test]
+fn bdf_solves_rober_dae_below_the_algebraic_rounding_floor() {
+    // At rtol 1e-11 and 1e-12 (atol 1e-17, 1e-18) the error scale of y3 = 1 − y1 − y2
+    // early on (y3 ~ 1e-7) is below the 1e-16 its equation's rounding leaves; BDF
+    // shrank its step to underflow at t ≈ 1e-6 until the algebraic components' scales
+    // were floored at the state's rounding level. Errors now 1.9e-10 and 1.1e-11.
+    let p = problems::rober_dae_problem();
+    for m in ["bdf", "ndf"] {
+        for rtol in [1e-11, 1e-12] {
+            let s = run(m, &p, rtol, p.eta * rtol)
+                .unwrap_or_else(|e| panic!("{m} at rtol {rtol:e}: {e}"));
+            let err = p.error(&s.y[0]).unwrap();
+            assert!(err < 1e3 * rtol, "{m} at rtol {rtol:e}: error {err:e}");
+        }
+    }
+}

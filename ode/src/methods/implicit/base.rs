@@ -64,6 +64,10 @@ pub(crate) struct Base<T: Real, S: State<T>> {
     pub(crate) cause: Option<Cause>,
     /// The mass matrix of M·x' = f, when it is not the identity.
     pub(crate) mass: Option<Mass>,
+    /// For a DAE, the components whose error scale is floored at the rounding level of
+    /// the state (see [`Base::norm`]): the algebraic ones of a semi-explicit M, every
+    /// one for a dense split. Empty for an ODE.
+    floored: Vec<bool>,
 }
 
 impl<T: Real, S: State<T>> Base<T, S> {
@@ -198,8 +202,18 @@ impl<T: Real, S: State<T>> Base<T, S> {
             xbuf: vec![0.0; n],
             cause: None,
             mass: None,
+            floored: Vec::new(),
         };
         // The starting step reads x'(t0), which is f only when M = I.
+        b.floored = match mass.as_ref().map(|m| m.split()) {
+            Some(crate::problem::Split::Units { cols, .. }) => {
+                let mut f = vec![false; n];
+                cols.iter().for_each(|&c| f[c] = true);
+                f
+            }
+            Some(crate::problem::Split::Dense { .. }) => vec![true; n],
+            _ => Vec::new(),
+        };
         b.mass = mass;
         b.settle_algebraic(sys, opts.consistent_initialisation)?;
         let mut yp = None;
@@ -338,10 +352,34 @@ impl<T: Real, S: State<T>> Base<T, S> {
     }
 
     /// Weighted RMS norm of `v` with scales `atol + rtol·max(|a|, |b|)`.
+    ///
+    /// In a DAE an algebraic component is as exact as the rounding of its equation's
+    /// terms allows, about ε times the state's largest component (ROBER-DAE's
+    /// y3 = 1 − y1 − y2 carries 1e-16 while y3 ~ 1e-7 early on). A scale below that
+    /// (atol 1e-17 at rtol 1e-11) is one no Newton update or error test can meet, and
+    /// BDF shrank its step to underflow asking for it; the scales of those components
+    /// are floored at 16ε‖y‖∞ instead.
     pub(crate) fn norm(&self, v: &[T], a: &[T], b: &[T]) -> T {
+        if !self.floored.is_empty() {
+            return self.norm_floored(v, a, b);
+        }
         let mut s = T::zero();
         for i in 0..v.len() {
             let sc = self.atol[i] + self.rtol * a[i].abs().max(b[i].abs());
+            s = s + (v[i] / sc).powi(2);
+        }
+        (s / T::lit(v.len() as f64)).sqrt()
+    }
+
+    fn norm_floored(&self, v: &[T], a: &[T], b: &[T]) -> T {
+        let big = (0..v.len()).fold(T::zero(), |m, i| m.max(a[i].abs()).max(b[i].abs()));
+        let floor = T::lit(16.0) * T::epsilon() * big;
+        let mut s = T::zero();
+        for i in 0..v.len() {
+            let mut sc = self.atol[i] + self.rtol * a[i].abs().max(b[i].abs());
+            if self.floored[i] {
+                sc = sc.max(floor);
+            }
             s = s + (v[i] / sc).powi(2);
         }
         (s / T::lit(v.len() as f64)).sqrt()
