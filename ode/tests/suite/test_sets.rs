@@ -59,12 +59,12 @@ fn the_linear_problems_end_values_are_their_closed_forms() {
         ],
     );
     for (name, alpha) in [
-        ("detest_b2", 3.0),
+        ("detest_b2", 3.0f64),
         ("detest_b3", 8.0),
         ("detest_b4", 25.0),
         ("detest_b5", 100.0),
     ] {
-        let (c, s) = ((20.0 * alpha as f64).cos(), (20.0 * alpha as f64).sin());
+        let (c, s) = ((20.0 * alpha).cos(), (20.0 * alpha).sin());
         exact(
             name,
             &[
