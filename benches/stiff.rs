@@ -25,7 +25,7 @@ mod peers;
 use common::{measure, median, per_solver, summary, time_at, write_report, Out, Row, Run, Solver};
 use ode::problems::{self, Reference};
 use ode::{LinearSolver, Method, Options};
-use peers::{build_cvode, build_ida, cvode_rows, harness_rows, Diffsol};
+use peers::{build_cvode, build_ida, harness_rows, Diffsol};
 use std::time::Instant;
 
 struct Tangent {
@@ -179,10 +179,11 @@ fn main() {
             .filter(|s| keep(&s.name()))
             .map(|s| s.as_ref())
             .collect();
-        rows.extend(interleaved(&solvers, p, &dense_rtols));
-        if let Ok(bin) = &cvode {
-            rows.extend(cvode_rows(bin, "bdf-dense", p, &dense_rtols));
-        }
+        let harness = cvode
+            .as_ref()
+            .ok()
+            .map(|b| (b.as_path(), "cvode", "bdf-dense"));
+        rows.extend(interleaved(&solvers, p, &dense_rtols, harness));
     }
     // The index-1 DAEs: the methods that take a mass matrix, diffsol's BDF with its
     // mass matrix, and SUNDIALS IDA (CVODE has no mass matrix).
@@ -211,10 +212,8 @@ fn main() {
             .chain(std::iter::once(&diffsol_dae as &dyn Solver))
             .filter(|s| keep(&s.name()))
             .collect();
-        rows.extend(interleaved(&solvers, p, &dense_rtols));
-        if let Ok(bin) = &ida {
-            rows.extend(harness_rows(bin, "ida", "dense", p, &dense_rtols));
-        }
+        let harness = ida.as_ref().ok().map(|b| (b.as_path(), "ida", "dense"));
+        rows.extend(interleaved(&solvers, p, &dense_rtols, harness));
     }
     for n in [16usize, 32, 64] {
         let p = problems::bruss2d_problem(n).expect("built-in size");
@@ -222,25 +221,17 @@ fn main() {
             continue;
         }
         problems_run.push(p.name);
-        for s in tangent_sparse
+        let solvers: Vec<&dyn Solver> = tangent_sparse
             .iter()
             .chain(&diffsol_sparse)
             .filter(|s| keep(&s.name()))
-        {
-            let mut too_slow = false;
-            for &rtol in &sparse_rtols {
-                if too_slow {
-                    continue;
-                }
-                let r = measure(s.as_ref(), &p, rtol);
-                too_slow = r.seconds > 8.0;
-                r.log();
-                rows.push(r);
-            }
-        }
-        if let Ok(bin) = &cvode {
-            rows.extend(cvode_rows(bin, "bdf-klu-amd", &p, &sparse_rtols));
-        }
+            .map(|s| s.as_ref())
+            .collect();
+        let harness = cvode
+            .as_ref()
+            .ok()
+            .map(|b| (b.as_path(), "cvode", "bdf-klu-amd"));
+        rows.extend(interleaved(&solvers, &p, &sparse_rtols, harness));
     }
     for s in tangent_dense.iter().chain(&tangent_sparse) {
         ours.push(s.name());
@@ -357,13 +348,20 @@ fn main() {
     write_report("stiff", &json);
 }
 
-/// Every solver on one problem, tolerance by tolerance and every solver in turn: the
-/// machine's speed drifts by several per cent over minutes, and this spreads the drift
-/// over all solvers instead of favouring whichever ran in a fast spell. A solver whose
+/// Every solver on one problem, tolerance by tolerance and every solver in turn,
+/// the C harness (binary, row prefix, its solver) included, one tolerance per call:
+/// the machine's speed drifts by several per cent over minutes and jumps by a third
+/// for seconds at a time (BRUSS2D N = 16: our 14.6 ms at rtol 1e-4 then 11.0 ms at
+/// 1e-5 in one pass, for the same deterministic work), and this spreads the drift over
+/// all solvers instead of favouring whichever ran in a fast spell. A solver whose
 /// solve took over 8 s is not run at tighter tolerances. Rows grouped by solver.
-fn interleaved(solvers: &[&dyn Solver], p: &Reference, rtols: &[f64]) -> Vec<Row> {
+fn interleaved(
+    solvers: &[&dyn Solver], p: &Reference, rtols: &[f64],
+    harness: Option<(&std::path::Path, &str, &str)>,
+) -> Vec<Row> {
     let mut too_slow = vec![false; solvers.len()];
-    let mut by_solver: Vec<Vec<Row>> = vec![Vec::new(); solvers.len()];
+    let mut by_solver: Vec<Vec<Row>> = vec![Vec::new(); solvers.len() + 1];
+    let mut harness_slow = false;
     for &rtol in rtols {
         for (i, s) in solvers.iter().enumerate() {
             if too_slow[i] {
@@ -373,6 +371,12 @@ fn interleaved(solvers: &[&dyn Solver], p: &Reference, rtols: &[f64]) -> Vec<Row
             too_slow[i] = r.seconds > 8.0;
             r.log();
             by_solver[i].push(r);
+        }
+        if let (Some((bin, prefix, solver)), false) = (harness, harness_slow) {
+            for r in harness_rows(bin, prefix, solver, p, &[rtol]) {
+                harness_slow |= r.seconds > 8.0;
+                by_solver[solvers.len()].push(r);
+            }
         }
     }
     by_solver.into_iter().flatten().collect()

@@ -312,11 +312,6 @@ pub fn build_ida() -> Result<PathBuf, String> {
     }
 }
 
-/// The CVODE harness's rows for one problem.
-pub fn cvode_rows(bin: &Path, solver: &str, p: &Reference, rtols: &[f64]) -> Vec<Row> {
-    harness_rows(bin, "cvode", solver, p, rtols)
-}
-
 /// Rows of a C harness speaking shared/peers' protocol (`BIN SOLVER PROBLEM ETA RTOLS`,
 /// one JSON object a tolerance), named `PREFIX-SOLVER`.
 pub fn harness_rows(
