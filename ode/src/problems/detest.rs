@@ -1,6 +1,6 @@
-//! The stiff DETEST set of Enright, Hull and Lindberg (BIT 15, 1975), in the form and
-//! with the end values that Enright and Pryce's STDTST package carries (ACM TOMS 13,
-//! 1987): 25 problems in five classes plus the five chemical-kinetics problems F1–F5.
+//! The stiff DETEST set of Enright, Hull and Lindberg (BIT 15, 1975), in the form that
+//! Enright and Pryce's STDTST package carries (ACM TOMS 13, 1987): 25 problems in five
+//! classes plus the five chemical-kinetics problems F1–F5.
 //!
 //! - A: linear, real eigenvalues; B: linear, complex eigenvalues; C: nonlinear
 //!   coupling (C1 from the transients into the smooth components, C2–C5 the other way,
@@ -9,11 +9,12 @@
 //! - Each problem's `eta` is the set's absolute-error scale for its components (the
 //!   atol/rtol ratio the set is run with): 1 where the components are of order one,
 //!   1e-10 where they decay to nothing, 1e-5 for E4 and F5.
-//! - The end values are the set's, checked here against our own runs at rtol 1e-13 by
-//!   two methods of different families (test `detest_references_agree_with_two_methods`
-//!   in the suite). In the problems with components that decay far below the scale
-//!   (A1, A4, B1–B5) the set's tiny values carry little precision, which the scale
-//!   makes harmless.
+//! - The end values are the set's where radau5 and rodas5p at rtol 1e-13 confirm them
+//!   (test `detest_references_agree_with_two_methods` in the suite). Where the set's
+//!   carried values are short of digits, the closed forms replace them (A1, A4, B1–B5,
+//!   E4, and E1's steady state; test `the_linear_problems_end_values_are_their_closed_forms`),
+//!   or three methods' agreed runs (C1's y1, E5, F3), which are 1e-8 … 3e-7 from the
+//!   carried values in components that matter at the problem's scale.
 
 use super::Reference;
 
