@@ -88,9 +88,9 @@ fn plate_jac(_t: f64, _y: &[f64], jac: &mut [f64]) {
 }
 
 /// PLATE over t ∈ [0, 7] from rest: displacements near 1e-3 … 1e-2, so η = 1e-3
-/// compares them relatively down to that size. Linear with a constant Jacobian whose
-/// eigenvalues reach about −1000 (the damping) and −σ/Δx⁴·64 ≈ −2.6e6·… on the
-/// bending side.
+/// compares them relatively down to that size. Linear with a constant Jacobian: the
+/// bending stiffness K has eigenvalues 6.2e3 … 2.4e6, so λ² + ωλ + k = 0 puts the
+/// system's between −994 and −6.2 in real part, with imaginary parts up to ±1460.
 pub fn plate_problem() -> Reference {
     Reference {
         name: "plate",
