@@ -17,11 +17,13 @@ mod plate {
     /// Unknowns of the displacement (the velocities follow).
     pub const HALF: usize = NX * NY;
     pub const DX: f64 = 2.0 / (NX as f64 + 1.0);
+    /// σ/Δx⁴, the stencil's scale.
+    const FAC: f64 = SIGMA / (DX * DX * DX * DX);
 
     /// σ/Δx⁴ times the clamped 13-point biharmonic ΔΔ at grid point (i, j) (1-based),
     /// as (neighbour offset in x, in y, coefficient) over the points inside the plate.
     pub fn stencil(i: usize, j: usize, mut each: impl FnMut(usize, f64)) {
-        let fac = SIGMA / DX.powi(4);
+        let fac = FAC;
         let k = (i - 1) + NX * (j - 1);
         let (ii, jj) = (i as isize, j as isize);
         let inside = |di: isize, dj: isize| {
@@ -142,6 +144,7 @@ const BEAM_N: usize = 40;
 fn beam(t: f64, y: &[f64], f: &mut [f64]) {
     const N: usize = BEAM_N;
     let nf = N as f64;
+    let (n2, n4) = (nf * nf, nf * nf * nf * nf);
     let (th, om) = y.split_at(N);
     // The end force (−1.5 sin²t, 1.5 sin²t) until t = π, none after.
     let load = if t <= std::f64::consts::PI {
@@ -156,8 +159,7 @@ fn beam(t: f64, y: &[f64], f: &mut [f64]) {
         // The clamped end: −3θ1 + θ2; the free end: θ_{n−1} − θ_n.
         let left = if i == 0 { -th[0] } else { th[i - 1] };
         let right = if i + 1 == N { th[i] } else { th[i + 1] };
-        v[i] = (left - 2.0 * th[i] + right) * nf.powi(4)
-            + nf * nf * (fy * th[i].cos() - fx * th[i].sin());
+        v[i] = (left - 2.0 * th[i] + right) * n4 + n2 * (fy * th[i].cos() - fx * th[i].sin());
     }
     // C (tridiagonal: 1, 2, …, 2, 3 on the diagonal, −cos(θ_l − θ_{l±1}) beside it) and
     // D (−sin(θ_l − θ_{l±1}) beside the diagonal): w = D v + ω², u = C⁻¹ w, θ'' = C v + D u.
