@@ -71,6 +71,14 @@ pub struct RenderSettings {
     /// Pairs of particles (by index) drawn joined by a line: springs and cloth edges
     /// ([`crate::ParticleSystem::links`]).
     pub links: Vec<(usize, usize)>,
+    /// Picture width and height in pixels. Sizes (point size, fonts, margins) are given
+    /// for 480 pixels and scale with the smaller side, so a 1080² frame looks like a
+    /// 480² one, only sharper.
+    pub size: (u32, u32),
+    /// How many frames of each particle's past positions are drawn behind it (0: none).
+    pub trail: usize,
+    /// Whether each particle carries a tick along its velocity (boids' heading).
+    pub heading: bool,
 }
 
 impl Default for RenderSettings {
@@ -79,6 +87,9 @@ impl Default for RenderSettings {
             view: View::Front,
             point_size: 3.0,
             links: Vec::new(),
+            size: (480, 480),
+            trail: 0,
+            heading: false,
         }
     }
 }

@@ -1,5 +1,7 @@
 //! `tangent scene run|check`: particle scenes to CSV, PLY, PNG and GIF.
 
+mod video;
+
 use crate::output::{self, Stream};
 use crate::Outcome;
 use clap::{Args, Subcommand};
@@ -37,6 +39,10 @@ pub struct RunArgs {
     /// Write an animated GIF.
     #[arg(long)]
     pub gif: Option<PathBuf>,
+    /// Write a video (FILE.mp4: H.264, FILE.webm: VP9) through ffmpeg, which must be on
+    /// the PATH.
+    #[arg(long)]
+    pub video: Option<PathBuf>,
     /// Override the scene's seed.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -96,6 +102,9 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
             )));
         }
     }
+    if let Some(v) = &a.video {
+        video::check(v)?;
+    }
     let run = output::RunDir::lock(&a.out)?;
     let nframes = (sc.duration * sc.fps).round() as usize;
     let mut manifest = output::Manifest {
@@ -119,9 +128,10 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         std::fs::create_dir_all(&frames_dir)
             .map_err(|e| Outcome::BadInput(format!("{}: {e}", frames_dir.display())))?;
     }
-    let spool = match &a.gif {
-        Some(g) => Some(Spool::create(g)?),
-        None => None,
+    let spool = match (&a.gif, &a.video) {
+        (Some(g), _) => Some(Spool::create(g, "--gif")?),
+        (None, Some(v)) => Some(Spool::create(v, "--video")?),
+        (None, None) => None,
     };
     let mut out = Outputs {
         particles: Stream::create(run.join("particles.csv")).map_err(Outcome::BadInput)?,
@@ -150,8 +160,8 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         .and(diagnostics.finish())
         .map_err(io)
         .err();
-    if let (Some(g), Some(spool)) = (&a.gif, spool) {
-        if let Err(e) = spool.encode(g, &sc.render, 1.0 / sc.fps) {
+    if let Some(spool) = spool {
+        if let Err(e) = spool.encode(a.gif.as_deref(), a.video.as_deref(), &sc.render, sc.fps) {
             closing = closing.or(Some(e));
         }
     }
@@ -302,6 +312,7 @@ fn frames(
                 .chunks(6)
                 .enumerate()
                 .map(|(i, c)| Dot {
+                    id: s.id(i),
                     pos: [c[0], c[1], c[2]],
                     vel: [c[3], c[4], c[5]],
                     colour: s.colour(i),
@@ -311,6 +322,7 @@ fn frames(
             pts.extend(sc.procedural.iter().map(|p| {
                 let q = p.state(t);
                 Dot {
+                    id: p.id,
                     pos: [q[0], q[1], q[2]],
                     vel: [q[3], q[4], q[5]],
                     colour: p.colour,
@@ -334,9 +346,9 @@ fn frames(
     Ok(())
 }
 
-/// A GIF's frames kept on disk while the run goes (the camera is fitted to the whole
-/// run, so frames are encoded when it ends): 24 bytes a particle, memory independent
-/// of the number of frames.
+/// The frames of a GIF or video kept on disk while the run goes (the camera is fitted to
+/// the whole run, so frames are drawn when it ends): 40 bytes a particle, memory
+/// independent of the number of frames.
 struct Spool {
     file: Option<std::io::BufWriter<std::fs::File>>,
     path: PathBuf,
@@ -344,10 +356,18 @@ struct Spool {
     frames: usize,
 }
 
+/// One particle in the spool: id, position, velocity (f32), colour (RGB and a flag),
+/// size (f32).
+const RECORD: usize = 40;
+
 impl Spool {
-    fn create(gif: &Path) -> Result<Self, Outcome> {
-        let (path, file) = output::scratch(gif).map_err(|e| {
-            Outcome::BadInput(format!("--gif {}: cannot write there ({e})", gif.display()))
+    /// A spool beside `near`, the output named by `flag`.
+    fn create(near: &Path, flag: &str) -> Result<Self, Outcome> {
+        let (path, file) = output::scratch(near).map_err(|e| {
+            Outcome::BadInput(format!(
+                "{flag} {}: cannot write there ({e})",
+                near.display()
+            ))
         })?;
         Ok(Self {
             file: Some(std::io::BufWriter::new(file)),
@@ -364,24 +384,26 @@ impl Spool {
         let mut write = || -> std::io::Result<()> {
             w.write_all(&(dots.len() as u64).to_le_bytes())?;
             w.write_all(&t.to_le_bytes())?;
+            let mut rec = [0u8; RECORD];
             for d in dots {
                 self.extent.add(d);
-                for v in d.pos {
-                    w.write_all(&(v as f32).to_le_bytes())?;
+                rec[..8].copy_from_slice(&d.id.to_le_bytes());
+                for (k, v) in d.pos.iter().chain(&d.vel).enumerate() {
+                    rec[8 + 4 * k..12 + 4 * k].copy_from_slice(&(*v as f32).to_le_bytes());
                 }
-                w.write_all(&(d.speed() as f32).to_le_bytes())?;
                 let q = |v: f64| (255.0 * v.clamp(0.0, 1.0)).round() as u8;
                 let c = d
                     .colour
                     .map_or([0, 0, 0, 0], |c| [q(c[0]), q(c[1]), q(c[2]), 1]);
-                w.write_all(&c)?;
-                w.write_all(&(d.size as f32).to_le_bytes())?;
+                rec[32..36].copy_from_slice(&c);
+                rec[36..40].copy_from_slice(&(d.size as f32).to_le_bytes());
+                w.write_all(&rec)?;
             }
             Ok(())
         };
         write().map_err(|e| {
             Outcome::SolverFailed(format!(
-                "writing {} (the GIF's frames): {e}",
+                "writing {} (the frames to draw): {e}",
                 self.path.display()
             ))
         })?;
@@ -389,26 +411,45 @@ impl Spool {
         Ok(())
     }
 
-    /// Encodes the spooled frames into `gif` (through a temporary renamed into place)
-    /// and removes the spool.
+    /// Draws the spooled frames into `gif` and `video` (each through a temporary renamed
+    /// into place) and removes the spool.
     fn encode(
-        mut self, gif: &Path, settings: &particles::view::RenderSettings, dt: f64,
+        mut self, gif: Option<&Path>, video: Option<&Path>,
+        settings: &particles::view::RenderSettings, fps: f64,
     ) -> Result<(), Outcome> {
         use std::io::Read;
         let failed = |e: String| Outcome::SolverFailed(e);
         if let Some(w) = self.file.take() {
             w.into_inner().map_err(|e| failed(e.to_string()))?;
         }
-        let painter = self.extent.painter(settings);
+        let mut renderer = self.extent.renderer(settings).map_err(failed)?;
+        let (width, height) = renderer.size();
         let spool = &self.path;
         let frames = self.frames;
-        output::publish(gif, |to| {
+        let draw = |gt: Option<&Path>, vt: Option<&Path>| -> Result<(), String> {
             let mut r =
                 std::io::BufReader::new(std::fs::File::open(spool).map_err(|e| e.to_string())?);
-            let mut gw = render::GifWriter::create(to, painter, dt)?;
+            let mut g = match gt {
+                Some(p) => Some(render::GifEncoder::new(
+                    std::io::BufWriter::new(std::fs::File::create(p).map_err(|e| e.to_string())?),
+                    width,
+                    height,
+                    fps,
+                )?),
+                None => None,
+            };
+            let mut v = match vt {
+                Some(p) => Some(video::Video::start(
+                    p,
+                    video.unwrap_or(p),
+                    (width, height),
+                    fps,
+                )?),
+                None => None,
+            };
             let mut dots = Vec::new();
             let mut b8 = [0u8; 8];
-            let mut rec = [0u8; 24];
+            let mut rec = [0u8; RECORD];
             for _ in 0..frames {
                 r.read_exact(&mut b8).map_err(|e| e.to_string())?;
                 let n = u64::from_le_bytes(b8) as usize;
@@ -425,19 +466,42 @@ impl Spool {
                             rec[k + 3],
                         ]))
                     };
-                    let c = |k: usize| f64::from(rec[16 + k]) / 255.0;
+                    let c = |k: usize| f64::from(rec[32 + k]) / 255.0;
+                    let mut id = [0u8; 8];
+                    id.copy_from_slice(&rec[..8]);
                     dots.push(Dot {
-                        pos: [f(0), f(4), f(8)],
-                        vel: [f(12), 0.0, 0.0],
-                        colour: (rec[19] == 1).then(|| [c(0), c(1), c(2)]),
-                        size: f(20),
+                        id: u64::from_le_bytes(id),
+                        pos: [f(8), f(12), f(16)],
+                        vel: [f(20), f(24), f(28)],
+                        colour: (rec[35] == 1).then(|| [c(0), c(1), c(2)]),
+                        size: f(36),
                     });
                 }
-                gw.frame(&dots, t)?;
+                let img = renderer.draw(&dots, t)?;
+                if let Some(g) = &mut g {
+                    g.push(img)?;
+                }
+                if let Some(v) = &mut v {
+                    v.push(img)?;
+                }
             }
-            Ok(())
-        })
-        .map_err(failed)
+            if let Some(g) = g {
+                use std::io::Write;
+                g.finish()?.flush().map_err(|e| e.to_string())?;
+            }
+            match v {
+                Some(v) => v.finish(),
+                None => Ok(()),
+            }
+        };
+        let published =
+            |path: Option<&Path>, f: &mut dyn FnMut(Option<&Path>) -> Result<(), String>| match path
+            {
+                Some(p) => output::publish(p, |tmp| f(Some(tmp))),
+                None => f(None),
+            };
+        let mut draw = draw;
+        published(gif, &mut |gt| published(video, &mut |vt| draw(gt, vt))).map_err(failed)
     }
 }
 

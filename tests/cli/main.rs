@@ -2,6 +2,7 @@
 
 #[path = "../common/mod.rs"]
 mod common;
+mod frames;
 mod hostile;
 mod scene;
 mod solve;

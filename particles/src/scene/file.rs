@@ -106,6 +106,12 @@ pub(super) struct RenderSec {
     pub(super) fov_degrees: Option<f64>,
     #[serde(default)]
     pub(super) point_size: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(super) resolution: Option<Spanned<[i64; 2]>>,
+    #[serde(default)]
+    pub(super) trail: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub(super) heading: Option<bool>,
 }
 
 #[derive(Deserialize)]

@@ -114,7 +114,46 @@ pub(in crate::scene) fn render(
             }
             render.point_size = *p.get_ref();
         }
-        summary.push(format!("render: {}", render.view));
+        if let Some(r) = &r.resolution {
+            let [w, h] = *r.get_ref();
+            // Even sides: the video encoders' 4:2:0 chroma takes pixels in pairs.
+            if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) || w % 2 != 0 || h % 2 != 0 {
+                return Err(err(
+                    text,
+                    r.span(),
+                    "render.resolution",
+                    format!(
+                        "[{w}, {h}]: width and height must be even numbers of pixels, 16 … 8192"
+                    ),
+                ));
+            }
+            render.size = (w as u32, h as u32);
+        }
+        if let Some(t) = &r.trail {
+            let n = *t.get_ref();
+            if !(0..=10_000).contains(&n) {
+                return Err(err(
+                    text,
+                    t.span(),
+                    "render.trail",
+                    format!("{n}: a trail is 0 … 10000 frames long"),
+                ));
+            }
+            render.trail = n as usize;
+        }
+        render.heading = r.heading.unwrap_or(false);
+        let (w, h) = render.size;
+        let mut extras = String::new();
+        if r.resolution.is_some() {
+            extras += &format!(", {w}×{h}");
+        }
+        if render.trail > 0 {
+            extras += &format!(", trails of {} frames", render.trail);
+        }
+        if render.heading {
+            extras += ", headings";
+        }
+        summary.push(format!("render: {}{extras}", render.view));
     }
     Ok(render)
 }
