@@ -6,13 +6,16 @@ use super::image::Image;
 use super::palette;
 use std::io::Write;
 
-/// GIF's 256 colours, fixed for every animation: 42 greys (the paper, grid, text and
-/// their antialiased edges), 64 steps of the speed colour map, and a 5 × 6 × 5 cube for
-/// colour attributes.
+/// The palette index that stands for "as in the frame before".
+const SAME: u8 = 255;
+
+/// GIF's colours, fixed for every animation: 41 greys (the paper, grid, text and their
+/// antialiased edges), 64 steps of the speed colour map and a 5 × 6 × 5 cube for colour
+/// attributes: 255, and the 256th is [`SAME`], transparent.
 fn gif_palette() -> Vec<[u8; 3]> {
     let mut p = Vec::with_capacity(256);
-    for k in 0..42u32 {
-        let v = (k * 255 / 41) as u8;
+    for k in 0..41u32 {
+        let v = (k * 255 / 40) as u8;
         p.push([v, v, v]);
     }
     for k in 0..64 {
@@ -29,7 +32,7 @@ fn gif_palette() -> Vec<[u8; 3]> {
             }
         }
     }
-    debug_assert_eq!(p.len(), 256);
+    debug_assert_eq!(p.len(), 255);
     p
 }
 
@@ -54,11 +57,15 @@ fn lookup(pal: &[[u8; 3]]) -> Vec<u8> {
 }
 
 /// An animated GIF written frame by frame as frames arrive: memory independent of the
-/// number of frames.
+/// number of frames. After the first, each frame carries only the rectangle that
+/// changed, with the pixels that did not marked transparent (the frame before shows
+/// through): long runs of one index, which LZW packs into a few codes.
 pub struct GifEncoder<W: Write> {
     enc: gif::Encoder<W>,
     lut: Vec<u8>,
     indices: Vec<u8>,
+    previous: Vec<u8>,
+    patch: Vec<u8>,
     size: (u32, u32),
     fps: f64,
     frames: u64,
@@ -84,7 +91,8 @@ impl<W: Write> GifEncoder<W> {
             return Err(format!("frames a second must be > 0, not {fps}"));
         }
         let pal = gif_palette();
-        let flat: Vec<u8> = pal.iter().flatten().copied().collect();
+        let mut flat: Vec<u8> = pal.iter().flatten().copied().collect();
+        flat.extend_from_slice(&[255, 255, 255]);
         let mut enc = gif::Encoder::new(w, gw, gh, &flat).map_err(|e| e.to_string())?;
         enc.set_repeat(gif::Repeat::Infinite)
             .map_err(|e| e.to_string())?;
@@ -92,6 +100,8 @@ impl<W: Write> GifEncoder<W> {
             enc,
             lut: lookup(&pal),
             indices: vec![0; width as usize * height as usize],
+            previous: Vec::new(),
+            patch: Vec::new(),
             size: (width, height),
             fps,
             frames: 0,
@@ -112,14 +122,62 @@ impl<W: Write> GifEncoder<W> {
                 | usize::from(p[2] >> 3);
             *i = self.lut[key];
         }
-        let frame = gif::Frame {
-            width: self.size.0 as u16,
-            height: self.size.1 as u16,
-            delay: gif_delay(self.frames, self.fps),
-            buffer: std::borrow::Cow::Borrowed(&self.indices),
+        let (w, h) = (self.size.0 as usize, self.size.1 as usize);
+        let delay = gif_delay(self.frames, self.fps);
+        let mut frame = gif::Frame {
+            width: w as u16,
+            height: h as u16,
+            delay,
+            dispose: gif::DisposalMethod::Keep,
             ..gif::Frame::default()
         };
-        self.enc.write_frame(&frame).map_err(|e| e.to_string())?;
+        if self.previous.is_empty() {
+            frame.buffer = std::borrow::Cow::Borrowed(&self.indices);
+            self.enc.write_frame(&frame).map_err(|e| e.to_string())?;
+            self.previous = self.indices.clone();
+        } else {
+            // The rows and columns that changed.
+            let (mut x0, mut x1, mut y0, mut y1) = (w, 0, h, 0);
+            for y in 0..h {
+                let (a, b) = (
+                    &self.indices[y * w..(y + 1) * w],
+                    &self.previous[y * w..(y + 1) * w],
+                );
+                if let Some(first) = a.iter().zip(b).position(|(p, q)| p != q) {
+                    let last = w
+                        - 1
+                        - a.iter()
+                            .rev()
+                            .zip(b.iter().rev())
+                            .position(|(p, q)| p != q)
+                            .unwrap_or(0);
+                    x0 = x0.min(first);
+                    x1 = x1.max(last + 1);
+                    y0 = y0.min(y);
+                    y1 = y + 1;
+                }
+            }
+            if x0 >= x1 {
+                // Nothing changed: one transparent pixel holds the frame's time.
+                (x0, x1, y0, y1) = (0, 1, 0, 1);
+            }
+            self.patch.clear();
+            for y in y0..y1 {
+                let row = y * w;
+                for x in x0..x1 {
+                    let (p, q) = (self.indices[row + x], self.previous[row + x]);
+                    self.patch.push(if p == q { SAME } else { p });
+                }
+            }
+            frame.left = x0 as u16;
+            frame.top = y0 as u16;
+            frame.width = (x1 - x0) as u16;
+            frame.height = (y1 - y0) as u16;
+            frame.transparent = Some(SAME);
+            frame.buffer = std::borrow::Cow::Borrowed(&self.patch);
+            self.enc.write_frame(&frame).map_err(|e| e.to_string())?;
+            std::mem::swap(&mut self.previous, &mut self.indices);
+        }
         self.frames += 1;
         Ok(())
     }
@@ -177,5 +235,51 @@ mod tests {
                 .unwrap();
             assert!(d <= 32, "{c:?} → {q:?}");
         }
+    }
+
+    #[test]
+    fn frames_carry_only_what_changed_and_decode_to_the_whole_picture() {
+        let pal = gif_palette();
+        let lut = lookup(&pal);
+        let mut imgs = vec![Image::new(64, 48, [255, 255, 255])];
+        let mut b = imgs[0].clone();
+        b.disc(20.0, 20.0, 6.0, [200, 30, 40]);
+        imgs.push(b.clone());
+        imgs.push(b.clone()); // unchanged
+        b.line([0.0, 47.0], [63.0, 0.0], [30, 30, 30], 1.0);
+        imgs.push(b);
+        let mut enc = GifEncoder::new(Vec::new(), 64, 48, 25.0).unwrap();
+        for i in &imgs {
+            enc.push(i).unwrap();
+        }
+        let bytes = enc.finish().unwrap();
+        let mut opts = gif::DecodeOptions::new();
+        opts.set_color_output(gif::ColorOutput::Indexed);
+        let mut dec = opts.read_info(&bytes[..]).unwrap();
+        let mut canvas = vec![0u8; 64 * 48];
+        let mut sizes = Vec::new();
+        for want in &imgs {
+            let f = dec.read_next_frame().unwrap().expect("a frame");
+            sizes.push(usize::from(f.width) * usize::from(f.height));
+            for y in 0..usize::from(f.height) {
+                for x in 0..usize::from(f.width) {
+                    let v = f.buffer[y * usize::from(f.width) + x];
+                    if Some(v) != f.transparent {
+                        canvas[(y + usize::from(f.top)) * 64 + x + usize::from(f.left)] = v;
+                    }
+                }
+            }
+            for (k, p) in want.rgb.chunks_exact(3).enumerate() {
+                let key = (usize::from(p[0] >> 3) << 10)
+                    | (usize::from(p[1] >> 3) << 5)
+                    | usize::from(p[2] >> 3);
+                assert_eq!(canvas[k], lut[key], "pixel {k}");
+            }
+        }
+        assert!(dec.read_next_frame().unwrap().is_none());
+        // The whole first frame, the disc's box, one pixel, then the line's span.
+        assert_eq!(sizes[0], 64 * 48);
+        assert!(sizes[1] <= 14 * 14, "{sizes:?}");
+        assert_eq!(sizes[2], 1);
     }
 }
