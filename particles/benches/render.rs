@@ -7,7 +7,7 @@
 //!
 //! `cargo bench -p tangent-particles --bench render [-- --quick]`
 
-use particles::render::{Dot, Extent, GifEncoder, Renderer};
+use particles::render::{Dot, Extent, GifEncoder};
 use particles::view::{RenderSettings, View};
 use plotters::prelude::*;
 use std::time::Instant;
@@ -61,7 +61,6 @@ fn plotters_frame(
 ) {
     let root = BitMapBackend::with_buffer(buf, (size, size)).into_drawing_area();
     root.fill(&WHITE).expect("fill");
-    let _ = r;
     let half = f64::from(size) / 2.0;
     let mut order: Vec<(f64, usize)> = dots
         .iter()
@@ -123,16 +122,13 @@ fn main() {
             let camera = particles::view::Camera::fit(&s.view, dots.iter().map(|d| &d.pos));
             let mut buf = vec![255u8; 3 * (size * size) as usize];
             let pf = if quick { 2 } else { frames.min(20) };
-            let plot = fps(pf, |k| {
-                plotters_frame(&mut buf, size, &r, &views[k], &camera)
-            });
+            let plot = fps(pf, |k| plotters_frame(&mut buf, size, &views[k], &camera));
             let img = r.draw(&views[0], 0.0).expect("draw").clone();
             let nq = fps(pf.min(5), |_| {
-                let mut rgb = img.rgb.clone();
                 std::hint::black_box(gif::Frame::from_rgb_speed(
                     size as u16,
                     size as u16,
-                    &mut rgb,
+                    &img.rgb,
                     10,
                 ));
             });
@@ -165,7 +161,6 @@ fn main() {
     } else {
         (sc.duration * sc.fps).round() as usize
     };
-    let t0 = Instant::now();
     let mut frames = Vec::with_capacity(nframes + 1);
     let grab = |sc: &particles::scene::Scene| -> Vec<Dot> {
         let s = sc.sim.system();
@@ -189,7 +184,6 @@ fn main() {
         sim_s += t.elapsed().as_secs_f64();
         frames.push(grab(&sc));
     }
-    let _ = t0;
     let t = Instant::now();
     let mut r = Extent::of(frames.iter().map(Vec::as_slice))
         .renderer(&sc.render)
