@@ -56,9 +56,7 @@ fn fps(frames: usize, mut f: impl FnMut(usize)) -> f64 {
     frames as f64 / t.elapsed().as_secs_f64()
 }
 
-fn plotters_frame(
-    buf: &mut [u8], size: u32, r: &Renderer, dots: &[Dot], camera: &particles::view::Camera,
-) {
+fn plotters_frame(buf: &mut [u8], size: u32, dots: &[Dot], camera: &particles::view::Camera) {
     let root = BitMapBackend::with_buffer(buf, (size, size)).into_drawing_area();
     root.fill(&WHITE).expect("fill");
     let half = f64::from(size) / 2.0;
