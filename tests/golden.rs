@@ -134,7 +134,7 @@ fn cases() -> Vec<Case> {
         ));
     }
     c.push(case("readme/demo", &["demo"]));
-    // Every example scene, seed 1; the rope also as PLY.
+    // Every example scene, seed 1; the rope also as PLY and VTK.
     for s in [
         "bouncing-ball",
         "bouncing-balls",
@@ -149,7 +149,7 @@ fn cases() -> Vec<Case> {
         let path = scene(s);
         let mut args = vec!["scene", "run", path.as_str(), "--out", "out", "--seed", "1"];
         if s == "rope" {
-            args.push("--ply");
+            args.extend(["--ply", "--vtk"]);
         }
         c.push(case(format!("scene/{s}"), &args));
     }

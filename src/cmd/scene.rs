@@ -1,5 +1,6 @@
 //! `tangent scene run|check`: particle scenes to CSV, PLY, PNG and GIF.
 
+mod files;
 mod video;
 
 use crate::output::{self, Stream};
@@ -33,6 +34,11 @@ pub struct RunArgs {
     /// Also write a PLY point cloud per frame into OUT/frames/.
     #[arg(long)]
     pub ply: bool,
+    /// Also write a VTK file per frame into OUT/frames/ (`.vtu`: every column as a point
+    /// array, springs as lines) and their time index OUT/particles.pvd, which ParaView
+    /// opens as an animation.
+    #[arg(long)]
+    pub vtk: bool,
     /// Also write a PNG per frame into OUT/frames/.
     #[arg(long)]
     pub png: bool,
@@ -88,6 +94,8 @@ struct Outputs {
     diagnostics: Stream,
     frames_dir: PathBuf,
     spool: Option<Spool>,
+    /// The VTK frames written: (time, file relative to OUT).
+    vtk: Vec<(f64, String)>,
 }
 
 fn simulate(a: RunArgs) -> Result<(), Outcome> {
@@ -124,7 +132,7 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
     let watch = crate::interrupt::Watch::start()
         .map_err(|e| Outcome::SolverFailed(format!("cannot watch for signals: {e}")))?;
     let frames_dir = run.join("frames");
-    if a.ply || a.png {
+    if a.ply || a.png || a.vtk {
         std::fs::create_dir_all(&frames_dir)
             .map_err(|e| Outcome::BadInput(format!("{}: {e}", frames_dir.display())))?;
     }
@@ -138,12 +146,14 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         diagnostics: Stream::create(run.join("diagnostics.csv")).map_err(Outcome::BadInput)?,
         frames_dir,
         spool,
+        vtk: Vec::new(),
     };
     let stop = frames(&mut sc, &a, nframes, &mut out, &watch, &mut manifest.frames);
     let Outputs {
         particles,
         diagnostics,
         spool,
+        mut vtk,
         ..
     } = out;
     // Whatever happened, the rows written are closed on whole frames and kept, the GIF
@@ -160,6 +170,16 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         .and(diagnostics.finish())
         .map_err(io)
         .err();
+    if a.vtk {
+        // The index lists the frames the CSVs hold whole.
+        vtk.truncate(manifest.frames);
+        let pvd = run.join("particles.pvd");
+        if let Err(e) = output::publish(&pvd, |tmp| {
+            files::write_pvd(tmp, &vtk).map_err(|e| e.to_string())
+        }) {
+            closing = closing.or(Some(Outcome::SolverFailed(e)));
+        }
+    }
     if let Some(spool) = spool {
         if let Err(e) = spool.encode(a.gif.as_deref(), a.video.as_deref(), &sc.render, sc.fps) {
             closing = closing.or(Some(e));
@@ -218,13 +238,16 @@ fn stale_outputs(run: &output::RunDir) -> Vec<PathBuf> {
     let mut names = vec![
         PathBuf::from("particles.csv"),
         PathBuf::from("diagnostics.csv"),
+        PathBuf::from("particles.pvd"),
     ];
     if let Ok(entries) = std::fs::read_dir(run.join("frames")) {
         for e in entries.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
-            let numbered = name
-                .strip_prefix("frame_")
-                .and_then(|r| r.strip_suffix(".png").or_else(|| r.strip_suffix(".ply")));
+            let numbered = name.strip_prefix("frame_").and_then(|r| {
+                [".png", ".ply", ".vtu"]
+                    .into_iter()
+                    .find_map(|ext| r.strip_suffix(ext))
+            });
             if numbered.is_some_and(|n| n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit())) {
                 names.push(Path::new("frames").join(name));
             }
@@ -304,8 +327,19 @@ fn frames(
         let st = s.state();
         if a.ply {
             let ply = out.frames_dir.join(format!("frame_{frame:05}.ply"));
-            output::publish(&ply, |tmp| write_ply(tmp, st).map_err(|e| e.to_string()))
-                .map_err(|e| failed(Outcome::SolverFailed(e)))?;
+            output::publish(&ply, |tmp| {
+                files::write_ply(tmp, sc, frame).map_err(|e| e.to_string())
+            })
+            .map_err(|e| failed(Outcome::SolverFailed(e)))?;
+        }
+        if a.vtk {
+            let name = format!("frame_{frame:05}.vtu");
+            let vtu = out.frames_dir.join(&name);
+            output::publish(&vtu, |tmp| {
+                files::write_vtu(tmp, sc, frame).map_err(|e| e.to_string())
+            })
+            .map_err(|e| failed(Outcome::SolverFailed(e)))?;
+            out.vtk.push((t, format!("frames/{name}")));
         }
         if out.spool.is_some() || a.png {
             let mut pts: Vec<Dot> = st
@@ -521,20 +555,6 @@ fn write_row(w: &mut impl Write, row: &[f64]) -> std::io::Result<()> {
         write!(w, "{v}")?;
     }
     writeln!(w)
-}
-
-fn write_ply(path: &Path, st: &[f64]) -> std::io::Result<()> {
-    let n = st.len() / 6;
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "ply\nformat ascii 1.0\nelement vertex {n}\nproperty float x\nproperty float y\nproperty float z\nproperty float vx\nproperty float vy\nproperty float vz\nend_header")?;
-    for p in st.chunks(6) {
-        writeln!(
-            w,
-            "{} {} {} {} {} {}",
-            p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32, p[4] as f32, p[5] as f32
-        )?;
-    }
-    w.flush()
 }
 
 /// For an error that names a state component: which particle and which of its six

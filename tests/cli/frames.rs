@@ -183,3 +183,196 @@ fn video_goes_through_ffmpeg_or_is_refused_before_the_run() {
         "the same run, the same bytes"
     );
 }
+
+/// The values of a VTK XML binary array: base64 of a UInt64 byte count and the data.
+fn vtk_bytes(node: roxmltree::Node) -> Vec<u8> {
+    use base64::Engine as _;
+    assert_eq!(node.attribute("format"), Some("binary"));
+    let raw = base64::engine::general_purpose::STANDARD
+        .decode(node.text().unwrap().trim())
+        .unwrap();
+    let n = u64::from_le_bytes(raw[..8].try_into().unwrap()) as usize;
+    assert_eq!(raw.len(), 8 + n, "the header counts the bytes that follow");
+    raw[8..].to_vec()
+}
+
+fn vtk_f64(node: roxmltree::Node) -> Vec<f64> {
+    assert_eq!(node.attribute("type"), Some("Float64"));
+    vtk_bytes(node)
+        .chunks(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
+
+fn vtk_i64(node: roxmltree::Node) -> Vec<i64> {
+    assert_eq!(node.attribute("type"), Some("Int64"));
+    vtk_bytes(node)
+        .chunks(8)
+        .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
+
+/// Rows of particles.csv for one frame, by column name.
+fn csv_frame(csv: &str, frame: usize) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = csv.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .filter(|r| r[0] == frame as f64)
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn vtk_and_ply_files_read_back_to_the_particle_table() {
+    let dir = scratch("frames-vtk");
+    for (scene, springs) in [
+        ("scenes/rope.toml", 5usize),
+        ("scenes/bouncing-ball.toml", 0),
+    ] {
+        let out = dir.join(
+            scene
+                .trim_start_matches("scenes/")
+                .trim_end_matches(".toml"),
+        );
+        let (code, _, err) = tangent(&[
+            "scene",
+            "run",
+            scene,
+            "--out",
+            out.to_str().unwrap(),
+            "--vtk",
+            "--ply",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let csv = std::fs::read_to_string(out.join("particles.csv")).unwrap();
+        let nframes = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse::<usize>().unwrap())
+            .max()
+            .unwrap()
+            + 1;
+        // The index: every frame with its time, in order.
+        let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
+        let doc = roxmltree::Document::parse(&pvd).unwrap();
+        let root = doc.root_element();
+        assert_eq!(
+            (root.tag_name().name(), root.attribute("type")),
+            ("VTKFile", Some("Collection"))
+        );
+        let sets: Vec<_> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("DataSet"))
+            .collect();
+        assert_eq!(sets.len(), nframes);
+        let frame = nframes / 3;
+        let (header, rows) = csv_frame(&csv, frame);
+        let t: f64 = sets[frame].attribute("timestep").unwrap().parse().unwrap();
+        assert_eq!(t, rows[0][1], "frame {frame}'s time");
+        let file = sets[frame].attribute("file").unwrap();
+        assert_eq!(file, format!("frames/frame_{frame:05}.vtu"));
+        // The frame: points, every column, vertex and line cells.
+        let vtu = std::fs::read_to_string(out.join(file)).unwrap();
+        let doc = roxmltree::Document::parse(&vtu).unwrap();
+        let root = doc.root_element();
+        assert_eq!(root.attribute("type"), Some("UnstructuredGrid"));
+        assert_eq!(root.attribute("header_type"), Some("UInt64"));
+        let piece = doc.descendants().find(|n| n.has_tag_name("Piece")).unwrap();
+        let n = rows.len();
+        assert_eq!(
+            piece.attribute("NumberOfPoints"),
+            Some(n.to_string().as_str())
+        );
+        assert_eq!(
+            piece.attribute("NumberOfCells"),
+            Some((n + springs).to_string().as_str())
+        );
+        let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+        let arrays: Vec<_> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("DataArray"))
+            .collect();
+        let named = |name: &str| {
+            *arrays
+                .iter()
+                .find(|a| a.attribute("Name") == Some(name))
+                .unwrap_or_else(|| panic!("no array {name}"))
+        };
+        let time = named("TimeValue");
+        assert_eq!(time.text().unwrap().trim().parse::<f64>().unwrap(), t);
+        let points = doc
+            .descendants()
+            .find(|n| n.has_tag_name("Points"))
+            .unwrap()
+            .children()
+            .find(|n| n.is_element())
+            .unwrap();
+        let p = vtk_f64(points);
+        let v = vtk_f64(named("velocity"));
+        let ids = vtk_i64(named("id"));
+        for (i, r) in rows.iter().enumerate() {
+            for k in 0..3 {
+                assert_eq!(p[3 * i + k], r[col(["x", "y", "z"][k])], "particle {i}");
+                assert_eq!(v[3 * i + k], r[col(["vx", "vy", "vz"][k])], "particle {i}");
+            }
+            assert_eq!(ids[i] as f64, r[col("id")]);
+        }
+        // Every attribute column is a point array; colour also as bytes.
+        for name in header.iter().skip(9) {
+            if ["r", "g", "b"].contains(&name.as_str()) {
+                continue;
+            }
+            let a = vtk_f64(named(name));
+            assert_eq!(
+                a,
+                rows.iter().map(|r| r[col(name)]).collect::<Vec<_>>(),
+                "{name}"
+            );
+        }
+        if header.iter().any(|h| h == "r") {
+            let c = vtk_bytes(named("colour"));
+            for (i, r) in rows.iter().enumerate() {
+                for (k, ch) in ["r", "g", "b"].iter().enumerate() {
+                    assert_eq!(c[3 * i + k], (255.0 * r[col(ch)]).round() as u8);
+                }
+            }
+        }
+        let conn = vtk_i64(named("connectivity"));
+        let offsets = vtk_i64(named("offsets"));
+        let types = vtk_bytes(named("types"));
+        assert_eq!(types.len(), n + springs);
+        assert!(types[..n].iter().all(|&t| t == 1) && types[n..].iter().all(|&t| t == 3));
+        assert_eq!(*offsets.last().unwrap() as usize, conn.len());
+        assert_eq!(&conn[..n], (0..n as i64).collect::<Vec<_>>().as_slice());
+        if springs > 0 {
+            // The rope's springs join neighbours.
+            let lines: Vec<(i64, i64)> = conn[n..].chunks(2).map(|c| (c[0], c[1])).collect();
+            assert_eq!(lines, (0..5).map(|k| (k, k + 1)).collect::<Vec<_>>());
+        }
+        // PLY: the same particles, with their ids (and colour as bytes).
+        let ply =
+            std::fs::read_to_string(out.join(format!("frames/frame_{frame:05}.ply"))).unwrap();
+        let (head, body) = ply.split_once("end_header\n").unwrap();
+        let props: Vec<&str> = head
+            .lines()
+            .filter_map(|l| l.strip_prefix("property "))
+            .map(|l| l.rsplit(' ').next().unwrap())
+            .collect();
+        assert_eq!(&props[..7], ["x", "y", "z", "vx", "vy", "vz", "id"]);
+        assert_eq!(header.iter().any(|h| h == "r"), props.contains(&"red"));
+        for (line, r) in body.lines().zip(&rows) {
+            let vals: Vec<f64> = line.split(' ').map(|v| v.parse().unwrap()).collect();
+            assert_eq!(vals.len(), props.len());
+            for (k, name) in ["x", "y", "z", "vx", "vy", "vz"].iter().enumerate() {
+                assert_eq!(vals[k] as f32, r[col(name)] as f32, "{name}");
+            }
+            assert_eq!(vals[6], r[col("id")]);
+        }
+        assert_eq!(body.lines().count(), n);
+    }
+}
