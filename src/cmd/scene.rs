@@ -2,6 +2,7 @@
 
 mod files;
 mod video;
+mod view;
 
 use crate::output::{self, Stream};
 use crate::Outcome;
@@ -21,6 +22,9 @@ pub enum SceneCmd {
         /// The scene file (TOML).
         file: PathBuf,
     },
+    /// Write a self-contained HTML viewer (WebGL, no server or network) of a run
+    /// directory that `scene run` wrote: DIR/view.html.
+    View(view::ViewArgs),
 }
 
 /// Arguments of `tangent scene run`.
@@ -75,6 +79,7 @@ pub fn run(cmd: SceneCmd) -> Result<(), Outcome> {
             Ok(())
         }
         SceneCmd::Run(a) => simulate(a),
+        SceneCmd::View(a) => view::run(a),
     }
 }
 
@@ -129,6 +134,12 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
     // beside an older complete one's rows.
     run.clear(stale_outputs(&run))?;
     manifest.write(&run).map_err(Outcome::SolverFailed)?;
+    // How the scene is drawn, for `tangent scene view`.
+    let look = view::render_json(&sc);
+    output::publish(&run.join("render.json"), |tmp| {
+        std::fs::write(tmp, format!("{look:#}\n")).map_err(|e| e.to_string())
+    })
+    .map_err(Outcome::SolverFailed)?;
     let watch = crate::interrupt::Watch::start()
         .map_err(|e| Outcome::SolverFailed(format!("cannot watch for signals: {e}")))?;
     let frames_dir = run.join("frames");
@@ -239,6 +250,8 @@ fn stale_outputs(run: &output::RunDir) -> Vec<PathBuf> {
         PathBuf::from("particles.csv"),
         PathBuf::from("diagnostics.csv"),
         PathBuf::from("particles.pvd"),
+        PathBuf::from("render.json"),
+        PathBuf::from("view.html"),
     ];
     if let Ok(entries) = std::fs::read_dir(run.join("frames")) {
         for e in entries.flatten() {

@@ -376,3 +376,165 @@ fn vtk_and_ply_files_read_back_to_the_particle_table() {
         assert_eq!(body.lines().count(), n);
     }
 }
+
+/// The viewer page's metadata and its frames decoded as the page decodes them:
+/// (meta, per frame (positions as 16-bit fractions, columns as bytes)).
+type Frame = (Vec<[u16; 3]>, Vec<Vec<u8>>);
+type Decoded = (serde_json::Value, Vec<Frame>);
+
+fn decode_page(html: &str) -> Decoded {
+    use base64::Engine as _;
+    use std::io::Read;
+    let meta_at = html
+        .find("<script type=\"application/json\" id=\"meta\">")
+        .unwrap();
+    let rest = &html[meta_at..];
+    let json = &rest[rest.find('>').unwrap() + 1..rest.find("</script>").unwrap()];
+    let meta: serde_json::Value = serde_json::from_str(&json.replace("<\\/", "</")).unwrap();
+    let counts: Vec<usize> = meta["counts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_u64().unwrap() as usize)
+        .collect();
+    let ncol = meta["columns"].as_array().unwrap().len();
+    let mut frames: Vec<Frame> = Vec::new();
+    let mut rest = html;
+    while let Some(at) = rest.find("<script type=\"application/octet-stream\"") {
+        rest = &rest[at..];
+        let tag_end = rest.find('>').unwrap();
+        let attr = |name: &str| -> usize {
+            let tag = &rest[..tag_end];
+            let i = tag.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+            tag[i..].split('"').next().unwrap().parse().unwrap()
+        };
+        let (first, n_frames) = (attr("data-first"), attr("data-frames"));
+        assert_eq!(first, frames.len(), "blocks in order");
+        let end = rest.find("</script>").unwrap();
+        let packed = base64::engine::general_purpose::STANDARD
+            .decode(&rest[tag_end + 1..end])
+            .unwrap();
+        let mut buf = Vec::new();
+        flate2::read::ZlibDecoder::new(&packed[..])
+            .read_to_end(&mut buf)
+            .unwrap();
+        let mut o = 0;
+        for f in first..first + n_frames {
+            let n = counts[f];
+            let prev = (f > first)
+                .then(|| frames[f - 1].clone())
+                .filter(|p| p.0.len() == n);
+            let mut pos = vec![[0u16; 3]; n];
+            for a in 0..3 {
+                for i in 0..n {
+                    let mut q = u16::from(buf[o + i]) | (u16::from(buf[o + n + i]) << 8);
+                    if let Some(p) = &prev {
+                        q = q.wrapping_add(p.0[i][a]);
+                    }
+                    pos[i][a] = q;
+                }
+                o += 2 * n;
+            }
+            let mut cols = Vec::new();
+            for c in 0..ncol {
+                let mut col = buf[o..o + n].to_vec();
+                if let Some(p) = &prev {
+                    col.iter_mut()
+                        .zip(&p.1[c])
+                        .for_each(|(v, q)| *v = v.wrapping_add(*q));
+                }
+                cols.push(col);
+                o += n;
+            }
+            frames.push((pos, cols));
+        }
+        assert_eq!(o, buf.len(), "a block holds its frames and nothing else");
+        rest = &rest[end..];
+    }
+    assert_eq!(frames.len(), counts.len());
+    (meta, frames)
+}
+
+#[test]
+fn the_viewer_page_holds_every_frame_to_its_quantisation() {
+    let dir = scratch("frames-view");
+    for scene in ["scenes/rope.toml", "scenes/fountain.toml"] {
+        let out = dir.join(
+            scene
+                .trim_start_matches("scenes/")
+                .trim_end_matches(".toml"),
+        );
+        let (code, _, err) = tangent(&["scene", "run", scene, "--out", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        let (code, _, err) = tangent(&["scene", "view", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        let html = std::fs::read_to_string(out.join("view.html")).unwrap();
+        assert!(
+            !html.contains("http://") && !html.contains("https://"),
+            "nothing from the network"
+        );
+        let (meta, frames) = decode_page(&html);
+        let csv = std::fs::read_to_string(out.join("particles.csv")).unwrap();
+        let lo: Vec<f64> = meta["bbox"][0]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let hi: Vec<f64> = meta["bbox"][1]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let cols = meta["columns"].as_array().unwrap();
+        let mut worst = [0.0f64; 2];
+        for (f, (pos, colv)) in frames.iter().enumerate() {
+            let (header, rows) = csv_frame(&csv, f);
+            assert_eq!(pos.len(), rows.len(), "frame {f}");
+            let at = |n: &str| header.iter().position(|h| h == n).unwrap();
+            for (i, r) in rows.iter().enumerate() {
+                for k in 0..3 {
+                    let x = lo[k] + f64::from(pos[i][k]) / 65534.0 * (hi[k] - lo[k]);
+                    let err = (x - r[at(["x", "y", "z"][k])]).abs() / (hi[k] - lo[k]).max(1e-300);
+                    worst[0] = worst[0].max(err);
+                }
+                for (c, col) in cols.iter().enumerate() {
+                    let name = col["name"].as_str().unwrap();
+                    let want = if name == "speed" {
+                        (r[at("vx")].powi(2) + r[at("vy")].powi(2) + r[at("vz")].powi(2)).sqrt()
+                    } else {
+                        r[at(name)]
+                    };
+                    let (a, b) = (col["min"].as_f64().unwrap(), col["max"].as_f64().unwrap());
+                    if b > a {
+                        let got = a + f64::from(colv[c][i]) / 255.0 * (b - a);
+                        worst[1] = worst[1].max((got - want).abs() / (b - a));
+                    }
+                }
+            }
+        }
+        // Half a step of each quantisation: 1/65534 of the box, 1/255 of a range.
+        assert!(
+            worst[0] <= 0.5 / 65534.0 + 1e-12,
+            "{scene}: positions off by {:e} of the box",
+            worst[0]
+        );
+        assert!(
+            worst[1] <= 0.5 / 255.0 + 1e-12,
+            "{scene}: columns off by {:e} of their range",
+            worst[1]
+        );
+        assert_eq!(
+            meta["stable"],
+            serde_json::json!(scene.contains("rope")),
+            "{scene}: ids the same in every frame"
+        );
+        let links = meta["render"]["links"].as_array().unwrap().len();
+        assert_eq!(links, if scene.contains("rope") { 5 } else { 0 });
+    }
+    // Not a run directory: refused by name.
+    let (code, _, err) = tangent(&["scene", "view", dir.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no particles.csv"), "{err}");
+}

@@ -276,7 +276,8 @@ fn a_second_run_into_a_locked_directory_is_refused_and_the_first_is_untouched() 
             ".tangent.lock",
             "diagnostics.csv",
             "manifest.json",
-            "particles.csv"
+            "particles.csv",
+            "render.json"
         ]
     );
 }

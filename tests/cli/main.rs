@@ -1,5 +1,6 @@
 //! The command line, end to end: output formats, exit codes and error messages.
 
+mod browser;
 #[path = "../common/mod.rs"]
 mod common;
 mod frames;
