@@ -421,15 +421,23 @@ fn decode_page(html: &str) -> Decoded {
         let mut o = 0;
         for f in first..first + n_frames {
             let n = counts[f];
-            let prev = (f > first)
+            // Predicted as the page predicts: from the frames before, across blocks.
+            let prev = (f > 0)
                 .then(|| frames[f - 1].clone())
+                .filter(|p| p.0.len() == n);
+            let before = (f > 1 && prev.is_some())
+                .then(|| frames[f - 2].clone())
                 .filter(|p| p.0.len() == n);
             let mut pos = vec![[0u16; 3]; n];
             for a in 0..3 {
                 for i in 0..n {
                     let mut q = u16::from(buf[o + i]) | (u16::from(buf[o + n + i]) << 8);
-                    if let Some(p) = &prev {
-                        q = q.wrapping_add(p.0[i][a]);
+                    match (&prev, &before) {
+                        (Some(p), Some(b)) => {
+                            q = q.wrapping_add(p.0[i][a].wrapping_mul(2).wrapping_sub(b.0[i][a]))
+                        }
+                        (Some(p), None) => q = q.wrapping_add(p.0[i][a]),
+                        _ => {}
                     }
                     pos[i][a] = q;
                 }
@@ -533,6 +541,30 @@ fn the_viewer_page_holds_every_frame_to_its_quantisation() {
         let links = meta["render"]["links"].as_array().unwrap().len();
         assert_eq!(links, if scene.contains("rope") { 5 } else { 0 });
     }
+    // Fewer columns: only those (and a column the run lacks refused by name).
+    let rope = dir.join("rope");
+    let (code, _, err) = tangent(&[
+        "scene",
+        "view",
+        rope.to_str().unwrap(),
+        "--columns",
+        "speed",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (meta, _) = decode_page(&std::fs::read_to_string(rope.join("view.html")).unwrap());
+    assert_eq!(meta["columns"].as_array().unwrap().len(), 1);
+    let (code, _, err) = tangent(&[
+        "scene",
+        "view",
+        rope.to_str().unwrap(),
+        "--columns",
+        "speed,age",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("no column age in this run (it has id, vx, vy, vz, pinned, speed)"),
+        "{err}"
+    );
     // Not a run directory: refused by name.
     let (code, _, err) = tangent(&["scene", "view", dir.to_str().unwrap()]);
     assert_eq!(code, 2);

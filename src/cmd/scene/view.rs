@@ -24,6 +24,10 @@ pub struct ViewArgs {
     /// Where to write the page (default: DIR/view.html).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// The columns the page can colour by (default: every column of particles.csv and
+    /// the speed; `colour` is the scene's r, g, b). Each costs a byte a particle a frame.
+    #[arg(long, value_delimiter = ',')]
+    pub columns: Option<Vec<String>>,
 }
 
 /// The scene's drawing settings as `render.json` holds them.
@@ -69,6 +73,8 @@ struct Survey {
     ranges: Vec<(f64, f64)>,
     /// Whether every frame holds the same ids in the same order (trails by index).
     stable: bool,
+    /// The colour columns asked for (None: all).
+    keep: Option<Vec<String>>,
 }
 
 fn bad(dir: &Path, m: impl std::fmt::Display) -> Outcome {
@@ -101,8 +107,11 @@ fn rows(path: &Path) -> Result<Rows, String> {
     Ok((header, Box::new(it)))
 }
 
-/// Colour columns: indices into a row, and "speed" (usize::MAX) last.
-fn colour_columns(columns: &[String]) -> Vec<(String, usize)> {
+/// Colour columns: indices into a row, and "speed" (usize::MAX) last; only those in
+/// `keep` when given ("colour" keeps r, g and b).
+fn colour_columns(
+    columns: &[String], keep: Option<&[String]>,
+) -> Result<Vec<(String, usize)>, String> {
     let mut c: Vec<(String, usize)> = columns
         .iter()
         .enumerate()
@@ -110,7 +119,32 @@ fn colour_columns(columns: &[String]) -> Vec<(String, usize)> {
         .map(|(i, n)| (n.clone(), i))
         .collect();
     c.push(("speed".into(), usize::MAX));
-    c
+    let Some(keep) = keep else { return Ok(c) };
+    let wanted = |n: &str| {
+        keep.iter()
+            .any(|k| k == n || (k == "colour" && ["r", "g", "b"].contains(&n)))
+    };
+    if let Some(k) = keep
+        .iter()
+        .find(|k| *k != "colour" && !c.iter().any(|(n, _)| n == *k))
+    {
+        let names: Vec<&str> = c
+            .iter()
+            .map(|(n, _)| n.as_str())
+            .filter(|n| !["r", "g", "b"].contains(n))
+            .collect();
+        let colour = if columns.iter().any(|n| n == "r") {
+            ", colour"
+        } else {
+            ""
+        };
+        return Err(format!(
+            "--columns: no column {k} in this run (it has {}{colour})",
+            names.join(", ")
+        ));
+    }
+    c.retain(|(n, _)| wanted(n));
+    Ok(c)
 }
 
 fn value(row: &[f64], i: usize, v: [usize; 3]) -> f64 {
@@ -121,7 +155,7 @@ fn value(row: &[f64], i: usize, v: [usize; 3]) -> f64 {
     }
 }
 
-fn survey(csv: &Path, diagnostics: &Path) -> Result<Survey, String> {
+fn survey(csv: &Path, diagnostics: &Path, keep: Option<&[String]>) -> Result<Survey, String> {
     // Frames and their counts from diagnostics.csv: a frame without particles has no
     // rows in particles.csv.
     let (dh, dr) = rows(diagnostics)?;
@@ -150,8 +184,9 @@ fn survey(csv: &Path, diagnostics: &Path) -> Result<Survey, String> {
     let (fi, idi) = (at("frame")?, at("id")?);
     let p = [at("x")?, at("y")?, at("z")?];
     let v = [at("vx")?, at("vy")?, at("vz")?];
-    let cols = colour_columns(&columns);
+    let cols = colour_columns(&columns, keep)?;
     let mut s = Survey {
+        keep: keep.map(<[String]>::to_vec),
         times,
         counts,
         lo: [f64::INFINITY; 3],
@@ -225,8 +260,12 @@ fn quantise(x: f64, lo: f64, hi: f64, levels: f64) -> f64 {
 
 /// One block's bytes before compression: for each frame, x, y and z as 16-bit values
 /// (65535: not drawable) in low- and high-byte planes, then each colour column as
-/// bytes; every frame after the block's first with the same count as the one before
-/// stored as its wrapping difference from it.
+/// bytes. A frame with the count of the one before is stored as its wrapping
+/// difference from a prediction: positions from the two frames before when those have
+/// the count too (2 x₋₁ − x₋₂, exact for uniform motion: what is left is the
+/// acceleration), else from the frame before; columns from the frame before.
+/// Predictions reach across blocks (the page decodes them in order), so only the
+/// first frame and those after a change of count are stored whole.
 struct Block {
     bytes: Vec<u8>,
     first: usize,
@@ -234,8 +273,8 @@ struct Block {
 }
 
 fn encode_frame(
-    out: &mut Vec<u8>, rows: &[Vec<f64>], prev: Option<&(Vec<u16>, Vec<u8>)>, s: &Survey,
-    p: [usize; 3], v: [usize; 3], cols: &[(String, usize)],
+    out: &mut Vec<u8>, rows: &[Vec<f64>], prev: Option<&(Vec<u16>, Vec<u8>)>,
+    before: Option<&[u16]>, s: &Survey, p: [usize; 3], v: [usize; 3], cols: &[(String, usize)],
 ) -> (Vec<u16>, Vec<u8>) {
     let n = rows.len();
     let mut q = Vec::with_capacity(3 * n);
@@ -262,9 +301,14 @@ fn encode_frame(
         );
     }
     let delta = prev.filter(|(pq, _)| pq.len() == q.len());
-    let d16: Vec<u16> = match delta {
-        Some((pq, _)) => q.iter().zip(pq).map(|(a, b)| a.wrapping_sub(*b)).collect(),
-        None => q.clone(),
+    let d16: Vec<u16> = match (delta, before.filter(|b| b.len() == q.len())) {
+        (Some((p1, _)), Some(p2)) => q
+            .iter()
+            .zip(p1.iter().zip(p2))
+            .map(|(a, (b, c))| a.wrapping_sub(b.wrapping_mul(2).wrapping_sub(*c)))
+            .collect(),
+        (Some((p1, _)), None) => q.iter().zip(p1).map(|(a, b)| a.wrapping_sub(*b)).collect(),
+        (None, _) => q.clone(),
     };
     for k in 0..3 {
         let part = &d16[k * n..(k + 1) * n];
@@ -282,7 +326,7 @@ fn encode_frame(
 fn write_page(
     w: &mut impl Write, csv: &Path, s: &Survey, look: &serde_json::Value,
 ) -> Result<(), String> {
-    let cols = colour_columns(&s.columns);
+    let cols = colour_columns(&s.columns, s.keep.as_deref())?;
     let at = |n: &str| s.columns.iter().position(|c| c == n).expect("surveyed");
     let p = [at("x"), at("y"), at("z")];
     let v = [at("vx"), at("vy"), at("vz")];
@@ -325,6 +369,7 @@ fn write_page(
         frames: 0,
     };
     let mut prev: Option<(Vec<u16>, Vec<u8>)> = None;
+    let mut before: Option<Vec<u16>> = None;
     let mut in_block = 0usize;
     let mut k = 0usize;
     let flush = |b: &mut Block, w: &mut dyn Write, k: &mut usize| -> Result<(), String> {
@@ -350,17 +395,12 @@ fn write_page(
     let finish_frame = |rows: &[Vec<f64>],
                         b: &mut Block,
                         prev: &mut Option<(Vec<u16>, Vec<u8>)>,
+                        before: &mut Option<Vec<u16>>,
                         in_block: &mut usize| {
-        let first_of_block = b.frames == 0;
-        let got = encode_frame(
-            &mut b.bytes,
-            rows,
-            if first_of_block { None } else { prev.as_ref() },
-            s,
-            p,
-            v,
-            &cols,
-        );
+        // The frame before the one before predicts only with the frame before.
+        let two_back = prev.as_ref().and(before.as_deref());
+        let got = encode_frame(&mut b.bytes, rows, prev.as_ref(), two_back, s, p, v, &cols);
+        *before = prev.take().map(|(q, _)| q);
         *prev = Some(got);
         b.frames += 1;
         *in_block += rows.len().max(1);
@@ -377,7 +417,13 @@ fn write_page(
         if let Some(Err(_)) = it.peek() {
             return Err(it.next().expect("peeked").expect_err("an error"));
         }
-        finish_frame(&frame_rows, &mut block, &mut prev, &mut in_block);
+        finish_frame(
+            &frame_rows,
+            &mut block,
+            &mut prev,
+            &mut before,
+            &mut in_block,
+        );
         if in_block >= BLOCK || (frame == 0 && s.counts.len() > 1) {
             // The first frame alone in its block: it shows as soon as it arrives.
             flush(&mut block, w, &mut k)?;
@@ -407,7 +453,8 @@ pub fn run(a: ViewArgs) -> Result<(), Outcome> {
         }
     };
     let run = output::RunDir::lock(&a.dir)?;
-    let s = survey(&csv, &a.dir.join("diagnostics.csv")).map_err(Outcome::BadInput)?;
+    let s = survey(&csv, &a.dir.join("diagnostics.csv"), a.columns.as_deref())
+        .map_err(Outcome::BadInput)?;
     let page = a.out.clone().unwrap_or_else(|| run.join("view.html"));
     output::publish(&page, |tmp| {
         let f = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
