@@ -7,4 +7,6 @@ cd "$(dirname "$0")/.."
 if [ ! -x "${TANGENT_CHROMIUM:-/usr/bin/chromium}" ]; then
   (apt-get update -qq && apt-get install -y -qq chromium) >/dev/null
 fi
-cargo test --profile ci -p tangent-cli --test cli browser -- --ignored
+# --workspace: the features tools/test.sh built with, so nothing is rebuilt (with
+# -p tangent-cli cargo resolves other features and rebuilds for minutes).
+cargo test --workspace --profile ci --test cli browser -- --ignored

@@ -1,7 +1,7 @@
 //! The scene viewer in a real browser: headless Chromium opens the page of the fountain
 //! and of the rope at `#frame=0` and `#frame=60` and screenshots it. Run by
 //! `tools/viewer-test.sh` (which installs Debian's chromium when missing):
-//! `cargo test --profile ci -p tangent-cli --test cli browser -- --ignored`.
+//! `cargo test --workspace --profile ci --test cli browser -- --ignored`.
 
 use super::*;
 
