@@ -1,9 +1,10 @@
-//! Stability regions in the complex plane z = hλ: a Runge–Kutta method's boundary
-//! |R(z)| = 1 traced cell by cell, a BDF method's boundary locus, the axis intervals
-//! marked.
+//! Stability regions in the complex plane z = hλ, filled, with their boundary drawn
+//! over the fill: a Runge–Kutta method's |R(z)| = 1 by marching squares, a BDF
+//! method's boundary locus (stable where the locus does not wind around z); the axis
+//! intervals marked.
 
 use super::{axes, e, frame, legend, render};
-use ode::analysis::stability::boundary_cells;
+use ode::analysis::stability::{contour, stability_function_ab};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -36,6 +37,76 @@ pub struct Region<'a> {
 
 /// Grid of the boundary scan over the frame.
 const CELLS: (usize, usize) = (400, 360);
+
+/// Grid of the fill (cells of a few pixels; the boundary is drawn over its edge).
+const FILL: (usize, usize) = (250, 200);
+
+/// Colours that stay apart for every common colour-vision deficiency: Okabe & Ito's
+/// without their yellow (which does not show on white), then three of Tol's muted set.
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+    RGBColor(51, 34, 136),
+    RGBColor(136, 34, 85),
+    RGBColor(153, 153, 51),
+];
+
+/// A light, opaque tint of `c` (18% of it on white): opaque, so that the cells of a
+/// fill leave no seams, and light, so that the boundaries stay the darkest lines.
+fn tint(c: RGBColor) -> RGBColor {
+    let m = |v: u8| (255.0 - 0.18 * (255.0 - f64::from(v))).round() as u8;
+    RGBColor(m(c.0), m(c.1), m(c.2))
+}
+
+/// How many times the closed polygon `poly` winds around (x, y) (Sunday's crossing
+/// rule: integer arithmetic on signs, no angles).
+fn winding(poly: &[(f64, f64)], (x, y): (f64, f64)) -> i32 {
+    let mut w = 0;
+    for k in 0..poly.len() {
+        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+        let side = (b.0 - a.0) * (y - a.1) - (x - a.0) * (b.1 - a.1);
+        if a.1 <= y {
+            if b.1 > y && side > 0.0 {
+                w += 1;
+            }
+        } else if b.1 <= y && side < 0.0 {
+            w -= 1;
+        }
+    }
+    w
+}
+
+/// The stable cells of the fill grid, merged along rows into rectangles.
+fn stable_runs(
+    stable: impl Fn(f64, f64) -> bool, (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> Vec<[(f64, f64); 2]> {
+    let (dx, dy) = ((x1 - x0) / FILL.0 as f64, (y1 - y0) / FILL.1 as f64);
+    let mut runs = Vec::new();
+    for j in 0..FILL.1 {
+        let y = y0 + (j as f64 + 0.5) * dy;
+        let mut start = None;
+        for i in 0..=FILL.0 {
+            let inside = i < FILL.0 && stable(x0 + (i as f64 + 0.5) * dx, y);
+            match (inside, start) {
+                (true, None) => start = Some(i),
+                (false, Some(s)) => {
+                    runs.push([
+                        (x0 + s as f64 * dx, y - 0.5 * dy),
+                        (x0 + i as f64 * dx, y + 0.5 * dy),
+                    ]);
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+    }
+    runs
+}
 
 /// Draws `regions` into `path` (PNG or SVG).
 pub fn regions(path: &Path, title: &str, regions: &[Region<'_>]) -> Result<(), String> {
@@ -87,35 +158,75 @@ where
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(e)?;
     axes(&mut chart, "Re z = Re hλ", "Im z", [false, false])?;
+    // The fills first, every method's, so that no boundary hides under another fill;
+    // the largest first, so that nested regions show as rings.
+    let mut fills = Vec::new();
     for (k, r) in regions.iter().enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        let key =
-            move |(x, y): (i32, i32)| Rectangle::new([(x, y - 5), (x + 18, y + 5)], color.filled());
+        let colour = COLOURS[k % COLOURS.len()];
+        let runs = match &r.shape {
+            RegionShape::RungeKutta { a, b } => stable_runs(
+                |x, y| {
+                    stability_function_ab(a, b, ode::analysis::Complex64::new(x, y)).norm() <= 1.0
+                },
+                (x0, x1, y0, y1),
+            ),
+            RegionShape::Locus(locus) => {
+                let poly: Vec<(f64, f64)> = locus
+                    .iter()
+                    .copied()
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .collect();
+                stable_runs(|x, y| winding(&poly, (x, y)) == 0, (x0, x1, y0, y1))
+            }
+        };
+        let area: f64 = runs.iter().map(|[a, b]| (b.0 - a.0) * (b.1 - a.1)).sum();
+        fills.push((area, colour, runs));
+    }
+    fills.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (_, colour, runs) in fills {
+        chart
+            .draw_series(
+                runs.into_iter()
+                    .map(|r| Rectangle::new(r, tint(colour).filled())),
+            )
+            .map_err(e)?;
+    }
+    for (k, r) in regions.iter().enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        let key = move |(x, y): (i32, i32)| {
+            Rectangle::new([(x, y - 5), (x + 18, y + 5)], colour.mix(0.5).filled())
+        };
         match &r.shape {
             RegionShape::RungeKutta { a, b } => {
-                let pts = boundary_cells(a, b, (x0, x1, CELLS.0), (y0, y1, CELLS.1));
+                let r_abs = |x: f64, y: f64| {
+                    stability_function_ab(a, b, ode::analysis::Complex64::new(x, y)).norm()
+                };
+                let segs = contour(r_abs, 1.0, (x0, x1, CELLS.0), (y0, y1, CELLS.1));
                 chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 1, color.filled())))
+                    .draw_series(
+                        segs.into_iter()
+                            .map(|s| PathElement::new(s.to_vec(), colour.stroke_width(2))),
+                    )
                     .map_err(e)?
                     .label(&r.label)
                     .legend(key);
                 if let Some(re) = r.real.filter(|x| x.is_finite()) {
                     chart
-                        .draw_series([Cross::new((re, 0.0), 6, color.stroke_width(2))])
+                        .draw_series([Cross::new((re, 0.0), 6, colour.stroke_width(2))])
                         .map_err(e)?;
                 }
                 if let Some(im) = r.imag {
                     chart
                         .draw_series([
-                            TriangleMarker::new((0.0, im), 6, color.filled()),
-                            TriangleMarker::new((0.0, -im), 6, color.filled()),
+                            TriangleMarker::new((0.0, im), 6, colour.filled()),
+                            TriangleMarker::new((0.0, -im), 6, colour.filled()),
                         ])
                         .map_err(e)?;
                 }
             }
             RegionShape::Locus(locus) => {
                 chart
-                    .draw_series(LineSeries::new(locus.clone(), color.stroke_width(2)))
+                    .draw_series(LineSeries::new(locus.clone(), colour.stroke_width(2)))
                     .map_err(e)?
                     .label(&r.label)
                     .legend(key);
@@ -134,6 +245,18 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fill_covers_the_stable_cells_and_winding_sees_inside() {
+        let square = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+        assert_eq!(winding(&square, (0.5, 0.5)), 1);
+        assert_eq!(winding(&square, (1.5, 0.5)), 0);
+        // The unit disc on [−2, 2]²: the runs' area is π to the fill grid's resolution.
+        let runs = stable_runs(|x, y| x * x + y * y <= 1.0, (-2.0, 2.0, -2.0, 2.0));
+        let area: f64 = runs.iter().map(|[a, b]| (b.0 - a.0) * (b.1 - a.1)).sum();
+        assert!((area - std::f64::consts::PI).abs() < 0.03, "{area}");
+        assert!(runs.iter().all(|[a, b]| a.0 < b.0 && a.1 < b.1));
+    }
 
     #[test]
     fn the_frame_holds_every_bdf_locus_whole() {

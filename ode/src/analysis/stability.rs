@@ -225,6 +225,99 @@ pub fn boundary_cells(
     pts
 }
 
+/// The curve f(x, y) = `level` over a grid of `nx × ny` cells, by marching squares:
+/// straight segments between points on the cells' edges, placed by linear
+/// interpolation of f between the cell corners (so the curve is smooth at the grid's
+/// resolution, not a staircase of cells). A saddle cell is split by f at its centre.
+///
+/// ```
+/// use ode::analysis::stability::contour;
+/// let segs = contour(|x, y| x * x + y * y, 1.0, (-2.0, 2.0, 100), (-2.0, 2.0, 100));
+/// let length: f64 = segs.iter().map(|[a, b]| (b.0 - a.0).hypot(b.1 - a.1)).sum();
+/// assert!((length - std::f64::consts::TAU).abs() < 1e-3);
+/// ```
+pub fn contour(
+    f: impl Fn(f64, f64) -> f64, level: f64, (x0, x1, nx): (f64, f64, usize),
+    (y0, y1, ny): (f64, f64, usize),
+) -> Vec<[(f64, f64); 2]> {
+    let (dx, dy) = ((x1 - x0) / nx as f64, (y1 - y0) / ny as f64);
+    let at = |i: usize, j: usize| (x0 + i as f64 * dx, y0 + j as f64 * dy);
+    // Values less the level, row by row; NaN counts as above it (|R| overflowing).
+    let v: Vec<f64> = (0..=ny)
+        .flat_map(|j| (0..=nx).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let (x, y) = at(i, j);
+            let d = f(x, y) - level;
+            if d.is_nan() {
+                f64::INFINITY
+            } else {
+                d
+            }
+        })
+        .collect();
+    let val = |i: usize, j: usize| v[j * (nx + 1) + i];
+    let mut segs = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            // Corners counter-clockwise from the lower left; edge k joins corner k to k + 1.
+            let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let d = c.map(|(a, b)| val(a, b));
+            let below = d.map(|x| x < 0.0);
+            let cross = |k: usize| -> Option<(f64, f64)> {
+                let (m, n) = (k, (k + 1) % 4);
+                if below[m] == below[n] {
+                    return None;
+                }
+                let (p, q) = (at(c[m].0, c[m].1), at(c[n].0, c[n].1));
+                let t = if d[m].is_finite() && d[n].is_finite() {
+                    (d[m] / (d[m] - d[n])).clamp(0.0, 1.0)
+                } else if d[m].is_finite() {
+                    0.0
+                } else {
+                    1.0
+                };
+                Some((p.0 + t * (q.0 - p.0), p.1 + t * (q.1 - p.1)))
+            };
+            let e: Vec<(usize, (f64, f64))> =
+                (0..4).filter_map(|k| cross(k).map(|p| (k, p))).collect();
+            match e.len() {
+                2 => segs.push([e[0].1, e[1].1]),
+                4 => {
+                    let (cx, cy) = (x0 + (i as f64 + 0.5) * dx, y0 + (j as f64 + 0.5) * dy);
+                    let centre_below = f(cx, cy) - level < 0.0;
+                    // The centre on corner 0's side joins corners 0 and 2: the curve
+                    // cuts off corners 1 and 3 (edges 0–1 and 2–3); else corners 0 and 2.
+                    if centre_below == below[0] {
+                        segs.push([e[0].1, e[1].1]);
+                        segs.push([e[2].1, e[3].1]);
+                    } else {
+                        segs.push([e[3].1, e[0].1]);
+                        segs.push([e[1].1, e[2].1]);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    segs
+}
+
+/// How many times BDF-k's boundary locus winds around z: the number of roots of
+/// ρ(ζ) − z σ(ζ) outside the unit circle (the argument principle), so z is in the
+/// stability region exactly when this is 0. Sampled at 720 points of θ.
+pub fn bdf_winding(k: usize, z: C) -> i32 {
+    let n = 720;
+    let mut total = 0.0;
+    let mut prev = bdf_boundary(k, 0.0) - z;
+    for i in 1..=n {
+        let w = bdf_boundary(k, std::f64::consts::TAU * i as f64 / n as f64) - z;
+        total += (w / prev).arg();
+        prev = w;
+    }
+    // The locus runs clockwise (e^{−iθ}): its winding counted clockwise.
+    -(total / std::f64::consts::TAU).round() as i32
+}
+
 /// The boundary locus of the k-step BDF method: z(θ) = Σ_{j=1}^{k} (1 − e^{−iθ})^j / j,
 /// the image of the unit circle under ρ(ζ)/σ(ζ) (Hairer & Wanner II, §V.1).
 pub fn bdf_boundary(k: usize, theta: f64) -> C {
@@ -281,6 +374,55 @@ mod tests {
     use crate::erk;
 
     // Facts from docs/reference-problems.md (Hairer & Wanner II, §IV.2).
+    #[test]
+    fn the_contour_of_rk4_lies_on_its_boundary_and_reaches_its_real_end() {
+        let (a, b) = (
+            vec![
+                vec![0.0; 4],
+                vec![0.5, 0.0, 0.0, 0.0],
+                vec![0.0, 0.5, 0.0, 0.0],
+                vec![0.0, 0.0, 1.0, 0.0],
+            ],
+            vec![1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
+        );
+        let r = |x: f64, y: f64| stability_function_ab(&a, &b, C::new(x, y)).norm();
+        let segs = contour(r, 1.0, (-3.5, 1.0, 300), (-3.5, 3.5, 300));
+        assert!(segs.len() > 300);
+        // Linear interpolation over cells of 0.015: on the curve to ~1e-3 in |R|.
+        let worst = segs
+            .iter()
+            .flatten()
+            .map(|&(x, y)| (r(x, y) - 1.0).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 2e-3, "{worst}");
+        // The leftmost point is the real interval's end, −2.785293563405282.
+        let left = segs
+            .iter()
+            .flatten()
+            .map(|p| p.0)
+            .fold(f64::INFINITY, f64::min);
+        assert!((left + 2.785293563405282).abs() < 1e-3, "{left}");
+    }
+
+    #[test]
+    fn bdf_winding_counts_the_roots_outside_the_unit_circle() {
+        for k in 1..=6 {
+            // Stable far out and on the negative real axis; unstable just right of 0.
+            assert_eq!(bdf_winding(k, C::new(-1.0, 0.0)), 0, "BDF{k}");
+            assert_eq!(bdf_winding(k, C::new(-50.0, 80.0)), 0, "BDF{k}");
+            assert_eq!(bdf_winding(k, C::new(0.3, 0.0)), 1, "BDF{k}");
+        }
+        // BDF1: unstable exactly inside |z − 1| < 1.
+        assert_eq!(bdf_winding(1, C::new(1.0, 0.9)), 1);
+        assert_eq!(bdf_winding(1, C::new(1.0, 1.1)), 0);
+        // BDF3 is not A-stable: a point left of the axis near its locus is unstable
+        // (the locus crosses into Re z < 0 at about ±1.9i … the A(86°) sector).
+        let z = bdf_boundary(3, 1.2);
+        assert!(z.re < 0.0, "{z}");
+        assert_eq!(bdf_winding(3, z + C::new(0.02, 0.0)), 1, "{z}");
+        assert_eq!(bdf_winding(3, z - C::new(0.02, 0.0)), 0, "{z}");
+    }
+
     #[test]
     fn real_axis_ends_match_the_literature() {
         let cases: [(&ButcherTableau, f64, f64); 7] = [
