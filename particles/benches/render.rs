@@ -161,18 +161,7 @@ fn main() {
     };
     let mut frames = Vec::with_capacity(nframes + 1);
     let grab = |sc: &particles::scene::Scene| -> Vec<Dot> {
-        let s = sc.sim.system();
-        s.state()
-            .chunks(6)
-            .enumerate()
-            .map(|(i, c)| Dot {
-                id: s.id(i),
-                pos: [c[0], c[1], c[2]],
-                vel: [c[3], c[4], c[5]],
-                colour: s.colour(i),
-                size: s.size(i).unwrap_or(1.0),
-            })
-            .collect()
+        particles::render::dots(sc.sim.system()).collect()
     };
     let mut sim_s = 0.0;
     frames.push(grab(&sc));

@@ -337,7 +337,6 @@ fn frames(
             .map_err(failed)?;
         header_written = true;
         let t = sc.sim.t();
-        let st = s.state();
         if a.ply {
             let ply = out.frames_dir.join(format!("frame_{frame:05}.ply"));
             output::publish(&ply, |tmp| {
@@ -355,17 +354,7 @@ fn frames(
             out.vtk.push((t, format!("frames/{name}")));
         }
         if out.spool.is_some() || a.png {
-            let mut pts: Vec<Dot> = st
-                .chunks(6)
-                .enumerate()
-                .map(|(i, c)| Dot {
-                    id: s.id(i),
-                    pos: [c[0], c[1], c[2]],
-                    vel: [c[3], c[4], c[5]],
-                    colour: s.colour(i),
-                    size: s.size(i).unwrap_or(1.0),
-                })
-                .collect();
+            let mut pts: Vec<Dot> = render::dots(s).collect();
             pts.extend(sc.procedural.iter().map(|p| {
                 let q = p.state(t);
                 Dot {

@@ -3,6 +3,13 @@
 use super::*;
 use image::AnimationDecoder;
 
+/// `tangent scene run SCENE --out OUT EXTRA…`.
+fn scene_run(scene: &str, out: &str, extra: &[&str]) -> (i32, String, String) {
+    let mut args = vec!["scene", "run", scene, "--out", out];
+    args.extend_from_slice(extra);
+    tangent(&args)
+}
+
 fn rope_scene(dir: &std::path::Path, extra: &str) -> std::path::PathBuf {
     let text = std::fs::read_to_string("scenes/rope.toml").unwrap();
     write_file(dir, "rope.toml", &format!("{text}\n{extra}"))
@@ -31,15 +38,11 @@ fn a_gif_plays_at_the_scene_s_frame_rate_and_draws_springs_and_particles() {
     let dir = scratch("frames-gif");
     let scene = rope_scene(&dir, "");
     let (gif, out) = (dir.join("rope.gif"), dir.join("run"));
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
+    let (code, _, err) = scene_run(
         scene.to_str().unwrap(),
-        "--out",
         out.to_str().unwrap(),
-        "--gif",
-        gif.to_str().unwrap(),
-    ]);
+        &["--gif", gif.to_str().unwrap()],
+    );
     assert_eq!(code, 0, "{err}");
     let frames = frames_of(&gif);
     // 6 s at 30 fps: 181 frames, and the delays (3 or 4 hundredths) add up to the
@@ -75,14 +78,11 @@ fn resolution_trails_and_headings_are_drawn_as_the_scene_asks() {
         "{out}"
     );
     let png_dir = dir.join("big");
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
+    let (code, _, err) = scene_run(
         scene.to_str().unwrap(),
-        "--out",
         png_dir.to_str().unwrap(),
-        "--png",
-    ]);
+        &["--png"],
+    );
     assert_eq!(code, 0, "{err}");
     let img = image::open(png_dir.join("frames/frame_00090.png"))
         .unwrap()
@@ -115,27 +115,19 @@ fn video_goes_through_ffmpeg_or_is_refused_before_the_run() {
         .output()
         .is_ok_and(|o| o.status.success());
     let bad = dir.join("x.avi");
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
+    let (code, _, err) = scene_run(
         scene.to_str().unwrap(),
-        "--out",
         out.to_str().unwrap(),
-        "--video",
-        bad.to_str().unwrap(),
-    ]);
+        &["--video", bad.to_str().unwrap()],
+    );
     assert_eq!(code, 2);
     assert!(err.contains(".mp4 or .webm"), "{err}");
     let mp4 = dir.join("rope.mp4");
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
+    let (code, _, err) = scene_run(
         scene.to_str().unwrap(),
-        "--out",
         out.to_str().unwrap(),
-        "--video",
-        mp4.to_str().unwrap(),
-    ]);
+        &["--video", mp4.to_str().unwrap()],
+    );
     if !have {
         assert_eq!(code, 2);
         assert!(err.contains("ffmpeg"), "{err}");
@@ -167,15 +159,11 @@ fn video_goes_through_ffmpeg_or_is_refused_before_the_run() {
     let said = String::from_utf8_lossy(&probe.stdout).trim().to_string();
     assert_eq!(said, "h264,480,480,30/1,181", "{said}");
     let first = std::fs::read(&mp4).unwrap();
-    let (code, _, err) = tangent(&[
-        "scene",
-        "run",
+    let (code, _, err) = scene_run(
         scene.to_str().unwrap(),
-        "--out",
         out.to_str().unwrap(),
-        "--video",
-        mp4.to_str().unwrap(),
-    ]);
+        &["--video", mp4.to_str().unwrap()],
+    );
     assert_eq!(code, 0, "{err}");
     assert_eq!(
         std::fs::read(&mp4).unwrap(),
@@ -239,15 +227,7 @@ fn vtk_and_ply_files_read_back_to_the_particle_table() {
                 .trim_start_matches("scenes/")
                 .trim_end_matches(".toml"),
         );
-        let (code, _, err) = tangent(&[
-            "scene",
-            "run",
-            scene,
-            "--out",
-            out.to_str().unwrap(),
-            "--vtk",
-            "--ply",
-        ]);
+        let (code, _, err) = scene_run(scene, out.to_str().unwrap(), &["--vtk", "--ply"]);
         assert_eq!(code, 0, "{err}");
         let csv = std::fs::read_to_string(out.join("particles.csv")).unwrap();
         let nframes = csv

@@ -34,6 +34,17 @@ pub struct Dot {
     pub size: f64,
 }
 
+/// The particles of `sys` as drawn: position, velocity, id, colour and size attributes.
+pub fn dots(sys: &crate::ParticleSystem) -> impl Iterator<Item = Dot> + '_ {
+    sys.state().chunks(6).enumerate().map(|(i, c)| Dot {
+        id: sys.id(i),
+        pos: [c[0], c[1], c[2]],
+        vel: [c[3], c[4], c[5]],
+        colour: sys.colour(i),
+        size: sys.size(i).unwrap_or(1.0),
+    })
+}
+
 impl Dot {
     /// |v|, which colours a particle without a colour attribute.
     pub fn speed(&self) -> f64 {
