@@ -234,7 +234,8 @@ pub fn boundary_cells(
 /// use ode::analysis::stability::contour;
 /// let segs = contour(|x, y| x * x + y * y, 1.0, (-2.0, 2.0, 100), (-2.0, 2.0, 100));
 /// let length: f64 = segs.iter().map(|[a, b]| (b.0 - a.0).hypot(b.1 - a.1)).sum();
-/// assert!((length - std::f64::consts::TAU).abs() < 1e-3);
+/// // Chords of cells 0.04 wide: 1.2e-3 shorter than the arc.
+/// assert!((length - std::f64::consts::TAU).abs() < 2e-3);
 /// ```
 pub fn contour(
     f: impl Fn(f64, f64) -> f64, level: f64, (x0, x1, nx): (f64, f64, usize),
