@@ -4,7 +4,8 @@
 //! intervals marked.
 
 use super::{axes, e, frame, legend, render};
-use ode::analysis::stability::{contour, stability_function_ab};
+use ode::analysis::contour::contour;
+use ode::analysis::stability::stability_function_ab;
 use plotters::prelude::*;
 use std::path::Path;
 

@@ -73,8 +73,8 @@ struct Survey {
     ranges: Vec<(f64, f64)>,
     /// Whether every frame holds the same ids in the same order (trails by index).
     stable: bool,
-    /// The colour columns asked for (None: all).
-    keep: Option<Vec<String>>,
+    /// The colour columns (name, index into a row; speed last).
+    cols: Vec<(String, usize)>,
 }
 
 fn bad(dir: &Path, m: impl std::fmt::Display) -> Outcome {
@@ -186,7 +186,7 @@ fn survey(csv: &Path, diagnostics: &Path, keep: Option<&[String]>) -> Result<Sur
     let v = [at("vx")?, at("vy")?, at("vz")?];
     let cols = colour_columns(&columns, keep)?;
     let mut s = Survey {
-        keep: keep.map(<[String]>::to_vec),
+        cols: cols.clone(),
         times,
         counts,
         lo: [f64::INFINITY; 3],
@@ -326,7 +326,7 @@ fn encode_frame(
 fn write_page(
     w: &mut impl Write, csv: &Path, s: &Survey, look: &serde_json::Value,
 ) -> Result<(), String> {
-    let cols = colour_columns(&s.columns, s.keep.as_deref())?;
+    let cols = &s.cols;
     let at = |n: &str| s.columns.iter().position(|c| c == n).expect("surveyed");
     let p = [at("x"), at("y"), at("z")];
     let v = [at("vx"), at("vy"), at("vz")];
@@ -399,7 +399,7 @@ fn write_page(
                         in_block: &mut usize| {
         // The frame before the one before predicts only with the frame before.
         let two_back = prev.as_ref().and(before.as_deref());
-        let got = encode_frame(&mut b.bytes, rows, prev.as_ref(), two_back, s, p, v, &cols);
+        let got = encode_frame(&mut b.bytes, rows, prev.as_ref(), two_back, s, p, v, cols);
         *before = prev.take().map(|(q, _)| q);
         *prev = Some(got);
         b.frames += 1;
