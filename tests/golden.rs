@@ -125,12 +125,11 @@ fn cases() -> Vec<Case> {
             &["scene", "check", &scene("fountain")],
         ),
     ];
-    // The lecture's figures have no data export yet: their text output is recorded.
+    // The lecture's figures: their data, every series' points.
     for fig in ["spiral", "decay", "midpoint-heun"] {
-        let png = format!("{fig}.png");
         c.push(case(
             format!("study/lecture-{fig}"),
-            &["study", "lecture", "--figure", fig, "--plot", &png],
+            &["study", "lecture", "--figure", fig, "--format", "json"],
         ));
     }
     c.push(case("readme/demo", &["demo"]));

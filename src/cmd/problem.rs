@@ -43,6 +43,8 @@ pub(crate) struct Resolved {
     pub(crate) reference: Option<(Vec<f64>, f64)>,
     pub(crate) eta: f64,
     pub(crate) kind: Kind,
+    /// What a figure's title calls it: the problem's name, or the equations as typed.
+    pub(crate) shown: String,
 }
 
 pub(crate) enum Kind {
@@ -174,6 +176,7 @@ impl ProblemArgs {
                     y0: p.y0.clone(),
                     reference,
                     eta: p.eta,
+                    shown: p.name.to_string(),
                     kind: Kind::Builtin(p),
                 })
             }
@@ -192,6 +195,7 @@ impl ProblemArgs {
                     reference: None,
                     eta: 1.0,
                     kind: Kind::Typed(typed),
+                    shown: excerpt(&self.eq.join(", ")),
                 })
             }
         }

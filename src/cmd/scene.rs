@@ -43,7 +43,7 @@ pub struct RunArgs {
     /// opens as an animation.
     #[arg(long)]
     pub vtk: bool,
-    /// Also write a PNG per frame into OUT/frames/.
+    /// Also write a PNG per frame into OUT/frames/ (drawn when the run ends, like the GIF, with one camera and colour scale for the whole run).
     #[arg(long)]
     pub png: bool,
     /// Write an animated GIF.
@@ -147,9 +147,12 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         std::fs::create_dir_all(&frames_dir)
             .map_err(|e| Outcome::BadInput(format!("{}: {e}", frames_dir.display())))?;
     }
+    // PNG frames, the GIF and the video are drawn from one spool when the run ends, so
+    // that they share one camera and one speed scale, fitted to the whole run.
     let spool = match (&a.gif, &a.video) {
         (Some(g), _) => Some(Spool::create(g, "--gif")?),
         (None, Some(v)) => Some(Spool::create(v, "--video")?),
+        (None, None) if a.png => Some(Spool::create(&frames_dir.join("frame.png"), "--png")?),
         (None, None) => None,
     };
     let mut out = Outputs {
@@ -192,7 +195,14 @@ fn simulate(a: RunArgs) -> Result<(), Outcome> {
         }
     }
     if let Some(spool) = spool {
-        if let Err(e) = spool.encode(a.gif.as_deref(), a.video.as_deref(), &sc.render, sc.fps) {
+        let pngs = a.png.then(|| run.join("frames"));
+        let to = Drawn {
+            gif: a.gif.as_deref(),
+            video: a.video.as_deref(),
+            pngs: pngs.as_deref(),
+        };
+        // The frames the CSVs hold whole.
+        if let Err(e) = spool.encode(&to, manifest.frames, &sc.render, sc.fps) {
             closing = closing.or(Some(e));
         }
     }
@@ -353,7 +363,7 @@ fn frames(
             .map_err(|e| failed(Outcome::SolverFailed(e)))?;
             out.vtk.push((t, format!("frames/{name}")));
         }
-        if out.spool.is_some() || a.png {
+        if out.spool.is_some() {
             let mut pts: Vec<Dot> = render::dots(s).collect();
             pts.extend(sc.procedural.iter().map(|p| {
                 let q = p.state(t);
@@ -365,11 +375,6 @@ fn frames(
                     size: 1.0,
                 }
             }));
-            if a.png {
-                let png = out.frames_dir.join(format!("frame_{frame:05}.png"));
-                output::publish(&png, |tmp| render::png(tmp, &sc.render, &pts, t))
-                    .map_err(|e| failed(Outcome::SolverFailed(e)))?;
-            }
             if let Some(spool) = &mut out.spool {
                 spool.push(&pts, t).map_err(failed)?;
             }
@@ -382,7 +387,7 @@ fn frames(
     Ok(())
 }
 
-/// The frames of a GIF or video kept on disk while the run goes (the camera is fitted to
+/// The frames of PNGs, a GIF or a video kept on disk while the run goes (the camera is fitted to
 /// the whole run, so frames are drawn when it ends): 40 bytes a particle, memory
 /// independent of the number of frames.
 struct Spool {
@@ -390,6 +395,14 @@ struct Spool {
     path: PathBuf,
     extent: render::Extent,
     frames: usize,
+}
+
+/// What the spooled frames are drawn into.
+struct Drawn<'a> {
+    gif: Option<&'a Path>,
+    video: Option<&'a Path>,
+    /// The directory of the PNG frames (`frame_NNNNN.png`).
+    pngs: Option<&'a Path>,
 }
 
 /// One particle in the spool: id, position, velocity (f32), colour (RGB and a flag),
@@ -447,12 +460,13 @@ impl Spool {
         Ok(())
     }
 
-    /// Draws the spooled frames into `gif` and `video` (each through a temporary renamed
-    /// into place) and removes the spool.
+    /// Draws the first `frames` spooled frames into what `to` names (each file through
+    /// a temporary renamed into place) and removes the spool.
     fn encode(
-        mut self, gif: Option<&Path>, video: Option<&Path>,
-        settings: &particles::view::RenderSettings, fps: f64,
+        mut self, to: &Drawn<'_>, frames: usize, settings: &particles::view::RenderSettings,
+        fps: f64,
     ) -> Result<(), Outcome> {
+        let (gif, video) = (to.gif, to.video);
         use std::io::Read;
         let failed = |e: String| Outcome::SolverFailed(e);
         if let Some(w) = self.file.take() {
@@ -461,7 +475,7 @@ impl Spool {
         let mut renderer = self.extent.renderer(settings).map_err(failed)?;
         let (width, height) = renderer.size();
         let spool = &self.path;
-        let frames = self.frames;
+        let frames = self.frames.min(frames);
         let draw = |gt: Option<&Path>, vt: Option<&Path>| -> Result<(), String> {
             let mut r =
                 std::io::BufReader::new(std::fs::File::open(spool).map_err(|e| e.to_string())?);
@@ -486,7 +500,7 @@ impl Spool {
             let mut dots = Vec::new();
             let mut b8 = [0u8; 8];
             let mut rec = [0u8; RECORD];
-            for _ in 0..frames {
+            for frame in 0..frames {
                 r.read_exact(&mut b8).map_err(|e| e.to_string())?;
                 let n = u64::from_le_bytes(b8) as usize;
                 r.read_exact(&mut b8).map_err(|e| e.to_string())?;
@@ -514,6 +528,13 @@ impl Spool {
                     });
                 }
                 let img = renderer.draw(&dots, t)?;
+                if let Some(dir) = to.pngs {
+                    let png = dir.join(format!("frame_{frame:05}.png"));
+                    output::publish(&png, |tmp| {
+                        let f = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
+                        render::write_png(std::io::BufWriter::new(f), img)
+                    })?;
+                }
                 if let Some(g) = &mut g {
                     g.push(img)?;
                 }

@@ -3,7 +3,7 @@
 //! method's boundary locus (stable where the locus does not wind around z); the axis
 //! intervals marked.
 
-use super::{axes, e, frame, legend, render};
+use super::{colour, e, equal_aspect, frame, render, Key, Mark, Px, MARGIN};
 use ode::analysis::contour::contour;
 use ode::analysis::stability::stability_function_ab;
 use plotters::prelude::*;
@@ -42,24 +42,9 @@ const CELLS: (usize, usize) = (400, 360);
 /// Grid of the fill (cells of a few pixels; the boundary is drawn over its edge).
 const FILL: (usize, usize) = (250, 200);
 
-/// Colours that stay apart for every common colour-vision deficiency: Okabe & Ito's
-/// without their yellow (which does not show on white), then three of Tol's muted set.
-const COLOURS: [RGBColor; 10] = [
-    RGBColor(0, 114, 178),
-    RGBColor(213, 94, 0),
-    RGBColor(0, 158, 115),
-    RGBColor(204, 121, 167),
-    RGBColor(230, 159, 0),
-    RGBColor(86, 180, 233),
-    RGBColor(0, 0, 0),
-    RGBColor(51, 34, 136),
-    RGBColor(136, 34, 85),
-    RGBColor(153, 153, 51),
-];
-
 /// A light, opaque tint of `c` (18% of it on white): opaque, so that the cells of a
 /// fill leave no seams, and light, so that the boundaries stay the darkest lines.
-fn tint(c: RGBColor) -> RGBColor {
+pub(super) fn tint(c: RGBColor) -> RGBColor {
     let m = |v: u8| (255.0 - 0.18 * (255.0 - f64::from(v))).round() as u8;
     RGBColor(m(c.0), m(c.1), m(c.2))
 }
@@ -111,7 +96,17 @@ fn stable_runs(
 
 /// Draws `regions` into `path` (PNG or SVG).
 pub fn regions(path: &Path, title: &str, regions: &[Region<'_>]) -> Result<(), String> {
-    render!(path, (1000, 800), |root| draw(root, title, regions))
+    let keys: Vec<Key> = regions
+        .iter()
+        .enumerate()
+        .map(|(k, r)| Key {
+            label: r.label.clone(),
+            colour: colour(k),
+            mark: Mark::Fill,
+        })
+        .collect();
+    let size = (900 + super::legend_width(&keys), 820);
+    render!(path, size, |root, px| draw(root, px, title, &keys, regions))
 }
 
 /// The frame (x0, x1, y0, y1): the most negative real interval with some margin, and
@@ -148,22 +143,37 @@ fn bounds(regions: &[Region<'_>]) -> (f64, f64, f64, f64) {
 }
 
 fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>, title: &str, regions: &[Region<'_>],
+    root: DrawingArea<DB, plotters::coord::Shift>, px: Px, title: &str, keys: &[Key],
+    regions: &[Region<'_>],
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(e)?;
+    let area = frame(&root, title, keys, px)?;
     let (x0, x1, y0, y1) = bounds(regions);
-    let mut chart = frame(&root, title, 60)
+    // Equal aspect: a circle of the complex plane stays a circle.
+    let (xa, ya) = (52, 60);
+    let (w, h) = area.dim_in_pixel();
+    let ((x0, x1), (y0, y1)) = equal_aspect(
+        (x0, x1),
+        (y0, y1),
+        (
+            w.saturating_sub(px.n(2 * MARGIN + ya)),
+            h.saturating_sub(px.n(2 * MARGIN + xa)),
+        ),
+    );
+    let mut chart = ChartBuilder::on(&area)
+        .margin(px.n(MARGIN))
+        .x_label_area_size(px.n(xa))
+        .y_label_area_size(px.n(ya))
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(e)?;
-    axes(&mut chart, "Re z = Re hλ", "Im z", [false, false])?;
+    super::charts::mesh(&mut chart, px, ("Re z = Re hλ", "Im z"), [false, false])?;
     // The fills first, every method's, so that no boundary hides under another fill;
     // the largest first, so that nested regions show as rings.
     let mut fills = Vec::new();
     for (k, r) in regions.iter().enumerate() {
-        let colour = COLOURS[k % COLOURS.len()];
+        let colour = colour(k);
         let runs = match &r.shape {
             RegionShape::RungeKutta { a, b } => stable_runs(
                 |x, y| {
@@ -193,10 +203,8 @@ where
             .map_err(e)?;
     }
     for (k, r) in regions.iter().enumerate() {
-        let colour = COLOURS[k % COLOURS.len()];
-        let key = move |(x, y): (i32, i32)| {
-            Rectangle::new([(x, y - 5), (x + 18, y + 5)], colour.mix(0.5).filled())
-        };
+        let colour = colour(k);
+        let stroke = colour.stroke_width(px.n(2));
         match &r.shape {
             RegionShape::RungeKutta { a, b } => {
                 let r_abs = |x: f64, y: f64| {
@@ -206,40 +214,35 @@ where
                 chart
                     .draw_series(
                         segs.into_iter()
-                            .map(|s| PathElement::new(s.to_vec(), colour.stroke_width(2))),
+                            .map(|s| PathElement::new(s.to_vec(), stroke)),
                     )
-                    .map_err(e)?
-                    .label(&r.label)
-                    .legend(key);
+                    .map_err(e)?;
                 if let Some(re) = r.real.filter(|x| x.is_finite()) {
                     chart
-                        .draw_series([Cross::new((re, 0.0), 6, colour.stroke_width(2))])
+                        .draw_series([Cross::new((re, 0.0), px.n(6), stroke)])
                         .map_err(e)?;
                 }
                 if let Some(im) = r.imag {
                     chart
                         .draw_series([
-                            TriangleMarker::new((0.0, im), 6, colour.filled()),
-                            TriangleMarker::new((0.0, -im), 6, colour.filled()),
+                            TriangleMarker::new((0.0, im), px.n(6), colour.filled()),
+                            TriangleMarker::new((0.0, -im), px.n(6), colour.filled()),
                         ])
                         .map_err(e)?;
                 }
             }
             RegionShape::Locus(locus) => {
                 chart
-                    .draw_series(LineSeries::new(locus.clone(), colour.stroke_width(2)))
-                    .map_err(e)?
-                    .label(&r.label)
-                    .legend(key);
+                    .draw_series(LineSeries::new(locus.clone(), stroke))
+                    .map_err(e)?;
             }
         }
     }
     for axis in [[(x0, 0.0), (x1, 0.0)], [(0.0, y0), (0.0, y1)]] {
         chart
-            .draw_series(LineSeries::new(axis, BLACK.mix(0.4)))
+            .draw_series(LineSeries::new(axis, BLACK.mix(0.4).stroke_width(px.n(1))))
             .map_err(e)?;
     }
-    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(e)
 }
 

@@ -65,6 +65,64 @@ fn a_gif_plays_at_the_scene_s_frame_rate_and_draws_springs_and_particles() {
 }
 
 #[test]
+fn png_frames_share_the_gif_s_camera_and_colour_scale() {
+    // Drawn frame by frame, each PNG would fit its own camera and speed scale (the
+    // rope starts at rest: its first frame's colour bar would end at 0). Drawn from
+    // the run's spool, the colour bar right of the particles is the same in every
+    // frame, and a frame's pixels are the GIF's to its palette's resolution.
+    let dir = scratch("frames-png");
+    let scene = rope_scene(&dir, "");
+    let (gif, out) = (dir.join("rope.gif"), dir.join("run"));
+    let (code, _, err) = scene_run(
+        scene.to_str().unwrap(),
+        out.to_str().unwrap(),
+        &["--png", "--gif", gif.to_str().unwrap()],
+    );
+    assert_eq!(code, 0, "{err}");
+    let png = |k: usize| {
+        image::open(out.join(format!("frames/frame_{k:05}.png")))
+            .unwrap()
+            .to_rgb8()
+    };
+    let (first, last) = (png(0), png(180));
+    assert_eq!(first.dimensions(), (480, 480));
+    let bar = |img: &image::RgbImage| -> Vec<u8> {
+        (0..480u32)
+            .flat_map(|y| (400..480u32).map(move |x| (x, y)))
+            .flat_map(|(x, y)| img.get_pixel(x, y).0)
+            .collect()
+    };
+    let ink = bar(&first).iter().filter(|&&v| v < 128).count();
+    assert!(ink > 200, "a colour bar with ticks: {ink} dark values");
+    assert!(
+        bar(&first) == bar(&last),
+        "the colour bar changed between frames"
+    );
+    let frames = frames_of(&gif);
+    let g = frames[60].buffer();
+    let p = png(60);
+    // The GIF's fixed palette: colours off its greys and viridis steps go to a
+    // 5 × 6 × 5 cube (51 apart) through a 32³ table, so a channel may move by up to
+    // about 48; a different camera would move whole discs (by up to 255).
+    let (mut worst, mut total) = (0, 0u64);
+    for (x, y, q) in p.enumerate_pixels() {
+        let r = g.get_pixel(x, y).0;
+        let d = (0..3)
+            .map(|c| (i32::from(q.0[c]) - i32::from(r[c])).abs())
+            .max()
+            .unwrap();
+        worst = worst.max(d);
+        total += d as u64;
+    }
+    let mean = total as f64 / f64::from(480 * 480);
+    assert!(
+        worst <= 48 && mean < 1.0,
+        "frame 60: PNG and GIF differ by {worst} at most, {mean} on average"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn resolution_trails_and_headings_are_drawn_as_the_scene_asks() {
     let dir = scratch("frames-render");
     let scene = rope_scene(

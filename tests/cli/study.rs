@@ -72,6 +72,32 @@ fn study_convergence_reports_observed_orders() {
     ));
     assert_eq!(v[0]["error_source"], "richardson");
     assert!((v[0]["observed_order"].as_f64().unwrap() - 3.0).abs() <= 0.2);
+    // On the linear oscillator the 2-stage order-2 methods share R(z), and so do the
+    // 4-stage order-4 ones: their errors agree and the plot names each group as one
+    // curve, the others one curve each.
+    let dir = scratch("convergence-plot");
+    let svg = dir.join("c.svg");
+    let (code, _, err) = tangent(&[
+        "study",
+        "convergence",
+        "--problem",
+        "oscillator",
+        "--method",
+        "euler,midpoint,heun,ralston,rk4,rk38,rk3",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for label in [
+        "euler: order 1.0",
+        "midpoint = heun = ralston: order 2.00 (claimed 2)",
+        "rk4 = rk38: order 4.00 (claimed 4)",
+        "rk3: order 3.00 (claimed 3)",
+    ] {
+        assert!(text.contains(label), "no legend entry {label}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
@@ -161,6 +187,10 @@ fn lecture_figures_are_written() {
         assert_eq!(code, 0, "{fig}: {err}");
         let svg = std::fs::read_to_string(&out).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("polyline"), "{fig}");
+        // The rotation field drawn as arrows (a polygon a head) in both field figures.
+        if fig != "decay" {
+            assert!(svg.matches("<polygon").count() > 80, "{fig}: arrows");
+        }
     }
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -192,10 +222,37 @@ fn lecture_data_exports_as_json_and_csv() {
     let (code, out, _) = tangent(&words("study lecture --figure decay --format csv"));
     assert_eq!(code, 0);
     assert!(
-        out.starts_with("series,t,x\n\"exact e^(-kt)\",0,1\n"),
+        out.starts_with("series,t,x\n\"exact e^(−kt)\",0,1\n"),
         "{}",
         &out[..80]
     );
+    // The lecture's construction on the rotation field from (1, 0) with h = 1: the
+    // midpoint's half step ends at (1, 0.5), the trapezoid's (a) at (1, 1) and (b) at
+    // (0, 1); both steps end at (0.5, 1), the field being linear.
+    let v = json_ok(&words("study lecture --figure midpoint-heun --format json"));
+    let series = v["series"].as_array().unwrap();
+    let ends = |prefix: &str| -> Vec<(f64, f64)> {
+        let s = series
+            .iter()
+            .find(|s| s["name"].as_str().unwrap().starts_with(prefix))
+            .unwrap_or_else(|| panic!("no series {prefix}"));
+        let (x, y) = (s["x"].as_array().unwrap(), s["y"].as_array().unwrap());
+        x.iter()
+            .zip(y)
+            .map(|(a, b)| (a.as_f64().unwrap(), b.as_f64().unwrap()))
+            .collect()
+    };
+    let close =
+        |p: (f64, f64), q: (f64, f64)| (p.0 - q.0).abs() < 1e-15 && (p.1 - q.1).abs() < 1e-15;
+    assert!(close(ends("midpoint: ½ Euler step")[1], (1.0, 0.5)));
+    assert!(close(ends("midpoint: the step")[1], (0.5, 1.0)));
+    assert!(close(ends("trapezoid (Heun): (a)")[1], (1.0, 1.0)));
+    assert!(close(ends("trapezoid (Heun): (b)")[1], (0.0, 1.0)));
+    assert!(close(ends("trapezoid (Heun): the step")[1], (0.5, 1.0)));
+    assert!(close(
+        ends("midpoint: exact X(h)")[0],
+        (1f64.cos(), 1f64.sin())
+    ));
     let (code, _, err) = tangent(&words("study lecture --figure decay"));
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--plot") && err.contains("--format"), "{err}");

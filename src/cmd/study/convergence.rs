@@ -46,7 +46,6 @@ pub(super) fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
                 .map_err(|e| failed(m, e))?,
         );
     }
-    let title = format!("convergence on {}", r.name);
     let source = if reference.is_some() {
         "reference"
     } else {
@@ -83,25 +82,56 @@ pub(super) fn convergence(a: ConvergenceArgs) -> Result<(), Outcome> {
         }
     }
     if let Some(path) = &a.plot {
-        let series: Vec<(String, Vec<(f64, f64)>)> = results
+        // Methods whose errors agree to 1% at every step size (above the rounding
+        // floor, where the last digits scatter) draw as one curve: on a linear problem
+        // every explicit s-stage method of order s ≤ 4 has the same R(z). One series
+        // names them all, so that no curve hides another unnamed.
+        let floor = 1e3 * f64::EPSILON;
+        let same = |a: &ode::analysis::convergence::Convergence,
+                    b: &ode::analysis::convergence::Convergence| {
+            a.points.len() == b.points.len()
+                && a.points.iter().zip(&b.points).all(|(p, q)| {
+                    p.h == q.h
+                        && ((p.error - q.error).abs() <= 0.01 * p.error.abs().max(q.error.abs())
+                            || p.error.max(q.error) < floor)
+                })
+        };
+        let mut groups: Vec<Vec<&ode::analysis::convergence::Convergence>> = Vec::new();
+        for c in &results {
+            match groups.iter_mut().find(|g| same(g[0], c)) {
+                Some(g) => g.push(c),
+                None => groups.push(vec![c]),
+            }
+        }
+        let series: Vec<(String, Vec<(f64, f64)>)> = groups
             .iter()
-            .map(|c| {
-                (
-                    format!(
-                        "{} (observed {:.2}, claimed {})",
-                        c.method, c.observed_order, c.claimed_order
-                    ),
-                    c.points.iter().map(|p| (p.h, p.error)).collect(),
-                )
+            .map(|g| {
+                let names: Vec<&str> = g.iter().map(|c| c.method).collect();
+                let c = g[0];
+                // "a = b": the same errors.
+                let label = format!(
+                    "{}: order {:.2} (claimed {})",
+                    names.join(" = "),
+                    c.observed_order,
+                    c.claimed_order
+                );
+                (label, c.points.iter().map(|p| (p.h, p.error)).collect())
             })
             .collect();
+        let against = if reference.is_some() {
+            "its reference solution"
+        } else {
+            "a Richardson estimate"
+        };
         crate::plot::loglog(
             path,
-            &format!("{title}: error against step size ({source})"),
+            &format!(
+                "{}: error at t = {} with fixed steps h, against {against}",
+                r.shown, r.t1
+            ),
             "step size h",
             "error",
             &series,
-            SeriesLabelPosition::LowerRight,
         )
         .map_err(Outcome::BadInput)?;
     }

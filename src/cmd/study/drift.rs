@@ -93,25 +93,45 @@ pub(super) fn drift_study(a: DriftArgs) -> Result<(), Outcome> {
         }
     }
     if let Some(path) = &a.plot {
-        let series: Vec<(String, Vec<(f64, f64)>)> = results
+        use crate::plot::{Axis, Layer, Mark, Panel};
+        // A colour a method, a line style an invariant.
+        let layers: Vec<Layer> = results
             .iter()
-            .flat_map(|d| {
-                d.drift.iter().map(move |(name, vals)| {
-                    (
-                        format!("{} {}", d.method, name.replace('_', " ")),
+            .enumerate()
+            .flat_map(|(k, d)| {
+                d.drift.iter().enumerate().map(move |(i, (name, vals))| {
+                    Layer::new(
+                        &format!("{} {}", d.method, name.replace('_', " ")),
+                        crate::plot::colour(k),
+                        if i == 0 {
+                            Mark::Line(2)
+                        } else {
+                            Mark::Dashed(2)
+                        },
                         d.t.iter().copied().zip(vals.iter().copied()).collect(),
                     )
                 })
             })
             .collect();
-        crate::plot::loglog(
+        let invariants: Vec<String> = results
+            .first()
+            .map(|d| d.drift.iter().map(|x| x.0.replace('_', " ")).collect())
+            .unwrap_or_default();
+        let panel = Panel::new(
+            Axis::log("t"),
+            Axis::log("relative drift |I(t) − I(0)| / |I(0)|"),
+            layers,
+        );
+        crate::plot::figure(
             path,
-            &format!("invariant drift on {} over {} periods", p.name, a.periods),
-            "t",
-            "relative drift |ΔI/I0|",
-            &series,
-            // The band between the drifting and the conserving methods is empty.
-            SeriesLabelPosition::MiddleRight,
+            &format!(
+                "{}: drift of {} over {} periods",
+                p.name,
+                invariants.join(" and "),
+                a.periods
+            ),
+            (1000, 680),
+            &[panel],
         )
         .map_err(Outcome::BadInput)?;
     }

@@ -29,7 +29,6 @@ use crate::cmd::problem::{Kind, Resolved};
 use crate::Outcome;
 use clap::{Args, Subcommand};
 use ode::analysis::stability::bdf_boundary;
-use plotters::prelude::*;
 use std::path::PathBuf;
 
 /// Studies of error, cost and stability.

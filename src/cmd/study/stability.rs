@@ -99,9 +99,9 @@ fn plot_regions(
         .collect();
     // The BDF remark only where a BDF locus is drawn.
     let title = if subjects.iter().any(|(_, s)| matches!(s, Subject::Bdf(_))) {
-        "Stability regions |R(z)| ≤ 1 (BDF: outside its boundary locus)"
+        "Stability regions, shaded where |R(z)| ≤ 1 (BDF: outside its boundary locus)"
     } else {
-        "Stability regions |R(z)| ≤ 1"
+        "Stability regions, shaded where |R(z)| ≤ 1"
     };
     crate::plot::regions(path, title, &regions)
 }

@@ -68,20 +68,41 @@ pub(super) fn stiffness_study(a: StiffnessArgs) -> Result<(), Outcome> {
     }
     if let Some(path) = &a.plot {
         let pts: Vec<(f64, f64)> = prof.points.iter().map(|p| (p.t, p.h_lambda)).collect();
-        crate::plot::semilogy_with_level(
+        use crate::plot::{Axis, Layer, Mark, Panel};
+        let (t0, t1) = pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.0), b.max(p.0))
+            });
+        let level = vec![(t0, prof.boundary), (t1, prof.boundary)];
+        let panel = Panel::new(
+            Axis::linear("t"),
+            Axis::log("h·|λ| (estimated)"),
+            vec![
+                Layer::new(
+                    "h·|λ| per accepted step",
+                    crate::plot::colour(0),
+                    Mark::Dots(2),
+                    pts,
+                ),
+                Layer::new(
+                    &format!("stability boundary {:.3}", prof.boundary),
+                    crate::plot::colour(1),
+                    Mark::Line(3),
+                    level,
+                ),
+            ],
+        );
+        crate::plot::figure(
             path,
             &format!(
-                "stiffness of {name} for {}: {:.0}% of steps stability-limited",
+                "{}, {}: h·|λ| of each step against its stability boundary ({:.0}% of steps at it)",
+                r.shown,
                 prof.method,
                 100.0 * prof.stiff_fraction()
             ),
-            "t",
-            "h·|λ| (estimated)",
-            ("h·|λ| per accepted step", &pts),
-            (
-                &format!("stability boundary {:.3}", prof.boundary),
-                prof.boundary,
-            ),
+            (1000, 600),
+            &[panel],
         )
         .map_err(Outcome::BadInput)?;
     }

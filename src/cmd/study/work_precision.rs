@@ -79,7 +79,7 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
         (Kind::Builtin(p), 28) => sweep.run(|| p.full_system(), &fixed::<28>(&r.y0), tick),
         _ => sweep.run(|| r.system(), &r.y0, tick),
     };
-    let (name, source) = (r.name.clone(), refr.source);
+    let (name, source, shown) = (r.name.clone(), refr.source, r.shown.clone());
     bar.finish_and_clear();
     if a.format == "none" {
         // Plot only (tangent demo).
@@ -131,12 +131,20 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
             };
         let by_time = series(|r| r.wall_seconds);
         let by_evals = series(|r| r.rhs_evals as f64);
-        crate::plot::loglog_pair(
+        use crate::plot::{layers, Axis, Panel};
+        let panel = |x: &str, s: &[(String, Vec<(f64, f64)>)]| {
+            Panel::new(Axis::log(x), Axis::log("end-point error"), layers(s))
+        };
+        crate::plot::figure(
             path,
-            &format!("work-precision on {name} (reference: {source})"),
-            ("wall time per solve [s]", &by_time),
-            ("rhs evaluations", &by_evals),
-            "end-point error",
+            &format!(
+                "{shown}: end-point error against run time and against f evaluations\nreference: {source}"
+            ),
+            (1500, 640),
+            &[
+                panel("wall time per solve [s]", &by_time),
+                panel("f evaluations", &by_evals),
+            ],
         )
         .map_err(Outcome::BadInput)?;
     }
