@@ -436,6 +436,16 @@ mod tests {
             .collect()
     }
 
+    /// A panel of one layer on linear (or log) axes.
+    fn one(name: &str, colour: RGBColor, mark: Mark, pts: Vec<(f64, f64)>, log: bool) -> Panel {
+        let axis = |l: &str| if log { Axis::log(l) } else { Axis::linear(l) };
+        Panel::new(
+            axis("x"),
+            axis("y"),
+            vec![Layer::new(name, colour, mark, pts)],
+        )
+    }
+
     fn circle() -> Vec<(f64, f64)> {
         (0..=200)
             .map(|i| std::f64::consts::TAU * f64::from(i) / 200.0)
@@ -447,17 +457,7 @@ mod tests {
     fn an_equal_aspect_circle_is_round_and_the_legend_is_beside_the_data() {
         // A wide figure: without equal aspect the circle would be drawn twice as wide.
         let path = scratch("circle.svg");
-        let panel = Panel::new(
-            Axis::linear("x"),
-            Axis::linear("y"),
-            vec![Layer::new(
-                "unit circle",
-                colour(0),
-                Mark::Line(2),
-                circle(),
-            )],
-        )
-        .equal();
+        let panel = one("unit circle", colour(0), Mark::Line(2), circle(), false).equal();
         figure(&path, "circle", (1000, 500), &[panel]).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         let pts = polylines(&svg, "#0072B2");
@@ -489,15 +489,11 @@ mod tests {
         // Discs along a diagonal. plotters' bitmap backend blends a little of their rims
         // (25 grey levels here when drawn at 1×); at 3× averaged down, every rim pixel
         // takes its share of coverage (about 150 levels).
-        let path = scratch("line.png");
+        let path = scratch("discs.png");
         let line = (0..=10)
             .map(|i| (f64::from(i), 0.37 * f64::from(i)))
             .collect();
-        let panel = Panel::new(
-            Axis::linear("x"),
-            Axis::linear("y"),
-            vec![Layer::new("", RGBColor(0, 0, 0), Mark::Dots(8), line)],
-        );
+        let panel = one("", RGBColor(0, 0, 0), Mark::Dots(8), line, false);
         figure(&path, "", (300, 200), &[panel]).unwrap();
         let decoder = png::Decoder::new(std::fs::File::open(&path).unwrap());
         let mut reader = decoder.read_info().unwrap();
@@ -521,18 +517,15 @@ mod tests {
     #[test]
     fn log_axes_leave_out_what_they_cannot_show_and_an_empty_panel_is_an_error() {
         let path = scratch("empty.svg");
-        let panel = Panel::new(
-            Axis::log("h"),
-            Axis::log("error"),
-            vec![Layer::new(
-                "a",
-                colour(0),
-                Mark::Line(2),
-                vec![(0.0, 1.0), (-1.0, 2.0)],
-            )],
+        let panel = one(
+            "a",
+            colour(0),
+            Mark::Line(2),
+            vec![(0.0, 1.0), (-1.0, 2.0)],
+            true,
         );
         let err = figure(&path, "t", (400, 300), &[panel]).unwrap_err();
-        assert!(err.contains("no positive values of h"), "{err}");
+        assert!(err.contains("no positive values of x"), "{err}");
         assert!(!path.exists());
         assert!(figure(&path, "t", (400, 300), &[]).is_err());
     }

@@ -25,7 +25,8 @@ use std::path::Path;
 pub const SUPERSAMPLE: u32 = 3;
 
 /// Colours that stay apart for every common colour-vision deficiency: Okabe & Ito's
-/// without their yellow (which does not show on white), then three of Tol's muted set.
+/// without their yellow (which does not show on white), three of Tol's muted set, and
+/// Okabe & Ito's black last (its tint is a plain grey).
 pub const COLOURS: [RGBColor; 10] = [
     RGBColor(0, 114, 178),
     RGBColor(213, 94, 0),
@@ -33,10 +34,10 @@ pub const COLOURS: [RGBColor; 10] = [
     RGBColor(204, 121, 167),
     RGBColor(230, 159, 0),
     RGBColor(86, 180, 233),
-    RGBColor(0, 0, 0),
     RGBColor(51, 34, 136),
     RGBColor(136, 34, 85),
     RGBColor(153, 153, 51),
+    RGBColor(0, 0, 0),
 ];
 
 /// The palette's `k`-th colour (it repeats after ten).
@@ -118,6 +119,10 @@ pub fn supersampled(
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
+    // Antialiased edges have many colours: the adaptive filter and the best deflate
+    // take about half the bytes off, for a few milliseconds.
+    enc.set_compression(png::Compression::Best);
+    enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
     let mut wr = enc.write_header().map_err(e)?;
     wr.write_image_data(&small).map_err(e)?;
     wr.finish().map_err(e)

@@ -132,6 +132,35 @@ fn study_work_precision_on_aren() {
 }
 
 #[test]
+fn methods_with_one_stability_function_share_one_region() {
+    // midpoint and heun share R(z) = 1 + z + z²/2, rk4 and rk38 theirs: one region
+    // each, named for both; euler alone.
+    let dir = scratch("stability-twins");
+    let svg = dir.join("r.svg");
+    let (code, _, err) = tangent(&[
+        "study",
+        "stability",
+        "--method",
+        "midpoint,euler,heun,rk4,rk38",
+        "--format",
+        "none",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for label in [
+        "midpoint = heun: real -2.0000",
+        "euler: real -2.0000",
+        "rk4 = rk38: real -2.7853, imag ±2.8284",
+    ] {
+        assert!(text.contains(label), "no legend entry {label}");
+    }
+    assert!(!text.contains("\nheun: real"), "heun drawn on its own");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn study_stiffness_marks_stability_limited_steps() {
     let v = json_ok(&words(
         r#"study stiffness --eq "y' = -1000*(y - cos(t))" --init y=0 --t1 3 --format json"#,

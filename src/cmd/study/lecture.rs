@@ -94,97 +94,66 @@ fn construction() -> Vec<Panel> {
     let f = |(x, y): (f64, f64)| (-y, x);
     let add = |a: (f64, f64), b: (f64, f64), s: f64| (a.0 + s * b.0, a.1 + s * b.1);
     let (x0, h): ((f64, f64), f64) = ((1.0, 0.0), 1.0);
-    // Both panels on the same frame, the field's arrows over all of it.
-    let frame = ((-0.45, 1.65), (-0.3, 2.1));
-    let grid = || field((-0.25, 1.5), (-0.25, 2.0), 8);
-    let exact = || {
-        Layer::new(
-            "exact: the unit circle",
-            EXACT,
-            Mark::Line(5),
-            arc(-0.25, 1.9),
-        )
+    let arrow = |name: &str, k: usize, w: u32, from, to| {
+        Layer::new(name, colour(k), Mark::Arrows(w), vec![from, to])
     };
-    let end = || {
-        Layer::new(
+    // Both panels on one frame: the field's arrows over all of it, the exact arc and
+    // end point under each construction.
+    let panel = |title: &str, steps: Vec<Layer>| {
+        let mut layers = vec![
+            field((-0.25, 1.5), (-0.25, 2.0), 8),
+            Layer::new(
+                "exact: the unit circle",
+                EXACT,
+                Mark::Line(5),
+                arc(-0.25, 1.9),
+            ),
+        ];
+        layers.extend(steps);
+        layers.push(Layer::new(
             "exact X(h) = (cos h, sin h)",
             RGBColor(0, 0, 0),
             Mark::Dots(5),
             vec![(h.cos(), h.sin())],
-        )
+        ));
+        Panel::new(Axis::linear("x"), Axis::linear("y"), layers)
+            .equal()
+            .ranged((-0.45, 1.65), (-0.3, 2.1))
+            .titled(title)
     };
     let xm = add(x0, f(x0), 0.5 * h);
-    let x1m = add(x0, f(xm), h);
-    let midpoint = Panel::new(
-        Axis::linear("x"),
-        Axis::linear("y"),
+    let midpoint = panel(
+        "midpoint: ½ Euler step, f at X_m, full step with it",
         vec![
-            grid(),
-            exact(),
-            Layer::new(
-                "½ Euler step to X_m",
-                colour(0),
-                Mark::Arrows(2),
-                vec![x0, xm],
-            ),
-            Layer::new(
-                "h·f(X_m), drawn at X_m",
-                colour(1),
-                Mark::Arrows(2),
-                vec![xm, add(xm, f(xm), h)],
-            ),
-            Layer::new(
-                "the step X₁ = X₀ + h·f(X_m)",
-                colour(2),
-                Mark::Arrows(3),
-                vec![x0, x1m],
-            ),
-            end(),
+            arrow("½ Euler step to X_m", 0, 2, x0, xm),
+            arrow("h·f(X_m), drawn at X_m", 1, 2, xm, add(xm, f(xm), h)),
+            arrow("the step X₁ = X₀ + h·f(X_m)", 2, 3, x0, add(x0, f(xm), h)),
         ],
-    )
-    .equal()
-    .ranged(frame.0, frame.1)
-    .titled("midpoint: ½ Euler step, f at X_m, full step with it");
+    );
     let xa = add(x0, f(x0), h);
     let xb = add(x0, f(xa), h);
-    let x1t = ((xa.0 + xb.0) / 2.0, (xa.1 + xb.1) / 2.0);
-    let trapezoid = Panel::new(
-        Axis::linear("x"),
-        Axis::linear("y"),
+    let trapezoid = panel(
+        "trapezoid (Heun): Euler step, f at its end, average",
         vec![
-            grid(),
-            exact(),
-            Layer::new(
-                "(a) Euler step X₀ + h·f(X₀)",
-                colour(0),
-                Mark::Arrows(2),
-                vec![x0, xa],
-            ),
-            Layer::new(
+            arrow("(a) Euler step X₀ + h·f(X₀)", 0, 2, x0, xa),
+            arrow(
                 "h·f(X_a), drawn at the end of (a)",
-                colour(1),
-                Mark::Arrows(2),
-                vec![xa, add(xa, f(xa), h)],
+                1,
+                2,
+                xa,
+                add(xa, f(xa), h),
             ),
-            Layer::new(
-                "(b) X₀ + h·f(X_a)",
-                colour(3),
-                Mark::Arrows(2),
-                vec![x0, xb],
-            ),
+            arrow("(b) X₀ + h·f(X_a)", 3, 2, x0, xb),
             Layer::new("", colour(2), Mark::Dashed(1), vec![xa, xb]),
-            Layer::new(
+            arrow(
                 "the step X₁: average of (a) and (b)",
-                colour(2),
-                Mark::Arrows(3),
-                vec![x0, x1t],
+                2,
+                3,
+                x0,
+                ((xa.0 + xb.0) / 2.0, (xa.1 + xb.1) / 2.0),
             ),
-            end(),
         ],
-    )
-    .equal()
-    .ranged(frame.0, frame.1)
-    .titled("trapezoid (Heun): Euler step, f at its end, average");
+    );
     vec![midpoint, trapezoid]
 }
 

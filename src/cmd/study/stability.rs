@@ -2,7 +2,7 @@
 
 #[allow(unused_imports)]
 use super::*;
-use ode::analysis::stability::{Facts, Subject};
+use ode::analysis::stability::{stability_function_ab, Facts, Subject};
 
 /// Arguments of `tangent study stability`.
 #[derive(Args, Debug)]
@@ -78,11 +78,53 @@ fn plot_regions(
     path: &std::path::Path, subjects: &[(String, Subject)], rows: &[Facts],
 ) -> Result<(), String> {
     use crate::plot::{Region, RegionShape};
-    let regions: Vec<Region> = subjects
-        .iter()
-        .zip(rows)
-        .map(|((name, s), row)| Region {
-            label: label(name, row),
+    // Runge–Kutta methods with one stability function (midpoint and heun: both
+    // 1 + z + z²/2) have one region: drawn once, named for all of them, so that no
+    // boundary hides another unnamed. R is compared at points spread over the plane.
+    let probe = [
+        (-1.0, 1.0),
+        (-2.5, 0.5),
+        (0.3, 2.0),
+        (-0.7, -1.3),
+        (1.5, 0.2),
+    ];
+    let r_at = |s: &Subject| -> Option<Vec<ode::analysis::Complex64>> {
+        match s {
+            Subject::RungeKutta { a, b, .. } => Some(
+                probe
+                    .iter()
+                    .map(|&(x, y)| stability_function_ab(a, b, ode::analysis::Complex64::new(x, y)))
+                    .collect(),
+            ),
+            Subject::Bdf(_) => None,
+        }
+    };
+    let same = |p: &[ode::analysis::Complex64], q: &[ode::analysis::Complex64]| {
+        p.iter()
+            .zip(q)
+            .all(|(u, v)| (u - v).norm() <= 1e-12 * u.norm().max(1.0))
+    };
+    let mut kept: Vec<(String, &Subject, &Facts)> = Vec::new();
+    let mut values: Vec<Option<Vec<ode::analysis::Complex64>>> = Vec::new();
+    for ((name, s), row) in subjects.iter().zip(rows) {
+        let r = r_at(s);
+        let twin = r.as_ref().and_then(|r| {
+            values
+                .iter()
+                .position(|v| v.as_ref().is_some_and(|v| same(v, r)))
+        });
+        match twin {
+            Some(k) => kept[k].0 = format!("{} = {name}", kept[k].0),
+            None => {
+                kept.push((name.clone(), s, row));
+                values.push(r);
+            }
+        }
+    }
+    let regions: Vec<Region> = kept
+        .into_iter()
+        .map(|(name, s, row)| Region {
+            label: label(&name, row),
             shape: match s {
                 Subject::RungeKutta { a, b, .. } => RegionShape::RungeKutta { a, b },
                 Subject::Bdf(k) => RegionShape::Locus(
