@@ -15,6 +15,21 @@ fn rope_scene(dir: &std::path::Path, extra: &str) -> std::path::PathBuf {
     write_file(dir, "rope.toml", &format!("{text}\n{extra}"))
 }
 
+/// The rope scene run into scratch folder `name` with `--gif` and `extra`: the folder,
+/// the GIF and the run directory.
+fn rope_gif(
+    name: &str, extra: &[&str],
+) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
+    let dir = scratch(name);
+    let scene = rope_scene(&dir, "");
+    let (gif, out) = (dir.join("rope.gif"), dir.join("run"));
+    let mut args = vec!["--gif", gif.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let (code, _, err) = scene_run(scene.to_str().unwrap(), out.to_str().unwrap(), &args);
+    assert_eq!(code, 0, "{err}");
+    (dir, gif, out)
+}
+
 fn frames_of(gif: &std::path::Path) -> Vec<image::Frame> {
     let dec = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
         std::fs::File::open(gif).unwrap(),
@@ -35,15 +50,7 @@ fn coloured(f: &image::RgbaImage) -> usize {
 
 #[test]
 fn a_gif_plays_at_the_scene_s_frame_rate_and_draws_springs_and_particles() {
-    let dir = scratch("frames-gif");
-    let scene = rope_scene(&dir, "");
-    let (gif, out) = (dir.join("rope.gif"), dir.join("run"));
-    let (code, _, err) = scene_run(
-        scene.to_str().unwrap(),
-        out.to_str().unwrap(),
-        &["--gif", gif.to_str().unwrap()],
-    );
-    assert_eq!(code, 0, "{err}");
+    let (dir, gif, _) = rope_gif("frames-gif", &[]);
     let frames = frames_of(&gif);
     // 6 s at 30 fps: 181 frames, and the delays (3 or 4 hundredths) add up to the
     // frame times exactly: 181 frames last 181/30 s to the nearest hundredth.
@@ -62,6 +69,7 @@ fn a_gif_plays_at_the_scene_s_frame_rate_and_draws_springs_and_particles() {
     // least); the springs between them are checked where they are drawn
     // (particles::render's tests).
     assert!(coloured(f) > 6 * 20, "{} coloured pixels", coloured(f));
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
@@ -70,15 +78,7 @@ fn png_frames_share_the_gif_s_camera_and_colour_scale() {
     // rope starts at rest: its first frame's colour bar would end at 0). Drawn from
     // the run's spool, the colour bar right of the particles is the same in every
     // frame, and a frame's pixels are the GIF's to its palette's resolution.
-    let dir = scratch("frames-png");
-    let scene = rope_scene(&dir, "");
-    let (gif, out) = (dir.join("rope.gif"), dir.join("run"));
-    let (code, _, err) = scene_run(
-        scene.to_str().unwrap(),
-        out.to_str().unwrap(),
-        &["--png", "--gif", gif.to_str().unwrap()],
-    );
-    assert_eq!(code, 0, "{err}");
+    let (dir, gif, out) = rope_gif("frames-png", &["--png"]);
     let png = |k: usize| {
         image::open(out.join(format!("frames/frame_{k:05}.png")))
             .unwrap()

@@ -2,6 +2,23 @@
 
 use super::*;
 
+/// Runs `command` (words) with `--plot` into an SVG in scratch folder `name`, checks
+/// that the figure's text holds every one of `labels`, and returns that text.
+fn plotted(name: &str, command: &str, labels: &[&str]) -> String {
+    let dir = scratch(name);
+    let svg = dir.join("figure.svg");
+    let mut args = words(command);
+    args.extend(["--plot".to_string(), svg.to_str().unwrap().to_string()]);
+    let (code, _, err) = tangent(&args);
+    assert_eq!(code, 0, "{command}: {err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for label in labels {
+        assert!(text.contains(label), "{command}: no legend entry {label}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+    text
+}
+
 #[test]
 fn study_stability_reproduces_the_reference_table() {
     let v = json_ok(&words("study stability --method euler,midpoint,heun,rk3,rk4,dopri5,tsit5,bdf1,bdf2,bdf3,bdf4,bdf5,backward-euler,radau5,trapezoid,implicit-midpoint,sdirk4,kvaerno4 --format json"));
@@ -75,29 +92,17 @@ fn study_convergence_reports_observed_orders() {
     // On the linear oscillator the 2-stage order-2 methods share R(z), and so do the
     // 4-stage order-4 ones: their errors agree and the plot names each group as one
     // curve, the others one curve each.
-    let dir = scratch("convergence-plot");
-    let svg = dir.join("c.svg");
-    let (code, _, err) = tangent(&[
-        "study",
-        "convergence",
-        "--problem",
-        "oscillator",
-        "--method",
-        "euler,midpoint,heun,ralston,rk4,rk38,rk3",
-        "--plot",
-        svg.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let text = std::fs::read_to_string(&svg).unwrap();
-    for label in [
-        "euler: order 1.0",
-        "midpoint = heun = ralston: order 2.00 (claimed 2)",
-        "rk4 = rk38: order 4.00 (claimed 4)",
-        "rk3: order 3.00 (claimed 3)",
-    ] {
-        assert!(text.contains(label), "no legend entry {label}");
-    }
-    let _ = std::fs::remove_dir_all(dir);
+    let legend = plotted(
+        "convergence-plot",
+        "study convergence --problem oscillator --method euler,midpoint,heun,ralston,rk4,rk38,rk3",
+        &[
+            "euler: order 1.0",
+            "midpoint = heun = ralston: order 2.00 (claimed 2)",
+            "rk4 = rk38: order 4.00 (claimed 4)",
+            "rk3: order 3.00 (claimed 3)",
+        ],
+    );
+    assert!(!legend.contains("\nheun: order"), "heun drawn on its own");
 }
 
 #[test]
@@ -135,29 +140,16 @@ fn study_work_precision_on_aren() {
 fn methods_with_one_stability_function_share_one_region() {
     // midpoint and heun share R(z) = 1 + z + z²/2, rk4 and rk38 theirs: one region
     // each, named for both; euler alone.
-    let dir = scratch("stability-twins");
-    let svg = dir.join("r.svg");
-    let (code, _, err) = tangent(&[
-        "study",
-        "stability",
-        "--method",
-        "midpoint,euler,heun,rk4,rk38",
-        "--format",
-        "none",
-        "--plot",
-        svg.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let text = std::fs::read_to_string(&svg).unwrap();
-    for label in [
-        "midpoint = heun: real -2.0000",
-        "euler: real -2.0000",
-        "rk4 = rk38: real -2.7853, imag ±2.8284",
-    ] {
-        assert!(text.contains(label), "no legend entry {label}");
-    }
-    assert!(!text.contains("\nheun: real"), "heun drawn on its own");
-    let _ = std::fs::remove_dir_all(dir);
+    let legend = plotted(
+        "stability-twins",
+        "study stability --method midpoint,euler,heun,rk4,rk38 --format none",
+        &[
+            "midpoint = heun: real -2.0000",
+            "euler: real -2.0000",
+            "rk4 = rk38: real -2.7853, imag ±2.8284",
+        ],
+    );
+    assert!(!legend.contains("\nheun: real"), "heun drawn on its own");
 }
 
 #[test]
