@@ -2,7 +2,7 @@
 //! draw (error against step size or run time, drift, stiffness, trajectories, phase
 //! portraits, the lecture's constructions) is one [`figure`] of one or more [`Panel`]s.
 
-use super::{bounds, e, equal_aspect, frame, render, Key, Px, LABEL_FONT, MARGIN};
+use super::{bounds, e, equal_aspect, frame, plot_dims, render, Key, Px, LABEL_FONT, MARGIN};
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -220,12 +220,7 @@ where
     };
     let (xa, ya) = label_areas(panel);
     if panel.equal && !panel.x.log && !panel.y.log {
-        let (w, h) = area.dim_in_pixel();
-        let plot = (
-            w.saturating_sub(px.n(2 * MARGIN + ya)),
-            h.saturating_sub(px.n(2 * MARGIN + xa)),
-        );
-        (x, y) = equal_aspect(x, y, plot);
+        (x, y) = equal_aspect(x, y, plot_dims(area.dim_in_pixel(), px, (xa, ya)));
     }
     let mut b = ChartBuilder::on(&area);
     b.margin(px.n(MARGIN))

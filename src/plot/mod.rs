@@ -339,6 +339,15 @@ pub fn equal_aspect(x: (f64, f64), y: (f64, f64), (w, h): (u32, u32)) -> ((f64, 
     }
 }
 
+/// The pixel size of the plot that a chart with `MARGIN` all round and label areas
+/// `(under, left)` (figure pixels) leaves inside an area of `dims` drawing pixels.
+fn plot_dims(dims: (u32, u32), px: Px, (under, left): (u32, u32)) -> (u32, u32) {
+    (
+        dims.0.saturating_sub(px.n(2 * MARGIN + left)),
+        dims.1.saturating_sub(px.n(2 * MARGIN + under)),
+    )
+}
+
 /// The finite values' range with a 5% pad ((−1, 1) when there are none).
 fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = v

@@ -3,7 +3,7 @@
 //! method's boundary locus (stable where the locus does not wind around z); the axis
 //! intervals marked.
 
-use super::{colour, e, equal_aspect, frame, render, Key, Mark, Px, MARGIN};
+use super::{colour, e, equal_aspect, frame, plot_dims, render, Key, Mark, Px, MARGIN};
 use ode::analysis::contour::contour;
 use ode::analysis::stability::stability_function_ab;
 use plotters::prelude::*;
@@ -153,14 +153,10 @@ where
     let (x0, x1, y0, y1) = bounds(regions);
     // Equal aspect: a circle of the complex plane stays a circle.
     let (xa, ya) = (52, 60);
-    let (w, h) = area.dim_in_pixel();
     let ((x0, x1), (y0, y1)) = equal_aspect(
         (x0, x1),
         (y0, y1),
-        (
-            w.saturating_sub(px.n(2 * MARGIN + ya)),
-            h.saturating_sub(px.n(2 * MARGIN + xa)),
-        ),
+        plot_dims(area.dim_in_pixel(), px, (xa, ya)),
     );
     let mut chart = ChartBuilder::on(&area)
         .margin(px.n(MARGIN))
