@@ -273,6 +273,12 @@ where
             String::new()
         }
     };
+    // On a linear axis, a tick a rounding error away from 0 (or at −0) reads "0.0",
+    // not "-0.0".
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let snap = |v: f64, span: f64| if v.abs() <= 1e-9 * span.abs() { 0.0 } else { v };
+    let lin_x = move |v: &f64| X::format(&snap(*v, xr.end - xr.start));
+    let lin_y = move |v: &f64| Y::format(&snap(*v, yr.end - yr.start));
     let mut mesh = chart.configure_mesh();
     mesh.x_desc(xl)
         .y_desc(yl)
@@ -285,9 +291,13 @@ where
         .set_all_tick_mark_size(px.n(5));
     if log[0] {
         mesh.x_label_formatter(&sci);
+    } else {
+        mesh.x_label_formatter(&lin_x);
     }
     if log[1] {
         mesh.y_label_formatter(&sci);
+    } else {
+        mesh.y_label_formatter(&lin_y);
     }
     mesh.draw().map_err(e)
 }

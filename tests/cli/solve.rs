@@ -413,3 +413,37 @@ fn csv_row(out: &str, k: usize) -> Vec<f64> {
         .unwrap_or_else(|| panic!("no line {k} in {out}"));
     line.split(',').map(|s| s.parse().unwrap()).collect()
 }
+
+#[test]
+fn a_phase_portrait_s_ticks_at_zero_read_plainly() {
+    // A damped oscillator spiralling in from (1, 0): both axes cross 0, and their
+    // ticks there read "0.0" (plotters wrote "-0.0" for a key point at −0). Equal
+    // aspect is checked on a circle in the plot module's tests.
+    let dir = scratch("phase-plot");
+    let svg = dir.join("phase.svg");
+    let (code, _, err) = tangent(&[
+        "solve",
+        "--eq",
+        "x' = v",
+        "--eq",
+        "v' = -x - 0.1*v",
+        "--init",
+        "x=1,v=0",
+        "--t1",
+        "40",
+        "--phase",
+        "x,v",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let labels: Vec<&str> = text.lines().map(str::trim).collect();
+    assert!(!labels.contains(&"-0.0"), "a -0.0 tick");
+    assert_eq!(
+        labels.iter().filter(|l| **l == "0.0").count(),
+        2,
+        "one 0.0 tick an axis"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
