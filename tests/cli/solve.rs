@@ -421,21 +421,10 @@ fn a_phase_portrait_s_ticks_at_zero_read_plainly() {
     // aspect is checked on a circle in the plot module's tests.
     let dir = scratch("phase-plot");
     let svg = dir.join("phase.svg");
-    let (code, _, err) = tangent(&[
-        "solve",
-        "--eq",
-        "x' = v",
-        "--eq",
-        "v' = -x - 0.1*v",
-        "--init",
-        "x=1,v=0",
-        "--t1",
-        "40",
-        "--phase",
-        "x,v",
-        "--plot",
-        svg.to_str().unwrap(),
-    ]);
+    let (code, _, err) = tangent(&words(&format!(
+        r#"solve --eq "x' = v" --eq "v' = -x - 0.1*v" --init x=1,v=0 --t1 40 --phase x,v --plot {}"#,
+        svg.display()
+    )));
     assert_eq!(code, 0, "{err}");
     let text = std::fs::read_to_string(&svg).unwrap();
     let labels: Vec<&str> = text.lines().map(str::trim).collect();
