@@ -19,7 +19,6 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 use std::collections::HashMap;
 use std::collections::VecDeque;
-use std::path::Path;
 
 /// One particle as drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -441,31 +440,6 @@ impl Renderer {
         let now = self.count;
         self.trails.retain(|_, t| t.frame == now);
     }
-}
-
-/// One frame as a PNG at `path` (camera fitted to this frame).
-pub fn png(path: &Path, settings: &RenderSettings, dots: &[Dot], t: f64) -> Result<(), String> {
-    let mut r = Extent::of([dots]).renderer(settings)?;
-    let img = r.draw(dots, t)?;
-    let f = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    write_png(std::io::BufWriter::new(f), img)
-}
-
-/// All frames as an animated GIF at `path` with a fixed camera, `fps` frames a second
-/// (callers that want the file to appear only when complete write a temporary and
-/// rename it, as the command line does).
-pub fn gif(
-    path: &Path, settings: &RenderSettings, frames: &[Vec<Dot>], fps: f64,
-) -> Result<(), String> {
-    let mut r = Extent::of(frames.iter().map(Vec::as_slice)).renderer(settings)?;
-    let f = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let (w, h) = r.size();
-    let mut g = GifEncoder::new(std::io::BufWriter::new(f), w, h, fps)?;
-    for (k, f) in frames.iter().enumerate() {
-        g.push(r.draw(f, k as f64 / fps)?)?;
-    }
-    g.finish()?.into_inner().map_err(|e| e.to_string())?;
-    Ok(())
 }
 
 #[cfg(test)]

@@ -104,26 +104,28 @@ fn plot_regions(
             .zip(q)
             .all(|(u, v)| (u - v).norm() <= 1e-12 * u.norm().max(1.0))
     };
-    let mut kept: Vec<(String, &Subject, &Facts)> = Vec::new();
-    let mut values: Vec<Option<Vec<ode::analysis::Complex64>>> = Vec::new();
+    // Each kept region with its R at the probe points (None for BDF).
+    type Kept<'a> = (
+        String,
+        &'a Subject,
+        &'a Facts,
+        Option<Vec<ode::analysis::Complex64>>,
+    );
+    let mut kept: Vec<Kept> = Vec::new();
     for ((name, s), row) in subjects.iter().zip(rows) {
         let r = r_at(s);
         let twin = r.as_ref().and_then(|r| {
-            values
-                .iter()
-                .position(|v| v.as_ref().is_some_and(|v| same(v, r)))
+            kept.iter_mut()
+                .find(|k| k.3.as_ref().is_some_and(|v| same(v, r)))
         });
         match twin {
-            Some(k) => kept[k].0 = format!("{} = {name}", kept[k].0),
-            None => {
-                kept.push((name.clone(), s, row));
-                values.push(r);
-            }
+            Some(k) => k.0 = format!("{} = {name}", k.0),
+            None => kept.push((name.clone(), s, row, r)),
         }
     }
     let regions: Vec<Region> = kept
         .into_iter()
-        .map(|(name, s, row)| Region {
+        .map(|(name, s, row, _)| Region {
             label: label(&name, row),
             shape: match s {
                 Subject::RungeKutta { a, b, .. } => RegionShape::RungeKutta { a, b },
