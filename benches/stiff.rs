@@ -173,12 +173,7 @@ fn main() {
     ];
     for p in small.iter().filter(|p| want(p.name)) {
         problems_run.push(p.name);
-        let solvers: Vec<&dyn Solver> = tangent_dense
-            .iter()
-            .chain(&diffsol_dense)
-            .filter(|s| keep(&s.name()))
-            .map(|s| s.as_ref())
-            .collect();
+        let solvers = chosen(tangent_dense.iter().chain(&diffsol_dense), &keep);
         let harness = cvode
             .as_ref()
             .ok()
@@ -221,12 +216,7 @@ fn main() {
             continue;
         }
         problems_run.push(p.name);
-        let solvers: Vec<&dyn Solver> = tangent_sparse
-            .iter()
-            .chain(&diffsol_sparse)
-            .filter(|s| keep(&s.name()))
-            .map(|s| s.as_ref())
-            .collect();
+        let solvers = chosen(tangent_sparse.iter().chain(&diffsol_sparse), &keep);
         let harness = cvode
             .as_ref()
             .ok()
@@ -346,6 +336,15 @@ fn main() {
         "runs": rows.iter().map(Row::json).collect::<Vec<_>>(),
     });
     write_report("stiff", &json);
+}
+
+/// The solvers of `all` that the `--solvers` filter keeps.
+fn chosen<'a>(
+    all: impl Iterator<Item = &'a Box<dyn Solver>>, keep: &dyn Fn(&str) -> bool,
+) -> Vec<&'a dyn Solver> {
+    all.filter(|s| keep(&s.name()))
+        .map(|s| s.as_ref())
+        .collect()
 }
 
 /// Every solver on one problem, tolerance by tolerance and every solver in turn,

@@ -227,88 +227,75 @@ fn sundials(dir: &Path) -> Result<(PathBuf, PathBuf), String> {
 /// Builds `shared/peers/cvode` against Debian's SUNDIALS static libraries; the path of
 /// the binary, or why it could not be built.
 pub fn build_cvode() -> Result<PathBuf, String> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let src = root.join("../shared/peers/cvode");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/peers/cvode");
     if !src.join("bench_cvode.c").exists() {
         return Err(format!("no harness source at {}", src.display()));
     }
-    let dir = root.join("target/cvode");
-    let bin = dir.join("bench_cvode");
-    if bin.exists() {
-        return Ok(bin);
-    }
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
-    let (inc, libdir) = sundials(&dir)?;
     if !Path::new("/usr/include/suitesparse/klu.h").exists() {
         return Err("KLU headers missing: apt-get install libsuitesparse-dev".into());
     }
-    let a = |n: &str| libdir.join(format!("libsundials_{n}.a"));
-    let st = Command::new("gcc")
-        .args(["-O2", "-march=native", "-o"])
-        .arg(&bin)
-        .arg(src.join("bench_cvode.c"))
-        .arg(src.join("problems.c"))
-        .arg(format!("-I{}", inc.display()))
-        .arg("-I/usr/include/suitesparse")
-        .args(
-            [
-                "cvode",
-                "sunlinsolklu",
-                "sunlinsoldense",
-                "sunmatrixsparse",
-                "sunmatrixdense",
-                "sunnonlinsolnewton",
-                "sunnonlinsolfixedpoint",
-                "nvecserial",
-            ]
-            .map(a),
-        )
-        .args(["-lklu", "-lm"])
-        .status()
-        .map_err(|e| format!("gcc: {e}"))?;
-    if st.success() {
-        Ok(bin)
-    } else {
-        Err("gcc failed to build the CVODE harness".into())
-    }
+    let libs = [
+        "cvode",
+        "sunlinsolklu",
+        "sunlinsoldense",
+        "sunmatrixsparse",
+        "sunmatrixdense",
+        "sunnonlinsolnewton",
+        "sunnonlinsolfixedpoint",
+        "nvecserial",
+    ];
+    let sources = [src.join("bench_cvode.c"), src.join("problems.c")];
+    build_harness(
+        "bench_cvode",
+        &sources,
+        &libs,
+        &["-I/usr/include/suitesparse", "-lklu"],
+    )
 }
 
-/// Runs the harness (it applies the same protocol itself) and turns its JSON lines
-/// into rows, with the error computed here against our reference.
 /// Builds this bench's SUNDIALS IDA harness (`benches/stiff/ida_dae.c`) against the
 /// same SUNDIALS as the CVODE harness; the path of the binary, or why not.
 pub fn build_ida() -> Result<PathBuf, String> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = root.join("target/cvode");
-    let bin = dir.join("ida_dae");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/stiff/ida_dae.c");
+    let libs = [
+        "ida",
+        "sunlinsoldense",
+        "sunmatrixdense",
+        "sunnonlinsolnewton",
+        "nvecserial",
+    ];
+    build_harness("ida_dae", &[src], &libs, &[])
+}
+
+/// Compiles a C harness into `target/cvode/NAME` (once: an existing binary is reused)
+/// against the SUNDIALS libraries `libs` (static, `libsundials_LIB.a`).
+fn build_harness(
+    name: &str, sources: &[PathBuf], libs: &[&str], extra: &[&str],
+) -> Result<PathBuf, String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/cvode");
+    let bin = dir.join(name);
     if bin.exists() {
         return Ok(bin);
     }
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     let (inc, libdir) = sundials(&dir)?;
-    let a = |n: &str| libdir.join(format!("libsundials_{n}.a"));
     let st = Command::new("gcc")
         .args(["-O2", "-march=native", "-o"])
         .arg(&bin)
-        .arg(root.join("benches/stiff/ida_dae.c"))
+        .args(sources)
         .arg(format!("-I{}", inc.display()))
         .args(
-            [
-                "ida",
-                "sunlinsoldense",
-                "sunmatrixdense",
-                "sunnonlinsolnewton",
-                "nvecserial",
-            ]
-            .map(a),
+            libs.iter()
+                .map(|n| libdir.join(format!("libsundials_{n}.a"))),
         )
+        .args(extra)
         .arg("-lm")
         .status()
         .map_err(|e| format!("gcc: {e}"))?;
     if st.success() {
         Ok(bin)
     } else {
-        Err("gcc failed to build the IDA harness".into())
+        Err(format!("gcc failed to build the {name} harness"))
     }
 }
 

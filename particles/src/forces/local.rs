@@ -6,6 +6,8 @@ use crate::{error, Mass, ParticleError};
 
 /// `impl Force` for a built-in local force: its scene name and its closed form, from
 /// which the trait's defaults derive the rest (accumulation, velocity use, potential).
+/// Given fields, it also declares the force as a plain struct that a scene's `[[force]]`
+/// table deserialises into (unknown keys refused).
 macro_rules! closed_force {
     ($ty:ident, $name:literal, |$s:ident| $closed:expr) => {
         impl Force for $ty {
@@ -18,94 +20,82 @@ macro_rules! closed_force {
             }
         }
     };
+    (
+        $(#[$doc:meta])* $ty:ident, $name:literal,
+        { $($(#[$fdoc:meta])* $field:ident: $fty:ty),+ $(,)? },
+        |$s:ident| $closed:expr
+    ) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone)]
+        #[cfg_attr(feature = "scene", derive(serde::Deserialize), serde(deny_unknown_fields))]
+        pub struct $ty {
+            $($(#[$fdoc])* pub $field: $fty),+
+        }
+        closed_force!($ty, $name, |$s| $closed);
+    };
 }
 
-/// Constant acceleration g (down for sand, up for smoke): f = m g, V = −m g·x.
-#[derive(Debug, Clone)]
-#[cfg_attr(
-    feature = "scene",
-    derive(serde::Deserialize),
-    serde(deny_unknown_fields)
-)]
-pub struct Gravity {
-    /// The acceleration.
-    pub g: [f64; 3],
-}
+closed_force!(
+    /// Constant acceleration g (down for sand, up for smoke): f = m g, V = −m g·x.
+    Gravity, "gravity",
+    {
+        /// The acceleration.
+        g: [f64; 3],
+    },
+    |s| Closed::Gravity(s.g)
+);
 
-closed_force!(Gravity, "gravity", |s| Closed::Gravity(s.g));
+closed_force!(
+    /// Linear drag f = −k v (the lecture's viscous drag).
+    Drag, "drag",
+    {
+        /// Coefficient k.
+        k: f64,
+    },
+    |s| Closed::Drag(s.k)
+);
 
-/// Linear drag f = −k v (the lecture's viscous drag).
-#[derive(Debug, Clone)]
-#[cfg_attr(
-    feature = "scene",
-    derive(serde::Deserialize),
-    serde(deny_unknown_fields)
-)]
-pub struct Drag {
-    /// Coefficient k.
-    pub k: f64,
-}
+closed_force!(
+    /// Quadratic drag f = −k |v| v (turbulent air).
+    QuadraticDrag, "quadratic-drag",
+    {
+        /// Coefficient k.
+        k: f64,
+    },
+    |s| Closed::QuadraticDrag(s.k)
+);
 
-closed_force!(Drag, "drag", |s| Closed::Drag(s.k));
+closed_force!(
+    /// Wind: drag towards the air's velocity, f = −k (v − w).
+    Wind, "wind",
+    {
+        /// Air velocity w.
+        velocity: [f64; 3],
+        /// Coefficient k.
+        k: f64,
+    },
+    |s| Closed::Wind { velocity: s.velocity, k: s.k }
+);
 
-/// Quadratic drag f = −k |v| v (turbulent air).
-#[derive(Debug, Clone)]
-#[cfg_attr(
-    feature = "scene",
-    derive(serde::Deserialize),
-    serde(deny_unknown_fields)
-)]
-pub struct QuadraticDrag {
-    /// Coefficient k.
-    pub k: f64,
-}
-
-closed_force!(QuadraticDrag, "quadratic-drag", |s| Closed::QuadraticDrag(
-    s.k
-));
-
-/// Wind: drag towards the air's velocity, f = −k (v − w).
-#[derive(Debug, Clone)]
-#[cfg_attr(
-    feature = "scene",
-    derive(serde::Deserialize),
-    serde(deny_unknown_fields)
-)]
-pub struct Wind {
-    /// Air velocity w.
-    pub velocity: [f64; 3],
-    /// Coefficient k.
-    pub k: f64,
-}
-
-closed_force!(Wind, "wind", |s| Closed::Wind {
-    velocity: s.velocity,
-    k: s.k,
-});
-
-/// Point attractor (strength > 0) or repeller (< 0) with inverse-square falloff and
-/// softening: f = s m (c − x) / (|c − x|² + ε²)^{3/2}, V = −s m / sqrt(|c − x|² + ε²).
-#[derive(Debug, Clone)]
-#[cfg_attr(
-    feature = "scene",
-    derive(serde::Deserialize),
-    serde(deny_unknown_fields)
-)]
-pub struct Attractor {
-    /// Centre.
-    pub center: [f64; 3],
-    /// Strength s.
-    pub strength: f64,
-    /// Softening length ε (0 in a scene that does not give it).
-    #[cfg_attr(feature = "scene", serde(default))]
-    pub softening: f64,
-}
-
-closed_force!(Attractor, "attractor", |s| Closed::Attractor {
-    center: s.center,
-    strength: s.strength,
-    softening2: s.softening * s.softening,
-});
+closed_force!(
+    /// Point attractor (strength > 0) or repeller (< 0) with inverse-square falloff and
+    /// softening: f = s m (c − x) / (|c − x|² + ε²)^{3/2}, V = −s m / sqrt(|c − x|² + ε²).
+    Attractor, "attractor",
+    {
+        /// Centre.
+        center: [f64; 3],
+        /// Strength s.
+        strength: f64,
+        /// Softening length ε (0 in a scene that does not give it).
+        #[cfg_attr(feature = "scene", serde(default))]
+        softening: f64,
+    },
+    |s| Closed::Attractor {
+        center: s.center,
+        strength: s.strength,
+        softening2: s.softening * s.softening,
+    }
+);
 
 /// Vortex about an axis: f = m ω (â × v), a swirl that turns velocities about the axis
 /// without doing work (the force a magnetic field exerts on a charge), so particles
