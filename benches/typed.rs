@@ -23,6 +23,15 @@ const AREN: [&str; 4] = [
     "y2p' = y2 - 2*y1p - mup*y2/(((y1 + mu)^2 + y2^2)*sqrt((y1 + mu)^2 + y2^2)) \
      - mu*y2/(((y1 - mup)^2 + y2^2)*sqrt((y1 - mup)^2 + y2^2))",
 ];
+/// AREN as it is usually typed (and as the Python bench types it): the distance to the
+/// power 1.5.
+const AREN_POW: [&str; 4] = [
+    "y1' = y1p",
+    "y2' = y2p",
+    "y1p' = y1 + 2*y2p - mup*(y1 + mu)/((y1 + mu)^2 + y2^2)^1.5 \
+     - mu*(y1 - mup)/((y1 - mup)^2 + y2^2)^1.5",
+    "y2p' = y2 - 2*y1p - mup*y2/((y1 + mu)^2 + y2^2)^1.5 - mu*y2/((y1 - mup)^2 + y2^2)^1.5",
+];
 const MU: f64 = 0.012277471;
 
 /// AREN in Rust: the library's own right-hand side (a direct call, inlined).
@@ -111,6 +120,7 @@ impl Typed {
 
 fn main() {
     let aren = Typed::new(&AREN, &[("mu", MU), ("mup", 1.0 - MU)]);
+    let aren_pow = Typed::new(&AREN_POW, &[("mu", MU), ("mup", 1.0 - MU)]);
     let rober = Typed::new(&ROBER, &[]);
     let y_aren = [0.994, 0.0, 0.0, -2.00158510637908252240537862224];
     let y_rober = [0.9, 1e-5, 0.1];
@@ -125,8 +135,9 @@ fn main() {
     let mut rows = Vec::new();
     let mut report = Vec::new();
     type Case<'a> = (&'a str, &'a Typed, &'a [f64], fn(&[f64], &mut [f64]));
-    let cases: [Case; 2] = [
+    let cases: [Case; 3] = [
         ("aren f", &aren, &y_aren, aren_rust),
+        ("aren f (^1.5)", &aren_pow, &y_aren, aren_rust),
         ("rober f", &rober, &y_rober, rober_rust),
     ];
     for (name, typed, y0, rust) in cases {

@@ -256,14 +256,53 @@ impl Expr {
     }
 }
 
-/// x^y: x·x for y = 2, `powi` for other integers below 64 in magnitude, else `powf`
-/// (the tree and the tape share it, so that they agree to the bit).
+/// x^y: x·x for y = 2, `powi` for other integers below 64 in magnitude, a square
+/// root times `powi` for the halves up to 7.5 (x^1.5 = x·√x, x^-1.5 = 1/(x·√x)),
+/// else `powf`. The tree and the tape share these rules, so that they agree to the bit.
+///
+/// A half exponent is strength-reduced because it is how distances are typed
+/// (`(x^2 + y^2)^1.5`), and `powf` costs several times a square root; the reduced form is
+/// within an ulp or two of `powf`. It is taken for finite positive x only: zeros,
+/// infinities, negatives and NaN go to `powf`, whose special cases (`(-0)^0.5 = +0`,
+/// `(-∞)^1.5 = +∞`, …) a square root would get wrong.
 #[inline]
 pub(crate) fn pow(x: f64, y: f64) -> f64 {
     if y == 2.0 {
         x * x
     } else if y.fract() == 0.0 && y.abs() < 64.0 {
         x.powi(y as i32)
+    } else if half(y) {
+        half_pow(x, y)
+    } else {
+        x.powf(y)
+    }
+}
+
+/// Whether y is a half exponent, ±(n + ½) with n < 8: beyond, `powi`'s repeated
+/// squaring (its relative error grows as n) would cost more accuracy than `powf`.
+#[inline]
+pub(crate) fn half(y: f64) -> bool {
+    y.abs() < 8.0 && y.fract().abs() == 0.5
+}
+
+/// x^y for a half exponent y ([`half`]): x^n·√x for y = n + ½, its reciprocal for
+/// y = −(n + ½).
+#[inline]
+pub(crate) fn half_pow(x: f64, y: f64) -> f64 {
+    if x > 0.0 && x < f64::INFINITY {
+        // `powi` with an exponent known only here is a call and a loop; the two
+        // exponents that distances and square roots use are spelled out (to the same
+        // bits: x^1 = x, x^0 = 1).
+        let m = match y.abs() as i32 {
+            0 => x.sqrt(),
+            1 => x * x.sqrt(),
+            n => x.powi(n) * x.sqrt(),
+        };
+        if y > 0.0 {
+            m
+        } else {
+            1.0 / m
+        }
     } else {
         x.powf(y)
     }

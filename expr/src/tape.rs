@@ -32,7 +32,9 @@ enum Op {
     Square(u32),
     /// An integer exponent below 64 in magnitude.
     Powi(u32, i32),
-    /// A constant exponent that is neither.
+    /// A half exponent, ±(n + ½) below 8 in magnitude (`crate::half_pow`).
+    HalfPow(u32, f64),
+    /// A constant exponent that is none of these.
     Powf(u32, u32),
     /// An exponent known only at run time: chosen among the three as the tree does.
     Pow(u32, u32),
@@ -70,6 +72,7 @@ impl Op {
             MulK(a, c) => Key::Constant(3, a, c.to_bits()),
             DivK(a, c) => Key::Constant(4, a, c.to_bits()),
             KDiv(c, a) => Key::Constant(5, a, c.to_bits()),
+            HalfPow(a, y) => Key::Constant(6, a, y.to_bits()),
             Call1(f, a) => Key::Call(f, a, u32::MAX),
             Call2(f, a, b) => Key::Call(f, a, b),
         }
@@ -229,6 +232,7 @@ fn step(op: Op, r: &[f64]) -> f64 {
         Op::KDiv(c, a) => c / g(a),
         Op::Square(a) => g(a) * g(a),
         Op::Powi(a, n) => g(a).powi(n),
+        Op::HalfPow(a, y) => crate::half_pow(g(a), y),
         Op::Powf(a, b) => g(a).powf(g(b)),
         Op::Pow(a, b) => crate::pow(g(a), g(b)),
         Op::Call1(f, a) => crate::call(f, g(a), f64::NAN),
@@ -348,6 +352,7 @@ impl Compiler {
                     Expr::Num(y) if y.fract() == 0.0 && y.abs() < 64.0 => {
                         self.emit(Op::Powi(x, y as i32))
                     }
+                    Expr::Num(y) if crate::half(y) => self.emit(Op::HalfPow(x, y)),
                     Expr::Num(y) => {
                         let y = self.consts.reg(y);
                         self.emit(Op::Powf(x, y))

@@ -300,6 +300,7 @@ fn a_tape_shares_repeated_nodes_and_gives_the_trees_bits() {
     let srcs = [
         "x*y + sin(x*y)",
         "(x*y)^2 + (x*y)^3 + x^-2 + x^0.5 + x^y + pow(x, y)",
+        "x^1.5 - y^-0.5 + (x*x + y*y)^-1.5 + y^2.5",
         "atan2(y, x) + min(x, y) - max(x, -y) / exp(-x*y)",
         "0*x - (-0)*y + t",
     ];
@@ -315,9 +316,9 @@ fn a_tape_shares_repeated_nodes_and_gives_the_trees_bits() {
         "{} instructions for {nodes} nodes",
         tape.len()
     );
-    assert_eq!(tape.outputs(), 4);
+    assert_eq!(tape.outputs(), 5);
     let mut scratch = Vec::new();
-    let mut out = [0.0; 4];
+    let mut out = [0.0; 5];
     for v in [
         [0.5, 3.0, 1.0],
         [-2.0, 0.25, 0.0],
@@ -335,7 +336,7 @@ fn a_tape_shares_repeated_nodes_and_gives_the_trees_bits() {
         }
     }
     // Slots past the compiled count, or past the values given, read as NaN.
-    let short = Tape::compile(&exprs[3..], 2);
+    let short = Tape::compile(&exprs[4..], 2);
     let mut one = [0.0];
     short.eval(&[1.0, 2.0, 3.0], &mut scratch, &mut one);
     assert!(one[0].is_nan());
@@ -368,4 +369,39 @@ fn algebraic_equations_take_the_names_no_equation_differentiates() {
     assert_eq!(eq.exprs[2].eval(&[1.0, 2.0, 3.0, 0.0]), 5.0);
     let e = Equations::parse(&["x' = -x", "1 = x"], &[]).unwrap_err().0;
     assert!(e.contains("the left side must be NAME'"), "{e}");
+}
+
+#[test]
+fn half_exponents_are_square_roots_within_powi_s_rounding_of_powf_with_its_special_cases() {
+    let e = Expr::parse("x^y", &["x", "y"]).unwrap();
+    let ys = [0.5, -0.5, 1.5, -1.5, 2.5, -3.5, 7.5, -7.5];
+    // Finite positive x, over many magnitudes: within the roundings of the square root,
+    // the product and powi's repeated squaring (whose relative error grows as n) of powf.
+    let mut x = 1e-9_f64;
+    while x < 1e9 {
+        for y in ys {
+            let (v, p) = (e.eval(&[x, y]), x.powf(y));
+            let ulps = 3.0 + y.abs() / 2.0;
+            if p.is_normal() {
+                assert!(
+                    (v - p).abs() <= ulps * f64::EPSILON * p.abs(),
+                    "{x}^{y}: {v} vs {p}"
+                );
+            }
+        }
+        x *= 1.37;
+    }
+    // Zeros, infinities, negatives and NaN: exactly powf's answer (sign of zero too).
+    for x in [0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, -2.0, f64::NAN] {
+        for y in ys {
+            let (v, p) = (e.eval(&[x, y]), x.powf(y));
+            assert!(
+                v.to_bits() == p.to_bits() || v.is_nan() && p.is_nan(),
+                "{x}^{y}: {v} vs {p}"
+            );
+        }
+    }
+    // 1.25 and 8.5 are not half exponents: powf itself.
+    assert_eq!(e.eval(&[3.0, 1.25]), 3f64.powf(1.25));
+    assert_eq!(e.eval(&[1.01, 8.5]), 1.01f64.powf(8.5));
 }
