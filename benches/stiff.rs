@@ -111,14 +111,7 @@ fn main() {
     } else {
         (4..=8).map(|k| 10f64.powi(-k)).collect()
     };
-    let cvode = if no_cvode {
-        Err("--no-cvode".to_string())
-    } else {
-        build_cvode()
-    };
-    if let Err(e) = &cvode {
-        println!("CVODE not run: {e}");
-    }
+    let cvode = harness("CVODE", no_cvode, build_cvode);
 
     let tangent_dense = ours(
         &[
@@ -182,14 +175,7 @@ fn main() {
     }
     // The index-1 DAEs: the methods that take a mass matrix, diffsol's BDF with its
     // mass matrix, and SUNDIALS IDA (CVODE has no mass matrix).
-    let ida = if no_cvode {
-        Err("--no-cvode".to_string())
-    } else {
-        build_ida()
-    };
-    if let Err(e) = &ida {
-        println!("IDA not run: {e}");
-    }
+    let ida = harness("IDA", no_cvode, build_ida);
     let diffsol_dae = Diffsol {
         method: "bdf",
         sparse: false,
@@ -336,6 +322,21 @@ fn main() {
         "runs": rows.iter().map(Row::json).collect::<Vec<_>>(),
     });
     write_report("stiff", &json);
+}
+
+/// A C harness built, or why it is not run (`--no-cvode`, or the build's error, printed).
+fn harness(
+    name: &str, skip: bool, build: fn() -> Result<std::path::PathBuf, String>,
+) -> Result<std::path::PathBuf, String> {
+    let built = if skip {
+        Err("--no-cvode".to_string())
+    } else {
+        build()
+    };
+    if let Err(e) = &built {
+        println!("{name} not run: {e}");
+    }
+    built
 }
 
 /// The solvers of `all` that the `--solvers` filter keeps.

@@ -9,6 +9,7 @@ compiled once in Rust, given their symbolic Jacobian, and integrated without the
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 
@@ -67,10 +68,11 @@ def _span(t_span, allow_infinite=False):
         t0, t1 = (float(t) for t in t_span)
     except (TypeError, ValueError) as e:
         raise ValueError("t_span must be a pair of numbers (t0, tf)") from e
-    if allow_infinite and np.isfinite(t0) and np.isinf(t1):
+    # math, not numpy: on two floats numpy's ufuncs cost a microsecond each.
+    if allow_infinite and math.isfinite(t0) and math.isinf(t1):
         # SciPy integrates towards an infinite end until a terminal event: the library
         # takes the largest finite time instead.
-        t1 = np.copysign(_BIG, t1)
+        t1 = math.copysign(_BIG, t1)
     return t0, t1
 
 
@@ -261,7 +263,13 @@ def solve_ivp(
         eqs = _equations(fun)
         pars = [(str(k), float(v)) for k, v in (params or {}).items()]
         rtol_, atol_ = _tolerances(rtol, atol, len(eqs))
-        y0_ = dict(y0) if isinstance(y0, dict) else [float(v) for v in np.ravel(y0)]
+        if isinstance(y0, dict):
+            y0_ = dict(y0)
+        elif isinstance(y0, (list, tuple)) and all(isinstance(v, (int, float)) for v in y0):
+            # A flat list of numbers, the common case, without building an array.
+            y0_ = [float(v) for v in y0]
+        else:
+            y0_ = [float(v) for v in np.ravel(y0)]
         if mass is not None:
             raise ValueError("mass is for a callable fun; text equations write 0 = ... instead")
         d = _core.solve_text(eqs, pars, t0, t1, y0_, name, t_eval, bool(dense_output),
