@@ -142,13 +142,16 @@ impl<T: Real, S: State<T>> Ros<T, S> {
     pub(crate) fn accept<F: System<T, S>>(
         &mut self, base: &mut Base<T, S>, sys: &mut F, h: T, last: bool,
     ) -> Result<(), SolveError> {
-        for (m, row) in self.hd.iter().enumerate() {
-            let kd = &mut self.kd[m];
-            kd.iter_mut().for_each(|v| *v = T::zero());
-            for (j, &w) in row.iter().enumerate() {
-                for (x, &kj) in kd.iter_mut().zip(self.k[j].as_slice()) {
-                    *x = *x + w * kj;
+        // Component by component with the sum in a register: the same additions in the
+        // same order as stage by stage over the vector, without a store and reload of
+        // each partial sum (which made this loop a tenth of a small system's step).
+        for (row, kd) in self.hd.iter().zip(&mut self.kd) {
+            for (i, x) in kd.iter_mut().enumerate() {
+                let mut acc = T::zero();
+                for (&w, kj) in row.iter().zip(&self.k) {
+                    acc = acc + w * kj.as_slice()[i];
                 }
+                *x = acc;
             }
         }
         base.advance(h, last, &mut self.sh.ynew);
