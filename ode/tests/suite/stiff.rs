@@ -542,3 +542,40 @@ fn differenced_jacobians_solve_rober_scaled_by_1e4() {
         );
     }
 }
+
+/// y' = −λ(y − sin ωt), y(0) = 0, over ten periods of ω = 2π·10⁴: a problem whose time
+/// scale (1e-4) is far below 1, so that ∂f/∂t, which the Rosenbrock methods difference,
+/// needs an increment scaled to t (Hairer's √(ε·max(|t|, 1e-5))). With √ε, the
+/// differencing error (relative ω√ε/2 ≈ 5e-4) entered every stage and cut rodas4 to
+/// about second order at tight tolerances: from rtol 1e-8 to 1e-10 its steps grew 6.0×
+/// (399 → 2382) where fourth order gives 10^(2/4) = 3.2×.
+#[test]
+fn rosenbrock_methods_keep_their_order_on_a_fast_time_dependence() {
+    let (lam, om) = (50.0, 2.0 * std::f64::consts::PI * 1e4);
+    let f = move |t: f64, y: &[f64; 1], dy: &mut [f64; 1]| dy[0] = -lam * (y[0] - (om * t).sin());
+    let exact = |t: f64| {
+        let d = lam * lam + om * om;
+        lam / d * (lam * (om * t).sin() - om * (om * t).cos()) + lam * om / d * (-lam * t).exp()
+    };
+    for (m, order) in [("rodas4", 4.0), ("rodas5p", 5.0)] {
+        let mut steps = Vec::new();
+        for rtol in [1e-8, 1e-10] {
+            let s = solve(
+                &mut ode::Problem::from_system(f, 0.0, 1e-3, [0.0]),
+                Method::by_name(m).unwrap(),
+                &Options::tol(rtol, rtol),
+            )
+            .unwrap();
+            let err = (s.y[0][0] - exact(1e-3)).abs();
+            assert!(err < 100.0 * rtol, "{m} at rtol {rtol:e}: error {err:e}");
+            steps.push(s.stats.accepted as f64);
+        }
+        // The growth the order predicts, with 30% to spare for the controller.
+        let growth = steps[1] / steps[0];
+        let predicted = 100f64.powf(1.0 / order);
+        assert!(
+            growth < 1.3 * predicted,
+            "{m}: steps grew {growth:.2}x from rtol 1e-8 to 1e-10 ({steps:?}); order {order} gives {predicted:.2}x"
+        );
+    }
+}

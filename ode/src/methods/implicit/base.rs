@@ -391,7 +391,11 @@ impl<T: Real, S: State<T>> Base<T, S> {
             out.fill(T::zero());
             return;
         }
-        let dt = (T::epsilon() * self.clock.t.abs().max(T::one())).sqrt();
+        // Hairer's increment (RODAS): √(ε·max(|t|, 1e-5)). Scaled to t, not to 1, so
+        // that a problem on a short span (RINGMOD's 1e-3, a 1e-4 period) is differenced
+        // on its own time scale: with √ε its ∂f/∂t carried a relative error ω√ε/2 into
+        // every Rosenbrock stage, and the methods fell to about second order there.
+        let dt = (T::epsilon() * self.clock.t.abs().max(T::lit(1e-5))).sqrt();
         sys.rhs(self.clock.t + dt, &self.y, out);
         self.clock.stats.rhs_evals += 1;
         for (o, &f) in out.as_mut_slice().iter_mut().zip(self.fy.as_slice()) {
