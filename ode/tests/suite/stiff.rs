@@ -545,10 +545,10 @@ fn differenced_jacobians_solve_rober_scaled_by_1e4() {
 
 /// y' = −λ(y − sin ωt), y(0) = 0, over ten periods of ω = 2π·10⁴: a problem whose time
 /// scale (1e-4) is far below 1, so that ∂f/∂t, which the Rosenbrock methods difference,
-/// needs an increment scaled to t (Hairer's √(ε·max(|t|, 1e-5))). With √ε, the
-/// differencing error (relative ω√ε/2 ≈ 5e-4) entered every stage and cut rodas4 to
-/// about second order at tight tolerances: from rtol 1e-8 to 1e-10 its steps grew 6.0×
-/// (399 → 2382) where fourth order gives 10^(2/4) = 3.2×.
+/// needs an increment scaled to t. With the forward difference and increment √ε used
+/// before, the differencing error (relative ω√ε/2 ≈ 5e-4) entered every stage and cut
+/// rodas4 to about second order at tight tolerances: from rtol 1e-8 to 1e-10 its steps
+/// grew 6.0× (399 → 2382) where fourth order gives 10^(2/4) = 3.2×.
 #[test]
 fn rosenbrock_methods_keep_their_order_on_a_fast_time_dependence() {
     let (lam, om) = (50.0, 2.0 * std::f64::consts::PI * 1e4);

@@ -385,21 +385,36 @@ impl<T: Real, S: State<T>> Base<T, S> {
         (s / T::lit(v.len() as f64)).sqrt()
     }
 
-    /// ∂f/∂t at (t, y) by a forward difference (zero for autonomous systems).
+    /// ∂f/∂t at (t, y) by a one-sided difference of second order (zero for autonomous
+    /// systems).
     pub(crate) fn time_derivative<F: System<T, S>>(&mut self, sys: &mut F, out: &mut S) {
         if self.autonomous {
             out.fill(T::zero());
             return;
         }
-        // Hairer's increment (RODAS): √(ε·max(|t|, 1e-5)). Scaled to t, not to 1, so
-        // that a problem on a short span (RINGMOD's 1e-3, a 1e-4 period) is differenced
-        // on its own time scale: with √ε its ∂f/∂t carried a relative error ω√ε/2 into
-        // every Rosenbrock stage, and the methods fell to about second order there.
-        let dt = (T::epsilon() * self.clock.t.abs().max(T::lit(1e-5))).sqrt();
-        sys.rhs(self.clock.t + dt, &self.y, out);
-        self.clock.stats.rhs_evals += 1;
-        for (o, &f) in out.as_mut_slice().iter_mut().zip(self.fy.as_slice()) {
-            *o = (*o - f) / dt;
+        // The one-sided second-order difference (−3f(t) + 4f(t+δ) − f(t+2δ)) / 2δ, with
+        // δ = √(ε·max(|t|, 1e-5)) pointing the way of integration. Scaled to t, not to
+        // 1 (Hairer's RODAS scales it so), that a problem on a short span (RINGMOD's
+        // 1e-3, a 1e-4 period) is differenced on its own time scale. Second order, not
+        // RODAS' first: the first-order difference's error, relative ωδ/2, entered
+        // every Rosenbrock stage, and at tight tolerances it was the error the steps
+        // shrank for (RINGMOD at rtol 1e-8 ran out of 10⁶ steps). One-sided so that f
+        // is never evaluated before t0 or outside the direction integrated.
+        let t = self.clock.t;
+        let dt = self.clock.dir * (T::epsilon() * t.abs().max(T::lit(1e-5))).sqrt();
+        let (t1, t2) = (t + dt, t + dt + dt);
+        sys.rhs(t1, &self.y, out);
+        sys.rhs(t2, &self.y, &mut self.fd_f);
+        self.clock.stats.rhs_evals += 2;
+        // The weights for the increments as rounded (exact differences of nearby
+        // numbers), which for a large |t| are not quite δ and 2δ.
+        let (d1, d2) = (t1 - t, t2 - t);
+        let w1 = d2 / (d1 * (d2 - d1));
+        let w2 = -d1 / (d2 * (d2 - d1));
+        let w0 = -(w1 + w2);
+        let (f0, f2) = (self.fy.as_slice(), self.fd_f.as_slice());
+        for ((o, &a), &c) in out.as_mut_slice().iter_mut().zip(f0).zip(f2) {
+            *o = w1 * *o + w2 * c + w0 * a;
         }
     }
 
