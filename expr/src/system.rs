@@ -13,6 +13,9 @@ pub struct Compiled {
     rhs: Tape,
     /// Built by the first system that needs it: explicit methods never pay for it.
     jac: OnceLock<Option<SymbolicJacobian>>,
+    /// ∂f/∂t, compiled when a Rosenbrock method first asks (None past
+    /// [`JACOBIAN_NODES`]; boxed: most solves never ask).
+    dt: OnceLock<Option<Box<Tape>>>,
     autonomous: bool,
     /// Zero rows for the algebraic equations; None for an ODE (boxed: most
     /// equations have none).
@@ -61,6 +64,7 @@ impl Compiled {
             eq,
             rhs,
             jac: OnceLock::new(),
+            dt: OnceLock::new(),
             autonomous,
             mass,
         }
@@ -98,8 +102,21 @@ impl Compiled {
             c: self,
             rhs_regs,
             jac_regs: None,
+            dt_regs: None,
             values: Vec::new(),
         }
+    }
+
+    /// ∂fᵢ/∂t of every equation, differentiated once and compiled together.
+    fn time_derivative(&self) -> Option<&Tape> {
+        self.dt
+            .get_or_init(|| {
+                let tslot = self.eq.names.len() + self.eq.params.len();
+                let d: Vec<Expr> = self.eq.exprs.iter().map(|e| e.derivative(tslot)).collect();
+                (d.iter().map(Expr::size).sum::<usize>() <= JACOBIAN_NODES)
+                    .then(|| Box::new(Tape::compile(&d, tslot + 1)))
+            })
+            .as_deref()
     }
 
     fn symbolic(&self) -> Option<&SymbolicJacobian> {
@@ -146,6 +163,7 @@ pub struct TypedSystem<'a> {
     /// The slots [state, params, t] (the parameters set once), then the tape's own.
     rhs_regs: Registers,
     jac_regs: Option<Registers>,
+    dt_regs: Option<Registers>,
     /// The Jacobian's values in the order of its entries, before they are placed.
     values: Vec<f64>,
 }
@@ -194,6 +212,19 @@ impl<S: ode::State<f64>> ode::System<f64, S> for TypedSystem<'_> {
     }
     fn is_autonomous(&self) -> bool {
         self.c.autonomous
+    }
+    fn time_derivative(&mut self, t: f64, x: &S, dfdt: &mut S) -> bool {
+        let Some(tape) = self.c.time_derivative() else {
+            return false;
+        };
+        let regs = self.dt_regs.get_or_insert_with(|| {
+            let mut r = tape.registers();
+            r.vars().copy_from_slice(self.rhs_regs.vars());
+            r
+        });
+        load(regs.vars(), t, x.as_slice());
+        tape.run(regs, dfdt.as_mut_slice());
+        true
     }
     fn sparsity(&self) -> Option<ode::Sparsity> {
         self.c.symbolic().and_then(|sj| sj.pattern.clone())

@@ -405,3 +405,53 @@ fn half_exponents_are_square_roots_within_powi_s_rounding_of_powf_with_its_speci
     assert_eq!(e.eval(&[3.0, 1.25]), 3f64.powf(1.25));
     assert_eq!(e.eval(&[1.01, 8.5]), 1.01f64.powf(8.5));
 }
+
+#[test]
+fn typed_equations_give_the_rosenbrock_methods_their_symbolic_time_derivative() {
+    use ode::System;
+    // ∂f/∂t of y' = −1000(y − cos t) + t² is −1000 sin t + 2t.
+    let eq = Equations::parse(&["y' = -1000*(y - cos(t)) + t^2"], &[]).unwrap();
+    let c = Compiled::new(eq);
+    let mut sys = c.system();
+    let mut dfdt = vec![0.0];
+    for t in [0.0, 0.3, 2.0] {
+        assert!(sys.time_derivative(t, &vec![0.7], &mut dfdt));
+        let want = -1000.0 * f64::sin(t) + 2.0 * t;
+        assert!(
+            (dfdt[0] - want).abs() <= 1e-12 * (1.0 + want.abs()),
+            "t = {t}: {dfdt:?}"
+        );
+    }
+    // An autonomous system has none to give (the methods skip ∂f/∂t altogether).
+    let auto = Compiled::new(Equations::parse(&["y' = -y"], &[]).unwrap());
+    assert!(ode::System::<f64, Vec<f64>>::is_autonomous(&auto.system()));
+    // rodas5p with it spends no f evaluations on ∂f/∂t (the same equation as a closure
+    // has it differenced, two evaluations a step), to the same accuracy.
+    let run = |typed: bool| {
+        let opts = ode::Options::tol(1e-8, 1e-8);
+        let m = ode::Method::by_name("rodas5p").unwrap();
+        let s = if typed {
+            ode::solve(
+                &mut ode::Problem::from_system(c.system(), 0.0, 3.0, vec![0.0]),
+                m,
+                &opts,
+            )
+        } else {
+            let f = |t: f64, y: &Vec<f64>, dy: &mut Vec<f64>| {
+                dy[0] = -1000.0 * (y[0] - t.cos()) + t * t
+            };
+            ode::solve(&mut ode::Problem::new(f, 0.0, 3.0, vec![0.0]), m, &opts)
+        };
+        let s = s.unwrap();
+        (s.y[0][0], s.stats.rhs_evals)
+    };
+    // y = (10⁶ cos t + 10³ sin t)/(10⁶ + 1) + t²/1000 − 2·10⁻⁶ t + 2·10⁻⁹ + C e^{−1000t}.
+    let t: f64 = 3.0;
+    let exact = (1e6 * t.cos() + 1e3 * t.sin()) / (1e6 + 1.0) + t * t / 1000.0 - 2e-6 * t + 2e-9
+        - (1e6 / (1e6 + 1.0) + 2e-9) * (-1000.0 * t).exp();
+    let ((yt, ft), (yc, fc)) = (run(true), run(false));
+    assert!(ft < fc, "typed {ft} f, closure {fc} f");
+    for (what, y) in [("typed", yt), ("closure", yc)] {
+        assert!((y - exact).abs() < 1e-6, "{what}: {y} vs {exact}");
+    }
+}

@@ -231,6 +231,12 @@ impl ode::System<f64, Vec<f64>> for Sys<'_> {
             Sys::Typed(s) => ode::System::<f64, Vec<f64>>::is_autonomous(s.as_ref()),
         }
     }
+    fn time_derivative(&mut self, t: f64, x: &Vec<f64>, dfdt: &mut Vec<f64>) -> bool {
+        match self {
+            Sys::Builtin(s) => s.time_derivative(t, x, dfdt),
+            Sys::Typed(s) => s.time_derivative(t, x, dfdt),
+        }
+    }
     fn sparsity(&self) -> Option<ode::Sparsity> {
         match self {
             Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::sparsity(s),

@@ -62,9 +62,16 @@ pub trait System<T: Real, S: State<T>> {
         false
     }
 
-    /// Whether f does not depend on t. Rosenbrock methods then skip the finite-difference
-    /// ∂f/∂t (one f evaluation per step). Default: false, the safe answer.
+    /// Whether f does not depend on t. Rosenbrock methods then skip ∂f/∂t (two f
+    /// evaluations per step when it is differenced). Default: false, the safe answer.
     fn is_autonomous(&self) -> bool {
+        false
+    }
+
+    /// Writes ∂f/∂t at (t, x) into `dfdt` and returns true; the default writes nothing
+    /// and returns false, and the Rosenbrock methods (the ones that use it) then
+    /// difference f in t. Like [`System::jacobian`], what this returns decides.
+    fn time_derivative(&mut self, _t: T, _x: &S, _dfdt: &mut S) -> bool {
         false
     }
 
@@ -171,6 +178,10 @@ macro_rules! forward_system {
         }
         fn is_autonomous(&self) -> bool {
             self.0.is_autonomous()
+        }
+        #[inline]
+        fn time_derivative(&mut self, t: T, x: &S, dfdt: &mut S) -> bool {
+            self.0.time_derivative(t, x, dfdt)
         }
         fn sparsity(&self) -> Option<crate::Sparsity> {
             self.0.sparsity()

@@ -385,14 +385,17 @@ impl<T: Real, S: State<T>> Base<T, S> {
         (s / T::lit(v.len() as f64)).sqrt()
     }
 
-    /// ∂f/∂t at (t, y) by a one-sided difference of second order (zero for autonomous
-    /// systems).
+    /// ∂f/∂t at (t, y): zero for autonomous systems, the system's own when it has one,
+    /// else a one-sided difference of second order.
     pub(crate) fn time_derivative<F: System<T, S>>(&mut self, sys: &mut F, out: &mut S) {
         if self.autonomous {
             out.fill(T::zero());
             return;
         }
-        // The one-sided second-order difference (−3f(t) + 4f(t+δ) − f(t+2δ)) / 2δ, with
+        if sys.time_derivative(self.clock.t, &self.y, out) {
+            return;
+        }
+        // Otherwise the one-sided second-order difference (−3f(t) + 4f(t+δ) − f(t+2δ)) / 2δ, with
         // δ = √(ε·max(|t|, 1e-5)) pointing the way of integration. Scaled to t, not to
         // 1 (Hairer's RODAS scales it so), that a problem on a short span (RINGMOD's
         // 1e-3, a 1e-4 period) is differenced on its own time scale. Second order, not
