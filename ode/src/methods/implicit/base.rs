@@ -395,14 +395,14 @@ impl<T: Real, S: State<T>> Base<T, S> {
         if sys.time_derivative(self.clock.t, &self.y, out) {
             return;
         }
-        // Otherwise the one-sided second-order difference (−3f(t) + 4f(t+δ) − f(t+2δ)) / 2δ, with
-        // δ = √(ε·max(|t|, 1e-5)) pointing the way of integration. Scaled to t, not to
-        // 1 (Hairer's RODAS scales it so), that a problem on a short span (RINGMOD's
-        // 1e-3, a 1e-4 period) is differenced on its own time scale. Second order, not
-        // RODAS' first: the first-order difference's error, relative ωδ/2, entered
-        // every Rosenbrock stage, and at tight tolerances it was the error the steps
-        // shrank for (RINGMOD at rtol 1e-8 ran out of 10⁶ steps). One-sided so that f
-        // is never evaluated before t0 or outside the direction integrated.
+        // Otherwise the one-sided difference of second order
+        // (−3f(t) + 4f(t+δ) − f(t+2δ)) / 2δ, δ = √(ε·max(|t|, 1e-5)) pointing the way of
+        // integration. δ is scaled to t (as in Hairer's RODAS), not to 1, so that a
+        // problem on a short span (RINGMOD's 1e-3, a 1e-4 period) is differenced on its
+        // own time scale; second order, not RODAS' first, because the first-order
+        // difference's error (relative ωδ/2) entered every Rosenbrock stage, and at tight
+        // tolerances it was the error the steps shrank for (RINGMOD at rtol 1e-8 ran out
+        // of 10⁶ steps). One-sided, so that f is never evaluated before t0.
         let t = self.clock.t;
         let dt = self.clock.dir * (T::epsilon() * t.abs().max(T::lit(1e-5))).sqrt();
         let (t1, t2) = (t + dt, t + dt + dt);
