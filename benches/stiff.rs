@@ -167,19 +167,16 @@ fn main() {
     for p in small.iter().filter(|p| want(p.name)) {
         problems_run.push(p.name);
         let solvers = chosen(tangent_dense.iter().chain(&diffsol_dense), &keep);
-        let harness = cvode
-            .as_ref()
-            .ok()
-            .map(|b| (b.as_path(), "cvode", "bdf-dense"));
+        let harness = run_with(&cvode, "cvode", "bdf-dense");
         rows.extend(interleaved(&solvers, p, &dense_rtols, harness));
     }
     // The index-1 DAEs: the methods that take a mass matrix, diffsol's BDF with its
     // mass matrix, and SUNDIALS IDA (CVODE has no mass matrix).
     let ida = harness("IDA", no_cvode, build_ida);
-    let diffsol_dae = Diffsol {
+    let diffsol_dae: [Box<dyn Solver>; 1] = [Box::new(Diffsol {
         method: "bdf",
         sparse: false,
-    };
+    })];
     let daes = [
         problems::rober_dae_problem(),
         problems::chemakzo_problem(),
@@ -187,13 +184,8 @@ fn main() {
     ];
     for p in daes.iter().filter(|p| want(p.name) || want("dae")) {
         problems_run.push(p.name);
-        let solvers: Vec<&dyn Solver> = tangent_dae
-            .iter()
-            .map(|s| s.as_ref())
-            .chain(std::iter::once(&diffsol_dae as &dyn Solver))
-            .filter(|s| keep(&s.name()))
-            .collect();
-        let harness = ida.as_ref().ok().map(|b| (b.as_path(), "ida", "dense"));
+        let solvers = chosen(tangent_dae.iter().chain(&diffsol_dae), &keep);
+        let harness = run_with(&ida, "ida", "dense");
         rows.extend(interleaved(&solvers, p, &dense_rtols, harness));
     }
     for n in [16usize, 32, 64] {
@@ -203,10 +195,7 @@ fn main() {
         }
         problems_run.push(p.name);
         let solvers = chosen(tangent_sparse.iter().chain(&diffsol_sparse), &keep);
-        let harness = cvode
-            .as_ref()
-            .ok()
-            .map(|b| (b.as_path(), "cvode", "bdf-klu-amd"));
+        let harness = run_with(&cvode, "cvode", "bdf-klu-amd");
         rows.extend(interleaved(&solvers, &p, &sparse_rtols, harness));
     }
     for s in tangent_dense.iter().chain(&tangent_sparse) {
@@ -337,6 +326,13 @@ fn harness(
         println!("{name} not run: {e}");
     }
     built
+}
+
+/// A built harness as `interleaved` takes it: its path, its name and the variant run.
+fn run_with<'a>(
+    built: &'a Result<std::path::PathBuf, String>, name: &'a str, variant: &'a str,
+) -> Option<(&'a std::path::Path, &'a str, &'a str)> {
+    built.as_ref().ok().map(|b| (b.as_path(), name, variant))
 }
 
 /// The solvers of `all` that the `--solvers` filter keeps.
