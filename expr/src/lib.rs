@@ -262,9 +262,9 @@ impl Expr {
 ///
 /// A half exponent is strength-reduced because it is how distances are typed
 /// (`(x^2 + y^2)^1.5`), and `powf` costs several times a square root; the reduced form is
-/// within an ulp or two of `powf`. It is taken for finite positive x only: zeros,
-/// infinities, negatives and NaN go to `powf`, whose special cases (`(-0)^0.5 = +0`,
-/// `(-∞)^1.5 = +∞`, …) a square root would get wrong.
+/// within a few ulps of `powf` (about two at ±7.5, fewer below). It is taken for finite
+/// positive x only: zeros, infinities, negatives and NaN go to `powf`, whose special
+/// cases (`(-0)^0.5 = +0`, `(-∞)^1.5 = +∞`, …) a square root would get wrong.
 #[inline]
 pub(crate) fn pow(x: f64, y: f64) -> f64 {
     if y == 2.0 {
