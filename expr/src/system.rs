@@ -173,16 +173,25 @@ impl TypedSystem<'_> {
     /// None when there is none.
     fn jacobian_values(&mut self, t: f64, x: &[f64]) -> Option<(&SymbolicJacobian, &[f64])> {
         let sj = self.c.symbolic()?;
-        let regs = self.jac_regs.get_or_insert_with(|| {
-            let mut r = sj.tape.registers();
-            r.vars().copy_from_slice(self.rhs_regs.vars());
-            r
-        });
-        load(regs.vars(), t, x);
+        let regs = loaded(&sj.tape, &mut self.jac_regs, &mut self.rhs_regs, t, x);
         self.values.resize(sj.entries.len(), 0.0);
         sj.tape.run(regs, &mut self.values);
         Some((sj, &self.values))
     }
+}
+
+/// The registers of a derived tape (the Jacobian's, ∂f/∂t's), made on first use with
+/// the right side's parameter values, loaded with (t, x).
+fn loaded<'r>(
+    tape: &Tape, regs: &'r mut Option<Registers>, rhs: &mut Registers, t: f64, x: &[f64],
+) -> &'r mut Registers {
+    let regs = regs.get_or_insert_with(|| {
+        let mut r = tape.registers();
+        r.vars().copy_from_slice(rhs.vars());
+        r
+    });
+    load(regs.vars(), t, x);
+    regs
 }
 
 /// Puts the state and t into their slots (the parameters' stay).
@@ -217,12 +226,7 @@ impl<S: ode::State<f64>> ode::System<f64, S> for TypedSystem<'_> {
         let Some(tape) = self.c.time_derivative() else {
             return false;
         };
-        let regs = self.dt_regs.get_or_insert_with(|| {
-            let mut r = tape.registers();
-            r.vars().copy_from_slice(self.rhs_regs.vars());
-            r
-        });
-        load(regs.vars(), t, x.as_slice());
+        let regs = loaded(tape, &mut self.dt_regs, &mut self.rhs_regs, t, x.as_slice());
         tape.run(regs, dfdt.as_mut_slice());
         true
     }
