@@ -7,9 +7,14 @@
 use crate::{error, Mass, ParticleError};
 
 /// Particles per leaf at most.
-const LEAF: usize = 16;
+const LEAF: usize = 32;
 /// Particles per group at most: the largest subtrees this small share one walk.
-const GROUP: usize = 64;
+/// Larger groups open more cells (their box is nearer every cell) but share each walk
+/// among more particles, and the loops over a group's particles run 4 wide (AVX2): at
+/// the same RMS force error on a Plummer sphere (about 1.8e-3), 32/128 needs 0.69× the
+/// instructions of 16/64 at N = 10^5 (θ 0.775 against 0.65) and its time grows as
+/// N^1.02 instead of N^1.14 from 10^4 to 10^6 (docs/benchmarks.md).
+const GROUP: usize = 128;
 /// Bits per axis of the Morton key.
 const BITS: u32 = 21;
 
@@ -185,6 +190,7 @@ impl Tree {
     /// for the whole group: a cell is used whole when s < θ·d for d the distance from
     /// its centre of mass to the group's bounding box (so for every particle of the
     /// group), and is outside that box; leaves that are not are summed directly.
+    #[inline(always)]
     fn group_accel(
         &self, g: usize, theta2: f64, eps2: f64, lists: &mut Lists, out: &mut [[f64; 3]],
     ) {
@@ -240,6 +246,7 @@ impl Tree {
 
     /// The accelerations of the Morton-ordered particles base..base + m (m ≤ GROUP) from
     /// the near leaves (direct) and far cells (multipoles) of their group.
+    #[inline(always)]
     fn block_accel(
         &self, base: usize, m: usize, near: &[u32], far: &[u32], eps2: f64, out: &mut [[f64; 3]],
     ) {
@@ -292,6 +299,26 @@ impl Tree {
         for (t, o) in out.iter_mut().enumerate() {
             *o = [ax[t], ay[t], az[t]];
         }
+    }
+}
+
+/// One group's walk ([`Tree::group_accel`]) as an operation for [`crate::par::wide`].
+struct GroupWalk<'a> {
+    tree: &'a Tree,
+    group: usize,
+    theta2: f64,
+    eps2: f64,
+    lists: &'a mut Lists,
+    out: &'a mut [[f64; 3]],
+}
+
+impl pulp::WithSimd for GroupWalk<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let w = self;
+        w.tree
+            .group_accel(w.group, w.theta2, w.eps2, w.lists, w.out);
     }
 }
 
@@ -407,7 +434,14 @@ impl BarnesHut {
             rest = tail;
         }
         crate::par::for_each_item_with(&mut parts, Lists::default, |lists, _, (l, out)| {
-            tree.group_accel(*l, t2, e2, lists, out);
+            crate::par::wide(GroupWalk {
+                tree,
+                group: *l,
+                theta2: t2,
+                eps2: e2,
+                lists,
+                out,
+            });
             for o in out.iter_mut() {
                 for c in 0..3 {
                     o[c] *= g;
@@ -420,6 +454,46 @@ impl BarnesHut {
             for c in 0..3 {
                 f[3 * i + c] += m * self.acc[si][c];
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The walk dispatched to the CPU's widest vectors (AVX2 where present) and the same
+    /// walk on the baseline instructions give the same accelerations to the bit.
+    #[test]
+    fn the_wide_walk_matches_the_baseline_walk_to_the_bit() {
+        let mut rng = crate::emit::Rng::new(5);
+        let x: Vec<f64> = crate::init::plummer(3000, 1.0, 1.0, 1.0, &mut rng)
+            .into_iter()
+            .flat_map(|(p, v)| [p[0], p[1], p[2], v[0], v[1], v[2]])
+            .collect();
+        let mut tree = Tree::default();
+        tree.build(&x, &Mass::Uniform(1.0 / 3000.0));
+        assert!(tree.groups.len() > 10, "{} groups", tree.groups.len());
+        let (mut l1, mut l2) = (Lists::default(), Lists::default());
+        for &g in &tree.groups {
+            let len = (tree.nodes[g].last - tree.nodes[g].first) as usize;
+            let (mut wide, mut base) = (vec![[0.0; 3]; len], vec![[0.0; 3]; len]);
+            let walk = |lists, out| GroupWalk {
+                tree: &tree,
+                group: g,
+                theta2: 0.49,
+                eps2: 1e-6,
+                lists,
+                out,
+            };
+            crate::par::wide(walk(&mut l1, &mut wide));
+            pulp::WithSimd::with_simd(walk(&mut l2, &mut base), pulp::Scalar::new());
+            assert!(wide.iter().flatten().all(|v| v.is_finite() && *v != 0.0));
+            let same = wide.iter().flatten().zip(base.iter().flatten());
+            assert!(
+                same.clone().all(|(a, b)| a.to_bits() == b.to_bits()),
+                "group {g}"
+            );
         }
     }
 }

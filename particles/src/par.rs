@@ -121,3 +121,15 @@ pub(crate) fn fill<E: Send, F: Fn(usize) -> E + Sync + Send>(out: &mut [E], f: F
     }
     out.iter_mut().enumerate().for_each(|(i, e)| *e = f(i));
 }
+
+/// Runs `op` compiled for the widest vector instructions this CPU has (AVX2 on x86-64
+/// when present, by pulp's runtime dispatch), for loops the compiler vectorises. Only
+/// the width changes: each lane does the same IEEE operations in the same order (no
+/// fused multiply-adds are formed), so the result is the same to the bit as on the
+/// baseline instructions. `op`'s `with_simd` and its hot callees must be
+/// `#[inline(always)]` to be compiled inside the dispatched function (a closure is not
+/// reliably inlined there).
+#[inline(always)]
+pub(crate) fn wide<Op: pulp::WithSimd>(op: Op) -> Op::Output {
+    pulp::Arch::new().dispatch(op)
+}

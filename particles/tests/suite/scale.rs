@@ -269,10 +269,11 @@ fn forces_are_identical_to_the_bit_on_one_and_two_threads() {
 
 #[test]
 fn barnes_hut_handles_coincident_particles_and_tiny_systems() {
-    // 40 particles at one point (one deepest leaf with more than a block of them) and
-    // 5 elsewhere: every force finite and equal to direct summation with softening.
+    // 300 particles at one point (one deepest leaf with more than a block of 128 of
+    // them) and 5 elsewhere: every force finite and equal to direct summation with
+    // softening.
     let mut x = Vec::new();
-    for _ in 0..40 {
+    for _ in 0..300 {
         x.extend_from_slice(&[0.5, 0.5, 0.5, 0.0, 0.0, 0.0]);
     }
     for i in 0..5 {
