@@ -43,6 +43,23 @@ pub(crate) fn diff(a: [f64; 3], b: [f64; 3], period: Option<[f64; 3]>) -> [f64; 
     d
 }
 
+/// The Lennard-Jones force over r of a pair at d = x_i − x_j, 24ε s⁶(2s⁶ − 1)/r² with
+/// s = σ/r, and 0 beyond the cutoff. Branch-free: about a third of the listed pairs lie
+/// in the skin, beyond the cutoff, and a mispredicted branch costs more than the
+/// arithmetic. (The compiler turns selects of values into branches; a mask of bits it
+/// leaves alone.)
+#[inline(always)]
+fn lj_weight(dx: f64, dy: f64, dz: f64, s2: f64, rc2: f64, e24: f64) -> f64 {
+    let r2 = dx * dx + dy * dy + dz * dz;
+    let inside = r2 < rc2;
+    let mask = (inside as u64).wrapping_neg();
+    let r2c = f64::from_bits((r2.to_bits() & mask) | (rc2.to_bits() & !mask));
+    let inv = 1.0 / r2c;
+    let sr2 = s2 * inv;
+    let sr6 = sr2 * sr2 * sr2;
+    f64::from_bits((e24 * sr6 * (2.0 * sr6 - 1.0) * inv).to_bits() & mask)
+}
+
 /// How many chunks the particles are split into for the force sums (fixed, so that
 /// the sums do not depend on the thread count).
 pub const CHUNKS: usize = 8;
@@ -131,6 +148,7 @@ impl LennardJones {
     /// The pair forces of chunk `c` of the particles (in cell order) into `buf`, 3 per
     /// particle of the chunk's window, zeroed here: each listed pair within the cutoff
     /// adds to both of its particles.
+    #[inline(always)]
     fn chunk_forces(&self, x: &[[f64; 4]], shifts: &[[f64; 4]; 32], c: usize, buf: &mut [f64]) {
         let (lo, hi) = self.neigh.window[c];
         let buf = &mut buf[..3 * (hi - lo)];
@@ -144,24 +162,38 @@ impl LennardJones {
         for i in c * n / CHUNKS..(c + 1) * n / CHUNKS {
             let p = x[i];
             let mut f = [0.0; 3];
-            for &e in self.neigh.of(i) {
+            // Four pairs at a time: their weights are computed lane by lane (vectorised
+            // under `par::wide`), then added to both particles one pair after another,
+            // in list order as the remainder does, so the sums are the same to the bit.
+            let list = self.neigh.of(i);
+            let mut quads = list.chunks_exact(4);
+            for es in &mut quads {
+                let mut d = [[0.0; 4]; 3];
+                for (l, &e) in es.iter().enumerate() {
+                    let q = x[(e >> IMAGE_BITS) as usize];
+                    // The image fixed at the last build (0 in an open box).
+                    let s = shifts[(e & ((1 << IMAGE_BITS) - 1)) as usize];
+                    for k in 0..3 {
+                        d[k][l] = p[k] - q[k] - s[k];
+                    }
+                }
+                let w: [f64; 4] =
+                    std::array::from_fn(|l| lj_weight(d[0][l], d[1][l], d[2][l], s2, rc2, e24));
+                for (l, &e) in es.iter().enumerate() {
+                    let j = (e >> IMAGE_BITS) as usize;
+                    let bj = &mut buf[3 * (j - lo)..3 * (j - lo) + 3];
+                    for k in 0..3 {
+                        f[k] += w[l] * d[k][l];
+                        bj[k] -= w[l] * d[k][l];
+                    }
+                }
+            }
+            for &e in quads.remainder() {
                 let j = (e >> IMAGE_BITS) as usize;
                 let q = x[j];
-                // The image fixed at the last build (0 in an open box).
                 let s = shifts[(e & ((1 << IMAGE_BITS) - 1)) as usize];
                 let d = [0, 1, 2].map(|k| p[k] - q[k] - s[k]);
-                let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                // Branch-free: about a third of the listed pairs lie in the skin, beyond
-                // the cutoff, and a mispredicted branch costs more than the arithmetic.
-                // (The compiler turns selects of values into branches; a mask of bits it
-                // leaves alone.)
-                let inside = r2 < rc2;
-                let mask = (inside as u64).wrapping_neg();
-                let r2c = f64::from_bits((r2.to_bits() & mask) | (rc2.to_bits() & !mask));
-                let inv = 1.0 / r2c;
-                let sr2 = s2 * inv;
-                let sr6 = sr2 * sr2 * sr2;
-                let w = f64::from_bits((e24 * sr6 * (2.0 * sr6 - 1.0) * inv).to_bits() & mask);
+                let w = lj_weight(d[0], d[1], d[2], s2, rc2, e24);
                 let bj = &mut buf[3 * (j - lo)..3 * (j - lo) + 3];
                 for k in 0..3 {
                     f[k] += w * d[k];
@@ -183,6 +215,25 @@ impl LennardJones {
     }
 }
 
+/// One chunk's pair forces ([`LennardJones::chunk_forces`]) as an operation for
+/// [`crate::par::wide`].
+struct ChunkForces<'a> {
+    lj: &'a LennardJones,
+    x: &'a [[f64; 4]],
+    shifts: &'a [[f64; 4]; 32],
+    chunk: usize,
+    buf: &'a mut [f64],
+}
+
+impl pulp::WithSimd for ChunkForces<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let c = self;
+        c.lj.chunk_forces(c.x, c.shifts, c.chunk, c.buf);
+    }
+}
+
 impl Force for LennardJones {
     fn name(&self) -> &'static str {
         "lennard-jones"
@@ -199,7 +250,15 @@ impl Force for LennardJones {
             b.resize(3 * (hi - lo), 0.0);
         }
         let (this, packed) = (&*self, &self.packed);
-        crate::par::for_each_item(&mut bufs, |c, b| this.chunk_forces(packed, &shifts, c, b));
+        crate::par::for_each_item(&mut bufs, |c, b| {
+            crate::par::wide(ChunkForces {
+                lj: this,
+                x: packed,
+                shifts: &shifts,
+                chunk: c,
+                buf: b,
+            })
+        });
         // Each particle's force from the chunks whose window holds it, in chunk order.
         let (bufs_ref, nb) = (&bufs, &self.neigh);
         crate::par::for_each_block(f, 3, |i, fi| {
@@ -271,5 +330,40 @@ impl Force for LennardJones {
             }
         }
         Some(v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pair loop dispatched to the CPU's widest vectors (AVX2 where present) and
+    /// the same loop on the baseline instructions give the same forces to the bit, in
+    /// the periodic fluid (about a third of the listed pairs beyond the cutoff).
+    #[test]
+    fn the_wide_pair_loop_matches_the_baseline_loop_to_the_bit() {
+        let (x, l) = crate::init::lj_fluid(6, 0.8442, 1.44, 3);
+        let mut lj = LennardJones::new(1.0, 1.0, 2.5, 0.3, Some([l; 3])).unwrap();
+        lj.pack(&x);
+        let shifts = image_shifts([l; 3]);
+        for c in 0..CHUNKS {
+            let (lo, hi) = lj.neigh.window[c];
+            let (mut wide, mut base) = (vec![0.0; 3 * (hi - lo)], vec![0.0; 3 * (hi - lo)]);
+            let op = |buf| ChunkForces {
+                lj: &lj,
+                x: &lj.packed,
+                shifts: &shifts,
+                chunk: c,
+                buf,
+            };
+            crate::par::wide(op(&mut wide));
+            pulp::WithSimd::with_simd(op(&mut base), pulp::Scalar::new());
+            assert!(wide.iter().any(|v| *v != 0.0));
+            let same = wide
+                .iter()
+                .zip(&base)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "chunk {c}");
+        }
     }
 }
