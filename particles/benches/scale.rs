@@ -61,7 +61,7 @@ fn tangent_lj(threads: usize, reps: usize) -> f64 {
     })
 }
 
-/// LAMMPS's own "Loop time" for the run, if `lmp` is installed.
+/// LAMMPS's own "Loop time" for one run, if `lmp` is installed.
 fn lammps(args: &[&str], mpi: Option<usize>) -> Option<f64> {
     let dir = std::env::temp_dir().join("tangent-lammps");
     std::fs::create_dir_all(&dir).ok()?;
@@ -384,9 +384,30 @@ fn main() {
     let steps = 32_000.0 * 100.0;
     let mut json = String::from("{");
     if run_lj {
-        println!("LAMMPS in.lj: 32,000 atoms, 100 steps (atom-steps per second)");
-        let t1 = tangent_lj(1, 3);
-        let t2 = tangent_lj(2, 3);
+        println!("LAMMPS in.lj: 32,000 atoms, 100 steps (atom-steps per second, best of 3)");
+        const LMP: [(&str, &[&str], Option<usize>); 4] = [
+            ("lmp, 1 rank", &[], None),
+            ("lmp -sf opt, 1 rank", &["-sf", "opt"], None),
+            ("lmp, 2 MPI ranks", &[], Some(2)),
+            ("lmp -sf opt, 2 ranks", &["-sf", "opt"], Some(2)),
+        ];
+        // Three rounds, each running ours and every LAMMPS configuration once, best of
+        // each kept: the machine's speed drifts over tens of seconds, and interleaving
+        // gives every contender the same spells.
+        let (mut t1, mut t2) = (f64::INFINITY, f64::INFINITY);
+        let mut theirs: [Option<f64>; 4] = [None; 4];
+        for _ in 0..3 {
+            t1 = t1.min(tangent_lj(1, 1));
+            t2 = t2.min(tangent_lj(2, 1));
+            if no_lammps {
+                continue;
+            }
+            for (best, (_, a, mpi)) in theirs.iter_mut().zip(LMP) {
+                if let Some(l) = lammps(a, mpi) {
+                    *best = Some(best.map_or(l, |b| b.min(l)));
+                }
+            }
+        }
         println!(
             "  particles, 1 thread      {:>6.2} M  ({t1:.3} s)",
             steps / t1 / 1e6
@@ -401,13 +422,9 @@ fn main() {
             steps / t2
         );
         if !no_lammps {
-            for (name, a, mpi, ours) in [
-                ("lmp, 1 rank", &[][..], None, t1),
-                ("lmp -sf opt, 1 rank", &["-sf", "opt"][..], None, t1),
-                ("lmp, 2 MPI ranks", &[][..], Some(2), t2),
-                ("lmp -sf opt, 2 ranks", &["-sf", "opt"][..], Some(2), t2),
-            ] {
-                match lammps(a, mpi) {
+            for (best, (name, _, mpi)) in theirs.iter().zip(LMP) {
+                let ours = if mpi.is_some() { t2 } else { t1 };
+                match best {
                     Some(l) => {
                         println!(
                             "  {name:<24} {:>6.2} M  ({l:.3} s); particles is {:.2}x its speed",
