@@ -15,8 +15,8 @@ const LEAF: usize = 32;
 /// Larger groups open more cells (their box is nearer every cell) but share each walk
 /// among more particles, and the loops over a group's particles run 4 wide (AVX2): at
 /// the same RMS force error on a Plummer sphere (about 1.8e-3), 32/128 needs 0.69× the
-/// instructions of 16/64 at N = 10^5 (θ 0.775 against 0.65) and its time grows as
-/// N^1.02 instead of N^1.14 from 10^4 to 10^6 (docs/benchmarks.md).
+/// instructions of 16/64 at N = 10^5 (θ 0.775 against 0.65), and its instructions grow
+/// as N^1.08 from 10^4 to 10^6 (docs/benchmarks.md).
 const GROUP: usize = 128;
 /// Bits per axis of the Morton key.
 const BITS: u32 = 21;
@@ -202,7 +202,8 @@ impl Tree {
     /// Accelerations (per unit G) of the particles of leaf `g` into `out`, by one walk
     /// for the whole group: a cell is used whole when s < θ·d for d the distance from
     /// its centre of mass to the group's bounding box (so for every particle of the
-    /// group), and is outside that box; leaves that are not are summed directly.
+    /// group), and is outside that box, through the group's local expansion when it is
+    /// more than [`LOCAL`] group radii away; leaves that are not are summed directly.
     #[inline(always)]
     fn group_accel(
         &self, g: usize, theta2: f64, eps2: f64, lists: &mut Lists, out: &mut [[f64; 3]],
