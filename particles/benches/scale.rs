@@ -342,10 +342,16 @@ fn barnes_hut(quick: bool, no_python: bool, json: &mut String) {
     *json += &format!("\"theta\":{theta},\"error\":{err},\"barnes_hut\":[");
     let mut pts = Vec::new();
     for (k, &n) in sizes.iter().enumerate() {
-        let x = if n == big { xb.clone() } else { sphere(n) };
+        let owned;
+        let x: &[f64] = if n == big {
+            &xb
+        } else {
+            owned = sphere(n);
+            &owned
+        };
         let reps = if n >= 1_000_000 { 2 } else { 5 };
-        let a = bh_time(&x, theta, 1, reps);
-        let b = bh_time(&x, theta, 2, reps);
+        let a = bh_time(x, theta, 1, reps);
+        let b = bh_time(x, theta, 2, reps);
         println!(
             "  N = {n:>8}: 1 thread {a:>7.3} s = {:>8.0} particles/s/core; 2 threads {b:>7.3} s = {:>8.0} particles/s/core; speed-up {:.2}x",
             n as f64 / a,
