@@ -5,10 +5,12 @@ mod dae;
 mod detest;
 mod emep;
 mod medakzo;
+mod mos;
 mod nand;
 mod nonstiff;
 mod stiff;
 mod structures;
+mod tba;
 mod testset;
 
 pub use dae::*;
@@ -19,6 +21,7 @@ pub use nand::*;
 pub use nonstiff::*;
 pub use stiff::*;
 pub use structures::*;
+pub use tba::*;
 pub use testset::*;
 
 use crate::problem::FirstOrder;
@@ -45,7 +48,8 @@ pub struct Reference {
     pub y0: Vec<f64>,
     /// Component names, for output.
     pub names: Vec<String>,
-    /// The state at t1 to high accuracy, if known.
+    /// The state at t1 to high accuracy, if known; a component that is NaN is not known
+    /// and not scored (TBA's reference covers its three outputs only).
     pub reference: Option<Vec<f64>>,
     /// Error floor η of [`relative_error`] and the natural atol/rtol ratio.
     pub eta: f64,
@@ -179,13 +183,15 @@ impl<S: State<f64>> System<f64, S> for ReferenceSystem {
 }
 
 /// The one error metric used throughout (tests, benches, studies, and the peer
-/// harness): `max_i |y_i − ref_i| / (|ref_i| + η)`.
+/// harness): `max_i |y_i − ref_i| / (|ref_i| + η)` over the components whose reference
+/// is known (not NaN).
 pub fn relative_error(y: &[f64], reference: &[f64], eta: f64) -> f64 {
     if y.len() != reference.len() {
         return f64::INFINITY;
     }
     y.iter()
         .zip(reference)
+        .filter(|(_, r)| !r.is_nan())
         .map(|(a, r)| {
             let e = (a - r).abs() / (r.abs() + eta);
             if e.is_nan() {
@@ -228,6 +234,7 @@ pub fn all() -> Vec<Reference> {
         rober_dae_problem(),
         chemakzo_problem(),
         transamp_problem(),
+        tba_problem(),
     ]
     .into_iter()
     .chain(detest_problems())
@@ -286,6 +293,7 @@ mod tests {
         assert_eq!(relative_error(&[1.0, 2.0], &[1.0, 1.0], 1.0), 0.5);
         assert_eq!(relative_error(&[f64::NAN], &[1.0], 1.0), f64::INFINITY);
         assert_eq!(relative_error(&[1.0], &[1.0, 2.0], 1.0), f64::INFINITY);
+        assert_eq!(relative_error(&[5.0, 2.0], &[f64::NAN, 1.0], 1.0), 0.5);
     }
 
     #[test]

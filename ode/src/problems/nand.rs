@@ -3,6 +3,7 @@
 //! nonsingular, so the problem is the ODE y' = C(y)⁻¹ g(t, y), solved here with one
 //! small elimination per evaluation.
 
+use super::mos::{self, Junction, Mos, Pulse};
 use super::Reference;
 
 /// The circuit's resistances (kΩ), capacitances (nF scaled as in the test set), the
@@ -22,15 +23,6 @@ mod par {
     pub const VTH: f64 = 25.85;
     pub const VDD: f64 = 5.0;
     pub const VBB: f64 = -2.5;
-}
-
-/// A MOSFET's threshold model (Shichman–Hodges): (V_T0, γ, φ, β).
-#[derive(Clone, Copy)]
-struct Mos {
-    vt0: f64,
-    gamma: f64,
-    phi: f64,
-    beta: f64,
 }
 
 /// The depletion-type transistor.
@@ -58,90 +50,30 @@ const ENHANCEMENT: (Mos, Mos) = (
     },
 );
 
-/// The drain-source current for V_DS ≥ 0 (`forward`) from V_DS, the gate voltage and
-/// the bulk voltage against the source, or for V_DS < 0 against the drain; NaN where
-/// the bulk voltage exceeds φ (the model's square root is undefined there: the test
-/// set's code flags the evaluation as failed, and a method then retries with a smaller
-/// step).
-fn drain_current(m: Mos, forward: bool, vds: f64, vg: f64, vb: f64) -> f64 {
-    if m.phi - vb < 0.0 {
-        return f64::NAN;
-    }
-    let vte = m.vt0 + m.gamma * ((m.phi - vb).sqrt() - m.phi.sqrt());
-    let on = vg - vte;
-    let (s, d) = if forward { (vds, 1.0) } else { (-vds, -1.0) };
-    // s = |V_DS|; the saturated and the linear region.
-    let mag = if on <= 0.0 {
-        0.0
-    } else if on <= s {
-        on * on
-    } else {
-        s * (2.0 * on - s)
-    };
-    -d * m.beta * mag * (1.0 + d * par::DELTA * vds)
-}
+/// The bulk junctions.
+const JUNCTION: Junction = Junction {
+    curis: par::CURIS,
+    vth: par::VTH,
+    cbd: par::CBD,
+};
 
 /// The drain current of transistor kind `depletion` (otherwise enhancement) with its
-/// five terminal voltages, as the test set's IDS: 0 at V_DS = 0.
+/// five terminal voltages.
 fn ids(depletion: bool, vds: f64, vgs: f64, vbs: f64, vgd: f64, vbd: f64) -> f64 {
     let (p, m) = if depletion {
         (DEPLETION, DEPLETION)
     } else {
         ENHANCEMENT
     };
-    if vds > 0.0 {
-        drain_current(p, true, vds, vgs, vbs)
-    } else if vds < 0.0 {
-        // The reverse-biased form is the forward one with V_DS's sign turned, times −1:
-        // −β (V_GD − V_TE)²(1 − δ V_DS) in saturation, −β V_DS (2(V_GD − V_TE) + V_DS)
-        // (1 − δ V_DS) in the linear region.
-        drain_current(m, false, vds, vgd, vbd)
-    } else {
-        0.0
-    }
+    mos::ids(p, m, par::DELTA, vds, vgs, vbs, vgd, vbd)
 }
 
-/// The bulk diodes' current (the same for bulk–source and bulk–drain).
 fn diode(v: f64) -> f64 {
-    if v <= 0.0 {
-        -par::CURIS * ((v / par::VTH).exp() - 1.0)
-    } else {
-        0.0
-    }
+    JUNCTION.current(v)
 }
 
-/// The bulk capacitance at voltage v.
 fn cbdbs(v: f64) -> f64 {
-    const PHIB: f64 = 0.87;
-    if v <= 0.0 {
-        par::CBD / (1.0 - v / PHIB).sqrt()
-    } else {
-        par::CBD * (1.0 + v / (2.0 * PHIB))
-    }
-}
-
-/// The trapezoidal input pulse and its derivative at time t: low until `delay`, rising
-/// over t1, high for t2, falling over t3, repeated every `period`.
-fn pulse(
-    t: f64, low: f64, high: f64, delay: f64, t1: f64, t2: f64, t3: f64, period: f64,
-) -> (f64, f64) {
-    let time = t % period;
-    let slope_up = (high - low) / t1;
-    let slope_down = (high - low) / t3;
-    if time > delay + t1 + t2 + t3 {
-        (low, 0.0)
-    } else if time > delay + t1 + t2 {
-        (
-            slope_down * (delay + t1 + t2 + t3 - time) + low,
-            -slope_down,
-        )
-    } else if time > delay + t1 {
-        (high, 0.0)
-    } else if time > delay {
-        (slope_up * (time - delay) + low, slope_up)
-    } else {
-        (low, 0.0)
-    }
+    JUNCTION.capacitance(v)
 }
 
 const N: usize = 14;
@@ -149,8 +81,8 @@ const N: usize = 14;
 /// g(t, y): the currents into each node (the test set's FCN).
 fn currents(t: f64, y: &[f64], g: &mut [f64; N]) {
     use par::*;
-    let (v1, v1d) = pulse(t, 0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 20.0);
-    let (v2, v2d) = pulse(t, 0.0, 5.0, 15.0, 5.0, 15.0, 5.0, 40.0);
+    let (v1, v1d) = Pulse::volts5(5.0, 5.0, 5.0, 5.0, 20.0).at(t);
+    let (v2, v2d) = Pulse::volts5(15.0, 5.0, 15.0, 5.0, 40.0).at(t);
     let i1 = ids(
         true,
         y[1] - y[0],
@@ -260,9 +192,7 @@ fn nand(t: f64, y: &[f64], f: &mut [f64]) {
 
 /// The pulses' corners, where f jumps: every multiple of 5 inside the span (without
 /// them bdf, ndf, rodas4 and rodas5p underflow at a corner at rtol 1e-10).
-const NAND_STOPS: [f64; 15] = [
-    5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0,
-];
+const NAND_STOPS: [f64; 15] = mos::multiples(5.0);
 
 /// NAND: the NAND gate of the Bari test set (Günther & Rentrop 1993): 14 node
 /// potentials of two enhancement and one depletion MOSFET driven by two trapezoidal
@@ -332,15 +262,5 @@ mod tests {
                 g[i]
             );
         }
-    }
-
-    #[test]
-    fn the_pulses_are_the_test_sets_trapezoids() {
-        // V1: low to 5, up over [5, 10], high to 15, down over [15, 20], period 20.
-        assert_eq!(pulse(2.0, 0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 20.0), (0.0, 0.0));
-        assert_eq!(pulse(7.5, 0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 20.0), (2.5, 1.0));
-        assert_eq!(pulse(12.0, 0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 20.0), (5.0, 0.0));
-        assert_eq!(pulse(17.0, 0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 20.0), (3.0, -1.0));
-        assert_eq!(pulse(27.5, 0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 20.0), (2.5, 1.0));
     }
 }

@@ -42,6 +42,23 @@ fn the_three_daes_reach_their_references_at_rtol_1e8() {
 }
 
 #[test]
+fn tba_reaches_the_test_sets_three_outputs() {
+    // The two-bit adding unit: 350 equations, a traced sparsity pattern, 63 pulse
+    // corners as stops, and 16 capacitance-free node clusters whose current balances
+    // stand in for one charge equation each. At rtol 1e-4 (atol η·rtol) radau5 1.1e-6,
+    // bdf 6.1e-7, rodas5p 1.5e-6 against the test set's RADAU5 run at 1e-5, which is
+    // itself 8e-7 from what every method converges to at tighter tolerances.
+    let p = problems::tba_problem();
+    for m in ["radau5", "bdf", "rodas5p"] {
+        let o = Options::tol(1e-4, 1e-4 * p.eta).with_stops(p.stops.to_vec());
+        let s = solve(&mut p.problem(), Method::by_name(m).unwrap(), &o)
+            .unwrap_or_else(|e| panic!("{m} on tba: {}", e.error));
+        let err = p.error(&s.y[0]).unwrap();
+        assert!(err < 3e-6, "{m} on tba: error {err:e}");
+    }
+}
+
+#[test]
 fn rober_dae_keeps_its_conservation_law_to_rounding() {
     let p = problems::rober_dae_problem();
     for m in ["radau5", "bdf", "rodas5p", "rodas4"] {
