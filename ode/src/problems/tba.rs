@@ -519,12 +519,15 @@ const OUTPUT_REFERENCE: [f64; 3] = [0.2040419147264534, 0.4997238455712048e1, 0.
 /// The pulse corners inside (0, 320), where f jumps: every multiple of 5.
 const TBA_STOPS: [f64; 63] = mos::multiples(5.0);
 
-/// TBA: the two-bit adding unit of the Bari test set (Günther, Rentrop & Feldmann),
+/// TBA: the two-bit adding unit of the Bari test set (with Günther and Rentrop's MOS
+/// models),
 /// A1·2 + A0 + B1·2 + B0 + CIN = C·4 + S1·2 + S0 as 10 MOS gates and 3 transistors,
-/// t ∈ [0, 320], five pulsed inputs. In the test set's charge formulation, an index-1
-/// DAE of n = 350 with M = diag(I₁₇₅, 0): 175 charges y' = f(t, U) and 175 algebraic
-/// equations 0 = y − g(U) for the node potentials U. Scored, as the test set does, on
-/// the three output potentials only (the other reference components are NaN).
+/// t ∈ [0, 320], five pulsed inputs. In the test set's charge formulation, a DAE of
+/// n = 350: 175 charges y' = f(t, U) and 175 algebraic equations 0 = y − g(U) for the
+/// node potentials U, M = diag(I₁₇₅, 0), made index 1 by the 16 floating clusters'
+/// current balances (see the module's docs; M is 0 on their rows too). Scored, as the
+/// test set does, on the three output potentials only (the other reference components
+/// are NaN).
 pub fn tba_problem() -> Reference {
     let u0 = initial_potentials();
     let mut g = [0.0; M];
@@ -552,7 +555,7 @@ pub fn tba_problem() -> Reference {
             .collect(),
         reference: Some(reference),
         eta: 1e-3,
-        source: "Günther, Rentrop & Feldmann (2001); reference: Test Set for IVP Solvers (Bari), TBA (RADAU5 at rtol = atol = 1e-5, outputs y224, y305, y323)",
+        source: "Test Set for IVP Solvers (Bari), TBA, with Günther and Rentrop's MOS models; reference: the same (RADAU5 at rtol = atol = 1e-5, outputs y224, y305, y323)",
         sparsity: Some(tba_sparsity),
         stiff: true,
         autonomous: false,
