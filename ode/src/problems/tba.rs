@@ -16,11 +16,11 @@
 //!   measures its bulk–drain charge (node I+12) against node I+14, a node of the next
 //!   gate, where every other bulk–drain charge is measured against its drain I+4. With
 //!   I+14 that node's capacitance dq/dU turns negative whenever the gate's output is low
-//!   (−0.0065 at U5 = 0.2 V), an unstable mode growing at about 8e4 per time unit that a
-//!   method taking steps of 1e-1 (the reference run: 2518 steps over 320) damps and one
-//!   resolving it follows off the rails: radau5 stalled at t = 10.3 with h = 7e-6. Here
-//!   it is measured against the drain, and radau5, bdf and rodas5p reproduce the
-//!   reference outputs to 1e-6 at rtol 1e-5.
+//!   (−0.0058 at U5 = 0.2 V, U13 = VBB), an unstable mode growing at about 9e4 per time
+//!   unit (1/(R_BD·|dq/dU|)) that a method taking steps of 1e-1 (the reference run: 2518
+//!   steps over 320) damps and one resolving it follows off the rails: radau5 stalled at
+//!   t = 10.3 with h = 7e-6. Here it is measured against the drain, and radau5, bdf and
+//!   rodas5p reproduce the reference outputs to 1e-6 at rtol 1e-5.
 //! - Without the test set's artificial load capacitances (CLOAD = 0), 16 clusters of
 //!   nodes have no capacitance to ground: their charges sum to zero for any potentials,
 //!   so y − g(U) = 0 does not determine their common potential (in the charge
