@@ -59,6 +59,31 @@ fn tba_reaches_the_test_sets_three_outputs() {
 }
 
 #[test]
+fn bdf_restarts_tba_after_its_stops_at_rtol_1e10() {
+    // After a stop the cluster charges (near 0, computed from terms of about 3) move by
+    // rounding, 1e-15, at every Newton update: 1e-3 of bdf's tolerance at atol 1e-13,
+    // but two such updates have a ratio near 1, which failed the divergence test at
+    // every step size after the stop at 30 (on [0, 45]; which stop depends on the step
+    // sequence, so on t1). With the rounding floor accepted, bdf and ndf agree with
+    // radau5 at t = 45.
+    let mut p = problems::tba_problem();
+    p.t1 = 45.0;
+    let stops: Vec<f64> = p.stops.iter().copied().filter(|&s| s < p.t1).collect();
+    let o = Options::tol(1e-10, 1e-13).with_stops(stops);
+    let end = |m: &str| {
+        let s = solve(&mut p.problem(), Method::by_name(m).unwrap(), &o)
+            .unwrap_or_else(|e| panic!("{m} on tba to 45: {}", e.error));
+        s.y[0].clone()
+    };
+    let r = end("radau5");
+    for m in ["bdf", "ndf"] {
+        let y = end(m);
+        let err = problems::relative_error(&y, &r, p.eta);
+        assert!(err < 1e-7, "{m} against radau5 at t = 45: {err:e}");
+    }
+}
+
+#[test]
 fn rober_dae_keeps_its_conservation_law_to_rounding() {
     let p = problems::rober_dae_problem();
     for m in ["radau5", "bdf", "rodas5p", "rodas4"] {

@@ -257,7 +257,16 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
                     q.powf(T::one() / T::lit(k as f64))
                 }
             });
-            if let Some(r) = rate {
+            // A DAE's second update after a first already within tolerance, and at a
+            // tenth of it, is the rounding floor, not a slow contraction: on TBA at rtol
+            // 1e-10 the cluster charges near 0, computed from terms of about 3, move by
+            // 1e-15 at every update (1e-3 of the tolerance), and a ratio near 1 between
+            // two such updates failed Newton at every step size after a stop.
+            let at_floor = dae
+                && k == 1
+                && first.is_some_and(|d0| d0 < self.newton_tol)
+                && dn <= T::lit(0.1) * self.newton_tol;
+            if let Some(r) = rate.filter(|_| !at_floor) {
                 if r >= T::lit(0.9)
                     || r.powi((NEWTON_MAXITER - k) as i32) / (T::one() - r) * dn > self.newton_tol
                 {
@@ -283,7 +292,10 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             // equations' residual far above the tolerance (TRANSAMP at rtol 1e-4: the
             // next steps' error tests then failed at any h), so a second update
             // measures the rate itself.
-            if dn == T::zero() || (self.faccon * dn < self.newton_tol && (k > 0 || !dae)) {
+            if dn == T::zero()
+                || at_floor
+                || (self.faccon * dn < self.newton_tol && (k > 0 || !dae))
+            {
                 return Ok(k + 1);
             }
             if first.is_none() {
