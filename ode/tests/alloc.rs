@@ -39,7 +39,7 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-use ode::{erk, problems, Integrator, Options, State};
+use ode::{erk, problems, Integrator, Method, Options, State};
 
 /// Allocations made while `step` runs, until it returns false (the callers check that
 /// the integration then reached its end, so a failed step cannot pass for a clean one).
@@ -83,6 +83,16 @@ fn count_steps<S: State<f64>>(y0: S) -> usize {
         total += stepping_with_dense!(it, out);
         assert!(it.stats().accepted > 10);
     }
+    // The multistep engine: its table rescalings and order changes included.
+    let mut it = Integrator::new(
+        Method::Adams,
+        ode::Problem::from_system(f, 0.0, p.t1, y0.clone()),
+        &Options::tol(1e-8, 1e-8),
+    )
+    .unwrap();
+    let mut out = y0.clone();
+    total += stepping_with_dense!(it, out);
+    assert!(it.stats().accepted > 10);
     total
 }
 
@@ -105,7 +115,6 @@ fn no_allocation_while_stepping() {
 /// The implicit engines on HIRES (analytic Jacobian) and on VDPOL through finite
 /// differences, and the faer dense LU on a 20-unknown chain (above the small-LU size).
 fn no_allocation_in_implicit_steps() {
-    use ode::Method;
     let chain = |_t: f64, y: &Vec<f64>, dy: &mut Vec<f64>| {
         let n = y.len();
         for i in 0..n {

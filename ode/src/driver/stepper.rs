@@ -5,6 +5,7 @@
 use crate::control::Options;
 use crate::driver::Start;
 use crate::implicit::Implicit;
+use crate::methods::adams::Adams;
 use crate::methods::auto::Auto;
 use crate::methods::explicit::Explicit;
 use crate::methods::Method;
@@ -62,6 +63,7 @@ pub(crate) enum Core<T: Real, S: State<T>> {
     Explicit(Box<Explicit<T, S>>),
     Implicit(Box<Implicit<T, S>>),
     Auto(Box<Auto<T, S>>),
+    Adams(Box<Adams<T, S>>),
 }
 
 /// Forwards a call to whichever engine is running.
@@ -74,6 +76,7 @@ macro_rules! each {
                 $body
             }
             Core::Auto(a) => a.with_active(|$e| $body, |$e| $body),
+            Core::Adams($e) => $body,
         }
     };
 }
@@ -98,7 +101,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
                 y0.dim(),
                 opts.tol.rtol.as_f64(),
             )),
-            (m @ (Method::Explicit(_) | Method::Symplectic(_)), Some(mass)) => {
+            (m @ (Method::Explicit(_) | Method::Symplectic(_) | Method::Adams), Some(mass)) => {
                 return Err(SolveError::Unsupported {
                     method: m.name(),
                     reason: if mass.is_singular() {
@@ -119,6 +122,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             }
             Method::Implicit(s) => Core::Implicit(Box::new(Implicit::new(s, sys, start)?)),
             Method::Auto => Core::Auto(Box::new(Auto::new(sys, start)?)),
+            Method::Adams => Core::Adams(Box::new(Adams::new(sys, start)?)),
         };
         Ok(Self {
             core,
@@ -145,6 +149,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => &e.y,
             Core::Implicit(i) => &i.base.y,
             Core::Auto(a) => a.y(),
+            Core::Adams(e) => &e.y,
         }
     }
     /// f(t, y) at the current point (for BDF: the last corrector evaluation, which
@@ -154,6 +159,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => e.dydt(),
             Core::Implicit(i) => &i.base.fy,
             Core::Auto(a) => a.dydt(),
+            Core::Adams(e) => e.dydt(),
         }
     }
     /// The step the integrator will try next (signed).
@@ -167,6 +173,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => e.error_estimate(),
             Core::Implicit(i) => i.error_estimate(),
             Core::Auto(a) => a.error_estimate(),
+            Core::Adams(e) => e.error_estimate(),
         }
     }
     /// Counters so far.
@@ -175,6 +182,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => e.clock.stats,
             Core::Implicit(i) => i.base.clock.stats,
             Core::Auto(a) => a.stats(),
+            Core::Adams(e) => e.clock.stats,
         }
     }
     /// The explicit tableau, when the running method is an explicit Runge–Kutta method.
@@ -193,6 +201,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             },
             Core::Implicit(i) => i.scheme.name,
             Core::Auto(a) => a.active_name(),
+            Core::Adams(_) => "adams",
         }
     }
     /// Where `auto` switched method: (time, the method switched to).
@@ -213,6 +222,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => e.clock.set_step(h),
             Core::Implicit(i) => i.base.clock.set_step(h),
             Core::Auto(a) => a.set_step(h),
+            Core::Adams(e) => e.clock.set_step(h),
         }
     }
 
@@ -222,6 +232,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => e.clock.set_end(t1),
             Core::Implicit(i) => i.base.clock.set_end(t1),
             Core::Auto(a) => a.set_end(t1),
+            Core::Adams(e) => e.clock.set_end(t1),
         }
     }
 
@@ -234,6 +245,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => e.restart(sys, t, y),
             Core::Implicit(i) => i.restart(sys, t, y),
             Core::Auto(a) => a.restart(sys, t, y),
+            Core::Adams(e) => e.restart(sys, t, y),
         }
     }
 
@@ -346,6 +358,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => e.clock.open_span(),
             Core::Implicit(i) => i.base.clock.open_span(),
             Core::Auto(a) => a.open_span(),
+            Core::Adams(e) => e.clock.open_span(),
         }
     }
 
@@ -398,6 +411,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => e.step(sys),
             Core::Implicit(i) => i.step(sys),
             Core::Auto(a) => a.step(sys),
+            Core::Adams(e) => e.step(sys),
         }
     }
 
@@ -411,6 +425,7 @@ impl<T: Real, S: State<T>> Stepper<T, S> {
             Core::Explicit(e) => e.dense(sys, t, out),
             Core::Implicit(i) => i.dense(t, out),
             Core::Auto(a) => a.dense(sys, t, out),
+            Core::Adams(e) => e.dense(t, out),
         }
     }
 }

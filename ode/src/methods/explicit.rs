@@ -126,7 +126,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
     ) -> Result<Self, SolveError> {
         match method {
             Method::Explicit(tab) => Self::new(tab, sys, start),
-            Method::Implicit(_) | Method::Auto => Err(SolveError::Unsupported {
+            Method::Implicit(_) | Method::Auto | Method::Adams => Err(SolveError::Unsupported {
                 method: method.name(),
                 reason: "is not an explicit method",
             }),

@@ -1,7 +1,9 @@
 //! The method registry: every method is a value looked up by its literature name, so
 //! the command line, scenes and studies never match on strings themselves.
 
+pub(crate) mod adams;
 pub(crate) mod auto;
+pub(crate) mod differences;
 pub mod erk;
 pub(crate) mod explicit;
 pub mod implicit;
@@ -25,6 +27,9 @@ pub enum Method {
     /// DOPRI5 with automatic switching to a stiff method (and back) by stiffness
     /// detection.
     Auto,
+    /// Variable-order Adams–Bashforth–Moulton (PECE, orders 1–12 plus local
+    /// extrapolation): two f evaluations a step, for nonstiff problems with expensive f.
+    Adams,
 }
 
 impl From<&'static ButcherTableau> for Method {
@@ -84,7 +89,7 @@ impl Method {
             .map(|t| Method::Explicit(t))
             .chain(symplectic::ALL.iter().map(|s| Method::Symplectic(s)))
             .chain(implicit::ALL.iter().map(|s| Method::Implicit(s)))
-            .chain(std::iter::once(Method::Auto))
+            .chain([Method::Adams, Method::Auto])
             .collect()
     }
 
@@ -110,6 +115,7 @@ impl Method {
             Method::Symplectic(s) => s.name,
             Method::Implicit(s) => s.name,
             Method::Auto => "auto",
+            Method::Adams => "adams",
         }
     }
 
@@ -180,6 +186,21 @@ impl Method {
                 dense: "own",
                 dense_extra_stages: 0,
                 source: s.source,
+            },
+            Method::Adams => MethodInfo {
+                name: "adams",
+                family: "Adams-Bashforth-Moulton (variable-order multistep, PECE)",
+                order: adams::MAX_ORDER as u32 + 1,
+                embedded_order: Some(adams::MAX_ORDER as u32),
+                stages: 2,
+                implicit: false,
+                adaptive: true,
+                system: "first-order",
+                fsal: false,
+                dense_order: adams::MAX_ORDER as u32 + 1,
+                dense: "own",
+                dense_extra_stages: 0,
+                source: "Hairer, Nørsett & Wanner I, §III.1 (backward-difference form); Shampine & Gordon (1975), local extrapolation; Shampine & Reichelt (1997), step changes",
             },
             Method::Auto => MethodInfo {
                 name: "auto",

@@ -290,7 +290,7 @@ fn output_every_covers_the_span_and_refuses_a_bad_interval() {
 #[test]
 fn an_undefined_error_scale_and_an_impossible_h_min_are_bad_input() {
     // atol 0 and x(0) = 0 in component 1: atol + rtol·|x| is 0 there.
-    for method in ["dopri5", "radau5", "bdf", "rodas5p"] {
+    for method in ["dopri5", "adams", "radau5", "bdf", "rodas5p"] {
         let mut o = Options::default();
         o.tol.atol = Atol::PerComponent(vec![1e-9, 0.0]);
         let e = solve(

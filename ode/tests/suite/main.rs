@@ -3,6 +3,7 @@
 //! cores). `tests/alloc.rs` stays apart: its counting global allocator must not see the
 //! other tests' threads.
 
+mod adams;
 mod blockwise;
 mod convergence;
 mod dae;

@@ -37,6 +37,7 @@ fn every_adaptive_explicit_method_reaches_its_measured_accuracy_on_aren() {
         ("vern7", 1e-10, 4e-7),       // 1.39e-7
         ("vern9", 1e-10, 2.5e-7),     // 7.74e-8
         ("dop853", 1e-10, 4e-6),      // 1.28e-6
+        ("adams", 1e-10, 3e-5),       // 9.20e-6 (2026-12-25)
         ("auto", 1e-10, 7.5e-6),      // 2.42e-6 (dopri5 throughout: AREN is not stiff)
     ];
     let adaptive: Vec<&str> = Method::all()

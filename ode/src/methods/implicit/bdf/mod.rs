@@ -14,6 +14,7 @@
 
 use super::{Base, Cause};
 use crate::driver::{Attempt, Next};
+use crate::methods::differences::{compute_r, rescale};
 use crate::{Real, State, System};
 
 const MAX_ORDER: usize = 5;
@@ -69,20 +70,6 @@ const FACCON_NEW_H: f64 = 316.2;
 /// same achieved error, without better accuracy.
 const NEWTON_TOL: f64 = 0.2;
 
-/// R(order, factor) of Shampine & Reichelt: R_ij = Π_{m=1..i} (m − 1 − factor·j)/m.
-fn compute_r(order: usize, factor: f64) -> [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] {
-    let mut r = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
-    for j in 0..=order {
-        r[0][j] = 1.0;
-    }
-    for i in 1..=order {
-        for j in 1..=order {
-            r[i][j] = r[i - 1][j] * ((i as f64 - 1.0 - factor * j as f64) / i as f64);
-        }
-    }
-    r
-}
-
 /// NDF's κ_k of Shampine & Reichelt (1997), Table 1; BDF is κ = 0.
 const NDF_KAPPA: [f64; MAX_ORDER + 1] = [0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0];
 
@@ -135,7 +122,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
             alpha,
             gamma,
             err_const,
-            u: std::array::from_fn(|k| compute_r(k, 1.0)),
+            u: std::array::from_fn(|k| compute_r::<{ MAX_ORDER + 1 }>(k, 1.0)),
             ypred: base.y.zeros_like(),
             ynew: base.y.zeros_like(),
             fz: base.y.zeros_like(),
@@ -181,30 +168,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
     /// Re-expresses D[0..=order] for spacing factor·h.
     fn change_d(&mut self, factor: T) {
         let k = self.order;
-        let r = compute_r(k, factor.as_f64());
-        let u = &self.u[k];
-        // RU = R·U; D ← RUᵀ D.
-        let mut ru = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
-        for i in 0..=k {
-            for j in 0..=k {
-                ru[i][j] = (0..=k).map(|m| r[i][m] * u[m][j]).sum();
-            }
-        }
-        for i in 0..=k {
-            let out = &mut self.dtmp[i];
-            out.iter_mut().for_each(|v| *v = T::zero());
-            for j in 0..=k {
-                let w = T::lit(ru[j][i]);
-                if w != T::zero() {
-                    for (o, &dj) in out.iter_mut().zip(&self.d[j]) {
-                        *o = *o + w * dj;
-                    }
-                }
-            }
-        }
-        for i in 0..=k {
-            std::mem::swap(&mut self.d[i], &mut self.dtmp[i]);
-        }
+        rescale(&mut self.d, &mut self.dtmp, k, factor, &self.u[k]);
     }
 
     /// Newton on the corrector; Ok(iterations) when converged.
