@@ -69,7 +69,8 @@ def rober_jac(t, y):
 PROBLEMS = {
     "AREN": dict(fun=aren, jac=None, text=AREN_TEXT, params={"mu": MU, "mup": 1 - MU},
                  span=(0.0, AREN_T), y0=AREN_Y0, eta=1.0, ref=np.array(AREN_Y0),
-                 scipy=["RK45", "DOP853", "LSODA"], tangent=["dop853", "vern9", "tsit5"]),
+                 scipy=["RK45", "DOP853", "LSODA"],
+                 tangent=["dop853", "vern9", "tsit5", "adams"]),
     "VDPOL": dict(fun=vdpol, jac=vdpol_jac, text=["x' = v", "v' = 1000*(1 - x^2)*v - x"],
                   params={}, span=(0.0, 3000.0), y0=[2.0, 0.0], eta=1.0, ref=None,
                   scipy=["Radau", "BDF", "LSODA"], tangent=["radau5", "bdf", "rodas5p"]),

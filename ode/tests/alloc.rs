@@ -72,9 +72,16 @@ fn count_steps<S: State<f64>>(y0: S) -> usize {
         problems::aren_problem_rhs(t, y.as_slice(), dy.as_mut_slice())
     };
     let mut total = 0;
-    for tab in erk::ALL.iter().filter(|t| t.rk.is_embedded()) {
+    // The embedded pairs and the multistep engine (its table rescalings and order
+    // changes included).
+    let methods = erk::ALL
+        .iter()
+        .filter(|t| t.rk.is_embedded())
+        .map(|t| Method::Explicit(t))
+        .chain([Method::Adams]);
+    for m in methods {
         let mut it = Integrator::new(
-            *tab,
+            m,
             ode::Problem::from_system(f, 0.0, p.t1, y0.clone()),
             &Options::tol(1e-8, 1e-8),
         )
@@ -83,16 +90,6 @@ fn count_steps<S: State<f64>>(y0: S) -> usize {
         total += stepping_with_dense!(it, out);
         assert!(it.stats().accepted > 10);
     }
-    // The multistep engine: its table rescalings and order changes included.
-    let mut it = Integrator::new(
-        Method::Adams,
-        ode::Problem::from_system(f, 0.0, p.t1, y0.clone()),
-        &Options::tol(1e-8, 1e-8),
-    )
-    .unwrap();
-    let mut out = y0.clone();
-    total += stepping_with_dense!(it, out);
-    assert!(it.stats().accepted > 10);
     total
 }
 

@@ -162,6 +162,18 @@ impl<T: Real> Clock<T> {
         }
     }
 
+    /// The error of an explicit engine whose step can no longer shrink: the derivative
+    /// that was not finite in the last rejected attempt (`nan_index`), else underflow.
+    pub(crate) fn failure<S: State<T>>(&self, nan_index: Option<usize>, h: T, y: &S) -> SolveError {
+        match nan_index {
+            Some(index) => SolveError::NonFiniteDerivative {
+                t: self.t.as_f64(),
+                index,
+            },
+            None => self.underflow(h, y),
+        }
+    }
+
     /// The error for a step that can no longer shrink, when no failure explains it.
     pub(crate) fn underflow<S: State<T>>(&self, h: T, y: &S) -> SolveError {
         SolveError::StepSizeUnderflow {

@@ -20,7 +20,7 @@
 
 use crate::control::Options;
 use crate::driver::{Attempt, Clock, Engine, Next, Start};
-use crate::methods::differences::{compute_r, rescale};
+use crate::methods::differences::Rescaler;
 use crate::{Real, SecondOrder, SolveError, State, System};
 
 /// Highest order (CVODE's for Adams): beyond it the rescaled tables amplify rounding.
@@ -48,7 +48,7 @@ pub(crate) struct Adams<T: Real, S: State<T>> {
     fp: S,
     /// D_0..D_{k+1}: the differences of f at the current point, spacing `hd`.
     d: Vec<Vec<T>>,
-    dtmp: Vec<Vec<T>>,
+    resc: Rescaler<T, N>,
     order: usize,
     /// Accepted steps since the order last changed (or the table was restarted).
     n_equal: usize,
@@ -56,8 +56,6 @@ pub(crate) struct Adams<T: Real, S: State<T>> {
     hd: T,
     /// γ_0..γ_{MAX_ORDER+1}.
     gamma: [T; MAX_ORDER + 2],
-    /// R(k, 1) for each order k, which every rescaling needs.
-    u: Box<[[[f64; N]; N]; N]>,
     opts: Options<T>,
     atol: Vec<T>,
     /// Error-test failures since the last accepted step.
@@ -123,12 +121,11 @@ impl<T: Real, S: State<T>> Adams<T, S> {
             fp: y0.zeros_like(),
             y: y0,
             d: vec![vec![T::zero(); n]; MAX_ORDER + 2],
-            dtmp: vec![vec![T::zero(); n]; MAX_ORDER + 1],
+            resc: Rescaler::new(n),
             order: 1,
             n_equal: 0,
             hd: T::zero(),
             gamma: gammas().map(T::lit),
-            u: Box::new(std::array::from_fn(|k| compute_r::<N>(k, 1.0))),
             opts: opts.for_engine(),
             atol,
             rejects: 0,
@@ -159,17 +156,24 @@ impl<T: Real, S: State<T>> Adams<T, S> {
         Ok(me)
     }
 
-    /// f at the current point, the table reset to order 1 there.
-    fn evaluate_start<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
+    /// f(t, y) at the current point into `fy`; a derivative that is not finite ends
+    /// the solve.
+    fn evaluate<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
         let t = self.clock.t;
         sys.rhs(t, &self.y, &mut self.fy);
         self.clock.stats.rhs_evals += 1;
-        if let Some(i) = self.fy.first_non_finite() {
-            return Err(SolveError::NonFiniteDerivative {
+        match self.fy.first_non_finite() {
+            Some(index) => Err(SolveError::NonFiniteDerivative {
                 t: t.as_f64(),
-                index: i,
-            });
+                index,
+            }),
+            None => Ok(()),
         }
+    }
+
+    /// f at the current point, the table reset to order 1 there.
+    fn evaluate_start<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
+        self.evaluate(sys)?;
         self.d[0].copy_from_slice(self.fy.as_slice());
         for row in &mut self.d[1..] {
             row.iter_mut().for_each(|v| *v = T::zero());
@@ -256,7 +260,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Adams<T, S> {
     ) -> Result<Attempt<T>, SolveError> {
         if h != self.hd {
             let k = self.order;
-            rescale(&mut self.d, &mut self.dtmp, k, h / self.hd, &self.u[k]);
+            self.resc.rescale(&mut self.d, k, h / self.hd);
             self.hd = h;
         }
         let k = self.order;
@@ -317,15 +321,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Adams<T, S> {
     ) -> Result<(), SolveError> {
         std::mem::swap(&mut self.y, &mut self.ynew);
         self.clock.advance(h, last);
-        let t = self.clock.t;
-        sys.rhs(t, &self.y, &mut self.fy);
-        self.clock.stats.rhs_evals += 1;
-        if let Some(i) = self.fy.first_non_finite() {
-            return Err(SolveError::NonFiniteDerivative {
-                t: t.as_f64(),
-                index: i,
-            });
-        }
+        self.evaluate(sys)?;
         // ∇^0 f_{n+1} = f_{n+1}, ∇^{j+1} f_{n+1} = ∇^j f_{n+1} − ∇^j f_n, for j ≤ k + 1
         // (the last one for the order-raising estimate).
         let k = self.order;
@@ -388,7 +384,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Adams<T, S> {
             return Next::Hold;
         }
         let q = self.order;
-        rescale(&mut self.d, &mut self.dtmp, q, factor, &self.u[q]);
+        self.resc.rescale(&mut self.d, q, factor);
         self.hd = h * factor;
         Next::Set(self.hd)
     }
@@ -421,13 +417,7 @@ impl<T: Real, S: State<T>> Engine<T, S> for Adams<T, S> {
     }
 
     fn failure(&self, h: T) -> SolveError {
-        match self.nan_index {
-            Some(index) => SolveError::NonFiniteDerivative {
-                t: self.clock.t.as_f64(),
-                index,
-            },
-            None => self.clock.underflow(h, &self.y),
-        }
+        self.clock.failure(self.nan_index, h, &self.y)
     }
 }
 

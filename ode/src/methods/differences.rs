@@ -7,7 +7,7 @@
 use crate::Real;
 
 /// R(order, factor) of Shampine & Reichelt: R_ij = Π_{m=1..i} (m − 1 − factor·j)/m.
-pub(crate) fn compute_r<const N: usize>(order: usize, factor: f64) -> [[f64; N]; N] {
+fn compute_r<const N: usize>(order: usize, factor: f64) -> [[f64; N]; N] {
     let mut r = [[0.0; N]; N];
     for j in 0..=order {
         r[0][j] = 1.0;
@@ -20,9 +20,31 @@ pub(crate) fn compute_r<const N: usize>(order: usize, factor: f64) -> [[f64; N];
     r
 }
 
+/// What rescaling a table of up to N rows needs: U = R(k, 1) for every order k (it
+/// does not depend on the factor) and N scratch rows, so that no rescaling allocates.
+pub(crate) struct Rescaler<T, const N: usize> {
+    u: Box<[[[f64; N]; N]; N]>,
+    tmp: Vec<Vec<T>>,
+}
+
+impl<T: Real, const N: usize> Rescaler<T, N> {
+    /// For tables whose rows have n entries.
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            u: Box::new(std::array::from_fn(|k| compute_r::<N>(k, 1.0))),
+            tmp: vec![vec![T::zero(); n]; N],
+        }
+    }
+
+    /// Re-expresses D[0..=order] for spacing factor·h.
+    pub(crate) fn rescale(&mut self, d: &mut [Vec<T>], order: usize, factor: T) {
+        rescale(d, &mut self.tmp, order, factor, &self.u[order]);
+    }
+}
+
 /// Re-expresses D[0..=order] for spacing factor·h; `u` is R(order, 1) and `tmp` has
 /// order + 1 rows of D's length (scratch, swapped with D's rows).
-pub(crate) fn rescale<T: Real, const N: usize>(
+fn rescale<T: Real, const N: usize>(
     d: &mut [Vec<T>], tmp: &mut [Vec<T>], order: usize, factor: T, u: &[[f64; N]; N],
 ) {
     let k = order;
@@ -73,9 +95,7 @@ mod tests {
         let p = |t: f64| 2.0 - 3.0 * t + 0.5 * t * t * t;
         let (t0, h, k) = (1.3, 0.2, 3);
         let mut d = diffs(p, t0, h, k);
-        let mut tmp = vec![vec![0.0]; k + 1];
-        let u = compute_r::<8>(k, 1.0);
-        rescale::<f64, 8>(&mut d, &mut tmp, k, 0.37, &u);
+        Rescaler::<f64, 8>::new(1).rescale(&mut d, k, 0.37);
         let want = diffs(p, t0, 0.37 * h, k);
         for j in 0..=k {
             assert!(

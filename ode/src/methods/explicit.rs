@@ -560,12 +560,6 @@ impl<T: Real, S: State<T>> Engine<T, S> for Explicit<T, S> {
     }
 
     fn failure(&self, h: T) -> SolveError {
-        match self.nan_index {
-            Some(index) => SolveError::NonFiniteDerivative {
-                t: self.clock.t.as_f64(),
-                index,
-            },
-            None => self.clock.underflow(h, &self.y),
-        }
+        self.clock.failure(self.nan_index, h, &self.y)
     }
 }

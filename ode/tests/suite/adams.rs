@@ -1,15 +1,16 @@
 //! The variable-order Adams method: accuracy and cost on PLEI against its reference,
-//! events and stops (restarts at order 1), backward integration, and what it refuses.
+//! stops (a restart at order 1), backward integration, and what it refuses; events in
+//! `events.rs`.
 
 use ode::problem::Mass;
-use ode::{problems, solve, Direction, Event, EventAction, Method, Options, Problem, SolveError};
+use ode::{problems, solve, Method, Options, Problem, SolveError};
 
 #[test]
-fn adams_reaches_plei_with_fewer_evaluations_than_the_runge_kutta_pairs() {
-    // PLEI (seven bodies, t ∈ [0, 3]) at rtol = atol: measured 2026-12-25, adams 1.25e-9
-    // with 3,297 f evaluations at 1e-12, where vern9 reaches 7.5e-10 with 3,568 at 1e-10
-    // and 2.1e-11 with 5,208 at 1e-12, dop853 2.1e-8 with 3,528 at 1e-10. Bounds: 3× the
-    // error and 10% over the count, so that a lost order or a worse order choice fails.
+fn adams_reaches_plei_at_its_measured_accuracy_and_cost() {
+    // PLEI (seven bodies, t ∈ [0, 3]) at rtol = atol = 1e-12: measured 2026-12-25, error
+    // 1.25e-9 with 3,297 f evaluations, level with vern9 at the same error (about 3,440,
+    // between its 2,390 for 6.8e-8 and 3,568 for 7.5e-10). Bounds: 3× the error and 10%
+    // over the count, so that a lost order or a worse order choice fails.
     let p = problems::plei_problem();
     let sol = solve(
         &mut Problem::from_system(p.system(), p.t0, p.t1, p.y0.clone()),
@@ -30,38 +31,6 @@ fn adams_reaches_plei_with_fewer_evaluations_than_the_runge_kutta_pairs() {
         sol.stats.rhs_evals,
         2 * sol.stats.accepted + sol.stats.rejected + 2
     );
-}
-
-#[test]
-fn adams_finds_the_bouncing_balls_impacts_and_restarts_after_each() {
-    // Each impact changes the state, so the method restarts at order 1 from a table of
-    // one row; the impact times follow the closed form.
-    let (g, e) = (9.81, 0.9);
-    let f = move |_t: f64, x: &[f64; 2], dx: &mut [f64; 2]| {
-        dx[0] = x[1];
-        dx[1] = -g;
-    };
-    let events = [Event::new(|_t, x: &[f64; 2]| x[0])
-        .direction(Direction::Falling)
-        .action(move |_t, x: &mut [f64; 2]| {
-            x[0] = 0.0;
-            x[1] *= -e;
-            EventAction::Continue
-        })];
-    let mut t = (2.0 / g).sqrt();
-    let mut v = g * t;
-    let mut expect = vec![];
-    for _ in 0..10 {
-        expect.push(t);
-        v *= e;
-        t += 2.0 * v / g;
-    }
-    let mut p = Problem::new(f, 0.0, expect[9] + 1e-3, [1.0, 0.0]).events(events);
-    let sol = solve(&mut p, Method::Adams, &Options::tol(1e-10, 1e-12)).unwrap();
-    assert_eq!(sol.events.len(), 10);
-    for (hit, te) in sol.events.iter().zip(&expect) {
-        assert!((hit.t - te).abs() < 1e-9, "event at {} vs {te}", hit.t);
-    }
 }
 
 #[test]
@@ -109,39 +78,22 @@ fn adams_integrates_backward_with_dense_output() {
 #[test]
 fn adams_refuses_a_fixed_step_and_a_mass_matrix() {
     let f = |_t: f64, x: &Vec<f64>, dx: &mut Vec<f64>| dx[0] = -x[0];
-    let e = solve(
-        &mut Problem::new(f, 0.0, 1.0, vec![1.0]),
-        Method::Adams,
-        &Options::fixed(0.1),
-    )
-    .unwrap_err()
-    .error;
-    assert!(
-        matches!(
-            e,
-            SolveError::Unsupported {
-                method: "adams",
-                ..
-            }
-        ),
-        "{e}"
-    );
-    let m = Mass::diagonal(&[2.0]).unwrap();
-    let e = solve(
-        &mut Problem::new(f, 0.0, 1.0, vec![1.0]).mass(m),
-        Method::Adams,
-        &Options::default(),
-    )
-    .unwrap_err()
-    .error;
-    assert!(
-        matches!(
-            e,
-            SolveError::Unsupported {
-                method: "adams",
-                ..
-            }
-        ),
-        "{e}"
-    );
+    let p = || Problem::new(f, 0.0, 1.0, vec![1.0]);
+    let mass = Mass::diagonal(&[2.0]).unwrap();
+    for (mut p, o) in [
+        (p(), Options::fixed(0.1)),
+        (p().mass(mass), Options::default()),
+    ] {
+        let e = solve(&mut p, Method::Adams, &o).unwrap_err().error;
+        assert!(
+            matches!(
+                e,
+                SolveError::Unsupported {
+                    method: "adams",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
 }

@@ -30,15 +30,18 @@ fn bouncing_ball_event_times_match_the_closed_form() {
     }
     let t_end = expect[19] + 1e-3;
     let mut p = Problem::new(f, 0.0, t_end, [h0, 0.0]).events(events);
-    let sol = solve(
-        &mut p,
-        Method::by_name("dopri5").unwrap(),
-        &Options::tol(1e-10, 1e-12),
-    )
-    .unwrap();
-    assert_eq!(sol.events.len(), 20);
-    for (hit, te) in sol.events.iter().zip(&expect) {
-        assert!((hit.t - te).abs() < 1e-9, "event at {} vs {te}", hit.t);
+    // adams restarts at order 1, from a table of one row, after every impact.
+    for m in ["dopri5", "adams"] {
+        let sol = solve(
+            &mut p,
+            Method::by_name(m).unwrap(),
+            &Options::tol(1e-10, 1e-12),
+        )
+        .unwrap();
+        assert_eq!(sol.events.len(), 20, "{m}");
+        for (hit, te) in sol.events.iter().zip(&expect) {
+            assert!((hit.t - te).abs() < 1e-9, "{m}: event at {} vs {te}", hit.t);
+        }
     }
 }
 

@@ -14,7 +14,7 @@
 
 use super::{Base, Cause};
 use crate::driver::{Attempt, Next};
-use crate::methods::differences::{compute_r, rescale};
+use crate::methods::differences::Rescaler;
 use crate::{Real, State, System};
 
 const MAX_ORDER: usize = 5;
@@ -22,7 +22,8 @@ const NEWTON_MAXITER: usize = 4;
 
 pub(crate) struct Bdf<T: Real, S: State<T>> {
     d: Vec<Vec<T>>,
-    dtmp: Vec<Vec<T>>,
+    /// Rescales D at every change of h ([`Bdf::change_d`]).
+    resc: Rescaler<T, { MAX_ORDER + 1 }>,
     order: usize,
     n_equal: usize,
     /// Spacing of D (signed).
@@ -30,9 +31,6 @@ pub(crate) struct Bdf<T: Real, S: State<T>> {
     alpha: [T; MAX_ORDER + 1],
     gamma: [T; MAX_ORDER + 1],
     err_const: [T; MAX_ORDER + 2],
-    /// U = R(order, 1) for each order, which [`Bdf::change_d`] needs at every change of
-    /// h (it does not depend on the factor).
-    u: [[[f64; MAX_ORDER + 1]; MAX_ORDER + 1]; MAX_ORDER + 1],
     ypred: S,
     ynew: S,
     fz: S,
@@ -115,14 +113,13 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
         let err_const = e.map(T::lit);
         let mut me = Self {
             d: vec![vec![T::zero(); n]; MAX_ORDER + 3],
-            dtmp: vec![vec![T::zero(); n]; MAX_ORDER + 1],
+            resc: Rescaler::new(n),
             order: 1,
             n_equal: 0,
             hd: base.clock.h,
             alpha,
             gamma,
             err_const,
-            u: std::array::from_fn(|k| compute_r::<{ MAX_ORDER + 1 }>(k, 1.0)),
             ypred: base.y.zeros_like(),
             ynew: base.y.zeros_like(),
             fz: base.y.zeros_like(),
@@ -168,7 +165,7 @@ impl<T: Real, S: State<T>> Bdf<T, S> {
     /// Re-expresses D[0..=order] for spacing factor·h.
     fn change_d(&mut self, factor: T) {
         let k = self.order;
-        rescale(&mut self.d, &mut self.dtmp, k, factor, &self.u[k]);
+        self.resc.rescale(&mut self.d, k, factor);
     }
 
     /// Newton on the corrector; Ok(iterations) when converged.
