@@ -2,8 +2,9 @@
 //! local extrapolation: the explicit multistep method of nonstiff codes (Shampine &
 //! Gordon's DE/STEP, the nonstiff sides of LSODA and CVODE, MATLAB's ode113). It needs
 //! two f evaluations a step at any order, so where f is expensive (a Python callback,
-//! a large N-body sum) it reaches a tolerance with fewer evaluations than a
-//! Runge–Kutta pair.
+//! a large N-body sum) it can reach an accuracy with fewer evaluations than a
+//! Runge–Kutta pair (about 20% fewer than vern9 on AREN, as many on PLEI); its work
+//! per step is larger, so with a cheap f the pairs are faster.
 //!
 //! The history is the backward-difference table of f at spacing h,
 //! D_j = ∇^j f_n ([`crate::methods::differences`]). With order k and the Adams
@@ -15,8 +16,8 @@
 //! - E: f_{n+1} = f(t_{n+1}, y_{n+1}) and the table moved to t_{n+1}.
 //!
 //! As in [`crate::implicit`]'s BDF, a new step size re-expresses the table at the new
-//! spacing, and order and size change together only after k + 1 steps of one size,
-//! choosing among orders k − 1, k, k + 1 the one that allows the largest step.
+//! spacing. The step size may change after any step, the order only after k + 1 steps
+//! at it, to whichever of k − 1, k, k + 1 allows the largest step (CVODE's policy).
 
 use crate::control::Options;
 use crate::driver::{Attempt, Clock, Engine, Next, Start};
