@@ -52,15 +52,16 @@ pub(crate) fn run_scene<'py>(
 
 /// A method's linear stability: the facts of `tangent study stability` (axis
 /// intervals, A- and L-stability, BDF's A(α)) and, for a Runge–Kutta method, |R(z)|
-/// on an `nx` × `ny` grid over `re` × `im` (rows along Im z) for a contour plot; for
-/// BDF-k its boundary locus (2,001 points) instead.
+/// on an `nx` × `ny` grid over `re` × `im` (rows along Im z) for a contour plot (for
+/// `adams1` … `adams12` the spectral radius of the step); for BDF-k its boundary locus
+/// (2,001 points) instead.
 #[pyfunction]
 #[pyo3(signature = (method, re, im, nx, ny))]
 pub(crate) fn stability<'py>(
     py: Python<'py>, method: &str, re: (f64, f64), im: (f64, f64), nx: usize, ny: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     use num_complex::Complex64;
-    use ode::analysis::stability::{bdf_boundary, Subject};
+    use ode::analysis::stability::{adams_spectral_radius, bdf_boundary, Subject};
     let subject = Subject::by_name(method).map_err(PyValueError::new_err)?;
     let f = subject.facts(method);
     let d = dict!(py,
@@ -92,14 +93,17 @@ pub(crate) fn stability<'py>(
             d.set_item("locus_im", PyArray1::from_vec(py, im))?;
             d.set_item("abs_r", py.None())?;
         }
-        Subject::RungeKutta { .. } => {
+        Subject::RungeKutta { .. } | Subject::Adams(_) => {
+            // |R(z)|, or for Adams the spectral radius of its step (|R| at order 1).
             let grid: Vec<f64> = py.detach(|| {
                 ys.iter()
                     .flat_map(|&y| xs.iter().map(move |&x| (x, y)))
                     .map(|(x, y)| {
-                        subject
-                            .r(Complex64::new(x, y))
-                            .map_or(f64::NAN, |r| r.norm())
+                        let z = Complex64::new(x, y);
+                        match &subject {
+                            Subject::Adams(k) => adams_spectral_radius(*k, z),
+                            _ => subject.r(z).map_or(f64::NAN, |r| r.norm()),
+                        }
                     })
                     .collect()
             });

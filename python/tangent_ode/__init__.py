@@ -437,8 +437,10 @@ def stability(method, re=(-5.0, 1.0), im=(-4.0, 4.0), n=(301, 301)):
     Returns a dict: ``name, order, stages, real_interval, imag_interval, a_stable,
     l_stable, alpha_degrees`` (BDF's A(α)), and for a Runge–Kutta method ``abs_r``,
     |R(z)| on the grid ``re`` × ``im`` (axes ``re``, ``im``; rows along Im z), ready for
-    ``matplotlib.pyplot.contourf(d["re"], d["im"], d["abs_r"], levels=[0, 1])``; for
-    ``bdf1`` … ``bdf6``, the boundary locus ``locus_re``, ``locus_im`` instead.
+    ``matplotlib.pyplot.contourf(d["re"], d["im"], d["abs_r"], levels=[0, 1])`` (for
+    ``adams1`` … ``adams12``, the Adams method at that order, ``abs_r`` is the spectral
+    radius of its step); for ``bdf1`` … ``bdf6``, the boundary locus ``locus_re``,
+    ``locus_im`` instead.
     """
     nx, ny = (n, n) if isinstance(n, int) else n
     return _core.stability(str(method), (float(re[0]), float(re[1])),

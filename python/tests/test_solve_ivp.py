@@ -163,6 +163,15 @@ def test_stability_reproduces_the_reference_facts():
     assert abs(b3["alpha_degrees"] - 86.03) < 0.01 and b3["abs_r"] is None
     with pytest.raises(ValueError, match="zero-stable"):
         stability("bdf7")
+    # The Adams method at order 1 (AB1, then AM2, locally extrapolated) is Heun's
+    # method: the spectral radius of its step is |1 + z + z²/2|.
+    a1 = stability("adams1", re=(-3, 1), im=(-2, 2), n=(41, 21))
+    x, y = np.meshgrid(a1["re"], a1["im"])
+    z = x + 1j * y
+    assert np.max(np.abs(a1["abs_r"] - np.abs(1 + z + z * z / 2))) < 1e-12
+    assert abs(a1["real_interval"] + 2) < 1e-9 and a1["order"] == 2
+    with pytest.raises(ValueError, match="order varies"):
+        stability("adams")
 
 
 def test_work_precision_errors_fall_with_the_tolerance():

@@ -20,6 +20,26 @@ pub enum RegionShape<'a> {
     },
     /// A boundary locus given as points (BDF: stable outside it).
     Locus(Vec<(f64, f64)>),
+    /// `adams` at order k: stable where every root of its characteristic polynomial
+    /// lies inside the unit circle (the Schur–Cohn level function below 1).
+    Adams(usize),
+}
+
+impl RegionShape<'_> {
+    /// The level function whose level set 1 is the boundary (below 1 inside), for the
+    /// shapes drawn by contouring.
+    fn level(&self) -> Option<Box<dyn Fn(f64, f64) -> f64 + '_>> {
+        use ode::analysis::Complex64;
+        match self {
+            RegionShape::RungeKutta { a, b } => Some(Box::new(move |x, y| {
+                stability_function_ab(a, b, Complex64::new(x, y)).norm()
+            })),
+            RegionShape::Adams(k) => Some(Box::new(move |x, y| {
+                ode::analysis::stability::adams_schur(*k, Complex64::new(x, y))
+            })),
+            RegionShape::Locus(_) => None,
+        }
+    }
 }
 
 /// One method's region and its marks.
@@ -170,14 +190,9 @@ where
     let mut fills = Vec::new();
     for (k, r) in regions.iter().enumerate() {
         let colour = colour(k);
-        let runs = match &r.shape {
-            RegionShape::RungeKutta { a, b } => stable_runs(
-                |x, y| {
-                    stability_function_ab(a, b, ode::analysis::Complex64::new(x, y)).norm() <= 1.0
-                },
-                (x0, x1, y0, y1),
-            ),
-            RegionShape::Locus(locus) => {
+        let runs = match (&r.shape, r.shape.level()) {
+            (_, Some(level)) => stable_runs(|x, y| level(x, y) <= 1.0, (x0, x1, y0, y1)),
+            (RegionShape::Locus(locus), None) => {
                 let poly: Vec<(f64, f64)> = locus
                     .iter()
                     .copied()
@@ -185,6 +200,7 @@ where
                     .collect();
                 stable_runs(|x, y| winding(&poly, (x, y)) == 0, (x0, x1, y0, y1))
             }
+            (_, None) => Vec::new(),
         };
         let area: f64 = runs.iter().map(|[a, b]| (b.0 - a.0) * (b.1 - a.1)).sum();
         fills.push((area, colour, runs));
@@ -201,12 +217,9 @@ where
     for (k, r) in regions.iter().enumerate() {
         let colour = colour(k);
         let stroke = colour.stroke_width(px.n(2));
-        match &r.shape {
-            RegionShape::RungeKutta { a, b } => {
-                let r_abs = |x: f64, y: f64| {
-                    stability_function_ab(a, b, ode::analysis::Complex64::new(x, y)).norm()
-                };
-                let segs = contour(r_abs, 1.0, (x0, x1, CELLS.0), (y0, y1, CELLS.1));
+        match (&r.shape, r.shape.level()) {
+            (_, Some(level)) => {
+                let segs = contour(level, 1.0, (x0, x1, CELLS.0), (y0, y1, CELLS.1));
                 chart
                     .draw_series(
                         segs.into_iter()
@@ -227,11 +240,12 @@ where
                         .map_err(e)?;
                 }
             }
-            RegionShape::Locus(locus) => {
+            (RegionShape::Locus(locus), None) => {
                 chart
                     .draw_series(LineSeries::new(locus.clone(), stroke))
                     .map_err(e)?;
             }
+            (_, None) => {}
         }
     }
     for axis in [[(x0, 0.0), (x1, 0.0)], [(0.0, y0), (0.0, y1)]] {

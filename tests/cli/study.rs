@@ -68,6 +68,34 @@ fn study_stability_reproduces_the_reference_table() {
 }
 
 #[test]
+fn study_stability_draws_the_adams_regions_order_by_order() {
+    // `adams` stands for its first six orders; order 1 is Heun's method (real interval
+    // −2), order 2 reaches ±1.2 up the imaginary axis, and the intervals shrink from
+    // there (measured 2026-12-25: −2.4, −1.93, −1.41, −1.04, −0.77).
+    let v = json_ok(&words("study stability --method adams,heun --format json"));
+    let rows = v.as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        ["adams1", "adams2", "adams3", "adams4", "adams5", "adams6", "heun"]
+    );
+    let real = |i: usize| rows[i]["real_interval"].as_f64().unwrap();
+    assert!((real(0) - real(6)).abs() < 1e-9, "adams1 is heun");
+    assert!((real(1) + 2.4).abs() < 1e-6);
+    assert!((1..5).all(|i| real(i + 1) > real(i)));
+    assert!((rows[1]["imag_interval"].as_f64().unwrap() - 1.2).abs() < 1e-6);
+    assert_eq!(rows[1]["order"], 3);
+    plotted(
+        "stability-adams",
+        "study stability --method adams3,rk4 --format none",
+        &["adams3: real -1.9346", "rk4: real -2.7853"],
+    );
+    let (code, _, err) = tangent(&words("study stability --method adams13"));
+    assert_eq!(code, 2);
+    assert!(err.contains("orders 1..12"), "{err}");
+}
+
+#[test]
 fn study_convergence_reports_observed_orders() {
     let v = json_ok(&words("study convergence --problem oscillator --method euler,midpoint,heun,ralston,rk3,rk4,rk38 --format json"));
     let rows = v.as_array().unwrap();

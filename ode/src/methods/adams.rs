@@ -67,7 +67,7 @@ pub(crate) struct Adams<T: Real, S: State<T>> {
 }
 
 /// The Adams–Bashforth coefficients γ_j = ∫₀¹ Π_{i<j}(u + i)/j! du, j = 0..=MAX_ORDER+1.
-fn gammas() -> [f64; MAX_ORDER + 2] {
+pub(crate) fn gammas() -> [f64; MAX_ORDER + 2] {
     std::array::from_fn(|j| integral_coefficients(1.0, j)[j])
 }
 

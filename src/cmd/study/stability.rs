@@ -1,4 +1,5 @@
-//! `tangent study stability`: regions, axis intervals, A-/L-stability, BDF's A(α).
+//! `tangent study stability`: regions, axis intervals, A-/L-stability, BDF's A(α), and
+//! the regions of the Adams method at each order.
 
 #[allow(unused_imports)]
 use super::*;
@@ -7,7 +8,8 @@ use ode::analysis::stability::{stability_function_ab, Facts, Subject};
 /// Arguments of `tangent study stability`.
 #[derive(Args, Debug)]
 pub struct StabilityArgs {
-    /// Methods, comma-separated: any Runge–Kutta method of `tangent methods`, or bdf1..bdf6.
+    /// Methods, comma-separated: any Runge–Kutta method of `tangent methods`, bdf1..bdf6,
+    /// or adams1..adams12 (`bdf` stands for bdf1..bdf5, `adams` for adams1..adams6).
     #[arg(long, value_delimiter = ',', default_values_t = ["euler".to_string(), "heun".to_string(), "rk3".to_string(), "rk4".to_string(), "dopri5".to_string()])]
     pub method: Vec<String>,
     /// Output format (`none`: only the plot).
@@ -23,12 +25,14 @@ fn subject(name: &str) -> Result<Subject, Outcome> {
 }
 
 pub(super) fn stability(a: StabilityArgs) -> Result<(), Outcome> {
-    // `bdf` (the variable-order method) stands for the formulas it uses, BDF1..BDF5.
+    // `bdf` (the variable-order method) stands for the formulas it uses, BDF1..BDF5;
+    // `adams` for its first six orders (a legend of twelve would reuse colours).
     let names: Vec<String> = a
         .method
         .iter()
         .flat_map(|n| match n.trim() {
             "bdf" => (1..=5).map(|k| format!("bdf{k}")).collect::<Vec<_>>(),
+            "adams" => (1..=6).map(|k| format!("adams{k}")).collect::<Vec<_>>(),
             other => vec![other.to_string()],
         })
         .collect();
@@ -96,7 +100,7 @@ fn plot_regions(
                     .map(|&(x, y)| stability_function_ab(a, b, ode::analysis::Complex64::new(x, y)))
                     .collect(),
             ),
-            Subject::Bdf(_) => None,
+            Subject::Bdf(_) | Subject::Adams(_) => None,
         }
     };
     let same = |p: &[ode::analysis::Complex64], q: &[ode::analysis::Complex64]| {
@@ -135,6 +139,7 @@ fn plot_regions(
                         .map(|z| (z.re, z.im))
                         .collect(),
                 ),
+                Subject::Adams(k) => RegionShape::Adams(*k),
             },
             real: row.real_interval,
             imag: row.imag_interval,
@@ -142,10 +147,21 @@ fn plot_regions(
         })
         .collect();
     // The BDF remark only where a BDF locus is drawn.
-    let title = if subjects.iter().any(|(_, s)| matches!(s, Subject::Bdf(_))) {
-        "Stability regions, shaded where |R(z)| ≤ 1 (BDF: outside its boundary locus)"
-    } else {
-        "Stability regions, shaded where |R(z)| ≤ 1"
+    let has = |f: fn(&Subject) -> bool| subjects.iter().any(|(_, s)| f(s));
+    let title = match (
+        has(|s| matches!(s, Subject::Bdf(_))),
+        has(|s| matches!(s, Subject::Adams(_))),
+    ) {
+        (false, false) => "Stability regions, shaded where |R(z)| ≤ 1",
+        (true, false) => {
+            "Stability regions, shaded where |R(z)| ≤ 1 (BDF: outside its boundary locus)"
+        }
+        (false, true) => {
+            "Stability regions, shaded where |R(z)| ≤ 1 (Adams: every root of its step inside the unit circle)"
+        }
+        (true, true) => {
+            "Stability regions, shaded where |R(z)| ≤ 1 (BDF: outside its boundary locus; Adams: every root of its step inside the unit circle)"
+        }
     };
     crate::plot::regions(path, title, &regions)
 }
