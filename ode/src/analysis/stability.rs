@@ -104,16 +104,7 @@ fn extent(inside: impl Fn(f64) -> bool, t_max: f64) -> Option<f64> {
     if lo >= t_max {
         return Some(t_max);
     }
-    let (mut a, mut b) = (lo, lo + dt);
-    for _ in 0..80 {
-        let m = 0.5 * (a + b);
-        if inside(m) {
-            a = m;
-        } else {
-            b = m;
-        }
-    }
-    Some(a)
+    Some(bisect(inside, lo, lo + dt, 80))
 }
 
 /// The negative real-axis end of the stability interval: the most negative x with
@@ -392,16 +383,21 @@ pub fn adams_spectral_radius(k: usize, z: C) -> f64 {
         }
         schur_cohn(s, deg) < 1.0
     };
-    let (mut lo, mut hi) = (0.0, bound);
-    for _ in 0..60 {
-        let m = 0.5 * (lo + hi);
-        if inside(m) {
-            hi = m;
+    bisect(inside, bound, 0.0, 60)
+}
+
+/// Bisection between `keep`, where `holds` is true, and `other`, where it is false:
+/// the last point found where it holds, after `n` halvings.
+fn bisect(holds: impl Fn(f64) -> bool, mut keep: f64, mut other: f64, n: usize) -> f64 {
+    for _ in 0..n {
+        let m = 0.5 * (keep + other);
+        if holds(m) {
+            keep = m;
         } else {
-            lo = m;
+            other = m;
         }
     }
-    hi
+    keep
 }
 
 /// The real and imaginary stability intervals of `adams` at order k, as for the
