@@ -50,6 +50,8 @@ pub(crate) struct Adams<T: Real, S: State<T>> {
     /// D_0..D_{k+1}: the differences of f at the current point, spacing `hd`.
     d: Vec<Vec<T>>,
     resc: Rescaler<T, N>,
+    /// A row of scratch: the sums over the table, the new differences.
+    acc: Vec<T>,
     order: usize,
     /// Accepted steps since the order last changed (or the table was restarted).
     n_equal: usize,
@@ -123,6 +125,7 @@ impl<T: Real, S: State<T>> Adams<T, S> {
             y: y0,
             d: vec![vec![T::zero(); n]; MAX_ORDER + 2],
             resc: Rescaler::new(n),
+            acc: vec![T::zero(); n],
             order: 1,
             n_equal: 0,
             hd: T::zero(),
@@ -270,16 +273,23 @@ impl<T: Real, S: State<T>> Engine<T, S> for Adams<T, S> {
         } else {
             self.clock.t + h
         };
-        // P: Adams–Bashforth, smallest terms first.
-        {
-            let (yp, y) = (self.ynew.as_mut_slice(), self.y.as_slice());
-            for i in 0..yp.len() {
-                let mut acc = T::zero();
-                for j in (0..k).rev() {
-                    acc = acc + self.gamma[j] * self.d[j][i];
-                }
-                yp[i] = y[i] + h * acc;
+        // P: Adams–Bashforth, smallest terms first; a pass over the state a row of the
+        // table (contiguous, vectorised) rather than the table a component.
+        self.acc.iter_mut().for_each(|a| *a = T::zero());
+        for j in (0..k).rev() {
+            let g = self.gamma[j];
+            for (a, &dj) in self.acc.iter_mut().zip(&self.d[j]) {
+                *a = *a + g * dj;
             }
+        }
+        for ((p, &yi), &a) in self
+            .ynew
+            .as_mut_slice()
+            .iter_mut()
+            .zip(self.y.as_slice())
+            .zip(&self.acc)
+        {
+            *p = yi + h * a;
         }
         // E, then C with the error estimate in the same pass.
         sys.rhs(tnew, &self.ynew, &mut self.fp);
@@ -292,13 +302,15 @@ impl<T: Real, S: State<T>> Engine<T, S> for Adams<T, S> {
             self.y.as_slice(),
             self.fp.as_slice(),
         );
+        self.acc.iter_mut().for_each(|a| *a = T::zero());
+        for row in self.d[..k].iter().rev() {
+            for (a, &dj) in self.acc.iter_mut().zip(row) {
+                *a = *a + dj;
+            }
+        }
         let mut sum = T::zero();
         for i in 0..yn.len() {
-            let mut acc = T::zero();
-            for j in (0..k).rev() {
-                acc = acc + self.d[j][i];
-            }
-            let e = fp[i] - acc;
+            let e = fp[i] - self.acc[i];
             let yi = yn[i] + ck * e;
             yn[i] = yi;
             let sc = self.atol[i] + rtol * y[i].abs().max(yi.abs());
@@ -326,17 +338,16 @@ impl<T: Real, S: State<T>> Engine<T, S> for Adams<T, S> {
         // ∇^0 f_{n+1} = f_{n+1}, ∇^{j+1} f_{n+1} = ∇^j f_{n+1} − ∇^j f_n, for j ≤ k + 1
         // (the last one for the order-raising estimate).
         let k = self.order;
-        let (lo, hi) = self.d.split_at_mut(k + 1);
-        let top = &mut hi[0];
-        for (i, &f) in self.fy.as_slice().iter().enumerate() {
-            let mut v = f;
-            for row in lo.iter_mut() {
-                let old = row[i];
-                row[i] = v;
-                v = v - old;
+        let v = &mut self.acc;
+        v.copy_from_slice(self.fy.as_slice());
+        for row in &mut self.d[..=k] {
+            for (r, v) in row.iter_mut().zip(v.iter_mut()) {
+                let old = *r;
+                *r = *v;
+                *v = *v - old;
             }
-            top[i] = v;
         }
+        self.d[k + 1].copy_from_slice(v);
         self.n_equal += 1;
         self.rejects = 0;
         Ok(())
