@@ -25,19 +25,24 @@ pub enum RegionShape<'a> {
     Adams(usize),
 }
 
+/// How a region's boundary is found: a level function contoured at 1 (below 1 inside),
+/// or a locus drawn as given.
+enum Boundary<'a> {
+    Level(Box<dyn Fn(f64, f64) -> f64 + 'a>),
+    Locus(&'a [(f64, f64)]),
+}
+
 impl RegionShape<'_> {
-    /// The level function whose level set 1 is the boundary (below 1 inside), for the
-    /// shapes drawn by contouring.
-    fn level(&self) -> Option<Box<dyn Fn(f64, f64) -> f64 + '_>> {
+    fn boundary(&self) -> Boundary<'_> {
         use ode::analysis::Complex64;
         match self {
-            RegionShape::RungeKutta { a, b } => Some(Box::new(move |x, y| {
+            RegionShape::RungeKutta { a, b } => Boundary::Level(Box::new(move |x, y| {
                 stability_function_ab(a, b, Complex64::new(x, y)).norm()
             })),
-            RegionShape::Adams(k) => Some(Box::new(move |x, y| {
+            RegionShape::Adams(k) => Boundary::Level(Box::new(move |x, y| {
                 ode::analysis::stability::adams_schur(*k, Complex64::new(x, y))
             })),
-            RegionShape::Locus(_) => None,
+            RegionShape::Locus(locus) => Boundary::Locus(locus),
         }
     }
 }
@@ -190,9 +195,9 @@ where
     let mut fills = Vec::new();
     for (k, r) in regions.iter().enumerate() {
         let colour = colour(k);
-        let runs = match (&r.shape, r.shape.level()) {
-            (_, Some(level)) => stable_runs(|x, y| level(x, y) <= 1.0, (x0, x1, y0, y1)),
-            (RegionShape::Locus(locus), None) => {
+        let runs = match r.shape.boundary() {
+            Boundary::Level(level) => stable_runs(|x, y| level(x, y) <= 1.0, (x0, x1, y0, y1)),
+            Boundary::Locus(locus) => {
                 let poly: Vec<(f64, f64)> = locus
                     .iter()
                     .copied()
@@ -200,7 +205,6 @@ where
                     .collect();
                 stable_runs(|x, y| winding(&poly, (x, y)) == 0, (x0, x1, y0, y1))
             }
-            (_, None) => Vec::new(),
         };
         let area: f64 = runs.iter().map(|[a, b]| (b.0 - a.0) * (b.1 - a.1)).sum();
         fills.push((area, colour, runs));
@@ -217,8 +221,8 @@ where
     for (k, r) in regions.iter().enumerate() {
         let colour = colour(k);
         let stroke = colour.stroke_width(px.n(2));
-        match (&r.shape, r.shape.level()) {
-            (_, Some(level)) => {
+        match r.shape.boundary() {
+            Boundary::Level(level) => {
                 let segs = contour(level, 1.0, (x0, x1, CELLS.0), (y0, y1, CELLS.1));
                 chart
                     .draw_series(
@@ -240,12 +244,11 @@ where
                         .map_err(e)?;
                 }
             }
-            (RegionShape::Locus(locus), None) => {
+            Boundary::Locus(locus) => {
                 chart
-                    .draw_series(LineSeries::new(locus.clone(), stroke))
+                    .draw_series(LineSeries::new(locus.to_vec(), stroke))
                     .map_err(e)?;
             }
-            (_, None) => {}
         }
     }
     for axis in [[(x0, 0.0), (x1, 0.0)], [(0.0, y0), (0.0, y1)]] {

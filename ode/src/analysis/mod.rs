@@ -1,6 +1,7 @@
 //! Analysis of methods (the studies issue builds on this): linear stability of
 //! Runge–Kutta tableaux, computed from the same coefficients that step.
 
+mod adams_region;
 pub mod contour;
 pub mod convergence;
 pub mod drift;

@@ -14,7 +14,7 @@ pub(crate) mod solve;
 pub(crate) mod stepper;
 
 use crate::control::Options;
-use crate::{Real, SecondOrder, SolveError, State, Stats};
+use crate::{Real, SecondOrder, SolveError, State, Stats, System};
 
 /// Where an integration starts: the span, the initial state and the options, as every
 /// engine's constructor takes them.
@@ -193,6 +193,22 @@ pub(crate) fn finite_state<T: Real, S: State<T>>(y: &S, t: T, h: T) -> Result<()
             t: t.as_f64(),
             index,
             h: h.as_f64(),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// f(t, y) into `out`, counted in `rhs_evals`; `Err(NonFiniteDerivative)` naming the
+/// first entry that is not finite (where a method starts or restarts).
+pub(crate) fn evaluate<T: Real, S: State<T>, F: System<T, S>>(
+    sys: &mut F, t: T, y: &S, out: &mut S, rhs_evals: &mut usize,
+) -> Result<(), SolveError> {
+    sys.rhs(t, y, out);
+    *rhs_evals += 1;
+    match out.first_non_finite() {
+        Some(index) => Err(SolveError::NonFiniteDerivative {
+            t: t.as_f64(),
+            index,
         }),
         None => Ok(()),
     }

@@ -163,16 +163,8 @@ impl<T: Real, S: State<T>> Adams<T, S> {
     /// f(t, y) at the current point into `fy`; a derivative that is not finite ends
     /// the solve.
     fn evaluate<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
-        let t = self.clock.t;
-        sys.rhs(t, &self.y, &mut self.fy);
-        self.clock.stats.rhs_evals += 1;
-        match self.fy.first_non_finite() {
-            Some(index) => Err(SolveError::NonFiniteDerivative {
-                t: t.as_f64(),
-                index,
-            }),
-            None => Ok(()),
-        }
+        let s = &mut self.clock.stats.rhs_evals;
+        crate::driver::evaluate(sys, self.clock.t, &self.y, &mut self.fy, s)
     }
 
     /// f at the current point, the table reset to order 1 there.

@@ -70,14 +70,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         let n = y0.dim();
         let co = Coeffs::new(tableau);
         let mut k: Vec<S> = (0..co.ext_len).map(|_| y0.zeros_like()).collect();
-        sys.rhs(t0, &y0, &mut k[0]);
-        clock.stats.rhs_evals += 1;
-        if let Some(i) = k[0].first_non_finite() {
-            return Err(SolveError::NonFiniteDerivative {
-                t: t0.as_f64(),
-                index: i,
-            });
-        }
+        driver::evaluate(sys, t0, &y0, &mut k[0], &mut clock.stats.rhs_evals)?;
         let k_exp = T::lit(match (tableau.btilde_low, tableau.rk.embedded_order) {
             (Some(_), _) => tableau.rk.order as f64,
             (None, Some(q)) => q as f64 + 1.0,
@@ -321,15 +314,13 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         self.clock.reset_at(t);
         self.k0_pending = false;
         self.extras_ready = false;
-        sys.rhs(t, &self.y, &mut self.k[0]);
-        self.clock.stats.rhs_evals += 1;
-        if let Some(i) = self.k[0].first_non_finite() {
-            return Err(SolveError::NonFiniteDerivative {
-                t: t.as_f64(),
-                index: i,
-            });
-        }
-        Ok(())
+        driver::evaluate(
+            sys,
+            t,
+            &self.y,
+            &mut self.k[0],
+            &mut self.clock.stats.rhs_evals,
+        )
     }
 
     /// Takes one accepted step (see [`driver::step`]). Returns the new time.

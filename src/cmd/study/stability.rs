@@ -146,24 +146,19 @@ fn plot_regions(
             a_stable: row.a_stable && row.alpha_degrees.is_none(),
         })
         .collect();
-    // The BDF remark only where a BDF locus is drawn.
-    let has = |f: fn(&Subject) -> bool| subjects.iter().any(|(_, s)| f(s));
-    let title = match (
-        has(|s| matches!(s, Subject::Bdf(_))),
-        has(|s| matches!(s, Subject::Adams(_))),
-    ) {
-        (false, false) => "Stability regions, shaded where |R(z)| ≤ 1",
-        (true, false) => {
-            "Stability regions, shaded where |R(z)| ≤ 1 (BDF: outside its boundary locus)"
-        }
-        (false, true) => {
-            "Stability regions, shaded where |R(z)| ≤ 1 (Adams: every root of its step inside the unit circle)"
-        }
-        (true, true) => {
-            "Stability regions, shaded where |R(z)| ≤ 1 (BDF: outside its boundary locus; Adams: every root of its step inside the unit circle)"
-        }
-    };
-    crate::plot::regions(path, title, &regions)
+    // The multistep remarks only where such a region is drawn.
+    let mut remarks = Vec::new();
+    if subjects.iter().any(|(_, s)| matches!(s, Subject::Bdf(_))) {
+        remarks.push("BDF: outside its boundary locus");
+    }
+    if subjects.iter().any(|(_, s)| matches!(s, Subject::Adams(_))) {
+        remarks.push("Adams: every root of its step inside the unit circle");
+    }
+    let mut title = "Stability regions, shaded where |R(z)| ≤ 1".to_string();
+    if !remarks.is_empty() {
+        title = format!("{title} ({})", remarks.join("; "));
+    }
+    crate::plot::regions(path, &title, &regions)
 }
 
 fn label(name: &str, r: &Facts) -> String {

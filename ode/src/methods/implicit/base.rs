@@ -124,14 +124,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
             LinearSolver::Auto => pattern.is_some() && n >= 200,
         };
         let mut fy = y0.zeros_like();
-        sys.rhs(t0, &y0, &mut fy);
-        clock.stats.rhs_evals += 1;
-        if let Some(i) = fy.first_non_finite() {
-            return Err(SolveError::NonFiniteDerivative {
-                t: t0.as_f64(),
-                index: i,
-            });
-        }
+        crate::driver::evaluate(sys, t0, &y0, &mut fy, &mut clock.stats.rhs_evals)?;
         // An analytic Jacobian is asked for in the storage the LU uses: a sparse one
         // in the order of the system's own pattern, a dense one otherwise. Whether the
         // system has it is known at its first evaluation (finite differences after a
@@ -450,9 +443,14 @@ impl<T: Real, S: State<T>> Base<T, S> {
 
     /// f at the new point into `fy`, checked.
     pub(crate) fn eval_fy<F: System<T, S>>(&mut self, sys: &mut F) -> Result<(), SolveError> {
-        sys.rhs(self.clock.t, &self.y, &mut self.fy);
-        self.clock.stats.rhs_evals += 1;
-        self.check_fy()
+        let t = self.clock.t;
+        crate::driver::evaluate(
+            sys,
+            t,
+            &self.y,
+            &mut self.fy,
+            &mut self.clock.stats.rhs_evals,
+        )
     }
 
     pub(crate) fn check_fy(&self) -> Result<(), SolveError> {
