@@ -1,6 +1,8 @@
 //! [scale] benches: the LAMMPS `in.lj` run (32,000 atoms, fcc at density 0.8442,
 //! T = 1.44, cutoff 2.5σ, skin 0.3σ, dt = 0.005τ, 100 velocity-Verlet steps) through
-//! `particles` on 1 and 2 threads, and Debian's `lmp` on the same input in the same
+//! `particles` on 1 and 2 threads (with in.lj's own neighbour policy, a rebuild every 20
+//! steps unchecked, and with the default one, a rebuild whenever an atom has moved half
+//! the skin), and Debian's `lmp` on the same input in the same
 //! session (1 rank, 1 rank with `-sf opt`, 2 MPI ranks), as atom-steps per second; and
 //! Barnes–Hut force evaluations against pytreegrav (PyPI, in a virtual environment the
 //! bench makes in `target/bench-python`) at matched RMS force error, then at N = 10^4,
@@ -11,7 +13,7 @@
 //! [--only lj|bh]`
 
 use particles::forces::{Force, NBody};
-use particles::pair::LennardJones;
+use particles::pair::{LennardJones, Rebuild};
 use particles::{Mass, ParticleSystem, Simulation};
 use std::time::Instant;
 
@@ -38,14 +40,18 @@ fn pool(threads: usize) -> rayon::ThreadPool {
         .expect("thread pool")
 }
 
-/// Seconds for 100 steps of the in.lj fluid, best of `reps`.
-fn tangent_lj(threads: usize, reps: usize) -> f64 {
+/// Seconds for 100 steps of the in.lj fluid with the neighbour policy `rebuild`, best
+/// of `reps`.
+fn tangent_lj(threads: usize, reps: usize, rebuild: Rebuild) -> f64 {
     pool(threads).install(|| {
         (0..reps)
             .map(|_| {
                 let (state, l) = particles::init::lj_fluid(20, 0.8442, 1.44, 87287);
                 let mut sys = ParticleSystem::new(state);
-                sys.add_force(LennardJones::new(1.0, 1.0, 2.5, 0.3, Some([l; 3])).expect("valid"));
+                let lj = LennardJones::new(1.0, 1.0, 2.5, 0.3, Some([l; 3]))
+                    .and_then(|lj| lj.with_rebuild(rebuild))
+                    .expect("valid");
+                sys.add_force(lj);
                 let m = ode::Method::by_name("velocity-verlet").expect("registered");
                 let mut sim = Simulation::new(sys, m, 0.005).expect("valid");
                 // As LAMMPS's "Loop time", which leaves out its setup (the first
@@ -400,11 +406,17 @@ fn main() {
         // Three rounds, each running ours and every LAMMPS configuration once, best of
         // each kept: the machine's speed drifts over tens of seconds, and interleaving
         // gives every contender the same spells.
-        let (mut t1, mut t2) = (f64::INFINITY, f64::INFINITY);
+        const OURS: [(&str, Rebuild); 2] = [
+            ("every 20 unchecked, as in.lj", Rebuild::Every(20)),
+            ("checked (skin/2 moved)", Rebuild::Checked),
+        ];
+        let mut ours = [[f64::INFINITY; 2]; 2];
         let mut theirs: [Option<f64>; 4] = [None; 4];
         for _ in 0..3 {
-            t1 = t1.min(tangent_lj(1, 1));
-            t2 = t2.min(tangent_lj(2, 1));
+            for (t, (_, rebuild)) in ours.iter_mut().zip(OURS) {
+                t[0] = t[0].min(tangent_lj(1, 1, rebuild));
+                t[1] = t[1].min(tangent_lj(2, 1, rebuild));
+            }
             if no_lammps {
                 continue;
             }
@@ -414,35 +426,47 @@ fn main() {
                 }
             }
         }
-        println!(
-            "  particles, 1 thread      {:>6.2} M  ({t1:.3} s)",
-            steps / t1 / 1e6
-        );
-        println!(
-            "  particles, 2 threads     {:>6.2} M  ({t2:.3} s)",
-            steps / t2 / 1e6
-        );
-        json += &format!(
-            "\"lj\":{{\"tangent_1\":{},\"tangent_2\":{}",
-            steps / t1,
-            steps / t2
-        );
+        json += "\"lj\":{";
+        for ((name, _), [t1, t2]) in OURS.iter().zip(ours) {
+            println!("  particles, rebuild {name}");
+            println!(
+                "    1 thread               {:>6.2} M  ({t1:.3} s)",
+                steps / t1 / 1e6
+            );
+            println!(
+                "    2 threads              {:>6.2} M  ({t2:.3} s)",
+                steps / t2 / 1e6
+            );
+            json += &format!(
+                "\"tangent {name}, 1 thread\":{},\"tangent {name}, 2 threads\":{},",
+                steps / t1,
+                steps / t2
+            );
+        }
         if !no_lammps {
             for (best, (name, _, mpi)) in theirs.iter().zip(LMP) {
-                let ours = if mpi.is_some() { t2 } else { t1 };
                 match best {
                     Some(l) => {
+                        let vs = OURS
+                            .iter()
+                            .zip(ours)
+                            .map(|((n, _), t)| {
+                                let t = if mpi.is_some() { t[1] } else { t[0] };
+                                format!("{:.2}x ({})", l / t, n.split(',').next().unwrap_or(n))
+                            })
+                            .collect::<Vec<_>>()
+                            .join(", ");
                         println!(
-                            "  {name:<24} {:>6.2} M  ({l:.3} s); particles is {:.2}x its speed",
-                            steps / l / 1e6,
-                            l / ours
+                            "  {name:<24} {:>6.2} M  ({l:.3} s); particles at {vs}",
+                            steps / l / 1e6
                         );
-                        json += &format!(",\"{name}\":{}", steps / l);
+                        json += &format!("\"{name}\":{},", steps / l);
                     }
                     None => println!("  {name:<24} not run (lmp or mpirun missing)"),
                 }
             }
         }
+        json.pop();
         json += "},";
     }
     if run_bh {

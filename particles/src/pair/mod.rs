@@ -1,7 +1,8 @@
 //! Short-range pair interactions: a cell list (the lecture's "buckets") over an open or
 //! periodic box, a Verlet neighbour list with a skin built from it and rebuilt when any
-//! particle has moved more than half the skin (LAMMPS's `neigh_modify check yes`), and
-//! the Lennard-Jones force on that list.
+//! particle has moved more than half the skin (LAMMPS's `neigh_modify every 1 check
+//! yes`) or, if asked, every n force evaluations unchecked ([`Rebuild`]), and the
+//! Lennard-Jones force on that list.
 //!
 //! The lists are half lists (each pair once, Newton's third law), and the forces are
 //! summed over a fixed partition of the particles into [`CHUNKS`] chunks, each into its
@@ -60,6 +61,22 @@ fn lj_weight(dx: f64, dy: f64, dz: f64, s2: f64, rc2: f64, e24: f64) -> f64 {
     f64::from_bits((e24 * sr6 * (2.0 * sr6 - 1.0) * inv).to_bits() & mask)
 }
 
+/// When the neighbour list is rebuilt.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Rebuild {
+    /// Whenever some particle has moved more than half the skin since the last build,
+    /// tested at every force evaluation: the list then holds every pair within the
+    /// cutoff, always. LAMMPS's `neigh_modify every 1 delay 0 check yes`.
+    #[default]
+    Checked,
+    /// Every n force evaluations (a velocity-Verlet step is one), without looking at
+    /// how far anybody moved: LAMMPS's `neigh_modify every n delay 0 check no`, which
+    /// its `in.lj` benchmark uses with n = 20. Cheaper when particles need more than n
+    /// steps to cross half the skin; when they cross it sooner, pairs that came within
+    /// the cutoff since the build are missed until the next one (the energy drifts).
+    Every(u32),
+}
+
 /// How many chunks the particles are split into for the force sums (fixed, so that
 /// the sums do not depend on the thread count).
 pub const CHUNKS: usize = 8;
@@ -73,6 +90,9 @@ pub struct LennardJones {
     rc: f64,
     skin: f64,
     period: Option<[f64; 3]>,
+    rebuild: Rebuild,
+    /// Force evaluations since the last build.
+    since_build: u32,
     neigh: Neighbours,
     packed: Vec<[f64; 4]>,
     bufs: Vec<Vec<f64>>,
@@ -112,6 +132,8 @@ impl LennardJones {
             rc,
             skin,
             period,
+            rebuild: Rebuild::Checked,
+            since_build: 0,
             neigh: Neighbours::new(),
             packed: Vec::new(),
             bufs: Vec::new(),
@@ -119,14 +141,31 @@ impl LennardJones {
         })
     }
 
-    /// Refreshes the neighbour list if any particle moved more than half the skin, and
-    /// packs the positions: 32 bytes each, in the list's cell order, with the multiple
-    /// of the box taken off at the build, so that the neighbour loop touches half the
-    /// lines and neighbours sit near each other.
-    fn pack(&mut self, x: &[f64]) {
-        if self.neigh.stale(x, 0.5 * self.skin) {
-            self.neigh.build(x, self.rc + self.skin, self.period);
+    /// The same force with another rebuild policy (`Every(0)` is refused).
+    pub fn with_rebuild(mut self, rebuild: Rebuild) -> Result<Self, String> {
+        if rebuild == Rebuild::Every(0) {
+            return Err(
+                "the neighbour list's rebuild interval must be at least 1 evaluation".into(),
+            );
         }
+        self.rebuild = rebuild;
+        Ok(self)
+    }
+
+    /// Refreshes the neighbour list as its [`Rebuild`] policy says, and packs the
+    /// positions: 32 bytes each, in the list's cell order, with the multiple of the box
+    /// taken off at the build, so that the neighbour loop touches half the lines and
+    /// neighbours sit near each other.
+    fn pack(&mut self, x: &[f64]) {
+        let rebuild = match self.rebuild {
+            Rebuild::Checked => self.neigh.stale(x, 0.5 * self.skin),
+            Rebuild::Every(n) => self.since_build >= n || self.neigh.unbuilt_for(x),
+        };
+        if rebuild {
+            self.neigh.build(x, self.rc + self.skin, self.period);
+            self.since_build = 0;
+        }
+        self.since_build = self.since_build.saturating_add(1);
         let nb = &self.neigh;
         self.packed.resize(nb.perm.len(), [0.0; 4]);
         crate::par::fill(&mut self.packed, |k| {

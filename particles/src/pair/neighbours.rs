@@ -83,11 +83,17 @@ impl Neighbours {
         }
     }
 
+    /// Whether there is no list yet for these particles (none built, or the count
+    /// changed).
+    pub(crate) fn unbuilt_for(&self, x: &[f64]) -> bool {
+        x.len() / 6 != self.built_at.len() || self.builds == 0
+    }
+
     /// Whether some particle has moved more than `half_skin` since the list was built
-    /// (or the count changed).
+    /// (or there is none for these particles).
     pub(crate) fn stale(&self, x: &[f64], half_skin: f64) -> bool {
         let n = x.len() / 6;
-        if n != self.built_at.len() || self.builds == 0 {
+        if self.unbuilt_for(x) {
             return true;
         }
         let h2 = half_skin * half_skin;

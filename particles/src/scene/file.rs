@@ -270,6 +270,10 @@ pub(super) enum ForceSec {
         skin: f64,
         #[serde(default, rename = "box")]
         period: Option<[f64; 3]>,
+        /// Rebuild the neighbour list every n evaluations unchecked (LAMMPS's
+        /// `neigh_modify every n check no`); absent: whenever anybody moved skin/2.
+        #[serde(default)]
+        rebuild_every: Option<u32>,
     },
     Flock {
         radius: f64,

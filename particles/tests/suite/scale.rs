@@ -4,7 +4,7 @@
 
 use particles::emit::Rng;
 use particles::forces::{Drag, Force, NBody};
-use particles::pair::LennardJones;
+use particles::pair::{LennardJones, Rebuild};
 use particles::{Mass, ParticleSystem, Simulation};
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -150,6 +150,54 @@ fn lennard_jones_neighbour_lists_equal_brute_force_open_and_periodic() {
 }
 
 #[test]
+fn the_unchecked_policy_rebuilds_every_n_evaluations_and_misses_what_came_in_between() {
+    // Every(5): builds at evaluations 1, 6, 11 whatever the motion. Small moves (0.01
+    // per evaluation, 0.04 between builds) keep every pair on the list: the forces
+    // equal brute force throughout.
+    let period = Some([9.9; 3]);
+    let mut x = jittered(9, 1.1, 11);
+    let mut lj = LennardJones::new(1.0, 1.0, 2.5, 0.3, period)
+        .unwrap()
+        .with_rebuild(Rebuild::Every(5))
+        .unwrap();
+    let m = Mass::Uniform(1.0);
+    let mut f = vec![0.0; x.len() / 2];
+    for k in 1..=12 {
+        f.iter_mut().for_each(|v| *v = 0.0);
+        lj.add(0.0, 0, &x, &m, &mut f);
+        assert_eq!(lj.builds(), 1 + (k - 1) / 5, "evaluation {k}");
+        let e = max_rel(&f, &brute_lj(&x, 2.5, period));
+        assert!(e < 1e-12, "evaluation {k}: {e:.3e}");
+        x.iter_mut().step_by(6).for_each(|v| *v += 0.01);
+    }
+    // Two particles 2.9 apart (beyond cutoff + skin, so not listed) brought to 2.0:
+    // until the next build the list does not have them and their force is missing; the
+    // checked policy rebuilds at once.
+    let pair = |r: f64| vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, r, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for (rebuild, missed) in [(Rebuild::Every(3), true), (Rebuild::Checked, false)] {
+        let mut lj = LennardJones::new(1.0, 1.0, 2.5, 0.3, None)
+            .unwrap()
+            .with_rebuild(rebuild)
+            .unwrap();
+        let mut f = vec![0.0; 6];
+        lj.add(0.0, 0, &pair(2.9), &m, &mut f);
+        assert_eq!(f, vec![0.0; 6]);
+        lj.add(0.0, 0, &pair(2.0), &m, &mut f);
+        let exact = brute_lj(&pair(2.0), 2.5, None);
+        assert_eq!(f == vec![0.0; 6], missed, "{rebuild:?}: {f:?}");
+        f.iter_mut().for_each(|v| *v = 0.0);
+        lj.add(0.0, 0, &pair(2.0), &m, &mut f); // the third: still the first list
+        f.iter_mut().for_each(|v| *v = 0.0);
+        lj.add(0.0, 0, &pair(2.0), &m, &mut f); // the fourth: Every(3) has rebuilt
+        assert!(max_rel(&f, &exact) < 1e-14, "{rebuild:?}: {f:?}");
+    }
+    assert!(LennardJones::new(1.0, 1.0, 2.5, 0.3, None)
+        .unwrap()
+        .with_rebuild(Rebuild::Every(0))
+        .is_err());
+}
+
+#[test]
 fn a_lennard_jones_dimer_settles_at_two_to_the_sixth_sigma() {
     let sigma = 1.3;
     let mut sys = ParticleSystem::new(crate::pair_on_x(1.2 * sigma));
@@ -166,31 +214,36 @@ fn a_lennard_jones_dimer_settles_at_two_to_the_sixth_sigma() {
 }
 
 /// The LAMMPS `in.lj` fluid: fcc at reduced density 0.8442, T = 1.44, cutoff 2.5σ, skin
-/// 0.3σ, dt = 0.005τ, periodic.
-fn lj_fluid(cells: usize, seed: u64) -> (ParticleSystem, f64) {
+/// 0.3σ, dt = 0.005τ, periodic; the neighbour list rebuilt as `rebuild` says.
+fn lj_fluid(cells: usize, seed: u64, rebuild: Rebuild) -> (ParticleSystem, f64) {
     let (state, l) = particles::init::lj_fluid(cells, 0.8442, 1.44, seed);
     let mut sys = ParticleSystem::new(state);
-    sys.add_force(LennardJones::new(1.0, 1.0, 2.5, 0.3, Some([l; 3])).unwrap());
+    let lj = LennardJones::new(1.0, 1.0, 2.5, 0.3, Some([l; 3])).unwrap();
+    sys.add_force(lj.with_rebuild(rebuild).unwrap());
     (sys, l)
 }
 
 #[test]
 fn lennard_jones_fluid_energy_drift_over_1000_steps_is_below_half_a_percent() {
-    // 20³ cells = 32,000 atoms, as in LAMMPS's in.lj.
-    let (sys, _) = lj_fluid(20, 87287);
-    assert_eq!(sys.len(), 32_000);
-    let e0 = sys.kinetic() + sys.potential();
-    let mut sim =
-        Simulation::new(sys, ode::Method::by_name("velocity-verlet").unwrap(), 0.005).unwrap();
-    let mut worst = 0.0f64;
-    for _ in 0..10 {
-        sim.frame(0.5).unwrap(); // 100 steps
-        let s = sim.system();
-        let e = s.kinetic() + s.potential();
-        worst = worst.max(((e - e0) / e0).abs());
+    // 20³ cells = 32,000 atoms, as in LAMMPS's in.lj; with the default checked list
+    // and with in.lj's own policy (every 20 steps unchecked: atoms cross half the skin
+    // in about 7 steps here, so some pairs are missed for a while).
+    for rebuild in [Rebuild::Checked, Rebuild::Every(20)] {
+        let (sys, _) = lj_fluid(20, 87287, rebuild);
+        assert_eq!(sys.len(), 32_000);
+        let e0 = sys.kinetic() + sys.potential();
+        let mut sim =
+            Simulation::new(sys, ode::Method::by_name("velocity-verlet").unwrap(), 0.005).unwrap();
+        let mut worst = 0.0f64;
+        for _ in 0..10 {
+            sim.frame(0.5).unwrap(); // 100 steps
+            let s = sim.system();
+            let e = s.kinetic() + s.potential();
+            worst = worst.max(((e - e0) / e0).abs());
+        }
+        println!("{rebuild:?}: E0 = {e0:.6}, worst |dE/E| over 1000 steps = {worst:.3e}");
+        assert!(worst < 5e-3, "{rebuild:?}: {worst:.3e}");
     }
-    println!("E0 = {e0:.6}, worst |dE/E| over 1000 steps = {worst:.3e}");
-    assert!(worst < 5e-3, "{worst:.3e}");
 }
 
 #[test]
@@ -253,7 +306,7 @@ fn forces_are_identical_to_the_bit_on_one_and_two_threads() {
             for _ in 0..5 {
                 sim.frame(0.01).unwrap();
             }
-            let (lj, _) = lj_fluid(8, 1);
+            let (lj, _) = lj_fluid(8, 1, Rebuild::Checked);
             let mut sim2 =
                 Simulation::new(lj, ode::Method::by_name("velocity-verlet").unwrap(), 0.005)
                     .unwrap();

@@ -51,6 +51,7 @@ fn cases() -> Vec<(String, &'static str, usize, &'static str)> {
         (b("\n[[particle]]\nposition = [0, 0, 0]\n[[particle]]\nposition = [1, 0, 0]\n[[force]]\nkind = \"spring\"\na = 1\nb = 1\nk = 1\nrest = 1\n"), "force.b", 12, "both ends are 1"),
         (b("\n[[force]]\nkind = \"gravity\"\ng = [0, nan, 0]\n"), "force.g", 7, "not a finite number"),
         (b("\n[[collider]]\nkind = \"plane\"\nnormal = [0, 0, 0]\n"), "collider.normal", 7, "must not be zero"),
+        (b("\n[[force]]\nkind = \"lennard-jones\"\nrebuild_every = 0\n"), "force.rebuild_every", 7, "must be at least 1 evaluation (got 0)"),
         (b("\n[[collider]]\nkind = \"sphere\"\nradius = 0\n"), "collider.radius", 7, "must be > 0 (got 0)"),
         (b("\n[[collider]]\nkind = \"box\"\nsize = [1, -1, 1]\n"), "collider.size", 7, "box edge lengths must be > 0"),
         (b("\n[[collider]]\nkind = \"torus\"\n"), "collider.kind", 6, "unknown collider 'torus' (plane, sphere, box)"),

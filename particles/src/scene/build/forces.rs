@@ -3,7 +3,7 @@
 use super::at;
 use crate::flock::Flock;
 use crate::forces::{Field, NBody, Spring, Vortex};
-use crate::pair::LennardJones;
+use crate::pair::{LennardJones, Rebuild};
 use crate::scene::{err, expr, key_span, unknown, File, ForceSec, Procedural, SceneError};
 use crate::{ParticleError, ParticleSystem, Simulation};
 use tangent_expr::Expr;
@@ -66,8 +66,20 @@ pub(in crate::scene) fn forces(
                 cutoff,
                 skin,
                 period,
+                rebuild_every,
             } => {
+                if *rebuild_every == Some(0) {
+                    let at = key_span(text, fs.span(), "rebuild_every");
+                    return Err(err(
+                        text,
+                        at,
+                        "force.rebuild_every",
+                        "must be at least 1 evaluation (got 0)".into(),
+                    ));
+                }
+                let rebuild = rebuild_every.map_or(Rebuild::Checked, Rebuild::Every);
                 let lj = LennardJones::new(*epsilon, *sigma, *cutoff, *skin, *period)
+                    .and_then(|lj| lj.with_rebuild(rebuild))
                     .map_err(|m| err(text, fs.span(), "force (lennard-jones)", m))?;
                 sys.add_force(lj)
             }
