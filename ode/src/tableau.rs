@@ -164,7 +164,8 @@ pub struct ButcherTableau {
     pub dense_order: u32,
     /// β of the PI step-size controller by default (when `Options::controller` is
     /// `None`): the value of the method's reference code, 0.04 for DOPRI5 (and the
-    /// pairs without a code of their own), 0 for DOP853 (Hairer's dop853.f).
+    /// pairs without a code of their own), 0 for DOP853 (Hairer's dop853.f), and
+    /// DOPRI5's 0.2/k scaled to vern9's k = 9.
     pub pi_beta: f64,
     /// `exact − f64` remainders of `c`, `A`, `b`, `b̃`, where the exact values are known;
     /// added for scalar types more precise than f64 (double-double), so that they run

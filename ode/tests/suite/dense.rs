@@ -32,13 +32,18 @@ fn every_methods_stored_interpolant_is_its_own_interpolant() {
         let sol = solve(&mut Problem::new(lotka, t0, t1, y0), m, &kept).unwrap();
         let dense = sol.dense.as_ref().expect("asked for");
         assert_eq!(dense.span(), Some((t0, t1)), "{}", m.name());
+        // Vern9's own interpolant rounds at about 1e-12 here: its weights b_i(θ) are
+        // Horner sums of monomial coefficients up to ~7e3 in magnitude that cancel to
+        // O(1), so each weight carries ~7e3·ε of rounding times h·|k_i| (measured:
+        // 1.2e-12, the other methods below 3e-14).
+        let tol = if m.name() == "vern9" { 5e-12 } else { 1e-12 };
         for (t, y) in sampled.t.iter().zip(&sampled.y) {
             let z = dense.at(*t);
             for (a, b) in y.iter().zip(&z) {
                 // The interpolants are polynomials of degree ≤ 9: the ten stored values
                 // reproduce them up to the barycentric formula's rounding.
                 assert!(
-                    (a - b).abs() <= 1e-12 * a.abs().max(1.0),
+                    (a - b).abs() <= tol * a.abs().max(1.0),
                     "{} at t = {t}: {a} vs {b}",
                     m.name()
                 );

@@ -457,6 +457,13 @@ pub const VERN9: ButcherTableau = ButcherTableau {
     },
     dense_order: 9,
     lo: Some(&VERN9_LO),
+    // Hairer's β = 0.04 for DOPRI5 is 0.2/k at its k = 5 (the error estimate's order +
+    // 1); at vern9's k = 9 the same ratio is 0.2/9. With 0.04 the step sequence sits
+    // near the PI controller's stability limit (0.06 does not converge on AREN). On the
+    // non-stiff references (AREN, PLEI, Kepler, the oscillators and the DETEST
+    // problems an explicit pair solves), the evaluations at matched error fall by 3%
+    // on geometric mean, 10–18% on AREN and Kepler (`examples/pi_beta_scan.rs`).
+    pi_beta: 0.2 / 9.0,
     ..ButcherTableau::BASE
 };
 
