@@ -27,6 +27,11 @@ pub trait State<T: Real>: Clone {
     /// A vector of the same shape filled with zeros (allocates: call at setup only).
     fn zeros_like(&self) -> Self;
 
+    /// The dimension, when the type fixes it (static arrays); `None` for a run-time
+    /// length. The common explicit pairs compile their stage sums for fixed-size states,
+    /// where the length is known and the loops over the state unroll.
+    const FIXED_DIM: Option<usize> = None;
+
     /// Number of components.
     #[inline]
     fn dim(&self) -> usize {
@@ -107,8 +112,9 @@ pub(crate) fn all_finite<T: Real>(v: &[T]) -> bool {
 /// `State` for a contiguous container: its slices through `$slice` and `$slice_mut`,
 /// `zeros_like` built by `$zeros`.
 macro_rules! slice_state {
-    ([$($generics:tt)*] $ty:ty, $slice:path, $slice_mut:path, |$v:ident| $zeros:expr) => {
+    ([$($generics:tt)*] $ty:ty, $slice:path, $slice_mut:path, |$v:ident| $zeros:expr $(, $fixed:expr)?) => {
         impl<$($generics)*> State<T> for $ty {
+            $(const FIXED_DIM: Option<usize> = Some($fixed);)?
             #[inline]
             fn as_slice(&self) -> &[T] {
                 $slice(self)
@@ -126,7 +132,7 @@ macro_rules! slice_state {
 }
 
 slice_state!([T: Real] Vec<T>, AsRef::as_ref, AsMut::as_mut, |v| vec![T::zero(); v.len()]);
-slice_state!([T: Real, const N: usize] [T; N], AsRef::as_ref, AsMut::as_mut, |_v| [T::zero(); N]);
+slice_state!([T: Real, const N: usize] [T; N], AsRef::as_ref, AsMut::as_mut, |_v| [T::zero(); N], N);
 
 #[cfg(feature = "nalgebra")]
 mod nalgebra_impls {
@@ -144,7 +150,8 @@ mod nalgebra_impls {
         [T: Real + nalgebra::Scalar, const N: usize] SVector<T, N>,
         Matrix::as_slice,
         Matrix::as_mut_slice,
-        |_v| SVector::from_element(T::zero())
+        |_v| SVector::from_element(T::zero()),
+        N
     );
 }
 

@@ -14,6 +14,8 @@ use crate::{Real, SecondOrder, SolveError, State, System};
 pub(crate) struct Explicit<T: Real, S: State<T>> {
     tableau: &'static ButcherTableau,
     co: Coeffs<T>,
+    /// The compiled step of a common pair, or the table's (the same bits either way).
+    kernel: erk::fixed::Kernel,
     k: Vec<S>,
     ytmp: S,
     ynew: S,
@@ -78,6 +80,7 @@ impl<T: Real, S: State<T>> Explicit<T, S> {
         });
         let mut it = Self {
             tableau,
+            kernel: erk::fixed::Kernel::of::<T>(tableau),
             co,
             ytmp: y0.zeros_like(),
             ynew: y0.zeros_like(),
@@ -483,7 +486,8 @@ impl<T: Real, S: State<T>> Engine<T, S> for Explicit<T, S> {
                 }
                 T::zero()
             }
-            None => erk::step(
+            None => erk::fixed::step_by(
+                self.kernel,
                 &self.co,
                 sys,
                 self.clock.t,

@@ -8,6 +8,7 @@
 
 mod classic;
 mod dormand_prince;
+pub(crate) mod fixed;
 mod tsitouras;
 mod verner;
 
