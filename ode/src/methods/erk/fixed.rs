@@ -12,7 +12,7 @@
 //! States of run-time length (`Vec`, faer columns) keep the table: there the loops
 //! over the state outweigh it, and the compiled steps are not built for them.
 
-use super::{Coeffs, BLOCK};
+use super::{combine, error_norm, weighted_sq, Coeffs};
 use crate::tableau::ButcherTableau;
 use crate::{Real, State, System};
 
@@ -84,56 +84,11 @@ pub(crate) trait Fixed {
     const SP: Sparse;
 }
 
-/// `out ← base + h Σ_m a_m K_{j_m}` over row r of K's table, as `erk::combine` does
-/// it. Always inlined with r a constant, so that the row's length, indices and
-/// coefficients are constants too.
+/// Row r of K's table as terms: always inlined with r a constant, so that the row's
+/// length, indices and coefficients are constants in the sums that read it.
 #[inline(always)]
-fn row<K: Fixed, T: Real, S: State<T>>(r: usize, out: &mut [T], base: &[T], h: T, k: &[S]) {
-    let n = out.len();
-    let mut start = 0;
-    while start < n {
-        let end = (start + BLOCK).min(n);
-        let o = &mut out[start..end];
-        o.copy_from_slice(&base[start..end]);
-        for m in 0..K::SP.len[r] {
-            let ha = h * T::lit(K::SP.a[r][m]);
-            for (oi, &ki) in o.iter_mut().zip(&k[K::SP.j[r][m]].as_slice()[start..end]) {
-                *oi = *oi + ha * ki;
-            }
-        }
-        start = end;
-    }
-}
-
-/// Σ_i ((h Σ_m w_m K_{j_m})_i / sc_i)² over row r, as `erk::weighted_sq` does it.
-#[inline(always)]
-fn weighted_sq<K: Fixed, T: Real, S: State<T>>(
-    r: usize, h: T, k: &[S], y: &[T], ynew: &[T], atol: &[T], rtol: T,
-) -> T {
-    let n = y.len();
-    let mut acc = T::zero();
-    let mut e = [T::zero(); BLOCK];
-    let mut start = 0;
-    while start < n {
-        let end = (start + BLOCK).min(n);
-        let m = end - start;
-        let e = &mut e[..m];
-        e.iter_mut().for_each(|v| *v = T::zero());
-        for t in 0..K::SP.len[r] {
-            let w = T::lit(K::SP.a[r][t]);
-            for (ei, &ki) in e.iter_mut().zip(&k[K::SP.j[r][t]].as_slice()[start..end]) {
-                *ei = *ei + w * ki;
-            }
-        }
-        for i in 0..m {
-            let g = start + i;
-            let sc = atol[g] + rtol * y[g].abs().max(ynew[g].abs());
-            let v = h * e[i] / sc;
-            acc = acc + v * v;
-        }
-        start = end;
-    }
-    acc
+fn terms<K: Fixed, T: Real>(r: usize) -> impl Iterator<Item = (usize, T)> + Clone {
+    (0..K::SP.len[r]).map(move |m| (K::SP.j[r][m], T::lit(K::SP.a[r][m])))
 }
 
 /// [`super::step`] for the pair K: the same operations in the same order.
@@ -147,7 +102,7 @@ fn step<K: Fixed, T: Real, S: State<T>, F: System<T, S>>(
     macro_rules! stages {
         ($($i:literal)*) => {$(
             if $i < s {
-                row::<K, T, S>($i, ytmp.as_mut_slice(), y.as_slice(), h, &k[..$i]);
+                combine(ytmp.as_mut_slice(), y.as_slice(), h, terms::<K, T>($i), &k[..$i]);
                 if K::SP.fsal && $i == s - 1 {
                     ynew.copy_from(ytmp);
                 }
@@ -159,7 +114,13 @@ fn step<K: Fixed, T: Real, S: State<T>, F: System<T, S>>(
     stages!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15);
     const { assert!(K::SP.stages <= 16) };
     if !K::SP.fsal {
-        row::<K, T, S>(s, ynew.as_mut_slice(), y.as_slice(), h, &k[..s]);
+        combine(
+            ynew.as_mut_slice(),
+            y.as_slice(),
+            h,
+            terms::<K, T>(s),
+            &k[..s],
+        );
     }
     if ynew.first_non_finite().is_some() {
         return T::nan();
@@ -167,27 +128,12 @@ fn step<K: Fixed, T: Real, S: State<T>, F: System<T, S>>(
     if !K::SP.btilde {
         return T::zero();
     }
-    let ks = &k[..s];
-    let n = T::lit(y.dim() as f64);
-    let (yv, yn) = (y.as_slice(), ynew.as_slice());
-    let e5 = weighted_sq::<K, T, S>(s + 1, h, ks, yv, yn, atol, rtol);
-    let err = if K::SP.low {
-        // DOP853: err = |h|·E5 / sqrt(n·(E5 + 0.01·E3)) with E computed without h.
-        let e3 = weighted_sq::<K, T, S>(s + 2, h, ks, yv, yn, atol, rtol);
-        let deno = e5 + T::lit(0.01) * e3;
-        if deno > T::zero() {
-            e5 / (n * deno).sqrt()
-        } else {
-            T::zero()
-        }
-    } else {
-        (e5 / n).sqrt()
-    };
-    if err.is_finite() {
-        err
-    } else {
-        T::nan()
-    }
+    let (ks, yv, yn) = (&k[..s], y.as_slice(), ynew.as_slice());
+    let e5 = weighted_sq(h, terms::<K, T>(s + 1), ks, yv, yn, atol, rtol);
+    let e3 = K::SP
+        .low
+        .then(|| weighted_sq(h, terms::<K, T>(s + 2), ks, yv, yn, atol, rtol));
+    error_norm(e5, e3, T::lit(y.dim() as f64))
 }
 
 macro_rules! fixed {

@@ -142,10 +142,11 @@ impl<T: Real> Coeffs<T> {
 }
 
 /// `out ← base + h Σ_j a_j K_j`, blocked and fused. Small states take one block, so
-/// the loop costs nothing beyond the arithmetic.
-#[inline]
+/// the loop costs nothing beyond the arithmetic. Always inlined: the compiled pairs
+/// (`fixed.rs`) pass terms that are constants there.
+#[inline(always)]
 pub(crate) fn combine<T: Real, S: State<T>>(
-    out: &mut [T], base: &[T], h: T, terms: &[(usize, T)], k: &[S],
+    out: &mut [T], base: &[T], h: T, terms: impl Iterator<Item = (usize, T)> + Clone, k: &[S],
 ) {
     let n = out.len();
     let mut start = 0;
@@ -153,7 +154,7 @@ pub(crate) fn combine<T: Real, S: State<T>>(
         let end = (start + BLOCK).min(n);
         let o = &mut out[start..end];
         o.copy_from_slice(&base[start..end]);
-        for &(j, a) in terms {
+        for (j, a) in terms.clone() {
             let ha = h * a;
             for (oi, &ki) in o.iter_mut().zip(&k[j].as_slice()[start..end]) {
                 *oi = *oi + ha * ki;
@@ -164,9 +165,10 @@ pub(crate) fn combine<T: Real, S: State<T>>(
 }
 
 /// Sum of squares of `(h Σ_j e_j K_j)_i / sc_i`, with `sc_i = atol_i + rtol·max(|y_i|, |ỹ_i|)`.
-#[inline]
-fn weighted_sq<T: Real, S: State<T>>(
-    h: T, terms: &[(usize, T)], k: &[S], y: &[T], ynew: &[T], atol: &[T], rtol: T,
+#[inline(always)]
+pub(crate) fn weighted_sq<T: Real, S: State<T>>(
+    h: T, terms: impl Iterator<Item = (usize, T)> + Clone, k: &[S], y: &[T], ynew: &[T],
+    atol: &[T], rtol: T,
 ) -> T {
     let n = y.len();
     let mut acc = T::zero();
@@ -177,7 +179,7 @@ fn weighted_sq<T: Real, S: State<T>>(
         let m = end - start;
         let e = &mut e[..m];
         e.iter_mut().for_each(|v| *v = T::zero());
-        for &(j, w) in terms {
+        for (j, w) in terms.clone() {
             for (ei, &ki) in e.iter_mut().zip(&k[j].as_slice()[start..end]) {
                 *ei = *ei + w * ki;
             }
@@ -202,7 +204,13 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
 ) -> T {
     let s = co.stages;
     for i in 1..s {
-        combine(ytmp.as_mut_slice(), y.as_slice(), h, &co.a[i], &k[..i]);
+        combine(
+            ytmp.as_mut_slice(),
+            y.as_slice(),
+            h,
+            co.a[i].iter().copied(),
+            &k[..i],
+        );
         if co.fsal && i == s - 1 {
             // The last FSAL stage is evaluated at y_new itself.
             ynew.copy_from(ytmp);
@@ -211,7 +219,13 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
         *evals += 1;
     }
     if !co.fsal {
-        combine(ynew.as_mut_slice(), y.as_slice(), h, &co.b, &k[..s]);
+        combine(
+            ynew.as_mut_slice(),
+            y.as_slice(),
+            h,
+            co.b.iter().copied(),
+            &k[..s],
+        );
     }
     if ynew.first_non_finite().is_some() {
         return T::nan();
@@ -219,14 +233,24 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
     let Some(bt) = &co.btilde else {
         return T::zero();
     };
-    let ks = &k[..s];
-    let n = T::lit(y.dim() as f64);
-    let e5 = weighted_sq(h, bt, ks, y.as_slice(), ynew.as_slice(), atol, rtol);
-    let err = match &co.btilde_low {
+    let (ks, yv, yn) = (&k[..s], y.as_slice(), ynew.as_slice());
+    let e5 = weighted_sq(h, bt.iter().copied(), ks, yv, yn, atol, rtol);
+    let e3 = co
+        .btilde_low
+        .as_ref()
+        .map(|low| weighted_sq(h, low.iter().copied(), ks, yv, yn, atol, rtol));
+    error_norm(e5, e3, T::lit(y.dim() as f64))
+}
+
+/// The step's error norm from the weighted sums of squares of its estimates: their
+/// RMS, or with DOP853's second estimate, Hairer's blend E5 / sqrt(n·(E5 + 0.01·E3))
+/// (dop853.f's |h|·err5²/sqrt(err5² + 0.01·err3²)/√n, h being inside these sums); NaN
+/// unless finite.
+#[inline(always)]
+pub(crate) fn error_norm<T: Real>(e5: T, e3: Option<T>, n: T) -> T {
+    let err = match e3 {
         None => (e5 / n).sqrt(),
-        Some(low) => {
-            // DOP853: err = |h|·E5 / sqrt(n·(E5 + 0.01·E3)) with E computed without h.
-            let e3 = weighted_sq(h, low, ks, y.as_slice(), ynew.as_slice(), atol, rtol);
+        Some(e3) => {
             let deno = e5 + T::lit(0.01) * e3;
             if deno > T::zero() {
                 e5 / (n * deno).sqrt()
@@ -249,7 +273,13 @@ pub(crate) fn extra_stages<T: Real, S: State<T>, F: System<T, S>>(
     let first = co.fnew + 1;
     for (e, (c, row)) in co.extra.iter().enumerate() {
         let idx = first + e;
-        combine(ytmp.as_mut_slice(), y0.as_slice(), h, row, &k[..idx]);
+        combine(
+            ytmp.as_mut_slice(),
+            y0.as_slice(),
+            h,
+            row.iter().copied(),
+            &k[..idx],
+        );
         sys.rhs(t0 + *c * h, ytmp, &mut k[idx]);
         *evals += 1;
     }
@@ -277,7 +307,7 @@ pub(crate) fn dense<T: Real, S: State<T>>(
                 w[m] = (i, acc);
                 m += 1;
             }
-            combine(o, y0s, h, &w[..m], k);
+            combine(o, y0s, h, w[..m].iter().copied(), k);
         }
         DenseKind::Hermite | DenseKind::Hairer { .. } => {
             let (f0, f1) = (k[0].as_slice(), k[co.fnew].as_slice());
