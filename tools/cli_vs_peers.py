@@ -58,10 +58,11 @@ def main():
             if r["problem"] == problem and r["solver"] in PEERS and r["status"] == "ok":
                 peers.setdefault(r["solver"], []).append((r["error"], r["wall_seconds"]))
         for target in (1e-6, 1e-8):
-            best = min(((time_at(p, target), m) for m, p in cli.items()
-                        if time_at(p, target) is not None), default=None)
-            peer = min(((time_at(p, target), m) for m, p in peers.items()
-                        if time_at(p, target) is not None), default=None)
+            best, peer = (
+                min(((t, m) for m, t in ((m, time_at(p, target)) for m, p in runs.items())
+                     if t is not None), default=None)
+                for runs in (cli, peers)
+            )
             if best and peer:
                 print(f"{problem:<8} {target:>6.0e} {best[1]:<10} {best[0] * 1e3:>8.4f} "
                       f"{peer[1]:<20} {peer[0] * 1e3:>8.4f} {best[0] / peer[0]:>6.2f}")

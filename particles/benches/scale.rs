@@ -49,7 +49,8 @@ fn tangent_lj(threads: usize, reps: usize, rebuild: Rebuild) -> f64 {
                 let (state, l) = particles::init::lj_fluid(20, 0.8442, 1.44, 87287);
                 let mut sys = ParticleSystem::new(state);
                 let lj = LennardJones::new(1.0, 1.0, 2.5, 0.3, Some([l; 3]))
-                    .and_then(|lj| lj.with_rebuild(rebuild))
+                    .expect("valid")
+                    .with_rebuild(rebuild)
                     .expect("valid");
                 sys.add_force(lj);
                 let m = ode::Method::by_name("velocity-verlet").expect("registered");
@@ -406,14 +407,19 @@ fn main() {
         // Three rounds, each running ours and every LAMMPS configuration once, best of
         // each kept: the machine's speed drifts over tens of seconds, and interleaving
         // gives every contender the same spells.
-        const OURS: [(&str, Rebuild); 2] = [
-            ("every 20 unchecked, as in.lj", Rebuild::Every(20)),
-            ("checked (skin/2 moved)", Rebuild::Checked),
+        // (short name, what it is, the policy)
+        const OURS: [(&str, &str, Rebuild); 2] = [
+            (
+                "every 20",
+                "every 20 unchecked, as in.lj",
+                Rebuild::Every(20),
+            ),
+            ("checked", "checked (skin/2 moved)", Rebuild::Checked),
         ];
         let mut ours = [[f64::INFINITY; 2]; 2];
         let mut theirs: [Option<f64>; 4] = [None; 4];
         for _ in 0..3 {
-            for (t, (_, rebuild)) in ours.iter_mut().zip(OURS) {
+            for (t, (_, _, rebuild)) in ours.iter_mut().zip(OURS) {
                 t[0] = t[0].min(tangent_lj(1, 1, rebuild));
                 t[1] = t[1].min(tangent_lj(2, 1, rebuild));
             }
@@ -427,7 +433,7 @@ fn main() {
             }
         }
         json += "\"lj\":{";
-        for ((name, _), [t1, t2]) in OURS.iter().zip(ours) {
+        for ((_, name, _), [t1, t2]) in OURS.iter().zip(ours) {
             println!("  particles, rebuild {name}");
             println!(
                 "    1 thread               {:>6.2} M  ({t1:.3} s)",
@@ -450,9 +456,9 @@ fn main() {
                         let vs = OURS
                             .iter()
                             .zip(ours)
-                            .map(|((n, _), t)| {
+                            .map(|((short, _, _), t)| {
                                 let t = if mpi.is_some() { t[1] } else { t[0] };
-                                format!("{:.2}x ({})", l / t, n.split(',').next().unwrap_or(n))
+                                format!("{:.2}x ({short})", l / t)
                             })
                             .collect::<Vec<_>>()
                             .join(", ");

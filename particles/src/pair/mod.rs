@@ -17,7 +17,7 @@ pub(crate) use grid::Grid;
 use neighbours::{image_shifts, Neighbours, IMAGE_BITS};
 
 use crate::forces::{outer, scaled_plus_identity, Force, ForceJacobian, Wrt};
-use crate::Mass;
+use crate::{Mass, ParticleError};
 
 #[inline]
 fn pos(x: &[f64], i: usize) -> [f64; 3] {
@@ -142,11 +142,12 @@ impl LennardJones {
     }
 
     /// The same force with another rebuild policy (`Every(0)` is refused).
-    pub fn with_rebuild(mut self, rebuild: Rebuild) -> Result<Self, String> {
+    pub fn with_rebuild(mut self, rebuild: Rebuild) -> Result<Self, ParticleError> {
         if rebuild == Rebuild::Every(0) {
-            return Err(
-                "the neighbour list's rebuild interval must be at least 1 evaluation".into(),
-            );
+            return Err(ParticleError::invalid(
+                "lennard-jones.rebuild_every",
+                "must be at least 1 evaluation (got 0)",
+            ));
         }
         self.rebuild = rebuild;
         Ok(self)

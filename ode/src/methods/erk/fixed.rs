@@ -12,7 +12,7 @@
 //! States of run-time length (`Vec`, faer columns) keep the table: there the loops
 //! over the state outweigh it, and the compiled steps are not built for them.
 
-use super::{combine, error_norm, weighted_sq, Coeffs};
+use super::{combine, finish, refines, Coeffs};
 use crate::tableau::ButcherTableau;
 use crate::{Real, State, System};
 
@@ -113,27 +113,18 @@ fn step<K: Fixed, T: Real, S: State<T>, F: System<T, S>>(
     }
     stages!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15);
     const { assert!(K::SP.stages <= 16) };
-    if !K::SP.fsal {
-        combine(
-            ynew.as_mut_slice(),
-            y.as_slice(),
-            h,
-            terms::<K, T>(s),
-            &k[..s],
-        );
-    }
-    if ynew.first_non_finite().is_some() {
-        return T::nan();
-    }
-    if !K::SP.btilde {
-        return T::zero();
-    }
-    let (ks, yv, yn) = (&k[..s], y.as_slice(), ynew.as_slice());
-    let e5 = weighted_sq(h, terms::<K, T>(s + 1), ks, yv, yn, atol, rtol);
-    let e3 = K::SP
-        .low
-        .then(|| weighted_sq(h, terms::<K, T>(s + 2), ks, yv, yn, atol, rtol));
-    error_norm(e5, e3, T::lit(y.dim() as f64))
+    finish(
+        K::SP.fsal,
+        terms::<K, T>(s),
+        K::SP.btilde.then(|| terms::<K, T>(s + 1)),
+        K::SP.low.then(|| terms::<K, T>(s + 2)),
+        h,
+        y,
+        ynew,
+        &k[..s],
+        atol,
+        rtol,
+    )
 }
 
 macro_rules! fixed {
@@ -159,7 +150,7 @@ macro_rules! fixed {
             /// coefficients, not just the name) and the scalar takes its f64
             /// coefficients as they are (a more precise one adds their remainders).
             pub(crate) fn of<T: Real>(tab: &ButcherTableau) -> Kernel {
-                if T::epsilon().as_f64() < f64::EPSILON {
+                if refines::<T>() {
                     return Kernel::Table;
                 }
                 $(if same(tab, &$tab) {

@@ -92,9 +92,7 @@ impl<T: Real> Coeffs<T> {
                     .collect(),
             ),
         };
-        // The remainders only matter (and are only added) for scalars more precise
-        // than f64: for f64 itself hi + lo rounds back to hi.
-        let lo = tab.lo.filter(|_| T::epsilon().as_f64() < f64::EPSILON);
+        let lo = tab.lo.filter(|_| refines::<T>());
         let refine = |hi: &[f64], lo: Option<&[f64]>| -> Terms<T> {
             hi.iter()
                 .enumerate()
@@ -166,7 +164,7 @@ pub(crate) fn combine<T: Real, S: State<T>>(
 
 /// Sum of squares of `(h Σ_j e_j K_j)_i / sc_i`, with `sc_i = atol_i + rtol·max(|y_i|, |ỹ_i|)`.
 #[inline(always)]
-pub(crate) fn weighted_sq<T: Real, S: State<T>>(
+fn weighted_sq<T: Real, S: State<T>>(
     h: T, terms: impl Iterator<Item = (usize, T)> + Clone, k: &[S], y: &[T], ynew: &[T],
     atol: &[T], rtol: T,
 ) -> T {
@@ -218,28 +216,48 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
         sys.rhs(t + co.c[i] * h, ytmp, &mut k[i]);
         *evals += 1;
     }
-    if !co.fsal {
-        combine(
-            ynew.as_mut_slice(),
-            y.as_slice(),
-            h,
-            co.b.iter().copied(),
-            &k[..s],
-        );
+    finish(
+        co.fsal,
+        co.b.iter().copied(),
+        co.btilde.as_ref().map(|r| r.iter().copied()),
+        co.btilde_low.as_ref().map(|r| r.iter().copied()),
+        h,
+        y,
+        ynew,
+        &k[..s],
+        atol,
+        rtol,
+    )
+}
+
+/// What a step does after its stages, given its rows of weights: y_new from b (unless
+/// the FSAL stage made it), the finite check, the error norm from b − b̂ and DOP853's
+/// second estimate. NaN if anything was not finite, 0 without an estimate.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn finish<T: Real, S: State<T>, I: Iterator<Item = (usize, T)> + Clone>(
+    fsal: bool, b: I, btilde: Option<I>, low: Option<I>, h: T, y: &S, ynew: &mut S, ks: &[S],
+    atol: &[T], rtol: T,
+) -> T {
+    if !fsal {
+        combine(ynew.as_mut_slice(), y.as_slice(), h, b, ks);
     }
     if ynew.first_non_finite().is_some() {
         return T::nan();
     }
-    let Some(bt) = &co.btilde else {
+    let Some(bt) = btilde else {
         return T::zero();
     };
-    let (ks, yv, yn) = (&k[..s], y.as_slice(), ynew.as_slice());
-    let e5 = weighted_sq(h, bt.iter().copied(), ks, yv, yn, atol, rtol);
-    let e3 = co
-        .btilde_low
-        .as_ref()
-        .map(|low| weighted_sq(h, low.iter().copied(), ks, yv, yn, atol, rtol));
+    let (yv, yn) = (y.as_slice(), ynew.as_slice());
+    let e5 = weighted_sq(h, bt, ks, yv, yn, atol, rtol);
+    let e3 = low.map(|low| weighted_sq(h, low, ks, yv, yn, atol, rtol));
     error_norm(e5, e3, T::lit(y.dim() as f64))
+}
+
+/// Whether the scalar is more precise than f64, so that a tableau's exact remainders
+/// are added to its f64 coefficients (for f64 itself hi + lo rounds back to hi).
+pub(crate) fn refines<T: Real>() -> bool {
+    T::epsilon().as_f64() < f64::EPSILON
 }
 
 /// The step's error norm from the weighted sums of squares of its estimates: their
@@ -247,7 +265,7 @@ pub(crate) fn step<T: Real, S: State<T>, F: System<T, S>>(
 /// (dop853.f's |h|·err5²/sqrt(err5² + 0.01·err3²)/√n, h being inside these sums); NaN
 /// unless finite.
 #[inline(always)]
-pub(crate) fn error_norm<T: Real>(e5: T, e3: Option<T>, n: T) -> T {
+fn error_norm<T: Real>(e5: T, e3: Option<T>, n: T) -> T {
     let err = match e3 {
         None => (e5 / n).sqrt(),
         Some(e3) => {

@@ -68,19 +68,11 @@ pub(in crate::scene) fn forces(
                 period,
                 rebuild_every,
             } => {
-                if *rebuild_every == Some(0) {
-                    let at = key_span(text, fs.span(), "rebuild_every");
-                    return Err(err(
-                        text,
-                        at,
-                        "force.rebuild_every",
-                        "must be at least 1 evaluation (got 0)".into(),
-                    ));
-                }
                 let rebuild = rebuild_every.map_or(Rebuild::Checked, Rebuild::Every);
                 let lj = LennardJones::new(*epsilon, *sigma, *cutoff, *skin, *period)
-                    .and_then(|lj| lj.with_rebuild(rebuild))
-                    .map_err(|m| err(text, fs.span(), "force (lennard-jones)", m))?;
+                    .map_err(|m| err(text, fs.span(), "force (lennard-jones)", m))?
+                    .with_rebuild(rebuild)
+                    .map_err(on_force)?;
                 sys.add_force(lj)
             }
             ForceSec::Flock {
