@@ -40,6 +40,31 @@ enum Op {
     Pow(u32, u32),
     Call1(Func, u32),
     Call2(Func, u32, u32),
+    /// `outer(inner(a, b), c)`, or `outer(c, inner(a, b))` when the flag is set: an
+    /// arithmetic instruction whose one reader is another, folded into it after
+    /// compilation (the same two operations on the same operands, one dispatch).
+    Fused(Bin, Bin, bool, u32, u32, u32),
+}
+
+/// The four arithmetic operations, as the parts of a [`Op::Fused`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Bin {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+impl Bin {
+    #[inline(always)]
+    fn apply(self, x: f64, y: f64) -> f64 {
+        match self {
+            Bin::Add => x + y,
+            Bin::Sub => x - y,
+            Bin::Mul => x * y,
+            Bin::Div => x / y,
+        }
+    }
 }
 
 /// The key an instruction is shared under.
@@ -51,6 +76,7 @@ enum Key {
     Call(Func, u32, u32),
     /// An operation with a constant operand, by the constant's bits.
     Constant(u8, u32, u64),
+    Fused(Bin, Bin, bool, u32, u32, u32),
 }
 
 impl Op {
@@ -75,6 +101,86 @@ impl Op {
             HalfPow(a, y) => Key::Constant(6, a, y.to_bits()),
             Call1(f, a) => Key::Call(f, a, u32::MAX),
             Call2(f, a, b) => Key::Call(f, a, b),
+            Fused(i, o, r, a, b, c) => Key::Fused(i, o, r, a, b, c),
+        }
+    }
+
+    /// The instruction as one of the four operations on two registers, with the
+    /// register `konst` gives a constant operand (`x²` is `x · x`), if it is one.
+    fn binary(self, konst: impl Fn(f64) -> u32) -> Option<(Bin, u32, u32)> {
+        use Op::*;
+        Some(match self {
+            Add(a, b) => (Bin::Add, a, b),
+            Sub(a, b) => (Bin::Sub, a, b),
+            Mul(a, b) => (Bin::Mul, a, b),
+            Div(a, b) => (Bin::Div, a, b),
+            Square(a) => (Bin::Mul, a, a),
+            AddK(a, c) => (Bin::Add, a, konst(c)),
+            SubK(a, c) => (Bin::Sub, a, konst(c)),
+            KSub(c, a) => (Bin::Sub, konst(c), a),
+            MulK(a, c) => (Bin::Mul, a, konst(c)),
+            DivK(a, c) => (Bin::Div, a, konst(c)),
+            KDiv(c, a) => (Bin::Div, konst(c), a),
+            _ => return None,
+        })
+    }
+
+    /// The registers the instruction reads, in a fixed order.
+    fn reads(self, mut read: impl FnMut(u32)) {
+        use Op::*;
+        match self {
+            Neg(a)
+            | AddK(a, _)
+            | SubK(a, _)
+            | KSub(_, a)
+            | MulK(a, _)
+            | DivK(a, _)
+            | KDiv(_, a)
+            | Square(a)
+            | Powi(a, _)
+            | HalfPow(a, _)
+            | Call1(_, a) => read(a),
+            Add(a, b)
+            | Sub(a, b)
+            | Mul(a, b)
+            | Div(a, b)
+            | Powf(a, b)
+            | Pow(a, b)
+            | Call2(_, a, b) => {
+                read(a);
+                read(b);
+            }
+            Fused(_, _, _, a, b, c) => {
+                read(a);
+                read(b);
+                read(c);
+            }
+        }
+    }
+
+    /// The instruction with every register read mapped through `map`.
+    fn renumbered(self, map: impl Fn(u32) -> u32) -> Op {
+        use Op::*;
+        match self {
+            Neg(a) => Neg(map(a)),
+            Add(a, b) => Add(map(a), map(b)),
+            Sub(a, b) => Sub(map(a), map(b)),
+            Mul(a, b) => Mul(map(a), map(b)),
+            Div(a, b) => Div(map(a), map(b)),
+            AddK(a, c) => AddK(map(a), c),
+            SubK(a, c) => SubK(map(a), c),
+            KSub(c, a) => KSub(c, map(a)),
+            MulK(a, c) => MulK(map(a), c),
+            DivK(a, c) => DivK(map(a), c),
+            KDiv(c, a) => KDiv(c, map(a)),
+            Square(a) => Square(map(a)),
+            Powi(a, n) => Powi(map(a), n),
+            HalfPow(a, y) => HalfPow(map(a), y),
+            Powf(a, b) => Powf(map(a), map(b)),
+            Pow(a, b) => Pow(map(a), map(b)),
+            Call1(f, a) => Call1(f, map(a)),
+            Call2(f, a, b) => Call2(f, map(a), map(b)),
+            Fused(i, o, r, a, b, c) => Fused(i, o, r, map(a), map(b), map(c)),
         }
     }
 }
@@ -118,13 +224,16 @@ impl Tape {
             first: slots + consts.values.len(),
             consts,
         };
-        let outputs = exprs.iter().map(|e| c.node(e)).collect();
+        let outputs: Vec<u32> = exprs.iter().map(|e| c.node(e)).collect();
+        let first = c.first as u32;
+        let konst = |v: f64| c.consts.reg(v);
+        let (ops, outputs) = fuse(&c.ops, &outputs, first, konst);
         static COMPILED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         Tape {
             id: COMPILED.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             slots,
             consts: c.consts.values,
-            ops: c.ops,
+            ops,
             outputs,
         }
     }
@@ -151,7 +260,7 @@ impl Tape {
     /// that evaluates often keeps a [`Registers`] instead ([`Tape::run`]), which
     /// spares the copy of the variables and constants.
     pub fn eval(&self, vars: &[f64], scratch: &mut Vec<f64>, out: &mut [f64]) {
-        let total = self.slots + self.consts.len() + self.ops.len();
+        let total = self.file_len();
         if scratch.len() < total {
             scratch.resize(total, 0.0);
         }
@@ -168,7 +277,7 @@ impl Tape {
     pub fn registers(&self) -> Registers {
         let mut values = vec![f64::NAN; self.slots];
         values.extend_from_slice(&self.consts);
-        values.resize(values.len() + self.ops.len(), 0.0);
+        values.resize(self.file_len(), 0.0);
         Registers {
             tape: self.id,
             slots: self.slots,
@@ -188,14 +297,39 @@ impl Tape {
 
     fn execute(&self, r: &mut [f64], out: &mut [f64]) {
         let first = self.slots + self.consts.len();
-        for (k, &op) in self.ops.iter().enumerate() {
-            r[first + k] = step(op, r);
+        let small = r
+            .get_mut(..SMALL)
+            .and_then(|r| <&mut [f64; SMALL]>::try_from(r).ok());
+        match small {
+            // Registers numbered below 256 read as bytes from a fixed array: every
+            // access in bounds by its type, so no access is checked.
+            Some(r) if first + self.ops.len() <= SMALL => {
+                for (k, &op) in self.ops.iter().enumerate() {
+                    let v = step(op, |i| r[i as u8 as usize]);
+                    r[(first + k) % SMALL] = v;
+                }
+            }
+            _ => {
+                for (k, &op) in self.ops.iter().enumerate() {
+                    let v = step(op, |i| r[i as usize]);
+                    r[first + k] = v;
+                }
+            }
         }
         for (o, &reg) in out.iter_mut().zip(&self.outputs) {
             *o = r[reg as usize];
         }
     }
+
+    /// Registers a register file holds: room for every register, and at least
+    /// [`SMALL`] so that a small tape runs unchecked.
+    fn file_len(&self) -> usize {
+        (self.slots + self.consts.len() + self.ops.len()).max(SMALL)
+    }
 }
+
+/// The register file a tape of at most this many registers reads without checks.
+const SMALL: usize = 256;
 
 /// The registers of one [`Tape`]: its variables, which the caller sets, then its
 /// constants and results.
@@ -214,10 +348,9 @@ impl Registers {
     }
 }
 
-/// One instruction's value from the registers before it.
+/// One instruction's value from the registers before it, read through `g`.
 #[inline(always)]
-fn step(op: Op, r: &[f64]) -> f64 {
-    let g = |i: u32| r[i as usize];
+fn step(op: Op, g: impl Fn(u32) -> f64) -> f64 {
     match op {
         Op::Neg(a) => -g(a),
         Op::Add(a, b) => g(a) + g(b),
@@ -237,7 +370,81 @@ fn step(op: Op, r: &[f64]) -> f64 {
         Op::Pow(a, b) => crate::pow(g(a), g(b)),
         Op::Call1(f, a) => crate::call(f, g(a), f64::NAN),
         Op::Call2(f, a, b) => crate::call(f, g(a), g(b)),
+        Op::Fused(inner, outer, right, a, b, c) => {
+            let v = inner.apply(g(a), g(b));
+            if right {
+                outer.apply(g(c), v)
+            } else {
+                outer.apply(v, g(c))
+            }
+        }
     }
+}
+
+/// Folds each arithmetic instruction whose result has exactly one reader, itself
+/// arithmetic, into that reader ([`Op::Fused`]), and renumbers the registers after
+/// `first` (the instructions') to close the gaps. Registers are written once, so the
+/// folded instruction's operands still hold their values where its reader stands; the
+/// arithmetic is unchanged operation for operation, and so are the bits. A fused
+/// instruction is not folded again: one dispatch does at most two operations.
+fn fuse(
+    ops: &[Op], outputs: &[u32], first: u32, konst: impl Fn(f64) -> u32,
+) -> (Vec<Op>, Vec<u32>) {
+    let index = |r: u32| r.checked_sub(first).map(|k| k as usize);
+    let mut readers = vec![0usize; ops.len()];
+    let mut count = |r: u32| {
+        if let Some(k) = index(r) {
+            readers[k] += 1;
+        }
+    };
+    ops.iter().for_each(|op| op.reads(&mut count));
+    outputs.iter().for_each(|&r| count(r));
+    // The instructions as written: None where folded into a later one.
+    let mut written: Vec<Option<Op>> = ops.iter().map(|&op| Some(op)).collect();
+    for j in 0..ops.len() {
+        let Some((outer, x, y)) = ops[j].binary(&konst) else {
+            continue;
+        };
+        // An operand another instruction computes for this one alone.
+        let inner = |r: u32| {
+            let k = index(r)?;
+            // Not one already fused itself (its operands may be gone).
+            if readers[k] != 1 || written[k] != Some(ops[k]) {
+                return None;
+            }
+            ops[k].binary(&konst).map(|(b, p, q)| (k, b, p, q))
+        };
+        // x² reads its operand twice, as both x and y: that is no single reader.
+        if x == y {
+            continue;
+        }
+        let fused = match (inner(x), inner(y)) {
+            (Some((k, b, p, q)), _) => Some((k, Op::Fused(b, outer, false, p, q, y))),
+            (None, Some((k, b, p, q))) => Some((k, Op::Fused(b, outer, true, p, q, x))),
+            (None, None) => None,
+        };
+        if let Some((k, op)) = fused {
+            written[k] = None;
+            written[j] = Some(op);
+        }
+    }
+    // The new register of each old instruction register (a folded one has none: its
+    // only reader no longer reads it).
+    let mut new = vec![u32::MAX; ops.len()];
+    let mut next = first;
+    for (k, w) in written.iter().enumerate() {
+        if w.is_some() {
+            new[k] = next;
+            next += 1;
+        }
+    }
+    let map = |r: u32| index(r).map_or(r, |k| new[k]);
+    let ops = written
+        .into_iter()
+        .flatten()
+        .map(|op| op.renumbered(map))
+        .collect();
+    (ops, outputs.iter().map(|&r| map(r)).collect())
 }
 
 /// The distinct constants of the expressions, by their bits (so that 0.0 and −0.0,

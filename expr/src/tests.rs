@@ -345,6 +345,45 @@ fn a_tape_shares_repeated_nodes_and_gives_the_trees_bits() {
 }
 
 #[test]
+fn a_tape_folds_single_reader_arithmetic_and_keeps_the_bits_past_256_registers() {
+    let vars = ["x", "y", "t"];
+    // 2*y + x: the product's one reader is the sum, so the two are one instruction;
+    // x*y is read twice and stays an instruction of its own.
+    let folded = Tape::compile(&[Expr::parse("x*y - (2*y + x) / (x*y)", &vars).unwrap()], 3);
+    assert_eq!(folded.len(), 3, "{folded:?}");
+    // A sum of 300 distinct products needs more than 256 registers: the checked path.
+    let long: String = (1..=300)
+        .map(|k| format!("{k}*x^{}", k % 7))
+        .collect::<Vec<_>>()
+        .join(" + ");
+    let wide = Expr::parse(&long, &vars).unwrap();
+    let cases = [
+        (Expr::parse("x*y - (2*y + x) / (x*y)", &vars).unwrap(), 1),
+        // A square reads its operand twice, so that operand is not folded into it.
+        (Expr::parse("(y + 3)^2 - (x - y)^2 * 2", &vars).unwrap(), 1),
+        (wide, 256),
+    ];
+    for (e, min_len) in cases {
+        let tape = Tape::compile(std::slice::from_ref(&e), 3);
+        assert!(tape.len() >= min_len);
+        let (mut scratch, mut out) = (Vec::new(), [0.0]);
+        let mut regs = tape.registers();
+        for v in [
+            [0.75, -1.25, 0.0],
+            [1.0 + 1e-9, 3.0, 1.0],
+            [-0.0, 1e300, 2.0],
+        ] {
+            let tree = e.eval(&v);
+            tape.eval(&v, &mut scratch, &mut out);
+            assert_eq!(out[0].to_bits(), tree.to_bits(), "eval at {v:?}");
+            regs.vars().copy_from_slice(&v);
+            tape.run(&mut regs, &mut out);
+            assert_eq!(out[0].to_bits(), tree.to_bits(), "run at {v:?}");
+        }
+    }
+}
+
+#[test]
 fn algebraic_equations_take_the_names_no_equation_differentiates() {
     let eq = Equations::parse(
         &[
