@@ -124,9 +124,9 @@ fn l2<S: State<f64>>(ys: &[S], refs: &[Vec<f64>], eta: f64) -> f64 {
 }
 
 /// Measures one configuration: a first solve with output at the reference's times
-/// (its end error, its trajectory error and its f evaluations are reported), then the
-/// median time of the same solve without those output times (the solve a user would
-/// time, and the one the benches time), repeated until `budget` seconds are spent (at
+/// (its end error and its trajectory error are reported), then the same solve without
+/// those output times (the solve a user would time, and the one the benches time): its
+/// f evaluations, and its median time repeated until `budget` seconds are spent (at
 /// least 3, at most 100). Any state type serves: a static array for a small system
 /// costs what the library costs with it.
 pub fn measure<S: State<f64>, F: System<f64, S>>(
@@ -162,12 +162,14 @@ pub fn measure<S: State<f64>, F: System<f64, S>>(
     let start = Instant::now();
     let plain = once(opts);
     let t_warm = start.elapsed().as_secs_f64();
-    match first.and_then(|s| plain.map(|_| s)) {
+    match first.and_then(|s| plain.map(|p| (s, p))) {
         Err(e) => run.status = format!("failed: {e}"),
-        Ok(sol) => {
+        Ok((sol, plain)) => {
             run.error = relative_error(sol.y[sol.y.len() - 1].as_slice(), &reference.end, eta);
             run.error_l2 = l2(&sol.y, &reference.trajectory, eta);
-            run.rhs_evals = sol.stats.rhs_evals;
+            // The timed solve's count: the sampled one adds the extra stages some
+            // interpolants need (vern7, vern9, dop853), which no timed solve computes.
+            run.rhs_evals = plain.stats.rhs_evals;
             let reps = ((budget / t_warm.max(1e-9)) as usize).clamp(3, 100);
             let mut ts: Vec<f64> = (0..reps)
                 .map(|_| {
@@ -290,6 +292,15 @@ mod tests {
             assert!(w[0].error > w[1].error && w[1].error > w[2].error, "{w:?}");
             assert!(w[0].rhs_evals < w[2].rhs_evals);
         }
+        // The count is the timed solve's: dop853's interpolant adds three stages a step
+        // to the sampled solve only.
+        let plain = solve(
+            &mut Problem::from_system(p.system(), p.t0, p.t1, p.y0.clone()),
+            ms[0],
+            &Options::tol(1e-8, 1e-8),
+        )
+        .unwrap();
+        assert_eq!(runs[1].rhs_evals, plain.stats.rhs_evals);
         // A run that cannot finish is recorded as failed, not dropped.
         let mut o = Options::tol(1e-10, 1e-10);
         o.steps.max_steps = 5;
