@@ -39,7 +39,10 @@ fn main() {
     for r in args.iter().skip(2) {
         let rtol: f64 = r.parse().expect("a tolerance");
         let (t, e) = match p.dim() {
+            2 => time::<2>(&p, m, rtol),
+            3 => time::<3>(&p, m, rtol),
             4 => time::<4>(&p, m, rtol),
+            8 => time::<8>(&p, m, rtol),
             28 => time::<28>(&p, m, rtol),
             n => panic!("no static size {n}"),
         };
