@@ -405,19 +405,20 @@ fn fuse(
         let Some((outer, x, y)) = ops[j].binary(&konst) else {
             continue;
         };
-        // An operand another instruction computes for this one alone.
-        let inner = |r: u32| {
-            let k = index(r)?;
-            // Not one already fused itself (its operands may be gone).
-            if readers[k] != 1 || written[k] != Some(ops[k]) {
-                return None;
-            }
-            ops[k].binary(&konst).map(|(b, p, q)| (k, b, p, q))
-        };
         // x² reads its operand twice, as both x and y: that is no single reader.
         if x == y {
             continue;
         }
+        // An operand another instruction computes for this one alone, and that is not
+        // fused itself (one dispatch does at most two operations).
+        let inner = |r: u32| {
+            let k = index(r)?;
+            match written[k] {
+                Some(Op::Fused(..)) | None => None,
+                Some(op) if readers[k] == 1 => op.binary(&konst).map(|(b, p, q)| (k, b, p, q)),
+                Some(_) => None,
+            }
+        };
         let fused = match (inner(x), inner(y)) {
             (Some((k, b, p, q)), _) => Some((k, Op::Fused(b, outer, false, p, q, y))),
             (None, Some((k, b, p, q))) => Some((k, Op::Fused(b, outer, true, p, q, x))),
