@@ -296,24 +296,16 @@ impl Tape {
     }
 
     fn execute(&self, r: &mut [f64], out: &mut [f64]) {
-        let first = self.slots + self.consts.len();
-        let small = r
-            .get_mut(..SMALL)
-            .and_then(|r| <&mut [f64; SMALL]>::try_from(r).ok());
-        match small {
-            // Registers numbered below 256 read as bytes from a fixed array: every
-            // access in bounds by its type, so no access is checked.
-            Some(r) if first + self.ops.len() <= SMALL => {
-                for (k, &op) in self.ops.iter().enumerate() {
-                    let v = step(op, |i| r[i as u8 as usize]);
-                    r[(first + k) % SMALL] = v;
-                }
-            }
-            _ => {
-                for (k, &op) in self.ops.iter().enumerate() {
-                    let v = step(op, |i| r[i as usize]);
-                    r[first + k] = v;
-                }
+        let ran = match self.file_len() {
+            64 => self.execute_fixed::<64>(r),
+            256 => self.execute_fixed::<256>(r),
+            _ => false,
+        };
+        if !ran {
+            let first = self.slots + self.consts.len();
+            for (k, &op) in self.ops.iter().enumerate() {
+                let v = step(op, |i| r[i as usize]);
+                r[first + k] = v;
             }
         }
         for (o, &reg) in out.iter_mut().zip(&self.outputs) {
@@ -321,15 +313,36 @@ impl Tape {
         }
     }
 
-    /// Registers a register file holds: room for every register, and at least
-    /// [`SMALL`] so that a small tape runs unchecked.
+    /// The instructions on a register file of exactly N registers (a power of two at
+    /// least the tape's count): every index is taken modulo N, a mask that keeps each
+    /// access in bounds by construction, so none is checked. The indices are below N
+    /// already, so the mask changes none of them. False, having done nothing, when
+    /// `r` is shorter than N.
+    fn execute_fixed<const N: usize>(&self, r: &mut [f64]) -> bool {
+        let Some(r) = r
+            .get_mut(..N)
+            .and_then(|r| <&mut [f64; N]>::try_from(r).ok())
+        else {
+            return false;
+        };
+        let first = self.slots + self.consts.len();
+        for (k, &op) in self.ops.iter().enumerate() {
+            let v = step(op, |i| r[i as usize % N]);
+            r[(first + k) % N] = v;
+        }
+        true
+    }
+
+    /// Registers a register file holds: room for every register, rounded up to the
+    /// fixed file ([`Tape::execute_fixed`]) a tape of up to 256 registers runs on.
     fn file_len(&self) -> usize {
-        (self.slots + self.consts.len() + self.ops.len()).max(SMALL)
+        match self.slots + self.consts.len() + self.ops.len() {
+            n if n <= 64 => 64,
+            n if n <= 256 => 256,
+            n => n,
+        }
     }
 }
-
-/// The register file a tape of at most this many registers reads without checks.
-const SMALL: usize = 256;
 
 /// The registers of one [`Tape`]: its variables, which the caller sets, then its
 /// constants and results.

@@ -357,15 +357,22 @@ fn a_tape_folds_single_reader_arithmetic_and_keeps_the_bits_past_256_registers()
         .collect::<Vec<_>>()
         .join(" + ");
     let wide = Expr::parse(&long, &vars).unwrap();
+    // 100 products: between 64 and 256 registers, the larger fixed file.
+    let mid: String = (1..=100)
+        .map(|k| format!("{k}*y^{}", k % 5))
+        .collect::<Vec<_>>()
+        .join(" - ");
+    let mid = Expr::parse(&mid, &vars).unwrap();
     let cases = [
         (Expr::parse("x*y - (2*y + x) / (x*y)", &vars).unwrap(), 1),
         // A square reads its operand twice, so that operand is not folded into it.
         (Expr::parse("(y + 3)^2 - (x - y)^2 * 2", &vars).unwrap(), 1),
+        (mid, 64),
         (wide, 256),
     ];
     for (e, min_len) in cases {
         let tape = Tape::compile(std::slice::from_ref(&e), 3);
-        assert!(tape.len() >= min_len);
+        assert!(tape.len() >= min_len && (min_len != 64 || tape.len() < 250));
         let (mut scratch, mut out) = (Vec::new(), [0.0]);
         let mut regs = tape.registers();
         for v in [
