@@ -15,14 +15,20 @@ Writes a table to stdout and the figures to target/python-bench.json.
 import argparse
 import json
 import math
+import os
 import pathlib
 import statistics
 import time
 
-import numpy as np
-from scipy.integrate import solve_ivp as scipy_solve_ivp
+# One BLAS thread, set before numpy loads: numpy's OpenBLAS threads otherwise spin on
+# the other core after each BLAS call, taking time from whichever solve runs next. Every
+# solver here is single-threaded, so this only steadies the measurement.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from tangent_ode import solve_ensemble, solve_ivp
+import numpy as np  # noqa: E402
+from scipy.integrate import solve_ivp as scipy_solve_ivp  # noqa: E402
+
+from tangent_ode import solve_ensemble, solve_ivp  # noqa: E402
 
 MU = 0.012277471
 AREN_T = 17.0652165601579625588917206249
