@@ -1,7 +1,7 @@
 //! Partial-pivoting LU by hand for small dense matrices.
 
 use super::dense::shifted_dense;
-use super::{Elem, JacStore, MassEntries, ShiftedSolver};
+use super::{Elem, JacStore, MassEntries, Rhs, ShiftedSolver};
 
 /// Partial-pivoting LU for small dense matrices, by hand: below n = 16 faer's
 /// blocked, SIMD-dispatched kernels spend more time in call overhead than in
@@ -93,34 +93,43 @@ impl<E: Elem> ShiftedSolver<E> for SmallLu<E> {
     }
 
     fn solve(&mut self, b: &mut [E]) {
-        // The sizes of the common small problems get their own copy of the loops, with
-        // the size known: fully unrolled, no bounds checks (HIRES n = 8, OREGO and
-        // ROBER 3, VDPOL 2).
-        match self.n {
-            2 => self.solve_fixed::<2>(b),
-            3 => self.solve_fixed::<3>(b),
-            4 => self.solve_fixed::<4>(b),
-            5 => self.solve_fixed::<5>(b),
-            6 => self.solve_fixed::<6>(b),
-            7 => self.solve_fixed::<7>(b),
-            8 => self.solve_fixed::<8>(b),
-            _ => self.solve_any(b),
+        if !self.solve_fixed_rhs(b) {
+            self.solve_any(b);
         }
     }
 }
 
 impl<E: Elem> SmallLu<E> {
+    /// The sizes of the common small problems get their own copy of the loops, with
+    /// the size known: fully unrolled, no bounds checks (HIRES n = 8, OREGO and ROBER
+    /// 3, VDPOL 2). False (and `r` untouched) for the other sizes.
+    #[inline]
+    pub(super) fn solve_fixed_rhs<R: Rhs<E> + ?Sized>(&self, r: &mut R) -> bool {
+        match self.n {
+            2 => self.solve_fixed::<2, R>(r),
+            3 => self.solve_fixed::<3, R>(r),
+            4 => self.solve_fixed::<4, R>(r),
+            5 => self.solve_fixed::<5, R>(r),
+            6 => self.solve_fixed::<6, R>(r),
+            7 => self.solve_fixed::<7, R>(r),
+            8 => self.solve_fixed::<8, R>(r),
+            _ => return false,
+        }
+        true
+    }
+
     /// The same operations in the same order as [`SmallLu::solve_any`], on a local
     /// array: working in `b` itself, every update went through memory (a store and a
     /// reload per entry and column), which made the solve latency-bound.
-    fn solve_fixed<const N: usize>(&self, b: &mut [E]) {
-        let b = &mut b[..N];
+    #[inline(always)]
+    fn solve_fixed<const N: usize, R: Rhs<E> + ?Sized>(&self, r: &mut R) {
+        assert!(r.len() >= N, "right side shorter than the matrix");
         let m = &self.m[..N * N];
         let perm = &self.perm[..N];
         let rdiag = &self.rdiag[..N];
         let mut x = [E::from(0.0); N];
         for i in 0..N {
-            x[i] = b[perm[i]];
+            x[i] = r.get(perm[i]);
         }
         for j in 0..N {
             let xj = x[j];
@@ -135,7 +144,9 @@ impl<E: Elem> SmallLu<E> {
                 x[i] -= m[j * N + i] * xj;
             }
         }
-        b.copy_from_slice(&x);
+        for (i, &v) in x.iter().enumerate() {
+            r.set(i, v);
+        }
     }
 
     fn solve_any(&self, b: &mut [E]) {

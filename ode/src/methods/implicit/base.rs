@@ -4,7 +4,7 @@
 use crate::control::Options;
 use crate::driver::{Clock, Start};
 use crate::linalg::jacobian::{detect_pattern, jacobian_into, Analytic};
-use crate::linalg::{mass_entries, JacStore, LinearSolver, Lu};
+use crate::linalg::{mass_entries, JacStore, LinearSolver, Lu, RealRhs};
 use crate::problem::Mass;
 use crate::{Real, SolveError, State, System};
 
@@ -335,13 +335,7 @@ impl<T: Real, S: State<T>> Base<T, S> {
 
     /// `b ← (shift·M − J)⁻¹ b` in f64, whatever T is.
     pub(crate) fn solve(&mut self, b: &mut [T]) {
-        for (x, v) in self.xbuf.iter_mut().zip(b.iter()) {
-            *x = v.as_f64();
-        }
-        self.lu.solve(&mut self.xbuf);
-        for (v, x) in b.iter_mut().zip(&self.xbuf) {
-            *v = T::lit(*x);
-        }
+        self.lu.solve_rhs(&mut RealRhs(b), &mut self.xbuf);
     }
 
     /// Weighted RMS norm of `v` with scales `atol + rtol·max(|a|, |b|)`.

@@ -8,7 +8,7 @@
 
 use super::{Base, Cause};
 use crate::driver::{Attempt, Next};
-use crate::linalg::Lu;
+use crate::linalg::{ComplexRhs, Lu};
 use crate::{Real, SolveError, State, System};
 use faer::c64;
 
@@ -180,14 +180,7 @@ impl<T: Real, S: State<T>> Radau<T, S> {
     }
 
     fn solve_complex(&mut self, re: &mut [T], im: &mut [T]) {
-        for i in 0..re.len() {
-            self.cbuf[i] = c64::new(re[i].as_f64(), im[i].as_f64());
-        }
-        self.lu2.solve(&mut self.cbuf);
-        for i in 0..re.len() {
-            re[i] = T::lit(self.cbuf[i].re);
-            im[i] = T::lit(self.cbuf[i].im);
-        }
+        self.lu2.solve_rhs(&mut ComplexRhs(re, im), &mut self.cbuf);
     }
 
     /// The simplified Newton iteration. Ok(iterations) or Err(step factor, cause).

@@ -27,12 +27,38 @@ pub(crate) struct Ros<T: Real, S: State<T>> {
     k: Vec<S>,
     u: S,
     fu: S,
-    rhs: Vec<T>,
+    /// C_ij/h of the current stage.
+    w: Vec<T>,
     /// Σ (C_ij/h)·k_j and M times it (only with a mass matrix).
     ck: [Vec<T>; 2],
     /// Dense-output coefficient vectors of the last step.
     kd: Vec<Vec<T>>,
     pub(crate) sh: Shared<T, S>,
+}
+
+/// `u = y + Σ w_j k_j` over the nonzero weights, in that order, the copy of y fused
+/// with the first term.
+fn axpys<T: Real, S: State<T>>(u: &mut [T], y: &[T], w: &[T], k: &[S]) {
+    let mut first = true;
+    for (&wj, kj) in w.iter().zip(k) {
+        if wj == T::zero() {
+            continue;
+        }
+        let kj = kj.as_slice();
+        if first {
+            for m in 0..u.len() {
+                u[m] = y[m] + wj * kj[m];
+            }
+            first = false;
+        } else {
+            for (x, &v) in u.iter_mut().zip(kj) {
+                *x = *x + wj * v;
+            }
+        }
+    }
+    if first {
+        u.copy_from_slice(y);
+    }
 }
 
 fn lits<T: Real>(v: &[f64]) -> Vec<T> {
@@ -54,7 +80,7 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             k: (0..tab.b.len()).map(|_| z.clone()).collect(),
             u: z.clone(),
             fu: z,
-            rhs: vec![T::zero(); base.n],
+            w: vec![T::zero(); tab.b.len()],
             ck: if base.mass.is_some() {
                 [vec![T::zero(); base.n], vec![T::zero(); base.n]]
             } else {
@@ -73,67 +99,82 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             return Err(Cause::Singular);
         }
         let s = self.b.len();
+        let n = base.n;
         for i in 0..s {
+            // Stage i is built in k_i itself and solved there, the earlier stages read
+            // beside it; the first term of each sum is fused with the copy that began
+            // it. The additions are the same in the same order, without the copies
+            // (on two or three components, `memcpy` calls). Vector by vector, not
+            // component by component: the loops over the state vectorise (HIRES,
+            // n = 8, ran 15% slower with the sums per component).
+            let (done, rest) = self.k.split_at_mut(i);
+            let ki = rest[0].as_mut_slice();
             // u = y + Σ a_ij k_j, then f(u) (stage 0 reuses f(t, y)).
             let fu: &S = if i == 0 {
                 &base.fy
             } else {
                 let u = self.u.as_mut_slice();
-                u.copy_from_slice(base.y.as_slice());
-                for j in 0..i {
-                    let w = self.a[i][j];
-                    if w != T::zero() {
-                        for (x, &kj) in u.iter_mut().zip(self.k[j].as_slice()) {
-                            *x = *x + w * kj;
-                        }
-                    }
-                }
+                axpys(u, base.y.as_slice(), &self.a[i][..i], done);
                 sys.rhs(base.clock.t + self.c[i] * h, &self.u, &mut self.fu);
                 base.clock.stats.rhs_evals += 1;
                 &self.fu
             };
             let di = self.d[i] * h;
-            let (r, fu, ft) = (&mut self.rhs, fu.as_slice(), self.sh.ft.as_slice());
-            for m in 0..r.len() {
-                r[m] = fu[m] + di * ft[m];
+            let (fu, ft) = (fu.as_slice(), self.sh.ft.as_slice());
+            for m in 0..n {
+                ki[m] = fu[m] + di * ft[m];
             }
-            // With a mass matrix: (M/(hγ) − J) k_i = f(…) + M·Σ (C_ij/h) k_j + d_i h f_t.
-            let [ck, mck] = &mut self.ck;
-            let acc: &mut [T] = if base.mass.is_some() {
-                ck.iter_mut().for_each(|v| *v = T::zero());
-                &mut ck[..]
-            } else {
-                &mut r[..]
-            };
-            for j in 0..i {
-                let w = self.cm[i][j] / h;
-                if w != T::zero() {
-                    for (x, &kj) in acc.iter_mut().zip(self.k[j].as_slice()) {
-                        *x = *x + w * kj;
+            for (w, &c) in self.w.iter_mut().zip(&self.cm[i][..i]) {
+                *w = c / h;
+            }
+            let w = &self.w[..i];
+            if base.mass.is_none() {
+                // k_i = f(…) + d_i h f_t + Σ (C_ij/h) k_j.
+                for (&wj, kj) in w.iter().zip(done.iter()) {
+                    if wj != T::zero() {
+                        for (x, &v) in ki.iter_mut().zip(kj.as_slice()) {
+                            *x = *x + wj * v;
+                        }
                     }
                 }
-            }
-            if base.mass.is_some() && i > 0 {
+            } else if i > 0 {
+                // (M/(hγ) − J) k_i = f(…) + M·Σ (C_ij/h) k_j + d_i h f_t.
+                let [ck, mck] = &mut self.ck;
+                ck.iter_mut().for_each(|v| *v = T::zero());
+                for (&wj, kj) in w.iter().zip(done.iter()) {
+                    if wj != T::zero() {
+                        for (x, &v) in ck.iter_mut().zip(kj.as_slice()) {
+                            *x = *x + wj * v;
+                        }
+                    }
+                }
                 base.mass_mul(ck, mck);
-                for (x, &m) in r.iter_mut().zip(mck.iter()) {
+                for (x, &m) in ki.iter_mut().zip(mck.iter()) {
                     *x = *x + m;
                 }
             }
-            base.solve(&mut self.rhs);
-            if self.rhs.iter().any(|v| !v.is_finite()) {
+            base.solve(ki);
+            if ki.iter().any(|v| !v.is_finite()) {
                 return Err(Cause::NonFiniteStage);
             }
-            self.k[i].as_mut_slice().copy_from_slice(&self.rhs);
         }
-        let yn = self.sh.ynew.as_mut_slice();
-        yn.copy_from_slice(base.y.as_slice());
-        self.sh.err.iter_mut().for_each(|e| *e = T::zero());
-        for j in 0..s {
-            let (wb, we) = (self.b[j], self.bt[j]);
-            let kj = self.k[j].as_slice();
-            for m in 0..yn.len() {
-                yn[m] = yn[m] + wb * kj[m];
-                self.sh.err[m] = self.sh.err[m] + we * kj[m];
+        let (yn, err, y) = (
+            self.sh.ynew.as_mut_slice(),
+            &mut self.sh.err,
+            base.y.as_slice(),
+        );
+        for (j, kj) in self.k.iter().enumerate() {
+            let (wb, we, kj) = (self.b[j], self.bt[j], kj.as_slice());
+            if j == 0 {
+                for m in 0..n {
+                    yn[m] = y[m] + wb * kj[m];
+                    err[m] = T::zero() + we * kj[m];
+                }
+            } else {
+                for m in 0..n {
+                    yn[m] = yn[m] + wb * kj[m];
+                    err[m] = err[m] + we * kj[m];
+                }
             }
         }
         Ok(())
