@@ -78,7 +78,8 @@ pub(crate) struct Radau<T: Real, S: State<T>> {
     /// M·f of the transformed iterates (only with a mass matrix).
     mf: [Vec<T>; 3],
     u: S,
-    fu: S,
+    /// f at the three collocation points of the current Newton iterate.
+    fu: [S; 3],
     ynew: S,
     e: Vec<T>,
     cbuf: Vec<c64>,
@@ -131,7 +132,11 @@ impl<T: Real, S: State<T>> Radau<T, S> {
             },
             e: v,
             u: base.y.zeros_like(),
-            fu: base.y.zeros_like(),
+            fu: [
+                base.y.zeros_like(),
+                base.y.zeros_like(),
+                base.y.zeros_like(),
+            ],
             ynew: base.y.zeros_like(),
             cbuf: vec![c64::new(0.0, 0.0); n],
             lu2,
@@ -230,12 +235,11 @@ impl<T: Real, S: State<T>> Radau<T, S> {
                 {
                     *u = y + z;
                 }
-                sys.rhs(base.clock.t + cs[k] * h, &self.u, &mut self.fu);
-                if self.fu.first_non_finite().is_some() {
+                sys.rhs(base.clock.t + cs[k] * h, &self.u, &mut self.fu[k]);
+                if self.fu[k].first_non_finite().is_some() {
                     base.clock.stats.rhs_evals += k + 1;
                     return Err((l(0.5), Cause::NonFiniteStage));
                 }
-                self.z[k].copy_from_slice(self.fu.as_slice());
             }
             base.clock.stats.rhs_evals += 3;
             base.clock.stats.newton_iters += 1;
@@ -251,8 +255,13 @@ impl<T: Real, S: State<T>> Radau<T, S> {
             } else {
                 &self.f
             };
+            let fu = [
+                self.fu[0].as_slice(),
+                self.fu[1].as_slice(),
+                self.fu[2].as_slice(),
+            ];
             for i in 0..n {
-                let (a1, a2, a3) = (self.z[0][i], self.z[1][i], self.z[2][i]);
+                let (a1, a2, a3) = (fu[0][i], fu[1][i], fu[2][i]);
                 let (s1, s2, s3) = (
                     l(TI11) * a1 + l(TI12) * a2 + l(TI13) * a3,
                     l(TI21) * a1 + l(TI22) * a2 + l(TI23) * a3,
@@ -348,10 +357,10 @@ impl<T: Real, S: State<T>> Radau<T, S> {
             for (u, (&yi, &ei)) in self.u.as_mut_slice().iter_mut().zip(y.iter().zip(&self.e)) {
                 *u = yi + ei;
             }
-            sys.rhs(base.clock.t, &self.u, &mut self.fu);
+            sys.rhs(base.clock.t, &self.u, &mut self.fu[0]);
             base.clock.stats.rhs_evals += 1;
             for i in 0..n {
-                self.e[i] = self.fu.as_slice()[i] + self.f[1][i];
+                self.e[i] = self.fu[0].as_slice()[i] + self.f[1][i];
             }
             base.solve(&mut self.e);
             err = base
