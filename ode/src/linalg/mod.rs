@@ -289,6 +289,67 @@ mod tests {
             .fold(0.0, f64::max)
     }
 
+    /// A dense n × n Jacobian with entries from a fixed LCG in (−1, 1).
+    fn lcg_jacobian(n: usize, seed: u64) -> JacStore {
+        let mut s = seed;
+        let a = (0..n * n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect();
+        JacStore::Dense { n, a }
+    }
+
+    #[test]
+    fn solves_through_a_view_give_the_bits_of_solves_on_a_buffer() {
+        // Every size-specialised small solve (2..=8), the small fallback (12) and
+        // faer's dense LU (20): the real solve through `RealRhs`, the complex one
+        // through `ComplexRhs` (two real vectors), against `solve` on a buffer. The
+        // shift is small against the entries, so the LUs pivot.
+        for n in [2, 3, 4, 5, 6, 7, 8, 12, 20] {
+            let jac = lcg_jacobian(n, n as u64);
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 + 1.0).sin()).collect();
+            let bi: Vec<f64> = (0..n).map(|i| (i as f64 + 2.0).cos()).collect();
+
+            let mut lu = Lu::<f64>::for_jacobian(&jac, None).unwrap();
+            assert!(lu.factor(0.3, &jac), "n = {n}");
+            let mut want = b.clone();
+            lu.solve(&mut want);
+            let (mut got, mut buf) = (b.clone(), vec![0.0; n]);
+            lu.solve_rhs(&mut RealRhs(&mut got), &mut buf);
+            assert_eq!(
+                got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                want.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                "real, n = {n}"
+            );
+            // The solution solves the system (the view did not, say, drop the
+            // permutation on both sides alike).
+            let JacStore::Dense { a, .. } = &jac else {
+                unreachable!()
+            };
+            for i in 0..n {
+                let r: f64 = (0..n)
+                    .map(|j| (if i == j { 0.3 } else { 0.0 } - a[j * n + i]) * got[j])
+                    .sum();
+                assert!((r - b[i]).abs() < 1e-10, "real residual, n = {n}, row {i}");
+            }
+
+            let mut lu2 = Lu::<c64>::for_jacobian(&jac, None).unwrap();
+            assert!(lu2.factor(c64::new(0.3, 0.2), &jac), "n = {n}");
+            let mut want: Vec<c64> = b.iter().zip(&bi).map(|(&r, &i)| c64::new(r, i)).collect();
+            lu2.solve(&mut want);
+            let (mut re, mut im, mut cbuf) = (b.clone(), bi.clone(), vec![c64::new(0.0, 0.0); n]);
+            lu2.solve_rhs(&mut ComplexRhs(&mut re, &mut im), &mut cbuf);
+            for i in 0..n {
+                assert_eq!(re[i].to_bits(), want[i].re.to_bits(), "re, n = {n}, {i}");
+                assert_eq!(im[i].to_bits(), want[i].im.to_bits(), "im, n = {n}, {i}");
+            }
+        }
+    }
+
     #[test]
     fn every_lu_factors_shift_times_a_mass_matrix_minus_j() {
         // M = [[2, 1, 0], [1, 2, 0], [0, 0, 0]] (singular), J = jac3: (c·M − J)x = b
