@@ -3,6 +3,9 @@
 //! figure `tangent study work-precision` is compared with.
 //!
 //! `cargo run --release -p tangent-ode --example solve_time -- aren dop853 1e-6 1e-8`
+//!
+//! With `TANGENT_STATE=vec` the state is a `Vec<f64>`, as the Python package and the
+//! command line's typed equations integrate it.
 
 use ode::problems;
 use ode::{solve, Method, Options, Problem};
@@ -11,9 +14,15 @@ use std::time::Instant;
 fn time<const N: usize>(p: &problems::Reference, m: Method, rtol: f64) -> (f64, usize) {
     let mut y0 = [0.0; N];
     y0.copy_from_slice(&p.y0);
+    time_state(p, m, rtol, y0)
+}
+
+fn time_state<S: ode::State<f64> + Clone>(
+    p: &problems::Reference, m: Method, rtol: f64, y0: S,
+) -> (f64, usize) {
     let o = Options::tol(rtol, p.eta * rtol);
     let once = || {
-        let mut pr = Problem::from_system(p.full_system(), p.t0, p.t1, y0);
+        let mut pr = Problem::from_system(p.full_system(), p.t0, p.t1, y0.clone());
         solve(&mut pr, m, &o).unwrap_or_else(|f| panic!("{}", f.error))
     };
     let evals = once().stats.rhs_evals;
@@ -39,6 +48,9 @@ fn main() {
     for r in args.iter().skip(2) {
         let rtol: f64 = r.parse().expect("a tolerance");
         let (t, e) = match p.dim() {
+            _ if std::env::var("TANGENT_STATE").is_ok_and(|v| v == "vec") => {
+                time_state(&p, m, rtol, p.y0.to_vec())
+            }
             2 => time::<2>(&p, m, rtol),
             3 => time::<3>(&p, m, rtol),
             4 => time::<4>(&p, m, rtol),

@@ -526,3 +526,30 @@ impl<T: Real, S: State<T>> Base<T, S> {
         rho
     }
 }
+
+/// `u = y + Σ w_j k_j` over the nonzero weights, in that order, the copy of y fused
+/// with the first term.
+pub(crate) fn axpys<T: Real, S: State<T>>(
+    u: &mut [T], y: &[T], w: impl Iterator<Item = T>, k: &[S],
+) {
+    let mut first = true;
+    for (wj, kj) in w.zip(k) {
+        if wj == T::zero() {
+            continue;
+        }
+        let kj = kj.as_slice();
+        if first {
+            for m in 0..u.len() {
+                u[m] = y[m] + wj * kj[m];
+            }
+            first = false;
+        } else {
+            for (x, &v) in u.iter_mut().zip(kj) {
+                *x = *x + wj * v;
+            }
+        }
+    }
+    if first {
+        u.copy_from_slice(y);
+    }
+}

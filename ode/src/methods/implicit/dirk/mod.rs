@@ -2,7 +2,7 @@
 //! `z_i = y + h Σ_{j<i} a_ij k_j + h γ_i f(t + c_i h, z_i)`, solved by simplified Newton
 //! with the shared iteration matrix `(1/(hγ))·I − J`.
 
-use super::{Base, Cause, Predictive};
+use super::{axpys, Base, Cause, Predictive};
 use crate::control::Newton;
 use crate::driver::{Attempt, Next};
 use crate::{Real, SolveError, State, System};
@@ -109,18 +109,12 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
                 return Err(Cause::Singular);
             }
             // ψ = y + h Σ_{j<i} a_ij k_j
-            {
-                let psi = self.psi.as_mut_slice();
-                psi.copy_from_slice(base.y.as_slice());
-                for j in 0..i {
-                    let w = h * self.a[i][j];
-                    if w != T::zero() {
-                        for (p, &kj) in psi.iter_mut().zip(self.k[j].as_slice()) {
-                            *p = *p + w * kj;
-                        }
-                    }
-                }
-            }
+            axpys(
+                self.psi.as_mut_slice(),
+                base.y.as_slice(),
+                self.a[i][..i].iter().map(|&a| h * a),
+                &self.k[..i],
+            );
             let ti = base.clock.t + self.c[i] * h;
             if base.opts.newton == Newton::Once {
                 // Linearly implicit: one iteration from k_i = 0 (z = ψ) with ∂f/∂x

@@ -8,7 +8,7 @@
 //! ```
 //! and `y_new = y + Σ b_i k_i`, `err = Σ b̃_i k_i`.
 
-use super::{Base, Cause, Predictive};
+use super::{axpys, Base, Cause, Predictive};
 use crate::driver::{Attempt, Next};
 use crate::{Real, SolveError, State, System};
 
@@ -34,31 +34,6 @@ pub(crate) struct Ros<T: Real, S: State<T>> {
     /// Dense-output coefficient vectors of the last step.
     kd: Vec<Vec<T>>,
     pub(crate) sh: Shared<T, S>,
-}
-
-/// `u = y + Σ w_j k_j` over the nonzero weights, in that order, the copy of y fused
-/// with the first term.
-fn axpys<T: Real, S: State<T>>(u: &mut [T], y: &[T], w: &[T], k: &[S]) {
-    let mut first = true;
-    for (&wj, kj) in w.iter().zip(k) {
-        if wj == T::zero() {
-            continue;
-        }
-        let kj = kj.as_slice();
-        if first {
-            for m in 0..u.len() {
-                u[m] = y[m] + wj * kj[m];
-            }
-            first = false;
-        } else {
-            for (x, &v) in u.iter_mut().zip(kj) {
-                *x = *x + wj * v;
-            }
-        }
-    }
-    if first {
-        u.copy_from_slice(y);
-    }
 }
 
 fn lits<T: Real>(v: &[f64]) -> Vec<T> {
@@ -114,7 +89,7 @@ impl<T: Real, S: State<T>> Ros<T, S> {
                 &base.fy
             } else {
                 let u = self.u.as_mut_slice();
-                axpys(u, base.y.as_slice(), &self.a[i][..i], done);
+                axpys(u, base.y.as_slice(), self.a[i][..i].iter().copied(), done);
                 sys.rhs(base.clock.t + self.c[i] * h, &self.u, &mut self.fu);
                 base.clock.stats.rhs_evals += 1;
                 &self.fu
