@@ -527,29 +527,85 @@ impl<T: Real, S: State<T>> Base<T, S> {
     }
 }
 
-/// `u = y + Σ w_j k_j` over the nonzero weights, in that order, the copy of y fused
-/// with the first term.
-pub(crate) fn axpys<T: Real, S: State<T>>(
-    u: &mut [T], y: &[T], w: impl Iterator<Item = T>, k: &[S],
+/// `out[m] = init(m) + Σ_j w_j k_j[m]` over the nonzero weights, in that order.
+///
+/// Four components at a time with their partial sums in registers: summed vector by
+/// vector, each term reloaded the entry the last term had just stored, a chain through
+/// memory that was a fifth of a Rosenbrock attempt on three components; summed one
+/// component at a time, the loop did not vectorise (HIRES, eight components, 15%
+/// slower). The additions are the same in the same order either way.
+pub(crate) fn combine<T: Real, S: State<T>>(
+    out: &mut [T], init: impl Fn(usize) -> T, w: &[T], k: &[S],
 ) {
-    let mut first = true;
-    for (wj, kj) in w.zip(k) {
+    let n = out.len();
+    let mut m0 = 0;
+    while n - m0 >= 4 {
+        combine_chunk::<4, T, S>(out, m0, &init, w, k);
+        m0 += 4;
+    }
+    // Chunks of a length known at compile time only: with a run-time length the
+    // copies in and out of the accumulators were `memcpy` calls.
+    match n - m0 {
+        3 => combine_chunk::<3, T, S>(out, m0, &init, w, k),
+        2 => combine_chunk::<2, T, S>(out, m0, &init, w, k),
+        1 => combine_chunk::<1, T, S>(out, m0, &init, w, k),
+        _ => {}
+    }
+}
+
+#[inline(always)]
+fn combine_chunk<const C: usize, T: Real, S: State<T>>(
+    out: &mut [T], m0: usize, init: &impl Fn(usize) -> T, w: &[T], k: &[S],
+) {
+    let mut acc = [T::zero(); C];
+    for (l, a) in acc.iter_mut().enumerate() {
+        *a = init(m0 + l);
+    }
+    for (&wj, kj) in w.iter().zip(k) {
         if wj == T::zero() {
             continue;
         }
-        let kj = kj.as_slice();
-        if first {
-            for m in 0..u.len() {
-                u[m] = y[m] + wj * kj[m];
-            }
-            first = false;
-        } else {
-            for (x, &v) in u.iter_mut().zip(kj) {
-                *x = *x + wj * v;
-            }
+        let kj = &kj.as_slice()[m0..m0 + C];
+        for l in 0..C {
+            acc[l] = acc[l] + wj * kj[l];
         }
     }
-    if first {
-        u.copy_from_slice(y);
+    out[m0..m0 + C].copy_from_slice(&acc);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::combine;
+
+    #[test]
+    fn combine_gives_the_bits_of_the_sum_vector_by_vector() {
+        // Every chunking (whole chunks of 4 and each remainder), zero weights skipped
+        // (a zero weight times an infinite entry would otherwise give NaN), the
+        // additions in order: against the plain loop, bit for bit.
+        for n in 1..=11 {
+            let k: Vec<Vec<f64>> = (0..5)
+                .map(|j| (0..n).map(|m| ((j * 7 + m) as f64).sin() * 1e3).collect())
+                .collect();
+            let mut k = k;
+            k[2][n - 1] = f64::INFINITY;
+            let w = [0.3, -1.7, 0.0, 2.5e-3, 1.0 / 3.0];
+            let y: Vec<f64> = (0..n).map(|m| (m as f64).cos()).collect();
+            let mut want = y.clone();
+            for (&wj, kj) in w.iter().zip(&k) {
+                if wj != 0.0 {
+                    for (x, &v) in want.iter_mut().zip(kj) {
+                        *x += wj * v;
+                    }
+                }
+            }
+            let mut got = vec![0.0; n];
+            combine(&mut got, |m| y[m], &w, &k);
+            assert_eq!(
+                got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                want.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                "n = {n}"
+            );
+            assert!(got.iter().all(|v| v.is_finite()), "n = {n}: the zero weight was applied");
+        }
     }
 }

@@ -2,7 +2,7 @@
 //! `z_i = y + h Σ_{j<i} a_ij k_j + h γ_i f(t + c_i h, z_i)`, solved by simplified Newton
 //! with the shared iteration matrix `(1/(hγ))·I − J`.
 
-use super::{axpys, Base, Cause, Predictive};
+use super::{combine, Base, Cause, Predictive};
 use crate::control::Newton;
 use crate::driver::{Attempt, Next};
 use crate::{Real, SolveError, State, System};
@@ -20,6 +20,8 @@ pub(crate) struct Dirk<T: Real, S: State<T>> {
     c: Vec<T>,
     bt: Vec<T>,
     k: Vec<S>,
+    /// h·a_ij of the current stage.
+    w: Vec<T>,
     z: S,
     psi: S,
     fz: S,
@@ -67,6 +69,7 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
                 .map(|b| b.iter().map(|&v| T::lit(v)).collect())
                 .unwrap_or_default(),
             k: (0..s).map(|_| z.clone()).collect(),
+            w: vec![T::zero(); s],
             psi: z.clone(),
             fz: z.clone(),
             ynew: z.clone(),
@@ -109,10 +112,14 @@ impl<T: Real, S: State<T>> Dirk<T, S> {
                 return Err(Cause::Singular);
             }
             // ψ = y + h Σ_{j<i} a_ij k_j
-            axpys(
+            for (w, &a) in self.w.iter_mut().zip(&self.a[i][..i]) {
+                *w = h * a;
+            }
+            let y = base.y.as_slice();
+            combine(
                 self.psi.as_mut_slice(),
-                base.y.as_slice(),
-                self.a[i][..i].iter().map(|&a| h * a),
+                |m| y[m],
+                &self.w[..i],
                 &self.k[..i],
             );
             let ti = base.clock.t + self.c[i] * h;

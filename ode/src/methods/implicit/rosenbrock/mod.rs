@@ -8,7 +8,7 @@
 //! ```
 //! and `y_new = y + Σ b_i k_i`, `err = Σ b̃_i k_i`.
 
-use super::{axpys, Base, Cause, Predictive};
+use super::{combine, Base, Cause, Predictive};
 use crate::driver::{Attempt, Next};
 use crate::{Real, SolveError, State, System};
 
@@ -88,31 +88,27 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             let fu: &S = if i == 0 {
                 &base.fy
             } else {
-                let u = self.u.as_mut_slice();
-                axpys(u, base.y.as_slice(), self.a[i][..i].iter().copied(), done);
+                let (u, y) = (self.u.as_mut_slice(), base.y.as_slice());
+                combine(u, |m| y[m], &self.a[i][..i], done);
                 sys.rhs(base.clock.t + self.c[i] * h, &self.u, &mut self.fu);
                 base.clock.stats.rhs_evals += 1;
                 &self.fu
             };
             let di = self.d[i] * h;
             let (fu, ft) = (fu.as_slice(), self.sh.ft.as_slice());
-            for m in 0..n {
-                ki[m] = fu[m] + di * ft[m];
-            }
             for (w, &c) in self.w.iter_mut().zip(&self.cm[i][..i]) {
                 *w = c / h;
             }
             let w = &self.w[..i];
             if base.mass.is_none() {
                 // k_i = f(…) + d_i h f_t + Σ (C_ij/h) k_j.
-                for (&wj, kj) in w.iter().zip(done.iter()) {
-                    if wj != T::zero() {
-                        for (x, &v) in ki.iter_mut().zip(kj.as_slice()) {
-                            *x = *x + wj * v;
-                        }
-                    }
+                combine(ki, |m| fu[m] + di * ft[m], w, done);
+            } else {
+                for m in 0..n {
+                    ki[m] = fu[m] + di * ft[m];
                 }
-            } else if i > 0 {
+            }
+            if base.mass.is_some() && i > 0 {
                 // (M/(hγ) − J) k_i = f(…) + M·Σ (C_ij/h) k_j + d_i h f_t.
                 let [ck, mck] = &mut self.ck;
                 ck.iter_mut().for_each(|v| *v = T::zero());
