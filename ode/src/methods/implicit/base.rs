@@ -605,7 +605,10 @@ mod tests {
                 want.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                 "n = {n}"
             );
-            assert!(got.iter().all(|v| v.is_finite()), "n = {n}: the zero weight was applied");
+            assert!(
+                got.iter().all(|v| v.is_finite()),
+                "n = {n}: the zero weight was applied"
+            );
         }
     }
 }
