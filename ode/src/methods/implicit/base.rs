@@ -573,12 +573,49 @@ fn combine_chunk<const C: usize, T: Real, S: State<T>>(
     out[m0..m0 + C].copy_from_slice(&acc);
 }
 
+/// `y_new = y + Σ_j b_j k_j` and `err = 0 + Σ_j b̃_j k_j` over every stage (zero
+/// weights included), in chunks as [`combine`] does.
+pub(crate) fn combine_step<T: Real, S: State<T>>(
+    ynew: &mut [T], err: &mut [T], y: &[T], b: &[T], bt: &[T], k: &[S],
+) {
+    let n = ynew.len().min(err.len());
+    let mut m0 = 0;
+    while n - m0 >= 4 {
+        step_chunk::<4, T, S>(ynew, err, y, m0, b, bt, k);
+        m0 += 4;
+    }
+    match n - m0 {
+        3 => step_chunk::<3, T, S>(ynew, err, y, m0, b, bt, k),
+        2 => step_chunk::<2, T, S>(ynew, err, y, m0, b, bt, k),
+        1 => step_chunk::<1, T, S>(ynew, err, y, m0, b, bt, k),
+        _ => {}
+    }
+}
+
+#[inline(always)]
+fn step_chunk<const C: usize, T: Real, S: State<T>>(
+    ynew: &mut [T], err: &mut [T], y: &[T], m0: usize, b: &[T], bt: &[T], k: &[S],
+) {
+    let mut ay = [T::zero(); C];
+    ay.copy_from_slice(&y[m0..m0 + C]);
+    let mut ae = [T::zero(); C];
+    for ((&wb, &we), kj) in b.iter().zip(bt).zip(k) {
+        let kj = &kj.as_slice()[m0..m0 + C];
+        for l in 0..C {
+            ay[l] = ay[l] + wb * kj[l];
+            ae[l] = ae[l] + we * kj[l];
+        }
+    }
+    ynew[m0..m0 + C].copy_from_slice(&ay);
+    err[m0..m0 + C].copy_from_slice(&ae);
+}
+
 #[cfg(test)]
 mod tests {
-    use super::combine;
+    use super::{combine, combine_step};
 
     #[test]
-    fn combine_gives_the_bits_of_the_sum_vector_by_vector() {
+    fn the_stage_and_step_sums_give_the_bits_of_the_sums_vector_by_vector() {
         // Every chunking (whole chunks of 4 and each remainder), zero weights skipped
         // (a zero weight times an infinite entry would otherwise give NaN), the
         // additions in order: against the plain loop, bit for bit.
@@ -609,6 +646,23 @@ mod tests {
                 got.iter().all(|v| v.is_finite()),
                 "n = {n}: the zero weight was applied"
             );
+            // The step's two sums: every weight applied (the infinite entry reaches
+            // both), y_new from y and err from zero.
+            let bt = [0.1, 0.0, -0.2, 0.4, 0.7];
+            let (mut yn, mut err) = (vec![0.0; n], vec![0.0; n]);
+            combine_step(&mut yn, &mut err, &y, &w, &bt, &k);
+            let (mut wy, mut we) = (y.clone(), vec![0.0; n]);
+            for ((&wb, &wt), kj) in w.iter().zip(&bt).zip(&k) {
+                for m in 0..n {
+                    wy[m] += wb * kj[m];
+                    we[m] += wt * kj[m];
+                }
+            }
+            for m in 0..n {
+                assert_eq!(yn[m].to_bits(), wy[m].to_bits(), "y_new, n = {n}, {m}");
+                assert_eq!(err[m].to_bits(), we[m].to_bits(), "err, n = {n}, {m}");
+            }
+            assert!(yn[n - 1].is_nan(), "n = {n}: 0 · ∞ must reach y_new");
         }
     }
 }

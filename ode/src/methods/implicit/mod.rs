@@ -16,7 +16,7 @@ mod radau;
 mod rosenbrock;
 mod schemes;
 
-pub(crate) use base::{combine, Base, Cause};
+pub(crate) use base::{combine, combine_step, Base, Cause};
 pub use schemes::*;
 
 pub use dirk::{

@@ -8,7 +8,7 @@
 //! ```
 //! and `y_new = y + Σ b_i k_i`, `err = Σ b̃_i k_i`.
 
-use super::{combine, Base, Cause, Predictive};
+use super::{combine, combine_step, Base, Cause, Predictive};
 use crate::driver::{Attempt, Next};
 use crate::{Real, SolveError, State, System};
 
@@ -134,20 +134,7 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             &mut self.sh.err,
             base.y.as_slice(),
         );
-        for (j, kj) in self.k.iter().enumerate() {
-            let (wb, we, kj) = (self.b[j], self.bt[j], kj.as_slice());
-            if j == 0 {
-                for m in 0..n {
-                    yn[m] = y[m] + wb * kj[m];
-                    err[m] = T::zero() + we * kj[m];
-                }
-            } else {
-                for m in 0..n {
-                    yn[m] = yn[m] + wb * kj[m];
-                    err[m] = err[m] + we * kj[m];
-                }
-            }
-        }
+        combine_step(yn, err, y, &self.b, &self.bt, &self.k);
         Ok(())
     }
 
