@@ -3,7 +3,7 @@
 //! `particles` on 1 and 2 threads (with in.lj's own neighbour policy, a rebuild every 20
 //! steps unchecked, and with the default one, a rebuild whenever an atom has moved half
 //! the skin), and Debian's `lmp` on the same input in the same
-//! session (1 rank, 1 rank with `-sf opt`, 2 MPI ranks), as atom-steps per second; and
+//! run (1 rank, 1 rank with `-sf opt`, 2 MPI ranks), as atom-steps per second; and
 //! Barnes–Hut force evaluations against pytreegrav (PyPI, in a virtual environment the
 //! bench makes in `target/bench-python`) at matched RMS force error, then at N = 10^4,
 //! 10^5, 10^6 on 1 and 2 threads as particles per second per core, with the fitted
