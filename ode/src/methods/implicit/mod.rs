@@ -15,9 +15,11 @@ mod dirk;
 mod radau;
 mod rosenbrock;
 mod schemes;
+mod sums;
 
-pub(crate) use base::{combine, combine_step, Base, Cause};
+pub(crate) use base::{Base, Cause};
 pub use schemes::*;
+pub(crate) use sums::{combine, combine_step};
 
 pub use dirk::{
     DirkTableau, BACKWARD_EULER_TABLEAU, IMPLICIT_MIDPOINT_TABLEAU, KVAERNO4_TABLEAU,

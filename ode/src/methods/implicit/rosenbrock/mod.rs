@@ -78,10 +78,8 @@ impl<T: Real, S: State<T>> Ros<T, S> {
         for i in 0..s {
             // Stage i is built in k_i itself and solved there, the earlier stages read
             // beside it; the first term of each sum is fused with the copy that began
-            // it. The additions are the same in the same order, without the copies
-            // (on two or three components, `memcpy` calls). Vector by vector, not
-            // component by component: the loops over the state vectorise (HIRES,
-            // n = 8, ran 15% slower with the sums per component).
+            // it ([`combine`]). The additions are the same in the same order, without
+            // the copies (on two or three components, `memcpy` calls).
             let (done, rest) = self.k.split_at_mut(i);
             let ki = rest[0].as_mut_slice();
             // u = y + Σ a_ij k_j, then f(u) (stage 0 reuses f(t, y)).
@@ -111,14 +109,7 @@ impl<T: Real, S: State<T>> Ros<T, S> {
             if base.mass.is_some() && i > 0 {
                 // (M/(hγ) − J) k_i = f(…) + M·Σ (C_ij/h) k_j + d_i h f_t.
                 let [ck, mck] = &mut self.ck;
-                ck.iter_mut().for_each(|v| *v = T::zero());
-                for (&wj, kj) in w.iter().zip(done.iter()) {
-                    if wj != T::zero() {
-                        for (x, &v) in ck.iter_mut().zip(kj.as_slice()) {
-                            *x = *x + wj * v;
-                        }
-                    }
-                }
+                combine(ck, |_| T::zero(), w, done);
                 base.mass_mul(ck, mck);
                 for (x, &m) in ki.iter_mut().zip(mck.iter()) {
                     *x = *x + m;
