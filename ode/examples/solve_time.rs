@@ -4,8 +4,8 @@
 //!
 //! `cargo run --release -p tangent-ode --example solve_time -- aren dop853 1e-6 1e-8`
 //!
-//! With `TANGENT_STATE=vec` the state is a `Vec<f64>`, as the Python package and the
-//! command line's typed equations integrate it.
+//! With `TANGENT_STATE=vec` the state is a `Vec<f64>`, as the command line's typed
+//! equations integrate it, and the Python package above 8 unknowns.
 
 use ode::problems;
 use ode::{solve, Method, Options, Problem};
