@@ -4,8 +4,8 @@
 //!
 //! `cargo run --release -p tangent-ode --example solve_time -- aren dop853 1e-6 1e-8`
 //!
-//! With `TANGENT_STATE=vec` the state is a `Vec<f64>`, as the command line's typed
-//! equations integrate it, and the Python package above 8 unknowns.
+//! With `TANGENT_STATE=vec` the state is a `Vec<f64>`, as the command line and the
+//! Python package integrate problems of more than 8 unknowns (`ode::by_size!`).
 
 use ode::problems;
 use ode::{solve, Method, Options, Problem};

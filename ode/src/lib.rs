@@ -89,5 +89,5 @@ pub use methods::{erk, implicit, symplectic};
 pub use methods::{Method, MethodInfo};
 pub use problem::{BlockSink, Problem, SecondOrder, Span, StepMap, System};
 pub use scalar::Real;
-pub use state::State;
+pub use state::{FromSlice, State};
 pub use stats::Stats;

@@ -134,6 +134,64 @@ macro_rules! slice_state {
 slice_state!([T: Real] Vec<T>, AsRef::as_ref, AsMut::as_mut, |v| vec![T::zero(); v.len()]);
 slice_state!([T: Real, const N: usize] [T; N], AsRef::as_ref, AsMut::as_mut, |_v| [T::zero(); N], N);
 
+/// A state built from a slice of its own length: `Vec` and static arrays, the types
+/// [`by_size!`](crate::by_size) dispatches to.
+pub trait FromSlice<T: Real>: State<T> {
+    /// The state holding `y`.
+    ///
+    /// # Panics
+    /// For a static array, when `y` has not its length (`by_size!` dispatches on it).
+    fn from_slice(y: &[T]) -> Self;
+}
+
+impl<T: Real> FromSlice<T> for Vec<T> {
+    fn from_slice(y: &[T]) -> Self {
+        y.to_vec()
+    }
+}
+
+impl<T: Real, const N: usize> FromSlice<T> for [T; N] {
+    fn from_slice(y: &[T]) -> Self {
+        let mut a = [T::zero(); N];
+        a.copy_from_slice(y);
+        a
+    }
+}
+
+/// Calls `$f::<S>(args…)` with `S` the static array `[f64; n]` for `n` from 1 to 8 and
+/// `Vec<f64>` beyond: how a front end whose state size is known only at run time
+/// (typed equations, a problem chosen by name) integrates a small system as fast as
+/// code written for its size. A static array keeps the state on the stack and its
+/// loops at a length the compiler knows; the arithmetic is the same on every state
+/// type, so the results are the same bits.
+///
+/// ```
+/// use ode::{FromSlice, State};
+///
+/// fn norm<S: FromSlice<f64>>(y: &[f64]) -> f64 {
+///     S::from_slice(y).as_slice().iter().map(|v| v * v).sum::<f64>().sqrt()
+/// }
+///
+/// let y = [3.0, 4.0];
+/// assert_eq!(ode::by_size!(y.len(), norm(&y)), 5.0);
+/// ```
+#[macro_export]
+macro_rules! by_size {
+    ($n:expr, $f:ident($($a:expr),* $(,)?)) => {
+        match $n {
+            1 => $f::<[f64; 1]>($($a),*),
+            2 => $f::<[f64; 2]>($($a),*),
+            3 => $f::<[f64; 3]>($($a),*),
+            4 => $f::<[f64; 4]>($($a),*),
+            5 => $f::<[f64; 5]>($($a),*),
+            6 => $f::<[f64; 6]>($($a),*),
+            7 => $f::<[f64; 7]>($($a),*),
+            8 => $f::<[f64; 8]>($($a),*),
+            _ => $f::<::std::vec::Vec<f64>>($($a),*),
+        }
+    };
+}
+
 #[cfg(feature = "nalgebra")]
 mod nalgebra_impls {
     use super::State;

@@ -31,42 +31,10 @@ macro_rules! dict {
 type Solved<S = Vec<f64>> = Result<ode::Solution<f64, S>, ode::Failure<f64, S>>;
 
 /// A state type typed equations are solved on: a static array for small systems (the
-/// stage updates then skip the heap's indirections), `Vec` beyond.
-trait Typed: ode::State<f64> + Send + Sync + 'static {
-    fn from_slice(y: &[f64]) -> Self;
-}
+/// stage updates then skip the heap's indirections), `Vec` beyond ([`ode::by_size!`]).
+trait Typed: ode::FromSlice<f64> + Send + Sync + 'static {}
 
-impl Typed for Vec<f64> {
-    fn from_slice(y: &[f64]) -> Self {
-        y.to_vec()
-    }
-}
-
-impl<const N: usize> Typed for [f64; N] {
-    fn from_slice(y: &[f64]) -> Self {
-        let mut a = [0.0; N];
-        a.copy_from_slice(y);
-        a
-    }
-}
-
-/// Calls `$f::<S>(args)` with S the static array of length `$n` for n ≤ 8, `Vec`
-/// beyond: the same arithmetic either way, so the results are the same bits.
-macro_rules! by_size {
-    ($n:expr, $f:ident($($a:expr),* $(,)?)) => {
-        match $n {
-            1 => $f::<[f64; 1]>($($a),*),
-            2 => $f::<[f64; 2]>($($a),*),
-            3 => $f::<[f64; 3]>($($a),*),
-            4 => $f::<[f64; 4]>($($a),*),
-            5 => $f::<[f64; 5]>($($a),*),
-            6 => $f::<[f64; 6]>($($a),*),
-            7 => $f::<[f64; 7]>($($a),*),
-            8 => $f::<[f64; 8]>($($a),*),
-            _ => $f::<Vec<f64>>($($a),*),
-        }
-    };
-}
+impl<S: ode::FromSlice<f64> + Send + Sync + 'static> Typed for S {}
 
 // After the macros: the modules use them.
 mod callbacks;

@@ -90,7 +90,7 @@ pub(crate) fn solve_text<'py>(
         settings: &s,
         options: &o,
     };
-    by_size!(n, solve_typed(py, &run, sys, &y0, &evs, &terminal))
+    ode::by_size!(n, solve_typed(py, &run, sys, &y0, &evs, &terminal))
 }
 
 /// A typed solve's span and settings, as every state type's solve takes them.
@@ -176,7 +176,7 @@ pub(crate) fn solve_ensemble<'py>(
         settings: &s,
         options: &o,
     };
-    let rows = py.detach(|| pool.install(|| by_size!(n, ensemble_rows(&c, &run, &rows))));
+    let rows = py.detach(|| pool.install(|| ode::by_size!(n, ensemble_rows(&c, &run, &rows))));
     let m = s.t_eval.as_ref().map(Vec::len);
     let mut ys = Vec::with_capacity(k * n * m.unwrap_or(1));
     let (mut status, mut nfev, mut t_end) = (Vec::new(), Vec::new(), Vec::new());

@@ -107,7 +107,9 @@ impl Resolved {
 
     /// The event as the library takes it, over the slots (state, parameters, t) its
     /// expression was parsed against.
-    pub(crate) fn event<'a>(&self, e: &'a TypedEvent) -> ode::Event<'a, f64, Vec<f64>> {
+    pub(crate) fn event<'a, S: ode::State<f64>>(
+        &self, e: &'a TypedEvent,
+    ) -> ode::Event<'a, f64, S> {
         let params: &[f64] = match &self.kind {
             Kind::Typed(t) => &t.equations().params,
             Kind::Builtin(_) => &[],
@@ -115,8 +117,8 @@ impl Resolved {
         let n = self.names.len();
         let mut slots = vec![0.0; n + params.len() + 1];
         slots[n..n + params.len()].copy_from_slice(params);
-        let g = move |t: f64, x: &Vec<f64>| {
-            slots[..n].copy_from_slice(x);
+        let g = move |t: f64, x: &S| {
+            slots[..n].copy_from_slice(x.as_slice());
             *slots.last_mut().expect("t's slot") = t;
             e.expr.eval(&slots)
         };
@@ -211,15 +213,15 @@ pub(crate) enum Sys<'a> {
     Typed(Box<tangent_expr::TypedSystem<'a>>),
 }
 
-impl ode::System<f64, Vec<f64>> for Sys<'_> {
+impl<S: ode::State<f64>> ode::System<f64, S> for Sys<'_> {
     #[inline]
-    fn rhs(&mut self, t: f64, x: &Vec<f64>, dx: &mut Vec<f64>) {
+    fn rhs(&mut self, t: f64, x: &S, dx: &mut S) {
         match self {
             Sys::Builtin(s) => s.rhs(t, x, dx),
             Sys::Typed(s) => s.rhs(t, x, dx),
         }
     }
-    fn jacobian(&mut self, t: f64, x: &Vec<f64>, jac: &mut [f64]) -> bool {
+    fn jacobian(&mut self, t: f64, x: &S, jac: &mut [f64]) -> bool {
         match self {
             Sys::Builtin(s) => s.jacobian(t, x, jac),
             Sys::Typed(s) => s.jacobian(t, x, jac),
@@ -227,11 +229,11 @@ impl ode::System<f64, Vec<f64>> for Sys<'_> {
     }
     fn is_autonomous(&self) -> bool {
         match self {
-            Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::is_autonomous(s),
-            Sys::Typed(s) => ode::System::<f64, Vec<f64>>::is_autonomous(s.as_ref()),
+            Sys::Builtin(s) => ode::System::<f64, S>::is_autonomous(s),
+            Sys::Typed(s) => ode::System::<f64, S>::is_autonomous(s.as_ref()),
         }
     }
-    fn time_derivative(&mut self, t: f64, x: &Vec<f64>, dfdt: &mut Vec<f64>) -> bool {
+    fn time_derivative(&mut self, t: f64, x: &S, dfdt: &mut S) -> bool {
         match self {
             Sys::Builtin(s) => s.time_derivative(t, x, dfdt),
             Sys::Typed(s) => s.time_derivative(t, x, dfdt),
@@ -239,11 +241,11 @@ impl ode::System<f64, Vec<f64>> for Sys<'_> {
     }
     fn sparsity(&self) -> Option<ode::Sparsity> {
         match self {
-            Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::sparsity(s),
-            Sys::Typed(s) => ode::System::<f64, Vec<f64>>::sparsity(s.as_ref()),
+            Sys::Builtin(s) => ode::System::<f64, S>::sparsity(s),
+            Sys::Typed(s) => ode::System::<f64, S>::sparsity(s.as_ref()),
         }
     }
-    fn sparse_jacobian(&mut self, t: f64, x: &Vec<f64>, values: &mut [f64]) -> bool {
+    fn sparse_jacobian(&mut self, t: f64, x: &S, values: &mut [f64]) -> bool {
         match self {
             Sys::Builtin(s) => s.sparse_jacobian(t, x, values),
             Sys::Typed(s) => s.sparse_jacobian(t, x, values),
@@ -251,8 +253,8 @@ impl ode::System<f64, Vec<f64>> for Sys<'_> {
     }
     fn mass(&self) -> Option<&ode::problem::Mass> {
         match self {
-            Sys::Builtin(s) => ode::System::<f64, Vec<f64>>::mass(s),
-            Sys::Typed(s) => ode::System::<f64, Vec<f64>>::mass(s.as_ref()),
+            Sys::Builtin(s) => ode::System::<f64, S>::mass(s),
+            Sys::Typed(s) => ode::System::<f64, S>::mass(s.as_ref()),
         }
     }
 }

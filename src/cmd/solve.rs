@@ -213,17 +213,40 @@ pub fn run(mut a: SolveArgs) -> Result<(), Outcome> {
         .enumerate()
         .map(|(k, spec)| r.typed_event(k + 1, spec))
         .collect::<Result<Vec<_>, _>>()?;
+    let run = Run {
+        a: &a,
+        r: &r,
+        events: &events,
+        method,
+        opts: &opts.with_output(output),
+    };
+    ode::by_size!(r.y0.len(), solve_on(&run))
+}
+
+/// A solve, resolved and checked.
+struct Run<'a> {
+    a: &'a SolveArgs,
+    r: &'a super::problem::Resolved,
+    events: &'a [super::problem::TypedEvent],
+    method: Method,
+    opts: &'a Options<f64>,
+}
+
+/// The solve on the state type S: a static array up to 8 unknowns ([`ode::by_size!`]),
+/// so that a typed or built-in problem costs what the library costs on it.
+fn solve_on<S: ode::FromSlice<f64>>(run: &Run<'_>) -> Result<(), Outcome> {
+    let r = run.r;
     let start = Instant::now();
-    let mut problem = ode::Problem::from_system(r.system(), r.t0, r.t1, r.y0.clone())
-        .events(events.iter().map(|e| r.event(e)));
-    let res = ode::solve(&mut problem, method, &opts.with_output(output));
-    finish(&a, &r.names, &events, method.name(), res, start)
+    let mut problem = ode::Problem::from_system(r.system(), r.t0, r.t1, S::from_slice(&r.y0))
+        .events(run.events.iter().map(|e| r.event(e)));
+    let res = ode::solve(&mut problem, run.method, run.opts);
+    finish(run.a, &r.names, run.events, run.method.name(), res, start)
 }
 
 /// The events hit, as the JSON document's "events" list, and one line each on stderr
 /// beside a CSV.
-fn event_report(
-    sol: &Solution<f64, Vec<f64>>, names: &[String], events: &[super::problem::TypedEvent],
+fn event_report<S: ode::State<f64>>(
+    sol: &Solution<f64, S>, names: &[String], events: &[super::problem::TypedEvent],
 ) -> (serde_json::Value, String) {
     let mut list = Vec::new();
     let mut lines = String::new();
@@ -231,7 +254,7 @@ fn event_report(
         let spec = events.get(hit.index).map_or("", |e| e.spec.as_str());
         let mut y = serde_json::Map::new();
         let mut values = Vec::new();
-        for (n, v) in names.iter().zip(&hit.y) {
+        for (n, v) in names.iter().zip(hit.y.as_slice()) {
             y.insert(n.clone(), (*v).into());
             values.push(format!("{n} = {}", ode::shortest(*v)));
         }
@@ -298,9 +321,9 @@ fn output_spec(a: &SolveArgs, t0: f64, t1: f64) -> Result<Output<f64>, Outcome> 
     Ok(Output::End)
 }
 
-fn finish(
+fn finish<S: ode::State<f64>>(
     a: &SolveArgs, names: &[String], events: &[super::problem::TypedEvent], method: &str,
-    res: Result<Solution<f64, Vec<f64>>, ode::Failure<f64, Vec<f64>>>, start: Instant,
+    res: Result<Solution<f64, S>, ode::Failure<f64, S>>, start: Instant,
 ) -> Result<(), Outcome> {
     let wall = start.elapsed().as_secs_f64();
     let (sol, err) = match res {
@@ -317,7 +340,11 @@ fn finish(
         for (k, n) in names.iter().enumerate() {
             y.insert(
                 n.clone(),
-                sol.y.iter().map(|v| v[k]).collect::<Vec<f64>>().into(),
+                sol.y
+                    .iter()
+                    .map(|v| v.as_slice()[k])
+                    .collect::<Vec<f64>>()
+                    .into(),
             );
         }
         let s = sol.stats;
@@ -346,7 +373,7 @@ fn finish(
         out.push('\n');
         for (t, y) in sol.t.iter().zip(&sol.y) {
             out.push_str(&ode::shortest(*t));
-            for v in y {
+            for v in y.as_slice() {
                 out.push(',');
                 out.push_str(&ode::shortest(*v));
             }
@@ -379,7 +406,7 @@ fn finish(
         let series: Vec<(String, Vec<f64>)> = names
             .iter()
             .enumerate()
-            .map(|(k, n)| (n.clone(), sol.y.iter().map(|v| v[k]).collect()))
+            .map(|(k, n)| (n.clone(), sol.y.iter().map(|v| v.as_slice()[k]).collect()))
             .collect();
         let title = match phase {
             Some((i, j)) => format!(

@@ -14,6 +14,7 @@ mod implicit_machinery;
 mod implicit_order;
 mod lecture;
 mod reference;
+mod state_types;
 mod step_counts;
 mod stiff;
 mod symplectic;

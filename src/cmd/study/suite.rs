@@ -151,12 +151,21 @@ pub(super) fn suite(a: SuiteArgs) -> Result<(), Outcome> {
 /// One problem, method and tolerance: the solve repeated within `budget` seconds, its
 /// median time, and the end value against the reference.
 fn score(p: &ode::problems::Reference, m: ode::Method, rtol: f64, budget: f64) -> Cell {
+    ode::by_size!(p.dim(), score_on(p, m, rtol, budget))
+}
+
+/// [`score`] on the state type S: a static array up to 8 unknowns, as `solve` and the
+/// work-precision study run them (the same code, compiled once for all three).
+fn score_on<S: ode::FromSlice<f64>>(
+    p: &ode::problems::Reference, m: ode::Method, rtol: f64, budget: f64,
+) -> Cell {
     let atol = rtol * p.eta;
     let opts = ode::Options::tol(rtol, atol).with_stops(p.stops.to_vec());
     let mut times = Vec::new();
     let started = std::time::Instant::now();
     let result = loop {
-        let mut problem = p.problem();
+        let sys = crate::cmd::problem::Sys::Builtin(p.full_system());
+        let mut problem = ode::Problem::from_system(sys, p.t0, p.t1, S::from_slice(&p.y0));
         let t = std::time::Instant::now();
         let r = ode::solve(&mut problem, m, &opts);
         times.push(t.elapsed().as_secs_f64());
@@ -167,7 +176,7 @@ fn score(p: &ode::problems::Reference, m: ode::Method, rtol: f64, budget: f64) -
     times.sort_by(f64::total_cmp);
     let seconds = times[times.len() / 2];
     let (status, error, stats) = match result {
-        Ok(s) => ("ok".to_string(), p.error(&s.y[0]), s.stats),
+        Ok(s) => ("ok".to_string(), p.error(s.y[0].as_slice()), s.stats),
         Err(f) => (f.error.to_string(), None, f.partial.stats),
     };
     Cell {

@@ -65,19 +65,20 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
     let no_ref = |e: ode::SolveError| Outcome::of(&e, format!("reference solution: {e}"));
     let r = a.input.resolve("study")?;
     let refr = r.reference().map_err(no_ref)?;
-    // The non-stiff built-ins of 4 and 28 unknowns (AREN, KEPLER, PLEI) run on static
-    // arrays, as the library's own benches do: on a Vec, and through the dispatch over
-    // typed equations, an f evaluation of AREN cost 75 ns against 45.
+    // Small problems run on static arrays, as the library's own benches do: on a Vec,
+    // and through the dispatch over typed equations, an f evaluation of AREN cost 75 ns
+    // against 45, and typed Lorenz solves took 2-2.6 times as long. PLEI's 28 unknowns
+    // too, as the nonstiff bench has them.
     let sweep = Sweep {
         a: &a,
         methods: &methods,
         r: &r,
         refr: &refr,
     };
+    let mut tick = tick;
     let runs = match (&r.kind, r.y0.len()) {
-        (Kind::Builtin(p), 4) => sweep.run(|| p.full_system(), &fixed::<4>(&r.y0), tick),
-        (Kind::Builtin(p), 28) => sweep.run(|| p.full_system(), &fixed::<28>(&r.y0), tick),
-        _ => sweep.run(|| r.system(), &r.y0, tick),
+        (Kind::Builtin(p), 28) => sweep.run::<[f64; 28], _, _>(|| p.full_system(), &mut tick),
+        (_, n) => ode::by_size!(n, run_on(&sweep, &mut tick)),
     };
     let (name, source, shown) = (r.name.clone(), refr.source, r.shown.clone());
     bar.finish_and_clear();
@@ -160,15 +161,16 @@ struct Sweep<'a> {
 }
 
 impl Sweep<'_> {
-    fn run<S: ode::State<f64>, F: ode::System<f64, S>>(
-        &self, make: impl Fn() -> F, y0: &S, tick: impl FnMut(usize, usize),
+    /// The sweep on the state type S.
+    fn run<S: ode::FromSlice<f64>, F: ode::System<f64, S>, M: Fn() -> F>(
+        &self, make: M, tick: &mut dyn FnMut(usize, usize),
     ) -> Vec<ode::analysis::work_precision::Run> {
         let (a, r) = (self.a, self.r);
         ode::analysis::work_precision::study(
             self.methods,
             make,
             r.t0,
-            y0,
+            &S::from_slice(&r.y0),
             r.t1,
             r.eta,
             &a.rtols,
@@ -180,9 +182,9 @@ impl Sweep<'_> {
     }
 }
 
-/// A state of N numbers as a static array.
-fn fixed<const N: usize>(y: &[f64]) -> [f64; N] {
-    let mut a = [0.0; N];
-    a.copy_from_slice(y);
-    a
+/// [`Sweep::run`] as a function, for [`ode::by_size!`].
+fn run_on<S: ode::FromSlice<f64>>(
+    sweep: &Sweep<'_>, tick: &mut dyn FnMut(usize, usize),
+) -> Vec<ode::analysis::work_precision::Run> {
+    sweep.run::<S, _, _>(|| sweep.r.system(), tick)
 }
