@@ -8,9 +8,11 @@ macro_rules! say {
     };
 }
 
-mod cmd;
+mod interrupt;
+mod output;
+mod plot;
 
-use tangent_cli::{interrupt, output, plot, Outcome};
+mod cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -42,6 +44,28 @@ enum Cmd {
         #[arg(long, default_value = "text", value_parser = ["text", "json"])]
         format: String,
     },
+}
+
+/// How a command ended: the exit codes of the spec.
+pub enum Outcome {
+    /// Bad input (usage, unparsable equation, invalid option): exit 2.
+    BadInput(String),
+    /// The solver failed after writing what it had: exit 3.
+    SolverFailed(String),
+    /// Standard output was closed by its reader: the command stops, quietly, exit 0.
+    ReaderGone,
+    /// A signal ended the run after it closed its files: exit 128 + the signal.
+    Interrupted(String, u8),
+}
+
+impl Outcome {
+    /// An `ode` error with the message `text`, sorted by `ode`'s own classification.
+    pub fn of(e: &ode::SolveError, text: String) -> Self {
+        match e.kind() {
+            ode::ErrorKind::BadInput => Outcome::BadInput(text),
+            _ => Outcome::SolverFailed(text),
+        }
+    }
 }
 
 fn main() -> ExitCode {

@@ -4,7 +4,12 @@
 # solve_ivp tests among them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo test --workspace --profile ci
+# Unit and integration tests, then the doc tests. The examples stay out of the test
+# build: the measuring programs in ode/examples take about two minutes of the two
+# cores to compile, clippy checks every example, and CI builds and runs the three the
+# crate docs show.
+cargo test --workspace --profile ci --lib --bins --tests
+cargo test --workspace --profile ci --doc
 env="target/python-env"
 if [ ! -x "$env/bin/python" ]; then
   python3 -m venv "$env"

@@ -127,7 +127,7 @@ pub(crate) fn work_precision<'py>(
     y0: Bound<'py, PyAny>, methods: Vec<String>, rtols: Vec<f64>, steps: Vec<usize>, eta: f64,
     reference: Option<Vec<f64>>, stiff: bool, budget: f64,
 ) -> PyResult<Bound<'py, PyList>> {
-    use ode::analysis::work_precision::{reference as make_reference, study, ReferenceMethod};
+    use ode::analysis::work_precision::{reference as make_reference, ReferenceMethod};
     let (names, values): (Vec<String>, Vec<f64>) = params.into_iter().unzip();
     let c = compile(&equations, &names)?;
     let y0 = typed_initial(&c, &y0)?;
@@ -160,19 +160,20 @@ pub(crate) fn work_precision<'py>(
     let runs = py
         .detach(|| {
             let r = make_reference(make, t0, &y0, t1, reference.as_deref(), how)?;
-            Ok::<_, ode::SolveError>(study(
-                &ms,
-                make,
+            let sweep = Sweep {
+                methods: &ms,
+                make: &make,
                 t0,
-                &y0,
+                y0: &y0,
                 t1,
                 eta,
-                &rtols,
-                &steps,
-                &r,
+                rtols: &rtols,
+                steps: &steps,
+                reference: &r,
                 budget,
-                |_, _| {},
-            ))
+            };
+            // Timed on the state type `solve_ivp` runs the same equations on.
+            Ok::<_, ode::SolveError>(ode::by_size!(y0.len(), sweep_on(&sweep)))
         })
         .map_err(|e| value_error(format!("the reference solve failed: {e}")))?;
     let out = PyList::empty(py);
@@ -184,6 +185,37 @@ pub(crate) fn work_precision<'py>(
         ))?;
     }
     Ok(out)
+}
+
+/// A work-precision sweep over typed equations, as every state type's run takes it.
+struct Sweep<'a, 'c> {
+    methods: &'a [ode::Method],
+    make: &'a dyn Fn() -> tangent_expr::TypedSystem<'c>,
+    t0: f64,
+    y0: &'a [f64],
+    t1: f64,
+    eta: f64,
+    rtols: &'a [f64],
+    steps: &'a [usize],
+    reference: &'a ode::analysis::work_precision::Reference,
+    budget: f64,
+}
+
+/// The sweep on the state type S (a static array up to 8 unknowns).
+fn sweep_on<S: ode::FromSlice<f64>>(s: &Sweep<'_, '_>) -> Vec<ode::analysis::work_precision::Run> {
+    ode::analysis::work_precision::study(
+        s.methods,
+        s.make,
+        s.t0,
+        &S::from_slice(s.y0),
+        s.t1,
+        s.eta,
+        s.rtols,
+        s.steps,
+        s.reference,
+        s.budget,
+        |_, _| {},
+    )
 }
 
 /// SciPy's method names and the Tangent methods they run: the one table, which the
