@@ -61,7 +61,7 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let tick = |d: usize, _t: usize| bar.set_position(d as u64);
+    let mut tick = |d: usize, _t: usize| bar.set_position(d as u64);
     let no_ref = |e: ode::SolveError| Outcome::of(&e, format!("reference solution: {e}"));
     let r = a.input.resolve("study")?;
     let refr = r.reference().map_err(no_ref)?;
@@ -75,9 +75,8 @@ pub(super) fn work_precision(a: WorkPrecisionArgs) -> Result<(), Outcome> {
         r: &r,
         refr: &refr,
     };
-    let mut tick = tick;
     let runs = match (&r.kind, r.y0.len()) {
-        (Kind::Builtin(p), 28) => sweep.run::<[f64; 28], _, _>(|| p.full_system(), &mut tick),
+        (Kind::Builtin(_), 28) => sweep.run::<[f64; 28]>(&mut tick),
         (_, n) => ode::by_size!(n, run_on(&sweep, &mut tick)),
     };
     let (name, source, shown) = (r.name.clone(), refr.source, r.shown.clone());
@@ -162,13 +161,13 @@ struct Sweep<'a> {
 
 impl Sweep<'_> {
     /// The sweep on the state type S.
-    fn run<S: ode::FromSlice<f64>, F: ode::System<f64, S>, M: Fn() -> F>(
-        &self, make: M, tick: &mut dyn FnMut(usize, usize),
+    fn run<S: ode::FromSlice<f64>>(
+        &self, tick: &mut dyn FnMut(usize, usize),
     ) -> Vec<ode::analysis::work_precision::Run> {
         let (a, r) = (self.a, self.r);
         ode::analysis::work_precision::study(
             self.methods,
-            make,
+            || r.system(),
             r.t0,
             &S::from_slice(&r.y0),
             r.t1,
@@ -186,5 +185,5 @@ impl Sweep<'_> {
 fn run_on<S: ode::FromSlice<f64>>(
     sweep: &Sweep<'_>, tick: &mut dyn FnMut(usize, usize),
 ) -> Vec<ode::analysis::work_precision::Run> {
-    sweep.run::<S, _, _>(|| sweep.r.system(), tick)
+    sweep.run::<S>(tick)
 }
